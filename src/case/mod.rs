@@ -1,0 +1,1 @@
+//! A case on disk: controlDict and time control, time-directory names, atomic writing.

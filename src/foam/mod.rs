@@ -1,0 +1,55 @@
+//! The OpenFOAM file language and nothing else: lexing, parsing, directives and macros, binary lists,
+//! gzip, writing. Knows no physics.
+//!
+//! ```no_run
+//! let f = coarsefoam::foam::read_file(std::path::Path::new("system/controlDict")).unwrap();
+//! let end = f.body.scalar("endTime").unwrap();
+//! ```
+
+pub mod error;
+pub mod value;
+
+pub use error::{FoamError, FoamResult};
+pub use value::{Dict, Dims, Entry, Item, Key, List, Pos, Value};
+
+use std::path::{Path, PathBuf};
+
+/// A parsed OpenFOAM file: its `FoamFile` header, its entries, and any top-level tokens that are not
+/// entries (the list of a `points` or `boundary` file, the two lists of a `faceCompactList`).
+#[derive(Clone, Debug, Default)]
+pub struct FoamFile {
+    /// The `FoamFile { ... }` header, if the file has one.
+    pub header: Option<Dict>,
+    /// Entries after the header.
+    pub body: Dict,
+    /// Top-level tokens that are not entries, in order.
+    pub items: Vec<Item>,
+    /// The file read (after `.gz` resolution), if any.
+    pub path: Option<PathBuf>,
+}
+
+impl FoamFile {
+    /// A new file with a header of the given class and object name (`location` optional).
+    pub fn new(class: &str, object: &str, location: Option<&str>) -> Self {
+        let _ = (class, object, location);
+        unimplemented!("being written: foam parser/writer")
+    }
+
+    /// The header's `class`, if any.
+    pub fn class(&self) -> Option<&str> {
+        self.header.as_ref().and_then(|h| h.word("class").ok())
+    }
+}
+
+/// Reads and parses a file; if `path` is absent and `path.gz` exists, reads that transparently.
+/// `#include` paths are resolved relative to the file's directory.
+pub fn read_file(path: &Path) -> FoamResult<FoamFile> {
+    let _ = path;
+    unimplemented!("being written: foam parser")
+}
+
+/// Parses text (ASCII format); `file` names it in errors and resolves `#include`.
+pub fn parse_str(text: &str, file: Option<&Path>) -> FoamResult<FoamFile> {
+    let _ = (text, file);
+    unimplemented!("being written: foam parser")
+}

@@ -1,0 +1,6 @@
+//! coarsefoam: an OpenFOAM-case-driven solver for solid-liquid flow with coarse particles
+//! (CoarseMP-PIC). See `README.md` and `DESIGN.md`.
+
+pub mod case;
+pub mod foam;
+pub mod mesh;

@@ -1,0 +1,5 @@
+//! Meshes: polyMesh topology, geometry, addressing, blockMesh, tet decomposition, point location.
+
+pub mod polymesh;
+
+pub use polymesh::{CompactLists, Patch, PolyMesh};
