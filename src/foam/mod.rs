@@ -8,6 +8,7 @@
 
 pub mod error;
 pub mod value;
+pub mod write;
 
 pub use error::{FoamError, FoamResult};
 pub use value::{Dict, Dims, Entry, Item, Key, List, Pos, Value};
