@@ -1,0 +1,80 @@
+//! Shared helpers of the integration tests: where Debian's OpenFOAM and its tutorials are, and how to
+//! run an OpenFOAM utility. A test that needs OpenFOAM fails (never skips) when it is missing: `.ci/run`
+//! installs it.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The tutorials of Debian's `openfoam-examples` package.
+pub fn tutorials() -> PathBuf {
+    let p = PathBuf::from("/usr/share/doc/openfoam-examples/examples");
+    assert!(
+        p.is_dir(),
+        "{} missing: install Debian's openfoam-examples (`.ci/run` does)",
+        p.display()
+    );
+    p
+}
+
+/// The OpenFOAM environment script.
+pub fn bashrc() -> PathBuf {
+    let p = PathBuf::from("/usr/share/openfoam/etc/bashrc");
+    assert!(
+        p.is_file(),
+        "{} missing: install Debian's openfoam (`.ci/run` does)",
+        p.display()
+    );
+    p
+}
+
+/// Runs `command` (a shell command line, e.g. `blockMesh` or `postProcess -func writeCellVolumes`) in
+/// `case_dir` with OpenFOAM's environment. Returns the output; the caller checks the status.
+pub fn foam_run(case_dir: &Path, command: &str) -> Output {
+    let script = format!(
+        "source {} >/dev/null 2>&1; cd '{}' && {}",
+        bashrc().display(),
+        case_dir.display(),
+        command
+    );
+    Command::new("bash")
+        .arg("-c")
+        .arg(script)
+        .output()
+        .expect("bash must run")
+}
+
+/// Like [`foam_run`] but panics with the utility's output if it fails.
+pub fn foam_run_ok(case_dir: &Path, command: &str) -> Output {
+    let out = foam_run(case_dir, command);
+    assert!(
+        out.status.success(),
+        "`{command}` failed in {}:\n{}\n{}",
+        case_dir.display(),
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// A fresh scratch directory under the target directory (removed first if present).
+pub fn scratch(name: &str) -> PathBuf {
+    let base = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&base);
+    std::fs::create_dir_all(&base).expect("scratch dir");
+    base
+}
+
+/// Copies a directory tree.
+pub fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).expect("mkdir");
+    for e in std::fs::read_dir(from).expect("read_dir") {
+        let e = e.expect("entry");
+        let t = to.join(e.file_name());
+        if e.file_type().expect("file type").is_dir() {
+            copy_tree(&e.path(), &t);
+        } else {
+            std::fs::copy(e.path(), &t).expect("copy");
+        }
+    }
+}
