@@ -7,6 +7,8 @@
 //! ```
 
 pub mod error;
+pub mod lex;
+pub mod parse;
 pub mod value;
 pub mod write;
 
@@ -32,8 +34,25 @@ pub struct FoamFile {
 impl FoamFile {
     /// A new file with a header of the given class and object name (`location` optional).
     pub fn new(class: &str, object: &str, location: Option<&str>) -> Self {
-        let _ = (class, object, location);
-        unimplemented!("being written: foam parser/writer")
+        let mut h = Dict::default();
+        let mut put = |k: &str, v: Item| {
+            h.entries.push(Entry {
+                key: Key::Word(k.to_string()),
+                value: Value::Stream(vec![v]),
+                pos: Pos::default(),
+            })
+        };
+        put("version", Item::Scalar(2.0));
+        put("format", Item::Word("ascii".into()));
+        put("class", Item::Word(class.into()));
+        if let Some(l) = location {
+            put("location", Item::Str(l.into()));
+        }
+        put("object", Item::Word(object.into()));
+        FoamFile {
+            header: Some(h),
+            ..Default::default()
+        }
     }
 
     /// The header's `class`, if any.
@@ -45,12 +64,11 @@ impl FoamFile {
 /// Reads and parses a file; if `path` is absent and `path.gz` exists, reads that transparently.
 /// `#include` paths are resolved relative to the file's directory.
 pub fn read_file(path: &Path) -> FoamResult<FoamFile> {
-    let _ = path;
-    unimplemented!("being written: foam parser")
+    let bytes = parse::read_bytes(path)?;
+    parse::parse_bytes(&bytes, Some(path))
 }
 
 /// Parses text (ASCII format); `file` names it in errors and resolves `#include`.
 pub fn parse_str(text: &str, file: Option<&Path>) -> FoamResult<FoamFile> {
-    let _ = (text, file);
-    unimplemented!("being written: foam parser")
+    parse::parse_bytes(text.as_bytes(), file)
 }

@@ -1,0 +1,1366 @@
+//! The parser: entries, dictionaries, token streams, lists (ASCII and binary), directives and macros.
+//!
+//! Counted lists `N( ... )` are recognised where OpenFOAM's typed readers expect them, because
+//! a label before a list is otherwise ambiguous (`arc 0 3 (1 0 0)` is two labels and a point, not a
+//! three-element list): after a `List<T>` word, at the top level of a file (the `points`, `faces`,
+//! `owner` and `boundary` layouts), inside a counted list, and as the first token of an entry's value
+//! when the count matches (`inGroups 1(wall);`). Elsewhere a label and a list stay two items.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use super::FoamFile;
+use super::error::{FoamError, FoamResult};
+use super::lex::{self, Tok};
+use super::value::{Dict, Dims, Entry, Item, Key, List, Pos, Value};
+
+/// Element type of a contiguous binary list.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Elem {
+    /// Integer labels.
+    Label,
+    /// Scalars.
+    Scalar,
+    /// Tuples of `n` scalars (vector 3, symmTensor 6, tensor 9, vector2D 2, sphericalTensor 1).
+    Tuple(usize),
+}
+
+impl Elem {
+    /// The element type of `List<T>`'s `T`, if it is contiguous.
+    pub fn from_type_name(t: &str) -> Option<Elem> {
+        Some(match t {
+            "label" | "int" | "int32" | "int64" | "bool" => Elem::Label,
+            "scalar" | "double" | "float" => Elem::Scalar,
+            "vector" | "point" => Elem::Tuple(3),
+            "vector2D" => Elem::Tuple(2),
+            "symmTensor" => Elem::Tuple(6),
+            "tensor" => Elem::Tuple(9),
+            "sphericalTensor" => Elem::Tuple(1),
+            _ => return None,
+        })
+    }
+
+    /// Element type of a file's top-level list from its header class, and of the lists inside it.
+    pub fn from_class(class: &str) -> (Option<Elem>, Option<Elem>) {
+        match class {
+            "labelList" | "labelField" | "faceCompactList" | "cellCompactList" => {
+                (Some(Elem::Label), None)
+            }
+            "scalarField" | "scalarList" => (Some(Elem::Scalar), None),
+            "vectorField" | "pointField" | "vectorList" => (Some(Elem::Tuple(3)), None),
+            "symmTensorField" => (Some(Elem::Tuple(6)), None),
+            "tensorField" => (Some(Elem::Tuple(9)), None),
+            "faceList" | "cellList" | "labelListList" => (None, Some(Elem::Label)),
+            _ => (None, None),
+        }
+    }
+}
+
+/// Binary layout of a file (`arch "LSB;label=32;scalar=64"`).
+#[derive(Clone, Copy, Debug)]
+pub struct Arch {
+    /// Bytes per label (4 or 8).
+    pub label: usize,
+    /// Bytes per scalar (4 or 8).
+    pub scalar: usize,
+    /// Big-endian data.
+    pub msb: bool,
+}
+
+impl Default for Arch {
+    fn default() -> Self {
+        Arch {
+            label: 4,
+            scalar: 8,
+            msb: false,
+        }
+    }
+}
+
+impl Arch {
+    /// Reads an `arch` string.
+    pub fn parse(s: &str) -> Option<Arch> {
+        let mut a = Arch::default();
+        for part in s.split(';') {
+            let part = part.trim();
+            match part {
+                "LSB" => a.msb = false,
+                "MSB" => a.msb = true,
+                "label=32" => a.label = 4,
+                "label=64" => a.label = 8,
+                "scalar=32" => a.scalar = 4,
+                "scalar=64" => a.scalar = 8,
+                "" => {}
+                _ if part.starts_with("scalar=") || part.starts_with("label=") => return None,
+                _ => {}
+            }
+        }
+        Some(a)
+    }
+
+    fn elem_bytes(&self, e: Elem) -> usize {
+        match e {
+            Elem::Label => self.label,
+            Elem::Scalar => self.scalar,
+            Elem::Tuple(n) => n * self.scalar,
+        }
+    }
+}
+
+/// How a list is expected to look.
+#[derive(Clone, Copy, Debug, Default)]
+struct ListCtx {
+    /// Counted lists inside are real counted lists (`4(0 1 2 3)`).
+    counted_inside: bool,
+    /// Contiguous element type of this list (binary payload when the file is binary).
+    elem: Option<Elem>,
+    /// Element type of counted lists inside this one.
+    inner: Option<Elem>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum InputMode {
+    Merge,
+    Overwrite,
+    Protect,
+    Error,
+}
+
+/// State shared across included files: the stack of dictionaries being built, for macro lookup.
+struct Ctx {
+    scopes: Vec<Dict>,
+    depth: usize,
+    mode: InputMode,
+    case_root: Option<PathBuf>,
+}
+
+/// One source text being parsed.
+struct Parser<'a> {
+    src: &'a [u8],
+    pos: usize,
+    file: Option<Arc<PathBuf>>,
+    line_starts: Vec<usize>,
+    binary: bool,
+    arch: Arch,
+    top_ctx: ListCtx,
+}
+
+const MAX_INCLUDE_DEPTH: usize = 32;
+
+/// Constructs that are refused with an "unsupported" error.
+const UNSUPPORTED: &[&str] = &[
+    "codeStream",
+    "calc",
+    "eval",
+    "if",
+    "ifeq",
+    "ifdef",
+    "ifndef",
+    "else",
+    "elif",
+    "endif",
+    "negEntry",
+];
+
+fn line_starts(src: &[u8]) -> Vec<usize> {
+    let mut v = Vec::with_capacity(src.len() / 40 + 1);
+    v.push(0);
+    v.extend(memchr::memchr_iter(b'\n', src).map(|i| i + 1));
+    v
+}
+
+impl<'a> Parser<'a> {
+    fn new(src: &'a [u8], file: Option<Arc<PathBuf>>) -> Self {
+        Parser {
+            src,
+            pos: 0,
+            file,
+            line_starts: line_starts(src),
+            binary: false,
+            arch: Arch::default(),
+            top_ctx: ListCtx::default(),
+        }
+    }
+
+    fn pos_at(&self, off: usize) -> Pos {
+        let line = match self.line_starts.binary_search(&off) {
+            Ok(i) => i,
+            Err(i) => i - 1,
+        };
+        let start = self.line_starts[line];
+        let end = off.min(self.src.len());
+        let col = String::from_utf8_lossy(&self.src[start..end])
+            .chars()
+            .count()
+            + 1;
+        Pos::new(self.file.clone(), line as u32 + 1, col as u32)
+    }
+
+    fn source_line(&self, off: usize) -> String {
+        let line = match self.line_starts.binary_search(&off) {
+            Ok(i) => i,
+            Err(i) => i - 1,
+        };
+        let start = self.line_starts[line];
+        let end = self
+            .line_starts
+            .get(line + 1)
+            .copied()
+            .unwrap_or(self.src.len());
+        String::from_utf8_lossy(&self.src[start..end])
+            .trim_end()
+            .to_string()
+    }
+
+    fn err_at(&self, off: usize, msg: impl Into<String>) -> FoamError {
+        FoamError::at(&self.pos_at(off), msg).with_source_line(self.source_line(off))
+    }
+
+    fn skip_ws(&mut self) -> FoamResult<()> {
+        match lex::skip_ws(&self.src[self.pos..]) {
+            Ok(rest) => {
+                self.pos = self.src.len() - rest.len();
+                Ok(())
+            }
+            Err(k) => Err(self.err_at(self.pos + k, "unterminated comment: '/*' without '*/'")),
+        }
+    }
+
+    /// The next token and its start offset, without consuming it.
+    fn peek(&mut self) -> FoamResult<(Tok<'a>, usize, usize)> {
+        self.skip_ws()?;
+        let start = self.pos;
+        let src: &'a [u8] = self.src;
+        match lex::token(&src[start..]) {
+            Ok((t, n)) => Ok((t, start, n)),
+            Err(m) => Err(self.err_at(start, m)),
+        }
+    }
+
+    fn next(&mut self) -> FoamResult<(Tok<'a>, usize)> {
+        let (t, start, n) = self.peek()?;
+        self.pos = start + n;
+        Ok((t, start))
+    }
+
+    // ---------------------------------------------------------------- dictionaries
+
+    /// Parses entries into the innermost scope until `}` (when `closing` is the brace's offset) or EOF.
+    /// At the top level of a file, returns the top-level items that are not entries.
+    fn entries(
+        &mut self,
+        ctx: &mut Ctx,
+        closing: Option<usize>,
+        top: bool,
+    ) -> FoamResult<Vec<Item>> {
+        loop {
+            let (tok, start, len) = self.peek()?;
+            match tok {
+                Tok::Eof => {
+                    if let Some(open) = closing {
+                        return Err(self.err_at(
+                            open,
+                            "unclosed '{': end of file reached before the matching '}'",
+                        ));
+                    }
+                    return Ok(Vec::new());
+                }
+                Tok::Punct(b'}') => {
+                    if closing.is_some() {
+                        self.pos = start + len;
+                        return Ok(Vec::new());
+                    }
+                    return Err(self.err_at(start, "unexpected '}' without a matching '{'"));
+                }
+                Tok::Punct(b';') => {
+                    self.pos = start + len;
+                }
+                Tok::Punct(b'{') => {
+                    // A stray anonymous block: OpenFOAM skips it.
+                    self.pos = start + len;
+                    self.sub_dict(ctx, start)?;
+                }
+                Tok::Directive(name) => {
+                    self.pos = start + len;
+                    self.directive(ctx, name, start)?;
+                }
+                Tok::Macro(name) => {
+                    self.pos = start + len;
+                    self.dict_level_macro(ctx, name, start)?;
+                }
+                Tok::Word(w) => {
+                    self.pos = start + len;
+                    let key = Key::Word(w.to_string());
+                    self.entry(ctx, key, start)?;
+                    if top && w == "FoamFile" {
+                        self.apply_header(ctx)?;
+                    }
+                }
+                Tok::Str(s) => {
+                    self.pos = start + len;
+                    let key = if s.chars().any(|c| "()|*+?[]^$\\{}".contains(c)) {
+                        Key::Pattern(s)
+                    } else {
+                        Key::Word(s)
+                    };
+                    self.entry(ctx, key, start)?;
+                }
+                Tok::Label(_) | Tok::Scalar(_) | Tok::Punct(b'(') if top => {
+                    return self.top_items(ctx);
+                }
+                Tok::VerbatimOpen => {
+                    return Err(self.err_at(start, "a verbatim block '#{' cannot be a keyword"));
+                }
+                _ => {
+                    let what = String::from_utf8_lossy(&self.src[start..start + len.max(1)]);
+                    return Err(self.err_at(start, format!("expected a keyword, found '{what}'")));
+                }
+            }
+        }
+    }
+
+    fn apply_header(&mut self, ctx: &mut Ctx) -> FoamResult<()> {
+        let Some(scope) = ctx.scopes.last() else {
+            return Ok(());
+        };
+        let Some(h) = scope.get_exact("FoamFile").and_then(Entry::as_dict) else {
+            return Ok(());
+        };
+        if let Ok(fmt) = h.word("format") {
+            self.binary = fmt == "binary";
+        }
+        if let Some(e) = h.get_exact("arch")
+            && let Ok([Item::Str(a) | Item::Word(a)]) = e.stream()
+        {
+            self.arch = Arch::parse(a).ok_or_else(|| {
+                FoamError::at(
+                    &e.pos,
+                    format!("unsupported arch \"{a}\"; accepted: LSB|MSB;label=32|64;scalar=32|64"),
+                )
+            })?;
+        }
+        if let Ok(class) = h.word("class") {
+            let (elem, inner) = Elem::from_class(class);
+            self.top_ctx = ListCtx {
+                counted_inside: inner.is_some(),
+                elem,
+                inner,
+            };
+        }
+        Ok(())
+    }
+
+    fn top_items(&mut self, ctx: &mut Ctx) -> FoamResult<Vec<Item>> {
+        let mut items = Vec::new();
+        loop {
+            let (tok, start, len) = self.peek()?;
+            match tok {
+                Tok::Eof => return Ok(items),
+                Tok::Label(n) => {
+                    self.pos = start + len;
+                    let (t2, s2, _) = self.peek()?;
+                    if t2 == Tok::Punct(b'(') {
+                        let c = self.top_ctx;
+                        items.push(Item::List(self.counted_list(ctx, n, start, s2, c, true)?));
+                    } else {
+                        items.push(Item::Label(n));
+                    }
+                }
+                Tok::Punct(b'(') => {
+                    self.pos = start + len;
+                    let c = self.top_ctx;
+                    items.push(Item::List(self.list_body(ctx, start, None, c)?));
+                }
+                Tok::Punct(b';') => self.pos = start + len,
+                _ => {
+                    let mut out = Vec::new();
+                    self.item(ctx, &mut out, false)?;
+                    items.extend(out);
+                }
+            }
+        }
+    }
+
+    fn insert(&mut self, ctx: &mut Ctx, entry: Entry, start: usize) -> FoamResult<()> {
+        let mode = ctx.mode;
+        let Some(scope) = ctx.scopes.last_mut() else {
+            return Err(self.err_at(start, "internal error: no dictionary scope"));
+        };
+        let exists = scope.get_exact(entry.key.as_str()).is_some();
+        match mode {
+            InputMode::Merge => scope.merge_entry(entry),
+            InputMode::Overwrite => scope.set_entry(entry),
+            InputMode::Protect => {
+                if !exists {
+                    scope.entries.push(entry)
+                }
+            }
+            InputMode::Error => {
+                if exists {
+                    return Err(self.err_at(
+                        start,
+                        format!(
+                            "keyword '{}' is already defined (#inputMode error)",
+                            entry.key.as_str()
+                        ),
+                    ));
+                }
+                scope.entries.push(entry)
+            }
+        }
+        Ok(())
+    }
+
+    fn entry(&mut self, ctx: &mut Ctx, key: Key, start: usize) -> FoamResult<()> {
+        let pos = self.pos_at(start);
+        let (tok, s, len) = self.peek()?;
+        if tok == Tok::Punct(b'{') {
+            self.pos = s + len;
+            let d = self.sub_dict(ctx, s)?;
+            return self.insert(
+                ctx,
+                Entry {
+                    key,
+                    value: Value::Dict(d),
+                    pos,
+                },
+                start,
+            );
+        }
+        let mut stream = Vec::new();
+        let mut first = true;
+        loop {
+            let (tok, s, len) = self.peek()?;
+            match tok {
+                Tok::Punct(b';') => {
+                    self.pos = s + len;
+                    break;
+                }
+                Tok::Eof | Tok::Punct(b'}') => {
+                    return Err(self.err_at(
+                        s,
+                        format!(
+                            "missing ';' after the value of keyword '{}' (started at line {})",
+                            key.as_str(),
+                            pos.line
+                        ),
+                    ));
+                }
+                _ => self.item(ctx, &mut stream, first)?,
+            }
+            first = false;
+        }
+        // `key $dict;` copies the dictionary.
+        if let [Item::Dict(_)] = stream.as_slice()
+            && let Some(Item::Dict(d)) = stream.pop()
+        {
+            return self.insert(
+                ctx,
+                Entry {
+                    key,
+                    value: Value::Dict(d),
+                    pos,
+                },
+                start,
+            );
+        }
+        self.insert(
+            ctx,
+            Entry {
+                key,
+                value: Value::Stream(stream),
+                pos,
+            },
+            start,
+        )
+    }
+
+    fn sub_dict(&mut self, ctx: &mut Ctx, open: usize) -> FoamResult<Dict> {
+        let saved_mode = ctx.mode;
+        ctx.scopes.push(Dict::new(self.pos_at(open)));
+        let r = self.entries(ctx, Some(open), false);
+        let d = ctx.scopes.pop().unwrap_or_default();
+        ctx.mode = saved_mode;
+        r?;
+        Ok(d)
+    }
+
+    // ---------------------------------------------------------------- streams and lists
+
+    /// Parses one item (or a macro's expansion) onto `out`.
+    fn item(&mut self, ctx: &mut Ctx, out: &mut Vec<Item>, stream_first: bool) -> FoamResult<()> {
+        let (tok, start) = self.next()?;
+        match tok {
+            Tok::Word(w) => out.push(Item::Word(w.to_string())),
+            Tok::Str(s) => out.push(Item::Str(s)),
+            Tok::Scalar(x) => out.push(Item::Scalar(x)),
+            Tok::Label(n) => {
+                let (t2, s2, l2) = self.peek()?;
+                let prev_type = match out.last() {
+                    Some(Item::Word(w)) => list_type_elem(w),
+                    _ => None,
+                };
+                match t2 {
+                    Tok::Punct(b'(') if prev_type.is_some() => {
+                        let c = ListCtx {
+                            counted_inside: false,
+                            elem: prev_type.flatten(),
+                            inner: None,
+                        };
+                        out.push(Item::List(self.counted_list(ctx, n, start, s2, c, true)?));
+                    }
+                    Tok::Punct(b'(') if stream_first && n >= 0 => {
+                        let save = self.pos;
+                        let c = ListCtx {
+                            counted_inside: true,
+                            ..Default::default()
+                        };
+                        match self.counted_list(ctx, n, start, s2, c, false) {
+                            Ok(l) => out.push(Item::List(l)),
+                            Err(_) => {
+                                self.pos = save;
+                                out.push(Item::Label(n));
+                            }
+                        }
+                    }
+                    Tok::Punct(b'{') if n >= 0 => {
+                        let save = self.pos;
+                        self.pos = s2 + l2;
+                        match self.uniform_list(ctx, n as usize) {
+                            Ok(Some(l)) => out.push(Item::List(l)),
+                            Ok(None) | Err(_) => {
+                                self.pos = save;
+                                out.push(Item::Label(n));
+                            }
+                        }
+                    }
+                    _ => out.push(Item::Label(n)),
+                }
+            }
+            Tok::Punct(b'(') => {
+                let l = self.list_body(ctx, start, None, ListCtx::default())?;
+                out.push(Item::List(l));
+            }
+            Tok::Punct(b'[') => out.push(Item::Dims(self.dims(start)?)),
+            Tok::Punct(b'{') => {
+                let d = self.sub_dict(ctx, start)?;
+                out.push(Item::Dict(d));
+            }
+            Tok::Punct(c) => {
+                return Err(self.err_at(start, format!("unexpected '{}'", c as char)));
+            }
+            Tok::VerbatimOpen => {
+                let body = &self.src[self.pos..];
+                let Some(end) = memchr::memmem::find(body, b"#}") else {
+                    return Err(
+                        self.err_at(start, "unterminated verbatim block: '#{' without '#}'")
+                    );
+                };
+                out.push(Item::Verbatim(
+                    String::from_utf8_lossy(&body[..end]).into_owned(),
+                ));
+                self.pos += end + 2;
+            }
+            Tok::Macro(name) => {
+                let name = &self.expand_name(ctx, name, start)?;
+                let found = lookup(ctx, name).map(|e| e.value.clone());
+                match found {
+                    Some(Value::Stream(s)) => out.extend(s),
+                    Some(Value::Dict(d)) => out.push(Item::Dict(d)),
+                    None => {
+                        return Err(self.err_at(
+                            start,
+                            format!("undefined variable '${name}': no keyword '{name}' in this or an enclosing dictionary"),
+                        ));
+                    }
+                }
+            }
+            Tok::Directive(name @ ("include" | "includeIfPresent" | "sinclude")) => {
+                let (tok, s) = self.next()?;
+                let raw = match tok {
+                    Tok::Str(p) => p,
+                    Tok::Word(p) => p.to_string(),
+                    _ => return Err(self.err_at(s, format!("#{name} needs a file name in quotes"))),
+                };
+                let path = self.resolve_include(ctx, &raw);
+                if name != "include" && !exists_or_gz(&path) {
+                    return Ok(());
+                }
+                if ctx.depth >= MAX_INCLUDE_DEPTH {
+                    return Err(self.err_at(s, "#include nested too deeply (recursive include?)"));
+                }
+                let bytes = read_bytes(&path)
+                    .map_err(|e| self.err_at(s, format!("#{name} \"{raw}\": {}", e.message)))?;
+                let mut sub = Parser::new(&bytes, Some(Arc::new(path.clone())));
+                ctx.depth += 1;
+                let r = sub.items_to_eof(ctx, out);
+                ctx.depth -= 1;
+                r?;
+            }
+            Tok::Directive(name) => {
+                if UNSUPPORTED.contains(&name) {
+                    return Err(self.unsupported(name, start));
+                }
+                return Err(self.err_at(
+                    start,
+                    format!("directive '#{name}' is not allowed inside a value"),
+                ));
+            }
+            Tok::Eof => {
+                return Err(self.err_at(start, "unexpected end of file"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Every item of this source (an included file inside a value).
+    fn items_to_eof(&mut self, ctx: &mut Ctx, out: &mut Vec<Item>) -> FoamResult<()> {
+        loop {
+            let (tok, _, _) = self.peek()?;
+            if tok == Tok::Eof {
+                return Ok(());
+            }
+            self.item(ctx, out, false)?;
+        }
+    }
+
+    fn unsupported(&self, name: &str, start: usize) -> FoamError {
+        self.err_at(
+            start,
+            format!(
+                "unsupported: '#{name}' (coarsefoam does not evaluate #codeStream, #calc, #eval or #if; write the value out)"
+            ),
+        )
+    }
+
+    fn dims(&mut self, open: usize) -> FoamResult<Dims> {
+        let body = &self.src[self.pos..];
+        let Some(end) = memchr::memchr(b']', body) else {
+            return Err(self.err_at(open, "unclosed '[': a dimension set needs ']'"));
+        };
+        let text = String::from_utf8_lossy(&body[..end]).into_owned();
+        self.pos += end + 1;
+        let nums: Option<Vec<f64>> = text
+            .split_whitespace()
+            .map(|t| match lex::classify_number(t.as_bytes()) {
+                Some(Tok::Label(n)) => Some(n as f64),
+                Some(Tok::Scalar(x)) => Some(x),
+                _ => None,
+            })
+            .collect();
+        match nums {
+            Some(v) if !v.is_empty() => Ok(Dims::Numeric(v)),
+            _ => Ok(Dims::Symbolic(
+                text.split_whitespace().collect::<Vec<_>>().join(" "),
+            )),
+        }
+    }
+
+    fn uniform_list(&mut self, ctx: &mut Ctx, count: usize) -> FoamResult<Option<List>> {
+        let mut v = Vec::new();
+        self.item(ctx, &mut v, false)?;
+        let (t, s, l) = self.peek()?;
+        if t != Tok::Punct(b'}') || v.len() != 1 {
+            return Ok(None);
+        }
+        self.pos = s + l;
+        let value = v
+            .pop()
+            .map(Box::new)
+            .ok_or_else(|| self.err_at(s, "empty uniform list"))?;
+        Ok(Some(List::Uniform { count, value }))
+    }
+
+    /// A list introduced by a count: `N(`, with `open` the offset of `(` (not consumed yet).
+    fn counted_list(
+        &mut self,
+        ctx: &mut Ctx,
+        n: i64,
+        count_at: usize,
+        open: usize,
+        c: ListCtx,
+        strict: bool,
+    ) -> FoamResult<List> {
+        if n < 0 {
+            return Err(self.err_at(count_at, format!("negative list size {n}")));
+        }
+        self.pos = open + 1;
+        let n = n as usize;
+        if self.binary
+            && let Some(e) = c.elem
+        {
+            return self.binary_list(n, e, open);
+        }
+        let l = self.list_body(ctx, open, Some(n), c)?;
+        let len = logical_len(&l);
+        if len != n {
+            let msg =
+                format!("list size mismatch: the count says {n} but the list has {len} elements");
+            return Err(if strict {
+                self.err_at(count_at, msg)
+            } else {
+                FoamError::msg(msg)
+            });
+        }
+        Ok(l)
+    }
+
+    fn binary_list(&mut self, n: usize, e: Elem, open: usize) -> FoamResult<List> {
+        let size = self.arch.elem_bytes(e);
+        let nbytes = n
+            .checked_mul(size)
+            .ok_or_else(|| self.err_at(open, "list too large"))?;
+        if n == 0 {
+            // OpenFOAM writes an empty binary list as `0()`.
+            self.skip_ws()?;
+        }
+        let start = self.pos;
+        let end = start + nbytes;
+        if end >= self.src.len() + usize::from(n == 0)
+            && !(n == 0 && self.src.get(start) == Some(&b')'))
+        {
+            return Err(self.err_at(
+                open,
+                format!(
+                    "truncated binary list: {n} elements of {size} bytes need {nbytes} bytes, the file has {} left",
+                    self.src.len().saturating_sub(start)
+                ),
+            ));
+        }
+        if self.src.get(end) != Some(&b')') {
+            return Err(self.err_at(
+                open,
+                format!("binary list of {n} elements is not closed by ')' after {nbytes} bytes (wrong count, arch or truncated file)"),
+            ));
+        }
+        let bytes = &self.src[start..end];
+        self.pos = end + 1;
+        let arch = self.arch;
+        let read_label = |b: &[u8]| -> i64 {
+            match (arch.label, arch.msb) {
+                (4, false) => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as i64,
+                (4, true) => i32::from_be_bytes([b[0], b[1], b[2], b[3]]) as i64,
+                (_, false) => i64::from_le_bytes(b[..8].try_into().unwrap_or([0; 8])),
+                (_, true) => i64::from_be_bytes(b[..8].try_into().unwrap_or([0; 8])),
+            }
+        };
+        let read_scalar = |b: &[u8]| -> f64 {
+            match (arch.scalar, arch.msb) {
+                (4, false) => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+                (4, true) => f32::from_be_bytes([b[0], b[1], b[2], b[3]]) as f64,
+                (_, false) => f64::from_le_bytes(b[..8].try_into().unwrap_or([0; 8])),
+                (_, true) => f64::from_be_bytes(b[..8].try_into().unwrap_or([0; 8])),
+            }
+        };
+        Ok(match e {
+            Elem::Label => List::Labels(bytes.chunks_exact(arch.label).map(read_label).collect()),
+            Elem::Scalar => {
+                List::Scalars(bytes.chunks_exact(arch.scalar).map(read_scalar).collect())
+            }
+            Elem::Tuple(w) => List::Tuples {
+                width: w,
+                data: bytes.chunks_exact(arch.scalar).map(read_scalar).collect(),
+            },
+        })
+    }
+
+    /// The body of a list after its `(`, up to and including `)`.
+    fn list_body(
+        &mut self,
+        ctx: &mut Ctx,
+        open: usize,
+        count: Option<usize>,
+        c: ListCtx,
+    ) -> FoamResult<List> {
+        // Fast path: numbers, or lists of numbers, up to `)` (not over binary sublists).
+        if !(self.binary && c.inner.is_some())
+            && let Some(l) = self.fast_list(count, c)
+        {
+            return Ok(l);
+        }
+        let mut items = Vec::with_capacity(count.unwrap_or(4).min(1 << 20));
+        loop {
+            let (tok, s, len) = self.peek()?;
+            match tok {
+                Tok::Punct(b')') => {
+                    self.pos = s + len;
+                    break;
+                }
+                Tok::Eof => {
+                    return Err(self.err_at(
+                        open,
+                        "unclosed '(': end of file reached before the matching ')'",
+                    ));
+                }
+                Tok::Punct(b';') => {
+                    return Err(self.err_at(s, "unexpected ';' inside a list (a ')' is missing?)"));
+                }
+                Tok::Punct(b'}') => {
+                    return Err(self.err_at(s, "unexpected '}' inside a list (a ')' is missing?)"));
+                }
+                Tok::Label(n) if c.counted_inside => {
+                    self.pos = s + len;
+                    let (t2, s2, _) = self.peek()?;
+                    if t2 == Tok::Punct(b'(') {
+                        let inner = ListCtx {
+                            counted_inside: true,
+                            elem: c.inner,
+                            inner: None,
+                        };
+                        items.push(Item::List(self.counted_list(ctx, n, s, s2, inner, true)?));
+                    } else {
+                        self.pos = s;
+                        self.item(ctx, &mut items, false)?;
+                    }
+                }
+                Tok::Punct(b'(') if c.counted_inside || c.inner.is_some() => {
+                    self.pos = s + len;
+                    let inner = ListCtx {
+                        counted_inside: true,
+                        elem: None,
+                        inner: None,
+                    };
+                    items.push(Item::List(self.list_body(ctx, s, None, inner)?));
+                }
+                _ => self.item(ctx, &mut items, false)?,
+            }
+        }
+        Ok(canonical(items))
+    }
+
+    /// Numbers, or `(a b c)` / `N(a b c)` tuples of numbers, up to `)`; `None` (position unchanged)
+    /// when anything else appears.
+    fn fast_list(&mut self, count: Option<usize>, c: ListCtx) -> Option<List> {
+        let src = self.src;
+        let mut i = self.pos;
+        let mut buf = Vec::with_capacity(count.unwrap_or(8).min(1 << 24));
+        // Peek the first significant byte.
+        let mut j = i;
+        while j < src.len() && src[j].is_ascii_whitespace() {
+            j += 1;
+        }
+        let first = *src.get(j)?;
+        if first == b')' {
+            self.pos = j + 1;
+            return Some(List::Labels(Vec::new()));
+        }
+        if first != b'('
+            && !(first.is_ascii_digit() || first == b'-' || first == b'+' || first == b'.')
+        {
+            return None;
+        }
+        // A label followed by '(' means counted sublists: only where counted lists are expected.
+        let tuples = first == b'(' || {
+            let n = lex::number_len(&src[j..]);
+            let mut k = j + n;
+            while k < src.len() && src[k].is_ascii_whitespace() {
+                k += 1;
+            }
+            src.get(k) == Some(&b'(')
+        };
+        if !tuples {
+            let (all_int, n) = lex::scan_numbers(&src[i..], &mut buf)?;
+            self.pos = i + n + 1;
+            return Some(if all_int {
+                List::Labels(buf.into_iter().map(|x| x as i64).collect())
+            } else {
+                List::Scalars(buf)
+            });
+        }
+        let mut offsets = vec![0usize];
+        let mut all_int = true;
+        loop {
+            while i < src.len() && src[i].is_ascii_whitespace() {
+                i += 1;
+            }
+            let b = *src.get(i)?;
+            if b == b')' {
+                i += 1;
+                break;
+            }
+            let mut expect = None;
+            if b != b'(' {
+                if !c.counted_inside {
+                    return None;
+                }
+                let n = lex::number_len(&src[i..]);
+                let s = std::str::from_utf8(&src[i..i + n]).ok()?;
+                expect = Some(s.parse::<usize>().ok()?);
+                i += n;
+                while i < src.len() && src[i].is_ascii_whitespace() {
+                    i += 1;
+                }
+                if src.get(i) != Some(&b'(') {
+                    return None;
+                }
+            }
+            i += 1;
+            let before = buf.len();
+            let (ints, n) = lex::scan_numbers(&src[i..], &mut buf)?;
+            if let Some(e) = expect
+                && buf.len() - before != e
+            {
+                return None; // the slow path reports the mismatch with its position
+            }
+            all_int &= ints;
+            i += n + 1;
+            offsets.push(buf.len());
+        }
+        self.pos = i;
+        let width = offsets[1..].first().copied().unwrap_or(0);
+        let equal = offsets.windows(2).all(|w| w[1] - w[0] == width);
+        if all_int {
+            Some(List::Ragged {
+                offsets,
+                data: buf.into_iter().map(|x| x as i64).collect(),
+            })
+        } else if equal && width > 0 {
+            Some(List::Tuples { width, data: buf })
+        } else {
+            let items = offsets
+                .windows(2)
+                .map(|w| Item::List(List::Scalars(buf[w[0]..w[1]].to_vec())))
+                .collect();
+            Some(List::Items(items))
+        }
+    }
+
+    // ---------------------------------------------------------------- directives and macros
+
+    fn dict_level_macro(&mut self, ctx: &mut Ctx, name: &str, start: usize) -> FoamResult<()> {
+        let name = &self.expand_name(ctx, name, start)?;
+        let found = lookup(ctx, name).map(|e| e.value.clone());
+        match found {
+            Some(Value::Dict(d)) => {
+                for e in d.entries {
+                    self.insert(ctx, e, start)?;
+                }
+                let (t, s, l) = self.peek()?;
+                if t == Tok::Punct(b';') {
+                    self.pos = s + l;
+                }
+                Ok(())
+            }
+            Some(Value::Stream(_)) => Err(self.err_at(
+                start,
+                format!("'${name}' names a value, not a dictionary; it cannot stand where a keyword is expected"),
+            )),
+            // OpenFOAM ignores an undefined variable where a keyword is expected.
+            None => {
+                let (t, s, l) = self.peek()?;
+                if t == Tok::Punct(b';') {
+                    self.pos = s + l;
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Expands `$x` / `${x}` inside a macro name (`${:$LESModel}Coeffs`): environment variables first,
+    /// then single-word keywords.
+    fn expand_name(&self, ctx: &Ctx, name: &str, start: usize) -> FoamResult<String> {
+        if !name.contains('$') {
+            return Ok(name.to_string());
+        }
+        let mut out = String::new();
+        let mut rest = name;
+        while let Some(k) = rest.find('$') {
+            out.push_str(&rest[..k]);
+            let after = &rest[k + 1..];
+            let (var, tail) = if let Some(b) = after.strip_prefix('{') {
+                let e = b.find('}').unwrap_or(b.len());
+                (&b[..e], b.get(e + 1..).unwrap_or(""))
+            } else {
+                let e = after
+                    .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+                    .unwrap_or(after.len());
+                (&after[..e], &after[e..])
+            };
+            if var == "FOAM_EXECUTABLE" || var == "FOAM_APPLICATION" {
+                return Err(self.err_at(
+                    start,
+                    format!("unsupported: '${var}' depends on the application that reads the file"),
+                ));
+            }
+            let value = std::env::var(var).ok().or_else(|| {
+                lookup(ctx, var).and_then(|e| match e.stream() {
+                    Ok([it]) => it.as_word().map(str::to_string),
+                    _ => None,
+                })
+            });
+            match value {
+                Some(v) => out.push_str(&v),
+                None => {
+                    return Err(self.err_at(
+                        start,
+                        format!("undefined variable '${var}' inside '${name}'"),
+                    ));
+                }
+            }
+            rest = tail;
+        }
+        out.push_str(rest);
+        Ok(out)
+    }
+
+    fn directive(&mut self, ctx: &mut Ctx, name: &str, start: usize) -> FoamResult<()> {
+        match name {
+            "include" | "includeIfPresent" | "sinclude" | "includeEtc" | "includeEtcIfPresent" => {
+                let (tok, s) = self.next()?;
+                let raw = match tok {
+                    Tok::Str(p) => p,
+                    Tok::Word(p) => p.to_string(),
+                    _ => {
+                        return Err(self.err_at(s, format!("#{name} needs a file name in quotes")));
+                    }
+                };
+                let optional = name.contains("IfPresent") || name == "sinclude";
+                let path = if name.starts_with("includeEtc") {
+                    match find_etc(&raw) {
+                        Some(p) => p,
+                        None if optional => return Ok(()),
+                        None => {
+                            return Err(self.err_at(
+                                s,
+                                format!("#includeEtc \"{raw}\": not found in OpenFOAM's etc folder (set FOAM_ETC, or install Debian's openfoam: /usr/share/openfoam/etc)"),
+                            ));
+                        }
+                    }
+                } else {
+                    self.resolve_include(ctx, &raw)
+                };
+                if optional && !exists_or_gz(&path) {
+                    return Ok(());
+                }
+                if ctx.depth >= MAX_INCLUDE_DEPTH {
+                    return Err(self.err_at(s, "#include nested too deeply (recursive include?)"));
+                }
+                let bytes = read_bytes(&path).map_err(|e| {
+                    self.err_at(s, format!("#{name} \"{raw}\": {}", e.message))
+                })?;
+                let mut sub = Parser::new(&bytes, Some(Arc::new(path.clone())));
+                ctx.depth += 1;
+                let r = sub.entries(ctx, None, false);
+                ctx.depth -= 1;
+                r?;
+                Ok(())
+            }
+            "includeFunc" | "includeFuncInFunctions" => {
+                // Kept as an entry: the function-object name and arguments up to the end of the line.
+                let rest = &self.src[self.pos..];
+                let end = memchr::memchr(b'\n', rest).unwrap_or(rest.len());
+                let text = String::from_utf8_lossy(&rest[..end]).trim().to_string();
+                self.pos += end;
+                let pos = self.pos_at(start);
+                let Some(scope) = ctx.scopes.last_mut() else {
+                    return Ok(());
+                };
+                scope.entries.push(Entry {
+                    key: Key::Word(format!("#{name}")),
+                    value: Value::Stream(vec![Item::Word(text)]),
+                    pos,
+                });
+                Ok(())
+            }
+            "remove" => {
+                let (tok, s) = self.next()?;
+                let names: Vec<String> = match tok {
+                    Tok::Word(w) => vec![w.to_string()],
+                    Tok::Str(w) => vec![w],
+                    Tok::Punct(b'(') => {
+                        let l = self.list_body(ctx, s, None, ListCtx::default())?;
+                        l.items()
+                            .iter()
+                            .filter_map(|i| i.as_word().map(str::to_string))
+                            .collect()
+                    }
+                    _ => return Err(self.err_at(s, "#remove needs a keyword or a list of keywords")),
+                };
+                if let Some(scope) = ctx.scopes.last_mut() {
+                    for n in names {
+                        scope.remove(&n);
+                    }
+                }
+                Ok(())
+            }
+            "inputMode" => {
+                let (tok, s) = self.next()?;
+                ctx.mode = match tok {
+                    Tok::Word("merge") | Tok::Word("default") => InputMode::Merge,
+                    Tok::Word("overwrite") => InputMode::Overwrite,
+                    Tok::Word("protect") => InputMode::Protect,
+                    Tok::Word("error") | Tok::Word("warn") => InputMode::Error,
+                    _ => {
+                        return Err(self.err_at(
+                            s,
+                            "#inputMode accepts: merge overwrite protect warn error default",
+                        ));
+                    }
+                };
+                Ok(())
+            }
+            "default" | "overwrite" | "warn" | "error" => {
+                let saved = ctx.mode;
+                ctx.mode = match name {
+                    "default" => InputMode::Protect,
+                    "overwrite" => InputMode::Overwrite,
+                    _ => InputMode::Error,
+                };
+                let (tok, s, len) = self.peek()?;
+                self.pos = s + len;
+                let key = match tok {
+                    Tok::Word(w) => Key::Word(w.to_string()),
+                    Tok::Str(w) => Key::Word(w),
+                    _ => return Err(self.err_at(s, format!("#{name} needs a keyword"))),
+                };
+                let r = self.entry(ctx, key, s);
+                ctx.mode = saved;
+                r
+            }
+            _ if UNSUPPORTED.contains(&name) => Err(self.unsupported(name, start)),
+            _ => Err(self.err_at(
+                start,
+                format!("unknown directive '#{name}'; accepted: #include #includeIfPresent #sinclude #includeEtc #includeFunc #remove #inputMode #default #overwrite"),
+            )),
+        }
+    }
+
+    fn resolve_include(&self, ctx: &Ctx, raw: &str) -> PathBuf {
+        let case = ctx.case_root.clone().unwrap_or_else(|| PathBuf::from("."));
+        let mut s = raw.to_string();
+        for (tag, sub) in [
+            ("<case>", ""),
+            ("<system>", "system"),
+            ("<constant>", "constant"),
+        ] {
+            if let Some(rest) = s.strip_prefix(tag) {
+                let rest = rest.trim_start_matches('/');
+                return case.join(sub).join(rest);
+            }
+        }
+        for var in ["$FOAM_CASE", "${FOAM_CASE}"] {
+            if s.contains(var) {
+                s = s.replace(var, &case.display().to_string());
+            }
+        }
+        let p = PathBuf::from(&s);
+        if p.is_absolute() {
+            return p;
+        }
+        match self.file.as_deref().and_then(|f| f.parent()) {
+            Some(dir) => dir.join(p),
+            None => p,
+        }
+    }
+}
+
+/// `List<T>` (and `List<T>` for non-contiguous T): `Some(Some(elem))` for contiguous types,
+/// `Some(None)` for others, `None` if the word is not a list type.
+fn list_type_elem(w: &str) -> Option<Option<Elem>> {
+    let inner = w.strip_prefix("List<")?.strip_suffix('>')?;
+    Some(Elem::from_type_name(inner))
+}
+
+/// Number of elements as OpenFOAM counts them: a `name { ... }` pair (a boundary patch) is one.
+pub fn logical_len(l: &List) -> usize {
+    match l {
+        List::Items(v) => {
+            let pairs = v
+                .windows(2)
+                .filter(|w| matches!(w, [Item::Word(_) | Item::Str(_), Item::Dict(_)]))
+                .count();
+            v.len() - pairs
+        }
+        _ => l.len(),
+    }
+}
+
+/// Turns parsed items into the flat storage when they allow it (same rules as the fast path).
+fn canonical(items: Vec<Item>) -> List {
+    if items.is_empty() {
+        return List::Labels(Vec::new());
+    }
+    if items.iter().all(|i| matches!(i, Item::Label(_))) {
+        return List::Labels(items.iter().filter_map(Item::as_i64).collect());
+    }
+    if items
+        .iter()
+        .all(|i| matches!(i, Item::Label(_) | Item::Scalar(_)))
+    {
+        return List::Scalars(items.iter().filter_map(Item::as_f64).collect());
+    }
+    let sub: Option<Vec<&List>> = items.iter().map(Item::as_list).collect();
+    if let Some(sub) = sub {
+        if sub.iter().all(|l| matches!(l, List::Labels(_))) {
+            let mut offsets = vec![0];
+            let mut data = Vec::new();
+            for l in &sub {
+                if let List::Labels(v) = l {
+                    data.extend_from_slice(v);
+                }
+                offsets.push(data.len());
+            }
+            return List::Ragged { offsets, data };
+        }
+        if sub.iter().all(|l| {
+            matches!(
+                l,
+                List::Labels(_) | List::Scalars(_) | List::Tuples { width: 1, .. }
+            )
+        }) {
+            let width = sub[0].len();
+            if width > 0 && sub.iter().all(|l| l.len() == width) {
+                let mut data = Vec::with_capacity(width * sub.len());
+                for l in &sub {
+                    data.extend(l.to_scalars().unwrap_or_default());
+                }
+                return List::Tuples { width, data };
+            }
+        }
+    }
+    List::Items(items)
+}
+
+/// Looks a macro name up through the scopes: `$a` searches this dictionary then its parents (patterns
+/// included), `$a.b` a sub-keyword, `$:a.b` from the top, `$..a` from the parent, `$/a` as `$:a`.
+fn lookup<'c>(ctx: &'c Ctx, name: &str) -> Option<&'c Entry> {
+    let n = ctx.scopes.len();
+    if n == 0 {
+        return None;
+    }
+    if let Some(rest) = name.strip_prefix(':').or_else(|| name.strip_prefix('/')) {
+        return scoped(&ctx.scopes[0], rest);
+    }
+    if name.starts_with('.') {
+        let dots = name.chars().take_while(|&c| c == '.').count();
+        let up = dots - 1;
+        if up >= n {
+            return None;
+        }
+        let rest = &name[dots..];
+        return scoped(&ctx.scopes[n - 1 - up], rest);
+    }
+    for scope in ctx.scopes.iter().rev() {
+        if let Some(e) = scope.get(name) {
+            return Some(e);
+        }
+        if name.contains('.')
+            && let Some(e) = scoped(scope, name)
+        {
+            return Some(e);
+        }
+    }
+    None
+}
+
+fn scoped<'d>(d: &'d Dict, name: &str) -> Option<&'d Entry> {
+    if let Some(e) = d.get(name) {
+        return Some(e);
+    }
+    // Split at each dot in turn: the longest first part that names a sub-dictionary wins.
+    for (k, _) in name
+        .match_indices('.')
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+    {
+        let (head, tail) = (&name[..k], &name[k + 1..]);
+        if let Some(sub) = d.get(head).and_then(Entry::as_dict)
+            && let Some(e) = scoped(sub, tail)
+        {
+            return Some(e);
+        }
+    }
+    None
+}
+
+fn exists_or_gz(p: &Path) -> bool {
+    p.exists() || gz_name(p).exists()
+}
+
+fn gz_name(p: &Path) -> PathBuf {
+    let mut s = p.as_os_str().to_os_string();
+    s.push(".gz");
+    PathBuf::from(s)
+}
+
+/// Finds a file under OpenFOAM's etc folder: `$FOAM_ETC`, `$WM_PROJECT_DIR/etc`, then Debian's path.
+pub fn find_etc(rel: &str) -> Option<PathBuf> {
+    let mut dirs = Vec::new();
+    if let Ok(d) = std::env::var("FOAM_ETC") {
+        dirs.push(PathBuf::from(d));
+    }
+    if let Ok(d) = std::env::var("WM_PROJECT_DIR") {
+        dirs.push(PathBuf::from(d).join("etc"));
+    }
+    dirs.push(PathBuf::from("/usr/share/openfoam/etc"));
+    dirs.into_iter()
+        .map(|d| d.join(rel))
+        .find(|p| exists_or_gz(p))
+}
+
+/// Reads a file's bytes; reads `path.gz` when `path` is absent, and decompresses `.gz` files.
+pub fn read_bytes(path: &Path) -> FoamResult<Vec<u8>> {
+    use std::io::Read;
+    let (real, gz) = if path.exists() {
+        (
+            path.to_path_buf(),
+            path.extension().is_some_and(|e| e == "gz"),
+        )
+    } else if gz_name(path).exists() {
+        (gz_name(path), true)
+    } else {
+        return Err(FoamError::file(path, "no such file (nor a .gz of it)"));
+    };
+    let raw =
+        std::fs::read(&real).map_err(|e| FoamError::file(&real, format!("cannot read: {e}")))?;
+    if !gz {
+        return Ok(raw);
+    }
+    let mut out = Vec::with_capacity(raw.len() * 4);
+    flate2::read::MultiGzDecoder::new(&raw[..])
+        .read_to_end(&mut out)
+        .map_err(|e| FoamError::file(&real, format!("bad gzip data: {e}")))?;
+    Ok(out)
+}
+
+/// The case directory a file belongs to: the nearest ancestor holding a `system` folder.
+fn case_root_of(file: &Path) -> Option<PathBuf> {
+    let mut d = file.parent();
+    while let Some(dir) = d {
+        if dir.join("system").is_dir() {
+            return Some(dir.to_path_buf());
+        }
+        d = dir.parent();
+    }
+    None
+}
+
+/// Parses a whole file's bytes.
+pub fn parse_bytes(src: &[u8], file: Option<&Path>) -> FoamResult<FoamFile> {
+    let arc = file.map(|f| Arc::new(f.to_path_buf()));
+    let mut p = Parser::new(src, arc.clone());
+    let mut ctx = Ctx {
+        scopes: vec![Dict::new(Pos::new(arc, 1, 1))],
+        depth: 0,
+        mode: InputMode::Merge,
+        case_root: file.and_then(case_root_of),
+    };
+    let items = p.entries(&mut ctx, None, true)?;
+    let mut body = ctx.scopes.pop().unwrap_or_default();
+    let header = body
+        .entries
+        .iter()
+        .position(|e| e.key.as_str() == "FoamFile" && matches!(e.value, Value::Dict(_)))
+        .map(|i| body.entries.remove(i))
+        .and_then(|e| match e.value {
+            Value::Dict(d) => Some(d),
+            Value::Stream(_) => None,
+        });
+    Ok(FoamFile {
+        header,
+        body,
+        items,
+        path: file.map(Path::to_path_buf),
+    })
+}
