@@ -1,1 +1,7 @@
 //! A case on disk: controlDict and time control, time-directory names, atomic writing.
+
+pub mod control;
+pub mod time;
+
+pub use control::{Control, StartFrom, WriteControl};
+pub use time::{TimeDir, TimeFormat, list_times, time_name};

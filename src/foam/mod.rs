@@ -42,7 +42,7 @@ impl FoamFile {
                 pos: Pos::default(),
             })
         };
-        put("version", Item::Scalar(2.0));
+        put("version", Item::Word("2.0".into()));
         put("format", Item::Word("ascii".into()));
         put("class", Item::Word(class.into()));
         if let Some(l) = location {

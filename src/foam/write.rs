@@ -191,11 +191,11 @@ impl W<'_> {
             if top && i > 0 {
                 self.s.push('\n');
             }
-            self.entry(e, level);
+            self.entry(e, level, 16);
         }
     }
 
-    fn entry(&mut self, e: &Entry, level: usize) {
+    fn entry(&mut self, e: &Entry, level: usize, width: usize) {
         self.indent(level);
         let start = self.s.len();
         self.key(&e.key);
@@ -221,7 +221,7 @@ impl W<'_> {
                 }
                 if !items.is_empty() {
                     let klen = self.s.len() - start;
-                    let pad = if klen < 15 { 16 - klen } else { 1 };
+                    let pad = if klen < width - 1 { width - klen } else { 1 };
                     for _ in 0..pad {
                         self.s.push(' ');
                     }
@@ -336,6 +336,9 @@ impl W<'_> {
             self.elements(l, level, " ", counted, inner);
             self.s.push(')');
             return;
+        }
+        while self.s.ends_with(' ') {
+            self.s.pop();
         }
         self.s.push('\n');
         self.indent(level);
@@ -501,16 +504,23 @@ fn render(file: &FoamFile, opts: &WriteOptions) -> Vec<u8> {
         if let Ok(class) = h.word("class") {
             w.top = Elem::from_class(class);
         }
+        if let Some(e) = h.get_exact_mut("version") {
+            e.value = Value::Stream(vec![Item::Word("2.0".into())]);
+        }
         w.s.push_str("FoamFile\n{\n");
-        w.dict_body(&h, 1, false);
+        for e in &h.entries {
+            w.entry(e, 1, 12);
+        }
         w.s.push_str("}\n");
         w.s.push_str(SEPARATOR);
         w.s.push('\n');
     }
     w.dict_body(&file.body, 0, true);
     let (elem, inner) = w.top;
-    for it in &file.items {
-        w.s.push('\n');
+    for (k, it) in file.items.iter().enumerate() {
+        if k > 0 || !file.body.entries.is_empty() {
+            w.s.push('\n');
+        }
         match it {
             Item::List(l) => {
                 w.list(l, 0, true, elem, inner);
