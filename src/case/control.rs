@@ -131,7 +131,7 @@ impl Control {
                 format!("keyword 'writeInterval' must be positive, found {interval}"),
             )
         };
-        if !(interval > 0.0) {
+        if interval.is_nan() || interval <= 0.0 {
             return Err(bad_interval());
         }
         let write_control = match wc {
