@@ -86,21 +86,44 @@ pub fn fmt_scalar(x: f64, p: usize, out: &mut String) {
         out.push_str(if x.is_sign_negative() { "-0" } else { "0" });
         return;
     }
-    let e = if p == 0 {
-        format!("{x:e}")
-    } else {
-        format!("{:.*e}", p - 1, x)
+    // Format into a stack buffer (no allocation): mantissa digits and a decimal exponent.
+    let mut buf = [0u8; 64];
+    let len = {
+        let mut cur = std::io::Cursor::new(&mut buf[..]);
+        let r = if p == 0 {
+            std::io::Write::write_fmt(&mut cur, format_args!("{x:e}"))
+        } else {
+            std::io::Write::write_fmt(&mut cur, format_args!("{:.*e}", p - 1, x))
+        };
+        if r.is_err() {
+            let _ = write!(out, "{x}");
+            return;
+        }
+        cur.position() as usize
     };
-    let (mant, exp) = e.split_once('e').unwrap_or((&e, "0"));
-    let exp: i32 = exp.parse().unwrap_or(0);
-    let (neg, mant) = match mant.strip_prefix('-') {
-        Some(m) => (true, m),
-        None => (false, mant),
+    let text = &buf[..len];
+    let epos = text.iter().position(|&c| c == b'e').unwrap_or(len);
+    let exp: i32 = std::str::from_utf8(&text[(epos + 1).min(len)..])
+        .ok()
+        .and_then(|t| t.parse().ok())
+        .unwrap_or(0);
+    let mant = &text[..epos];
+    let (neg, mant) = match mant.first() {
+        Some(b'-') => (true, &mant[1..]),
+        _ => (false, mant),
     };
-    let mut digits: String = mant.chars().filter(|c| *c != '.').collect();
-    while digits.len() > 1 && digits.ends_with('0') {
-        digits.pop();
+    let mut digits = [0u8; 64];
+    let mut nd = 0;
+    for &c in mant {
+        if c != b'.' {
+            digits[nd] = c;
+            nd += 1;
+        }
     }
+    while nd > 1 && digits[nd - 1] == b'0' {
+        nd -= 1;
+    }
+    let digits = std::str::from_utf8(&digits[..nd]).unwrap_or("0");
     let prec = if p == 0 { digits.len().max(6) } else { p } as i32;
     if neg {
         out.push('-');
@@ -111,17 +134,23 @@ pub fn fmt_scalar(x: f64, p: usize, out: &mut String) {
             out.push('.');
             out.push_str(&digits[1..]);
         }
-        let _ = write!(out, "e{}{:02}", if exp < 0 { '-' } else { '+' }, exp.abs());
+        out.push('e');
+        out.push(if exp < 0 { '-' } else { '+' });
+        let ea = exp.unsigned_abs();
+        if ea < 10 {
+            out.push('0');
+        }
+        let _ = write!(out, "{ea}");
     } else if exp < 0 {
         out.push_str("0.");
         for _ in 0..(-exp - 1) {
             out.push('0');
         }
-        out.push_str(&digits);
+        out.push_str(digits);
     } else {
         let int_len = exp as usize + 1;
         if digits.len() <= int_len {
-            out.push_str(&digits);
+            out.push_str(digits);
             for _ in digits.len()..int_len {
                 out.push('0');
             }
