@@ -35,7 +35,11 @@ fn main() {
         ("ascii, full precision", Format::Ascii, 0),
         ("binary", Format::Binary, 0),
     ] {
-        let opts = WriteOptions { format, precision, compress: false };
+        let opts = WriteOptions {
+            format,
+            precision,
+            compress: false,
+        };
         let t = Instant::now();
         let bytes = to_bytes(&f, &opts);
         let write_s = t.elapsed().as_secs_f64();

@@ -2,5 +2,6 @@
 //! (CoarseMP-PIC). See `README.md` and `DESIGN.md`.
 
 pub mod case;
+pub mod cloud;
 pub mod foam;
 pub mod mesh;
