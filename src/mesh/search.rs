@@ -1,0 +1,238 @@
+//! Point location: which cell contains a point.
+//!
+//! Candidates come from a uniform bin grid over the mesh's bounding box, each bin listing the cells whose
+//! bounding boxes overlap it (about one cell per bin). The exact test is OpenFOAM's `pointInCell` in its
+//! default `CELL_TETS` mode: a point is in a cell unless it lies strictly on the outer side of the plane of
+//! one of the cell's face triangles (the triangles of the tet decomposition, [`crate::mesh::tets`]).
+//! A point on a face shared by two cells is therefore in both; [`CellLocator::find_cell`] returns the
+//! lower-numbered one, so the answer is deterministic (OpenFOAM's octree returns whichever it visits
+//! first).
+
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+use super::addressing::cell_faces;
+use super::geometry::Geometry;
+use super::polymesh::{CompactLists, PolyMesh};
+use super::tets::{Tet, tet_base_points};
+
+/// A point locator over one mesh.
+#[derive(Clone, Debug)]
+pub struct CellLocator<'m> {
+    mesh: &'m PolyMesh,
+    base_pts: Vec<usize>,
+    cell_faces: CompactLists,
+    /// Lower corner of the grid (m).
+    lo: Vector3<f64>,
+    /// Bins per metre in each direction (1/m).
+    inv_h: Vector3<f64>,
+    dims: [usize; 3],
+    /// Cells of each bin, in increasing cell order.
+    bins: CompactLists,
+}
+
+fn cell_bbox(mesh: &PolyMesh, faces: &[usize]) -> (Vector3<f64>, Vector3<f64>) {
+    let mut lo = Vector3::repeat(f64::INFINITY);
+    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+    for &f in faces {
+        for &p in mesh.faces.get(f) {
+            lo = lo.inf(&mesh.points[p]);
+            hi = hi.sup(&mesh.points[p]);
+        }
+    }
+    (lo, hi)
+}
+
+impl<'m> CellLocator<'m> {
+    /// Builds the locator (bin grid and tet base points) for `mesh` with its geometry.
+    pub fn new(mesh: &'m PolyMesh, geom: &Geometry) -> CellLocator<'m> {
+        let base_pts = tet_base_points(mesh, geom);
+        let cf = cell_faces(mesh);
+        let nc = mesh.n_cells();
+        let boxes: Vec<(Vector3<f64>, Vector3<f64>)> = (0..nc)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|c| cell_bbox(mesh, cf.get(c)))
+            .collect();
+        let (mut lo, mut hi) = (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        );
+        for p in &mesh.points {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        if nc == 0 {
+            lo = Vector3::zeros();
+            hi = Vector3::zeros();
+        }
+        let ext = hi - lo;
+        // Bin size: the edge of a cube of the average cell volume of the bounding box, so a bin holds
+        // about one cell; flat directions get one bin. The total is capped at 4 bins per cell.
+        let span = ext.max().max(f64::MIN_POSITIVE);
+        let active: Vec<f64> = ext.iter().copied().filter(|&e| e > 1e-12 * span).collect();
+        let measure: f64 = active.iter().product();
+        let h = if active.is_empty() || nc == 0 {
+            span
+        } else {
+            (measure / nc as f64).powf(1.0 / active.len() as f64)
+        };
+        let mut dims = [1usize; 3];
+        for d in 0..3 {
+            if ext[d] > 1e-12 * span {
+                dims[d] = ((ext[d] / h).ceil() as usize).clamp(1, 1 << 20);
+            }
+        }
+        while dims.iter().product::<usize>() > 4 * nc.max(1) {
+            for d in &mut dims {
+                *d = (*d).div_ceil(2);
+            }
+        }
+        let mut inv_h = Vector3::zeros();
+        for d in 0..3 {
+            inv_h[d] = if ext[d] > 0.0 {
+                dims[d] as f64 / ext[d]
+            } else {
+                0.0
+            };
+        }
+        let mut loc = CellLocator {
+            mesh,
+            base_pts,
+            cell_faces: cf,
+            lo,
+            inv_h,
+            dims,
+            bins: CompactLists::new(),
+        };
+        let nb = dims[0] * dims[1] * dims[2];
+        let mut counts = vec![0usize; nb + 1];
+        let ranges: Vec<([usize; 3], [usize; 3])> = boxes
+            .iter()
+            .map(|(a, b)| (loc.bin_of(a), loc.bin_of(b)))
+            .collect();
+        for (a, b) in &ranges {
+            loc.for_bins(a, b, |k| counts[k + 1] += 1);
+        }
+        for i in 0..nb {
+            counts[i + 1] += counts[i];
+        }
+        let mut fill = counts.clone();
+        let mut data = vec![0usize; counts[nb]];
+        for (c, (a, b)) in ranges.iter().enumerate() {
+            loc.for_bins(a, b, |k| {
+                data[fill[k]] = c;
+                fill[k] += 1;
+            });
+        }
+        loc.bins = CompactLists {
+            offsets: counts,
+            data,
+        };
+        loc
+    }
+
+    fn bin_of(&self, p: &Vector3<f64>) -> [usize; 3] {
+        let mut ijk = [0usize; 3];
+        for d in 0..3 {
+            let x = ((p[d] - self.lo[d]) * self.inv_h[d]).floor();
+            ijk[d] = if x.is_nan() || x < 0.0 {
+                0
+            } else {
+                (x as usize).min(self.dims[d] - 1)
+            };
+        }
+        ijk
+    }
+
+    fn for_bins(&self, a: &[usize; 3], b: &[usize; 3], mut f: impl FnMut(usize)) {
+        for k in a[2]..=b[2] {
+            for j in a[1]..=b[1] {
+                for i in a[0]..=b[0] {
+                    f(i + self.dims[0] * (j + self.dims[1] * k));
+                }
+            }
+        }
+    }
+
+    /// Per face, the tet base point used by the inside test.
+    pub fn base_points(&self) -> &[usize] {
+        &self.base_pts
+    }
+
+    /// True if `p` is in cell `c` by OpenFOAM's `CELL_TETS` test (not strictly outside any face
+    /// triangle's plane).
+    pub fn point_in_cell(&self, p: &Vector3<f64>, c: usize) -> bool {
+        let pts = &self.mesh.points;
+        for &face in self.cell_faces.get(c) {
+            let n = self.mesh.faces.get(face).len();
+            for tet_pt in 1..n - 1 {
+                let [a, b, d] = Tet {
+                    cell: c,
+                    face,
+                    tet_pt,
+                }
+                .face_tri(self.mesh, &self.base_pts);
+                let (a, b, d) = (&pts[a], &pts[b], &pts[d]);
+                let normal = 0.5 * (b - a).cross(&(d - a));
+                let centre = (1.0 / 3.0) * (a + b + d);
+                if normal.dot(&(p - centre)) > 0.0 {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    /// The cell containing `p` (m), the lowest-numbered one when `p` is on a shared face or point;
+    /// `None` outside the mesh.
+    pub fn find_cell(&self, p: &Vector3<f64>) -> Option<usize> {
+        for d in 0..3 {
+            let x = (p[d] - self.lo[d]) * self.inv_h[d];
+            // Outside the grid (beyond round-off) cannot be in any cell.
+            if x.is_nan() || x < -1e-9 || x > self.dims[d] as f64 * (1.0 + 1e-9) + 1e-9 {
+                return None;
+            }
+        }
+        let [i, j, k] = self.bin_of(p);
+        let bin = i + self.dims[0] * (j + self.dims[1] * k);
+        self.bins
+            .get(bin)
+            .iter()
+            .copied()
+            .find(|&c| self.point_in_cell(p, c))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::geometry::tests::box_mesh;
+
+    #[test]
+    fn grid_lookup() {
+        let m = box_mesh([4, 3, 2], [1.0, 0.75, 0.5]);
+        let g = Geometry::new(&m);
+        let loc = CellLocator::new(&m, &g);
+        // Cell centres are in their own cell.
+        for c in 0..m.n_cells() {
+            assert_eq!(loc.find_cell(&g.cell_centres[c]), Some(c));
+        }
+        // Cell (i, j, k) = i + 4 (j + 3 k); cells are 0.25 wide in every direction.
+        assert_eq!(
+            loc.find_cell(&Vector3::new(0.9, 0.3, 0.4)),
+            Some(3 + 4 * (1 + 3))
+        );
+        // On the face x = 0.5 between cells 1 and 2: both contain it, the lower is returned.
+        let on_face = Vector3::new(0.5, 0.125, 0.125);
+        assert!(loc.point_in_cell(&on_face, 1) && loc.point_in_cell(&on_face, 2));
+        assert_eq!(loc.find_cell(&on_face), Some(1));
+        // On the mesh corner point and on the outer boundary.
+        assert_eq!(loc.find_cell(&Vector3::new(1.0, 0.75, 0.5)), Some(23));
+        assert_eq!(loc.find_cell(&Vector3::new(0.0, 0.0, 0.0)), Some(0));
+        assert_eq!(loc.find_cell(&Vector3::new(0.0, 0.5, 0.25)), Some(4));
+        // Outside.
+        assert_eq!(loc.find_cell(&Vector3::new(1.01, 0.3, 0.3)), None);
+        assert_eq!(loc.find_cell(&Vector3::new(0.5, -1e-6, 0.3)), None);
+    }
+}
