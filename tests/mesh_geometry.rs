@@ -75,8 +75,14 @@ fn internal_field(path: &Path, width: usize, n: usize) -> Vec<f64> {
 fn foam_geometry(case: &Path, n: usize) -> (Vec<Vector3<f64>>, Vec<f64>) {
     foam_run_ok(case, "postProcess -func writeCellCentres");
     foam_run_ok(case, "postProcess -func writeCellVolumes");
-    let c = internal_field(&case.join("0/C"), 3, n);
-    let v = internal_field(&case.join("0/V"), 1, n);
+    // postProcess writes into the first time (0) or, in a case without one, into constant.
+    let dir = if case.join("0").is_dir() {
+        case.join("0")
+    } else {
+        case.join("constant")
+    };
+    let c = internal_field(&dir.join("C"), 3, n);
+    let v = internal_field(&dir.join("V"), 1, n);
     let c = c
         .chunks_exact(3)
         .map(|x| Vector3::new(x[0], x[1], x[2]))

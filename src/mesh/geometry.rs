@@ -10,6 +10,7 @@
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
+use super::addressing::cell_faces;
 use super::polymesh::PolyMesh;
 
 /// OpenFOAM's `ROOTVSMALL` for double precision.
@@ -73,8 +74,8 @@ pub fn face_centre_and_area(pts: &[Vector3<f64>], face: &[usize]) -> (Vector3<f6
 }
 
 impl Geometry {
-    /// Computes the geometry of `mesh` (faces in parallel; cells in OpenFOAM's face order, so results are
-    /// bit-identical whatever the number of threads).
+    /// Computes the geometry of `mesh` in parallel; every face and cell is computed independently in a
+    /// fixed order, so results are bit-identical whatever the number of threads.
     pub fn new(mesh: &PolyMesh) -> Geometry {
         let pts = &mesh.points;
         let nf = mesh.n_faces();
@@ -103,193 +104,56 @@ impl Geometry {
     }
 }
 
-/// Cell centres (m) and volumes (m^3) from face centres and area vectors, accumulating over owner faces
-/// then neighbour faces in face order, as OpenFOAM does (the summation order fixes the round-off).
+/// Cell centres (m) and volumes (m^3) from face centres and area vectors. Each cell sums over the faces
+/// it owns, then the faces it neighbours, each in increasing face order: the order of OpenFOAM's two
+/// face loops, so the round-off is OpenFOAM's; cells are independent, so they run in parallel.
 pub fn cell_centres_and_volumes(
     mesh: &PolyMesh,
     fctrs: &[Vector3<f64>],
     fareas: &[Vector3<f64>],
 ) -> (Vec<Vector3<f64>>, Vec<f64>) {
-    let nc = mesh.n_cells();
+    let cf = cell_faces(mesh);
     let own = &mesh.owner;
-    let nei = &mesh.neighbour;
-    let mut cest = vec![Vector3::<f64>::zeros(); nc];
-    let mut nfaces = vec![0usize; nc];
-    for (f, &o) in own.iter().enumerate() {
-        cest[o] += fctrs[f];
-        nfaces[o] += 1;
-    }
-    for (f, &n) in nei.iter().enumerate() {
-        cest[n] += fctrs[f];
-        nfaces[n] += 1;
-    }
-    for (c, k) in cest.iter_mut().zip(&nfaces) {
-        if *k > 0 {
-            *c /= *k as f64;
-        }
-    }
-    let mut ctrs = vec![Vector3::<f64>::zeros(); nc];
-    let mut vols = vec![0.0; nc];
-    for (f, &o) in own.iter().enumerate() {
-        let pyr3 = fareas[f].dot(&(fctrs[f] - cest[o]));
-        let pc = (3.0 / 4.0) * fctrs[f] + (1.0 / 4.0) * cest[o];
-        ctrs[o] += pyr3 * pc;
-        vols[o] += pyr3;
-    }
-    for (f, &n) in nei.iter().enumerate() {
-        let pyr3 = fareas[f].dot(&(cest[n] - fctrs[f]));
-        let pc = (3.0 / 4.0) * fctrs[f] + (1.0 / 4.0) * cest[n];
-        ctrs[n] += pyr3 * pc;
-        vols[n] += pyr3;
-    }
-    for c in 0..nc {
-        if vols[c].abs() > VSMALL {
-            ctrs[c] /= vols[c];
-        } else {
-            ctrs[c] = cest[c];
-        }
-        vols[c] *= 1.0 / 3.0;
-    }
-    (ctrs, vols)
+    (0..mesh.n_cells())
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|c| {
+            let faces = cf.get(c);
+            let mut cest = Vector3::<f64>::zeros();
+            for &f in faces {
+                cest += fctrs[f];
+            }
+            if !faces.is_empty() {
+                cest /= faces.len() as f64;
+            }
+            let mut ctr = Vector3::<f64>::zeros();
+            let mut vol = 0.0;
+            for &f in faces {
+                // The pyramid from the estimated centre to the face, positive for a face pointing out.
+                let pyr3 = if own[f] == c {
+                    fareas[f].dot(&(fctrs[f] - cest))
+                } else {
+                    fareas[f].dot(&(cest - fctrs[f]))
+                };
+                let pc = (3.0 / 4.0) * fctrs[f] + (1.0 / 4.0) * cest;
+                ctr += pyr3 * pc;
+                vol += pyr3;
+            }
+            if vol.abs() > VSMALL {
+                ctr /= vol;
+            } else {
+                ctr = cest;
+            }
+            (ctr, vol * (1.0 / 3.0))
+        })
+        .unzip()
 }
 
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::foam::Dict;
-    use crate::mesh::polymesh::{CompactLists, Patch};
 
-    /// A structured nx*ny*nz hex mesh of the box [0,lx]x[0,ly]x[0,lz], faces in OpenFOAM's upper-
-    /// triangular order, one patch `walls` holding all boundary faces.
-    pub(crate) fn box_mesh(n: [usize; 3], l: [f64; 3]) -> PolyMesh {
-        let [nx, ny, nz] = n;
-        let pid = |i: usize, j: usize, k: usize| i + (nx + 1) * (j + (ny + 1) * k);
-        let cid = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
-        let mut points = Vec::new();
-        for k in 0..=nz {
-            for j in 0..=ny {
-                for i in 0..=nx {
-                    points.push(Vector3::new(
-                        l[0] * i as f64 / nx as f64,
-                        l[1] * j as f64 / ny as f64,
-                        l[2] * k as f64 / nz as f64,
-                    ));
-                }
-            }
-        }
-        let mut faces = CompactLists::new();
-        let mut owner = Vec::new();
-        let mut neighbour = Vec::new();
-        // Internal faces in cell order, each cell's faces to higher neighbours ordered by neighbour.
-        for k in 0..nz {
-            for j in 0..ny {
-                for i in 0..nx {
-                    let c = cid(i, j, k);
-                    if i + 1 < nx {
-                        faces.push(&[
-                            pid(i + 1, j, k),
-                            pid(i + 1, j + 1, k),
-                            pid(i + 1, j + 1, k + 1),
-                            pid(i + 1, j, k + 1),
-                        ]);
-                        owner.push(c);
-                        neighbour.push(cid(i + 1, j, k));
-                    }
-                    if j + 1 < ny {
-                        faces.push(&[
-                            pid(i, j + 1, k),
-                            pid(i, j + 1, k + 1),
-                            pid(i + 1, j + 1, k + 1),
-                            pid(i + 1, j + 1, k),
-                        ]);
-                        owner.push(c);
-                        neighbour.push(cid(i, j + 1, k));
-                    }
-                    if k + 1 < nz {
-                        faces.push(&[
-                            pid(i, j, k + 1),
-                            pid(i + 1, j, k + 1),
-                            pid(i + 1, j + 1, k + 1),
-                            pid(i, j + 1, k + 1),
-                        ]);
-                        owner.push(c);
-                        neighbour.push(cid(i, j, k + 1));
-                    }
-                }
-            }
-        }
-        let ni = owner.len();
-        // Boundary faces, outward normals.
-        for k in 0..nz {
-            for j in 0..ny {
-                faces.push(&[
-                    pid(0, j, k),
-                    pid(0, j, k + 1),
-                    pid(0, j + 1, k + 1),
-                    pid(0, j + 1, k),
-                ]);
-                owner.push(cid(0, j, k));
-                faces.push(&[
-                    pid(nx, j, k),
-                    pid(nx, j + 1, k),
-                    pid(nx, j + 1, k + 1),
-                    pid(nx, j, k + 1),
-                ]);
-                owner.push(cid(nx - 1, j, k));
-            }
-        }
-        for k in 0..nz {
-            for i in 0..nx {
-                faces.push(&[
-                    pid(i, 0, k),
-                    pid(i + 1, 0, k),
-                    pid(i + 1, 0, k + 1),
-                    pid(i, 0, k + 1),
-                ]);
-                owner.push(cid(i, 0, k));
-                faces.push(&[
-                    pid(i, ny, k),
-                    pid(i, ny, k + 1),
-                    pid(i + 1, ny, k + 1),
-                    pid(i + 1, ny, k),
-                ]);
-                owner.push(cid(i, ny - 1, k));
-            }
-        }
-        for j in 0..ny {
-            for i in 0..nx {
-                faces.push(&[
-                    pid(i, j, 0),
-                    pid(i, j + 1, 0),
-                    pid(i + 1, j + 1, 0),
-                    pid(i + 1, j, 0),
-                ]);
-                owner.push(cid(i, j, 0));
-                faces.push(&[
-                    pid(i, j, nz),
-                    pid(i + 1, j, nz),
-                    pid(i + 1, j + 1, nz),
-                    pid(i, j + 1, nz),
-                ]);
-                owner.push(cid(i, j, nz - 1));
-            }
-        }
-        let nf = owner.len();
-        PolyMesh {
-            points,
-            faces,
-            owner,
-            neighbour,
-            patches: vec![Patch {
-                name: "walls".into(),
-                kind: "wall".into(),
-                start: ni,
-                size: nf - ni,
-                in_groups: vec!["wall".into()],
-                extra: Dict::default(),
-            }],
-        }
-    }
+    pub(crate) use crate::mesh::boxmesh::box_mesh;
 
     #[test]
     fn unit_cube_cell() {

@@ -1,6 +1,7 @@
 //! Meshes: polyMesh topology, geometry, addressing, blockMesh, tet decomposition, point location.
 
 pub mod addressing;
+pub mod boxmesh;
 pub mod check;
 pub mod geometry;
 pub mod io;

@@ -1,12 +1,14 @@
 //! Point location: which cell contains a point.
 //!
 //! Candidates come from a uniform bin grid over the mesh's bounding box, each bin listing the cells whose
-//! bounding boxes overlap it (about one cell per bin). The exact test is OpenFOAM's `pointInCell` in its
-//! default `CELL_TETS` mode: a point is in a cell unless it lies strictly on the outer side of the plane of
-//! one of the cell's face triangles (the triangles of the tet decomposition, [`crate::mesh::tets`]).
-//! A point on a face shared by two cells is therefore in both; [`CellLocator::find_cell`] returns the
-//! lower-numbered one, so the answer is deterministic (OpenFOAM's octree returns whichever it visits
-//! first).
+//! bounding boxes overlap it (about one cell per bin); a candidate's own bounding box is checked first.
+//! The exact test is the one OpenFOAM's particle location ends in (`polyMesh::findCellFacePt` ->
+//! `findTetFacePt`): the point is in a cell when it is in one of the cell's tets ([`crate::mesh::tets`]),
+//! each tet taken as closed with a tolerance of 1e-12 of its volume on the four sub-tet volumes. The tets
+//! of all cells tile the mesh, so unlike the face-plane test of OpenFOAM's `pointInCell(CELL_TETS)`
+//! this also holds for non-convex cells (warped faces). A point on a face shared by two cells is in
+//! both; [`CellLocator::find_cell`] returns the one whose centre is nearest (the lower-numbered on a
+//! tie), which does not depend on the bin grid (OpenFOAM's octree returns whichever it visits first).
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -14,13 +16,16 @@ use rayon::prelude::*;
 use super::addressing::cell_faces;
 use super::geometry::Geometry;
 use super::polymesh::{CompactLists, PolyMesh};
-use super::tets::{Tet, tet_base_points};
+use super::tets::{Tet, tet_base_points, tet_volume};
 
 /// A point locator over one mesh.
 #[derive(Clone, Debug)]
 pub struct CellLocator<'m> {
     mesh: &'m PolyMesh,
+    cell_centres: Vec<Vector3<f64>>,
     base_pts: Vec<usize>,
+    /// Bounding box of every cell (m).
+    boxes: Vec<(Vector3<f64>, Vector3<f64>)>,
     cell_faces: CompactLists,
     /// Lower corner of the grid (m).
     lo: Vector3<f64>,
@@ -98,7 +103,9 @@ impl<'m> CellLocator<'m> {
         }
         let mut loc = CellLocator {
             mesh,
+            cell_centres: geom.cell_centres.clone(),
             base_pts,
+            boxes: Vec::new(),
             cell_faces: cf,
             lo,
             inv_h,
@@ -129,6 +136,7 @@ impl<'m> CellLocator<'m> {
             offsets: counts,
             data,
         };
+        loc.boxes = boxes;
         loc
     }
 
@@ -160,32 +168,34 @@ impl<'m> CellLocator<'m> {
         &self.base_pts
     }
 
-    /// True if `p` is in cell `c` by OpenFOAM's `CELL_TETS` test (not strictly outside any face
-    /// triangle's plane).
-    pub fn point_in_cell(&self, p: &Vector3<f64>, c: usize) -> bool {
+    /// The tet of cell `c` that contains `p` (m), the first in [`crate::mesh::tets::cell_tets`] order.
+    pub fn find_tet(&self, p: &Vector3<f64>, c: usize) -> Option<Tet> {
         let pts = &self.mesh.points;
+        let cc = &self.cell_centres[c];
         for &face in self.cell_faces.get(c) {
             let n = self.mesh.faces.get(face).len();
             for tet_pt in 1..n - 1 {
-                let [a, b, d] = Tet {
+                let tet = Tet {
                     cell: c,
                     face,
                     tet_pt,
-                }
-                .face_tri(self.mesh, &self.base_pts);
-                let (a, b, d) = (&pts[a], &pts[b], &pts[d]);
-                let normal = 0.5 * (b - a).cross(&(d - a));
-                let centre = (1.0 / 3.0) * (a + b + d);
-                if normal.dot(&(p - centre)) > 0.0 {
-                    return false;
+                };
+                let [a, b, d] = tet.face_tri(self.mesh, &self.base_pts);
+                if in_tet(p, cc, &pts[a], &pts[b], &pts[d]) {
+                    return Some(tet);
                 }
             }
         }
-        true
+        None
     }
 
-    /// The cell containing `p` (m), the lowest-numbered one when `p` is on a shared face or point;
-    /// `None` outside the mesh.
+    /// True if `p` (m) is in cell `c` (in one of its tets).
+    pub fn point_in_cell(&self, p: &Vector3<f64>, c: usize) -> bool {
+        self.find_tet(p, c).is_some()
+    }
+
+    /// The cell containing `p` (m); when several do (`p` on a shared face, edge or point), the one whose
+    /// centre is nearest to `p`, the lower-numbered on a tie; `None` outside the mesh.
     pub fn find_cell(&self, p: &Vector3<f64>) -> Option<usize> {
         for d in 0..3 {
             let x = (p[d] - self.lo[d]) * self.inv_h[d];
@@ -196,12 +206,46 @@ impl<'m> CellLocator<'m> {
         }
         let [i, j, k] = self.bin_of(p);
         let bin = i + self.dims[0] * (j + self.dims[1] * k);
-        self.bins
+        // Only cells whose box holds the point can hold it; test the nearest centres first, since the
+        // first cell that holds the point is the answer.
+        let mut cand: Vec<(f64, usize)> = self
+            .bins
             .get(bin)
             .iter()
             .copied()
+            .filter(|&c| {
+                let (lo, hi) = &self.boxes[c];
+                (0..3).all(|d| p[d] >= lo[d] && p[d] <= hi[d])
+            })
+            .map(|c| ((self.cell_centres[c] - p).norm_squared(), c))
+            .collect();
+        cand.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        cand.into_iter()
+            .map(|(_, c)| c)
             .find(|&c| self.point_in_cell(p, c))
     }
+}
+
+/// True if `p` is in the closed tet `(a, b, c, d)`: each sub-tet with `p` in place of one vertex has the
+/// tet's orientation, up to 1e-12 of the tet's volume (so points on shared faces are not lost to
+/// round-off). A degenerate tet contains nothing.
+fn in_tet(
+    p: &Vector3<f64>,
+    a: &Vector3<f64>,
+    b: &Vector3<f64>,
+    c: &Vector3<f64>,
+    d: &Vector3<f64>,
+) -> bool {
+    let v = tet_volume(a, b, c, d);
+    if v == 0.0 {
+        return false;
+    }
+    let tol = -1e-12 * v.abs();
+    let s = v.signum();
+    s * tet_volume(p, b, c, d) >= tol
+        && s * tet_volume(a, p, c, d) >= tol
+        && s * tet_volume(a, b, p, d) >= tol
+        && s * tet_volume(a, b, c, p) >= tol
 }
 
 #[cfg(test)]
@@ -223,7 +267,8 @@ mod tests {
             loc.find_cell(&Vector3::new(0.9, 0.3, 0.4)),
             Some(3 + 4 * (1 + 3))
         );
-        // On the face x = 0.5 between cells 1 and 2: both contain it, the lower is returned.
+        // On the face x = 0.5 between cells 1 and 2: both contain it, at equal distance from their
+        // centres, so the lower is returned.
         let on_face = Vector3::new(0.5, 0.125, 0.125);
         assert!(loc.point_in_cell(&on_face, 1) && loc.point_in_cell(&on_face, 2));
         assert_eq!(loc.find_cell(&on_face), Some(1));

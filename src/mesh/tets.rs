@@ -13,6 +13,7 @@
 //! transformed neighbour centre there.
 
 use nalgebra::Vector3;
+use rayon::prelude::*;
 
 use super::geometry::{GREAT, Geometry, ROOTVSMALL, VGREAT};
 use super::polymesh::{CompactLists, PolyMesh};
@@ -81,6 +82,8 @@ pub fn find_face_base_points(mesh: &PolyMesh, geom: &Geometry, tol: f64) -> Vec<
     let ni = mesh.n_internal_faces();
     let cc = &geom.cell_centres;
     (0..mesh.n_faces())
+        .into_par_iter()
+        .with_min_len(4096)
         .map(|fi| {
             let f = mesh.faces.get(fi);
             let oc = &cc[mesh.owner[fi]];
