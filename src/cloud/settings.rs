@@ -1,0 +1,570 @@
+//! `constant/<cloud>Properties` read once into typed settings, with MPPICFoam v1912's keywords.
+//!
+//! Models that v1912 knows but coarsefoam does not implement yet are refused with an error that says
+//! so and lists what is available, rather than being ignored.
+
+use std::path::Path;
+
+use crate::foam::{self, Dict, FoamError, FoamResult, Pos, Value};
+
+use super::distribution::SizeDistribution;
+
+/// How a carrier field is interpolated to a parcel (`interpolationSchemes`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interpolation {
+    /// The value of the parcel's cell.
+    Cell,
+    /// Linear in the parcel's tet from the cell-centre and point values.
+    CellPoint,
+}
+
+/// Velocity integration (`integrationSchemes { U ...; }`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integration {
+    /// Implicit Euler on the linear drag term.
+    Euler,
+    /// Exact exponential for constant coefficients.
+    Analytical,
+}
+
+/// A particle force (`particleForces`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Force {
+    /// Gravity with buoyancy: m g (1 - rho_c / rho_p).
+    Gravity,
+}
+
+/// What a patch does to a parcel that hits it (`localInteraction`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Interaction {
+    /// Reflect the normal velocity with restitution `e`, reduce the tangential by `mu`.
+    Rebound {
+        /// Coefficient of restitution.
+        e: f64,
+        /// Tangential friction factor.
+        mu: f64,
+    },
+    /// Stop and deactivate the parcel.
+    Stick,
+    /// Remove the parcel (counted as escaped).
+    Escape,
+    /// No model: the generic patch handling (walls keep, others remove).
+    None,
+}
+
+/// `patchInteractionModel`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PatchInteraction {
+    /// `localInteraction`: per patch (names or regular expressions), in the order given.
+    Local(Vec<(String, Interaction)>),
+    /// `standardWallInteraction`: one interaction for every wall patch.
+    StandardWall(Interaction),
+    /// `none`.
+    None,
+}
+
+impl PatchInteraction {
+    /// The interaction for a patch name: the first matching entry of a local list (names are anchored
+    /// regular expressions, as in OpenFOAM), the wall interaction for walls, else `None`.
+    pub fn for_patch(&self, name: &str, is_wall: bool) -> Interaction {
+        match self {
+            PatchInteraction::Local(v) => v
+                .iter()
+                .find(|(p, _)| {
+                    p == name
+                        || regex::Regex::new(&format!("^(?:{p})$"))
+                            .is_ok_and(|re| re.is_match(name))
+                })
+                .map_or(Interaction::None, |(_, i)| *i),
+            PatchInteraction::StandardWall(i) if is_wall => *i,
+            _ => Interaction::None,
+        }
+    }
+}
+
+/// How parcels get their `nParticle` (`parcelBasisType`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ParcelBasis {
+    /// `fixed`: every parcel carries `nParticle` particles.
+    Fixed(f64),
+    /// `mass`: from `massTotal`.
+    Mass,
+    /// `number`: from `massTotal` and the total volume.
+    Number,
+}
+
+/// Where and how an injector injects.
+#[derive(Clone, Debug, PartialEq)]
+pub enum InjectorKind {
+    /// `manualInjection`: parcels at the points of `positionsFile`, once, at SOI.
+    Manual {
+        /// The points (m), in file order.
+        positions: Vec<[f64; 3]>,
+        /// The file they came from.
+        file: std::path::PathBuf,
+        /// Skip points outside the mesh instead of failing.
+        ignore_out_of_bounds: bool,
+    },
+    /// `patchInjection`: random points on a patch at `parcelsPerSecond` for `duration`.
+    Patch {
+        /// The patch name.
+        patch: String,
+        /// Parcels per second.
+        parcels_per_second: f64,
+        /// Injection duration (s).
+        duration: f64,
+        /// Flow-rate profile: `(t, value)` points; one point means constant.
+        flow_rate: Vec<(f64, f64)>,
+    },
+}
+
+/// One injector of `injectionModels`.
+#[derive(Clone, Debug)]
+pub struct Injector {
+    /// The injector's name (the dictionary key).
+    pub name: String,
+    /// Where and how.
+    pub kind: InjectorKind,
+    /// Start of injection (s).
+    pub soi: f64,
+    /// `massTotal` (kg).
+    pub mass_total: f64,
+    /// `parcelBasisType`.
+    pub basis: ParcelBasis,
+    /// `U0` (m/s).
+    pub u0: [f64; 3],
+    /// Diameters.
+    pub size: SizeDistribution,
+    /// `minParticlesPerParcel` (default 1).
+    pub min_particles_per_parcel: f64,
+    /// `injectorID` (default -1): the `typeId` given to its parcels.
+    pub injector_id: i64,
+    /// Where the dictionary was.
+    pub pos: Pos,
+}
+
+/// The typed content of `<cloud>Properties`.
+#[derive(Clone, Debug)]
+pub struct CloudSettings {
+    /// The cloud's name (`kinematicCloud`).
+    pub name: String,
+    /// `solution.active`.
+    pub active: bool,
+    /// `solution.coupled`: the parcels act on the carrier.
+    pub coupled: bool,
+    /// `solution.transient`.
+    pub transient: bool,
+    /// `solution.cellValueSourceCorrection`.
+    pub cell_value_source_correction: bool,
+    /// `solution.maxCo` (default 0.3): the largest fraction of a cell a parcel crosses per sub-step.
+    pub max_co: f64,
+    /// `solution.interpolationSchemes`, per field name.
+    pub interpolation: Vec<(String, Interpolation)>,
+    /// `solution.integrationSchemes.U`.
+    pub integration: Integration,
+    /// `solution.averagingMethod`, if given (required for MPPIC clouds).
+    pub averaging_method: Option<String>,
+    /// `constantProperties.rho0` (kg/m^3).
+    pub rho0: f64,
+    /// `constantProperties.alphaMax`, if given.
+    pub alpha_max: Option<f64>,
+    /// `constantProperties.rhoMin` (default 1e-15).
+    pub rho_min: f64,
+    /// `constantProperties.parcelTypeId` (default -1).
+    pub parcel_type_id: i64,
+    /// Particle forces.
+    pub forces: Vec<Force>,
+    /// Injectors, in dictionary order.
+    pub injectors: Vec<Injector>,
+    /// `patchInteractionModel`.
+    pub interaction: PatchInteraction,
+}
+
+fn err(pos: &Pos, msg: impl Into<String>) -> FoamError {
+    FoamError::at(pos, msg)
+}
+
+fn pos_of(d: &Dict, key: &str) -> Pos {
+    d.get(key).map_or_else(|| d.pos.clone(), |e| e.pos.clone())
+}
+
+/// Reads a word-valued model selection and refuses values outside `available`, naming `known`
+/// (v1912 models not implemented yet) separately.
+fn model<'a>(d: &'a Dict, key: &str, available: &[&str], known: &[&str]) -> FoamResult<&'a str> {
+    let w = d.word(key)?;
+    if available.contains(&w) {
+        return Ok(w);
+    }
+    let pos = pos_of(d, key);
+    if known.contains(&w) {
+        return Err(err(
+            &pos,
+            format!(
+                "{key} '{w}' is a v1912 model that coarsefoam does not implement yet; available: {}",
+                available.join(" ")
+            ),
+        ));
+    }
+    Err(err(
+        &pos,
+        format!("unknown {key} '{w}'; accepted: {}", available.join(" ")),
+    ))
+}
+
+fn interaction_of(d: &Dict) -> FoamResult<Interaction> {
+    let ty = d.word("type")?;
+    Ok(match ty {
+        "rebound" => Interaction::Rebound {
+            e: d.scalar_or("e", 1.0)?,
+            mu: d.scalar_or("mu", 0.0)?,
+        },
+        "stick" => Interaction::Stick,
+        "escape" => Interaction::Escape,
+        "none" => Interaction::None,
+        other => {
+            return Err(err(
+                &pos_of(d, "type"),
+                format!("unknown interaction type '{other}'; accepted: rebound stick escape none"),
+            ));
+        }
+    })
+}
+
+const FORCES_V1912: &[&str] = &[
+    "sphereDrag",
+    "WenYuDrag",
+    "ErgunWenYuDrag",
+    "PlessisMasliyahDrag",
+    "nonSphereDrag",
+    "pressureGradient",
+    "virtualMass",
+    "SaffmanMeiLiftForce",
+    "TomiyamaLift",
+    "paramagnetic",
+];
+
+impl CloudSettings {
+    /// Reads `case/constant/<name>Properties`.
+    pub fn read(case: &Path, name: &str) -> FoamResult<CloudSettings> {
+        let f = foam::read_file(&case.join("constant").join(format!("{name}Properties")))?;
+        Self::from_dict(&f.body, case, name)
+    }
+
+    /// Interprets the dictionary; `case` resolves `positionsFile`.
+    pub fn from_dict(d: &Dict, case: &Path, name: &str) -> FoamResult<CloudSettings> {
+        let sol = d.dict("solution")?;
+        let active = sol.switch("active")?;
+        let coupled = if active {
+            sol.switch("coupled")?
+        } else {
+            sol.switch_or("coupled", false)?
+        };
+        let cvsc = if active {
+            sol.switch("cellValueSourceCorrection")?
+        } else {
+            sol.switch_or("cellValueSourceCorrection", false)?
+        };
+        let max_co = sol.scalar_or("maxCo", 0.3)?;
+        if !(max_co > 0.0 && max_co <= 1.0) {
+            return Err(err(
+                &pos_of(sol, "maxCo"),
+                format!("solution.maxCo must be in (0, 1], found {max_co}"),
+            ));
+        }
+        let mut interpolation = Vec::new();
+        if let Some(is) = sol.opt_dict("interpolationSchemes")? {
+            for e in &is.entries {
+                let w = match e.stream()? {
+                    [it] => it.as_word().unwrap_or(""),
+                    _ => "",
+                };
+                let s = match w {
+                    "cell" => Interpolation::Cell,
+                    "cellPoint" => Interpolation::CellPoint,
+                    other => {
+                        return Err(err(
+                            &e.pos,
+                            format!(
+                                "interpolation scheme '{other}' for '{}'; accepted: cell cellPoint",
+                                e.key.as_str()
+                            ),
+                        ));
+                    }
+                };
+                interpolation.push((e.key.as_str().to_string(), s));
+            }
+        } else if active {
+            return Err(sol.missing("interpolationSchemes"));
+        }
+        let integration = match sol.opt_dict("integrationSchemes")? {
+            Some(is) => match model(is, "U", &["Euler", "analytical"], &[])? {
+                "analytical" => Integration::Analytical,
+                _ => Integration::Euler,
+            },
+            None if active => return Err(sol.missing("integrationSchemes")),
+            None => Integration::Euler,
+        };
+        let averaging_method = sol.word("averagingMethod").ok().map(str::to_string);
+
+        let cp = d.dict("constantProperties")?;
+        let rho0 = cp.scalar("rho0")?;
+        if !(rho0 > 0.0 && rho0.is_finite()) {
+            return Err(err(
+                &pos_of(cp, "rho0"),
+                format!("rho0 must be a positive density, found {rho0}"),
+            ));
+        }
+        let alpha_max = match cp.get("alphaMax") {
+            Some(_) => {
+                let a = cp.scalar("alphaMax")?;
+                if !(a > 0.0 && a <= 1.0) {
+                    return Err(err(
+                        &pos_of(cp, "alphaMax"),
+                        format!("alphaMax must be in (0, 1], found {a}"),
+                    ));
+                }
+                Some(a)
+            }
+            None => None,
+        };
+
+        let sub = d.dict("subModels")?;
+        let mut forces = Vec::new();
+        if let Some(pf) = sub.opt_dict("particleForces")? {
+            for e in &pf.entries {
+                match e.key.as_str() {
+                    "gravity" => forces.push(Force::Gravity),
+                    k if FORCES_V1912.contains(&k) => {
+                        return Err(err(
+                            &e.pos,
+                            format!(
+                                "particle force '{k}' is a v1912 model that coarsefoam does not implement yet; available: gravity"
+                            ),
+                        ));
+                    }
+                    k => {
+                        return Err(err(
+                            &e.pos,
+                            format!("unknown particle force '{k}'; accepted: gravity"),
+                        ));
+                    }
+                }
+            }
+        }
+
+        let mut injectors = Vec::new();
+        if let Some(im) = sub.opt_dict("injectionModels")? {
+            for e in &im.entries {
+                let Value::Dict(id) = &e.value else {
+                    return Err(err(
+                        &e.pos,
+                        format!("injection model '{}' must be a dictionary", e.key.as_str()),
+                    ));
+                };
+                injectors.push(Self::injector(e.key.as_str(), id, case)?);
+            }
+        }
+
+        let interaction = match model(
+            sub,
+            "patchInteractionModel",
+            &["localInteraction", "standardWallInteraction", "none"],
+            &["rebound", "multiInteraction", "MultiInteraction"],
+        )? {
+            "localInteraction" => {
+                let c = sub.dict("localInteractionCoeffs")?;
+                let e = c.require("patches")?;
+                let items = e
+                    .stream()?
+                    .first()
+                    .and_then(|i| i.as_list())
+                    .map(|l| l.items())
+                    .ok_or_else(|| err(&e.pos, "'patches' must be a list of name { type ...; }"))?;
+                let mut v = Vec::new();
+                let mut it = items.iter();
+                while let Some(n) = it.next() {
+                    let (Some(name), Some(foam::Item::Dict(pd))) = (n.as_word(), it.next()) else {
+                        return Err(err(
+                            &e.pos,
+                            "'patches' must be a list of name { type ...; }",
+                        ));
+                    };
+                    v.push((name.to_string(), interaction_of(pd)?));
+                }
+                PatchInteraction::Local(v)
+            }
+            "standardWallInteraction" => {
+                let c = sub.dict("standardWallInteractionCoeffs")?;
+                PatchInteraction::StandardWall(interaction_of(c)?)
+            }
+            _ => PatchInteraction::None,
+        };
+
+        for (key, available, known) in [
+            (
+                "dispersionModel",
+                &["none"][..],
+                &["stochasticDispersionRAS", "gradientDispersionRAS"][..],
+            ),
+            ("heatTransferModel", &["none"], &["RanzMarshall"]),
+            ("surfaceFilmModel", &["none"], &["standardSurfaceFilmModel"]),
+            ("stochasticCollisionModel", &["none"], &[]),
+            ("collisionModel", &["none"], &["pairCollision"]),
+            ("packingModel", &["none"], &["explicit", "implicit"]),
+            ("dampingModel", &["none"], &["relaxation"]),
+            ("isotropyModel", &["none"], &["stochastic"]),
+        ] {
+            if sub.contains(key) {
+                model(sub, key, available, known)?;
+            }
+        }
+
+        Ok(CloudSettings {
+            name: name.to_string(),
+            active,
+            coupled,
+            transient: sol.switch_or("transient", false)?,
+            cell_value_source_correction: cvsc,
+            max_co,
+            interpolation,
+            integration,
+            averaging_method,
+            rho0,
+            alpha_max,
+            rho_min: cp.scalar_or("rhoMin", 1e-15)?,
+            parcel_type_id: cp.label_or("parcelTypeId", -1)?,
+            forces,
+            injectors,
+            interaction,
+        })
+    }
+
+    fn injector(name: &str, d: &Dict, case: &Path) -> FoamResult<Injector> {
+        let ty = model(
+            d,
+            "type",
+            &["manualInjection", "patchInjection"],
+            &[
+                "coneInjection",
+                "coneNozzleInjection",
+                "fieldActivatedInjection",
+                "inflationInjection",
+                "kinematicLookupTableInjection",
+                "cellZoneInjection",
+            ],
+        )?;
+        let basis = match model(d, "parcelBasisType", &["fixed", "mass", "number"], &[])? {
+            "fixed" => {
+                let n = d.scalar("nParticle")?;
+                if !(n > 0.0) {
+                    return Err(err(
+                        &pos_of(d, "nParticle"),
+                        format!("nParticle must be positive, found {n}"),
+                    ));
+                }
+                ParcelBasis::Fixed(n)
+            }
+            "mass" => ParcelBasis::Mass,
+            _ => ParcelBasis::Number,
+        };
+        let size = match d.opt_dict("sizeDistribution")? {
+            Some(s) => SizeDistribution::from_dict(s)?,
+            None => {
+                return Err(err(
+                    &d.pos,
+                    format!("injection model '{name}' needs a sizeDistribution dictionary"),
+                ));
+            }
+        };
+        let kind = match ty {
+            "manualInjection" => {
+                let fname = d.word("positionsFile")?;
+                let file = case.join("constant").join(fname);
+                let pf = foam::read_file(&file)?;
+                let list = pf.items.iter().find_map(|i| i.as_list()).ok_or_else(|| {
+                    FoamError::file(&file, "positionsFile must hold a list of points (x y z)")
+                })?;
+                let data = list.to_tuples(3).ok_or_else(|| {
+                    FoamError::file(&file, "positionsFile must hold a list of points (x y z)")
+                })?;
+                InjectorKind::Manual {
+                    positions: data.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+                    file,
+                    ignore_out_of_bounds: d.switch_or("ignoreOutOfBounds", false)?,
+                }
+            }
+            _ => {
+                let profile = d.require("flowRateProfile")?;
+                let flow_rate = match profile.stream()? {
+                    [foam::Item::Word(w), v] if w == "constant" => {
+                        vec![(
+                            0.0,
+                            v.as_f64().ok_or_else(|| {
+                                err(&profile.pos, "flowRateProfile constant needs a number")
+                            })?,
+                        )]
+                    }
+                    [foam::Item::Word(w), foam::Item::List(l)] if w == "table" => {
+                        let t = l.to_tuples(2).ok_or_else(|| {
+                            err(&profile.pos, "flowRateProfile table needs ((t value) ...)")
+                        })?;
+                        t.chunks_exact(2).map(|c| (c[0], c[1])).collect()
+                    }
+                    [v] if v.as_f64().is_some() => vec![(0.0, v.as_f64().unwrap_or(0.0))],
+                    _ => {
+                        return Err(err(
+                            &profile.pos,
+                            "flowRateProfile: accepted: constant <value>, table ((t value) ...)",
+                        ));
+                    }
+                };
+                InjectorKind::Patch {
+                    patch: d
+                        .word("patch")
+                        .or_else(|_| d.word("patchName"))?
+                        .to_string(),
+                    parcels_per_second: d.scalar("parcelsPerSecond")?,
+                    duration: d.scalar("duration")?,
+                    flow_rate,
+                }
+            }
+        };
+        Ok(Injector {
+            name: name.to_string(),
+            kind,
+            soi: d.scalar("SOI")?,
+            mass_total: d.scalar("massTotal")?,
+            basis,
+            u0: d.vector("U0")?,
+            size,
+            min_particles_per_parcel: d.scalar_or("minParticlesPerParcel", 1.0)?,
+            injector_id: d.label_or("injectorID", -1)?,
+            pos: d.pos.clone(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_the_thrown_bead_case() {
+        let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/thrown-bead");
+        let s = CloudSettings::read(&case, "kinematicCloud").unwrap();
+        assert!(s.active && !s.coupled);
+        assert_eq!(s.forces, vec![Force::Gravity]);
+        assert_eq!(s.rho0, 2600.0);
+        assert_eq!(s.injectors.len(), 1);
+        let InjectorKind::Manual { positions, .. } = &s.injectors[0].kind else {
+            panic!()
+        };
+        assert_eq!(positions, &vec![[0.05, 0.15, 0.5]]);
+        assert_eq!(s.injectors[0].u0, [0.5, 0.0, 0.0]);
+        assert_eq!(
+            s.interaction.for_patch("floor", true),
+            Interaction::Rebound { e: 0.9, mu: 0.0 }
+        );
+        assert_eq!(s.interaction.for_patch("nowhere", true), Interaction::None);
+    }
+}
