@@ -456,7 +456,7 @@ impl CloudSettings {
         let basis = match model(d, "parcelBasisType", &["fixed", "mass", "number"], &[])? {
             "fixed" => {
                 let n = d.scalar("nParticle")?;
-                if !(n > 0.0) {
+                if n.is_nan() || n <= 0.0 {
                     return Err(err(
                         &pos_of(d, "nParticle"),
                         format!("nParticle must be positive, found {n}"),
