@@ -416,3 +416,75 @@ fn typed_access_errors_name_the_keyword() {
     assert!(matches!(f.body.get("c").unwrap().value, Value::Dict(_)));
     let _ = List::Labels(vec![]);
 }
+
+#[test]
+fn binary_cloud_files_from_mppicfoam_equal_ascii() {
+    // One MPPICFoam step of the column tutorial written in ASCII with 17 digits, then converted to
+    // binary by foamFormatConvert: the parsed parcel files must be identical.
+    let case = common::scratch("parser-cloud-binary");
+    common::copy_tree(
+        &common::tutorials().join("lagrangian/MPPICFoam/column"),
+        &case,
+    );
+    let cd = case.join("system/controlDict");
+    let text = std::fs::read_to_string(&cd).unwrap();
+    let mut out = String::new();
+    for line in text.lines() {
+        let l = match line.split_whitespace().next() {
+            Some("endTime") => "endTime 0.0002;".to_string(),
+            Some("writeInterval") => "writeInterval 0.0002;".to_string(),
+            Some("writePrecision") => "writePrecision 17;".to_string(),
+            _ => line.to_string(),
+        };
+        out.push_str(&l);
+        out.push('\n');
+    }
+    std::fs::write(&cd, &out).unwrap();
+    common::foam_run_ok(&case, "blockMesh");
+    common::foam_run_ok(&case, "MPPICFoam");
+    let dir = case.join("0.0002/lagrangian/kinematicCloud");
+    // (origId is not compared: foamFormatConvert rewrites it as -1.)
+    let names = ["coordinates", "positions", "U", "d", "active", "nParticle"];
+    let ascii: Vec<_> = names
+        .iter()
+        .map(|n| foam::read_file(&dir.join(n)).unwrap())
+        .collect();
+    std::fs::write(
+        &cd,
+        out.replace("writeFormat     ascii", "writeFormat     binary"),
+    )
+    .unwrap();
+    common::foam_run_ok(&case, "foamFormatConvert -time 0.0002");
+    let head = std::fs::read(dir.join("coordinates")).unwrap();
+    assert!(String::from_utf8_lossy(&head[..900]).contains("binary"));
+    for (n, a) in names.iter().zip(&ascii) {
+        let b = foam::read_file(&dir.join(n)).unwrap();
+        if *n == "positions" {
+            // OpenFOAM recomputes positions from the barycentric coordinates: round-off only.
+            let pa = a.items[0].as_list().unwrap().items();
+            let pb = b.items[0].as_list().unwrap().items();
+            assert_eq!(pa.len(), pb.len());
+            for (x, y) in pa.iter().zip(&pb) {
+                match (x, y) {
+                    (Item::List(u), Item::List(v)) => {
+                        for (p, q) in u.to_scalars().unwrap().iter().zip(v.to_scalars().unwrap()) {
+                            assert!((p - q).abs() < 1e-15, "{p} vs {q}");
+                        }
+                    }
+                    _ => assert!(items_same(x, y)),
+                }
+            }
+        } else {
+            assert!(same_files(a, &b), "{n} differs between ascii and binary");
+        }
+        // Our binary writer reads back to the same tree.
+        let opts = WriteOptions {
+            format: Format::Binary,
+            precision: 0,
+            compress: false,
+        };
+        let bytes = write::to_bytes(&b, &opts);
+        let c = foam::parse::parse_bytes(&bytes, None).unwrap();
+        assert!(same_files(&b, &c), "{n}: our binary writer differs");
+    }
+}

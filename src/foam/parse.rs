@@ -143,6 +143,39 @@ struct Parser<'a> {
     binary: bool,
     arch: Arch,
     top_ctx: ListCtx,
+    /// A `Cloud<...>` file: its top-level list counts parcel records, not tokens.
+    cloud: Option<Option<CloudRecord>>,
+}
+
+/// The binary record of a parcel in a `Cloud<...>` file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CloudRecord {
+    /// Scalars first, as one list: the position (3) or barycentric coordinates (4).
+    pub scalars: usize,
+    /// Then labels: `celli` (1) or `celli tetFacei tetPti` (3).
+    pub labels: usize,
+}
+
+impl CloudRecord {
+    /// The record layout of a lagrangian `positions` or `coordinates` file, from its object name.
+    pub fn for_object(object: &str) -> Option<CloudRecord> {
+        match object {
+            "positions" => Some(CloudRecord {
+                scalars: 3,
+                labels: 1,
+            }),
+            "coordinates" => Some(CloudRecord {
+                scalars: 4,
+                labels: 3,
+            }),
+            _ => None,
+        }
+    }
+
+    /// Tokens per record in the value tree (one list, then the labels).
+    pub fn items(&self) -> usize {
+        1 + self.labels
+    }
 }
 
 const MAX_INCLUDE_DEPTH: usize = 32;
@@ -179,6 +212,7 @@ impl<'a> Parser<'a> {
             binary: false,
             arch: Arch::default(),
             top_ctx: ListCtx::default(),
+            cloud: None,
         }
     }
 
@@ -340,6 +374,9 @@ impl<'a> Parser<'a> {
             })?;
         }
         if let Ok(class) = h.word("class") {
+            if class.starts_with("Cloud<") {
+                self.cloud = Some(h.word("object").ok().and_then(CloudRecord::for_object));
+            }
             let (elem, inner) = Elem::from_class(class);
             self.top_ctx = ListCtx {
                 counted_inside: inner.is_some(),
@@ -359,11 +396,15 @@ impl<'a> Parser<'a> {
                 Tok::Label(n) => {
                     self.pos = start + len;
                     let (t2, s2, _) = self.peek()?;
-                    if t2 == Tok::Punct(b'(') {
+                    if t2 == Tok::Punct(b'(') && self.cloud.is_some() {
+                        items.push(Item::List(self.cloud_list(ctx, n, start, s2)?));
+                    } else if t2 == Tok::Punct(b'(') {
                         let c = self.top_ctx;
                         items.push(Item::List(self.counted_list(ctx, n, start, s2, c, true)?));
                     } else {
-                        items.push(Item::Label(n));
+                        // `N{value}` or a plain label.
+                        self.pos = start;
+                        self.item(ctx, &mut items, false)?;
                     }
                 }
                 Tok::Punct(b'(') => {
@@ -705,6 +746,68 @@ impl<'a> Parser<'a> {
         Ok(l)
     }
 
+    /// The parcel list of a `Cloud<...>` file: `n` records, raw in binary files.
+    fn cloud_list(
+        &mut self,
+        ctx: &mut Ctx,
+        n: i64,
+        count_at: usize,
+        open: usize,
+    ) -> FoamResult<List> {
+        if n < 0 {
+            return Err(self.err_at(count_at, format!("negative list size {n}")));
+        }
+        let n = n as usize;
+        self.pos = open + 1;
+        if !self.binary {
+            let l = self.list_body(ctx, open, None, ListCtx::default())?;
+            let len = l.len();
+            if (n == 0 && len != 0) || (n > 0 && len % n != 0) {
+                return Err(self.err_at(
+                    count_at,
+                    format!("parcel list size mismatch: the count says {n} parcels but the list has {len} tokens"),
+                ));
+            }
+            return Ok(l);
+        }
+        let Some(Some(rec)) = self.cloud else {
+            return Err(self.err_at(
+                open,
+                "unsupported: binary Cloud file other than 'positions' or 'coordinates'",
+            ));
+        };
+        let (sb, lb) = (self.arch.scalar, self.arch.label);
+        let size = rec.scalars * sb + rec.labels * lb;
+        let mut items = Vec::with_capacity(n * rec.items());
+        for k in 0..n {
+            self.skip_ws()?;
+            let at = self.pos;
+            if self.src.get(at) != Some(&b'(') || self.src.get(at + 1 + size) != Some(&b')') {
+                return Err(self.err_at(
+                    at,
+                    format!("binary parcel record {k} of {n}: expected '(' {size} bytes ')' (truncated file or wrong arch?)"),
+                ));
+            }
+            let bytes = &self.src[at + 1..at + 1 + size];
+            self.pos = at + 2 + size;
+            let sc = Arch { ..self.arch };
+            let scalars: Vec<f64> = bytes[..rec.scalars * sb]
+                .chunks_exact(sb)
+                .map(|b| read_scalar(&sc, b))
+                .collect();
+            items.push(Item::List(List::Scalars(scalars)));
+            for b in bytes[rec.scalars * sb..].chunks_exact(lb) {
+                items.push(Item::Label(read_label(&sc, b)));
+            }
+        }
+        self.skip_ws()?;
+        if self.src.get(self.pos) != Some(&b')') {
+            return Err(self.err_at(self.pos, "expected ')' after the parcel records"));
+        }
+        self.pos += 1;
+        Ok(List::Items(items))
+    }
+
     fn binary_list(&mut self, n: usize, e: Elem, open: usize) -> FoamResult<List> {
         let size = self.arch.elem_bytes(e);
         let nbytes = n
@@ -736,22 +839,8 @@ impl<'a> Parser<'a> {
         let bytes = &self.src[start..end];
         self.pos = end + 1;
         let arch = self.arch;
-        let read_label = |b: &[u8]| -> i64 {
-            match (arch.label, arch.msb) {
-                (4, false) => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as i64,
-                (4, true) => i32::from_be_bytes([b[0], b[1], b[2], b[3]]) as i64,
-                (_, false) => i64::from_le_bytes(b[..8].try_into().unwrap_or([0; 8])),
-                (_, true) => i64::from_be_bytes(b[..8].try_into().unwrap_or([0; 8])),
-            }
-        };
-        let read_scalar = |b: &[u8]| -> f64 {
-            match (arch.scalar, arch.msb) {
-                (4, false) => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-                (4, true) => f32::from_be_bytes([b[0], b[1], b[2], b[3]]) as f64,
-                (_, false) => f64::from_le_bytes(b[..8].try_into().unwrap_or([0; 8])),
-                (_, true) => f64::from_be_bytes(b[..8].try_into().unwrap_or([0; 8])),
-            }
-        };
+        let read_label = |b: &[u8]| read_label(&arch, b);
+        let read_scalar = |b: &[u8]| read_scalar(&arch, b);
         Ok(match e {
             Elem::Label => List::Labels(bytes.chunks_exact(arch.label).map(read_label).collect()),
             Elem::Scalar => {
@@ -1151,6 +1240,24 @@ impl<'a> Parser<'a> {
             Some(dir) => dir.join(p),
             None => p,
         }
+    }
+}
+
+fn read_label(arch: &Arch, b: &[u8]) -> i64 {
+    match (arch.label, arch.msb) {
+        (4, false) => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as i64,
+        (4, true) => i32::from_be_bytes([b[0], b[1], b[2], b[3]]) as i64,
+        (_, false) => i64::from_le_bytes(b[..8].try_into().unwrap_or([0; 8])),
+        (_, true) => i64::from_be_bytes(b[..8].try_into().unwrap_or([0; 8])),
+    }
+}
+
+fn read_scalar(arch: &Arch, b: &[u8]) -> f64 {
+    match (arch.scalar, arch.msb) {
+        (4, false) => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+        (4, true) => f32::from_be_bytes([b[0], b[1], b[2], b[3]]) as f64,
+        (_, false) => f64::from_le_bytes(b[..8].try_into().unwrap_or([0; 8])),
+        (_, true) => f64::from_be_bytes(b[..8].try_into().unwrap_or([0; 8])),
     }
 }
 

@@ -476,6 +476,43 @@ impl W<'_> {
         }
     }
 
+    /// The parcel records of a `Cloud<...>` file, one per line (raw `(bytes)` in binary).
+    fn cloud_list(&mut self, v: &[Item], rec: super::parse::CloudRecord) {
+        let k = rec.items();
+        let n = v.len() / k;
+        self.label(n as i64);
+        self.s.push_str("\n(\n");
+        for r in v.chunks(k) {
+            if self.opts.format == Format::Binary {
+                let mut bytes = Vec::with_capacity(8 * k + 8);
+                if let Some(Item::List(l)) = r.first() {
+                    for x in l.to_scalars().unwrap_or_default() {
+                        bytes.extend_from_slice(&x.to_le_bytes());
+                    }
+                }
+                for it in &r[1..] {
+                    bytes.extend_from_slice(&(it.as_i64().unwrap_or(0) as i32).to_le_bytes());
+                }
+                self.s.push('(');
+                self.flush();
+                self.out.extend_from_slice(&bytes);
+                self.s.push_str(")\n");
+            } else {
+                for (j, it) in r.iter().enumerate() {
+                    if j > 0 {
+                        self.s.push(' ');
+                    }
+                    self.item(it, 0);
+                }
+                self.s.push('\n');
+            }
+            if self.s.len() > 1 << 16 {
+                self.flush();
+            }
+        }
+        self.s.push(')');
+    }
+
     /// Writes `(` raw bytes `)`; false if the list does not hold that element type.
     fn binary_list(&mut self, l: &List, e: Elem) -> bool {
         let data: Vec<u8> = match (e, l) {
@@ -546,15 +583,22 @@ fn render(file: &FoamFile, opts: &WriteOptions) -> Vec<u8> {
     }
     w.dict_body(&file.body, 0, true);
     let (elem, inner) = w.top;
+    let cloud = file
+        .header
+        .as_ref()
+        .filter(|h| h.word("class").is_ok_and(|c| c.starts_with("Cloud<")))
+        .and_then(|h| h.word("object").ok())
+        .and_then(super::parse::CloudRecord::for_object);
     for (k, it) in file.items.iter().enumerate() {
         if k > 0 || !file.body.entries.is_empty() {
             w.s.push('\n');
         }
-        match it {
-            Item::List(l) => {
+        match (it, cloud) {
+            (Item::List(List::Items(v)), Some(rec)) => w.cloud_list(v, rec),
+            (Item::List(l), _) => {
                 w.list(l, 0, true, elem, inner);
             }
-            other => w.item(other, 0),
+            (other, _) => w.item(other, 0),
         }
         w.s.push('\n');
     }
