@@ -1,0 +1,413 @@
+//! Parcel storage as a structure of arrays, and the `lagrangian/<cloud>/` files as v1912 writes them.
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+
+use crate::case::TimeDir;
+use crate::foam::write::{Format, WriteOptions, write_file};
+use crate::foam::{self, FoamError, FoamFile, FoamResult, Item, List};
+
+/// The parcels of a cloud, one entry per parcel in every array (cloud order: injected parcels are
+/// appended).
+#[derive(Clone, Debug, Default)]
+pub struct Parcels {
+    /// Position (m).
+    pub x: Vec<Vector3<f64>>,
+    /// Barycentric coordinates in the parcel's tet.
+    pub coords: Vec<[f64; 4]>,
+    /// Cell.
+    pub cell: Vec<usize>,
+    /// Face of the cell that carries the tet.
+    pub tet_face: Vec<usize>,
+    /// Triangle of that face's fan.
+    pub tet_pt: Vec<usize>,
+    /// Velocity (m/s).
+    pub u: Vec<Vector3<f64>>,
+    /// Diameter (m).
+    pub d: Vec<f64>,
+    /// Target diameter (m).
+    pub d_target: Vec<f64>,
+    /// Density (kg/m^3).
+    pub rho: Vec<f64>,
+    /// Particles per parcel.
+    pub n_particle: Vec<f64>,
+    /// Age (s).
+    pub age: Vec<f64>,
+    /// Turbulent time scale (s).
+    pub t_turb: Vec<f64>,
+    /// Turbulent dispersion velocity (m/s).
+    pub u_turb: Vec<Vector3<f64>>,
+    /// Last MPPIC correction velocity (m/s).
+    pub u_correct: Vec<Vector3<f64>>,
+    /// Active (a stuck parcel is inactive).
+    pub active: Vec<bool>,
+    /// Injector id (`typeId`).
+    pub type_id: Vec<i64>,
+    /// Original id, unique per processor.
+    pub orig_id: Vec<i64>,
+    /// Original processor.
+    pub orig_proc: Vec<i64>,
+}
+
+/// One parcel's values, for pushing.
+#[derive(Clone, Debug)]
+pub struct Parcel {
+    /// Position (m).
+    pub x: Vector3<f64>,
+    /// Barycentric coordinates.
+    pub coords: [f64; 4],
+    /// Cell.
+    pub cell: usize,
+    /// Tet face.
+    pub tet_face: usize,
+    /// Tet point.
+    pub tet_pt: usize,
+    /// Velocity (m/s).
+    pub u: Vector3<f64>,
+    /// Diameter (m).
+    pub d: f64,
+    /// Density (kg/m^3).
+    pub rho: f64,
+    /// Particles per parcel.
+    pub n_particle: f64,
+    /// Type id.
+    pub type_id: i64,
+    /// Original id.
+    pub orig_id: i64,
+}
+
+impl Parcels {
+    /// Number of parcels.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// True if there is no parcel.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Appends a parcel (age 0, active, no turbulence or correction).
+    pub fn push(&mut self, p: Parcel) {
+        self.x.push(p.x);
+        self.coords.push(p.coords);
+        self.cell.push(p.cell);
+        self.tet_face.push(p.tet_face);
+        self.tet_pt.push(p.tet_pt);
+        self.u.push(p.u);
+        self.d.push(p.d);
+        self.d_target.push(0.0);
+        self.rho.push(p.rho);
+        self.n_particle.push(p.n_particle);
+        self.age.push(0.0);
+        self.t_turb.push(0.0);
+        self.u_turb.push(Vector3::zeros());
+        self.u_correct.push(Vector3::zeros());
+        self.active.push(true);
+        self.type_id.push(p.type_id);
+        self.orig_id.push(p.orig_id);
+        self.orig_proc.push(0);
+    }
+
+    /// Keeps the parcels for which `keep` is true, preserving order.
+    pub fn retain(&mut self, keep: &[bool]) {
+        fn filter<T: Clone>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut k = keep.iter();
+            v.retain(|_| *k.next().unwrap_or(&true));
+        }
+        filter(&mut self.x, keep);
+        filter(&mut self.coords, keep);
+        filter(&mut self.cell, keep);
+        filter(&mut self.tet_face, keep);
+        filter(&mut self.tet_pt, keep);
+        filter(&mut self.u, keep);
+        filter(&mut self.d, keep);
+        filter(&mut self.d_target, keep);
+        filter(&mut self.rho, keep);
+        filter(&mut self.n_particle, keep);
+        filter(&mut self.age, keep);
+        filter(&mut self.t_turb, keep);
+        filter(&mut self.u_turb, keep);
+        filter(&mut self.u_correct, keep);
+        filter(&mut self.active, keep);
+        filter(&mut self.type_id, keep);
+        filter(&mut self.orig_id, keep);
+        filter(&mut self.orig_proc, keep);
+    }
+
+    /// Total mass (kg): sum of nParticle rho pi d^3 / 6.
+    pub fn mass(&self) -> f64 {
+        (0..self.len())
+            .map(|i| {
+                self.n_particle[i] * self.rho[i] * std::f64::consts::PI * self.d[i].powi(3) / 6.0
+            })
+            .sum()
+    }
+
+    /// Writes `lagrangian/<cloud>/` and `uniform/lagrangian/<cloud>/cloudProperties` into a time
+    /// directory being written, as v1912 does (`positions` in the v1706 format, `coordinates`
+    /// barycentric, one file per field).
+    pub fn write(
+        &self,
+        td: &TimeDir,
+        cloud: &str,
+        time_name: &str,
+        opts: &WriteOptions,
+    ) -> FoamResult<()> {
+        let n = self.len();
+        let loc = format!("{time_name}/lagrangian/{cloud}");
+        let dir = format!("lagrangian/{cloud}");
+        let ascii = opts.format == Format::Ascii;
+        let put = |object: &str, class: &str, list: List| -> FoamResult<()> {
+            let mut f = FoamFile::new(class, object, Some(&loc));
+            f.items.push(Item::List(list));
+            write_file(&td.path(&format!("{dir}/{object}"))?, &f, opts).map(|_| ())
+        };
+        // Parcel records.
+        let mut pos = Vec::with_capacity(2 * n);
+        let mut coo = Vec::with_capacity(4 * n);
+        for i in 0..n {
+            pos.push(Item::List(List::Scalars(vec![
+                self.x[i].x,
+                self.x[i].y,
+                self.x[i].z,
+            ])));
+            pos.push(Item::Label(self.cell[i] as i64));
+            coo.push(Item::List(List::Scalars(self.coords[i].to_vec())));
+            coo.push(Item::Label(self.cell[i] as i64));
+            coo.push(Item::Label(self.tet_face[i] as i64));
+            coo.push(Item::Label(self.tet_pt[i] as i64));
+        }
+        let cloud_class = "Cloud<basicKinematicMPPICParcel>";
+        put("positions", cloud_class, List::Items(pos))?;
+        put("coordinates", cloud_class, List::Items(coo))?;
+        let vectors = |v: &[Vector3<f64>]| -> List {
+            compact(
+                ascii,
+                List::Tuples {
+                    width: 3,
+                    data: v.iter().flat_map(|u| [u.x, u.y, u.z]).collect(),
+                },
+            )
+        };
+        let scalars = |v: &[f64]| compact(ascii, List::Scalars(v.to_vec()));
+        let labels = |v: &[i64]| compact(ascii, List::Labels(v.to_vec()));
+        put("U", "vectorField", vectors(&self.u))?;
+        put("UCorrect", "vectorField", vectors(&self.u_correct))?;
+        put("UTurb", "vectorField", vectors(&self.u_turb))?;
+        put("d", "scalarField", scalars(&self.d))?;
+        put("dTarget", "scalarField", scalars(&self.d_target))?;
+        put("nParticle", "scalarField", scalars(&self.n_particle))?;
+        put("rho", "scalarField", scalars(&self.rho))?;
+        put("age", "scalarField", scalars(&self.age))?;
+        put("tTurb", "scalarField", scalars(&self.t_turb))?;
+        let act: Vec<i64> = self.active.iter().map(|&a| i64::from(a)).collect();
+        put("active", "labelField", labels(&act))?;
+        put("typeId", "labelField", labels(&self.type_id))?;
+        put("origId", "labelField", labels(&self.orig_id))?;
+        put("origProcId", "labelField", labels(&self.orig_proc))?;
+        // uniform/lagrangian/<cloud>/cloudProperties
+        let text = format!(
+            "geometry coordinates;\nprocessor0 {{ particleCount {}; }}\n",
+            self.orig_id.iter().copied().max().map_or(0, |m| m + 1)
+        );
+        let mut f = FoamFile::new(
+            "dictionary",
+            "cloudProperties",
+            Some(&format!("{time_name}/uniform/lagrangian/{cloud}")),
+        );
+        f.body = foam::parse_str(&text, None)?.body;
+        let opts_ascii = WriteOptions {
+            format: Format::Ascii,
+            ..*opts
+        };
+        write_file(
+            &td.path(&format!("uniform/lagrangian/{cloud}/cloudProperties"))?,
+            &f,
+            &opts_ascii,
+        )?;
+        Ok(())
+    }
+
+    /// Reads the parcels of `time_dir/lagrangian/<cloud>/` (from `coordinates`; `x` is left for the
+    /// caller to compute from the mesh, or taken from `positions` when present).
+    pub fn read(time_dir: &Path, cloud: &str) -> FoamResult<Parcels> {
+        let dir = time_dir.join("lagrangian").join(cloud);
+        if !dir.join("coordinates").exists() && !dir.join("coordinates.gz").exists() {
+            return Ok(Parcels::default());
+        }
+        let coords_file = foam::read_file(&dir.join("coordinates"))?;
+        let recs = first_list(&coords_file, &dir.join("coordinates"))?.items();
+        let bad = |what: &str| {
+            FoamError::file(
+                &dir.join("coordinates"),
+                format!("bad parcel record: {what}"),
+            )
+        };
+        let mut p = Parcels::default();
+        for r in recs.chunks(4) {
+            let [Item::List(c), cell, tf, tp] = r else {
+                return Err(bad("expected (a b c d) celli tetFacei tetPti"));
+            };
+            let c = c
+                .to_scalars()
+                .filter(|v| v.len() == 4)
+                .ok_or_else(|| bad("4 coordinates"))?;
+            let label = |i: &Item| {
+                i.as_i64()
+                    .and_then(|v| usize::try_from(v).ok())
+                    .ok_or_else(|| bad("labels"))
+            };
+            p.coords.push([c[0], c[1], c[2], c[3]]);
+            p.cell.push(label(cell)?);
+            p.tet_face.push(label(tf)?);
+            p.tet_pt.push(label(tp)?);
+        }
+        let n = p.coords.len();
+        let field = |name: &str| -> FoamResult<Option<List>> {
+            let path = dir.join(name);
+            if !path.exists()
+                && !path.with_extension("gz").exists()
+                && !dir.join(format!("{name}.gz")).exists()
+            {
+                return Ok(None);
+            }
+            let f = foam::read_file(&path)?;
+            let l = first_list(&f, &path)?.clone();
+            if l.len() != n {
+                return Err(FoamError::file(
+                    &path,
+                    format!("has {} values for {n} parcels", l.len()),
+                ));
+            }
+            Ok(Some(l))
+        };
+        let vec3 = |name: &str| -> FoamResult<Vec<Vector3<f64>>> {
+            Ok(match field(name)? {
+                Some(l) => l
+                    .to_tuples(3)
+                    .ok_or_else(|| FoamError::file(&dir.join(name), "expected vectors"))?
+                    .chunks_exact(3)
+                    .map(|c| Vector3::new(c[0], c[1], c[2]))
+                    .collect(),
+                None => vec![Vector3::zeros(); n],
+            })
+        };
+        let sc = |name: &str, default: f64| -> FoamResult<Vec<f64>> {
+            Ok(match field(name)? {
+                Some(l) => l
+                    .to_scalars()
+                    .ok_or_else(|| FoamError::file(&dir.join(name), "expected numbers"))?,
+                None => vec![default; n],
+            })
+        };
+        let lab = |name: &str, default: i64| -> FoamResult<Vec<i64>> {
+            Ok(match field(name)? {
+                Some(l) => l
+                    .to_labels()
+                    .ok_or_else(|| FoamError::file(&dir.join(name), "expected integers"))?,
+                None => vec![default; n],
+            })
+        };
+        p.u = vec3("U")?;
+        p.u_correct = vec3("UCorrect")?;
+        p.u_turb = vec3("UTurb")?;
+        p.d = sc("d", 0.0)?;
+        p.d_target = sc("dTarget", 0.0)?;
+        p.n_particle = sc("nParticle", 1.0)?;
+        p.rho = sc("rho", 0.0)?;
+        p.age = sc("age", 0.0)?;
+        p.t_turb = sc("tTurb", 0.0)?;
+        p.active = lab("active", 1)?.into_iter().map(|a| a != 0).collect();
+        p.type_id = lab("typeId", -1)?;
+        p.orig_id = lab("origId", 0)?;
+        p.orig_proc = lab("origProcId", 0)?;
+        p.x = vec![Vector3::zeros(); n];
+        Ok(p)
+    }
+}
+
+fn first_list<'a>(f: &'a FoamFile, path: &Path) -> FoamResult<&'a List> {
+    f.items
+        .iter()
+        .find_map(Item::as_list)
+        .ok_or_else(|| FoamError::file(path, "expected a list"))
+}
+
+/// `N{value}` when every element is equal and the format is ASCII, as OpenFOAM writes.
+fn compact(ascii: bool, l: List) -> List {
+    if !ascii || l.len() < 2 {
+        return l;
+    }
+    let first = l.item(0);
+    let all_equal = match &l {
+        List::Scalars(v) => v.iter().all(|x| x.to_bits() == v[0].to_bits()),
+        List::Labels(v) => v.iter().all(|x| *x == v[0]),
+        List::Tuples { width, data } => data.chunks(*width).all(|c| c == &data[..*width]),
+        _ => false,
+    };
+    match (all_equal, first) {
+        (true, Some(v)) => List::Uniform {
+            count: l.len(),
+            value: Box::new(v),
+        },
+        _ => l,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lagrangian_files_round_trip_ascii_and_binary() {
+        let mut p = Parcels::default();
+        for i in 0..5 {
+            p.push(Parcel {
+                x: Vector3::new(0.1 * i as f64, 0.2, 0.3),
+                coords: [0.25, 0.25, 0.125, 0.375],
+                cell: i,
+                tet_face: 2 * i,
+                tet_pt: 1,
+                u: Vector3::new(1.0, 0.0, -0.1 * i as f64),
+                d: 0.014,
+                rho: 2600.0,
+                n_particle: 1.0,
+                type_id: -1,
+                orig_id: i as i64,
+            });
+        }
+        p.active[3] = false;
+        for (k, format) in [Format::Ascii, Format::Binary].into_iter().enumerate() {
+            let case = std::env::temp_dir().join(format!("cf-parcels-{}-{k}", std::process::id()));
+            let _ = std::fs::remove_dir_all(&case);
+            std::fs::create_dir_all(&case).unwrap();
+            let td = TimeDir::begin(&case, "0.1").unwrap();
+            let opts = WriteOptions {
+                format,
+                precision: 0,
+                compress: false,
+            };
+            p.write(&td, "kinematicCloud", "0.1", &opts).unwrap();
+            let dir = td.commit().unwrap();
+            let q = Parcels::read(&dir, "kinematicCloud").unwrap();
+            assert_eq!(q.len(), 5);
+            assert_eq!(q.coords, p.coords);
+            assert_eq!(
+                (q.cell.clone(), q.tet_face.clone()),
+                (p.cell.clone(), p.tet_face.clone())
+            );
+            assert_eq!(q.u, p.u);
+            assert_eq!(q.d, p.d);
+            assert_eq!(q.active, p.active);
+            assert_eq!(q.orig_id, p.orig_id);
+            let text = std::fs::read_to_string(dir.join("lagrangian/kinematicCloud/d"))
+                .unwrap_or_default();
+            if format == Format::Ascii {
+                assert!(text.contains("5{0.014}"), "{text}");
+            }
+            let _ = std::fs::remove_dir_all(&case);
+        }
+    }
+}
