@@ -5,3 +5,4 @@ pub mod case;
 pub mod cloud;
 pub mod foam;
 pub mod mesh;
+pub mod scene;

@@ -1,0 +1,187 @@
+//! The scene: what a case needs, decided once before the time loop and printed, so that only what is
+//! needed runs (no fluid solve for a bead in still air without drag, no smoothing where all particles
+//! are smaller than the cells, no packing model in a dilute cloud).
+
+use std::fmt;
+use std::path::Path;
+
+use crate::cloud::settings::CloudSettings;
+use crate::foam::{self, FoamError, FoamResult, Item};
+
+/// The carrier phase as `constant/transportProperties` describes it.
+#[derive(Clone, Debug)]
+pub struct Carrier {
+    /// `continuousPhase` (e.g. `air`); `None` for icoFoam-style cases.
+    pub phase: Option<String>,
+    /// Density (kg/m^3).
+    pub rho: f64,
+    /// Kinematic viscosity (m^2/s).
+    pub nu: f64,
+}
+
+impl Carrier {
+    /// Reads `constant/transportProperties`.
+    pub fn read(case: &Path) -> FoamResult<Carrier> {
+        let f = foam::read_file(&case.join("constant/transportProperties"))?;
+        let d = &f.body;
+        let phase = d.word("continuousPhase").ok().map(str::to_string);
+        let rho = match &phase {
+            Some(p) => d.scalar(&format!("rho.{p}"))?,
+            None => d.scalar_or("rho", 1.0)?,
+        };
+        let nu = d.scalar("nu")?;
+        Ok(Carrier { phase, rho, nu })
+    }
+
+    /// A field name with the phase suffix (`U` -> `U.air`).
+    pub fn field(&self, base: &str) -> String {
+        match &self.phase {
+            Some(p) => format!("{base}.{p}"),
+            None => base.to_string(),
+        }
+    }
+}
+
+/// What to do with the carrier phase.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CarrierMode {
+    /// The fluid stays as it is: nothing drives it and the cloud does not act on it.
+    Frozen(String),
+    /// The fluid must be solved.
+    Solve(String),
+}
+
+/// The decisions for a case.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// The carrier phase.
+    pub carrier: CarrierMode,
+    /// Whether the cloud is active, and why not.
+    pub cloud: Result<String, String>,
+    /// Coarse graining of the particle fields: needed or not, and why.
+    pub coarse_graining: Result<String, String>,
+    /// The packing model: needed or not.
+    pub packing: Result<String, String>,
+}
+
+/// True if a `U` field file says the fluid starts at rest and no boundary moves it.
+fn fluid_at_rest(case: &Path, start: &str, name: &str) -> FoamResult<Result<(), String>> {
+    let path = case.join(start).join(name);
+    let f = foam::read_file(&path)?;
+    let zero = |s: &[Item]| match s {
+        [Item::Word(u), v] if u == "uniform" => {
+            foam::value::item_vector(v).is_some_and(|x| x == [0.0, 0.0, 0.0])
+        }
+        _ => false,
+    };
+    if !zero(f.body.stream("internalField")?) {
+        return Ok(Err(format!("{name} is not uniformly zero at the start")));
+    }
+    if let Some(bf) = f.body.opt_dict("boundaryField")? {
+        for e in &bf.entries {
+            let Some(p) = e.as_dict() else { continue };
+            let ty = p.word("type")?;
+            let still = match ty {
+                "noSlip" | "slip" | "zeroGradient" | "symmetry" | "symmetryPlane" | "empty"
+                | "wedge" | "cyclic" => true,
+                "fixedValue" => p.stream("value").is_ok_and(zero),
+                _ => false,
+            };
+            if !still {
+                return Ok(Err(format!(
+                    "patch '{}' of {name} has type {ty}, which can drive the flow",
+                    e.key.as_str()
+                )));
+            }
+        }
+    }
+    Ok(Ok(()))
+}
+
+impl Scene {
+    /// Decides what the case needs. `min_cell_size` is the cube root of the smallest cell volume (m).
+    pub fn decide(
+        case: &Path,
+        start_dir: &str,
+        carrier: &Carrier,
+        cloud: Option<&CloudSettings>,
+        min_cell_size: f64,
+    ) -> FoamResult<Scene> {
+        let u_name = carrier.field("U");
+        let coupled = cloud.is_some_and(|c| c.active && c.coupled);
+        let carrier_mode = if coupled {
+            CarrierMode::Solve("the cloud is two-way coupled".into())
+        } else {
+            match fluid_at_rest(case, start_dir, &u_name)? {
+                Ok(()) => CarrierMode::Frozen(format!(
+                    "{u_name} starts at rest, no boundary drives it and the cloud is one-way"
+                )),
+                Err(why) => CarrierMode::Solve(why),
+            }
+        };
+        let cloud_state = match cloud {
+            None => Err("no cloud properties".to_string()),
+            Some(c) if !c.active => Err(format!("{} is not active", c.name)),
+            Some(c) => Ok(format!(
+                "{}: {} injector(s), forces: {}",
+                c.name,
+                c.injectors.len(),
+                if c.forces.is_empty() {
+                    "none".to_string()
+                } else {
+                    c.forces.iter().map(|f| format!("{f:?}")).collect::<Vec<_>>().join(", ")
+                }
+            )),
+        };
+        let d_max = cloud
+            .map(|c| c.injectors.iter().map(|i| i.size.max_value()).fold(0.0, f64::max))
+            .unwrap_or(0.0);
+        let ratio = if min_cell_size > 0.0 { d_max / min_cell_size } else { f64::INFINITY };
+        let coarse_graining = if cloud_state.is_err() || d_max == 0.0 {
+            Err("no particles".to_string())
+        } else if !coupled {
+            Err(format!(
+                "one-way cloud: particle volume fractions do not act on the fluid (d_max/dx_min = {ratio:.3})"
+            ))
+        } else if ratio < 1.0 {
+            Err(format!("all particles are smaller than the cells (d_max/dx_min = {ratio:.3})"))
+        } else {
+            Ok(format!("particles up to {ratio:.3} cells across"))
+        };
+        let packing = Err("dilute or one-way cloud: packingModel none".to_string());
+        if matches!(carrier_mode, CarrierMode::Frozen(_)) && cloud_state.is_err() {
+            return Err(FoamError::msg(format!(
+                "{}: nothing to compute: the fluid is at rest and there is no active cloud",
+                case.display()
+            )));
+        }
+        Ok(Scene {
+            carrier: carrier_mode,
+            cloud: cloud_state,
+            coarse_graining,
+            packing,
+        })
+    }
+}
+
+impl fmt::Display for Scene {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "Scene:")?;
+        match &self.carrier {
+            CarrierMode::Frozen(why) => writeln!(f, "    carrier phase: frozen ({why}) - skipped")?,
+            CarrierMode::Solve(why) => writeln!(f, "    carrier phase: solved ({why})")?,
+        }
+        match &self.cloud {
+            Ok(s) => writeln!(f, "    cloud: {s}")?,
+            Err(s) => writeln!(f, "    cloud: none ({s}) - skipped")?,
+        }
+        match &self.coarse_graining {
+            Ok(s) => writeln!(f, "    coarse graining: needed ({s})")?,
+            Err(s) => writeln!(f, "    coarse graining: not needed ({s}) - skipped")?,
+        }
+        match &self.packing {
+            Ok(s) => writeln!(f, "    packing: {s}"),
+            Err(s) => writeln!(f, "    packing: not needed ({s}) - skipped"),
+        }
+    }
+}
