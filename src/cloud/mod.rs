@@ -2,6 +2,7 @@
 //! interpolation, averaging, MPPIC corrections, coupling, IO.
 
 pub mod distribution;
+pub mod injection;
 pub mod parcels;
 pub mod random;
 pub mod settings;
