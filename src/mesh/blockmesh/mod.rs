@@ -22,6 +22,7 @@
 //! ```
 
 pub mod block;
+pub mod cyclic;
 pub mod edges;
 pub mod grading;
 pub mod merge;
@@ -44,6 +45,8 @@ struct PatchSpec {
     faces: Vec<Vec<usize>>,
     in_groups: Vec<String>,
     physical_type: Option<String>,
+    /// Cyclic: neighbour patch, transform and match tolerance.
+    cyclic: Option<(String, String, f64)>,
 }
 
 /// Patch types whose constructor adds the type name to `inGroups`.
@@ -297,7 +300,7 @@ fn read_blocks(dict: &Dict, nv: usize) -> FoamResult<Vec<BlockSpec>> {
 }
 
 /// Centre and area normal of a polygon, as OpenFOAM's face computes them.
-fn face_centre_normal(p: &[V3]) -> (V3, V3) {
+pub(crate) fn face_centre_normal(p: &[V3]) -> (V3, V3) {
     let n = p.len();
     let mut c = V3::zeros();
     for q in p {
@@ -412,6 +415,17 @@ fn read_patches(dict: &Dict) -> FoamResult<(Vec<PatchSpec>, Pos)> {
                 Some(_) => Some(pd.word("physicalType")?.to_string()),
                 None => None,
             };
+            let cyclic = if kind == "cyclic" {
+                let nbr = pd.word("neighbourPatch")?.to_string();
+                let tr = pd.word_or("transform", "unknown")?.to_string();
+                if tr != "unknown" && tr != "noOrdering" {
+                    let e = pd.require("transform")?;
+                    return Err(err(&e.pos, format!("patch '{name}': cyclic transform '{tr}' is not supported; accepted: unknown noOrdering")));
+                }
+                Some((nbr, tr, pd.scalar_or("matchTolerance", 1e-4)?))
+            } else {
+                None
+            };
             for key in ["neighbourPatch", "transform", "sampleMode", "neighbourRegion"] {
                 if let Some(e) = pd.get(key) {
                     if kind == "patch" || kind == "wall" {
@@ -419,7 +433,7 @@ fn read_patches(dict: &Dict) -> FoamResult<(Vec<PatchSpec>, Pos)> {
                     }
                 }
             }
-            out.push(PatchSpec { name, kind, faces, in_groups, physical_type });
+            out.push(PatchSpec { name, kind, faces, in_groups, physical_type, cyclic });
         }
     } else if let Some((l, pos)) = list_entry(dict, "patches")? {
         where_ = pos.clone();
@@ -442,6 +456,7 @@ fn read_patches(dict: &Dict) -> FoamResult<(Vec<PatchSpec>, Pos)> {
                 faces,
                 in_groups: Vec::new(),
                 physical_type: None,
+                cyclic: None,
             });
         }
     }
@@ -471,8 +486,9 @@ fn refuse_nonempty(dict: &Dict, key: &str, why: &str) -> FoamResult<()> {
     Ok(())
 }
 
-fn make_patch(name: &str, kind: &str, groups: &[String], physical: Option<&str>, start: usize, size: usize, pos: &Pos) -> Patch {
-    let mut in_groups: Vec<String> = groups.to_vec();
+fn make_patch(p: &PatchSpec, start: usize, size: usize, pos: &Pos) -> Patch {
+    let (name, kind) = (p.name.as_str(), p.kind.as_str());
+    let mut in_groups: Vec<String> = p.in_groups.clone();
     let auto = if kind == "wall" { Some("wall") } else if is_constraint_type(kind) { Some(kind) } else { None };
     if let Some(g) = auto {
         if !in_groups.iter().any(|x| x == g) {
@@ -480,12 +496,16 @@ fn make_patch(name: &str, kind: &str, groups: &[String], physical: Option<&str>,
         }
     }
     let mut extra = Dict::new(pos.clone());
-    if let Some(p) = physical {
-        extra.entries.push(Entry {
-            key: Key::Word("physicalType".into()),
-            value: Value::Stream(vec![Item::Word(p.to_string())]),
-            pos: pos.clone(),
-        });
+    let mut add = |key: &str, value: Item| {
+        extra.entries.push(Entry { key: Key::Word(key.into()), value: Value::Stream(vec![value]), pos: pos.clone() });
+    };
+    if let Some(t) = &p.physical_type {
+        add("physicalType", Item::Word(t.clone()));
+    }
+    if let Some((nbr, tr, tol)) = &p.cyclic {
+        add("matchTolerance", Item::Scalar(*tol));
+        add("transform", Item::Word(tr.clone()));
+        add("neighbourPatch", Item::Word(nbr.clone()));
     }
     Patch { name: name.to_string(), kind: kind.to_string(), start, size, in_groups, extra }
 }
@@ -522,11 +542,11 @@ pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
     }
     let (mut patches, ppos) = read_patches(dict)?;
     for p in &patches {
-        if p.kind == "cyclic" {
-            return Err(err(&ppos, format!(
-                "patch '{}': cyclic patches are not supported (blockMesh reorders their faces)",
-                p.name
-            )));
+        if let Some((nbr, _, _)) = &p.cyclic {
+            if !patches.iter().any(|q| &q.name == nbr && q.kind == "cyclic") {
+                return Err(err(&ppos, format!("cyclic patch '{}': neighbourPatch '{nbr}' is not a cyclic patch of this mesh", p.name)));
+            }
+            continue;
         }
         if !SUPPORTED_PATCH_TYPES.contains(&p.kind.as_str()) {
             return Err(err(&ppos, format!(
@@ -593,10 +613,7 @@ pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
     }
 
     // Patch faces of the final mesh, block face by block face of each topology patch.
-    let mut names: Vec<(String, String, Vec<String>, Option<String>)> = patches
-        .iter()
-        .map(|p| (p.name.clone(), p.kind.clone(), p.in_groups.clone(), p.physical_type.clone()))
-        .collect();
+    let mut names: Vec<PatchSpec> = patches.iter().map(|p| PatchSpec { faces: Vec::new(), ..p.clone() }).collect();
     let mut ranges = topo.patches.clone();
     if topo.n_default > 0 {
         if !SUPPORTED_PATCH_TYPES.contains(&default_type.as_str()) {
@@ -605,7 +622,7 @@ pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
                 SUPPORTED_PATCH_TYPES.join(" ")
             )));
         }
-        if let Some(k) = names.iter().position(|n| n.0 == default_name) {
+        if let Some(k) = names.iter().position(|n| n.name == default_name) {
             // blockMesh reuses an empty last patch of the default name, and fails otherwise.
             if k + 1 != names.len() || ranges[k].1 != 0 {
                 return Err(err(&ppos, format!(
@@ -614,7 +631,14 @@ pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
             }
             ranges[k] = (topo.faces.len() - topo.n_default, topo.n_default);
         } else {
-            names.push((default_name.clone(), default_type.clone(), Vec::new(), None));
+            names.push(PatchSpec {
+                name: default_name.clone(),
+                kind: default_type.clone(),
+                faces: Vec::new(),
+                in_groups: Vec::new(),
+                physical_type: None,
+                cyclic: None,
+            });
             ranges.push((topo.faces.len() - topo.n_default, topo.n_default));
         }
     }
@@ -632,9 +656,18 @@ pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
         final_patches.push(faces);
     }
 
-    let mesh = shapemesh::from_hexes(points.len(), &cells, &final_patches).map_err(|m| err(&ppos, m))?;
+    let mut mesh = shapemesh::from_hexes(points.len(), &cells, &final_patches).map_err(|m| err(&ppos, m))?;
     if mesh.n_default > 0 {
         return Err(err(&ppos, format!("{} mesh faces are in no patch", mesh.n_default)));
+    }
+    // blockMesh orders the faces of each cyclic pair's second patch to match the first.
+    for (k, p) in names.iter().enumerate() {
+        let Some((nbr, tr, tol)) = &p.cyclic else { continue };
+        let Some(j) = names.iter().position(|q| &q.name == nbr) else { continue };
+        if j < k && tr == "unknown" {
+            cyclic::order_pair(&points, &mut mesh.faces, &mut mesh.owner, mesh.patches[j], mesh.patches[k], *tol)
+                .map_err(|m| err(&ppos, format!("cyclic patches '{}' and '{}': {m}", names[j].name, p.name)))?;
+        }
     }
 
     let mut faces = CompactLists::new();
@@ -646,9 +679,7 @@ pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
     let out_patches = names
         .iter()
         .zip(&mesh.patches)
-        .map(|((name, kind, groups, phys), &(start, size))| {
-            make_patch(name, kind, groups, phys.as_deref(), start, size, &ppos)
-        })
+        .map(|(p, &(start, size))| make_patch(p, start, size, &ppos))
         .collect();
     Ok(PolyMesh {
         points,
