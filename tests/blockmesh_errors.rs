@@ -39,7 +39,10 @@ fn expect_error(name: &str, text: &str, line: u32, words: &[&str]) {
     let e = block_mesh(&d).expect_err("must be refused");
     let msg = e.to_string();
     let prefix = format!("{}:{line}:", path.display());
-    assert!(msg.starts_with(&prefix), "error must start with {prefix}: {msg}");
+    assert!(
+        msg.starts_with(&prefix),
+        "error must start with {prefix}: {msg}"
+    );
     assert!(e.col > 0, "no column: {msg}");
     for w in words {
         assert!(msg.contains(w), "error must mention {w:?}: {msg}");
@@ -61,13 +64,22 @@ fn unit_cube_counts() {
     // Internal faces: (2-1)*3*4 + 2*(3-1)*4 + 2*3*(4-1).
     assert_eq!(m.neighbour.len(), 12 + 16 + 18);
     assert_eq!(m.patches.len(), 2);
-    assert_eq!((m.patches[0].name.as_str(), m.patches[0].size), ("walls", 24));
+    assert_eq!(
+        (m.patches[0].name.as_str(), m.patches[0].size),
+        ("walls", 24)
+    );
     assert_eq!(m.patches[0].in_groups, vec!["wall".to_string()]);
-    assert_eq!((m.patches[1].name.as_str(), m.patches[1].kind.as_str()), ("defaultFaces", "empty"));
+    assert_eq!(
+        (m.patches[1].name.as_str(), m.patches[1].kind.as_str()),
+        ("defaultFaces", "empty")
+    );
     assert_eq!(m.patches[1].start, 46 + 24);
     assert_eq!(m.patches[1].size, 2 * 8 + 2 * 6);
     // Scaled by convertToMeters.
-    let max = m.points.iter().fold(0.0f64, |a, p| a.max(p.x).max(p.y).max(p.z));
+    let max = m
+        .points
+        .iter()
+        .fold(0.0f64, |a, p| a.max(p.x).max(p.y).max(p.z));
     assert!((max - 2.0).abs() < 1e-14, "{max}");
 }
 
@@ -89,7 +101,11 @@ fn arc_edge_points_lie_on_the_circle() {
         // points on the arcs are exactly on the circles.
         assert!(r > 1.0 - 1e-12 && r < 2.0 + 1e-12, "{p}");
     }
-    let on_outer = m.points.iter().filter(|p| ((p.x * p.x + p.y * p.y).sqrt() - 2.0).abs() < 1e-12).count();
+    let on_outer = m
+        .points
+        .iter()
+        .filter(|p| ((p.x * p.x + p.y * p.y).sqrt() - 2.0).abs() < 1e-12)
+        .count();
     assert_eq!(on_outer, 2 * 9);
 }
 
@@ -156,4 +172,3 @@ fn internal_patch_face_is_refused() {
                 boundary\n(\n    mid { type patch; faces ((1 4 10 7)); }\n);\n";
     expect_error("internal", text, 3, &["'mid'", "internal face"]);
 }
-

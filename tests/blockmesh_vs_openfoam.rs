@@ -73,11 +73,18 @@ fn all_dicts() -> Vec<PathBuf> {
 
 /// The case directory of a dictionary and the dictionary's path inside it (without `.gz`).
 fn case_of(dict: &Path) -> Option<(PathBuf, PathBuf)> {
-    let name = dict.file_name()?.to_str()?.trim_end_matches(".gz").to_string();
+    let name = dict
+        .file_name()?
+        .to_str()?
+        .trim_end_matches(".gz")
+        .to_string();
     let parent = dict.parent()?;
     let pname = parent.file_name()?.to_str()?;
     if pname == "system" {
-        Some((parent.parent()?.to_path_buf(), PathBuf::from("system").join(name)))
+        Some((
+            parent.parent()?.to_path_buf(),
+            PathBuf::from("system").join(name),
+        ))
     } else if pname == "polyMesh" {
         let case = parent.parent()?.parent()?.to_path_buf();
         Some((case, PathBuf::from("constant/polyMesh").join(name)))
@@ -141,7 +148,11 @@ fn prepare(case: &Path, rel: &Path, dir: &Path) {
     });
     text.push_str("\nwriteFormat ascii;\nwritePrecision 17;\nwriteCompression off;\n");
     std::fs::write(&cd, text).expect("write controlDict");
-    assert!(dir.join(rel).is_file(), "{} missing after copy", rel.display());
+    assert!(
+        dir.join(rel).is_file(),
+        "{} missing after copy",
+        rel.display()
+    );
 }
 
 fn top_list(items: &[Item], what: &str) -> Result<List, String> {
@@ -153,7 +164,9 @@ fn top_list(items: &[Item], what: &str) -> Result<List, String> {
 
 fn labels(items: &[Item], what: &str) -> Result<Vec<usize>, String> {
     let l = top_list(items, what)?;
-    let v = l.to_labels().ok_or_else(|| format!("{what}: not a label list"))?;
+    let v = l
+        .to_labels()
+        .ok_or_else(|| format!("{what}: not a label list"))?;
     Ok(v.into_iter().map(|x| x as usize).collect())
 }
 
@@ -228,10 +241,17 @@ fn compare(ours: &PolyMesh, dir: &Path, real: bool) -> Result<(), String> {
         .to_ragged()
         .ok_or("faces: not a face list")?;
     if off.len() - 1 != ours.faces.len() {
-        return Err(format!("{} faces, OpenFOAM has {}", ours.faces.len(), off.len() - 1));
+        return Err(format!(
+            "{} faces, OpenFOAM has {}",
+            ours.faces.len(),
+            off.len() - 1
+        ));
     }
     for (i, f) in ours.faces.iter().enumerate() {
-        let theirs: Vec<usize> = data[off[i]..off[i + 1]].iter().map(|&x| x as usize).collect();
+        let theirs: Vec<usize> = data[off[i]..off[i + 1]]
+            .iter()
+            .map(|&x| x as usize)
+            .collect();
         if f != theirs.as_slice() {
             return Err(format!("face {i} is {f:?}, OpenFOAM has {theirs:?}"));
         }
@@ -239,14 +259,28 @@ fn compare(ours: &PolyMesh, dir: &Path, real: bool) -> Result<(), String> {
     let (_, oitems) = read_any(&pm.join("owner"), real)?;
     let owner = labels(&oitems, "owner")?;
     if owner != ours.owner {
-        let i = owner.iter().zip(&ours.owner).position(|(a, b)| a != b).unwrap_or(0);
-        return Err(format!("owner differs first at face {i} (of {})", owner.len()));
+        let i = owner
+            .iter()
+            .zip(&ours.owner)
+            .position(|(a, b)| a != b)
+            .unwrap_or(0);
+        return Err(format!(
+            "owner differs first at face {i} (of {})",
+            owner.len()
+        ));
     }
     let (_, nitems) = read_any(&pm.join("neighbour"), real)?;
     let nb = labels(&nitems, "neighbour")?;
     if nb != ours.neighbour {
-        let i = nb.iter().zip(&ours.neighbour).position(|(a, b)| a != b).unwrap_or(0);
-        return Err(format!("neighbour differs first at face {i} (of {})", nb.len()));
+        let i = nb
+            .iter()
+            .zip(&ours.neighbour)
+            .position(|(a, b)| a != b)
+            .unwrap_or(0);
+        return Err(format!(
+            "neighbour differs first at face {i} (of {})",
+            nb.len()
+        ));
     }
 
     let (_, bitems) = read_any(&pm.join("boundary"), real)?;
@@ -368,7 +402,9 @@ fn sweep(dicts: &[PathBuf]) {
     let t0 = Instant::now();
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<(usize, Outcome)>> = Mutex::new(Vec::new());
-    let threads = std::thread::available_parallelism().map_or(2, |n| n.get()).min(4);
+    let threads = std::thread::available_parallelism()
+        .map_or(2, |n| n.get())
+        .min(4);
     std::thread::scope(|s| {
         for _ in 0..threads {
             s.spawn(|| {
@@ -391,7 +427,11 @@ fn sweep(dicts: &[PathBuf]) {
     let mut of_fails: BTreeMap<String, usize> = BTreeMap::new();
     let mut different = Vec::new();
     for (i, o) in &results {
-        let name = dicts[*i].strip_prefix(&base).unwrap_or(&dicts[*i]).display().to_string();
+        let name = dicts[*i]
+            .strip_prefix(&base)
+            .unwrap_or(&dicts[*i])
+            .display()
+            .to_string();
         match o {
             Outcome::Equal => *counts.entry("equal").or_default() += 1,
             Outcome::RefusedByUs(m) => {
@@ -411,9 +451,17 @@ fn sweep(dicts: &[PathBuf]) {
             }
         }
     }
-    println!("\n== blockMesh comparison: {} dictionaries in {:.1} s ({} threads, parser: {}) ==",
-        dicts.len(), t0.elapsed().as_secs_f64(), threads,
-        if real { "coarsefoam::foam" } else { "test fallback on foamDictionary -expand" });
+    println!(
+        "\n== blockMesh comparison: {} dictionaries in {:.1} s ({} threads, parser: {}) ==",
+        dicts.len(),
+        t0.elapsed().as_secs_f64(),
+        threads,
+        if real {
+            "coarsefoam::foam"
+        } else {
+            "test fallback on foamDictionary -expand"
+        }
+    );
     for (k, v) in &counts {
         println!("{v:5}  {k}");
     }
@@ -425,7 +473,12 @@ fn sweep(dicts: &[PathBuf]) {
     for (k, v) in &of_fails {
         println!("{v:5}  {k}");
     }
-    assert!(different.is_empty(), "{} dictionaries differ from blockMesh:\n{}", different.len(), different.join("\n"));
+    assert!(
+        different.is_empty(),
+        "{} dictionaries differ from blockMesh:\n{}",
+        different.len(),
+        different.join("\n")
+    );
 }
 
 #[test]
@@ -436,7 +489,9 @@ fn blockmesh_matches_openfoam_on_a_sample() {
         .iter()
         .enumerate()
         .filter(|(i, p)| {
-            i % 8 == 0 || p.to_str().is_some_and(|s| s.contains("incompressible/icoFoam/cavity/cavity/"))
+            i % 8 == 0
+                || p.to_str()
+                    .is_some_and(|s| s.contains("incompressible/icoFoam/cavity/cavity/"))
         })
         .map(|(_, p)| p.clone())
         .collect();

@@ -161,7 +161,11 @@ impl P<'_> {
                     if matches!(self.t.get(self.i).map(|x| &x.0), Some(Tok::BOpen)) {
                         self.i += 1;
                         let sub = self.dict_body(pos.clone());
-                        d.merge_entry(Entry { key: Key::Word(key), value: Value::Dict(sub), pos });
+                        d.merge_entry(Entry {
+                            key: Key::Word(key),
+                            value: Value::Dict(sub),
+                            pos,
+                        });
                     } else {
                         let mut s = Vec::new();
                         while self.i < self.t.len()
@@ -174,7 +178,11 @@ impl P<'_> {
                         if matches!(self.t.get(self.i).map(|x| &x.0), Some(Tok::Semi)) {
                             self.i += 1;
                         }
-                        d.merge_entry(Entry { key: Key::Word(key), value: Value::Stream(s), pos });
+                        d.merge_entry(Entry {
+                            key: Key::Word(key),
+                            value: Value::Stream(s),
+                            pos,
+                        });
                     }
                 }
                 _ => {
@@ -217,7 +225,12 @@ impl P<'_> {
 pub fn parse(text: &str, file: Option<&Path>) -> (Dict, Vec<Item>) {
     let toks = lex(text);
     let file = file.map(|f| Arc::new(f.to_path_buf()));
-    let mut p = P { t: &toks, i: 0, file: file.clone(), top: true };
+    let mut p = P {
+        t: &toks,
+        i: 0,
+        file: file.clone(),
+        top: true,
+    };
     let mut body = Dict::new(Pos::new(file, 1, 1));
     let mut items = Vec::new();
     while p.i < toks.len() {
@@ -252,7 +265,12 @@ pub fn parse(text: &str, file: Option<&Path>) -> (Dict, Vec<Item>) {
                         }
                         j += 1;
                     }
-                    let mut q = P { t: &toks[start..j], i: 0, file: p.file.clone(), top: false };
+                    let mut q = P {
+                        t: &toks[start..j],
+                        i: 0,
+                        file: p.file.clone(),
+                        top: false,
+                    };
                     p.i = j;
                     q.dict_body(pos)
                 };
@@ -276,7 +294,9 @@ pub fn read(path: &Path) -> (Dict, Vec<Item>) {
     let text = if path.extension().is_some_and(|e| e == "gz") {
         use std::io::Read;
         let mut s = String::new();
-        flate2::read::GzDecoder::new(&bytes[..]).read_to_string(&mut s).expect("gunzip");
+        flate2::read::GzDecoder::new(&bytes[..])
+            .read_to_string(&mut s)
+            .expect("gunzip");
         s
     } else {
         String::from_utf8_lossy(&bytes).into_owned()

@@ -101,9 +101,19 @@ impl BlockGrid {
                 for k in 0..nk {
                     for j in 0..nj {
                         f.push(if side == 0 {
-                            [l(i, j, k), l(i, j, k + 1), l(i, j + 1, k + 1), l(i, j + 1, k)]
+                            [
+                                l(i, j, k),
+                                l(i, j, k + 1),
+                                l(i, j + 1, k + 1),
+                                l(i, j + 1, k),
+                            ]
                         } else {
-                            [l(i, j, k), l(i, j + 1, k), l(i, j + 1, k + 1), l(i, j, k + 1)]
+                            [
+                                l(i, j, k),
+                                l(i, j + 1, k),
+                                l(i, j + 1, k + 1),
+                                l(i, j, k + 1),
+                            ]
                         });
                     }
                 }
@@ -113,9 +123,19 @@ impl BlockGrid {
                 for i in 0..ni {
                     for k in 0..nk {
                         f.push(if side == 2 {
-                            [l(i, j, k), l(i + 1, j, k), l(i + 1, j, k + 1), l(i, j, k + 1)]
+                            [
+                                l(i, j, k),
+                                l(i + 1, j, k),
+                                l(i + 1, j, k + 1),
+                                l(i, j, k + 1),
+                            ]
                         } else {
-                            [l(i, j, k), l(i, j, k + 1), l(i + 1, j, k + 1), l(i + 1, j, k)]
+                            [
+                                l(i, j, k),
+                                l(i, j, k + 1),
+                                l(i + 1, j, k + 1),
+                                l(i + 1, j, k),
+                            ]
                         });
                     }
                 }
@@ -125,9 +145,19 @@ impl BlockGrid {
                 for i in 0..ni {
                     for j in 0..nj {
                         f.push(if side == 4 {
-                            [l(i, j, k), l(i, j + 1, k), l(i + 1, j + 1, k), l(i + 1, j, k)]
+                            [
+                                l(i, j, k),
+                                l(i, j + 1, k),
+                                l(i + 1, j + 1, k),
+                                l(i + 1, j, k),
+                            ]
                         } else {
-                            [l(i, j, k), l(i + 1, j, k), l(i + 1, j + 1, k), l(i, j + 1, k)]
+                            [
+                                l(i, j, k),
+                                l(i + 1, j, k),
+                                l(i + 1, j + 1, k),
+                                l(i, j + 1, k),
+                            ]
                         });
                     }
                 }

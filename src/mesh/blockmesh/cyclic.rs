@@ -20,7 +20,9 @@ fn rotation_tensor(a: &V3, b: &V3) -> Matrix3<f64> {
     let n3 = a.cross(b);
     let m = n3.norm_squared();
     if m > SMALL {
-        Matrix3::identity() * s + (1.0 - s) * (n3 * n3.transpose()) / m + (b * a.transpose() - a * b.transpose())
+        Matrix3::identity() * s
+            + (1.0 - s) * (n3 * n3.transpose()) / m
+            + (b * a.transpose() - a * b.transpose())
     } else if s < 0.0 {
         Matrix3::identity() + 2.0 * a * b.transpose()
     } else {
@@ -74,8 +76,12 @@ pub fn order_pair(
     let c1: Vec<V3> = pp1.iter().map(|f| centre_normal(points, f).0).collect();
     let mut anchors: Vec<V3> = pp0.iter().map(|f| points[f[0]]).collect();
 
-    let n0v = centre_normal(points, &pp0[largest(points, &pp0)]).1.normalize();
-    let n1v = -centre_normal(points, &pp1[largest(points, &pp1)]).1.normalize();
+    let n0v = centre_normal(points, &pp0[largest(points, &pp0)])
+        .1
+        .normalize();
+    let n1v = -centre_normal(points, &pp1[largest(points, &pp1)])
+        .1
+        .normalize();
     if n0v.dot(&n1v).abs() < 1.0 - match_tol {
         let r = rotation_tensor(&n0v, &(-n1v));
         c0.iter_mut().for_each(|c| *c = r * *c);
@@ -111,7 +117,9 @@ pub fn order_pair(
         }
         let j = best.1;
         if j == usize::MAX || new_owner[j] != usize::MAX {
-            return Err(format!("face {i} of the neighbour patch matches no face of the owner patch"));
+            return Err(format!(
+                "face {i} of the neighbour patch matches no face of the owner patch"
+            ));
         }
         // Rotate so the point nearest the owner face's first point comes first.
         let mut a = (f64::MAX, 0usize);
@@ -122,7 +130,9 @@ pub fn order_pair(
             }
         }
         if a.0.sqrt() > tols[i] {
-            return Err(format!("face {i} of the neighbour patch has no point matching its partner's first point"));
+            return Err(format!(
+                "face {i} of the neighbour patch has no point matching its partner's first point"
+            ));
         }
         let mut g = [0usize; 4];
         for k in 0..4 {

@@ -257,7 +257,13 @@ mod tests {
     fn quarter_arc_points_lie_on_the_circle() {
         let s = std::f64::consts::FRAC_1_SQRT_2;
         let e = CurvedEdge::arc(0, 1, v(1.0, 0.0, 0.0), v(s, s, 0.0), v(0.0, 1.0, 0.0)).unwrap();
-        let EdgeShape::Arc { centre, radius, angle_deg, .. } = e.shape else {
+        let EdgeShape::Arc {
+            centre,
+            radius,
+            angle_deg,
+            ..
+        } = e.shape
+        else {
             panic!("not an arc")
         };
         assert!(centre.norm() < 1e-14, "{centre}");
@@ -276,8 +282,11 @@ mod tests {
     #[test]
     fn arc_over_180_degrees() {
         // Start (1,0,0), through (0,-1,0), end (0,1,0): 270 degrees the long way round.
-        let e = CurvedEdge::arc(0, 1, v(1.0, 0.0, 0.0), v(0.0, -1.0, 0.0), v(0.0, 1.0, 0.0)).unwrap();
-        let EdgeShape::Arc { angle_deg, .. } = e.shape else { panic!() };
+        let e =
+            CurvedEdge::arc(0, 1, v(1.0, 0.0, 0.0), v(0.0, -1.0, 0.0), v(0.0, 1.0, 0.0)).unwrap();
+        let EdgeShape::Arc { angle_deg, .. } = e.shape else {
+            panic!()
+        };
         assert!((angle_deg - 270.0).abs() < 1e-12);
         let mid = e.position(0.5);
         let s = std::f64::consts::FRAC_1_SQRT_2;
@@ -286,7 +295,9 @@ mod tests {
 
     #[test]
     fn collinear_arc_is_refused() {
-        assert!(CurvedEdge::arc(0, 1, v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(2.0, 0.0, 0.0)).is_none());
+        assert!(
+            CurvedEdge::arc(0, 1, v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(2.0, 0.0, 0.0)).is_none()
+        );
     }
 
     #[test]
@@ -307,8 +318,17 @@ mod tests {
     #[test]
     fn splines_pass_through_their_ends() {
         let pts = vec![v(0.0, 0.0, 0.0), v(1.0, 1.0, 0.0), v(2.0, 0.0, 0.0)];
-        for shape in [EdgeShape::CatmullRom(Knots::new(pts.clone())), EdgeShape::BSpline(Knots::new(pts.clone()))] {
-            let e = CurvedEdge { start: 0, end: 1, p_start: pts[0], p_end: pts[2], shape };
+        for shape in [
+            EdgeShape::CatmullRom(Knots::new(pts.clone())),
+            EdgeShape::BSpline(Knots::new(pts.clone())),
+        ] {
+            let e = CurvedEdge {
+                start: 0,
+                end: 1,
+                p_start: pts[0],
+                p_end: pts[2],
+                shape,
+            };
             assert_eq!(e.position(0.0), pts[0]);
             assert_eq!(e.position(1.0), pts[2]);
         }

@@ -130,7 +130,10 @@ mod tests {
         for &(ratio, n) in &[(4.0, 10usize), (0.25, 7), (10.0, 2), (1.5, 33)] {
             let t = Grading::simple(ratio).divisions(n);
             let dx = sizes(&t);
-            assert!((dx[n - 1] / dx[0] - ratio).abs() < 1e-12 * ratio, "{ratio} {n}");
+            assert!(
+                (dx[n - 1] / dx[0] - ratio).abs() < 1e-12 * ratio,
+                "{ratio} {n}"
+            );
             // Constant ratio between neighbours.
             let r = ratio.powf(1.0 / (n as f64 - 1.0));
             for w in dx.windows(2) {
@@ -149,9 +152,21 @@ mod tests {
     fn multi_grading_sections() {
         // 20% of the length with 30% of 10 cells expanding 4x, 60% with 40% uniform, 20% with 30% at 1/4.
         let g = Grading::sections(vec![
-            GradingSection { block_fraction: 0.2, div_fraction: 0.3, expansion: 4.0 },
-            GradingSection { block_fraction: 0.6, div_fraction: 0.4, expansion: 1.0 },
-            GradingSection { block_fraction: 0.2, div_fraction: 0.3, expansion: 0.25 },
+            GradingSection {
+                block_fraction: 0.2,
+                div_fraction: 0.3,
+                expansion: 4.0,
+            },
+            GradingSection {
+                block_fraction: 0.6,
+                div_fraction: 0.4,
+                expansion: 1.0,
+            },
+            GradingSection {
+                block_fraction: 0.2,
+                div_fraction: 0.3,
+                expansion: 0.25,
+            },
         ]);
         let t = g.divisions(10);
         assert!((t[3] - 0.2).abs() < 1e-15);
@@ -165,8 +180,16 @@ mod tests {
     #[test]
     fn inverse_reverses_sections() {
         let g = Grading::sections(vec![
-            GradingSection { block_fraction: 1.0, div_fraction: 1.0, expansion: 2.0 },
-            GradingSection { block_fraction: 3.0, div_fraction: 1.0, expansion: 1.0 },
+            GradingSection {
+                block_fraction: 1.0,
+                div_fraction: 1.0,
+                expansion: 2.0,
+            },
+            GradingSection {
+                block_fraction: 3.0,
+                div_fraction: 1.0,
+                expansion: 1.0,
+            },
         ]);
         let i = g.inverse();
         assert_eq!(i.0[0].block_fraction, 0.75);
@@ -181,9 +204,21 @@ mod tests {
     #[test]
     fn fewer_divisions_than_sections_is_uniform() {
         let g = Grading::sections(vec![
-            GradingSection { block_fraction: 1.0, div_fraction: 1.0, expansion: 2.0 },
-            GradingSection { block_fraction: 1.0, div_fraction: 1.0, expansion: 2.0 },
-            GradingSection { block_fraction: 1.0, div_fraction: 1.0, expansion: 2.0 },
+            GradingSection {
+                block_fraction: 1.0,
+                div_fraction: 1.0,
+                expansion: 2.0,
+            },
+            GradingSection {
+                block_fraction: 1.0,
+                div_fraction: 1.0,
+                expansion: 2.0,
+            },
+            GradingSection {
+                block_fraction: 1.0,
+                div_fraction: 1.0,
+                expansion: 2.0,
+            },
         ]);
         assert_eq!(g.divisions(2), vec![0.0, 0.5, 1.0]);
     }

@@ -58,7 +58,14 @@ fn is_constraint_type(kind: &str) -> bool {
 }
 
 /// Patch types whose `boundary` entry this module reproduces.
-const SUPPORTED_PATCH_TYPES: &[&str] = &["patch", "wall", "empty", "symmetry", "symmetryPlane", "wedge"];
+const SUPPORTED_PATCH_TYPES: &[&str] = &[
+    "patch",
+    "wall",
+    "empty",
+    "symmetry",
+    "symmetryPlane",
+    "wedge",
+];
 
 fn err(pos: &Pos, msg: impl Into<String>) -> FoamError {
     FoamError::at(pos, msg)
@@ -105,10 +112,15 @@ fn read_vertices(dict: &Dict) -> FoamResult<Vec<V3>> {
         .map(|(i, it)| {
             item_point(it).ok_or_else(|| {
                 let what = match it {
-                    Item::Word(w) => format!("'{w}' (named and projected vertices are not supported)"),
+                    Item::Word(w) => {
+                        format!("'{w}' (named and projected vertices are not supported)")
+                    }
                     other => format!("a {}", other.kind()),
                 };
-                err(pos, format!("vertex {i} must be a point (x y z), found {what}"))
+                err(
+                    pos,
+                    format!("vertex {i} must be a point (x y z), found {what}"),
+                )
             })
         })
         .collect()
@@ -117,12 +129,21 @@ fn read_vertices(dict: &Dict) -> FoamResult<Vec<V3>> {
 fn vertex_label(it: Option<&Item>, n: usize, pos: &Pos, what: &str) -> FoamResult<usize> {
     let it = it.ok_or_else(|| err(pos, format!("{what}: missing vertex label")))?;
     let v = item_label(it).ok_or_else(|| {
-        err(pos, format!("{what}: vertex label must be a non-negative integer, found a {}", it.kind()))
+        err(
+            pos,
+            format!(
+                "{what}: vertex label must be a non-negative integer, found a {}",
+                it.kind()
+            ),
+        )
     })?;
     if v >= n {
         return Err(err(
             pos,
-            format!("{what}: vertex label {v} out of range 0..{}", n.saturating_sub(1)),
+            format!(
+                "{what}: vertex label {v} out of range 0..{}",
+                n.saturating_sub(1)
+            ),
         ));
     }
     Ok(v)
@@ -139,18 +160,29 @@ fn read_edges(dict: &Dict, vertices: &[V3]) -> FoamResult<Vec<CurvedEdge>> {
     while i < items.len() {
         let n = out.len();
         let kind = items[i].as_word().ok_or_else(|| {
-            err(pos, format!("edge {n}: expected an edge type word, found a {}", items[i].kind()))
+            err(
+                pos,
+                format!(
+                    "edge {n}: expected an edge type word, found a {}",
+                    items[i].kind()
+                ),
+            )
         })?;
         let what = format!("edge {n} ({kind})");
         match kind {
             "arc" | "polyLine" | "spline" | "BSpline" | "line" => {}
             "project" | "projectCurve" => {
-                return Err(err(pos, format!("{what}: projected edges (geometry) are not supported")));
+                return Err(err(
+                    pos,
+                    format!("{what}: projected edges (geometry) are not supported"),
+                ));
             }
             _ => {
                 return Err(err(
                     pos,
-                    format!("{what}: unknown edge type '{kind}'; accepted: arc polyLine spline BSpline line"),
+                    format!(
+                        "{what}: unknown edge type '{kind}'; accepted: arc polyLine spline BSpline line"
+                    ),
                 ));
             }
         }
@@ -159,22 +191,39 @@ fn read_edges(dict: &Dict, vertices: &[V3]) -> FoamResult<Vec<CurvedEdge>> {
         i += 3;
         let (pa, pb) = (vertices[a], vertices[b]);
         let edge = match kind {
-            "line" => CurvedEdge { start: a, end: b, p_start: pa, p_end: pb, shape: EdgeShape::Line },
+            "line" => CurvedEdge {
+                start: a,
+                end: b,
+                p_start: pa,
+                p_end: pb,
+                shape: EdgeShape::Line,
+            },
             "arc" => {
                 if matches!(items.get(i), Some(Item::Word(w)) if w == "origin") {
-                    return Err(err(pos, format!("{what}: the 'origin' form of arc is not supported (v1912 reads a mid point)")));
+                    return Err(err(
+                        pos,
+                        format!(
+                            "{what}: the 'origin' form of arc is not supported (v1912 reads a mid point)"
+                        ),
+                    ));
                 }
                 let mid = items.get(i).and_then(item_point).ok_or_else(|| {
                     err(pos, format!("{what}: expected the arc's mid point (x y z)"))
                 })?;
                 i += 1;
                 CurvedEdge::arc(a, b, pa, mid, pb).ok_or_else(|| {
-                    err(pos, format!("{what}: the three points of the arc are collinear"))
+                    err(
+                        pos,
+                        format!("{what}: the three points of the arc are collinear"),
+                    )
                 })?
             }
             _ => {
                 let mut pts = items.get(i).and_then(item_points).ok_or_else(|| {
-                    err(pos, format!("{what}: expected a list of points ((x y z) ...)"))
+                    err(
+                        pos,
+                        format!("{what}: expected a list of points ((x y z) ...)"),
+                    )
                 })?;
                 i += 1;
                 pts.insert(0, pa);
@@ -185,7 +234,13 @@ fn read_edges(dict: &Dict, vertices: &[V3]) -> FoamResult<Vec<CurvedEdge>> {
                     "spline" => EdgeShape::CatmullRom(k),
                     _ => EdgeShape::BSpline(k),
                 };
-                CurvedEdge { start: a, end: b, p_start: pa, p_end: pb, shape }
+                CurvedEdge {
+                    start: a,
+                    end: b,
+                    p_start: pa,
+                    p_end: pb,
+                    shape,
+                }
             }
         };
         out.push(edge);
@@ -198,19 +253,32 @@ fn read_grading(it: &Item, pos: &Pos, what: &str) -> FoamResult<Grading> {
         return Ok(Grading::simple(x));
     }
     let bad = || {
-        err(pos, format!("{what}: a grading must be a ratio or a list of ratios and (lengthFraction cellFraction ratio) sections"))
+        err(
+            pos,
+            format!(
+                "{what}: a grading must be a ratio or a list of ratios and (lengthFraction cellFraction ratio) sections"
+            ),
+        )
     };
     let l = it.as_list().ok_or_else(bad)?;
     let mut sections = Vec::new();
     for s in l.items() {
         if let Some(x) = s.as_f64() {
-            sections.push(GradingSection { block_fraction: 1.0, div_fraction: 1.0, expansion: x });
+            sections.push(GradingSection {
+                block_fraction: 1.0,
+                div_fraction: 1.0,
+                expansion: x,
+            });
         } else {
             let v = s.as_list().and_then(List::to_scalars).ok_or_else(bad)?;
             if v.len() != 3 {
                 return Err(bad());
             }
-            sections.push(GradingSection { block_fraction: v[0], div_fraction: v[1], expansion: v[2] });
+            sections.push(GradingSection {
+                block_fraction: v[0],
+                div_fraction: v[1],
+                expansion: v[2],
+            });
         }
     }
     if sections.is_empty() {
@@ -229,26 +297,49 @@ fn read_blocks(dict: &Dict, nv: usize) -> FoamResult<Vec<BlockSpec>> {
     while i < items.len() {
         let b = out.len();
         let model = items[i].as_word().ok_or_else(|| {
-            err(pos, format!("block {b}: expected a cell shape (hex), found a {}", items[i].kind()))
+            err(
+                pos,
+                format!(
+                    "block {b}: expected a cell shape (hex), found a {}",
+                    items[i].kind()
+                ),
+            )
         })?;
         if model != "hex" {
-            return Err(err(pos, format!("block {b}: shape '{model}' is not supported; only hex blocks are")));
+            return Err(err(
+                pos,
+                format!("block {b}: shape '{model}' is not supported; only hex blocks are"),
+            ));
         }
         let what = format!("block {b}");
         let labels = items
             .get(i + 1)
             .and_then(Item::as_list)
             .and_then(List::to_labels)
-            .ok_or_else(|| err(pos, format!("{what}: expected the vertex labels (v0 .. v7)")))?;
+            .ok_or_else(|| {
+                err(
+                    pos,
+                    format!("{what}: expected the vertex labels (v0 .. v7)"),
+                )
+            })?;
         if labels.len() != 8 {
-            return Err(err(pos, format!("{what}: a hex needs 8 vertex labels, found {}", labels.len())));
+            return Err(err(
+                pos,
+                format!(
+                    "{what}: a hex needs 8 vertex labels, found {}",
+                    labels.len()
+                ),
+            ));
         }
         let mut verts = [0usize; 8];
         for (k, &v) in labels.iter().enumerate() {
             if v < 0 || v as usize >= nv {
                 return Err(err(
                     pos,
-                    format!("{what}: vertex label {v} out of range 0..{}", nv.saturating_sub(1)),
+                    format!(
+                        "{what}: vertex label {v} out of range 0..{}",
+                        nv.saturating_sub(1)
+                    ),
                 ));
             }
             verts[k] = v as usize;
@@ -264,16 +355,23 @@ fn read_blocks(dict: &Dict, nv: usize) -> FoamResult<Vec<BlockSpec>> {
             .and_then(Item::as_list)
             .and_then(List::to_labels)
             .filter(|c| c.len() == 3 && c.iter().all(|&x| x > 0))
-            .ok_or_else(|| err(pos, format!("{what}: expected the cell counts (nx ny nz), three positive integers")))?;
+            .ok_or_else(|| {
+                err(
+                    pos,
+                    format!("{what}: expected the cell counts (nx ny nz), three positive integers"),
+                )
+            })?;
         i += 1;
         // The grading keyword's spelling is not checked by blockMesh either.
         if let Some(Item::Word(_)) = items.get(i) {
             i += 1;
         }
-        let glist = items
-            .get(i)
-            .and_then(Item::as_list)
-            .ok_or_else(|| err(pos, format!("{what}: expected simpleGrading (...) or edgeGrading (...)")))?;
+        let glist = items.get(i).and_then(Item::as_list).ok_or_else(|| {
+            err(
+                pos,
+                format!("{what}: expected simpleGrading (...) or edgeGrading (...)"),
+            )
+        })?;
         i += 1;
         let g: Vec<Grading> = glist
             .items()
@@ -286,7 +384,12 @@ fn read_blocks(dict: &Dict, nv: usize) -> FoamResult<Vec<BlockSpec>> {
             3 => (0..12).map(|e| g[e / 4].clone()).collect(),
             12 => g,
             n => {
-                return Err(err(pos, format!("{what}: {n} gradings given; accepted: 1, 3 (simpleGrading) or 12 (edgeGrading)")));
+                return Err(err(
+                    pos,
+                    format!(
+                        "{what}: {n} gradings given; accepted: 1, 3 (simpleGrading) or 12 (edgeGrading)"
+                    ),
+                ));
             }
         };
         out.push(BlockSpec {
@@ -318,7 +421,11 @@ pub(crate) fn face_centre_normal(p: &[V3]) -> (V3, V3) {
         sum_ac += ta * (p[i] + next + c);
         normal += 0.5 * (next - p[i]).cross(&(c - p[i]));
     }
-    let centre = if sum_a > 1e-300 { sum_ac / (3.0 * sum_a) } else { c };
+    let centre = if sum_a > 1e-300 {
+        sum_ac / (3.0 * sum_a)
+    } else {
+        c
+    };
     (centre, normal)
 }
 
@@ -326,10 +433,13 @@ fn check_block(b: &BlockSpec, vertices: &[V3], idx: usize, pos: &Pos) -> FoamRes
     let mut s = b.verts;
     s.sort_unstable();
     if s.windows(2).any(|w| w[0] == w[1]) {
-        return Err(err(pos, format!(
-            "block {idx} {:?} repeats a vertex (a collapsed block); degenerate blocks are not supported",
-            b.verts
-        )));
+        return Err(err(
+            pos,
+            format!(
+                "block {idx} {:?} repeats a vertex (a collapsed block); degenerate blocks are not supported",
+                b.verts
+            ),
+        ));
     }
     let pts: Vec<V3> = b.verts.iter().map(|&v| vertices[v]).collect();
     let centre = pts.iter().fold(V3::zeros(), |a, p| a + p) / 8.0;
@@ -349,27 +459,45 @@ fn check_block(b: &BlockSpec, vertices: &[V3], idx: usize, pos: &Pos) -> FoamRes
         }
     }
     if outward == 0 {
-        return Err(err(pos, format!("block {idx} {:?} is inside-out (zero or negative volume)", b.verts)));
+        return Err(err(
+            pos,
+            format!(
+                "block {idx} {:?} is inside-out (zero or negative volume)",
+                b.verts
+            ),
+        ));
     }
     if !inward.is_empty() {
-        return Err(err(pos, format!(
-            "block {idx} {:?} has inward-pointing faces {inward:?} (zero or negative volume: flat, twisted or wrongly numbered)",
-            b.verts
-        )));
+        return Err(err(
+            pos,
+            format!(
+                "block {idx} {:?} has inward-pointing faces {inward:?} (zero or negative volume: flat, twisted or wrongly numbered)",
+                b.verts
+            ),
+        ));
     }
     Ok(())
 }
 
 fn read_patch_faces(it: Option<&Item>, pos: &Pos, name: &str) -> FoamResult<Vec<Vec<usize>>> {
-    let l = it
-        .and_then(Item::as_list)
-        .ok_or_else(|| err(pos, format!("patch '{name}': faces must be a list of faces ((a b c d) ...)")))?;
-    let (off, data) = l
-        .to_ragged()
-        .ok_or_else(|| err(pos, format!("patch '{name}': faces must be lists of vertex labels")))?;
+    let l = it.and_then(Item::as_list).ok_or_else(|| {
+        err(
+            pos,
+            format!("patch '{name}': faces must be a list of faces ((a b c d) ...)"),
+        )
+    })?;
+    let (off, data) = l.to_ragged().ok_or_else(|| {
+        err(
+            pos,
+            format!("patch '{name}': faces must be lists of vertex labels"),
+        )
+    })?;
     let mut out = Vec::with_capacity(off.len().saturating_sub(1));
     for w in off.windows(2) {
-        let f: Option<Vec<usize>> = data[w[0]..w[1]].iter().map(|&x| usize::try_from(x).ok()).collect();
+        let f: Option<Vec<usize>> = data[w[0]..w[1]]
+            .iter()
+            .map(|&x| usize::try_from(x).ok())
+            .collect();
         out.push(f.ok_or_else(|| err(pos, format!("patch '{name}': negative vertex label")))?);
     }
     Ok(out)
@@ -397,12 +525,24 @@ fn read_patches(dict: &Dict) -> FoamResult<(Vec<PatchSpec>, Pos)> {
         while i < items.len() {
             let name = items[i]
                 .as_word()
-                .ok_or_else(|| err(pos, format!("boundary: expected a patch name, found a {}", items[i].kind())))?
+                .ok_or_else(|| {
+                    err(
+                        pos,
+                        format!(
+                            "boundary: expected a patch name, found a {}",
+                            items[i].kind()
+                        ),
+                    )
+                })?
                 .to_string();
-            let pd = items
-                .get(i + 1)
-                .and_then(Item::as_dict)
-                .ok_or_else(|| err(pos, format!("boundary: patch '{name}' must be a dictionary {{ type ...; faces (...); }}")))?;
+            let pd = items.get(i + 1).and_then(Item::as_dict).ok_or_else(|| {
+                err(
+                    pos,
+                    format!(
+                        "boundary: patch '{name}' must be a dictionary {{ type ...; faces (...); }}"
+                    ),
+                )
+            })?;
             i += 2;
             let kind = pd.word("type")?.to_string();
             let fe = pd.require("faces")?;
@@ -420,20 +560,40 @@ fn read_patches(dict: &Dict) -> FoamResult<(Vec<PatchSpec>, Pos)> {
                 let tr = pd.word_or("transform", "unknown")?.to_string();
                 if tr != "unknown" && tr != "noOrdering" {
                     let e = pd.require("transform")?;
-                    return Err(err(&e.pos, format!("patch '{name}': cyclic transform '{tr}' is not supported; accepted: unknown noOrdering")));
+                    return Err(err(
+                        &e.pos,
+                        format!(
+                            "patch '{name}': cyclic transform '{tr}' is not supported; accepted: unknown noOrdering"
+                        ),
+                    ));
                 }
                 Some((nbr, tr, pd.scalar_or("matchTolerance", 1e-4)?))
             } else {
                 None
             };
-            for key in ["neighbourPatch", "transform", "sampleMode", "neighbourRegion"] {
+            for key in [
+                "neighbourPatch",
+                "transform",
+                "sampleMode",
+                "neighbourRegion",
+            ] {
                 if let Some(e) = pd.get(key) {
                     if kind == "patch" || kind == "wall" {
-                        return Err(err(&e.pos, format!("patch '{name}': keyword '{key}' is not supported")));
+                        return Err(err(
+                            &e.pos,
+                            format!("patch '{name}': keyword '{key}' is not supported"),
+                        ));
                     }
                 }
             }
-            out.push(PatchSpec { name, kind, faces, in_groups, physical_type, cyclic });
+            out.push(PatchSpec {
+                name,
+                kind,
+                faces,
+                in_groups,
+                physical_type,
+                cyclic,
+            });
         }
     } else if let Some((l, pos)) = list_entry(dict, "patches")? {
         where_ = pos.clone();
@@ -446,7 +606,12 @@ fn read_patches(dict: &Dict) -> FoamResult<(Vec<PatchSpec>, Pos)> {
                 return Err(err(pos, "patches: expected `type name (faces)` triples"));
             };
             if kind == "cyclic" {
-                return Err(err(pos, format!("patches: old-style cyclic '{name}' (OpenFOAM refuses it too); use the 'boundary' syntax")));
+                return Err(err(
+                    pos,
+                    format!(
+                        "patches: old-style cyclic '{name}' (OpenFOAM refuses it too); use the 'boundary' syntax"
+                    ),
+                ));
             }
             let faces = read_patch_faces(items.get(i + 2), pos, name)?;
             i += 3;
@@ -489,7 +654,13 @@ fn refuse_nonempty(dict: &Dict, key: &str, why: &str) -> FoamResult<()> {
 fn make_patch(p: &PatchSpec, start: usize, size: usize, pos: &Pos) -> Patch {
     let (name, kind) = (p.name.as_str(), p.kind.as_str());
     let mut in_groups: Vec<String> = p.in_groups.clone();
-    let auto = if kind == "wall" { Some("wall") } else if is_constraint_type(kind) { Some(kind) } else { None };
+    let auto = if kind == "wall" {
+        Some("wall")
+    } else if is_constraint_type(kind) {
+        Some(kind)
+    } else {
+        None
+    };
     if let Some(g) = auto {
         if !in_groups.iter().any(|x| x == g) {
             in_groups.push(g.to_string());
@@ -497,7 +668,11 @@ fn make_patch(p: &PatchSpec, start: usize, size: usize, pos: &Pos) -> Patch {
     }
     let mut extra = Dict::new(pos.clone());
     let mut add = |key: &str, value: Item| {
-        extra.entries.push(Entry { key: Key::Word(key.into()), value: Value::Stream(vec![value]), pos: pos.clone() });
+        extra.entries.push(Entry {
+            key: Key::Word(key.into()),
+            value: Value::Stream(vec![value]),
+            pos: pos.clone(),
+        });
     };
     if let Some(t) = &p.physical_type {
         add("physicalType", Item::Word(t.clone()));
@@ -507,15 +682,34 @@ fn make_patch(p: &PatchSpec, start: usize, size: usize, pos: &Pos) -> Patch {
         add("transform", Item::Word(tr.clone()));
         add("neighbourPatch", Item::Word(nbr.clone()));
     }
-    Patch { name: name.to_string(), kind: kind.to_string(), start, size, in_groups, extra }
+    Patch {
+        name: name.to_string(),
+        kind: kind.to_string(),
+        start,
+        size,
+        in_groups,
+        extra,
+    }
 }
 
 /// Generates the mesh described by a `blockMeshDict` (its parsed body), as Debian's OpenFOAM v1912
 /// `blockMesh` does: same points (m, scaled), point order, faces, owner, neighbour and patches.
 pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
-    refuse_nonempty(dict, "mergePatchPairs", "merging patch pairs (stitching) is not implemented")?;
-    refuse_nonempty(dict, "faces", "projected block faces need geometry, which is not implemented")?;
-    refuse_nonempty(dict, "geometry", "projection onto geometry is not implemented")?;
+    refuse_nonempty(
+        dict,
+        "mergePatchPairs",
+        "merging patch pairs (stitching) is not implemented",
+    )?;
+    refuse_nonempty(
+        dict,
+        "faces",
+        "projected block faces need geometry, which is not implemented",
+    )?;
+    refuse_nonempty(
+        dict,
+        "geometry",
+        "projection onto geometry is not implemented",
+    )?;
     refuse_nonempty(dict, "namedVertices", "named vertices are not implemented")?;
     refuse_nonempty(dict, "namedBlocks", "named blocks are not implemented")?;
 
@@ -544,17 +738,26 @@ pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
     for p in &patches {
         if let Some((nbr, _, _)) = &p.cyclic {
             if !patches.iter().any(|q| &q.name == nbr && q.kind == "cyclic") {
-                return Err(err(&ppos, format!("cyclic patch '{}': neighbourPatch '{nbr}' is not a cyclic patch of this mesh", p.name)));
+                return Err(err(
+                    &ppos,
+                    format!(
+                        "cyclic patch '{}': neighbourPatch '{nbr}' is not a cyclic patch of this mesh",
+                        p.name
+                    ),
+                ));
             }
             continue;
         }
         if !SUPPORTED_PATCH_TYPES.contains(&p.kind.as_str()) {
-            return Err(err(&ppos, format!(
-                "patch '{}': type '{}' is not supported; accepted: {}",
-                p.name,
-                p.kind,
-                SUPPORTED_PATCH_TYPES.join(" ")
-            )));
+            return Err(err(
+                &ppos,
+                format!(
+                    "patch '{}': type '{}' is not supported; accepted: {}",
+                    p.name,
+                    p.kind,
+                    SUPPORTED_PATCH_TYPES.join(" ")
+                ),
+            ));
         }
     }
 
@@ -564,15 +767,21 @@ pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
             if f.len() == 2 {
                 let (b, s) = (f[0], f[1]);
                 if b >= blocks.len() || s >= 6 {
-                    return Err(err(&ppos, format!("patch '{}': block face ({b} {s}) out of range", p.name)));
+                    return Err(err(
+                        &ppos,
+                        format!("patch '{}': block face ({b} {s}) out of range", p.name),
+                    ));
                 }
                 *f = HEX_FACES[s].iter().map(|&k| blocks[b].verts[k]).collect();
             } else if let Some(&v) = f.iter().find(|&&v| v >= vertices.len()) {
-                return Err(err(&ppos, format!(
-                    "patch '{}': vertex label {v} out of range 0..{}",
-                    p.name,
-                    vertices.len().saturating_sub(1)
-                )));
+                return Err(err(
+                    &ppos,
+                    format!(
+                        "patch '{}': vertex label {v} out of range 0..{}",
+                        p.name,
+                        vertices.len().saturating_sub(1)
+                    ),
+                ));
             }
         }
     }
@@ -581,15 +790,21 @@ pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
     let bverts: Vec<[usize; 8]> = blocks.iter().map(|b| b.verts).collect();
     let pfaces: Vec<Vec<Vec<usize>>> = patches.iter().map(|p| p.faces.clone()).collect();
     let topo = shapemesh::from_hexes(vertices.len(), &bverts, &pfaces).map_err(|m| {
-        let named = patches
-            .iter()
-            .enumerate()
-            .fold(m, |m, (k, p)| m.replace(&format!("of patch {k} "), &format!("of patch '{}' ", p.name)));
+        let named = patches.iter().enumerate().fold(m, |m, (k, p)| {
+            m.replace(
+                &format!("of patch {k} "),
+                &format!("of patch '{}' ", p.name),
+            )
+        });
         err(&ppos, named)
     })?;
 
-    let grids: Vec<block::BlockGrid> = blocks.iter().map(|b| block::block_grid(b, &vertices, &edges)).collect();
-    let merged = merge::merge_blocks(&topo, &bverts, &vertices, &grids).map_err(|m| err(&bpos, m))?;
+    let grids: Vec<block::BlockGrid> = blocks
+        .iter()
+        .map(|b| block::block_grid(b, &vertices, &edges))
+        .collect();
+    let merged =
+        merge::merge_blocks(&topo, &bverts, &vertices, &grids).map_err(|m| err(&bpos, m))?;
 
     let mut points = vec![V3::zeros(); merged.n_points];
     for (b, g) in grids.iter().enumerate() {
@@ -606,28 +821,43 @@ pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
             let mut s = m;
             s.sort_unstable();
             if s.windows(2).any(|w| w[0] == w[1]) {
-                return Err(err(&bpos, format!("block {b} has collapsed cells; degenerate blocks are not supported")));
+                return Err(err(
+                    &bpos,
+                    format!("block {b} has collapsed cells; degenerate blocks are not supported"),
+                ));
             }
             cells.push(m);
         }
     }
 
     // Patch faces of the final mesh, block face by block face of each topology patch.
-    let mut names: Vec<PatchSpec> = patches.iter().map(|p| PatchSpec { faces: Vec::new(), ..p.clone() }).collect();
+    let mut names: Vec<PatchSpec> = patches
+        .iter()
+        .map(|p| PatchSpec {
+            faces: Vec::new(),
+            ..p.clone()
+        })
+        .collect();
     let mut ranges = topo.patches.clone();
     if topo.n_default > 0 {
         if !SUPPORTED_PATCH_TYPES.contains(&default_type.as_str()) {
-            return Err(err(&ppos, format!(
-                "defaultPatch type '{default_type}' is not supported; accepted: {}",
-                SUPPORTED_PATCH_TYPES.join(" ")
-            )));
+            return Err(err(
+                &ppos,
+                format!(
+                    "defaultPatch type '{default_type}' is not supported; accepted: {}",
+                    SUPPORTED_PATCH_TYPES.join(" ")
+                ),
+            ));
         }
         if let Some(k) = names.iter().position(|n| n.name == default_name) {
             // blockMesh reuses an empty last patch of the default name, and fails otherwise.
             if k + 1 != names.len() || ranges[k].1 != 0 {
-                return Err(err(&ppos, format!(
-                    "default patch '{default_name}' already has faces or is not the last patch"
-                )));
+                return Err(err(
+                    &ppos,
+                    format!(
+                        "default patch '{default_name}' already has faces or is not the last patch"
+                    ),
+                ));
             }
             ranges[k] = (topo.faces.len() - topo.n_default, topo.n_default);
         } else {
@@ -650,23 +880,47 @@ pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
             let side = topo.cell_faces[b].iter().position(|&x| x == f).unwrap_or(0);
             let off = merged.offsets[b];
             for q in grids[b].side_faces(side) {
-                faces.push(q.iter().map(|&l| merged.map[off + l]).collect::<Vec<usize>>());
+                faces.push(
+                    q.iter()
+                        .map(|&l| merged.map[off + l])
+                        .collect::<Vec<usize>>(),
+                );
             }
         }
         final_patches.push(faces);
     }
 
-    let mut mesh = shapemesh::from_hexes(points.len(), &cells, &final_patches).map_err(|m| err(&ppos, m))?;
+    let mut mesh =
+        shapemesh::from_hexes(points.len(), &cells, &final_patches).map_err(|m| err(&ppos, m))?;
     if mesh.n_default > 0 {
-        return Err(err(&ppos, format!("{} mesh faces are in no patch", mesh.n_default)));
+        return Err(err(
+            &ppos,
+            format!("{} mesh faces are in no patch", mesh.n_default),
+        ));
     }
     // blockMesh orders the faces of each cyclic pair's second patch to match the first.
     for (k, p) in names.iter().enumerate() {
-        let Some((nbr, tr, tol)) = &p.cyclic else { continue };
-        let Some(j) = names.iter().position(|q| &q.name == nbr) else { continue };
+        let Some((nbr, tr, tol)) = &p.cyclic else {
+            continue;
+        };
+        let Some(j) = names.iter().position(|q| &q.name == nbr) else {
+            continue;
+        };
         if j < k && tr == "unknown" {
-            cyclic::order_pair(&points, &mut mesh.faces, &mut mesh.owner, mesh.patches[j], mesh.patches[k], *tol)
-                .map_err(|m| err(&ppos, format!("cyclic patches '{}' and '{}': {m}", names[j].name, p.name)))?;
+            cyclic::order_pair(
+                &points,
+                &mut mesh.faces,
+                &mut mesh.owner,
+                mesh.patches[j],
+                mesh.patches[k],
+                *tol,
+            )
+            .map_err(|m| {
+                err(
+                    &ppos,
+                    format!("cyclic patches '{}' and '{}': {m}", names[j].name, p.name),
+                )
+            })?;
         }
     }
 
@@ -694,18 +948,26 @@ pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
 /// and generates its mesh with [`block_mesh`].
 pub fn block_mesh_case(case_dir: &Path) -> FoamResult<PolyMesh> {
     let sys = case_dir.join("system").join("blockMeshDict");
-    let cons = case_dir.join("constant").join("polyMesh").join("blockMeshDict");
-    let exists = |p: &Path| p.is_file() || p.with_extension("gz").is_file() || {
-        let mut s = p.as_os_str().to_owned();
-        s.push(".gz");
-        Path::new(&s).is_file()
+    let cons = case_dir
+        .join("constant")
+        .join("polyMesh")
+        .join("blockMeshDict");
+    let exists = |p: &Path| {
+        p.is_file() || p.with_extension("gz").is_file() || {
+            let mut s = p.as_os_str().to_owned();
+            s.push(".gz");
+            Path::new(&s).is_file()
+        }
     };
     let path = if exists(&sys) {
         sys
     } else if exists(&cons) {
         cons
     } else {
-        return Err(FoamError::file(&sys, "no blockMeshDict in system/ or constant/polyMesh/"));
+        return Err(FoamError::file(
+            &sys,
+            "no blockMeshDict in system/ or constant/polyMesh/",
+        ));
     };
     let f = foam::read_file(&path)?;
     block_mesh(&f.body)
