@@ -4,3 +4,4 @@
 pub mod case;
 pub mod foam;
 pub mod mesh;
+pub mod vtk;

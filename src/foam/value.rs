@@ -402,7 +402,10 @@ impl Dict {
 
     /// Mutable exact-key lookup.
     pub fn get_exact_mut(&mut self, name: &str) -> Option<&mut Entry> {
-        self.entries.iter_mut().rev().find(|e| e.key.as_str() == name)
+        self.entries
+            .iter_mut()
+            .rev()
+            .find(|e| e.key.as_str() == name)
     }
 
     /// True if `name` is found (exactly or by pattern).
@@ -605,9 +608,8 @@ impl Dict {
     /// A 3-vector `(x y z)`.
     pub fn vector(&self, name: &str) -> Result<[f64; 3], FoamError> {
         let (it, pos) = self.single(name)?;
-        item_vector(it).ok_or_else(|| {
-            FoamError::at(pos, format!("keyword '{name}' must be a vector (x y z)"))
-        })
+        item_vector(it)
+            .ok_or_else(|| FoamError::at(pos, format!("keyword '{name}' must be a vector (x y z)")))
     }
 }
 
@@ -688,15 +690,36 @@ pub fn lists_same(a: &List, b: &List) -> bool {
     }
     match (a, b) {
         (List::Labels(x), List::Labels(y)) => x == y,
-        (List::Ragged { offsets: o1, data: d1 }, List::Ragged { offsets: o2, data: d2 }) => {
-            o1 == o2 && d1 == d2
-        }
-        (List::Tuples { width: w1, data: d1 }, List::Tuples { width: w2, data: d2 }) => {
-            w1 == w2 && d1.iter().zip(d2).all(|(a, b)| num_eq(*a, *b))
-        }
-        (List::Uniform { count: c1, value: v1 }, List::Uniform { count: c2, value: v2 }) => {
-            c1 == c2 && items_same(v1, v2)
-        }
+        (
+            List::Ragged {
+                offsets: o1,
+                data: d1,
+            },
+            List::Ragged {
+                offsets: o2,
+                data: d2,
+            },
+        ) => o1 == o2 && d1 == d2,
+        (
+            List::Tuples {
+                width: w1,
+                data: d1,
+            },
+            List::Tuples {
+                width: w2,
+                data: d2,
+            },
+        ) => w1 == w2 && d1.iter().zip(d2).all(|(a, b)| num_eq(*a, *b)),
+        (
+            List::Uniform {
+                count: c1,
+                value: v1,
+            },
+            List::Uniform {
+                count: c2,
+                value: v2,
+            },
+        ) => c1 == c2 && items_same(v1, v2),
         _ => {
             if let (Some(x), Some(y)) = (a.to_scalars(), b.to_scalars()) {
                 return x.iter().zip(&y).all(|(a, b)| num_eq(*a, *b));
