@@ -369,7 +369,7 @@ pub fn decompose(mesh: &PolyMesh, centres: &[Vector3<f64>]) -> FoamResult<Decomp
     };
     // Pieces after the first of each decomposed cell, appended at the end.
     let mut extra: Vec<(CellType, Vec<usize>, usize)> = Vec::new();
-    for c in 0..n_cells {
+    for (c, centre) in centres.iter().enumerate() {
         let faces: Vec<Vec<usize>> = cf
             .get(c)
             .iter()
@@ -382,8 +382,7 @@ pub fn decompose(mesh: &PolyMesh, centres: &[Vector3<f64>]) -> FoamResult<Decomp
             CellShape::Tet(v) => d.push(CellType::Tetra, &v, c),
             CellShape::Polyhedron => {
                 let apex = d.points.len();
-                let x = centres[c];
-                d.points.push([x.x, x.y, x.z]);
+                d.points.push([centre.x, centre.y, centre.z]);
                 d.n_decomposed += 1;
                 let mut first = true;
                 for f in &faces {

@@ -1,0 +1,581 @@
+//! VTK export: hand-built meshes written as `.vtu`, read back with vtkio (cell types, connectivity,
+//! counts, volumes) and checked by ParaView (`scripts/paraview-check.py` under xvfb-run), which must
+//! agree on the number of cells and the total volume and see no inverted cell.
+
+mod common;
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use coarsefoam::mesh::{CompactLists, Patch, PolyMesh};
+use coarsefoam::vtk::{self, FieldData};
+use nalgebra::Vector3;
+use vtkio::model::{Attribute, CellType, DataSet, IOBuffer, Piece, VertexNumbers, Vtk};
+
+type V3 = Vector3<f64>;
+
+/// Builds a polyMesh in OpenFOAM's conventions from cells given as faces of point labels (any
+/// orientation; every cell convex): faces are turned to point out of their owner by geometry,
+/// internal faces (shared by two cells) come first in upper-triangular order, then boundary faces by
+/// patch (`patch_of(cell)` gives the patch of a cell's boundary faces).
+fn build(
+    points: Vec<V3>,
+    cells: &[Vec<Vec<usize>>],
+    patch_names: &[&str],
+    patch_of: impl Fn(usize) -> usize,
+) -> PolyMesh {
+    let newell = |f: &[usize]| -> V3 {
+        let mut n = V3::zeros();
+        for i in 0..f.len() {
+            n += points[f[i]].cross(&points[f[(i + 1) % f.len()]]);
+        }
+        n
+    };
+    let mut by_key: HashMap<Vec<usize>, Vec<(usize, Vec<usize>)>> = HashMap::new();
+    for (c, faces) in cells.iter().enumerate() {
+        let mut pts: Vec<usize> = faces.iter().flatten().copied().collect();
+        pts.sort_unstable();
+        pts.dedup();
+        let centroid = pts.iter().map(|&p| points[p]).sum::<V3>() / pts.len() as f64;
+        for f in faces {
+            let fc = f.iter().map(|&p| points[p]).sum::<V3>() / f.len() as f64;
+            let mut f = f.clone();
+            if newell(&f).dot(&(fc - centroid)) < 0.0 {
+                f.reverse();
+            }
+            let mut key = f.clone();
+            key.sort_unstable();
+            by_key.entry(key).or_default().push((c, f));
+        }
+    }
+    let mut internal = Vec::new();
+    let mut boundary = Vec::new();
+    for (_, v) in by_key {
+        match v.len() {
+            1 => boundary.push((patch_of(v[0].0), v[0].0, v[0].1.clone())),
+            2 => {
+                let (a, b) = if v[0].0 < v[1].0 {
+                    (&v[0], &v[1])
+                } else {
+                    (&v[1], &v[0])
+                };
+                internal.push((a.0, b.0, a.1.clone()));
+            }
+            n => panic!("face shared by {n} cells"),
+        }
+    }
+    internal.sort();
+    boundary.sort();
+    let mut mesh = PolyMesh {
+        points,
+        faces: CompactLists::new(),
+        ..Default::default()
+    };
+    for (o, n, f) in &internal {
+        mesh.faces.push(f);
+        mesh.owner.push(*o);
+        mesh.neighbour.push(*n);
+    }
+    for (i, name) in patch_names.iter().enumerate() {
+        let start = mesh.faces.len();
+        for (_, o, f) in boundary.iter().filter(|b| b.0 == i) {
+            mesh.faces.push(f);
+            mesh.owner.push(*o);
+        }
+        mesh.patches.push(Patch {
+            name: name.to_string(),
+            kind: "wall".into(),
+            start,
+            size: mesh.faces.len() - start,
+            in_groups: vec![],
+            extra: Default::default(),
+        });
+    }
+    mesh
+}
+
+/// The six faces of a box cell from its 8 corners (x fastest, then y, then z).
+fn box_faces(c: [usize; 8]) -> Vec<Vec<usize>> {
+    vec![
+        vec![c[0], c[1], c[3], c[2]],
+        vec![c[4], c[5], c[7], c[6]],
+        vec![c[0], c[1], c[5], c[4]],
+        vec![c[2], c[3], c[7], c[6]],
+        vec![c[0], c[2], c[6], c[4]],
+        vec![c[1], c[3], c[7], c[5]],
+    ]
+}
+
+/// An nx x ny x nz block of cubes of side h.
+fn hex_block(nx: usize, ny: usize, nz: usize, h: f64) -> PolyMesh {
+    let id = |i: usize, j: usize, k: usize| i + (nx + 1) * (j + (ny + 1) * k);
+    let mut points = Vec::new();
+    for k in 0..=nz {
+        for j in 0..=ny {
+            for i in 0..=nx {
+                points.push(V3::new(i as f64 * h, j as f64 * h, k as f64 * h));
+            }
+        }
+    }
+    let mut cells = Vec::new();
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                cells.push(box_faces([
+                    id(i, j, k),
+                    id(i + 1, j, k),
+                    id(i, j + 1, k),
+                    id(i + 1, j + 1, k),
+                    id(i, j, k + 1),
+                    id(i + 1, j, k + 1),
+                    id(i, j + 1, k + 1),
+                    id(i + 1, j + 1, k + 1),
+                ]));
+            }
+        }
+    }
+    build(points, &cells, &["walls"], |_| 0)
+}
+
+/// Exact volumes of the cells of [`mixed_mesh`] (m^3).
+fn mixed_volumes() -> Vec<f64> {
+    vec![
+        1.0,                           // hex: unit cube
+        1.0 / 6.0,                     // pyramid: unit base, height 1/2
+        0.25,                          // wedge: triangle of base 1 and height 1/2, length 1
+        1.0 / 12.0,                    // tet: see points
+        1.0,                           // polyhedron: unit cube with two edges split
+        1.5 * 3f64.sqrt() * 0.5 * 0.5, // hexagonal prism: (3 sqrt 3 / 2) r^2, r = 1/2, height 1
+    ]
+}
+
+/// A hex, a pyramid on its +x face, a wedge (roof) on its +z face, a tet under the pyramid, a
+/// polyhedron on its -x face (a unit cube with two edges split, so four pentagonal faces) and, apart,
+/// a hexagonal prism (two hexagonal faces). Internal faces: hex-pyramid, hex-wedge, hex-polyhedron,
+/// pyramid-tet.
+fn mixed_mesh() -> PolyMesh {
+    let mut p: Vec<V3> = Vec::new();
+    let mut add = |x: f64, y: f64, z: f64| {
+        p.push(V3::new(x, y, z));
+        p.len() - 1
+    };
+    // Unit cube corners, x fastest.
+    let c: Vec<usize> = (0..8)
+        .map(|i| add((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
+        .collect();
+    let apex = add(1.5, 0.5, 0.5);
+    let r0 = add(0.0, 0.5, 1.5);
+    let r1 = add(1.0, 0.5, 1.5);
+    let t = add(1.5, 0.5, -0.5);
+    // Polyhedron corners at x = -1 (same y, z as c[0], c[2], c[4], c[6]) and two edge midpoints.
+    let m0 = add(-1.0, 0.0, 0.0);
+    let m2 = add(-1.0, 1.0, 0.0);
+    let m4 = add(-1.0, 0.0, 1.0);
+    let m6 = add(-1.0, 1.0, 1.0);
+    let e_low = add(-0.5, 0.0, 0.0); // on the edge y = 0, z = 0
+    let e_high = add(-0.5, 1.0, 1.0); // on the edge y = 1, z = 1
+    // Hexagonal prism around (0.5, 3, z), radius 1/2.
+    let ring: Vec<(usize, usize)> = (0..6)
+        .map(|k| {
+            let a = std::f64::consts::PI / 3.0 * k as f64;
+            let (x, y) = (0.5 + 0.5 * a.cos(), 3.0 + 0.5 * a.sin());
+            (add(x, y, 0.0), add(x, y, 1.0))
+        })
+        .collect();
+
+    let hex = box_faces([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
+    let pyramid = vec![
+        vec![c[1], c[3], c[7], c[5]],
+        vec![c[1], c[3], apex],
+        vec![c[3], c[7], apex],
+        vec![c[7], c[5], apex],
+        vec![c[5], c[1], apex],
+    ];
+    let wedge = vec![
+        vec![c[4], c[5], c[7], c[6]],
+        vec![c[4], c[6], r0],
+        vec![c[5], c[7], r1],
+        vec![c[4], c[5], r1, r0],
+        vec![c[6], c[7], r1, r0],
+    ];
+    let tet = vec![
+        vec![c[1], c[3], apex],
+        vec![c[1], c[3], t],
+        vec![c[1], apex, t],
+        vec![c[3], apex, t],
+    ];
+    let poly = vec![
+        vec![c[0], c[2], c[6], c[4]],     // x = 0, shared with the hex
+        vec![m0, m2, m6, m4],             // x = -1
+        vec![m0, e_low, c[0], c[4], m4],  // y = 0
+        vec![m2, c[2], c[6], e_high, m6], // y = 1
+        vec![m0, e_low, c[0], c[2], m2],  // z = 0
+        vec![m4, c[4], c[6], e_high, m6], // z = 1
+    ];
+    let mut prism = vec![
+        ring.iter().map(|r| r.0).collect::<Vec<_>>(),
+        ring.iter().map(|r| r.1).collect::<Vec<_>>(),
+    ];
+    for k in 0..6 {
+        let (a, b) = (ring[k], ring[(k + 1) % 6]);
+        prism.push(vec![a.0, b.0, b.1, a.1]);
+    }
+    build(
+        p,
+        &[hex, pyramid, wedge, tet, poly, prism],
+        &["walls", "prism"],
+        |c| usize::from(c == 5),
+    )
+}
+
+// VTK's faces of each cell type, right-hand normals pointing out (from the VTK file-format
+// documentation); used to compute the volume of a cell read back from the file.
+fn vtk_faces(kind: CellType) -> Vec<Vec<usize>> {
+    let v = |s: &[&[usize]]| s.iter().map(|f| f.to_vec()).collect();
+    match kind {
+        CellType::Tetra => v(&[&[0, 2, 1], &[0, 1, 3], &[1, 2, 3], &[2, 0, 3]]),
+        CellType::Pyramid => v(&[
+            &[0, 3, 2, 1],
+            &[0, 1, 4],
+            &[1, 2, 4],
+            &[2, 3, 4],
+            &[3, 0, 4],
+        ]),
+        CellType::Wedge => v(&[
+            &[0, 1, 2],
+            &[3, 5, 4],
+            &[0, 3, 4, 1],
+            &[1, 4, 5, 2],
+            &[2, 5, 3, 0],
+        ]),
+        CellType::Hexahedron => v(&[
+            &[0, 3, 2, 1],
+            &[4, 5, 6, 7],
+            &[0, 1, 5, 4],
+            &[1, 2, 6, 5],
+            &[2, 3, 7, 6],
+            &[3, 0, 4, 7],
+        ]),
+        other => panic!("unexpected VTK cell type {other:?}"),
+    }
+}
+
+/// Volume enclosed by outward faces (divergence theorem over a fan of triangles per face).
+fn closed_volume(points: &[V3], faces: &[Vec<usize>]) -> f64 {
+    let mut v = 0.0;
+    for f in faces {
+        let m = f.iter().map(|&p| points[p]).sum::<V3>() / f.len() as f64;
+        for i in 0..f.len() {
+            let (a, b) = (points[f[i]], points[f[(i + 1) % f.len()]]);
+            v += m.dot(&a.cross(&b)) / 6.0;
+        }
+    }
+    v
+}
+
+/// What was read back from a `.vtu`.
+struct Vtu {
+    points: Vec<V3>,
+    cells: Vec<(CellType, Vec<usize>)>,
+    cell_id: Vec<usize>,
+    arrays: HashMap<String, Vec<f64>>,
+}
+
+fn read_vtu(path: &Path) -> Vtu {
+    let vtk =
+        Vtk::import(path).unwrap_or_else(|e| panic!("vtkio cannot read {}: {e}", path.display()));
+    let DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
+        panic!("not an unstructured grid")
+    };
+    let Piece::Inline(piece) = pieces.into_iter().next().expect("one piece") else {
+        panic!("piece not inline")
+    };
+    let pts: Vec<f64> = piece.points.cast_into().expect("points");
+    let points = pts
+        .chunks_exact(3)
+        .map(|c| V3::new(c[0], c[1], c[2]))
+        .collect();
+    let VertexNumbers::XML {
+        connectivity,
+        offsets,
+    } = piece.cells.cell_verts
+    else {
+        panic!("XML vertex numbers expected")
+    };
+    let mut start = 0usize;
+    let mut cells = Vec::new();
+    for (k, &end) in offsets.iter().enumerate() {
+        let v = connectivity[start..end as usize]
+            .iter()
+            .map(|&i| i as usize)
+            .collect();
+        cells.push((piece.cells.types[k], v));
+        start = end as usize;
+    }
+    let mut arrays = HashMap::new();
+    for a in piece.data.cell {
+        if let Attribute::DataArray(d) = a {
+            let vals: Vec<f64> = match &d.data {
+                IOBuffer::I64(v) => v.iter().map(|&x| x as f64).collect(),
+                other => other.cast_into().expect("numeric array"),
+            };
+            arrays.insert(d.name.clone(), vals);
+        }
+    }
+    let cell_id = arrays["cellID"].iter().map(|&x| x as usize).collect();
+    Vtu {
+        points,
+        cells,
+        cell_id,
+        arrays,
+    }
+}
+
+/// Checks every VTK cell against the mesh: native cells use exactly the mesh cell's faces (as point
+/// sets), every piece has positive volume, and the pieces of each mesh cell add up to `volumes`.
+fn check_vtu(vtu: &Vtu, mesh: &PolyMesh, volumes: &[f64]) {
+    let n = mesh.n_cells();
+    assert_eq!(vtu.cell_id.len(), vtu.cells.len());
+    assert_eq!(
+        &vtu.cell_id[..n],
+        &(0..n).collect::<Vec<_>>()[..],
+        "first n cells in mesh order"
+    );
+    let cf = coarsefoam::vtk::cell_faces(mesh);
+    let mut sum = vec![0.0; n];
+    for ((kind, verts), &c) in vtu.cells.iter().zip(&vtu.cell_id) {
+        let faces: Vec<Vec<usize>> = vtk_faces(*kind)
+            .iter()
+            .map(|f| f.iter().map(|&i| verts[i]).collect())
+            .collect();
+        let v = closed_volume(&vtu.points, &faces);
+        assert!(
+            v > 0.0,
+            "VTK cell {kind:?} {verts:?} of cell {c} has volume {v}"
+        );
+        sum[c] += v;
+        if verts.iter().all(|&p| p < mesh.n_points()) {
+            // A native cell: its faces are the mesh cell's faces.
+            let key = |f: &[usize]| {
+                let mut k = f.to_vec();
+                k.sort_unstable();
+                k
+            };
+            let mut ours: Vec<Vec<usize>> = faces.iter().map(|f| key(f)).collect();
+            let mut mesh_faces: Vec<Vec<usize>> =
+                cf.get(c).iter().map(|&f| key(mesh.faces.get(f))).collect();
+            ours.sort();
+            mesh_faces.sort();
+            assert_eq!(ours, mesh_faces, "faces of cell {c}");
+        }
+    }
+    for c in 0..n {
+        assert!(
+            (sum[c] - volumes[c]).abs() <= 1e-12 * volumes[c],
+            "cell {c}: decomposed volume {} vs {}",
+            sum[c],
+            volumes[c]
+        );
+    }
+}
+
+/// Runs `xvfb-run -a pvpython scripts/paraview-check.py ARGS`. Runs are serialised (and retried
+/// twice when ParaView never reached its verdict) because concurrent `xvfb-run -a` can race for the
+/// same display and die before the script starts; a verdict, good or bad, is never retried.
+fn run_pvpython(args: &[&std::ffi::OsStr]) -> std::process::Output {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let mut last = None;
+    for attempt in 0..3 {
+        let out = Command::new("xvfb-run")
+            .args(["-a", "pvpython"])
+            .arg(script())
+            .args(args)
+            .output()
+            .expect(
+                "xvfb-run and pvpython must be installed (Debian paraview, xvfb; .ci/run does)",
+            );
+        if String::from_utf8_lossy(&out.stdout).contains("PARAVIEW_RESULT") {
+            return out;
+        }
+        eprintln!(
+            "ParaView attempt {attempt} gave no verdict:\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        last = Some(out);
+    }
+    last.expect("three attempts")
+}
+
+fn script() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scripts/paraview-check.py")
+}
+
+/// Runs the ParaView check; fails the test with ParaView's output if it disagrees. Returns stdout.
+fn paraview_check(input: &Path, expect: &str, dir: &Path, png: Option<&Path>) -> String {
+    let json = dir.join(format!(
+        "{}.expect.json",
+        input.file_name().unwrap().to_string_lossy()
+    ));
+    std::fs::write(&json, expect).unwrap();
+    let mut args = vec![input.as_os_str(), "--expect".as_ref(), json.as_os_str()];
+    if let Some(p) = png {
+        args.push("--png".as_ref());
+        args.push(p.as_os_str());
+    }
+    let out = run_pvpython(&args);
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let figures: Vec<&str> = stdout
+        .lines()
+        .filter(|l| !l.starts_with("PARAVIEW_RESULT"))
+        .collect();
+    println!("paraview on {}:\n{}", input.display(), figures.join("\n"));
+    assert!(
+        out.status.success(),
+        "ParaView check failed on {}:\n{}\n{}",
+        input.display(),
+        stdout,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
+#[test]
+fn hex_block_roundtrip_and_paraview() {
+    let dir = common::scratch("vtk_hex");
+    let mesh = hex_block(3, 2, 2, 0.1);
+    assert_eq!(mesh.n_cells(), 12);
+    let p: Vec<f64> = (0..12).map(|c| c as f64 * 0.5).collect();
+    let u: Vec<[f64; 3]> = (0..12).map(|c| [c as f64, -1.0, 2.0]).collect();
+    let path = dir.join("hex.vtu");
+    vtk::write_internal(
+        &path,
+        &mesh,
+        &[
+            ("p".into(), FieldData::Scalar(p.clone())),
+            ("U".into(), FieldData::Vector(u.clone())),
+        ],
+    )
+    .unwrap();
+    let vtu = read_vtu(&path);
+    assert_eq!(vtu.points.len(), 4 * 3 * 3);
+    assert_eq!(vtu.cells.len(), 12);
+    assert!(vtu.cells.iter().all(|c| c.0 == CellType::Hexahedron));
+    check_vtu(&vtu, &mesh, &[0.001; 12]);
+    assert_eq!(vtu.arrays["p"], p);
+    let flat: Vec<f64> = u.iter().flatten().copied().collect();
+    assert_eq!(vtu.arrays["U"], flat);
+    paraview_check(
+        &path,
+        r#"{"cells": 12, "vtk_cells": 12, "volume": 0.012, "rtol": 1e-12}"#,
+        &dir,
+        None,
+    );
+}
+
+#[test]
+fn mixed_mesh_roundtrip_and_paraview() {
+    let dir = common::scratch("vtk_mixed");
+    let mesh = mixed_mesh();
+    assert_eq!(mesh.n_cells(), 6);
+    assert_eq!(mesh.n_internal_faces(), 4);
+    assert_eq!(mesh.n_points(), 30);
+    let volumes = mixed_volumes();
+    let p: Vec<f64> = (0..6).map(|c| 10.0 + c as f64).collect();
+    let path = dir.join("mixed.vtu");
+    vtk::write_internal(&path, &mesh, &[("p".into(), FieldData::Scalar(p.clone()))]).unwrap();
+    let vtu = read_vtu(&path);
+    // Two added centre points; 4 native cells, 10 pieces for the polyhedron (2 quads, 4 pentagons
+    // as quad + triangle) and 10 for the prism (6 quads, 2 hexagons as two quads).
+    assert_eq!(vtu.points.len(), 32);
+    assert_eq!(vtu.cells.len(), 24);
+    let kinds: Vec<CellType> = vtu.cells[..4].iter().map(|c| c.0).collect();
+    assert_eq!(
+        kinds,
+        [
+            CellType::Hexahedron,
+            CellType::Pyramid,
+            CellType::Wedge,
+            CellType::Tetra
+        ]
+    );
+    let count = |c: usize| vtu.cell_id.iter().filter(|&&i| i == c).count();
+    assert_eq!((0..6).map(count).collect::<Vec<_>>(), [1, 1, 1, 1, 10, 10]);
+    let n_tets = vtu.cells.iter().filter(|c| c.0 == CellType::Tetra).count();
+    assert_eq!(n_tets, 1 + 4, "the tet and one triangle per pentagon");
+    check_vtu(&vtu, &mesh, &volumes);
+    // Decomposed pieces carry their cell's value.
+    for (k, &c) in vtu.cell_id.iter().enumerate() {
+        assert_eq!(vtu.arrays["p"][k], p[c]);
+    }
+    let total: f64 = volumes.iter().sum();
+    let expect =
+        format!(r#"{{"cells": 6, "vtk_cells": 24, "volume": {total:.17e}, "rtol": 1e-12}}"#);
+    let png = dir.join("mixed.png");
+    paraview_check(&path, &expect, &dir, Some(&png));
+
+    // Patches and a collection of two times.
+    let patches = vtk::write_patches(&dir.join("mixed_0"), &mesh, &Default::default()).unwrap();
+    assert_eq!(patches.len(), 2);
+    let vtk = Vtk::import(&patches[1]).unwrap();
+    let DataSet::PolyData { pieces, .. } = vtk.data else {
+        panic!("poly data expected")
+    };
+    let Piece::Inline(pd) = &pieces[0] else {
+        panic!("inline piece")
+    };
+    assert_eq!(pd.num_points(), 12);
+    assert_eq!(pd.num_polys(), 8);
+    std::fs::copy(&path, dir.join("mixed_1.5.vtu")).unwrap();
+    let pvd = dir.join("mixed.pvd");
+    vtk::write_pvd(
+        &pvd,
+        &[(0.0, "mixed.vtu".into()), (1.5, "mixed_1.5.vtu".into())],
+    )
+    .unwrap();
+    let out = paraview_check(&pvd, &expect, &dir, None);
+    assert_eq!(
+        out.lines().filter(|l| l.starts_with("pvd t=")).count(),
+        2,
+        "two time steps read:\n{out}"
+    );
+}
+
+#[test]
+fn wrong_field_length_is_an_error() {
+    let dir = common::scratch("vtk_err");
+    let mesh = hex_block(1, 1, 1, 1.0);
+    let e = vtk::write_internal(
+        &dir.join("x.vtu"),
+        &mesh,
+        &[("p".into(), FieldData::Scalar(vec![1.0, 2.0]))],
+    )
+    .unwrap_err();
+    assert!(e.message.contains("'p' has 2 values"), "{e}");
+    assert!(!dir.join("x.vtu").exists());
+}
+
+#[test]
+fn paraview_check_fails_on_a_wrong_expectation() {
+    // The check itself must be able to fail: the right mesh with a wrong volume and cell count.
+    let dir = common::scratch("vtk_wrong");
+    let mesh = hex_block(2, 1, 1, 1.0);
+    let path = dir.join("two.vtu");
+    vtk::write_internal(&path, &mesh, &[]).unwrap();
+    for (args, what) in [
+        (["--volume", "2.0001"], "volume"),
+        (["--cells", "3"], "cells"),
+    ] {
+        let mut a = vec![path.as_os_str(), "--rtol".as_ref(), "1e-9".as_ref()];
+        a.extend(args.iter().map(std::ffi::OsStr::new));
+        let out = run_pvpython(&a);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert_eq!(
+            out.status.code(),
+            Some(1),
+            "wrong {what} accepted:\n{stdout}"
+        );
+        assert!(stdout.contains("MISMATCH"), "{stdout}");
+    }
+}
