@@ -12,7 +12,8 @@ INPUT is one of
     default) and once kept as VTK_POLYHEDRON; the latter count is the mesh's own cell count.
 
 Expectations come from the command line or from a JSON file (`--expect FILE` with keys `cells`,
-`vtk_cells`, `volume`, `rtol`); a command-line value wins. Figures are printed, and one line
+`vtk_cells`, `volume`, `area`, `rtol`); a command-line value wins. Data without 3D cells (patches)
+is a surface: its area (sum of the polygons') is checked instead of volumes. Figures are printed, and one line
 `PARAVIEW_RESULT {json}` for programs. Exit status 1 on any mismatch (or a cell of non-positive
 volume), 2 on bad usage.
 """
@@ -69,24 +70,34 @@ def figures(source):
     size = CellSize(Input=source)
     size.ComputeVertexCount = 0
     size.ComputeLength = 0
-    size.ComputeArea = 0
+    size.ComputeArea = 1
     size.ComputeVolume = 1
     size.ComputeSum = 0
     sized = servermanager.Fetch(size)
     vol_sum = 0.0
     vol_min = math.inf
+    area_sum = 0.0
+    n_3d = 0
     for d in leaves(sized):
+        for i in range(d.GetNumberOfCells()):
+            if d.GetCell(i).GetCellDimension() == 3:
+                n_3d += 1
         v = dsa.WrapDataObject(d).CellData["Volume"]
+        a = dsa.WrapDataObject(d).CellData["Area"]
         if len(v):
             vol_sum += float(v.sum())
             vol_min = min(vol_min, float(v.min()))
+        if len(a):
+            area_sum += float(a.sum())
     integ = IntegrateVariables(Input=source)
     integ.DivideCellDataByVolume = 0
     integrated = servermanager.Fetch(integ)
     arr = integrated.GetCellData().GetArray("Volume")
-    vol_int = float(arr.GetValue(0)) if arr is not None else float("nan")
+    vol_int = float(arr.GetValue(0)) if arr is not None else 0.0
     return {
         "vtk_cells": n_cells,
+        "cells_3d": n_3d,
+        "area": area_sum,
         "cells": len(ids) if ids else None,
         "volume": vol_int,
         "volume_cellsize_sum": vol_sum,
@@ -119,6 +130,7 @@ def main():
     ap.add_argument("--cells", type=int, help="expected mesh (original) cells")
     ap.add_argument("--vtk-cells", type=int, help="expected VTK cells (after decomposition)")
     ap.add_argument("--volume", type=float, help="expected total volume (m^3)")
+    ap.add_argument("--area", type=float, help="expected total area of 2D cells (m^2)")
     ap.add_argument("--rtol", type=float, help="relative tolerance of the volume (default 1e-9)")
     ap.add_argument("--png", help="render the mesh to this PNG file")
     args = ap.parse_args()
@@ -127,7 +139,7 @@ def main():
     if args.expect:
         with open(args.expect) as f:
             expect = json.load(f)
-    for key in ("cells", "vtk_cells", "volume", "rtol"):
+    for key in ("cells", "vtk_cells", "volume", "area", "rtol"):
         v = getattr(args, key)
         if v is not None:
             expect[key] = v
@@ -182,6 +194,7 @@ def main():
     for label, f in results:
         print(
             "%s: vtk_cells=%d cells=%s volume=%.17g (cell-size sum %.17g) min_cell_volume=%.6g"
+            " area=%.17g"
             % (
                 label,
                 f["vtk_cells"],
@@ -189,12 +202,13 @@ def main():
                 f["volume"],
                 f["volume_cellsize_sum"],
                 f["min_cell_volume"],
+                f["area"],
             )
         )
         if f["vtk_cells"] == 0:
             print("  MISMATCH: no cell read")
             ok = False
-        if not f["min_cell_volume"] > 0.0:
+        if f["cells_3d"] > 0 and not f["min_cell_volume"] > 0.0:
             print("  MISMATCH: a cell has non-positive volume %g" % f["min_cell_volume"])
             ok = False
         if "cells" in expect and f["cells"] != expect["cells"]:
@@ -212,6 +226,9 @@ def main():
                         % (key, f[key], expect["volume"], rtol)
                     )
                     ok = False
+        if "area" in expect and not close(f["area"], expect["area"], rtol):
+            print("  MISMATCH: area %.17g, expected %.17g (rtol %g)" % (f["area"], expect["area"], rtol))
+            ok = False
     print("PARAVIEW_RESULT " + json.dumps({"input": path, "ok": ok, "results": dict(results)}))
     if args.png:
         render(render_source, args.png, colour)

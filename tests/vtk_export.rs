@@ -579,3 +579,50 @@ fn paraview_check_fails_on_a_wrong_expectation() {
         assert!(stdout.contains("MISMATCH"), "{stdout}");
     }
 }
+
+#[test]
+fn export_case_mesh_writes_vtu_patches_and_collections() {
+    // A case directory without time directories: the mesh alone, written at time 0.
+    let case = common::scratch("vtk_case");
+    let mesh = mixed_mesh();
+    let files = vtk::export_case_mesh(&case, &mesh, &Default::default()).unwrap();
+    let vtk_dir = case.join("VTK");
+    let names: Vec<String> = files
+        .iter()
+        .map(|f| f.strip_prefix(&vtk_dir).unwrap().display().to_string())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "vtk_case_0.vtu",
+            "vtk_case_0/walls.vtp",
+            "vtk_case_0/prism.vtp",
+            "vtk_case.pvd",
+            "vtk_case_boundary.pvd"
+        ]
+    );
+    // No temporary file is left behind.
+    let leftovers: Vec<_> = std::fs::read_dir(&vtk_dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    let total: f64 = mixed_volumes().iter().sum();
+    paraview_check(
+        &vtk_dir.join("vtk_case.pvd"),
+        &format!(r#"{{"cells": 6, "vtk_cells": 24, "volume": {total:.17e}, "rtol": 1e-12}}"#),
+        &case,
+        None,
+    );
+    // Boundary: 18 wall faces and 8 prism faces. Areas by hand: walls 3 (hex) + 3 triangles of
+    // the pyramid and 3 of the tet (each sqrt(2)/4) + wedge 2 * 1/4 + 2 * sqrt(2)/2 + polyhedron 5
+    // = 8.5 + 2.5 sqrt(2); prism 6 * 1/2 + 2 * (3 sqrt(3) / 8).
+    let area = 8.5 + 2.5 * 2f64.sqrt() + 3.0 + 0.75 * 3f64.sqrt();
+    paraview_check(
+        &vtk_dir.join("vtk_case_boundary.pvd"),
+        &format!(r#"{{"vtk_cells": 26, "area": {area:.17e}, "rtol": 1e-12}}"#),
+        &case,
+        None,
+    );
+}
