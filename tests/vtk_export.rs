@@ -626,3 +626,120 @@ fn export_case_mesh_writes_vtu_patches_and_collections() {
         None,
     );
 }
+
+/// Writes `mesh` as an ASCII OpenFOAM case (polyMesh and a minimal controlDict) so that OpenFOAM's
+/// checkMesh and ParaView's OpenFOAM reader can read a hand-built mesh (the crate's own polyMesh
+/// writer is not on main yet).
+fn write_foam_case(dir: &Path, mesh: &PolyMesh) {
+    use std::fmt::Write as _;
+    let header = |class: &str, object: &str| {
+        format!(
+            "FoamFile\n{{\n    version 2.0;\n    format ascii;\n    class {class};\n    \
+             location \"constant/polyMesh\";\n    object {object};\n}}\n\n"
+        )
+    };
+    let poly = dir.join("constant/polyMesh");
+    std::fs::create_dir_all(&poly).unwrap();
+    std::fs::create_dir_all(dir.join("system")).unwrap();
+    std::fs::write(
+        dir.join("system/controlDict"),
+        "FoamFile\n{\n    version 2.0;\n    format ascii;\n    class dictionary;\n    object controlDict;\n}\n\
+         application none;\nstartFrom startTime;\nstartTime 0;\nstopAt endTime;\nendTime 1;\ndeltaT 1;\n\
+         writeControl timeStep;\nwriteInterval 1;\n",
+    )
+    .unwrap();
+    // checkMesh reads fvSchemes (with its sub-dictionaries) and fvSolution; empty ones do.
+    for (name, body) in [
+        (
+            "fvSchemes",
+            "ddtSchemes {}\ngradSchemes {}\ndivSchemes {}\nlaplacianSchemes {}\n\
+             interpolationSchemes {}\nsnGradSchemes {}\n",
+        ),
+        ("fvSolution", ""),
+    ] {
+        std::fs::write(
+            dir.join("system").join(name),
+            format!(
+                "FoamFile\n{{\n    version 2.0;\n    format ascii;\n    class dictionary;\n    \
+                 object {name};\n}}\n{body}"
+            ),
+        )
+        .unwrap();
+    }
+    let mut s = header("vectorField", "points");
+    writeln!(s, "{}\n(", mesh.points.len()).unwrap();
+    for p in &mesh.points {
+        writeln!(s, "({:e} {:e} {:e})", p.x, p.y, p.z).unwrap();
+    }
+    s.push_str(")\n");
+    std::fs::write(poly.join("points"), s).unwrap();
+    let mut s = header("faceList", "faces");
+    writeln!(s, "{}\n(", mesh.faces.len()).unwrap();
+    for f in mesh.faces.iter() {
+        let l: Vec<String> = f.iter().map(|p| p.to_string()).collect();
+        writeln!(s, "{}({})", f.len(), l.join(" ")).unwrap();
+    }
+    s.push_str(")\n");
+    std::fs::write(poly.join("faces"), s).unwrap();
+    for (name, list) in [("owner", &mesh.owner), ("neighbour", &mesh.neighbour)] {
+        let mut s = header("labelList", name);
+        writeln!(s, "{}\n(", list.len()).unwrap();
+        for l in list.iter() {
+            writeln!(s, "{l}").unwrap();
+        }
+        s.push_str(")\n");
+        std::fs::write(poly.join(name), s).unwrap();
+    }
+    let mut s = header("polyBoundaryMesh", "boundary");
+    writeln!(s, "{}\n(", mesh.patches.len()).unwrap();
+    for p in &mesh.patches {
+        writeln!(
+            s,
+            "    {}\n    {{\n        type {};\n        nFaces {};\n        startFace {};\n    }}",
+            p.name, p.kind, p.size, p.start
+        )
+        .unwrap();
+    }
+    s.push_str(")\n");
+    std::fs::write(poly.join("boundary"), s).unwrap();
+}
+
+#[test]
+fn mixed_mesh_as_openfoam_case_agrees_with_checkmesh_and_paraview_reader() {
+    // The hand-built mesh is a valid OpenFOAM mesh (checkMesh), and ParaView's OpenFOAM reader sees
+    // the same cells and volume as our .vtu. The reader keeps points in single precision: rtol 1e-6.
+    let case = common::scratch("vtk_mixed_foam");
+    let mesh = mixed_mesh();
+    write_foam_case(&case, &mesh);
+    let out = common::foam_run_ok(&case, "checkMesh");
+    let log = String::from_utf8_lossy(&out.stdout);
+    assert!(log.contains("Mesh OK."), "checkMesh:\n{log}");
+    let total: f64 = mixed_volumes().iter().sum();
+    let vol_line = log
+        .lines()
+        .find(|l| l.contains("Total volume"))
+        .expect("checkMesh prints the total volume");
+    println!("checkMesh: {}", vol_line.trim());
+    let expect = format!(r#"{{"cells": 6, "volume": {total:.17e}, "rtol": 1e-6}}"#);
+    paraview_check(&case, &expect, &case, None);
+    // foamToVTK (v1912, XML) keeps the polyhedra as VTK_POLYHEDRON: 6 cells, same volume.
+    common::foam_run_ok(&case, "foamToVTK -constant");
+    let theirs = case.join("VTK/vtk_mixed_foam_0/internal.vtu");
+    paraview_check(
+        &theirs,
+        &format!(r#"{{"vtk_cells": 6, "volume": {total:.17e}, "rtol": 1e-6}}"#),
+        &case,
+        None,
+    );
+    let opts = vtk::ExportOptions {
+        out_dir: Some(case.join("ours")),
+        ..Default::default()
+    };
+    let files = vtk::export_case_mesh(&case, &mesh, &opts).unwrap();
+    paraview_check(
+        &files[0],
+        &format!(r#"{{"cells": 6, "vtk_cells": 24, "volume": {total:.17e}, "rtol": 1e-12}}"#),
+        &case,
+        None,
+    );
+}
