@@ -58,13 +58,14 @@ impl FieldData {
 /// How files are written.
 #[derive(Clone, Debug)]
 pub struct WriteOptions {
-    /// zlib level of the inline binary data, 0 (none) to 9.
+    /// zlib level of the inline binary data, 0 (none) to 9; 1 (the default) is nearly as small as 9
+    /// and much faster.
     pub compression: u32,
 }
 
 impl Default for WriteOptions {
     fn default() -> Self {
-        WriteOptions { compression: 6 }
+        WriteOptions { compression: 1 }
     }
 }
 
@@ -184,13 +185,16 @@ fn outward_face(mesh: &PolyMesh, f: usize, cell: usize) -> Vec<usize> {
     v
 }
 
-/// True if `a` and `b` are the same cycle (same direction, any starting point).
-fn same_cycle(a: &[usize], b: &[usize]) -> bool {
-    if a.len() != b.len() {
+/// True if `a` is the cycle `t` mapped through `order` (same direction, any starting point).
+fn same_cycle_mapped(a: &[usize], t: &[usize], order: &[usize]) -> bool {
+    let n = a.len();
+    if n != t.len() || n == 0 {
         return false;
     }
-    let n = a.len();
-    (0..n).any(|s| (0..n).all(|i| a[(s + i) % n] == b[i]))
+    let Some(s) = a.iter().position(|&p| p == order[t[0]]) else {
+        return false;
+    };
+    (1..n).all(|i| a[(s + i) % n] == order[t[i]])
 }
 
 /// True if the cell's outward faces are exactly VTK's faces of `order` (each used once).
@@ -198,14 +202,10 @@ fn faces_match(faces: &[Vec<usize>], order: &[usize], template: &[&[usize]]) -> 
     if faces.len() != template.len() {
         return false;
     }
-    let mut used = vec![false; template.len()];
+    let mut used = [false; 8];
     for f in faces {
-        let hit = template.iter().enumerate().position(|(k, t)| {
-            !used[k] && {
-                let mapped: Vec<usize> = t.iter().map(|&i| order[i]).collect();
-                same_cycle(f, &mapped)
-            }
-        });
+        let hit =
+            (0..template.len()).find(|&k| !used[k] && same_cycle_mapped(f, template[k], order));
         match hit {
             Some(k) => used[k] = true,
             None => return false,
@@ -988,9 +988,12 @@ mod tests {
 
     #[test]
     fn cycles() {
-        assert!(same_cycle(&[1, 2, 3], &[3, 1, 2]));
-        assert!(!same_cycle(&[1, 2, 3], &[3, 2, 1]));
-        assert!(!same_cycle(&[1, 2, 3], &[1, 2]));
+        let id = [0, 1, 2, 3];
+        assert!(same_cycle_mapped(&[1, 2, 3], &[3, 1, 2], &id));
+        assert!(!same_cycle_mapped(&[1, 2, 3], &[3, 2, 1], &id));
+        assert!(!same_cycle_mapped(&[1, 2, 3], &[1, 2], &id));
+        // Template (0 1 2) through order [7, 8, 9] is the cycle (7 8 9).
+        assert!(same_cycle_mapped(&[9, 7, 8], &[0, 1, 2], &[7, 8, 9]));
     }
 
     #[test]
