@@ -743,3 +743,104 @@ fn mixed_mesh_as_openfoam_case_agrees_with_checkmesh_and_paraview_reader() {
         None,
     );
 }
+
+/// An ASCII field file of `class` with the given internalField text.
+fn field_file(class: &str, name: &str, internal: &str) -> String {
+    format!(
+        "FoamFile\n{{\n    version 2.0;\n    format ascii;\n    class {class};\n    object {name};\n}}\n\
+         dimensions [0 1 -1 0 0 0 0];\ninternalField {internal};\n\
+         boundaryField\n{{\n    \".*\"\n    {{\n        type zeroGradient;\n    }}\n}}\n"
+    )
+}
+
+#[test]
+fn export_case_mesh_reads_internal_fields_of_each_time() {
+    let case = common::scratch("vtk_fields");
+    let mesh = mixed_mesh();
+    for (time, scale) in [("0", 1.0), ("0.5", 2.0)] {
+        let dir = case.join(time);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join("p"),
+            field_file("volScalarField", "p", &format!("uniform {}", 1.5 * scale)),
+        )
+        .unwrap();
+        let t: Vec<String> = (0..6)
+            .map(|c| format!("{}", scale * c as f64 + 0.25))
+            .collect();
+        std::fs::write(
+            dir.join("T"),
+            field_file(
+                "volScalarField",
+                "T",
+                &format!("nonuniform List<scalar> 6({})", t.join(" ")),
+            ),
+        )
+        .unwrap();
+        let u: Vec<String> = (0..6).map(|c| format!("({} {} -1.5)", c, scale)).collect();
+        std::fs::write(
+            dir.join("U"),
+            field_file(
+                "volVectorField",
+                "U",
+                &format!("nonuniform List<vector>\n6\n(\n{}\n)", u.join("\n")),
+            ),
+        )
+        .unwrap();
+        // Not a cell field: skipped.
+        std::fs::write(
+            dir.join("phi"),
+            field_file("surfaceScalarField", "phi", "uniform 0"),
+        )
+        .unwrap();
+    }
+    let files = vtk::export_case_mesh(&case, &mesh, &Default::default()).unwrap();
+    let names: Vec<String> = files
+        .iter()
+        .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "vtk_fields_0.vtu",
+            "walls.vtp",
+            "prism.vtp",
+            "vtk_fields_0.5.vtu",
+            "walls.vtp",
+            "prism.vtp",
+            "vtk_fields.pvd",
+            "vtk_fields_boundary.pvd"
+        ]
+    );
+    for (file, scale) in [(&files[0], 1.0), (&files[3], 2.0)] {
+        let vtu = read_vtu(file);
+        assert!(!vtu.arrays.contains_key("phi"));
+        for (k, &c) in vtu.cell_id.iter().enumerate() {
+            assert_eq!(vtu.arrays["p"][k], 1.5 * scale);
+            assert_eq!(vtu.arrays["T"][k], scale * c as f64 + 0.25);
+            assert_eq!(
+                vtu.arrays["U"][3 * k..3 * k + 3],
+                [c as f64, scale, -1.5],
+                "U of VTK cell {k}"
+            );
+        }
+    }
+    let pvd = std::fs::read_to_string(case.join("VTK/vtk_fields.pvd")).unwrap();
+    assert!(
+        pvd.contains(r#"timestep="0.5" group="" part="0" file="vtk_fields_0.5.vtu""#),
+        "{pvd}"
+    );
+
+    // A list of the wrong length is an error naming the file.
+    std::fs::write(
+        case.join("0.5/T"),
+        field_file("volScalarField", "T", "nonuniform List<scalar> 2(1 2)"),
+    )
+    .unwrap();
+    let e = vtk::export_case_mesh(&case, &mesh, &Default::default()).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("0.5/T") && msg.contains("has 2 values"),
+        "{msg}"
+    );
+}
