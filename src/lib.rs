@@ -2,6 +2,7 @@
 //! (CoarseMP-PIC). See `README.md` and `DESIGN.md`.
 
 pub mod case;
+pub mod cloud;
 pub mod foam;
 pub mod mesh;
 pub mod vtk;
