@@ -136,46 +136,6 @@ pub fn cell_faces(mesh: &PolyMesh) -> CompactLists {
     CompactLists { offsets, data }
 }
 
-/// Checks the addressing `decompose` relies on, so that bad input is an error and not a panic.
-fn check_mesh(mesh: &PolyMesh) -> FoamResult<()> {
-    let nf = mesh.faces.len();
-    if mesh.faces.offsets.first() != Some(&0)
-        || mesh.faces.offsets.windows(2).any(|w| w[0] > w[1])
-        || mesh.faces.offsets.last() != Some(&mesh.faces.data.len())
-    {
-        return Err(FoamError::msg(
-            "mesh faces: offsets must start at 0, not decrease and end at the data length",
-        ));
-    }
-    if mesh.owner.len() != nf {
-        return Err(FoamError::msg(format!(
-            "mesh has {nf} faces but {} owner labels (one per face expected)",
-            mesh.owner.len()
-        )));
-    }
-    if mesh.neighbour.len() > nf {
-        return Err(FoamError::msg(format!(
-            "mesh has {} neighbour labels, more than its {nf} faces",
-            mesh.neighbour.len()
-        )));
-    }
-    let np = mesh.points.len();
-    for (f, face) in mesh.faces.iter().enumerate() {
-        if face.len() < 3 {
-            return Err(FoamError::msg(format!(
-                "face {f} has {} points (at least 3 expected)",
-                face.len()
-            )));
-        }
-        if let Some(&p) = face.iter().find(|&&p| p >= np) {
-            return Err(FoamError::msg(format!(
-                "face {f} uses point {p} but the mesh has {np} points"
-            )));
-        }
-    }
-    Ok(())
-}
-
 /// Face `f` with its points ordered so that the right-hand normal points out of `cell`.
 fn outward_face(mesh: &PolyMesh, f: usize, cell: usize) -> Vec<usize> {
     let mut v = mesh.faces.get(f).to_vec();
@@ -354,7 +314,7 @@ impl Decomposition {
 /// Decomposes the mesh into VTK cells; `centres` (m) are the cell centres used as apex of the
 /// pieces of polyhedra.
 pub fn decompose(mesh: &PolyMesh, centres: &[Vector3<f64>]) -> FoamResult<Decomposition> {
-    check_mesh(mesh)?;
+    crate::mesh::io::validate(mesh)?;
     let n_cells = mesh.n_cells();
     if centres.len() != n_cells {
         return Err(FoamError::msg(format!(
@@ -413,56 +373,6 @@ pub fn decompose(mesh: &PolyMesh, centres: &[Vector3<f64>]) -> FoamResult<Decomp
         d.push(kind, &v, c);
     }
     Ok(d)
-}
-
-/// TEMPORARY, until `crate::mesh::Geometry` lands on main: cell centres (m) as OpenFOAM defines
-/// them (volume-weighted centroid of the face pyramids apexed at the mean face centre).
-fn temp_cell_centres(mesh: &PolyMesh) -> FoamResult<Vec<Vector3<f64>>> {
-    check_mesh(mesh)?;
-    let n_cells = mesh.n_cells();
-    let mut fc = Vec::with_capacity(mesh.faces.len());
-    let mut fa = Vec::with_capacity(mesh.faces.len());
-    for face in mesh.faces.iter() {
-        let p: Vec<Vector3<f64>> = face.iter().map(|&i| mesh.points[i]).collect();
-        if p.len() == 3 {
-            fc.push((p[0] + p[1] + p[2]) / 3.0);
-            fa.push(0.5 * (p[1] - p[0]).cross(&(p[2] - p[0])));
-            continue;
-        }
-        let mean = p.iter().sum::<Vector3<f64>>() / p.len() as f64;
-        let mut sum_n = Vector3::zeros();
-        let mut tris = Vec::with_capacity(p.len());
-        for i in 0..p.len() {
-            let (a, b) = (p[i], p[(i + 1) % p.len()]);
-            let n = (b - a).cross(&(mean - a));
-            sum_n += n;
-            tris.push((n, (a + b + mean) / 3.0));
-        }
-        let unit = sum_n / sum_n.norm().max(f64::MIN_POSITIVE);
-        let (mut w, mut wc) = (0.0, Vector3::zeros());
-        for (n, c) in tris {
-            let a = n.dot(&unit);
-            w += a;
-            wc += a * c;
-        }
-        fc.push(if w.abs() > 0.0 { wc / w } else { mean });
-        fa.push(0.5 * sum_n);
-    }
-    let cf = cell_faces(mesh);
-    let mut out = Vec::with_capacity(n_cells);
-    for c in 0..n_cells {
-        let list = cf.get(c);
-        let est = list.iter().map(|&f| fc[f]).sum::<Vector3<f64>>() / list.len().max(1) as f64;
-        let (mut v, mut vc) = (0.0, Vector3::zeros());
-        for &f in list {
-            let sign = if mesh.owner[f] == c { 1.0 } else { -1.0 };
-            let pv = (sign * fa[f].dot(&(fc[f] - est))).max(0.0) / 3.0;
-            v += pv;
-            vc += pv * (0.75 * fc[f] + 0.25 * est);
-        }
-        out.push(if v > 0.0 { vc / v } else { est });
-    }
-    Ok(out)
 }
 
 fn vtk_err(path: &Path, e: impl std::fmt::Display) -> FoamError {
@@ -573,8 +483,9 @@ pub fn write_internal_with(
     opts: &WriteOptions,
 ) -> FoamResult<()> {
     check_fields("mesh", mesh.n_cells(), cell_fields, path)?;
-    let centres = temp_cell_centres(mesh)?;
-    let d = decompose(mesh, &centres)?;
+    crate::mesh::io::validate(mesh)?;
+    let geometry = crate::mesh::Geometry::new(mesh);
+    let d = decompose(mesh, &geometry.cell_centres)?;
     let mut cell = vec![id_attribute("cellID", &d.cell_id)];
     for (name, f) in cell_fields {
         cell.push(field_attribute(name, f, &d.cell_id));
@@ -612,7 +523,7 @@ pub fn write_patch(
     face_fields: &[(String, FieldData)],
     opts: &WriteOptions,
 ) -> FoamResult<()> {
-    check_mesh(mesh)?;
+    crate::mesh::io::validate(mesh)?;
     let patch = mesh.patches.get(index).ok_or_else(|| {
         FoamError::file(
             path,
@@ -758,7 +669,7 @@ pub fn write_pvd_entries(path: &Path, entries: &[PvdEntry]) -> FoamResult<()> {
     })
 }
 
-/// What [`export_case_mesh`] writes.
+/// What [`export_case`] and [`export_case_mesh`] write.
 #[derive(Clone, Debug)]
 pub struct ExportOptions {
     /// Output directory (default `<case>/VTK`).
@@ -863,6 +774,12 @@ fn read_internal_field(path: &Path, n_cells: usize) -> FoamResult<Option<FieldDa
         }
         _ => Err(bad("neither `uniform` nor `nonuniform`")),
     }
+}
+
+/// Exports a case: reads `constant/polyMesh` and writes what [`export_case_mesh`] writes.
+pub fn export_case(case_dir: &Path, opts: &ExportOptions) -> FoamResult<Vec<PathBuf>> {
+    let mesh = crate::mesh::read_polymesh(&case_dir.join("constant").join("polyMesh"))?;
+    export_case_mesh(case_dir, &mesh, opts)
 }
 
 /// Exports a case with the given mesh: `VTK/<case>_<time>.vtu` with the volScalarField and
@@ -1053,12 +970,6 @@ mod tests {
             vec![2, 5, 3, 0],
         ];
         assert_eq!(recognise(&wedge), CellShape::Wedge([0, 1, 2, 3, 4, 5]));
-    }
-
-    #[test]
-    fn temp_centre_of_cube() {
-        let c = temp_cell_centres(&cube()).unwrap();
-        assert!((c[0] - Vector3::new(0.5, 0.5, 0.5)).norm() < 1e-15);
     }
 
     #[test]

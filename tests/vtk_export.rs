@@ -370,12 +370,20 @@ fn check_vtu(vtu: &Vtu, mesh: &PolyMesh, volumes: &[f64]) {
             assert_eq!(ours, mesh_faces, "faces of cell {c}");
         }
     }
+    // Against the given volumes and against the mesh module's (OpenFOAM's definition).
+    let geometry = coarsefoam::mesh::Geometry::new(mesh);
     for c in 0..n {
         assert!(
             (sum[c] - volumes[c]).abs() <= 1e-12 * volumes[c],
             "cell {c}: decomposed volume {} vs {}",
             sum[c],
             volumes[c]
+        );
+        assert!(
+            (sum[c] - geometry.cell_volumes[c]).abs() <= 1e-12 * volumes[c],
+            "cell {c}: decomposed volume {} vs mesh geometry {}",
+            sum[c],
+            geometry.cell_volumes[c]
         );
     }
 }
@@ -628,8 +636,8 @@ fn export_case_mesh_writes_vtu_patches_and_collections() {
 }
 
 /// Writes `mesh` as an ASCII OpenFOAM case (polyMesh and a minimal controlDict) so that OpenFOAM's
-/// checkMesh and ParaView's OpenFOAM reader can read a hand-built mesh (the crate's own polyMesh
-/// writer is not on main yet).
+/// checkMesh and ParaView's OpenFOAM reader can read a hand-built mesh; written here by hand so that
+/// this test does not depend on the crate's polyMesh writer.
 fn write_foam_case(dir: &Path, mesh: &PolyMesh) {
     use std::fmt::Write as _;
     let header = |class: &str, object: &str| {
