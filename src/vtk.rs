@@ -280,6 +280,42 @@ fn split_polygon(f: &[usize]) -> Vec<Vec<usize>> {
     out
 }
 
+/// Splits a face of more than four points like [`split_polygon`], fanned from the point that makes
+/// the best pieces: the one whose thinnest piece corner (smallest triangle of three consecutive
+/// points of a piece) is largest. Boundary faces of dual meshes have runs of collinear points, and a
+/// fan from the wrong point gives pieces of zero area there (zero-volume cells in VTK). Ties go to
+/// the lowest start, so the result is deterministic.
+fn split_face(points: &[Vector3<f64>], f: &[usize]) -> Vec<Vec<usize>> {
+    if f.len() <= 4 {
+        return vec![f.to_vec()];
+    }
+    let corner = |a: usize, b: usize, c: usize| {
+        (points[b] - points[a])
+            .cross(&(points[c] - points[b]))
+            .norm()
+    };
+    let score = |pieces: &[Vec<usize>]| {
+        pieces
+            .iter()
+            .flat_map(|q| {
+                let n = q.len();
+                (0..n).map(move |i| corner(q[(i + n - 1) % n], q[i], q[(i + 1) % n]))
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut best: Option<(f64, Vec<Vec<usize>>)> = None;
+    let mut rotated = f.to_vec();
+    for _ in 0..f.len() {
+        let pieces = split_polygon(&rotated);
+        let sc = score(&pieces);
+        if best.as_ref().is_none_or(|(b, _)| sc > *b) {
+            best = Some((sc, pieces));
+        }
+        rotated.rotate_left(1);
+    }
+    best.map(|b| b.1).unwrap_or_else(|| split_polygon(f))
+}
+
 /// The mesh as VTK cells: native shapes, decomposed polyhedra and the points added at their centres.
 #[derive(Clone, Debug, Default)]
 pub struct Decomposition {
@@ -346,7 +382,7 @@ pub fn decompose(mesh: &PolyMesh, centres: &[Vector3<f64>]) -> FoamResult<Decomp
                 d.n_decomposed += 1;
                 let mut first = true;
                 for f in &faces {
-                    for piece in split_polygon(f) {
+                    for piece in split_face(&mesh.points, f) {
                         // Reversed so that the base's normal points towards the apex inside.
                         let mut v = flipped(&piece);
                         v.push(apex);
@@ -927,6 +963,22 @@ mod tests {
         assert_eq!(
             split_polygon(&[0, 1, 2, 3, 4, 5, 6]),
             vec![vec![0, 1, 2, 3], vec![0, 3, 4, 5], vec![0, 5, 6]]
+        );
+    }
+
+    #[test]
+    fn split_face_avoids_collinear_fans() {
+        // A unit square with an extra point in the middle of each of the edges y = 0 and y = 1:
+        // 0 (0,0) 1 (0.5,0) 2 (1,0) 3 (1,1) 4 (0.5,1) 5 (0,1). Fanning from 0 gives the quad
+        // (0 1 2 3) with the straight corner at 1; fanning from 1 gives (1 2 3 4) and (1 4 5 0),
+        // two rectangles with no straight corner.
+        let p: Vec<Vector3<f64>> = [(0., 0.), (0.5, 0.), (1., 0.), (1., 1.), (0.5, 1.), (0., 1.)]
+            .iter()
+            .map(|&(x, y)| Vector3::new(x, y, 0.0))
+            .collect();
+        assert_eq!(
+            split_face(&p, &[0, 1, 2, 3, 4, 5]),
+            vec![vec![1, 2, 3, 4], vec![1, 4, 5, 0]]
         );
     }
 

@@ -852,3 +852,88 @@ fn export_case_mesh_reads_internal_fields_of_each_time() {
         "{msg}"
     );
 }
+
+/// Exports an OpenFOAM case with `vtk::export_case`, checks the `.vtu` read back against the mesh
+/// (cell count, per-cell decomposed volume against `mesh::Geometry` to `rtol_cell`), and has ParaView
+/// compare our file and its own OpenFOAM reader on the case with `cells` cells of total `volume`.
+/// Returns (our VTK cells, ParaView's output on the case).
+fn check_case(case: &Path, cells: usize, volume: f64, rtol_cell: f64) -> (usize, String) {
+    let files = vtk::export_case(case, &Default::default()).unwrap();
+    let mesh = coarsefoam::mesh::read_polymesh(&case.join("constant/polyMesh")).unwrap();
+    assert_eq!(mesh.n_cells(), cells);
+    let vtu = read_vtu(&files[0]);
+    let geometry = coarsefoam::mesh::Geometry::new(&mesh);
+    let mut sum = vec![0.0; cells];
+    for ((kind, verts), &c) in vtu.cells.iter().zip(&vtu.cell_id) {
+        let faces: Vec<Vec<usize>> = vtk_faces(*kind)
+            .iter()
+            .map(|f| f.iter().map(|&i| verts[i]).collect())
+            .collect();
+        let v = closed_volume(&vtu.points, &faces);
+        assert!(v > 0.0, "VTK cell {kind:?} of cell {c} has volume {v}");
+        sum[c] += v;
+    }
+    let worst = (0..cells)
+        .map(|c| (sum[c] - geometry.cell_volumes[c]).abs() / geometry.cell_volumes[c])
+        .fold(0.0, f64::max);
+    println!(
+        "{}: {} cells, {} VTK cells, worst relative cell-volume difference {worst:e}",
+        case.display(),
+        cells,
+        vtu.cells.len()
+    );
+    assert!(
+        worst <= rtol_cell,
+        "decomposed volumes differ from the mesh's by {worst:e}"
+    );
+    let ours = paraview_check(
+        &files[0],
+        &format!(r#"{{"cells": {cells}, "volume": {volume:e}, "rtol": 1e-10}}"#),
+        case,
+        None,
+    );
+    let theirs = paraview_check(
+        case,
+        &format!(r#"{{"cells": {cells}, "volume": {volume:e}, "rtol": 1e-6}}"#),
+        case,
+        None,
+    );
+    drop(ours);
+    (vtu.cells.len(), theirs)
+}
+
+#[test]
+fn cavity_and_its_polydual_mesh_agree_with_paraview() {
+    let case = common::scratch("vtk_cavity");
+    common::copy_tree(
+        &common::tutorials().join("incompressible/icoFoam/cavity/cavity"),
+        &case,
+    );
+    common::foam_run_ok(&case, "blockMesh");
+    // 20 x 20 x 1 hexes of a 0.1 x 0.1 x 0.01 m box.
+    let (n_vtk, _) = check_case(&case, 400, 1e-4, 1e-12);
+    assert_eq!(n_vtk, 400, "all hexahedra");
+    let vtu = read_vtu(&case.join("VTK/vtk_cavity_0.vtu"));
+    assert!(vtu.arrays["p"].iter().all(|&p| p == 0.0));
+    assert_eq!(vtu.arrays["U"].len(), 3 * 400);
+    assert!(vtu.cells.iter().all(|c| c.0 == CellType::Hexahedron));
+
+    // The dual mesh: hexahedra and polyhedra (checkMesh: 882 cells, 296 polyhedra).
+    let dual = common::scratch("vtk_cavity_dual");
+    common::copy_tree(&case, &dual);
+    let _ = std::fs::remove_dir_all(dual.join("VTK"));
+    common::foam_run_ok(&dual, "polyDualMesh 80 -overwrite");
+    let (n_vtk, theirs) = check_case(&dual, 882, 1e-4, 1e-9);
+    // ParaView's reader decomposes polyhedra too (pyramids and tets on an added centre point):
+    // the same number of pieces.
+    let paraview_vtk: usize = theirs
+        .lines()
+        .find_map(|l| l.strip_prefix("openfoam-decomposed: vtk_cells="))
+        .and_then(|l| l.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .expect("ParaView's decomposed cell count");
+    assert_eq!(
+        n_vtk, paraview_vtk,
+        "VTK cells: ours vs ParaView's OpenFOAM reader"
+    );
+}
