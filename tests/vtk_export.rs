@@ -937,3 +937,44 @@ fn cavity_and_its_polydual_mesh_agree_with_paraview() {
         "VTK cells: ours vs ParaView's OpenFOAM reader"
     );
 }
+
+#[test]
+fn elbow_prisms_agree_with_paraview() {
+    // fluentMeshToFoam turns the elbow's 2D triangles into 918 prisms: VTK wedges on a real mesh.
+    let case = common::scratch("vtk_elbow");
+    common::copy_tree(
+        &common::tutorials().join("incompressible/icoFoam/elbow"),
+        &case,
+    );
+    if case.join("elbow.msh.gz").exists() {
+        common::foam_run_ok(&case, "gunzip elbow.msh.gz");
+    }
+    common::foam_run_ok(&case, "fluentMeshToFoam elbow.msh");
+    let out = common::foam_run_ok(&case, "checkMesh");
+    let log = String::from_utf8_lossy(&out.stdout);
+    assert!(log.contains("prisms:        918"), "checkMesh:\n{log}");
+    // The reference volume is the mesh module's, checked against checkMesh's printed figure.
+    let mesh = coarsefoam::mesh::read_polymesh(&case.join("constant/polyMesh")).unwrap();
+    let volume: f64 = coarsefoam::mesh::Geometry::new(&mesh)
+        .cell_volumes
+        .iter()
+        .sum();
+    let printed: f64 = log
+        .lines()
+        .find_map(|l| l.split("Total volume = ").nth(1))
+        .and_then(|s| {
+            s.trim_end_matches(|c: char| c == ' ' || c == '.' || c.is_alphabetic())
+                .trim()
+                .parse()
+                .ok()
+        })
+        .expect("checkMesh total volume");
+    assert!(
+        (volume - printed).abs() <= 1e-5 * printed,
+        "{volume} vs checkMesh {printed}"
+    );
+    let (n_vtk, _) = check_case(&case, 918, volume, 1e-12);
+    assert_eq!(n_vtk, 918);
+    let vtu = read_vtu(&case.join("VTK/vtk_elbow_0.vtu"));
+    assert!(vtu.cells.iter().all(|c| c.0 == CellType::Wedge));
+}
