@@ -6,3 +6,4 @@ pub mod cloud;
 pub mod foam;
 pub mod mesh;
 pub mod scene;
+pub mod vtk;
