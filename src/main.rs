@@ -6,6 +6,15 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use coarsefoam::foam::{self, write};
+use coarsefoam::mesh;
+
+/// A spinner on a terminal, nothing in a pipe (indicatif hides itself when stderr is not a tty).
+fn progress(msg: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new_spinner();
+    pb.set_message(msg.to_string());
+    pb.enable_steady_tick(std::time::Duration::from_millis(120));
+    pb
+}
 
 #[derive(Parser)]
 #[command(
@@ -31,6 +40,30 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         precision: usize,
     },
+    /// Generate `constant/polyMesh` from `system/blockMeshDict` (as OpenFOAM's blockMesh).
+    Mesh {
+        /// The case directory.
+        case: PathBuf,
+        /// Write binary mesh files.
+        #[arg(long)]
+        binary: bool,
+    },
+    /// Check the mesh of a case and print a checkMesh-like report; non-zero exit if a check fails.
+    Check {
+        /// The case directory.
+        case: PathBuf,
+    },
+    /// Export the mesh and the cell fields of every time directory to VTK (`VTK/*.vtu`, `.vtp`, `.pvd`).
+    Vtk {
+        /// The case directory.
+        case: PathBuf,
+        /// Only the latest time.
+        #[arg(long)]
+        latest: bool,
+        /// Skip the boundary patches.
+        #[arg(long)]
+        no_patches: bool,
+    },
 }
 
 fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
@@ -52,6 +85,60 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             };
             use std::io::Write;
             std::io::stdout().write_all(&write::to_bytes(&f, &opts))?;
+        }
+        Command::Mesh { case, binary } => {
+            let pb = progress("blockMesh: generating");
+            let m = mesh::blockmesh::block_mesh_case(&case)?;
+            pb.set_message("blockMesh: writing constant/polyMesh");
+            let opts = write::WriteOptions {
+                format: if binary {
+                    write::Format::Binary
+                } else {
+                    write::Format::Ascii
+                },
+                precision: 0,
+                compress: false,
+            };
+            mesh::write_polymesh(&case.join("constant/polyMesh"), &m, &opts)?;
+            pb.finish_and_clear();
+            println!(
+                "Wrote {}: {} points, {} faces ({} internal), {} cells, {} patches",
+                case.join("constant/polyMesh").display(),
+                m.n_points(),
+                m.n_faces(),
+                m.n_internal_faces(),
+                m.n_cells(),
+                m.patches.len()
+            );
+        }
+        Command::Check { case } => {
+            let pb = progress("checkMesh: reading");
+            let m = mesh::read_polymesh(&case.join("constant/polyMesh"))?;
+            pb.set_message("checkMesh: geometry");
+            let g = mesh::Geometry::new(&m);
+            let report = mesh::check(&m, &g);
+            pb.finish_and_clear();
+            print!("{report}");
+            if !report.ok() {
+                return Err("mesh checks failed".into());
+            }
+        }
+        Command::Vtk {
+            case,
+            latest,
+            no_patches,
+        } => {
+            let pb = progress("VTK export");
+            let opts = coarsefoam::vtk::ExportOptions {
+                latest_only: latest,
+                patches: !no_patches,
+                ..Default::default()
+            };
+            let files = coarsefoam::vtk::export_case(&case, &opts)?;
+            pb.finish_and_clear();
+            for f in &files {
+                println!("Wrote {}", f.display());
+            }
         }
     }
     Ok(())

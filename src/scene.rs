@@ -129,14 +129,27 @@ impl Scene {
                 if c.forces.is_empty() {
                     "none".to_string()
                 } else {
-                    c.forces.iter().map(|f| format!("{f:?}")).collect::<Vec<_>>().join(", ")
+                    c.forces
+                        .iter()
+                        .map(|f| format!("{f:?}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 }
             )),
         };
         let d_max = cloud
-            .map(|c| c.injectors.iter().map(|i| i.size.max_value()).fold(0.0, f64::max))
+            .map(|c| {
+                c.injectors
+                    .iter()
+                    .map(|i| i.size.max_value())
+                    .fold(0.0, f64::max)
+            })
             .unwrap_or(0.0);
-        let ratio = if min_cell_size > 0.0 { d_max / min_cell_size } else { f64::INFINITY };
+        let ratio = if min_cell_size > 0.0 {
+            d_max / min_cell_size
+        } else {
+            f64::INFINITY
+        };
         let coarse_graining = if cloud_state.is_err() || d_max == 0.0 {
             Err("no particles".to_string())
         } else if !coupled {
@@ -144,7 +157,9 @@ impl Scene {
                 "one-way cloud: particle volume fractions do not act on the fluid (d_max/dx_min = {ratio:.3})"
             ))
         } else if ratio < 1.0 {
-            Err(format!("all particles are smaller than the cells (d_max/dx_min = {ratio:.3})"))
+            Err(format!(
+                "all particles are smaller than the cells (d_max/dx_min = {ratio:.3})"
+            ))
         } else {
             Ok(format!("particles up to {ratio:.3} cells across"))
         };

@@ -114,8 +114,8 @@ impl InjectorState {
                         Some(l) => located.push(l),
                         None if *ignore_out_of_bounds => {}
                         None => {
-                            let line = point_line(file, k)
-                                .map_or(String::new(), |l| format!(":{l}"));
+                            let line =
+                                point_line(file, k).map_or(String::new(), |l| format!(":{l}"));
                             return Err(FoamError::msg(format!(
                                 "{}{line}: point {k} ({} {} {}) of injector '{}' is outside the mesh (set ignoreOutOfBounds yes to skip such points)",
                                 file.display(),
