@@ -44,7 +44,7 @@ enum Command {
     Mesh {
         /// The case directory.
         case: PathBuf,
-        /// Write binary mesh files.
+        /// Write binary mesh files (default: the controlDict's writeFormat).
         #[arg(long)]
         binary: bool,
     },
@@ -90,15 +90,17 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             let pb = progress("blockMesh: generating");
             let m = mesh::blockmesh::block_mesh_case(&case)?;
             pb.set_message("blockMesh: writing constant/polyMesh");
-            let opts = write::WriteOptions {
-                format: if binary {
-                    write::Format::Binary
-                } else {
-                    write::Format::Ascii
-                },
-                precision: 0,
-                compress: false,
+            // As blockMesh: the case's writeFormat, writePrecision and writeCompression.
+            let mut opts = if case.join("system/controlDict").exists() {
+                coarsefoam::case::Control::read(&case)?.write_options()
+            } else {
+                write::WriteOptions::default()
             };
+            if binary {
+                opts.format = write::Format::Binary;
+            }
+            // blockMesh writes points with at least 10 significant digits.
+            opts.precision = opts.precision.max(10);
             mesh::write_polymesh(&case.join("constant/polyMesh"), &m, &opts)?;
             pb.finish_and_clear();
             println!(

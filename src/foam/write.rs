@@ -269,6 +269,17 @@ impl W<'_> {
             }
             match (it, prev_elem) {
                 (Item::List(l), Some(elem)) => self.list(l, level, true, elem, None),
+                // A word list first in a value is written with its size, as OpenFOAM writes
+                // wordLists (`inGroups 1(wall);`); the parser reads it back the same.
+                (Item::List(List::Items(v)), None)
+                    if i == 0
+                        && !v.is_empty()
+                        && v.len() <= SHORT_LIST
+                        && v.iter().all(|x| matches!(x, Item::Word(_))) =>
+                {
+                    self.label(v.len() as i64);
+                    self.item(it, level);
+                }
                 // A list first in a stream is written without a count unless it must be counted.
                 _ => self.item(it, level),
             }
@@ -589,8 +600,13 @@ fn render(file: &FoamFile, opts: &WriteOptions) -> Vec<u8> {
         .filter(|h| h.word("class").is_ok_and(|c| c.starts_with("Cloud<")))
         .and_then(|h| h.word("object").ok())
         .and_then(super::parse::CloudRecord::for_object);
+    // OpenFOAM leaves two blank lines around a top-level list of values, one around a list of
+    // dictionaries (the boundary file).
+    let dict_list = file.items.iter().any(
+        |i| matches!(i, Item::List(List::Items(v)) if v.iter().any(|x| matches!(x, Item::Dict(_)))),
+    );
     for (k, it) in file.items.iter().enumerate() {
-        if k > 0 || !file.body.entries.is_empty() {
+        if k > 0 || !file.body.entries.is_empty() || !dict_list {
             w.s.push('\n');
         }
         match (it, cloud) {
@@ -604,7 +620,9 @@ fn render(file: &FoamFile, opts: &WriteOptions) -> Vec<u8> {
     }
     if file.header.is_some() {
         w.s.push('\n');
-        w.s.push('\n');
+        if !dict_list {
+            w.s.push('\n');
+        }
         w.s.push_str(FOOTER);
     }
     w.flush();
