@@ -3,6 +3,7 @@
 
 pub mod case;
 pub mod cloud;
+pub mod compare;
 pub mod foam;
 pub mod mesh;
 pub mod scene;

@@ -53,6 +53,22 @@ enum Command {
         /// The case directory.
         case: PathBuf,
     },
+    /// Compare the parcels of two cases (matched by origId) at the given times.
+    Compare {
+        /// The first case (the reference, e.g. MPPICFoam's run).
+        a: PathBuf,
+        /// The second case.
+        b: PathBuf,
+        /// Time directory names to compare.
+        #[arg(long, required = true, num_args = 1..)]
+        times: Vec<String>,
+        /// The cloud.
+        #[arg(long, default_value = "kinematicCloud")]
+        cloud: String,
+        /// Fail (non-zero exit) if a relative difference exceeds this.
+        #[arg(long)]
+        tol: Option<f64>,
+    },
     /// Export the mesh and the cell fields of every time directory to VTK (`VTK/*.vtu`, `.vtp`, `.pvd`).
     Vtk {
         /// The case directory.
@@ -123,6 +139,35 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             print!("{report}");
             if !report.ok() {
                 return Err("mesh checks failed".into());
+            }
+        }
+        Command::Compare {
+            a,
+            b,
+            times,
+            cloud,
+            tol,
+        } => {
+            println!(
+                "{:<12} {:>8} {:>8} {:>8} {:>12} {:>12}",
+                "time", "parcelsA", "parcelsB", "matched", "max|dx|/L", "max|dU|/Umax"
+            );
+            let mut worst: f64 = 0.0;
+            for t in &times {
+                let d = coarsefoam::compare::compare_cloud(&a, &b, &cloud, t)?;
+                println!(
+                    "{:<12} {:>8} {:>8} {:>8} {:>12.3e} {:>12.3e}",
+                    d.time, d.n_a, d.n_b, d.matched, d.max_dx_rel, d.max_du_rel
+                );
+                worst = worst.max(d.max_dx_rel).max(d.max_du_rel);
+                if d.matched != d.n_a || d.n_a != d.n_b {
+                    worst = f64::INFINITY;
+                }
+            }
+            if let Some(tol) = tol {
+                if worst > tol {
+                    return Err(format!("differences above {tol:e}").into());
+                }
             }
         }
         Command::Vtk {
