@@ -164,10 +164,10 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                     worst = f64::INFINITY;
                 }
             }
-            if let Some(tol) = tol {
-                if worst > tol {
-                    return Err(format!("differences above {tol:e}").into());
-                }
+            if let Some(tol) = tol
+                && worst > tol
+            {
+                return Err(format!("differences above {tol:e}").into());
             }
         }
         Command::Vtk {
