@@ -105,6 +105,36 @@ def figures(source):
     }
 
 
+def last_time(source):
+    """The last time step of `source` (None if it has none)."""
+    tv = source.TimestepValues
+    try:
+        times = [float(t) for t in tv]
+    except TypeError:
+        times = [float(tv)] if tv is not None else []
+    return times[-1] if times else None
+
+
+def dump_array(source, name, out):
+    """Writes the cell array `name` of `source` at its last time step to the JSON file `out`:
+    {"time": t, "values": [...]}, components flattened, blocks concatenated."""
+    t = last_time(source)
+    at = ForceTime(Input=source, ForcedTime=t, IgnorePipelineTime=1) if t is not None else source
+    UpdatePipeline(proxy=at)
+    data = servermanager.Fetch(at)
+    values = []
+    for d in leaves(data):
+        arr = d.GetCellData().GetArray(name)
+        if arr is None:
+            raise SystemExit("paraview-check: no cell array '%s' in %s" % (name, d.GetClassName()))
+        nc = arr.GetNumberOfComponents()
+        for i in range(arr.GetNumberOfTuples()):
+            values.extend(arr.GetComponent(i, k) for k in range(nc))
+    with open(out, "w") as f:
+        json.dump({"time": t, "values": values}, f)
+    print("dumped %s at time %s: %d numbers to %s" % (name, t, len(values), out))
+
+
 def render(source, png, colour):
     view = GetActiveViewOrCreate("RenderView")
     view.ViewSize = [800, 600]
@@ -133,6 +163,14 @@ def main():
     ap.add_argument("--area", type=float, help="expected total area of 2D cells (m^2)")
     ap.add_argument("--rtol", type=float, help="relative tolerance of the volume (default 1e-9)")
     ap.add_argument("--png", help="render the mesh to this PNG file")
+    ap.add_argument(
+        "--dump",
+        action="append",
+        default=[],
+        metavar="NAME:FILE",
+        help="write cell array NAME at the last time to FILE (JSON); for a case, as the OpenFOAM\n"
+        "reader gives it with polyhedra kept (cells in mesh order)",
+    )
     args = ap.parse_args()
 
     expect = {}
@@ -162,6 +200,8 @@ def main():
         kept.CellArrays = []
         kept.SkipZeroTime = 0
         kept.Decomposepolyhedra = 0
+        if args.dump:
+            kept.CellArrays = [d.split(":", 1)[0] for d in args.dump]
         f_kept = figures(kept)
         # The polyhedral reading counts the mesh's own cells; the decomposed one is what foamToVTK
         # style files should equal in VTK cells.
@@ -230,6 +270,12 @@ def main():
             print("  MISMATCH: area %.17g, expected %.17g (rtol %g)" % (f["area"], expect["area"], rtol))
             ok = False
     print("PARAVIEW_RESULT " + json.dumps({"input": path, "ok": ok, "results": dict(results)}))
+    for d in args.dump:
+        name, _, out = d.partition(":")
+        if not out:
+            print("paraview-check: --dump takes NAME:FILE, got %s" % d)
+            return 2
+        dump_array(render_source, name, out)
     if args.png:
         render(render_source, args.png, colour)
         print("wrote %s" % args.png)

@@ -422,16 +422,27 @@ fn script() -> PathBuf {
 
 /// Runs the ParaView check; fails the test with ParaView's output if it disagrees. Returns stdout.
 fn paraview_check(input: &Path, expect: &str, dir: &Path, png: Option<&Path>) -> String {
+    let png_args: Vec<std::ffi::OsString> = match png {
+        Some(p) => vec!["--png".into(), p.into()],
+        None => vec![],
+    };
+    paraview_check_with(input, expect, dir, &png_args)
+}
+
+/// [`paraview_check`] with extra arguments for the script.
+fn paraview_check_with(
+    input: &Path,
+    expect: &str,
+    dir: &Path,
+    extra: &[std::ffi::OsString],
+) -> String {
     let json = dir.join(format!(
         "{}.expect.json",
         input.file_name().unwrap().to_string_lossy()
     ));
     std::fs::write(&json, expect).unwrap();
     let mut args = vec![input.as_os_str(), "--expect".as_ref(), json.as_os_str()];
-    if let Some(p) = png {
-        args.push("--png".as_ref());
-        args.push(p.as_os_str());
-    }
+    args.extend(extra.iter().map(|a| a.as_os_str()));
     let out = run_pvpython(&args);
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     let figures: Vec<&str> = stdout
@@ -977,4 +988,87 @@ fn elbow_prisms_agree_with_paraview() {
     assert_eq!(n_vtk, 918);
     let vtu = read_vtu(&case.join("VTK/vtk_elbow_0.vtu"));
     assert!(vtu.cells.iter().all(|c| c.0 == CellType::Wedge));
+}
+
+/// Numbers dumped by `paraview-check.py --dump`.
+fn dumped(path: &Path) -> Vec<f64> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let start = text.find("\"values\": [").expect("values") + "\"values\": [".len();
+    let end = text[start..].find(']').expect("end of values") + start;
+    text[start..end]
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| s.trim().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn cavity_run_fields_agree_with_paraview_openfoam_reader() {
+    // icoFoam writes nonuniform p and U at 0.1 ... 0.5 s; our export of the latest time must hold the
+    // values ParaView's OpenFOAM reader reads from the case (single precision there: rtol 1e-6).
+    let case = common::scratch("vtk_cavity_run");
+    common::copy_tree(
+        &common::tutorials().join("incompressible/icoFoam/cavity/cavity"),
+        &case,
+    );
+    common::foam_run_ok(&case, "blockMesh");
+    common::foam_run_ok(&case, "icoFoam");
+    let files = vtk::export_case(&case, &Default::default()).unwrap();
+    let pvd = case.join("VTK/vtk_cavity_run.pvd");
+    assert!(files.contains(&pvd));
+    let text = std::fs::read_to_string(&pvd).unwrap();
+    assert_eq!(
+        text.matches("<DataSet ").count(),
+        6,
+        "times 0, 0.1, ..., 0.5:\n{text}"
+    );
+    let dump = |name: &str, tag: &str| -> std::ffi::OsString {
+        format!(
+            "{name}:{}",
+            case.join(format!("{tag}_{name}.json")).display()
+        )
+        .into()
+    };
+    let expect = r#"{"cells": 400, "volume": 1e-4, "rtol": 1e-6}"#;
+    let ours_out = paraview_check_with(
+        &pvd,
+        expect,
+        &case,
+        &[
+            "--dump".into(),
+            dump("p", "ours"),
+            "--dump".into(),
+            dump("U", "ours"),
+        ],
+    );
+    assert_eq!(
+        ours_out.lines().filter(|l| l.starts_with("pvd t=")).count(),
+        6
+    );
+    paraview_check_with(
+        &case,
+        expect,
+        &case,
+        &[
+            "--dump".into(),
+            dump("p", "theirs"),
+            "--dump".into(),
+            dump("U", "theirs"),
+        ],
+    );
+    for (name, n) in [("p", 400), ("U", 1200)] {
+        let ours = dumped(&case.join(format!("ours_{name}.json")));
+        let theirs = dumped(&case.join(format!("theirs_{name}.json")));
+        assert_eq!(ours.len(), n);
+        assert_eq!(theirs.len(), n);
+        let scale = theirs.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(scale > 0.0, "{name} is not all zero at 0.5 s");
+        let worst = ours
+            .iter()
+            .zip(&theirs)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        println!("{name}: max |ours - ParaView| = {worst:e} (max |{name}| = {scale:e})");
+        assert!(worst <= 1e-6 * scale, "{name} differs by {worst:e}");
+    }
 }
