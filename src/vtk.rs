@@ -61,11 +61,17 @@ pub struct WriteOptions {
     /// zlib level of the inline binary data, 0 (none) to 9; 1 (the default) is nearly as small as 9
     /// and much faster.
     pub compression: u32,
+    /// Also write each cell field as point data: at a mesh point, the plain mean over the cells
+    /// using it (as ParaView's Cell Data to Point Data); at an added centre point, its cell's value.
+    pub point_data: bool,
 }
 
 impl Default for WriteOptions {
     fn default() -> Self {
-        WriteOptions { compression: 1 }
+        WriteOptions {
+            compression: 1,
+            point_data: false,
+        }
     }
 }
 
@@ -331,6 +337,9 @@ pub struct Decomposition {
     pub cell_id: Vec<usize>,
     /// Number of mesh cells written decomposed.
     pub n_decomposed: usize,
+    /// The mesh cell of each added centre point (point `n_points + i` is the centre of cell
+    /// `added_point_cell[i]`).
+    pub added_point_cell: Vec<usize>,
 }
 
 impl Decomposition {
@@ -379,6 +388,7 @@ pub fn decompose(mesh: &PolyMesh, centres: &[Vector3<f64>]) -> FoamResult<Decomp
             CellShape::Polyhedron => {
                 let apex = d.points.len();
                 d.points.push([centre.x, centre.y, centre.z]);
+                d.added_point_cell.push(c);
                 d.n_decomposed += 1;
                 let mut first = true;
                 for f in &faces {
@@ -526,6 +536,15 @@ pub fn write_internal_with(
     for (name, f) in cell_fields {
         cell.push(field_attribute(name, f, &d.cell_id));
     }
+    let point = if opts.point_data && !cell_fields.is_empty() {
+        let pc = point_cells(mesh);
+        cell_fields
+            .iter()
+            .map(|(name, f)| point_attribute(name, f, &pc, &d.added_point_cell))
+            .collect()
+    } else {
+        Vec::new()
+    };
     let piece = UnstructuredGridPiece {
         points: IOBuffer::F64(d.points.iter().flatten().copied().collect()),
         cells: Cells {
@@ -535,10 +554,7 @@ pub fn write_internal_with(
             },
             types: d.types,
         },
-        data: Attributes {
-            point: Vec::new(),
-            cell,
-        },
+        data: Attributes { point, cell },
     };
     let vtk = Vtk {
         version: Version::new_xml(1, 0),
@@ -548,6 +564,78 @@ pub fn write_internal_with(
         file_path: None,
     };
     write_vtk_xml(path, vtk, opts)
+}
+
+/// The cells using each mesh point (each cell once, in increasing order).
+fn point_cells(mesh: &PolyMesh) -> CompactLists {
+    let cf = cell_faces(mesh);
+    let np = mesh.points.len();
+    let mut last = vec![usize::MAX; np];
+    let mut pairs: Vec<(usize, usize)> = Vec::new();
+    for c in 0..cf.len() {
+        for &f in cf.get(c) {
+            for &p in mesh.faces.get(f) {
+                if last[p] != c {
+                    last[p] = c;
+                    pairs.push((p, c));
+                }
+            }
+        }
+    }
+    pairs.sort_unstable();
+    let mut out = CompactLists {
+        offsets: vec![0; np + 1],
+        data: Vec::with_capacity(pairs.len()),
+    };
+    for &(p, c) in &pairs {
+        out.offsets[p + 1] += 1;
+        out.data.push(c);
+    }
+    for p in 0..np {
+        out.offsets[p + 1] += out.offsets[p];
+    }
+    out
+}
+
+fn point_attribute(
+    name: &str,
+    data: &FieldData,
+    point_cells: &CompactLists,
+    added_point_cell: &[usize],
+) -> Attribute {
+    let mean = |cells: &[usize], v: &dyn Fn(usize) -> f64| {
+        if cells.is_empty() {
+            0.0
+        } else {
+            cells.iter().map(|&c| v(c)).sum::<f64>() / cells.len() as f64
+        }
+    };
+    match data {
+        FieldData::Scalar(v) => {
+            let mut out: Vec<f64> = point_cells.iter().map(|cs| mean(cs, &|c| v[c])).collect();
+            out.extend(added_point_cell.iter().map(|&c| v[c]));
+            Attribute::DataArray(DataArray {
+                name: name.to_string(),
+                elem: ElementType::Scalars {
+                    num_comp: 1,
+                    lookup_table: None,
+                },
+                data: IOBuffer::F64(out),
+            })
+        }
+        FieldData::Vector(v) => {
+            let mut out = Vec::with_capacity(3 * (point_cells.len() + added_point_cell.len()));
+            for cs in point_cells.iter() {
+                out.extend((0..3).map(|k| mean(cs, &|c| v[c][k])));
+            }
+            out.extend(added_point_cell.iter().flat_map(|&c| v[c]));
+            Attribute::DataArray(DataArray {
+                name: name.to_string(),
+                elem: ElementType::Vectors,
+                data: IOBuffer::F64(out),
+            })
+        }
+    }
 }
 
 /// Writes patch `index` of the mesh as a `.vtp` file of its faces (the patch's own points only), with

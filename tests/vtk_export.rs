@@ -1072,3 +1072,60 @@ fn cavity_run_fields_agree_with_paraview_openfoam_reader() {
         assert!(worst <= 1e-6 * scale, "{name} differs by {worst:e}");
     }
 }
+
+/// The point arrays of a `.vtu`.
+fn point_arrays(path: &Path) -> HashMap<String, Vec<f64>> {
+    let vtk = Vtk::import(path).unwrap();
+    let DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
+        panic!("not an unstructured grid")
+    };
+    let Piece::Inline(piece) = pieces.into_iter().next().expect("one piece") else {
+        panic!("piece not inline")
+    };
+    let mut out = HashMap::new();
+    for a in piece.data.point {
+        if let Attribute::DataArray(d) = a {
+            out.insert(d.name.clone(), d.data.cast_into().expect("numbers"));
+        }
+    }
+    out
+}
+
+#[test]
+fn point_data_is_the_mean_over_point_cells() {
+    let dir = common::scratch("vtk_points");
+    let opts = vtk::WriteOptions {
+        point_data: true,
+        ..Default::default()
+    };
+    // Two cubes side by side along x, p = 0 and 1: points at x = 0, 1, 2 get 0, 1/2, 1.
+    let mesh = hex_block(2, 1, 1, 1.0);
+    let path = dir.join("two.vtu");
+    let u = FieldData::Vector(vec![[0.0, 2.0, 4.0], [1.0, 2.0, -4.0]]);
+    vtk::write_internal_with(
+        &path,
+        &mesh,
+        &[
+            ("p".into(), FieldData::Scalar(vec![0.0, 1.0])),
+            ("U".into(), u),
+        ],
+        &opts,
+    )
+    .unwrap();
+    let pa = point_arrays(&path);
+    for (i, x) in mesh.points.iter().enumerate() {
+        let want = x.x / 2.0;
+        assert_eq!(pa["p"][i], want, "point {i} at {x:?}");
+        assert_eq!(pa["U"][3 * i..3 * i + 3], [want, 2.0, 4.0 - 8.0 * want]);
+    }
+    // Mixed mesh: the centre points added for cells 4 and 5 carry their cell's value; the hex's
+    // corner (0,0,0) is shared by the hex (cell 0) and the polyhedron (cell 4).
+    let mesh = mixed_mesh();
+    let p: Vec<f64> = (0..6).map(|c| c as f64).collect();
+    let path = dir.join("mixed.vtu");
+    vtk::write_internal_with(&path, &mesh, &[("p".into(), FieldData::Scalar(p))], &opts).unwrap();
+    let pa = point_arrays(&path);
+    assert_eq!(pa["p"].len(), 32);
+    assert_eq!(pa["p"][30..], [4.0, 5.0]);
+    assert_eq!(pa["p"][0], 2.0);
+}
