@@ -29,6 +29,7 @@ use vtkio::model::{
 use vtkio::xml::Compressor;
 
 use crate::foam::{FoamError, FoamResult, Item, List};
+use crate::mesh::addressing::cell_faces;
 use crate::mesh::{CompactLists, PolyMesh};
 
 /// Values of one cell (or patch-face) field.
@@ -115,32 +116,6 @@ const PYRAMID_FACES: [&[usize]; 5] = [
     &[3, 0, 4],
 ];
 const TET_FACES: [&[usize]; 4] = [&[0, 2, 1], &[0, 1, 3], &[1, 2, 3], &[2, 0, 3]];
-
-/// The faces of every cell, from owner and neighbour (each cell's faces in increasing face order).
-pub fn cell_faces(mesh: &PolyMesh) -> CompactLists {
-    let n_cells = mesh.n_cells();
-    let mut count = vec![0usize; n_cells + 1];
-    for &c in mesh.owner.iter().chain(mesh.neighbour.iter()) {
-        count[c + 1] += 1;
-    }
-    for i in 0..n_cells {
-        count[i + 1] += count[i];
-    }
-    let offsets = count.clone();
-    let mut fill = count;
-    let mut data = vec![0usize; offsets[n_cells]];
-    // Faces are visited in increasing order, so each cell's list comes out sorted.
-    for f in 0..mesh.owner.len() {
-        let o = mesh.owner[f];
-        data[fill[o]] = f;
-        fill[o] += 1;
-        if let Some(&n) = mesh.neighbour.get(f) {
-            data[fill[n]] = f;
-            fill[n] += 1;
-        }
-    }
-    CompactLists { offsets, data }
-}
 
 /// Face `f` with its points ordered so that the right-hand normal points out of `cell`.
 fn outward_face(mesh: &PolyMesh, f: usize, cell: usize) -> Vec<usize> {
@@ -537,7 +512,7 @@ pub fn write_internal_with(
         cell.push(field_attribute(name, f, &d.cell_id));
     }
     let point = if opts.point_data && !cell_fields.is_empty() {
-        let pc = point_cells(mesh);
+        let pc = crate::mesh::addressing::point_cells(mesh);
         cell_fields
             .iter()
             .map(|(name, f)| point_attribute(name, f, &pc, &d.added_point_cell))
@@ -564,37 +539,6 @@ pub fn write_internal_with(
         file_path: None,
     };
     write_vtk_xml(path, vtk, opts)
-}
-
-/// The cells using each mesh point (each cell once, in increasing order).
-fn point_cells(mesh: &PolyMesh) -> CompactLists {
-    let cf = cell_faces(mesh);
-    let np = mesh.points.len();
-    let mut last = vec![usize::MAX; np];
-    let mut pairs: Vec<(usize, usize)> = Vec::new();
-    for c in 0..cf.len() {
-        for &f in cf.get(c) {
-            for &p in mesh.faces.get(f) {
-                if last[p] != c {
-                    last[p] = c;
-                    pairs.push((p, c));
-                }
-            }
-        }
-    }
-    pairs.sort_unstable();
-    let mut out = CompactLists {
-        offsets: vec![0; np + 1],
-        data: Vec::with_capacity(pairs.len()),
-    };
-    for &(p, c) in &pairs {
-        out.offsets[p + 1] += 1;
-        out.data.push(c);
-    }
-    for p in 0..np {
-        out.offsets[p + 1] += out.offsets[p];
-    }
-    out
 }
 
 fn point_attribute(
@@ -1110,19 +1054,6 @@ mod tests {
             vec![2, 5, 3, 0],
         ];
         assert_eq!(recognise(&wedge), CellShape::Wedge([0, 1, 2, 3, 4, 5]));
-    }
-
-    #[test]
-    fn cell_faces_of_two_cells() {
-        // Two cells sharing face 0.
-        let m = PolyMesh {
-            owner: vec![0, 0, 1, 1],
-            neighbour: vec![1],
-            ..Default::default()
-        };
-        let cf = cell_faces(&m);
-        assert_eq!(cf.get(0), &[0, 1]);
-        assert_eq!(cf.get(1), &[0, 2, 3]);
     }
 
     #[test]

@@ -342,7 +342,7 @@ fn check_vtu(vtu: &Vtu, mesh: &PolyMesh, volumes: &[f64]) {
         &(0..n).collect::<Vec<_>>()[..],
         "first n cells in mesh order"
     );
-    let cf = coarsefoam::vtk::cell_faces(mesh);
+    let cf = coarsefoam::mesh::addressing::cell_faces(mesh);
     let mut sum = vec![0.0; n];
     for ((kind, verts), &c) in vtu.cells.iter().zip(&vtu.cell_id) {
         let faces: Vec<Vec<usize>> = vtk_faces(*kind)
