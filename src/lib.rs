@@ -5,4 +5,5 @@ pub mod case;
 pub mod cloud;
 pub mod foam;
 pub mod mesh;
+pub mod scene;
 pub mod vtk;
