@@ -163,6 +163,7 @@ def main():
     ap.add_argument("--area", type=float, help="expected total area of 2D cells (m^2)")
     ap.add_argument("--rtol", type=float, help="relative tolerance of the volume (default 1e-9)")
     ap.add_argument("--png", help="render the mesh to this PNG file")
+    ap.add_argument("--colour", help="cell array to colour the PNG by (default cellID if present)")
     ap.add_argument(
         "--dump",
         action="append",
@@ -277,6 +278,11 @@ def main():
             return 2
         dump_array(render_source, name, out)
     if args.png:
+        if args.colour:
+            colour = args.colour
+        t = last_time(render_source)
+        if t is not None:
+            render_source = ForceTime(Input=render_source, ForcedTime=t, IgnorePipelineTime=1)
         render(render_source, args.png, colour)
         print("wrote %s" % args.png)
     return 0 if ok else 1
