@@ -546,6 +546,40 @@ fn mixed_mesh_roundtrip_and_paraview() {
     };
     assert_eq!(pd.num_points(), 12);
     assert_eq!(pd.num_polys(), 8);
+    // A patch face field, and the faceID array naming the mesh faces.
+    let prism = &mesh.patches[1];
+    let q: Vec<f64> = (0..prism.size).map(|i| 0.5 * i as f64).collect();
+    let pq = dir.join("prism_q.vtp");
+    vtk::write_patch(
+        &pq,
+        &mesh,
+        1,
+        &[("q".into(), FieldData::Scalar(q.clone()))],
+        &Default::default(),
+    )
+    .unwrap();
+    let vtk = Vtk::import(&pq).unwrap();
+    let DataSet::PolyData { pieces, .. } = vtk.data else {
+        panic!("poly data expected")
+    };
+    let Piece::Inline(pd) = &pieces[0] else {
+        panic!("inline piece")
+    };
+    let arrays: HashMap<String, Vec<f64>> = pd
+        .data
+        .cell
+        .iter()
+        .filter_map(|a| match a {
+            Attribute::DataArray(d) => Some((d.name.clone(), d.data.cast_into().unwrap())),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(arrays["q"], q);
+    let ids: Vec<f64> = (prism.start..prism.start + prism.size)
+        .map(|f| f as f64)
+        .collect();
+    assert_eq!(arrays["faceID"], ids);
+    assert!(vtk::write_patch(&pq, &mesh, 2, &[], &Default::default()).is_err());
     std::fs::copy(&path, dir.join("mixed_1.5.vtu")).unwrap();
     let pvd = dir.join("mixed.pvd");
     vtk::write_pvd(
