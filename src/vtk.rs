@@ -29,6 +29,7 @@ use vtkio::model::{
 use vtkio::xml::Compressor;
 
 use crate::foam::{FoamError, FoamResult, Item, List};
+use crate::mesh::addressing::cell_faces;
 use crate::mesh::{CompactLists, PolyMesh};
 
 /// Values of one cell (or patch-face) field.
@@ -61,11 +62,17 @@ pub struct WriteOptions {
     /// zlib level of the inline binary data, 0 (none) to 9; 1 (the default) is nearly as small as 9
     /// and much faster.
     pub compression: u32,
+    /// Also write each cell field as point data: at a mesh point, the plain mean over the cells
+    /// using it (as ParaView's Cell Data to Point Data); at an added centre point, its cell's value.
+    pub point_data: bool,
 }
 
 impl Default for WriteOptions {
     fn default() -> Self {
-        WriteOptions { compression: 1 }
+        WriteOptions {
+            compression: 1,
+            point_data: false,
+        }
     }
 }
 
@@ -109,32 +116,6 @@ const PYRAMID_FACES: [&[usize]; 5] = [
     &[3, 0, 4],
 ];
 const TET_FACES: [&[usize]; 4] = [&[0, 2, 1], &[0, 1, 3], &[1, 2, 3], &[2, 0, 3]];
-
-/// The faces of every cell, from owner and neighbour (each cell's faces in increasing face order).
-pub fn cell_faces(mesh: &PolyMesh) -> CompactLists {
-    let n_cells = mesh.n_cells();
-    let mut count = vec![0usize; n_cells + 1];
-    for &c in mesh.owner.iter().chain(mesh.neighbour.iter()) {
-        count[c + 1] += 1;
-    }
-    for i in 0..n_cells {
-        count[i + 1] += count[i];
-    }
-    let offsets = count.clone();
-    let mut fill = count;
-    let mut data = vec![0usize; offsets[n_cells]];
-    // Faces are visited in increasing order, so each cell's list comes out sorted.
-    for f in 0..mesh.owner.len() {
-        let o = mesh.owner[f];
-        data[fill[o]] = f;
-        fill[o] += 1;
-        if let Some(&n) = mesh.neighbour.get(f) {
-            data[fill[n]] = f;
-            fill[n] += 1;
-        }
-    }
-    CompactLists { offsets, data }
-}
 
 /// Face `f` with its points ordered so that the right-hand normal points out of `cell`.
 fn outward_face(mesh: &PolyMesh, f: usize, cell: usize) -> Vec<usize> {
@@ -331,6 +312,9 @@ pub struct Decomposition {
     pub cell_id: Vec<usize>,
     /// Number of mesh cells written decomposed.
     pub n_decomposed: usize,
+    /// The mesh cell of each added centre point (point `n_points + i` is the centre of cell
+    /// `added_point_cell[i]`).
+    pub added_point_cell: Vec<usize>,
 }
 
 impl Decomposition {
@@ -379,6 +363,7 @@ pub fn decompose(mesh: &PolyMesh, centres: &[Vector3<f64>]) -> FoamResult<Decomp
             CellShape::Polyhedron => {
                 let apex = d.points.len();
                 d.points.push([centre.x, centre.y, centre.z]);
+                d.added_point_cell.push(c);
                 d.n_decomposed += 1;
                 let mut first = true;
                 for f in &faces {
@@ -526,6 +511,15 @@ pub fn write_internal_with(
     for (name, f) in cell_fields {
         cell.push(field_attribute(name, f, &d.cell_id));
     }
+    let point = if opts.point_data && !cell_fields.is_empty() {
+        let pc = crate::mesh::addressing::point_cells(mesh);
+        cell_fields
+            .iter()
+            .map(|(name, f)| point_attribute(name, f, &pc, &d.added_point_cell))
+            .collect()
+    } else {
+        Vec::new()
+    };
     let piece = UnstructuredGridPiece {
         points: IOBuffer::F64(d.points.iter().flatten().copied().collect()),
         cells: Cells {
@@ -535,10 +529,7 @@ pub fn write_internal_with(
             },
             types: d.types,
         },
-        data: Attributes {
-            point: Vec::new(),
-            cell,
-        },
+        data: Attributes { point, cell },
     };
     let vtk = Vtk {
         version: Version::new_xml(1, 0),
@@ -548,6 +539,47 @@ pub fn write_internal_with(
         file_path: None,
     };
     write_vtk_xml(path, vtk, opts)
+}
+
+fn point_attribute(
+    name: &str,
+    data: &FieldData,
+    point_cells: &CompactLists,
+    added_point_cell: &[usize],
+) -> Attribute {
+    let mean = |cells: &[usize], v: &dyn Fn(usize) -> f64| {
+        if cells.is_empty() {
+            0.0
+        } else {
+            cells.iter().map(|&c| v(c)).sum::<f64>() / cells.len() as f64
+        }
+    };
+    match data {
+        FieldData::Scalar(v) => {
+            let mut out: Vec<f64> = point_cells.iter().map(|cs| mean(cs, &|c| v[c])).collect();
+            out.extend(added_point_cell.iter().map(|&c| v[c]));
+            Attribute::DataArray(DataArray {
+                name: name.to_string(),
+                elem: ElementType::Scalars {
+                    num_comp: 1,
+                    lookup_table: None,
+                },
+                data: IOBuffer::F64(out),
+            })
+        }
+        FieldData::Vector(v) => {
+            let mut out = Vec::with_capacity(3 * (point_cells.len() + added_point_cell.len()));
+            for cs in point_cells.iter() {
+                out.extend((0..3).map(|k| mean(cs, &|c| v[c][k])));
+            }
+            out.extend(added_point_cell.iter().flat_map(|&c| v[c]));
+            Attribute::DataArray(DataArray {
+                name: name.to_string(),
+                elem: ElementType::Vectors,
+                data: IOBuffer::F64(out),
+            })
+        }
+    }
 }
 
 /// Writes patch `index` of the mesh as a `.vtp` file of its faces (the patch's own points only), with
@@ -1022,19 +1054,6 @@ mod tests {
             vec![2, 5, 3, 0],
         ];
         assert_eq!(recognise(&wedge), CellShape::Wedge([0, 1, 2, 3, 4, 5]));
-    }
-
-    #[test]
-    fn cell_faces_of_two_cells() {
-        // Two cells sharing face 0.
-        let m = PolyMesh {
-            owner: vec![0, 0, 1, 1],
-            neighbour: vec![1],
-            ..Default::default()
-        };
-        let cf = cell_faces(&m);
-        assert_eq!(cf.get(0), &[0, 1]);
-        assert_eq!(cf.get(1), &[0, 2, 3]);
     }
 
     #[test]

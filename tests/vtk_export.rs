@@ -342,7 +342,7 @@ fn check_vtu(vtu: &Vtu, mesh: &PolyMesh, volumes: &[f64]) {
         &(0..n).collect::<Vec<_>>()[..],
         "first n cells in mesh order"
     );
-    let cf = coarsefoam::vtk::cell_faces(mesh);
+    let cf = coarsefoam::mesh::addressing::cell_faces(mesh);
     let mut sum = vec![0.0; n];
     for ((kind, verts), &c) in vtu.cells.iter().zip(&vtu.cell_id) {
         let faces: Vec<Vec<usize>> = vtk_faces(*kind)
@@ -422,16 +422,27 @@ fn script() -> PathBuf {
 
 /// Runs the ParaView check; fails the test with ParaView's output if it disagrees. Returns stdout.
 fn paraview_check(input: &Path, expect: &str, dir: &Path, png: Option<&Path>) -> String {
+    let png_args: Vec<std::ffi::OsString> = match png {
+        Some(p) => vec!["--png".into(), p.into()],
+        None => vec![],
+    };
+    paraview_check_with(input, expect, dir, &png_args)
+}
+
+/// [`paraview_check`] with extra arguments for the script.
+fn paraview_check_with(
+    input: &Path,
+    expect: &str,
+    dir: &Path,
+    extra: &[std::ffi::OsString],
+) -> String {
     let json = dir.join(format!(
         "{}.expect.json",
         input.file_name().unwrap().to_string_lossy()
     ));
     std::fs::write(&json, expect).unwrap();
     let mut args = vec![input.as_os_str(), "--expect".as_ref(), json.as_os_str()];
-    if let Some(p) = png {
-        args.push("--png".as_ref());
-        args.push(p.as_os_str());
-    }
+    args.extend(extra.iter().map(|a| a.as_os_str()));
     let out = run_pvpython(&args);
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     let figures: Vec<&str> = stdout
@@ -535,6 +546,40 @@ fn mixed_mesh_roundtrip_and_paraview() {
     };
     assert_eq!(pd.num_points(), 12);
     assert_eq!(pd.num_polys(), 8);
+    // A patch face field, and the faceID array naming the mesh faces.
+    let prism = &mesh.patches[1];
+    let q: Vec<f64> = (0..prism.size).map(|i| 0.5 * i as f64).collect();
+    let pq = dir.join("prism_q.vtp");
+    vtk::write_patch(
+        &pq,
+        &mesh,
+        1,
+        &[("q".into(), FieldData::Scalar(q.clone()))],
+        &Default::default(),
+    )
+    .unwrap();
+    let vtk = Vtk::import(&pq).unwrap();
+    let DataSet::PolyData { pieces, .. } = vtk.data else {
+        panic!("poly data expected")
+    };
+    let Piece::Inline(pd) = &pieces[0] else {
+        panic!("inline piece")
+    };
+    let arrays: HashMap<String, Vec<f64>> = pd
+        .data
+        .cell
+        .iter()
+        .filter_map(|a| match a {
+            Attribute::DataArray(d) => Some((d.name.clone(), d.data.cast_into().unwrap())),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(arrays["q"], q);
+    let ids: Vec<f64> = (prism.start..prism.start + prism.size)
+        .map(|f| f as f64)
+        .collect();
+    assert_eq!(arrays["faceID"], ids);
+    assert!(vtk::write_patch(&pq, &mesh, 2, &[], &Default::default()).is_err());
     std::fs::copy(&path, dir.join("mixed_1.5.vtu")).unwrap();
     let pvd = dir.join("mixed.pvd");
     vtk::write_pvd(
@@ -977,4 +1022,144 @@ fn elbow_prisms_agree_with_paraview() {
     assert_eq!(n_vtk, 918);
     let vtu = read_vtu(&case.join("VTK/vtk_elbow_0.vtu"));
     assert!(vtu.cells.iter().all(|c| c.0 == CellType::Wedge));
+}
+
+/// Numbers dumped by `paraview-check.py --dump`.
+fn dumped(path: &Path) -> Vec<f64> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let start = text.find("\"values\": [").expect("values") + "\"values\": [".len();
+    let end = text[start..].find(']').expect("end of values") + start;
+    text[start..end]
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| s.trim().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn cavity_run_fields_agree_with_paraview_openfoam_reader() {
+    // icoFoam writes nonuniform p and U at 0.1 ... 0.5 s; our export of the latest time must hold the
+    // values ParaView's OpenFOAM reader reads from the case (single precision there: rtol 1e-6).
+    let case = common::scratch("vtk_cavity_run");
+    common::copy_tree(
+        &common::tutorials().join("incompressible/icoFoam/cavity/cavity"),
+        &case,
+    );
+    common::foam_run_ok(&case, "blockMesh");
+    common::foam_run_ok(&case, "icoFoam");
+    let files = vtk::export_case(&case, &Default::default()).unwrap();
+    let pvd = case.join("VTK/vtk_cavity_run.pvd");
+    assert!(files.contains(&pvd));
+    let text = std::fs::read_to_string(&pvd).unwrap();
+    assert_eq!(
+        text.matches("<DataSet ").count(),
+        6,
+        "times 0, 0.1, ..., 0.5:\n{text}"
+    );
+    let dump = |name: &str, tag: &str| -> std::ffi::OsString {
+        format!(
+            "{name}:{}",
+            case.join(format!("{tag}_{name}.json")).display()
+        )
+        .into()
+    };
+    let expect = r#"{"cells": 400, "volume": 1e-4, "rtol": 1e-6}"#;
+    let ours_out = paraview_check_with(
+        &pvd,
+        expect,
+        &case,
+        &[
+            "--dump".into(),
+            dump("p", "ours"),
+            "--dump".into(),
+            dump("U", "ours"),
+        ],
+    );
+    assert_eq!(
+        ours_out.lines().filter(|l| l.starts_with("pvd t=")).count(),
+        6
+    );
+    paraview_check_with(
+        &case,
+        expect,
+        &case,
+        &[
+            "--dump".into(),
+            dump("p", "theirs"),
+            "--dump".into(),
+            dump("U", "theirs"),
+        ],
+    );
+    for (name, n) in [("p", 400), ("U", 1200)] {
+        let ours = dumped(&case.join(format!("ours_{name}.json")));
+        let theirs = dumped(&case.join(format!("theirs_{name}.json")));
+        assert_eq!(ours.len(), n);
+        assert_eq!(theirs.len(), n);
+        let scale = theirs.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(scale > 0.0, "{name} is not all zero at 0.5 s");
+        let worst = ours
+            .iter()
+            .zip(&theirs)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        println!("{name}: max |ours - ParaView| = {worst:e} (max |{name}| = {scale:e})");
+        assert!(worst <= 1e-6 * scale, "{name} differs by {worst:e}");
+    }
+}
+
+/// The point arrays of a `.vtu`.
+fn point_arrays(path: &Path) -> HashMap<String, Vec<f64>> {
+    let vtk = Vtk::import(path).unwrap();
+    let DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
+        panic!("not an unstructured grid")
+    };
+    let Piece::Inline(piece) = pieces.into_iter().next().expect("one piece") else {
+        panic!("piece not inline")
+    };
+    let mut out = HashMap::new();
+    for a in piece.data.point {
+        if let Attribute::DataArray(d) = a {
+            out.insert(d.name.clone(), d.data.cast_into().expect("numbers"));
+        }
+    }
+    out
+}
+
+#[test]
+fn point_data_is_the_mean_over_point_cells() {
+    let dir = common::scratch("vtk_points");
+    let opts = vtk::WriteOptions {
+        point_data: true,
+        ..Default::default()
+    };
+    // Two cubes side by side along x, p = 0 and 1: points at x = 0, 1, 2 get 0, 1/2, 1.
+    let mesh = hex_block(2, 1, 1, 1.0);
+    let path = dir.join("two.vtu");
+    let u = FieldData::Vector(vec![[0.0, 2.0, 4.0], [1.0, 2.0, -4.0]]);
+    vtk::write_internal_with(
+        &path,
+        &mesh,
+        &[
+            ("p".into(), FieldData::Scalar(vec![0.0, 1.0])),
+            ("U".into(), u),
+        ],
+        &opts,
+    )
+    .unwrap();
+    let pa = point_arrays(&path);
+    for (i, x) in mesh.points.iter().enumerate() {
+        let want = x.x / 2.0;
+        assert_eq!(pa["p"][i], want, "point {i} at {x:?}");
+        assert_eq!(pa["U"][3 * i..3 * i + 3], [want, 2.0, 4.0 - 8.0 * want]);
+    }
+    // Mixed mesh: the centre points added for cells 4 and 5 carry their cell's value; the hex's
+    // corner (0,0,0) is shared by the hex (cell 0) and the polyhedron (cell 4).
+    let mesh = mixed_mesh();
+    let p: Vec<f64> = (0..6).map(|c| c as f64).collect();
+    let path = dir.join("mixed.vtu");
+    vtk::write_internal_with(&path, &mesh, &[("p".into(), FieldData::Scalar(p))], &opts).unwrap();
+    let pa = point_arrays(&path);
+    assert_eq!(pa["p"].len(), 32);
+    assert_eq!(pa["p"][30..], [4.0, 5.0]);
+    assert_eq!(pa["p"][0], 2.0);
 }
