@@ -761,27 +761,6 @@ impl Default for ExportOptions {
     }
 }
 
-/// The time directories of a case as `(time (s), directory name)`, in increasing time.
-pub fn time_dirs(case_dir: &Path) -> FoamResult<Vec<(f64, String)>> {
-    let rd = fs::read_dir(case_dir)
-        .map_err(|e| FoamError::file(case_dir, format!("cannot list case directory: {e}")))?;
-    let mut out = Vec::new();
-    for e in rd {
-        let e = e.map_err(|e| FoamError::file(case_dir, format!("cannot list: {e}")))?;
-        if !e.path().is_dir() {
-            continue;
-        }
-        let name = e.file_name().to_string_lossy().into_owned();
-        if let Ok(t) = name.parse::<f64>()
-            && t.is_finite()
-        {
-            out.push((t, name));
-        }
-    }
-    out.sort_by(|a, b| a.0.total_cmp(&b.0));
-    Ok(out)
-}
-
 /// Reads `internalField` of a volScalarField or volVectorField with `n_cells` cells: `uniform X` or
 /// `nonuniform List<scalar|vector> N (...)`. Returns `None` for other classes.
 // TEMPORARY: to be replaced by the field module's reader when it lands.
@@ -865,7 +844,7 @@ pub fn export_case_mesh(
         .and_then(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
         .unwrap_or_else(|| "case".to_string());
     let out_dir = opts.out_dir.clone().unwrap_or_else(|| case_dir.join("VTK"));
-    let mut times = time_dirs(case_dir)?;
+    let mut times = crate::case::list_times(case_dir)?;
     let no_time = times.is_empty();
     if no_time {
         times.push((0.0, "0".to_string()));
