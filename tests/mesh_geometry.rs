@@ -103,6 +103,7 @@ struct FoamCheck {
     max_non_orth: f64,
     avg_non_orth: f64,
     max_skew: f64,
+    unordered_faces: usize,
     ok: bool,
 }
 
@@ -148,13 +149,18 @@ fn foam_check(case: &Path) -> FoamCheck {
     r.max_non_orth = num_after(&t, "Mesh non-orthogonality Max:");
     r.avg_non_orth = num_after(&t, "average:");
     r.max_skew = num_after(&t, "Max skewness =");
+    r.unordered_faces = if t.contains("unordered faces") {
+        num_after(&t, "<<Writing") as usize
+    } else {
+        0
+    };
     r.ok = t.contains("\nMesh OK.");
     r
 }
 
-/// Relative difference with a 6-significant-digit print in mind.
-fn close6(a: f64, b: f64) -> bool {
-    (a - b).abs() <= 1e-5 * a.abs().max(b.abs()) + 1e-300
+/// Equal to 1e-9 relative (checkMesh prints writePrecision digits, 17 here).
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()) + 1e-300
 }
 
 /// Compares our geometry and checks with OpenFOAM's on one case; returns (max relative centre error,
@@ -235,7 +241,8 @@ fn compare(label: &str, case: &Path, planar_faces: bool) -> (f64, f64) {
         t_loc.as_secs_f64() * 1e3,
     );
     println!(
-        "{label}: checkMesh ours/foam: aspect {}/{} non-orth max {}/{} avg {}/{} skew {}/{} ok {}/{}",
+        "{label}: checkMesh ours/foam: aspect {}/{} non-orth max {}/{} avg {}/{} skew {}/{} \
+         unordered faces {}/{} ok {}/{}",
         ours.max_aspect_ratio,
         foam.max_aspect,
         ours.max_non_orth,
@@ -244,6 +251,8 @@ fn compare(label: &str, case: &Path, planar_faces: bool) -> (f64, f64) {
         foam.avg_non_orth,
         ours.max_skewness,
         foam.max_skew,
+        ours.n_upper_errors,
+        foam.unordered_faces,
         ours.ok(),
         foam.ok
     );
@@ -276,25 +285,25 @@ fn compare(label: &str, case: &Path, planar_faces: bool) -> (f64, f64) {
         "{label}: cell shapes"
     );
     assert!(
-        close6(ours.max_aspect_ratio, foam.max_aspect),
+        close(ours.max_aspect_ratio, foam.max_aspect),
         "{label}: aspect"
     );
     assert!(
-        close6(ours.min_face_area, foam.min_area),
+        close(ours.min_face_area, foam.min_area),
         "{label}: min area"
     );
     assert!(
-        close6(ours.max_face_area, foam.max_area),
+        close(ours.max_face_area, foam.max_area),
         "{label}: max area"
     );
-    assert!(close6(ours.min_volume, foam.min_vol), "{label}: min volume");
-    assert!(close6(ours.max_volume, foam.max_vol), "{label}: max volume");
+    assert!(close(ours.min_volume, foam.min_vol), "{label}: min volume");
+    assert!(close(ours.max_volume, foam.max_vol), "{label}: max volume");
     assert!(
-        close6(ours.total_volume, foam.total_vol),
+        close(ours.total_volume, foam.total_vol),
         "{label}: total volume"
     );
-    // Angles near zero come from acos of cosines near 1: compare to 1e-4 degrees as well.
-    let angle_ok = |a: f64, b: f64| close6(a, b) || (a - b).abs() < 1e-4;
+    // Angles near zero come from acos of cosines near 1: compare to 1e-6 degrees as well.
+    let angle_ok = |a: f64, b: f64| close(a, b) || (a - b).abs() < 1e-6;
     assert!(
         angle_ok(ours.max_non_orth, foam.max_non_orth),
         "{label}: max non-orth"
@@ -305,9 +314,13 @@ fn compare(label: &str, case: &Path, planar_faces: bool) -> (f64, f64) {
     );
     // Skewness of an orthogonal mesh is round-off on both sides.
     assert!(
-        close6(ours.max_skewness, foam.max_skew)
+        close(ours.max_skewness, foam.max_skew)
             || (ours.max_skewness < 1e-8 && foam.max_skew < 1e-8),
         "{label}: skewness"
+    );
+    assert_eq!(
+        ours.n_upper_errors, foam.unordered_faces,
+        "{label}: faces out of upper-triangular order"
     );
     assert_eq!(ours.ok(), foam.ok, "{label}: Mesh OK verdict\n{ours}");
     (err_c, err_v)

@@ -65,6 +65,13 @@ pub struct CheckReport {
     pub n_cells: usize,
     /// Average number of faces per cell.
     pub faces_per_cell: f64,
+    /// Points used by no face.
+    pub n_unused_points: usize,
+    /// Faces that repeat a point.
+    pub n_bad_face_vertices: usize,
+    /// Internal faces out of OpenFOAM's upper-triangular order (owner < neighbour, and each cell's
+    /// faces ordered by the neighbouring cell).
+    pub n_upper_errors: usize,
     /// Boundary patches.
     pub patches: Vec<PatchRow>,
     /// Cell shapes.
@@ -150,6 +157,36 @@ fn classify(mesh: &PolyMesh, faces: &[usize], seen: &mut [usize], stamp: usize) 
         (4, 0, 4) => Some(5),
         _ => None,
     }
+}
+
+/// Internal faces breaking the upper-triangular order: owner >= neighbour, or, within a cell, face labels
+/// not increasing when its internal faces are sorted by the cell on the other side.
+fn upper_triangular_errors(mesh: &PolyMesh, cf: &super::polymesh::CompactLists) -> usize {
+    let ni = mesh.n_internal_faces();
+    let mut bad: Vec<bool> = (0..ni)
+        .map(|f| mesh.owner[f] >= mesh.neighbour[f])
+        .collect();
+    let mut nbr: Vec<(usize, usize)> = Vec::new();
+    for c in 0..cf.len() {
+        nbr.clear();
+        for &f in cf.get(c) {
+            if f < ni {
+                let other = if mesh.owner[f] == c {
+                    mesh.neighbour[f]
+                } else {
+                    mesh.owner[f]
+                };
+                nbr.push((other, f));
+            }
+        }
+        nbr.sort();
+        for w in nbr.windows(2) {
+            if w[1].1 <= w[0].1 {
+                bad[w[1].1] = true;
+            }
+        }
+    }
+    bad.iter().filter(|b| **b).count()
 }
 
 fn is_coupled(kind: &str) -> bool {
@@ -269,6 +306,25 @@ pub fn check(mesh: &PolyMesh, geom: &Geometry) -> CheckReport {
     let n_dims = geometric_d.iter().filter(|&&d| d == 1).count();
 
     let mut n_failed = 0;
+
+    // Topology: every point used, no repeated point in a face, faces in upper-triangular order.
+    let mut used = vec![false; mesh.n_points()];
+    let mut n_bad_face_vertices = 0;
+    for f in mesh.faces.iter() {
+        let mut bad = false;
+        for (k, &p) in f.iter().enumerate() {
+            used[p] = true;
+            bad |= f[..k].contains(&p);
+        }
+        if bad {
+            n_bad_face_vertices += 1;
+        }
+    }
+    let n_unused_points = used.iter().filter(|u| !**u).count();
+    let n_upper_errors = upper_triangular_errors(mesh, &cf);
+    n_failed += usize::from(n_unused_points > 0)
+        + usize::from(n_bad_face_vertices > 0)
+        + usize::from(n_upper_errors > 0);
 
     // Boundary openness (coupled faces excluded).
     let mut sum_closed = Vector3::zeros();
@@ -413,7 +469,9 @@ pub fn check(mesh: &PolyMesh, geom: &Geometry) -> CheckReport {
         };
         let sv = cpf - (s.dot(&cpf) / (s.dot(&d) + ROOTVSMALL)) * d;
         let sv_hat = sv / (sv.norm() + ROOTVSMALL);
-        let mut fd = 0.2 * d.norm() + ROOTVSMALL;
+        // Boundary faces measure against a mirror cell: half the distance, so twice the floor.
+        let floor = if f < ni { 0.2 } else { 0.4 };
+        let mut fd = floor * d.norm() + ROOTVSMALL;
         for &p in mesh.faces.get(f) {
             fd = fd.max(sv_hat.dot(&(mesh.points[p] - fc)).abs());
         }
@@ -432,6 +490,9 @@ pub fn check(mesh: &PolyMesh, geom: &Geometry) -> CheckReport {
         n_faces: nf,
         n_internal_faces: ni,
         n_cells: nc,
+        n_unused_points,
+        n_bad_face_vertices,
+        n_upper_errors,
         faces_per_cell: if nc > 0 {
             (2 * ni + (nf - ni)) as f64 / nc as f64
         } else {
@@ -530,6 +591,35 @@ impl fmt::Display for CheckReport {
             for (k, v) in &s.polyhedra_by_faces {
                 writeln!(f, "        {k:>5}   {v}")?;
             }
+        }
+        writeln!(f)?;
+        writeln!(f, "Checking topology...")?;
+        if self.n_unused_points > 0 {
+            writeln!(
+                f,
+                " ***Unused points found in the mesh, number unused by faces: {}",
+                self.n_unused_points
+            )?;
+        } else {
+            writeln!(f, "    Point usage OK.")?;
+        }
+        if self.n_upper_errors > 0 {
+            writeln!(
+                f,
+                " ***Faces not in upper triangular order: {}",
+                self.n_upper_errors
+            )?;
+        } else {
+            writeln!(f, "    Upper triangular ordering OK.")?;
+        }
+        if self.n_bad_face_vertices > 0 {
+            writeln!(
+                f,
+                " ***Faces with repeated points: {}",
+                self.n_bad_face_vertices
+            )?;
+        } else {
+            writeln!(f, "    Face vertices OK.")?;
         }
         writeln!(f)?;
         writeln!(f, "Checking patch topology...")?;

@@ -86,6 +86,25 @@ fn labels_of(f: &FoamFile, name: &str) -> FoamResult<Vec<usize>> {
     to_usize(&v, f, name, "entry")
 }
 
+/// The neighbour list. Old meshes (OpenFOAM 1.x) pad it to one entry per face with -1 for boundary
+/// faces; like OpenFOAM, such a list is cut at its first -1 (the rest must be -1 too).
+fn neighbour_of(f: &FoamFile, n_owner: usize) -> FoamResult<Vec<usize>> {
+    let l = top_list(f, 0, "a labelList", "neighbour")?;
+    let mut v = l.to_labels().ok_or_else(|| {
+        FoamError::file(
+            &file_path(f, "neighbour"),
+            "expected a labelList (a list of integers)",
+        )
+    })?;
+    if v.len() == n_owner
+        && let Some(first) = v.iter().position(|&x| x == -1)
+        && v[first..].iter().all(|&x| x == -1)
+    {
+        v.truncate(first);
+    }
+    to_usize(&v, f, "neighbour", "entry")
+}
+
 fn points_of(f: &FoamFile) -> FoamResult<Vec<Vector3<f64>>> {
     let l = top_list(f, 0, "a vectorField", "points")?;
     let data = l.to_tuples(3).ok_or_else(|| {
@@ -238,11 +257,12 @@ pub fn polymesh_from_files(
     neighbour: &FoamFile,
     boundary: &FoamFile,
 ) -> FoamResult<PolyMesh> {
+    let owner_labels = labels_of(owner, "owner")?;
     let mesh = PolyMesh {
         points: points_of(points)?,
         faces: faces_of(faces)?,
-        owner: labels_of(owner, "owner")?,
-        neighbour: labels_of(neighbour, "neighbour")?,
+        neighbour: neighbour_of(neighbour, owner_labels.len())?,
+        owner: owner_labels,
         patches: patches_of(boundary)?,
     };
     let paths = [
@@ -535,4 +555,172 @@ pub fn write_polymesh(dir: &Path, mesh: &PolyMesh, opts: &WriteOptions) -> FoamR
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::foam::parse_str;
+    use crate::foam::write::to_bytes;
+    use crate::mesh::boxmesh::box_mesh;
+    use std::path::Path;
+
+    fn parse(name: &str, text: &str) -> FoamFile {
+        parse_str(text, Some(Path::new(name))).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// Prefixes a header with `class` unless the text has one.
+    fn with_class(class: &str, text: &str) -> String {
+        if text.contains("FoamFile") {
+            text.to_string()
+        } else {
+            format!("FoamFile {{ version 2.0; format ascii; class {class}; object x; }}\n{text}")
+        }
+    }
+
+    /// A unit cube as five text files (faces outward, one patch `walls`).
+    fn cube_files(neighbour: &str, faces: &str, boundary: &str) -> FoamResult<PolyMesh> {
+        let points = parse(
+            "points",
+            "8((0 0 0) (1 0 0) (1 1 0) (0 1 0) (0 0 1) (1 0 1) (1 1 1) (0 1 1))",
+        );
+        let owner = parse("owner", "6(0 0 0 0 0 0)");
+        polymesh_from_files(
+            &points,
+            &parse("faces", &with_class("faceList", faces)),
+            &owner,
+            &parse("neighbour", neighbour),
+            &parse("boundary", boundary),
+        )
+    }
+
+    const CUBE_FACES: &str = "6(4(0 3 2 1) 4(4 5 6 7) 4(0 1 5 4) 4(2 3 7 6) 4(0 4 7 3) 4(1 2 6 5))";
+    const CUBE_BOUNDARY: &str = "1(walls { type wall; inGroups 1(wall); nFaces 6; startFace 0; })";
+
+    #[test]
+    fn reads_a_cube() {
+        let m = cube_files("0()", CUBE_FACES, CUBE_BOUNDARY).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(m.n_cells(), 1);
+        assert_eq!(m.faces.get(1), &[4, 5, 6, 7]);
+        assert_eq!(m.patches[0].in_groups, vec!["wall".to_string()]);
+    }
+
+    #[test]
+    fn old_style_padded_neighbour_is_cut() {
+        let m = cube_files("6(-1 -1 -1 -1 -1 -1)", CUBE_FACES, CUBE_BOUNDARY)
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert!(m.neighbour.is_empty());
+    }
+
+    #[test]
+    fn face_compact_list() {
+        let faces = "FoamFile { version 2.0; format ascii; class faceCompactList; object faces; }\n\
+                     7(0 4 8 12 16 20 24)\n\
+                     24(0 3 2 1 4 5 6 7 0 1 5 4 2 3 7 6 0 4 7 3 1 2 6 5)";
+        let m = cube_files("0()", faces, CUBE_BOUNDARY).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(m.faces.get(5), &[1, 2, 6, 5]);
+    }
+
+    #[test]
+    fn errors_name_the_file() {
+        let e = cube_files(
+            "0()",
+            "6(4(0 3 2 1) 4(4 5 6 7) 4(0 1 5 4) 4(2 3 7 6) 4(0 4 7 3) 4(1 2 6 8))",
+            CUBE_BOUNDARY,
+        )
+        .unwrap_err()
+        .to_string();
+        assert_eq!(
+            e,
+            "faces: face 5 uses point 8, out of range: there are 8 points"
+        );
+        let e = cube_files(
+            "0()",
+            "6(4(0 3 2 1) 4(4 5 6 7) 4(0 1 5 4) 4(2 3 7 6) 4(0 4 7 3) 2(1 2))",
+            CUBE_BOUNDARY,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("faces: face 5 has 2 points"), "{e}");
+        let e = cube_files(
+            "0()",
+            CUBE_FACES,
+            "1(walls { type wall; nFaces 5; startFace 0; })",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("boundary: patches cover faces 0..5"), "{e}");
+        let e = cube_files("0()", CUBE_FACES, "1(walls { nFaces 6; startFace 0; })")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("'type'"), "{e}");
+    }
+
+    #[test]
+    fn extra_patch_keywords_are_kept_and_written() {
+        let mut m = box_mesh([2, 1, 1], [2.0, 1.0, 1.0]);
+        let b = parse(
+            "boundary",
+            "1(walls { type cyclic; inGroups 1(cyclic); nFaces 10; startFace 1; \
+             matchTolerance 0.0001; transform translational; separationVector (2 0 0); \
+             neighbourPatch walls; })",
+        );
+        m.patches = patches_of(&b).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(m.patches[0].kind, "cyclic");
+        let keys: Vec<&str> = m.patches[0].extra.keys().collect();
+        assert_eq!(
+            keys,
+            [
+                "matchTolerance",
+                "transform",
+                "separationVector",
+                "neighbourPatch"
+            ]
+        );
+        let files = polymesh_to_files(&m, "constant/polyMesh", Format::Ascii);
+        let (_, bf) = files
+            .iter()
+            .find(|(n, _)| n == "boundary")
+            .expect("boundary");
+        let text = String::from_utf8(to_bytes(bf, &WriteOptions::default())).expect("utf8");
+        let back = parse("boundary", &text);
+        let p = &patches_of(&back).unwrap_or_else(|e| panic!("{e}"))[0];
+        assert_eq!((p.start, p.size, p.kind.as_str()), (1, 10, "cyclic"));
+        assert_eq!(p.extra.word("neighbourPatch").ok(), Some("walls"));
+        assert_eq!(
+            p.extra.vector("separationVector").ok(),
+            Some([2.0, 0.0, 0.0])
+        );
+    }
+
+    #[test]
+    fn binary_trees_round_trip() {
+        let m = box_mesh([3, 2, 1], [1.0, 1.0, 1.0]);
+        let files = polymesh_to_files(&m, "constant/polyMesh", Format::Binary);
+        let opts = WriteOptions {
+            format: Format::Binary,
+            ..WriteOptions::default()
+        };
+        let mut parsed = Vec::new();
+        let dir = std::env::temp_dir().join(format!("cf_mesh_io_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("tmp");
+        for (name, f) in &files {
+            let bytes = to_bytes(f, &opts);
+            let text = String::from_utf8_lossy(&bytes);
+            assert!(
+                name == "boundary" || text.contains("format      binary"),
+                "{name}"
+            );
+            let p = dir.join(name);
+            std::fs::write(&p, &bytes).expect("write");
+            parsed.push(crate::foam::read_file(&p).unwrap_or_else(|e| panic!("{e}")));
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+        let back = polymesh_from_files(&parsed[0], &parsed[1], &parsed[2], &parsed[3], &parsed[4])
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(back.points, m.points);
+        assert_eq!(back.faces, m.faces);
+        assert_eq!(back.owner, m.owner);
+        assert_eq!(back.neighbour, m.neighbour);
+    }
 }
