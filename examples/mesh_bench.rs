@@ -77,6 +77,17 @@ fn main() {
         t.elapsed().as_secs_f64()
     );
     let t = Instant::now();
+    let found_par = {
+        use rayon::prelude::*;
+        pts.par_iter()
+            .filter(|p| loc.find_cell(p).is_some())
+            .count()
+    };
+    println!(
+        "1e6 find_cell, rayon over points: {:.3} s, found {found_par}",
+        t.elapsed().as_secs_f64()
+    );
+    let t = Instant::now();
     let r = check(&mesh, &g);
     println!("check: {:.3} s, ok {}", t.elapsed().as_secs_f64(), r.ok());
 }

@@ -16,7 +16,7 @@ use rayon::prelude::*;
 use super::addressing::cell_faces;
 use super::geometry::Geometry;
 use super::polymesh::{CompactLists, PolyMesh};
-use super::tets::{Tet, tet_base_points, tet_volume};
+use super::tets::{Tet, tet_base_points};
 
 /// A point locator over one mesh.
 #[derive(Clone, Debug)]
@@ -207,22 +207,36 @@ impl<'m> CellLocator<'m> {
         let [i, j, k] = self.bin_of(p);
         let bin = i + self.dims[0] * (j + self.dims[1] * k);
         // Only cells whose box holds the point can hold it; test the nearest centres first, since the
-        // first cell that holds the point is the answer.
-        let mut cand: Vec<(f64, usize)> = self
-            .bins
-            .get(bin)
-            .iter()
-            .copied()
-            .filter(|&c| {
-                let (lo, hi) = &self.boxes[c];
-                (0..3).all(|d| p[d] >= lo[d] && p[d] <= hi[d])
-            })
-            .map(|c| ((self.cell_centres[c] - p).norm_squared(), c))
-            .collect();
-        cand.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        cand.into_iter()
-            .map(|(_, c)| c)
-            .find(|&c| self.point_in_cell(p, c))
+        // first cell that holds the point is the answer. Candidates sit in a stack buffer (a bin holds a
+        // few cells), spilling to the heap only for crowded bins.
+        let mut buf = [(0.0f64, 0usize); 32];
+        let mut n = 0;
+        let mut spill: Vec<(f64, usize)> = Vec::new();
+        for &c in self.bins.get(bin) {
+            let (lo, hi) = &self.boxes[c];
+            if (0..3).all(|d| p[d] >= lo[d] && p[d] <= hi[d]) {
+                let e = ((self.cell_centres[c] - p).norm_squared(), c);
+                if n < buf.len() {
+                    buf[n] = e;
+                    n += 1;
+                } else {
+                    spill.push(e);
+                }
+            }
+        }
+        let order = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        if spill.is_empty() {
+            let cand = &mut buf[..n];
+            cand.sort_unstable_by(order);
+            cand.iter().map(|e| e.1).find(|&c| self.point_in_cell(p, c))
+        } else {
+            spill.extend_from_slice(&buf);
+            spill.sort_unstable_by(order);
+            spill
+                .iter()
+                .map(|e| e.1)
+                .find(|&c| self.point_in_cell(p, c))
+        }
     }
 }
 
@@ -236,16 +250,30 @@ fn in_tet(
     c: &Vector3<f64>,
     d: &Vector3<f64>,
 ) -> bool {
-    let v = tet_volume(a, b, c, d);
-    if v == 0.0 {
+    // Relative to `a`, six times the sub-tet volumes are triple products with q = p - a; the fourth
+    // (p opposite `a`, i.e. the face `bcd`) is the whole volume minus the other three. Cheap rejections
+    // come first, since most tets of a candidate cell do not hold the point.
+    let (u, v, w, q) = (b - a, c - a, d - a, p - a);
+    let uv = u.cross(&v);
+    let vol = uv.dot(&w);
+    if vol == 0.0 {
         return false;
     }
-    let tol = -1e-12 * v.abs();
-    let s = v.signum();
-    s * tet_volume(p, b, c, d) >= tol
-        && s * tet_volume(a, p, c, d) >= tol
-        && s * tet_volume(a, b, p, d) >= tol
-        && s * tet_volume(a, b, c, p) >= tol
+    let sign = vol.signum();
+    let tol = -1e-12 * vol.abs();
+    let s3 = sign * uv.dot(&q);
+    if s3 < tol {
+        return false;
+    }
+    let s1 = sign * v.cross(&w).dot(&q);
+    if s1 < tol {
+        return false;
+    }
+    let s2 = sign * w.cross(&u).dot(&q);
+    if s2 < tol {
+        return false;
+    }
+    vol.abs() - s1 - s2 - s3 >= tol
 }
 
 #[cfg(test)]
@@ -279,5 +307,43 @@ mod tests {
         // Outside.
         assert_eq!(loc.find_cell(&Vector3::new(1.01, 0.3, 0.3)), None);
         assert_eq!(loc.find_cell(&Vector3::new(0.5, -1e-6, 0.3)), None);
+    }
+
+    #[test]
+    fn warped_mesh_is_tiled() {
+        // Move interior points so faces are warped and cells non-convex: the tets still tile the box,
+        // so every point of the box is found, in a cell that contains it.
+        let mut m = box_mesh([4, 4, 4], [1.0, 1.0, 1.0]);
+        for (i, p) in m.points.iter_mut().enumerate() {
+            let interior = [p.x, p.y, p.z].iter().all(|&x| x > 0.0 && x < 1.0);
+            if interior {
+                let s = (i as f64 * 1.7).sin() * 0.08;
+                p.x += s;
+                p.y -= 0.6 * s;
+                p.z += 0.3 * s;
+            }
+        }
+        let g = Geometry::new(&m);
+        let loc = CellLocator::new(&m, &g);
+        let mut state: u64 = 7;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..2000 {
+            let p = Vector3::new(next(), next(), next());
+            let c = loc.find_cell(&p);
+            assert!(c.is_some(), "{p:?} not found");
+            let c = c.unwrap_or(0);
+            assert!(loc.point_in_cell(&p, c));
+            // The tet found is one of the cell's and has positive volume.
+            let t = loc.find_tet(&p, c).expect("tet");
+            assert!(t.volume(&m, &g, loc.base_points()) > 0.0);
+        }
+        for c in 0..m.n_cells() {
+            assert_eq!(loc.find_cell(&g.cell_centres[c]), Some(c));
+        }
     }
 }
