@@ -86,21 +86,44 @@ pub fn fmt_scalar(x: f64, p: usize, out: &mut String) {
         out.push_str(if x.is_sign_negative() { "-0" } else { "0" });
         return;
     }
-    let e = if p == 0 {
-        format!("{x:e}")
-    } else {
-        format!("{:.*e}", p - 1, x)
+    // Format into a stack buffer (no allocation): mantissa digits and a decimal exponent.
+    let mut buf = [0u8; 64];
+    let len = {
+        let mut cur = std::io::Cursor::new(&mut buf[..]);
+        let r = if p == 0 {
+            std::io::Write::write_fmt(&mut cur, format_args!("{x:e}"))
+        } else {
+            std::io::Write::write_fmt(&mut cur, format_args!("{:.*e}", p - 1, x))
+        };
+        if r.is_err() {
+            let _ = write!(out, "{x}");
+            return;
+        }
+        cur.position() as usize
     };
-    let (mant, exp) = e.split_once('e').unwrap_or((&e, "0"));
-    let exp: i32 = exp.parse().unwrap_or(0);
-    let (neg, mant) = match mant.strip_prefix('-') {
-        Some(m) => (true, m),
-        None => (false, mant),
+    let text = &buf[..len];
+    let epos = text.iter().position(|&c| c == b'e').unwrap_or(len);
+    let exp: i32 = std::str::from_utf8(&text[(epos + 1).min(len)..])
+        .ok()
+        .and_then(|t| t.parse().ok())
+        .unwrap_or(0);
+    let mant = &text[..epos];
+    let (neg, mant) = match mant.first() {
+        Some(b'-') => (true, &mant[1..]),
+        _ => (false, mant),
     };
-    let mut digits: String = mant.chars().filter(|c| *c != '.').collect();
-    while digits.len() > 1 && digits.ends_with('0') {
-        digits.pop();
+    let mut digits = [0u8; 64];
+    let mut nd = 0;
+    for &c in mant {
+        if c != b'.' {
+            digits[nd] = c;
+            nd += 1;
+        }
     }
+    while nd > 1 && digits[nd - 1] == b'0' {
+        nd -= 1;
+    }
+    let digits = std::str::from_utf8(&digits[..nd]).unwrap_or("0");
     let prec = if p == 0 { digits.len().max(6) } else { p } as i32;
     if neg {
         out.push('-');
@@ -111,17 +134,23 @@ pub fn fmt_scalar(x: f64, p: usize, out: &mut String) {
             out.push('.');
             out.push_str(&digits[1..]);
         }
-        let _ = write!(out, "e{}{:02}", if exp < 0 { '-' } else { '+' }, exp.abs());
+        out.push('e');
+        out.push(if exp < 0 { '-' } else { '+' });
+        let ea = exp.unsigned_abs();
+        if ea < 10 {
+            out.push('0');
+        }
+        let _ = write!(out, "{ea}");
     } else if exp < 0 {
         out.push_str("0.");
         for _ in 0..(-exp - 1) {
             out.push('0');
         }
-        out.push_str(&digits);
+        out.push_str(digits);
     } else {
         let int_len = exp as usize + 1;
         if digits.len() <= int_len {
-            out.push_str(&digits);
+            out.push_str(digits);
             for _ in digits.len()..int_len {
                 out.push('0');
             }
@@ -240,6 +269,17 @@ impl W<'_> {
             }
             match (it, prev_elem) {
                 (Item::List(l), Some(elem)) => self.list(l, level, true, elem, None),
+                // A word list first in a value is written with its size, as OpenFOAM writes
+                // wordLists (`inGroups 1(wall);`); the parser reads it back the same.
+                (Item::List(List::Items(v)), None)
+                    if i == 0
+                        && !v.is_empty()
+                        && v.len() <= SHORT_LIST
+                        && v.iter().all(|x| matches!(x, Item::Word(_))) =>
+                {
+                    self.label(v.len() as i64);
+                    self.item(it, level);
+                }
                 // A list first in a stream is written without a count unless it must be counted.
                 _ => self.item(it, level),
             }
@@ -447,6 +487,43 @@ impl W<'_> {
         }
     }
 
+    /// The parcel records of a `Cloud<...>` file, one per line (raw `(bytes)` in binary).
+    fn cloud_list(&mut self, v: &[Item], rec: super::parse::CloudRecord) {
+        let k = rec.items();
+        let n = v.len() / k;
+        self.label(n as i64);
+        self.s.push_str("\n(\n");
+        for r in v.chunks(k) {
+            if self.opts.format == Format::Binary {
+                let mut bytes = Vec::with_capacity(8 * k + 8);
+                if let Some(Item::List(l)) = r.first() {
+                    for x in l.to_scalars().unwrap_or_default() {
+                        bytes.extend_from_slice(&x.to_le_bytes());
+                    }
+                }
+                for it in &r[1..] {
+                    bytes.extend_from_slice(&(it.as_i64().unwrap_or(0) as i32).to_le_bytes());
+                }
+                self.s.push('(');
+                self.flush();
+                self.out.extend_from_slice(&bytes);
+                self.s.push_str(")\n");
+            } else {
+                for (j, it) in r.iter().enumerate() {
+                    if j > 0 {
+                        self.s.push(' ');
+                    }
+                    self.item(it, 0);
+                }
+                self.s.push('\n');
+            }
+            if self.s.len() > 1 << 16 {
+                self.flush();
+            }
+        }
+        self.s.push(')');
+    }
+
     /// Writes `(` raw bytes `)`; false if the list does not hold that element type.
     fn binary_list(&mut self, l: &List, e: Elem) -> bool {
         let data: Vec<u8> = match (e, l) {
@@ -517,21 +594,35 @@ fn render(file: &FoamFile, opts: &WriteOptions) -> Vec<u8> {
     }
     w.dict_body(&file.body, 0, true);
     let (elem, inner) = w.top;
+    let cloud = file
+        .header
+        .as_ref()
+        .filter(|h| h.word("class").is_ok_and(|c| c.starts_with("Cloud<")))
+        .and_then(|h| h.word("object").ok())
+        .and_then(super::parse::CloudRecord::for_object);
+    // OpenFOAM leaves two blank lines around a top-level list of values, one around a list of
+    // dictionaries (the boundary file).
+    let dict_list = file.items.iter().any(
+        |i| matches!(i, Item::List(List::Items(v)) if v.iter().any(|x| matches!(x, Item::Dict(_)))),
+    );
     for (k, it) in file.items.iter().enumerate() {
-        if k > 0 || !file.body.entries.is_empty() {
+        if k > 0 || !file.body.entries.is_empty() || !dict_list {
             w.s.push('\n');
         }
-        match it {
-            Item::List(l) => {
+        match (it, cloud) {
+            (Item::List(List::Items(v)), Some(rec)) => w.cloud_list(v, rec),
+            (Item::List(l), _) => {
                 w.list(l, 0, true, elem, inner);
             }
-            other => w.item(other, 0),
+            (other, _) => w.item(other, 0),
         }
         w.s.push('\n');
     }
     if file.header.is_some() {
         w.s.push('\n');
-        w.s.push('\n');
+        if !dict_list {
+            w.s.push('\n');
+        }
         w.s.push_str(FOOTER);
     }
     w.flush();

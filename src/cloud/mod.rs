@@ -1,0 +1,11 @@
+//! Lagrangian parcels: storage, tracking, injection, size distributions, forces, patch interaction,
+//! interpolation, averaging, MPPIC corrections, coupling, IO.
+
+pub mod distribution;
+pub mod injection;
+pub mod parcels;
+pub mod random;
+pub mod settings;
+
+pub use distribution::SizeDistribution;
+pub use random::Rand48;
