@@ -1,12 +1,16 @@
 //! Timing of the mesh layer on a large structured box (run with `--release`):
 //! `cargo run --release --example mesh_bench -- 100` builds 100^3 cells, times `Geometry::new` (checking
 //! that one thread and all threads give bit-identical results), the tet base points, the locator and
-//! 10^6 `find_cell` look-ups of pseudo-random points, and the checkMesh-like report.
+//! 10^6 `find_cell` look-ups of pseudo-random points, and the checkMesh-like report. With a second
+//! argument `io`, also writes the mesh (ASCII and binary) under `target/` and times reading it back.
 
 use std::time::Instant;
 
+use coarsefoam::foam::write::{Format, WriteOptions};
 use coarsefoam::mesh::boxmesh::box_mesh;
-use coarsefoam::mesh::{CellLocator, Geometry, check, tet_base_points};
+use coarsefoam::mesh::{
+    CellLocator, Geometry, check, read_polymesh, tet_base_points, write_polymesh,
+};
 use nalgebra::Vector3;
 
 fn main() {
@@ -90,4 +94,36 @@ fn main() {
     let t = Instant::now();
     let r = check(&mesh, &g);
     println!("check: {:.3} s, ok {}", t.elapsed().as_secs_f64(), r.ok());
+    if std::env::args().nth(2).as_deref() == Some("io") {
+        let base = std::path::PathBuf::from("target/mesh_bench_io");
+        for format in [Format::Ascii, Format::Binary] {
+            let dir = base.join(format!("{format:?}")).join("constant/polyMesh");
+            let opts = WriteOptions {
+                format,
+                precision: 17,
+                compress: false,
+            };
+            let t = Instant::now();
+            if let Err(e) = write_polymesh(&dir, &mesh, &opts) {
+                eprintln!("{e}");
+                return;
+            }
+            println!(
+                "write_polymesh {format:?}: {:.3} s",
+                t.elapsed().as_secs_f64()
+            );
+            let t = Instant::now();
+            match read_polymesh(&dir) {
+                Ok(back) => println!(
+                    "read_polymesh {format:?}: {:.3} s, equal {}",
+                    t.elapsed().as_secs_f64(),
+                    back.points == mesh.points
+                        && back.faces == mesh.faces
+                        && back.owner == mesh.owner
+                ),
+                Err(e) => eprintln!("{e}"),
+            }
+        }
+        let _ = std::fs::remove_dir_all(&base);
+    }
 }
