@@ -216,4 +216,27 @@ pub(crate) mod tests {
         assert!((g.cell_volumes[0] - 1.0).abs() < 1e-14);
         assert!((g.cell_centres[0] - Vector3::new(1.0, 0.5, 0.5)).norm() < 1e-14);
     }
+
+    #[test]
+    fn bit_identical_for_any_thread_count() {
+        // Enough faces and cells to be split across threads (the parallel chunks are >= 4096 long).
+        let mut m = box_mesh([24, 20, 18], [1.0, 2.0, 3.0]);
+        for (i, p) in m.points.iter_mut().enumerate() {
+            let s = (i as f64 * 0.37).sin() * 1e-3;
+            p.x += s;
+            p.z -= s;
+        }
+        let run = |n: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .expect("thread pool");
+            pool.install(|| Geometry::new(&m))
+        };
+        let (a, b) = (run(1), run(3));
+        assert_eq!(a.face_centres, b.face_centres);
+        assert_eq!(a.face_areas, b.face_areas);
+        assert_eq!(a.cell_centres, b.cell_centres);
+        assert_eq!(a.cell_volumes, b.cell_volumes);
+    }
 }
