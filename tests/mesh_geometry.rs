@@ -104,6 +104,7 @@ struct FoamCheck {
     avg_non_orth: f64,
     max_skew: f64,
     unordered_faces: usize,
+    max_openness: f64,
     ok: bool,
 }
 
@@ -141,6 +142,7 @@ fn foam_check(case: &Path) -> FoamCheck {
         r.shapes[i] = num_after(&t, k) as usize;
     }
     r.max_aspect = num_after(&t, "Max aspect ratio =");
+    r.max_openness = num_after(&t, "Max cell openness =");
     r.min_area = num_after(&t, "Minimum face area =");
     r.max_area = num_after(&t, "Maximum face area =");
     r.min_vol = num_after(&t, "Min volume =");

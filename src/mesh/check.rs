@@ -343,14 +343,14 @@ pub fn check(mesh: &PolyMesh, geom: &Geometry) -> CheckReport {
     // Cell openness and aspect ratio.
     let mut sum_c = vec![Vector3::<f64>::zeros(); nc];
     let mut sum_m = vec![Vector3::<f64>::zeros(); nc];
-    for f in 0..nf {
-        let a = geom.face_areas[f];
-        sum_c[mesh.owner[f]] += a;
-        sum_m[mesh.owner[f]] += a.abs();
-        if f < ni {
-            sum_c[mesh.neighbour[f]] -= a;
-            sum_m[mesh.neighbour[f]] += a.abs();
-        }
+    // Owner faces, then neighbour faces: OpenFOAM's summation order, so round-off matches too.
+    for (f, &o) in mesh.owner.iter().enumerate() {
+        sum_c[o] += geom.face_areas[f];
+        sum_m[o] += geom.face_areas[f].abs();
+    }
+    for (f, &n) in mesh.neighbour.iter().enumerate() {
+        sum_c[n] -= geom.face_areas[f];
+        sum_m[n] += geom.face_areas[f].abs();
     }
     let mut max_cell_openness: f64 = 0.0;
     let mut n_open_cells = 0;
