@@ -488,3 +488,11 @@ fn binary_cloud_files_from_mppicfoam_equal_ascii() {
         assert!(same_files(&b, &c), "{n}: our binary writer differs");
     }
 }
+
+#[test]
+fn headerless_face_list_reads_as_openfoam_reads_it() {
+    let f = parse_str("2(4(0 3 2 1) 3(4 5 6))", None).unwrap();
+    let (off, data) = f.items[0].as_list().unwrap().to_ragged().unwrap();
+    assert_eq!(off, vec![0, 4, 7]);
+    assert_eq!(data, vec![0, 3, 2, 1, 4, 5, 6]);
+}

@@ -1453,6 +1453,9 @@ pub fn parse_bytes(src: &[u8], file: Option<&Path>) -> FoamResult<FoamFile> {
         mode: InputMode::Merge,
         case_root: file.and_then(case_root_of),
     };
+    // Without a header (no class), counted lists inside a top-level counted list are counted:
+    // a bare `6(4(0 3 2 1) ...)` face list reads as OpenFOAM reads it.
+    p.top_ctx.counted_inside = true;
     let items = p.entries(&mut ctx, None, true)?;
     let mut body = ctx.scopes.pop().unwrap_or_default();
     let header = body
