@@ -413,7 +413,15 @@ fn sweep(dicts: &[PathBuf]) {
                     if i >= dicts.len() {
                         break;
                     }
+                    let t = Instant::now();
                     let o = run_one(&dicts[i], i, real);
+                    // Progress as it goes, so that a long sweep can be followed.
+                    println!(
+                        "[{i:3}] {:6.1} s {:?}: {}",
+                        t.elapsed().as_secs_f64(),
+                        &o,
+                        dicts[i].display()
+                    );
                     results.lock().expect("lock").push((i, o));
                 }
             });

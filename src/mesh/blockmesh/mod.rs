@@ -571,21 +571,6 @@ fn read_patches(dict: &Dict) -> FoamResult<(Vec<PatchSpec>, Pos)> {
             } else {
                 None
             };
-            for key in [
-                "neighbourPatch",
-                "transform",
-                "sampleMode",
-                "neighbourRegion",
-            ] {
-                if let Some(e) = pd.get(key) {
-                    if kind == "patch" || kind == "wall" {
-                        return Err(err(
-                            &e.pos,
-                            format!("patch '{name}': keyword '{key}' is not supported"),
-                        ));
-                    }
-                }
-            }
             out.push(PatchSpec {
                 name,
                 kind,
@@ -661,10 +646,10 @@ fn make_patch(p: &PatchSpec, start: usize, size: usize, pos: &Pos) -> Patch {
     } else {
         None
     };
-    if let Some(g) = auto {
-        if !in_groups.iter().any(|x| x == g) {
-            in_groups.push(g.to_string());
-        }
+    if let Some(g) = auto
+        && !in_groups.iter().any(|x| x == g)
+    {
+        in_groups.push(g.to_string());
     }
     let mut extra = Dict::new(pos.clone());
     let mut add = |key: &str, value: Item| {
