@@ -3,7 +3,6 @@
 //! Debian's time includes writing the mesh (binary); ours is generation only, as the polyMesh writer
 //! lives in another module.
 
-mod blockmesh_mini;
 mod common;
 
 use std::time::Instant;
@@ -30,7 +29,7 @@ fn cube_1e6_cells_vs_debian_blockmesh() {
     std::fs::create_dir_all(dir.join("system")).expect("mkdir");
     std::fs::write(dir.join("system/blockMeshDict"), DICT).expect("write");
     std::fs::write(dir.join("system/controlDict"), CONTROL).expect("write");
-    let body = blockmesh_mini::parse(DICT, None).0;
+    let body = coarsefoam::foam::parse_str(DICT, None).expect("parse").body;
 
     let t = Instant::now();
     let out = common::foam_run_ok(&dir, "blockMesh");

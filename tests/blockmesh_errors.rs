@@ -1,34 +1,18 @@
 //! blockMesh on small hand-written dictionaries: a good cube and an arc block, and bad inputs whose
 //! errors must name the file, line and column of the offending entry and say what is wrong.
 
-mod blockmesh_mini;
-
 use std::path::PathBuf;
 
 use coarsefoam::foam::Dict;
 use coarsefoam::mesh::blockmesh::block_mesh;
 
-fn real_parser() -> bool {
-    let hook = std::panic::take_hook();
-    std::panic::set_hook(Box::new(|_| {}));
-    let ok = std::panic::catch_unwind(|| coarsefoam::foam::parse_str("a 1;", None).is_ok())
-        .unwrap_or(false);
-    std::panic::set_hook(hook);
-    ok
-}
-
-/// Writes `text` as a blockMeshDict and parses it (the crate's parser, or the test's minimal one while
-/// the crate's is a stub).
+/// Writes `text` as a blockMeshDict and parses it.
 fn dict(name: &str, text: &str) -> (PathBuf, Dict) {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("blockmesh-errors");
     std::fs::create_dir_all(&dir).expect("mkdir");
     let path = dir.join(name);
     std::fs::write(&path, text).expect("write");
-    let body = if real_parser() {
-        coarsefoam::foam::read_file(&path).expect("parse").body
-    } else {
-        blockmesh_mini::read(&path).0
-    };
+    let body = coarsefoam::foam::read_file(&path).expect("parse").body;
     (path, body)
 }
 

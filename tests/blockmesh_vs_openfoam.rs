@@ -6,7 +6,6 @@
 //! The default test runs a fixed sample (every 8th dictionary, plus named ones); the whole sweep is
 //! `cargo test --release --test blockmesh_vs_openfoam -- --ignored --nocapture`.
 
-mod blockmesh_mini;
 mod common;
 
 use std::collections::BTreeMap;
@@ -19,26 +18,15 @@ use coarsefoam::foam::{Dict, Item, List, Value};
 use coarsefoam::mesh::PolyMesh;
 use coarsefoam::mesh::blockmesh::block_mesh;
 
-/// True once the foundation's parser is real (it panics with `unimplemented!` while it is a stub).
-fn real_parser() -> bool {
-    let hook = std::panic::take_hook();
-    std::panic::set_hook(Box::new(|_| {}));
-    let ok = std::panic::catch_unwind(|| coarsefoam::foam::parse_str("a 1;", None).is_ok())
-        .unwrap_or(false);
-    std::panic::set_hook(hook);
-    ok
+/// Reads an OpenFOAM file with the crate's parser.
+fn read_any(path: &Path) -> Result<(Dict, Vec<Item>), String> {
+    coarsefoam::foam::read_file(path)
+        .map(|f| (f.body, f.items))
+        .map_err(|e| e.to_string())
 }
 
-/// Reads an OpenFOAM file: with the crate's parser when it is there, else with the test's minimal one.
-fn read_any(path: &Path, real: bool) -> Result<(Dict, Vec<Item>), String> {
-    if real {
-        coarsefoam::foam::read_file(path)
-            .map(|f| (f.body, f.items))
-            .map_err(|e| e.to_string())
-    } else {
-        Ok(blockmesh_mini::read(path))
-    }
-}
+/// Marks a comparison error that is a failure to read OpenFOAM's output.
+const UNREADABLE: &str = "cannot read blockMesh's output: ";
 
 #[derive(Debug, Clone)]
 enum Outcome {
@@ -46,6 +34,8 @@ enum Outcome {
     RefusedByUs(String),
     FailsInOpenFoam(String),
     Different(String),
+    /// Our parser could not read blockMesh's output: nothing was compared (a parser defect).
+    Unreadable(String),
 }
 
 /// Every blockMeshDict of the tutorials, sorted.
@@ -71,7 +61,8 @@ fn all_dicts() -> Vec<PathBuf> {
     out
 }
 
-/// The case directory of a dictionary and the dictionary's path inside it (without `.gz`).
+/// The case directory of a dictionary and the dictionary's path inside it (without `.gz`): the
+/// folder above the nearest `system` (also `system/<region>/`), or above `constant/polyMesh`.
 fn case_of(dict: &Path) -> Option<(PathBuf, PathBuf)> {
     let name = dict
         .file_name()?
@@ -79,18 +70,21 @@ fn case_of(dict: &Path) -> Option<(PathBuf, PathBuf)> {
         .trim_end_matches(".gz")
         .to_string();
     let parent = dict.parent()?;
-    let pname = parent.file_name()?.to_str()?;
-    if pname == "system" {
-        Some((
-            parent.parent()?.to_path_buf(),
-            PathBuf::from("system").join(name),
-        ))
-    } else if pname == "polyMesh" {
+    if parent.file_name()? == "polyMesh" && parent.parent()?.file_name()? == "constant" {
         let case = parent.parent()?.parent()?.to_path_buf();
-        Some((case, PathBuf::from("constant/polyMesh").join(name)))
-    } else {
-        None
+        return Some((case, PathBuf::from("constant/polyMesh").join(name)));
     }
+    let mut rel = PathBuf::from(name);
+    let mut d = parent;
+    for _ in 0..2 {
+        let dn = d.file_name()?.to_str()?.to_string();
+        rel = PathBuf::from(&dn).join(rel);
+        if dn == "system" {
+            return Some((d.parent()?.to_path_buf(), rel));
+        }
+        d = d.parent()?;
+    }
+    None
 }
 
 fn sh(dir: &Path, cmd: &str) {
@@ -197,9 +191,10 @@ fn stream_text(items: &[Item]) -> String {
 }
 
 /// Compares our mesh with the polyMesh blockMesh wrote in `dir`.
-fn compare(ours: &PolyMesh, dir: &Path, real: bool) -> Result<(), String> {
+fn compare(ours: &PolyMesh, dir: &Path) -> Result<(), String> {
     let pm = dir.join("constant/polyMesh");
-    let (_, pitems) = read_any(&pm.join("points"), real)?;
+    let read_any = |p: &Path| read_any(p).map_err(|e| format!("{UNREADABLE}{e}"));
+    let (_, pitems) = read_any(&pm.join("points"))?;
     let pts = top_list(&pitems, "points")?
         .to_tuples(3)
         .ok_or("points: not a vector list")?;
@@ -236,7 +231,7 @@ fn compare(ours: &PolyMesh, dir: &Path, real: bool) -> Result<(), String> {
         ));
     }
 
-    let (_, fitems) = read_any(&pm.join("faces"), real)?;
+    let (_, fitems) = read_any(&pm.join("faces"))?;
     let (off, data) = top_list(&fitems, "faces")?
         .to_ragged()
         .ok_or("faces: not a face list")?;
@@ -256,7 +251,7 @@ fn compare(ours: &PolyMesh, dir: &Path, real: bool) -> Result<(), String> {
             return Err(format!("face {i} is {f:?}, OpenFOAM has {theirs:?}"));
         }
     }
-    let (_, oitems) = read_any(&pm.join("owner"), real)?;
+    let (_, oitems) = read_any(&pm.join("owner"))?;
     let owner = labels(&oitems, "owner")?;
     if owner != ours.owner {
         let i = owner
@@ -269,7 +264,7 @@ fn compare(ours: &PolyMesh, dir: &Path, real: bool) -> Result<(), String> {
             owner.len()
         ));
     }
-    let (_, nitems) = read_any(&pm.join("neighbour"), real)?;
+    let (_, nitems) = read_any(&pm.join("neighbour"))?;
     let nb = labels(&nitems, "neighbour")?;
     if nb != ours.neighbour {
         let i = nb
@@ -283,7 +278,7 @@ fn compare(ours: &PolyMesh, dir: &Path, real: bool) -> Result<(), String> {
         ));
     }
 
-    let (_, bitems) = read_any(&pm.join("boundary"), real)?;
+    let (_, bitems) = read_any(&pm.join("boundary"))?;
     let bl = top_list(&bitems, "boundary")?.items();
     let theirs: Vec<(String, Dict)> = bl
         .chunks(2)
@@ -340,7 +335,7 @@ fn compare(ours: &PolyMesh, dir: &Path, real: bool) -> Result<(), String> {
     Ok(())
 }
 
-fn run_one(dict: &Path, idx: usize, real: bool) -> Outcome {
+fn run_one(dict: &Path, idx: usize) -> Outcome {
     let Some((case, rel)) = case_of(dict) else {
         return Outcome::FailsInOpenFoam("not in a system/ or constant/polyMesh/ folder".into());
     };
@@ -359,29 +354,21 @@ fn run_one(dict: &Path, idx: usize, real: bool) -> Outcome {
             .to_string();
         return Outcome::FailsInOpenFoam(reason);
     }
-    // Our side: the dictionary as our parser reads it (or, while the parser is a stub,
-    // OpenFOAM's own expansion of it read by the test's minimal reader).
-    let dict_body = if real {
-        match read_any(&dir.join(&rel), true) {
-            Ok((b, _)) => b,
-            Err(e) => return Outcome::RefusedByUs(format!("parser: {e}")),
-        }
-    } else {
-        let out = common::foam_run(&dir, &format!("foamDictionary -expand {}", rel.display()));
-        if !out.status.success() {
-            return Outcome::RefusedByUs("foamDictionary -expand failed".into());
-        }
-        blockmesh_mini::parse(&String::from_utf8_lossy(&out.stdout), Some(&dir.join(&rel))).0
+    // Our side: the dictionary as our parser reads it.
+    let dict_body = match read_any(&dir.join(&rel)) {
+        Ok((b, _)) => b,
+        Err(e) => return Outcome::RefusedByUs(format!("parser: {e}")),
     };
     let ours = match block_mesh(&dict_body) {
         Ok(m) => m,
         Err(e) => return Outcome::RefusedByUs(e.to_string()),
     };
-    match compare(&ours, &dir, real) {
+    match compare(&ours, &dir) {
         Ok(()) => {
             let _ = std::fs::remove_dir_all(&dir);
             Outcome::Equal
         }
+        Err(e) if e.starts_with(UNREADABLE) => Outcome::Unreadable(e),
         Err(e) => Outcome::Different(e),
     }
 }
@@ -398,7 +385,6 @@ fn reason_key(msg: &str) -> String {
 }
 
 fn sweep(dicts: &[PathBuf]) {
-    let real = real_parser();
     let t0 = Instant::now();
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<(usize, Outcome)>> = Mutex::new(Vec::new());
@@ -414,7 +400,7 @@ fn sweep(dicts: &[PathBuf]) {
                         break;
                     }
                     let t = Instant::now();
-                    let o = run_one(&dicts[i], i, real);
+                    let o = run_one(&dicts[i], i);
                     // Progress as it goes, so that a long sweep can be followed.
                     println!(
                         "[{i:3}] {:6.1} s {:?}: {}",
@@ -452,6 +438,12 @@ fn sweep(dicts: &[PathBuf]) {
                 *of_fails.entry(m.clone()).or_default() += 1;
                 println!("OF-FAILS {name}: {m}");
             }
+            Outcome::Unreadable(m) => {
+                *counts
+                    .entry("UNREADABLE OpenFOAM output (parser defect, not compared)")
+                    .or_default() += 1;
+                println!("UNREADABLE {name}: {m}");
+            }
             Outcome::Different(m) => {
                 *counts.entry("DIFFERENT").or_default() += 1;
                 println!("DIFFERENT {name}: {m}");
@@ -460,15 +452,10 @@ fn sweep(dicts: &[PathBuf]) {
         }
     }
     println!(
-        "\n== blockMesh comparison: {} dictionaries in {:.1} s ({} threads, parser: {}) ==",
+        "\n== blockMesh comparison: {} dictionaries in {:.1} s ({} threads) ==",
         dicts.len(),
         t0.elapsed().as_secs_f64(),
-        threads,
-        if real {
-            "coarsefoam::foam"
-        } else {
-            "test fallback on foamDictionary -expand"
-        }
+        threads
     );
     for (k, v) in &counts {
         println!("{v:5}  {k}");

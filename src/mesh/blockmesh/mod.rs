@@ -77,10 +77,12 @@ fn list_entry<'a>(dict: &'a Dict, name: &str) -> FoamResult<Option<(&'a List, &'
         return Ok(None);
     };
     let s = e.stream()?;
+    // blockMesh reads the first list of the entry and ignores what follows (a missing `;` before
+    // the next keyword is accepted that way).
     match s {
-        [Item::List(l)] => Ok(Some((l, &e.pos))),
+        [Item::List(l), ..] => Ok(Some((l, &e.pos))),
         // `N ( ... )` may reach us as a count followed by the list.
-        [Item::Label(_), Item::List(l)] => Ok(Some((l, &e.pos))),
+        [Item::Label(_), Item::List(l), ..] => Ok(Some((l, &e.pos))),
         _ => Err(err(&e.pos, format!("'{name}' must be a list ( ... )"))),
     }
 }
@@ -342,7 +344,9 @@ fn read_blocks(dict: &Dict, nv: usize) -> FoamResult<Vec<BlockSpec>> {
                     ),
                 ));
             }
-            verts[k] = v as usize;
+            if k < 8 {
+                verts[k] = v as usize;
+            }
         }
         i += 2;
         let mut zone = None;
