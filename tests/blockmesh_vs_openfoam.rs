@@ -3,8 +3,9 @@
 //! boundary patches. Every dictionary is classified as equal, refused by us (with the reason), failing
 //! in OpenFOAM too, or DIFFERENT (a test failure).
 //!
-//! The default test runs a fixed sample (every 8th dictionary, plus named ones); the whole sweep is
-//! `cargo test --release --test blockmesh_vs_openfoam -- --ignored --nocapture`.
+//! The default test runs a fixed representative sample (each with its expected outcome, a few seconds);
+//! the whole sweep (~350 dictionaries, about 10 minutes on 2 busy cores, dominated by OpenFOAM's own
+//! runs) is `cargo test --release --test blockmesh_vs_openfoam -- --ignored --nocapture`.
 
 mod common;
 
@@ -384,7 +385,7 @@ fn reason_key(msg: &str) -> String {
     re_n.replace_all(&s, "N").to_string()
 }
 
-fn sweep(dicts: &[PathBuf]) {
+fn sweep(dicts: &[PathBuf]) -> Vec<(usize, Outcome)> {
     let t0 = Instant::now();
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<(usize, Outcome)>> = Mutex::new(Vec::new());
@@ -468,29 +469,101 @@ fn sweep(dicts: &[PathBuf]) {
     for (k, v) in &of_fails {
         println!("{v:5}  {k}");
     }
+    let failed = !different.is_empty();
     assert!(
-        different.is_empty(),
+        !failed,
         "{} dictionaries differ from blockMesh:\n{}",
         different.len(),
         different.join("\n")
     );
+    results
 }
+
+/// Representative dictionaries (features in the comments) and the outcome each must have.
+const SAMPLE: &[(&str, &str)] = &[
+    (
+        "incompressible/icoFoam/cavity/cavity/system/blockMeshDict",
+        "equal",
+    ),
+    (
+        "basic/potentialFoam/pitzDaily/system/blockMeshDict",
+        "equal",
+    ), // edgeGrading, multi-grading
+    (
+        "incompressible/simpleFoam/backwardFacingStep2D/system/blockMeshDict.gz",
+        "equal",
+    ),
+    (
+        "incompressible/pimpleFoam/laminar/planarContraction/system/blockMeshDict",
+        "equal",
+    ),
+    (
+        "incompressible/nonNewtonianIcoFoam/offsetCylinder/system/blockMeshDict.gz",
+        "equal",
+    ), // arcs
+    (
+        "combustion/XiDyMFoam/oscillatingCylinder/system/blockMeshDict.gz",
+        "equal",
+    ), // defaultPatch
+    (
+        "mesh/refineMesh/refineFieldDirs/system/blockMeshDict",
+        "equal",
+    ), // old `patches`
+    (
+        "electromagnetics/electrostaticFoam/chargedWire/system/blockMeshDict",
+        "equal",
+    ),
+    ("DNS/dnsFoam/boxTurb16/system/blockMeshDict", "equal"), // cyclic pairs
+    (
+        "incompressible/pimpleFoam/laminar/planarPoiseuille/system/blockMeshDict",
+        "equal",
+    ),
+    (
+        "combustion/PDRFoam/flamePropagationWithObstacles/system/blockMeshDict.gz",
+        "equal",
+    ),
+    (
+        "compressible/rhoCentralFoam/biconic25-55Run35/system/blockMeshDict",
+        "equal",
+    ), // wedge
+    (
+        "heatTransfer/chtMultiRegionFoam/reverseBurner/system/blockMeshDict.gz",
+        "equal",
+    ),
+    (
+        "combustion/coldEngineFoam/freePiston/system/blockMeshDict",
+        "refused",
+    ), // collapsed block
+    ("mesh/blockMesh/pipe/system/blockMeshDict.gz", "refused"), // projection
+    (
+        "basic/overLaplacianDyMFoam/heatTransfer/system/blockMeshDict",
+        "refused",
+    ), // overset
+    (
+        "compressible/rhoPimpleFoam/RAS/angledDuct/system/blockMeshDict.m4.gz",
+        "fails in OpenFOAM",
+    ),
+];
 
 #[test]
 fn blockmesh_matches_openfoam_on_a_sample() {
     let all = all_dicts();
     assert!(all.len() > 300, "only {} blockMeshDicts found", all.len());
-    let sample: Vec<PathBuf> = all
-        .iter()
-        .enumerate()
-        .filter(|(i, p)| {
-            i % 8 == 0
-                || p.to_str()
-                    .is_some_and(|s| s.contains("incompressible/icoFoam/cavity/cavity/"))
-        })
-        .map(|(_, p)| p.clone())
-        .collect();
-    sweep(&sample);
+    let base = common::tutorials();
+    let sample: Vec<PathBuf> = SAMPLE.iter().map(|(p, _)| base.join(p)).collect();
+    for p in &sample {
+        assert!(p.is_file(), "{} missing", p.display());
+    }
+    let results = sweep(&sample);
+    for (i, o) in results {
+        let got = match o {
+            Outcome::Equal => "equal",
+            Outcome::RefusedByUs(_) => "refused",
+            Outcome::FailsInOpenFoam(_) => "fails in OpenFOAM",
+            Outcome::Different(_) | Outcome::Unreadable(_) => "different",
+        };
+        assert_eq!(got, SAMPLE[i].1, "{}: {o:?}", SAMPLE[i].0);
+    }
 }
 
 #[test]
