@@ -5,7 +5,8 @@
 //!
 //! The default test runs a fixed representative sample (each with its expected outcome, a few seconds);
 //! the whole sweep (~350 dictionaries, about 10 minutes on 2 busy cores, dominated by OpenFOAM's own
-//! runs) is `cargo test --release --test blockmesh_vs_openfoam -- --ignored --nocapture`.
+//! runs) is `cargo test --release --test blockmesh_vs_openfoam -- --ignored --nocapture`
+//! (`BLOCKMESH_ONLY=<path part>` restricts it).
 
 mod common;
 
@@ -182,7 +183,7 @@ fn stream_text(items: &[Item]) -> String {
         .iter()
         .map(|i| match i {
             Item::Word(w) | Item::Str(w) => w.clone(),
-            Item::Label(x) => x.to_string(),
+            Item::Label(x) => format!("{:e}", *x as f64),
             Item::Scalar(x) => format!("{x:e}"),
             Item::List(l) => format!("({})", stream_text(&l.items())),
             other => format!("{other:?}"),
@@ -569,5 +570,11 @@ fn blockmesh_matches_openfoam_on_a_sample() {
 #[test]
 #[ignore = "all ~345 tutorials: cargo test --release --test blockmesh_vs_openfoam -- --ignored --nocapture"]
 fn blockmesh_matches_openfoam_on_all_tutorials() {
-    sweep(&all_dicts());
+    // BLOCKMESH_ONLY=text restricts the sweep to the dictionaries whose path contains it.
+    let only = std::env::var("BLOCKMESH_ONLY").unwrap_or_default();
+    let dicts: Vec<PathBuf> = all_dicts()
+        .into_iter()
+        .filter(|p| p.to_str().is_some_and(|s| s.contains(only.as_str())))
+        .collect();
+    sweep(&dicts);
 }

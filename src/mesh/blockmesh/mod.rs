@@ -45,19 +45,29 @@ struct PatchSpec {
     faces: Vec<Vec<usize>>,
     in_groups: Vec<String>,
     physical_type: Option<String>,
-    /// Cyclic: neighbour patch, transform and match tolerance.
+    /// Cyclic or cyclicAMI: neighbour patch, transform and match tolerance.
     cyclic: Option<(String, String, f64)>,
+    /// cyclicAMI with `transform rotational`: rotation axis and centre, as written.
+    rotation: Option<(Item, Item)>,
 }
 
 /// Patch types whose constructor adds the type name to `inGroups`.
 fn is_constraint_type(kind: &str) -> bool {
     matches!(
         kind,
-        "empty" | "symmetry" | "symmetryPlane" | "wedge" | "cyclic" | "cyclicAMI" | "cyclicSlip"
+        "empty"
+            | "symmetry"
+            | "symmetryPlane"
+            | "wedge"
+            | "cyclic"
+            | "cyclicAMI"
+            | "cyclicSlip"
+            | "overset"
     )
 }
 
-/// Patch types whose `boundary` entry this module reproduces.
+/// Patch types whose `boundary` entry this module reproduces. (`overset` is left out on purpose: what
+/// blockMesh writes for it depends on whether the case's controlDict loads the overset library.)
 const SUPPORTED_PATCH_TYPES: &[&str] = &[
     "patch",
     "wall",
@@ -324,7 +334,8 @@ fn read_blocks(dict: &Dict, nv: usize) -> FoamResult<Vec<BlockSpec>> {
                     format!("{what}: expected the vertex labels (v0 .. v7)"),
                 )
             })?;
-        if labels.len() != 8 {
+        // blockMesh uses the first 8 labels of a longer list (range-checking them all).
+        if labels.len() < 8 {
             return Err(err(
                 pos,
                 format!(
@@ -559,17 +570,47 @@ fn read_patches(dict: &Dict) -> FoamResult<(Vec<PatchSpec>, Pos)> {
                 Some(_) => Some(pd.word("physicalType")?.to_string()),
                 None => None,
             };
-            let cyclic = if kind == "cyclic" {
+            let mut rotation = None;
+            let cyclic = if kind == "cyclic" || kind == "cyclicAMI" {
                 let nbr = pd.word("neighbourPatch")?.to_string();
                 let tr = pd.word_or("transform", "unknown")?.to_string();
-                if tr != "unknown" && tr != "noOrdering" {
+                let rotational_ami = kind == "cyclicAMI" && tr == "rotational";
+                if tr != "unknown" && tr != "noOrdering" && !rotational_ami {
                     let e = pd.require("transform")?;
                     return Err(err(
                         &e.pos,
                         format!(
-                            "patch '{name}': cyclic transform '{tr}' is not supported; accepted: unknown noOrdering"
+                            "patch '{name}': {kind} transform '{tr}' is not supported; accepted: \
+                             unknown noOrdering (and rotational for cyclicAMI)"
                         ),
                     ));
+                }
+                if kind == "cyclicAMI" {
+                    // Other keywords change what the patch writes: not reproduced.
+                    let known = [
+                        "type",
+                        "faces",
+                        "neighbourPatch",
+                        "transform",
+                        "matchTolerance",
+                        "inGroups",
+                        "rotationAxis",
+                        "rotationCentre",
+                    ];
+                    if let Some(e) = pd.entries.iter().find(|e| !known.contains(&e.key.as_str())) {
+                        return Err(err(
+                            &e.pos,
+                            format!(
+                                "patch '{name}': cyclicAMI keyword '{}' is not supported",
+                                e.key.as_str()
+                            ),
+                        ));
+                    }
+                }
+                if rotational_ami {
+                    let ax = pd.single("rotationAxis")?.0.clone();
+                    let ce = pd.single("rotationCentre")?.0.clone();
+                    rotation = Some((ax, ce));
                 }
                 Some((nbr, tr, pd.scalar_or("matchTolerance", 1e-4)?))
             } else {
@@ -582,6 +623,7 @@ fn read_patches(dict: &Dict) -> FoamResult<(Vec<PatchSpec>, Pos)> {
                 in_groups,
                 physical_type,
                 cyclic,
+                rotation,
             });
         }
     } else if let Some((l, pos)) = list_entry(dict, "patches")? {
@@ -611,6 +653,7 @@ fn read_patches(dict: &Dict) -> FoamResult<(Vec<PatchSpec>, Pos)> {
                 in_groups: Vec::new(),
                 physical_type: None,
                 cyclic: None,
+                rotation: None,
             });
         }
     }
@@ -671,6 +714,10 @@ fn make_patch(p: &PatchSpec, start: usize, size: usize, pos: &Pos) -> Patch {
         add("transform", Item::Word(tr.clone()));
         add("neighbourPatch", Item::Word(nbr.clone()));
     }
+    if let Some((axis, centre)) = &p.rotation {
+        add("rotationAxis", axis.clone());
+        add("rotationCentre", centre.clone());
+    }
     Patch {
         name: name.to_string(),
         kind: kind.to_string(),
@@ -726,7 +773,7 @@ pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
     let (mut patches, ppos) = read_patches(dict)?;
     for p in &patches {
         if let Some((nbr, _, _)) = &p.cyclic {
-            if !patches.iter().any(|q| &q.name == nbr && q.kind == "cyclic") {
+            if !patches.iter().any(|q| &q.name == nbr && q.kind == p.kind) {
                 return Err(err(
                     &ppos,
                     format!(
@@ -857,6 +904,7 @@ pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
                 in_groups: Vec::new(),
                 physical_type: None,
                 cyclic: None,
+                rotation: None,
             });
             ranges.push((topo.faces.len() - topo.n_default, topo.n_default));
         }
@@ -895,7 +943,7 @@ pub fn block_mesh(dict: &Dict) -> FoamResult<PolyMesh> {
         let Some(j) = names.iter().position(|q| &q.name == nbr) else {
             continue;
         };
-        if j < k && tr == "unknown" {
+        if j < k && tr == "unknown" && p.kind == "cyclic" {
             cyclic::order_pair(
                 &points,
                 &mut mesh.faces,
