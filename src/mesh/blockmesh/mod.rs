@@ -7,13 +7,15 @@
 //! | `vertices` | list of `(x y z)` |
 //! | `blocks` | `hex (v0 .. v7) [zone] (nx ny nz) simpleGrading (gx gy gz)` or `edgeGrading (g0 .. g11)`; each `g` a ratio or a list of `(lengthFraction cellFraction ratio)` sections |
 //! | `edges` | `arc v1 v2 (x y z)`, `polyLine v1 v2 (points)`, `spline v1 v2 (points)`, `BSpline v1 v2 (points)`, `line v1 v2` |
-//! | `boundary` | list of `name { type T; faces (...); }` (types `patch`, `wall`, `empty`, `symmetry`, `symmetryPlane`, `wedge`) |
+//! | `boundary` | list of `name { type T; faces (...); }` (types `patch`, `wall`, `empty`, `symmetry`, `symmetryPlane`, `wedge`; `cyclic` with `neighbourPatch`, `transform unknown` or `noOrdering`; `cyclicAMI`); faces as vertex quads or `(block face)` pairs |
 //! | `patches` | old syntax: list of `type name (faces)` |
 //! | `defaultPatch` | `{ name defaultFaces; type empty; }` for the faces of no patch |
 //!
-//! Refused with a clear error: projection (`faces`, `geometry`, `project` edges and vertices),
-//! non-empty `mergePatchPairs`, blocks other than `hex`, degenerate (collapsed) blocks, cyclic
-//! patches (blockMesh reorders their faces) and patch types whose boundary entry is not reproduced.
+//! Cyclic pairs get v1912's face ordering (the second patch's faces matched to the first's, see
+//! [`cyclic`]). Refused with a clear error: projection (`faces`, `geometry`, `project` edges and
+//! vertices), non-empty `mergePatchPairs`, blocks other than `hex`, degenerate (collapsed) blocks,
+//! named vertices/blocks, the `origin` form of `arc`, cyclics with a rotational or translational
+//! transform, and patch types whose boundary entry is not reproduced (`overset`, `mapped*`, ...).
 //!
 //! ```text
 //! vertices ((0 0 0) (1 0 0) (1 1 0) (0 1 0) (0 0 1) (1 0 1) (1 1 1) (0 1 1));
