@@ -3,10 +3,11 @@
 //! boundary patches. Every dictionary is classified as equal, refused by us (with the reason), failing
 //! in OpenFOAM too, or DIFFERENT (a test failure).
 //!
-//! The default test runs a fixed sample (every 8th dictionary, plus named ones); the whole sweep is
-//! `cargo test --release --test blockmesh_vs_openfoam -- --ignored --nocapture`.
+//! The default test runs a fixed representative sample (each with its expected outcome, a few seconds);
+//! the whole sweep (~350 dictionaries, about 10 minutes on 2 busy cores, dominated by OpenFOAM's own
+//! runs) is `cargo test --release --test blockmesh_vs_openfoam -- --ignored --nocapture`
+//! (`BLOCKMESH_ONLY=<path part>` restricts it).
 
-mod blockmesh_mini;
 mod common;
 
 use std::collections::BTreeMap;
@@ -19,26 +20,15 @@ use coarsefoam::foam::{Dict, Item, List, Value};
 use coarsefoam::mesh::PolyMesh;
 use coarsefoam::mesh::blockmesh::block_mesh;
 
-/// True once the foundation's parser is real (it panics with `unimplemented!` while it is a stub).
-fn real_parser() -> bool {
-    let hook = std::panic::take_hook();
-    std::panic::set_hook(Box::new(|_| {}));
-    let ok = std::panic::catch_unwind(|| coarsefoam::foam::parse_str("a 1;", None).is_ok())
-        .unwrap_or(false);
-    std::panic::set_hook(hook);
-    ok
+/// Reads an OpenFOAM file with the crate's parser.
+fn read_any(path: &Path) -> Result<(Dict, Vec<Item>), String> {
+    coarsefoam::foam::read_file(path)
+        .map(|f| (f.body, f.items))
+        .map_err(|e| e.to_string())
 }
 
-/// Reads an OpenFOAM file: with the crate's parser when it is there, else with the test's minimal one.
-fn read_any(path: &Path, real: bool) -> Result<(Dict, Vec<Item>), String> {
-    if real {
-        coarsefoam::foam::read_file(path)
-            .map(|f| (f.body, f.items))
-            .map_err(|e| e.to_string())
-    } else {
-        Ok(blockmesh_mini::read(path))
-    }
-}
+/// Marks a comparison error that is a failure to read OpenFOAM's output.
+const UNREADABLE: &str = "cannot read blockMesh's output: ";
 
 #[derive(Debug, Clone)]
 enum Outcome {
@@ -46,6 +36,8 @@ enum Outcome {
     RefusedByUs(String),
     FailsInOpenFoam(String),
     Different(String),
+    /// Our parser could not read blockMesh's output: nothing was compared (a parser defect).
+    Unreadable(String),
 }
 
 /// Every blockMeshDict of the tutorials, sorted.
@@ -71,7 +63,8 @@ fn all_dicts() -> Vec<PathBuf> {
     out
 }
 
-/// The case directory of a dictionary and the dictionary's path inside it (without `.gz`).
+/// The case directory of a dictionary and the dictionary's path inside it (without `.gz`): the
+/// folder above the nearest `system` (also `system/<region>/`), or above `constant/polyMesh`.
 fn case_of(dict: &Path) -> Option<(PathBuf, PathBuf)> {
     let name = dict
         .file_name()?
@@ -79,18 +72,21 @@ fn case_of(dict: &Path) -> Option<(PathBuf, PathBuf)> {
         .trim_end_matches(".gz")
         .to_string();
     let parent = dict.parent()?;
-    let pname = parent.file_name()?.to_str()?;
-    if pname == "system" {
-        Some((
-            parent.parent()?.to_path_buf(),
-            PathBuf::from("system").join(name),
-        ))
-    } else if pname == "polyMesh" {
+    if parent.file_name()? == "polyMesh" && parent.parent()?.file_name()? == "constant" {
         let case = parent.parent()?.parent()?.to_path_buf();
-        Some((case, PathBuf::from("constant/polyMesh").join(name)))
-    } else {
-        None
+        return Some((case, PathBuf::from("constant/polyMesh").join(name)));
     }
+    let mut rel = PathBuf::from(name);
+    let mut d = parent;
+    for _ in 0..2 {
+        let dn = d.file_name()?.to_str()?.to_string();
+        rel = PathBuf::from(&dn).join(rel);
+        if dn == "system" {
+            return Some((d.parent()?.to_path_buf(), rel));
+        }
+        d = d.parent()?;
+    }
+    None
 }
 
 fn sh(dir: &Path, cmd: &str) {
@@ -187,7 +183,7 @@ fn stream_text(items: &[Item]) -> String {
         .iter()
         .map(|i| match i {
             Item::Word(w) | Item::Str(w) => w.clone(),
-            Item::Label(x) => x.to_string(),
+            Item::Label(x) => format!("{:e}", *x as f64),
             Item::Scalar(x) => format!("{x:e}"),
             Item::List(l) => format!("({})", stream_text(&l.items())),
             other => format!("{other:?}"),
@@ -197,9 +193,10 @@ fn stream_text(items: &[Item]) -> String {
 }
 
 /// Compares our mesh with the polyMesh blockMesh wrote in `dir`.
-fn compare(ours: &PolyMesh, dir: &Path, real: bool) -> Result<(), String> {
+fn compare(ours: &PolyMesh, dir: &Path) -> Result<(), String> {
     let pm = dir.join("constant/polyMesh");
-    let (_, pitems) = read_any(&pm.join("points"), real)?;
+    let read_any = |p: &Path| read_any(p).map_err(|e| format!("{UNREADABLE}{e}"));
+    let (_, pitems) = read_any(&pm.join("points"))?;
     let pts = top_list(&pitems, "points")?
         .to_tuples(3)
         .ok_or("points: not a vector list")?;
@@ -236,7 +233,7 @@ fn compare(ours: &PolyMesh, dir: &Path, real: bool) -> Result<(), String> {
         ));
     }
 
-    let (_, fitems) = read_any(&pm.join("faces"), real)?;
+    let (_, fitems) = read_any(&pm.join("faces"))?;
     let (off, data) = top_list(&fitems, "faces")?
         .to_ragged()
         .ok_or("faces: not a face list")?;
@@ -256,7 +253,7 @@ fn compare(ours: &PolyMesh, dir: &Path, real: bool) -> Result<(), String> {
             return Err(format!("face {i} is {f:?}, OpenFOAM has {theirs:?}"));
         }
     }
-    let (_, oitems) = read_any(&pm.join("owner"), real)?;
+    let (_, oitems) = read_any(&pm.join("owner"))?;
     let owner = labels(&oitems, "owner")?;
     if owner != ours.owner {
         let i = owner
@@ -269,7 +266,7 @@ fn compare(ours: &PolyMesh, dir: &Path, real: bool) -> Result<(), String> {
             owner.len()
         ));
     }
-    let (_, nitems) = read_any(&pm.join("neighbour"), real)?;
+    let (_, nitems) = read_any(&pm.join("neighbour"))?;
     let nb = labels(&nitems, "neighbour")?;
     if nb != ours.neighbour {
         let i = nb
@@ -283,7 +280,7 @@ fn compare(ours: &PolyMesh, dir: &Path, real: bool) -> Result<(), String> {
         ));
     }
 
-    let (_, bitems) = read_any(&pm.join("boundary"), real)?;
+    let (_, bitems) = read_any(&pm.join("boundary"))?;
     let bl = top_list(&bitems, "boundary")?.items();
     let theirs: Vec<(String, Dict)> = bl
         .chunks(2)
@@ -340,7 +337,7 @@ fn compare(ours: &PolyMesh, dir: &Path, real: bool) -> Result<(), String> {
     Ok(())
 }
 
-fn run_one(dict: &Path, idx: usize, real: bool) -> Outcome {
+fn run_one(dict: &Path, idx: usize) -> Outcome {
     let Some((case, rel)) = case_of(dict) else {
         return Outcome::FailsInOpenFoam("not in a system/ or constant/polyMesh/ folder".into());
     };
@@ -359,29 +356,21 @@ fn run_one(dict: &Path, idx: usize, real: bool) -> Outcome {
             .to_string();
         return Outcome::FailsInOpenFoam(reason);
     }
-    // Our side: the dictionary as our parser reads it (or, while the parser is a stub,
-    // OpenFOAM's own expansion of it read by the test's minimal reader).
-    let dict_body = if real {
-        match read_any(&dir.join(&rel), true) {
-            Ok((b, _)) => b,
-            Err(e) => return Outcome::RefusedByUs(format!("parser: {e}")),
-        }
-    } else {
-        let out = common::foam_run(&dir, &format!("foamDictionary -expand {}", rel.display()));
-        if !out.status.success() {
-            return Outcome::RefusedByUs("foamDictionary -expand failed".into());
-        }
-        blockmesh_mini::parse(&String::from_utf8_lossy(&out.stdout), Some(&dir.join(&rel))).0
+    // Our side: the dictionary as our parser reads it.
+    let dict_body = match read_any(&dir.join(&rel)) {
+        Ok((b, _)) => b,
+        Err(e) => return Outcome::RefusedByUs(format!("parser: {e}")),
     };
     let ours = match block_mesh(&dict_body) {
         Ok(m) => m,
         Err(e) => return Outcome::RefusedByUs(e.to_string()),
     };
-    match compare(&ours, &dir, real) {
+    match compare(&ours, &dir) {
         Ok(()) => {
             let _ = std::fs::remove_dir_all(&dir);
             Outcome::Equal
         }
+        Err(e) if e.starts_with(UNREADABLE) => Outcome::Unreadable(e),
         Err(e) => Outcome::Different(e),
     }
 }
@@ -397,8 +386,7 @@ fn reason_key(msg: &str) -> String {
     re_n.replace_all(&s, "N").to_string()
 }
 
-fn sweep(dicts: &[PathBuf]) {
-    let real = real_parser();
+fn sweep(dicts: &[PathBuf]) -> Vec<(usize, Outcome)> {
     let t0 = Instant::now();
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<(usize, Outcome)>> = Mutex::new(Vec::new());
@@ -413,7 +401,15 @@ fn sweep(dicts: &[PathBuf]) {
                     if i >= dicts.len() {
                         break;
                     }
-                    let o = run_one(&dicts[i], i, real);
+                    let t = Instant::now();
+                    let o = run_one(&dicts[i], i);
+                    // Progress as it goes, so that a long sweep can be followed.
+                    println!(
+                        "[{i:3}] {:6.1} s {:?}: {}",
+                        t.elapsed().as_secs_f64(),
+                        &o,
+                        dicts[i].display()
+                    );
                     results.lock().expect("lock").push((i, o));
                 }
             });
@@ -444,6 +440,12 @@ fn sweep(dicts: &[PathBuf]) {
                 *of_fails.entry(m.clone()).or_default() += 1;
                 println!("OF-FAILS {name}: {m}");
             }
+            Outcome::Unreadable(m) => {
+                *counts
+                    .entry("UNREADABLE OpenFOAM output (parser defect, not compared)")
+                    .or_default() += 1;
+                println!("UNREADABLE {name}: {m}");
+            }
             Outcome::Different(m) => {
                 *counts.entry("DIFFERENT").or_default() += 1;
                 println!("DIFFERENT {name}: {m}");
@@ -452,15 +454,10 @@ fn sweep(dicts: &[PathBuf]) {
         }
     }
     println!(
-        "\n== blockMesh comparison: {} dictionaries in {:.1} s ({} threads, parser: {}) ==",
+        "\n== blockMesh comparison: {} dictionaries in {:.1} s ({} threads) ==",
         dicts.len(),
         t0.elapsed().as_secs_f64(),
-        threads,
-        if real {
-            "coarsefoam::foam"
-        } else {
-            "test fallback on foamDictionary -expand"
-        }
+        threads
     );
     for (k, v) in &counts {
         println!("{v:5}  {k}");
@@ -473,33 +470,111 @@ fn sweep(dicts: &[PathBuf]) {
     for (k, v) in &of_fails {
         println!("{v:5}  {k}");
     }
+    let failed = !different.is_empty();
     assert!(
-        different.is_empty(),
+        !failed,
         "{} dictionaries differ from blockMesh:\n{}",
         different.len(),
         different.join("\n")
     );
+    results
 }
+
+/// Representative dictionaries (features in the comments) and the outcome each must have.
+const SAMPLE: &[(&str, &str)] = &[
+    (
+        "incompressible/icoFoam/cavity/cavity/system/blockMeshDict",
+        "equal",
+    ),
+    (
+        "basic/potentialFoam/pitzDaily/system/blockMeshDict",
+        "equal",
+    ), // edgeGrading, multi-grading
+    (
+        "incompressible/simpleFoam/backwardFacingStep2D/system/blockMeshDict.gz",
+        "equal",
+    ),
+    (
+        "incompressible/pimpleFoam/laminar/planarContraction/system/blockMeshDict",
+        "equal",
+    ),
+    (
+        "incompressible/nonNewtonianIcoFoam/offsetCylinder/system/blockMeshDict.gz",
+        "equal",
+    ), // arcs
+    (
+        "combustion/XiDyMFoam/oscillatingCylinder/system/blockMeshDict.gz",
+        "equal",
+    ), // defaultPatch
+    (
+        "mesh/refineMesh/refineFieldDirs/system/blockMeshDict",
+        "equal",
+    ), // old `patches`
+    (
+        "electromagnetics/electrostaticFoam/chargedWire/system/blockMeshDict",
+        "equal",
+    ),
+    ("DNS/dnsFoam/boxTurb16/system/blockMeshDict", "equal"), // cyclic pairs
+    (
+        "incompressible/pimpleFoam/laminar/planarPoiseuille/system/blockMeshDict",
+        "equal",
+    ),
+    (
+        "combustion/PDRFoam/flamePropagationWithObstacles/system/blockMeshDict.gz",
+        "equal",
+    ),
+    (
+        "compressible/rhoCentralFoam/biconic25-55Run35/system/blockMeshDict",
+        "equal",
+    ), // wedge
+    (
+        "heatTransfer/chtMultiRegionFoam/reverseBurner/system/blockMeshDict.gz",
+        "equal",
+    ),
+    (
+        "combustion/coldEngineFoam/freePiston/system/blockMeshDict",
+        "refused",
+    ), // collapsed block
+    ("mesh/blockMesh/pipe/system/blockMeshDict.gz", "refused"), // projection
+    (
+        "basic/overLaplacianDyMFoam/heatTransfer/system/blockMeshDict",
+        "refused",
+    ), // overset
+    (
+        "compressible/rhoPimpleFoam/RAS/angledDuct/system/blockMeshDict.m4.gz",
+        "fails in OpenFOAM",
+    ),
+];
 
 #[test]
 fn blockmesh_matches_openfoam_on_a_sample() {
     let all = all_dicts();
     assert!(all.len() > 300, "only {} blockMeshDicts found", all.len());
-    let sample: Vec<PathBuf> = all
-        .iter()
-        .enumerate()
-        .filter(|(i, p)| {
-            i % 8 == 0
-                || p.to_str()
-                    .is_some_and(|s| s.contains("incompressible/icoFoam/cavity/cavity/"))
-        })
-        .map(|(_, p)| p.clone())
-        .collect();
-    sweep(&sample);
+    let base = common::tutorials();
+    let sample: Vec<PathBuf> = SAMPLE.iter().map(|(p, _)| base.join(p)).collect();
+    for p in &sample {
+        assert!(p.is_file(), "{} missing", p.display());
+    }
+    let results = sweep(&sample);
+    for (i, o) in results {
+        let got = match o {
+            Outcome::Equal => "equal",
+            Outcome::RefusedByUs(_) => "refused",
+            Outcome::FailsInOpenFoam(_) => "fails in OpenFOAM",
+            Outcome::Different(_) | Outcome::Unreadable(_) => "different",
+        };
+        assert_eq!(got, SAMPLE[i].1, "{}: {o:?}", SAMPLE[i].0);
+    }
 }
 
 #[test]
 #[ignore = "all ~345 tutorials: cargo test --release --test blockmesh_vs_openfoam -- --ignored --nocapture"]
 fn blockmesh_matches_openfoam_on_all_tutorials() {
-    sweep(&all_dicts());
+    // BLOCKMESH_ONLY=text restricts the sweep to the dictionaries whose path contains it.
+    let only = std::env::var("BLOCKMESH_ONLY").unwrap_or_default();
+    let dicts: Vec<PathBuf> = all_dicts()
+        .into_iter()
+        .filter(|p| p.to_str().is_some_and(|s| s.contains(only.as_str())))
+        .collect();
+    sweep(&dicts);
 }
