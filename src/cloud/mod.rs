@@ -3,6 +3,7 @@
 
 pub mod distribution;
 pub mod random;
+pub mod track;
 
 pub use distribution::SizeDistribution;
 pub use random::Rand48;
