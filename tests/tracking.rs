@@ -14,9 +14,7 @@ use std::sync::OnceLock;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use coarsefoam::cloud::track::{
-    Bary, BoundaryAction, MoveEnd, TrackStats, Tracker, specular,
-};
+use coarsefoam::cloud::track::{Bary, BoundaryAction, MoveEnd, TrackStats, Tracker, specular};
 use coarsefoam::mesh::boxmesh::box_mesh;
 use coarsefoam::mesh::{Geometry, PolyMesh, read_polymesh};
 
@@ -38,7 +36,11 @@ impl Rng {
         a + (b - a) * self.uniform()
     }
     fn vec(&mut self, a: f64, b: f64) -> Vector3<f64> {
-        Vector3::new(self.in_range(a, b), self.in_range(a, b), self.in_range(a, b))
+        Vector3::new(
+            self.in_range(a, b),
+            self.in_range(a, b),
+            self.in_range(a, b),
+        )
     }
 }
 
@@ -57,11 +59,13 @@ fn pert(i: usize, j: usize, k: usize, d: usize) -> f64 {
     0.24 * (h - h.floor()) - 0.12
 }
 
-const CONTROL_DICT: &str = "FoamFile { version 2.0; format ascii; class dictionary; object controlDict; }
+const CONTROL_DICT: &str =
+    "FoamFile { version 2.0; format ascii; class dictionary; object controlDict; }
 application blockMesh; startFrom startTime; startTime 0; stopAt endTime; endTime 1; deltaT 1;
 writeControl timeStep; writeInterval 1; writePrecision 17;
 ";
-const FV_SCHEMES: &str = "FoamFile { version 2.0; format ascii; class dictionary; object fvSchemes; }
+const FV_SCHEMES: &str =
+    "FoamFile { version 2.0; format ascii; class dictionary; object fvSchemes; }
 ddtSchemes { default Euler; } gradSchemes { default Gauss linear; } divSchemes { default none; }
 laplacianSchemes { default Gauss linear corrected; } interpolationSchemes { default linear; }
 snGradSchemes { default corrected; }
@@ -153,10 +157,16 @@ fn skewed_mesh() -> &'static PolyMesh {
 fn dual_mesh() -> &'static PolyMesh {
     static M: OnceLock<PolyMesh> = OnceLock::new();
     M.get_or_init(|| {
-        let m = read(&skewed_case("track_dual", Some("polyDualMesh 60 -overwrite")));
+        let m = read(&skewed_case(
+            "track_dual",
+            Some("polyDualMesh 60 -overwrite"),
+        ));
         // The dual must really be polyhedral: some faces with more than four points.
         let big = m.faces.iter().filter(|f| f.len() > 4).count();
-        assert!(big > 100, "polyDualMesh gave only {big} faces of > 4 points");
+        assert!(
+            big > 100,
+            "polyDualMesh gave only {big} faces of > 4 points"
+        );
         m
     })
 }
@@ -172,7 +182,10 @@ fn check_state(t: &Tracker, b: &Bary) -> Result<Vector3<f64>, String> {
         return Err(format!("coordinates sum to {s}"));
     }
     if !t.cell_faces().get(b.cell).contains(&b.tet_face) {
-        return Err(format!("tet face {} not a face of cell {}", b.tet_face, b.cell));
+        return Err(format!(
+            "tet face {} not a face of cell {}",
+            b.tet_face, b.cell
+        ));
     }
     let n = t.mesh().faces.get(b.tet_face).len();
     if b.tet_pt < 1 || b.tet_pt > n - 2 {
@@ -189,7 +202,13 @@ fn check_state(t: &Tracker, b: &Bary) -> Result<Vector3<f64>, String> {
 }
 
 /// Moves `b` by `d` with specular unit-box walls, reflecting `u` on every hit.
-fn move_specular(t: &Tracker, b: &mut Bary, u: &mut Vector3<f64>, d: Vector3<f64>, st: &mut TrackStats) -> MoveEnd {
+fn move_specular(
+    t: &Tracker,
+    b: &mut Bary,
+    u: &mut Vector3<f64>,
+    d: Vector3<f64>,
+    st: &mut TrackStats,
+) -> MoveEnd {
     t.move_by(b, d, 1.0, 100_000, st, |_, h| {
         *u = specular(*u, h.normal);
         BoundaryAction::Continue(specular(h.remaining, h.normal))
@@ -253,7 +272,9 @@ fn bounce(label: &str, mesh: &PolyMesh, n: usize, steps: usize, dt: f64) {
         if tally.bad > 0 && first_err.is_none() {
             let (b, _, _, _) = parcels
                 .iter()
-                .find(|p| check_state(&t, &p.0).is_err() || (p.0.step_fraction - 1.0).abs() >= 1e-12)
+                .find(|p| {
+                    check_state(&t, &p.0).is_err() || (p.0.step_fraction - 1.0).abs() >= 1e-12
+                })
                 .copied()
                 .unwrap_or(parcels[0]);
             first_err = Some(format!(
@@ -288,8 +309,14 @@ fn bounce(label: &str, mesh: &PolyMesh, n: usize, steps: usize, dt: f64) {
     );
     assert_eq!(total.bad, 0, "{}", first_err.unwrap_or_default());
     assert_eq!(total.stats.abandoned, 0);
-    assert!(max_err < 1e-9, "{label}: tracked position off the folded line by {max_err}");
-    assert!(de < 1e-12 && max_de < 1e-12, "{label}: energy changed by {de} ({max_de})");
+    assert!(
+        max_err < 1e-9,
+        "{label}: tracked position off the folded line by {max_err}"
+    );
+    assert!(
+        de < 1e-12 && max_de < 1e-12,
+        "{label}: energy changed by {de} ({max_de})"
+    );
 }
 
 // dt = 0.005 s with |U_i| <= 1: about 0.3 cell of the uniform mesh per step, ~10 box lengths in
@@ -342,7 +369,11 @@ fn straight_lines(label: &str, mesh: &PolyMesh) {
         let mut b = t.locate(x0, None).expect("in the mesh");
         worst.0 = worst.0.max((t.position(&b) - x0).norm());
         let r = t.track(&mut b, x1 - x0, 1.0, &mut st);
-        assert_eq!(r, 0.0, "{label}: track {x0:?} -> {x1:?} stopped at {:?}", b.face);
+        assert_eq!(
+            r, 0.0,
+            "{label}: track {x0:?} -> {x1:?} stopped at {:?}",
+            b.face
+        );
         assert_eq!(b.face, None);
         let p = check_state(&t, &b).unwrap_or_else(|e| panic!("{label}: {e}"));
         worst.1 = worst.1.max((p - x1).norm());
@@ -440,7 +471,8 @@ fn degenerate_starts(label: &str, mesh: &PolyMesh) {
             let mut u = *d;
             let end = move_specular(&t, &mut b, &mut u, *d, &mut st);
             assert_eq!(end, MoveEnd::Done, "{label}: from {x0:?} along {d:?}");
-            let p = check_state(&t, &b).unwrap_or_else(|e| panic!("{label}: from {x0:?} along {d:?}: {e}"));
+            let p = check_state(&t, &b)
+                .unwrap_or_else(|e| panic!("{label}: from {x0:?} along {d:?}: {e}"));
             let e = (p - fold(x0 + d)).norm();
             worst = worst.max(e);
         }

@@ -336,10 +336,24 @@ impl<'m> Tracker<'m> {
         let bc = sub(pc, pb);
         let bd = sub(pd, pb);
         let det = dot(&ab, &cross(&ac, &ad));
-        let t = [cross(&bd, &bc), cross(&ac, &ad), cross(&ad, &ab), cross(&ab, &ac)];
-        let k = if det >= 0.0 { 1.0 } else { NEGATIVE_SPACE_FACTOR };
+        let t = [
+            cross(&bd, &bc),
+            cross(&ac, &ad),
+            cross(&ad, &ab),
+            cross(&ab, &ac),
+        ];
+        let k = if det >= 0.0 {
+            1.0
+        } else {
+            NEGATIVE_SPACE_FACTOR
+        };
         let x = [k * x1.x, k * x1.y, k * x1.z];
-        let tx = [dot(&x, &t[0]), dot(&x, &t[1]), dot(&x, &t[2]), dot(&x, &t[3])];
+        let tx = [
+            dot(&x, &t[0]),
+            dot(&x, &t[1]),
+            dot(&x, &t[2]),
+            dot(&x, &t[3]),
+        ];
         let y0 = b.coords;
         let mut hit = None;
         let mut mu_h = if det.is_normal() && det <= 0.0 {
