@@ -23,20 +23,48 @@ impl Rng {
     }
 }
 
+/// CPU time of this process so far (s), from `/proc/self/stat` (user + system, 100 ticks/s); the
+/// machine is shared, so wall time alone overstates the cost. 0 where unavailable.
+fn cpu_seconds() -> f64 {
+    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else {
+        return 0.0;
+    };
+    // Fields after the command name (which is in parentheses): utime and stime are the 12th and 13th.
+    let rest = s.rsplit_once(')').map_or("", |x| x.1);
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    (tick(11) + tick(12)) / 100.0
+}
+
+/// How many parcels ahead the loop prefetches (`TRACK_BENCH_PREFETCH`, default 8; 0 = off).
+static PREFETCH: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+
 fn run(t: &Tracker, parcels: &mut [(Bary, Vector3<f64>)], steps: usize, dt: f64) -> TrackStats {
     let mut total = TrackStats::default();
+    let ahead = *PREFETCH.get_or_init(|| {
+        std::env::var("TRACK_BENCH_PREFETCH")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(8)
+    });
     for _ in 0..steps {
         let st = parcels
-            .par_iter_mut()
-            .with_min_len(1024)
-            .map(|(b, u)| {
+            .par_chunks_mut(1024)
+            .map(|chunk| {
                 let mut st = TrackStats::default();
-                b.step_fraction = 0.0;
-                let end = t.move_by(b, *u * dt, 1.0, 1000, &mut st, |_, h| {
-                    *u = specular(*u, h.normal);
-                    BoundaryAction::Continue(specular(h.remaining, h.normal))
-                });
-                assert_eq!(end, MoveEnd::Done);
+                for i in 0..chunk.len() {
+                    // Fetch a few parcels ahead so that their mesh data's memory loads overlap.
+                    if let Some(q) = (ahead > 0).then(|| chunk.get(i + ahead)).flatten() {
+                        t.prefetch(&q.0);
+                    }
+                    let (b, u) = &mut chunk[i];
+                    b.step_fraction = 0.0;
+                    let end = t.move_by(b, *u * dt, 1.0, 1000, &mut st, |_, h| {
+                        *u = specular(*u, h.normal);
+                        BoundaryAction::Continue(specular(h.remaining, h.normal))
+                    });
+                    assert_eq!(end, MoveEnd::Done);
+                }
                 st
             })
             .reduce(TrackStats::default, |a, b| TrackStats {
@@ -52,7 +80,11 @@ fn run(t: &Tracker, parcels: &mut [(Bary, Vector3<f64>)], steps: usize, dt: f64)
 }
 
 fn main() {
-    let n = 100;
+    // TRACK_BENCH_N overrides the cells per direction (the parcels stay one per cell).
+    let n: usize = std::env::var("TRACK_BENCH_N")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(100);
     let t0 = Instant::now();
     let mesh = box_mesh([n, n, n], [1.0, 1.0, 1.0]);
     let geom = Geometry::new(&mesh);
@@ -90,7 +122,11 @@ fn main() {
         "setup (mesh, geometry, tracker, locate 10^6 parcels): {:.2} s",
         t0.elapsed().as_secs_f64()
     );
-    let steps = 20;
+    // TRACK_BENCH_STEPS overrides the number of steps.
+    let steps: usize = std::env::var("TRACK_BENCH_STEPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20);
     let mut results = Vec::new();
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new()
@@ -99,15 +135,19 @@ fn main() {
             .expect("thread pool");
         let mut ps = parcels.clone();
         let t = Instant::now();
+        let c0 = cpu_seconds();
         let st = pool.install(|| run(&tracker, &mut ps, steps, dt));
         let s = t.elapsed().as_secs_f64();
+        let cpu = cpu_seconds() - c0;
         let ps_steps = (ps.len() * steps) as f64;
         println!(
             "{threads} thread(s): {steps} steps x {} parcels in {s:.2} s: {:.2} M parcel-steps/s, \
-             {:.0} ns per parcel-step, {:.2} tet steps per parcel-step, {} recoveries, {} abandoned",
+             {:.0} ns per parcel-step; CPU {cpu:.2} s = {:.0} ns CPU per parcel-step; \
+             {:.2} tet steps per parcel-step, {} recoveries, {} abandoned",
             ps.len(),
             ps_steps / s * 1e-6,
             s / ps_steps * 1e9,
+            cpu / ps_steps * 1e9,
             st.tri_steps as f64 / ps_steps,
             st.recoveries,
             st.abandoned

@@ -215,6 +215,9 @@ fn move_specular(
     })
 }
 
+/// A test parcel: state, velocity (m/s), start point (m) and initial velocity (m/s).
+type Parcel = (Bary, Vector3<f64>, Vector3<f64>, Vector3<f64>);
+
 #[derive(Default, Clone, Copy)]
 struct Tally {
     bad: u64,
@@ -241,7 +244,7 @@ fn bounce(label: &str, mesh: &PolyMesh, n: usize, steps: usize, dt: f64) {
     let g = Geometry::new(mesh);
     let t = Tracker::new(mesh, &g);
     let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
-    let mut parcels: Vec<(Bary, Vector3<f64>, Vector3<f64>, Vector3<f64>)> = (0..n)
+    let mut parcels: Vec<Parcel> = (0..n)
         .map(|_| {
             let x0 = rng.vec(0.001, 0.999);
             let u = rng.vec(-1.0, 1.0);
@@ -324,35 +327,35 @@ fn bounce(label: &str, mesh: &PolyMesh, n: usize, steps: usize, dt: f64) {
 
 #[test]
 fn bounce_uniform_hex() {
-    bounce("uniform hex", &uniform_mesh(), 10_000, 200, 0.02);
+    bounce("uniform hex", uniform_mesh(), 10_000, 200, 0.02);
 }
 
 #[test]
 fn bounce_skewed_graded() {
-    bounce("skewed graded", &skewed_mesh(), 10_000, 200, 0.02);
+    bounce("skewed graded", skewed_mesh(), 10_000, 200, 0.02);
 }
 
 #[test]
 fn bounce_polyhedral_dual() {
-    bounce("polyhedral dual", &dual_mesh(), 10_000, 200, 0.02);
+    bounce("polyhedral dual", dual_mesh(), 10_000, 200, 0.02);
 }
 
 #[test]
 #[ignore = "10^5 x 10^3 (issue 3's figure); run with --ignored"]
 fn bounce_uniform_hex_full() {
-    bounce("uniform hex", &uniform_mesh(), 100_000, 1000, 0.005);
+    bounce("uniform hex", uniform_mesh(), 100_000, 1000, 0.005);
 }
 
 #[test]
 #[ignore = "10^5 x 10^3 (issue 3's figure); run with --ignored"]
 fn bounce_skewed_graded_full() {
-    bounce("skewed graded", &skewed_mesh(), 100_000, 1000, 0.005);
+    bounce("skewed graded", skewed_mesh(), 100_000, 1000, 0.005);
 }
 
 #[test]
 #[ignore = "10^5 x 10^3 (issue 3's figure); run with --ignored"]
 fn bounce_polyhedral_dual_full() {
-    bounce("polyhedral dual", &dual_mesh(), 100_000, 1000, 0.005);
+    bounce("polyhedral dual", dual_mesh(), 100_000, 1000, 0.005);
 }
 
 /// Straight tracks between random interior points: locate reproduces the start, the track ends at
@@ -399,17 +402,17 @@ fn straight_lines(label: &str, mesh: &PolyMesh) {
 
 #[test]
 fn straight_lines_uniform_hex() {
-    straight_lines("uniform hex", &uniform_mesh());
+    straight_lines("uniform hex", uniform_mesh());
 }
 
 #[test]
 fn straight_lines_skewed_graded() {
-    straight_lines("skewed graded", &skewed_mesh());
+    straight_lines("skewed graded", skewed_mesh());
 }
 
 #[test]
 fn straight_lines_polyhedral_dual() {
-    straight_lines("polyhedral dual", &dual_mesh());
+    straight_lines("polyhedral dual", dual_mesh());
 }
 
 /// The centroid of face `fi`'s first fan triangle from its tet base point: a point on the face as
@@ -492,15 +495,15 @@ fn degenerate_starts(label: &str, mesh: &PolyMesh) {
 
 #[test]
 fn degenerate_starts_uniform_hex() {
-    degenerate_starts("uniform hex", &uniform_mesh());
+    degenerate_starts("uniform hex", uniform_mesh());
 }
 
 #[test]
 fn degenerate_starts_skewed_graded() {
-    degenerate_starts("skewed graded", &skewed_mesh());
+    degenerate_starts("skewed graded", skewed_mesh());
 }
 
 #[test]
 fn degenerate_starts_polyhedral_dual() {
-    degenerate_starts("polyhedral dual", &dual_mesh());
+    degenerate_starts("polyhedral dual", dual_mesh());
 }

@@ -171,6 +171,19 @@ fn rotate(y: &mut [f64; 4], reverse: bool) {
     }
 }
 
+/// What tracking needs of a face, in one record so that a tet step touches one cache line.
+#[derive(Clone, Copy, Debug)]
+struct FaceRec {
+    /// Start of the face's points in `mesh.faces.data`.
+    start: usize,
+    /// Owner cell.
+    owner: usize,
+    /// Number of points.
+    len: u32,
+    /// Tet base point (index within the face).
+    base: u32,
+}
+
 /// Particle tracker over one mesh: the tet decomposition, addressing and a point locator.
 #[derive(Clone, Debug)]
 pub struct Tracker<'m> {
@@ -181,6 +194,7 @@ pub struct Tracker<'m> {
     /// A length per cell (m): the cube root of its volume, for locate's tolerance.
     cell_lengths: Vec<f64>,
     base_pts: Vec<usize>,
+    faces: Vec<FaceRec>,
     cell_faces: CompactLists,
     /// Patch of every boundary face (index `face - n_internal`).
     face_patch: Vec<u32>,
@@ -209,12 +223,22 @@ impl<'m> Tracker<'m> {
                 if m > ROOTVSMALL { a / m } else { a }
             })
             .collect();
+        let base_pts = locator.base_points().to_vec();
+        let faces = (0..nf)
+            .map(|f| FaceRec {
+                start: mesh.faces.offsets[f],
+                owner: mesh.owner[f],
+                len: mesh.faces.get(f).len() as u32,
+                base: base_pts[f] as u32,
+            })
+            .collect();
         Tracker {
             mesh,
+            faces,
             cell_centres: geom.cell_centres.clone(),
             boundary_normals,
             cell_lengths: geom.cell_volumes.iter().map(|v| v.abs().cbrt()).collect(),
-            base_pts: locator.base_points().to_vec(),
+            base_pts,
             cell_faces: cell_faces(mesh),
             face_patch,
             n_internal,
@@ -245,12 +269,17 @@ impl<'m> Tracker<'m> {
     /// Point labels of the tet's face triangle `(base, a, b)`, outward from `cell` (`faceTriIs`).
     #[inline(always)]
     fn tri(&self, cell: usize, face: usize, tet_pt: usize) -> [usize; 3] {
-        let f = self.mesh.faces.get(face);
-        let n = f.len();
-        let base = self.base_pts[face];
-        let mut i1 = (tet_pt + base) % n;
+        let r = self.faces[face];
+        let n = r.len as usize;
+        let base = r.base as usize;
+        let f = &self.mesh.faces.data[r.start..r.start + n];
+        // (tet_pt + base) mod n, both terms below n.
+        let mut i1 = tet_pt + base;
+        if i1 >= n {
+            i1 -= n;
+        }
         let mut i2 = if i1 + 1 == n { 0 } else { i1 + 1 };
-        if self.mesh.owner[face] != cell {
+        if r.owner != cell {
             std::mem::swap(&mut i1, &mut i2);
         }
         [f[base], f[i1], f[i2]]
@@ -261,6 +290,37 @@ impl<'m> Tracker<'m> {
         let [p0, p1, p2] = self.tri(b.cell, b.tet_face, b.tet_pt);
         let pts = &self.mesh.points;
         [self.cell_centres[b.cell], pts[p0], pts[p1], pts[p2]]
+    }
+
+    /// Hints the processor to fetch the mesh data of the parcel's tet into cache (a no-op off
+    /// x86_64); a loop over parcels calls it a few parcels ahead so that their memory loads overlap.
+    /// It changes no result.
+    #[inline]
+    pub fn prefetch(&self, b: &Bary) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            let Some(r) = self.faces.get(b.tet_face) else {
+                return;
+            };
+            let pts = &self.mesh.points;
+            let fp = &self.mesh.faces.data;
+            // SAFETY: a prefetch is only a hint: it never faults and reads nothing into the program;
+            // SSE is part of the x86_64 baseline.
+            let hint = |p: *const f64| unsafe { _mm_prefetch::<_MM_HINT_T0>(p.cast::<i8>()) };
+            if let Some(c) = self.cell_centres.get(b.cell) {
+                hint(c.as_ptr());
+            }
+            if let Some(&[p0, p1, p2, p3]) = fp.get(r.start..r.start + 4) {
+                for p in [p0, p1, p2, p3] {
+                    if let Some(x) = pts.get(p) {
+                        hint(x.as_ptr());
+                    }
+                }
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = b;
     }
 
     /// Position of the parcel (m): `y0 A + y1 B + y2 C + y3 D` in v1912's order of operations.
@@ -402,8 +462,9 @@ impl<'m> Tracker<'m> {
 
     /// Moves to the next tet of the cell through tet face `tri` (1-3) (`changeTet`).
     fn change_tet(&self, b: &mut Bary, tri: usize) {
-        let is_owner = self.mesh.owner[b.tet_face] == b.cell;
-        let last = self.mesh.faces.get(b.tet_face).len() - 2;
+        let r = self.faces[b.tet_face];
+        let is_owner = r.owner == b.cell;
+        let last = r.len as usize - 2;
         // Faces 2 and 3 lead to the neighbouring triangle of the same fan unless the fan ends there.
         let (up, down) = if is_owner { (2, 3) } else { (3, 2) };
         if tri == up && b.tet_pt < last {
@@ -432,9 +493,10 @@ impl<'m> Tracker<'m> {
             if nf == b.tet_face {
                 continue;
             }
-            let face = self.mesh.faces.get(nf);
-            let n = face.len();
-            let owned = self.mesh.owner[nf] == cell;
+            let r = self.faces[nf];
+            let n = r.len as usize;
+            let face = &self.mesh.faces.data[r.start..r.start + n];
+            let owned = r.owner == cell;
             // The edge runs against the new face's own orientation on an owned face (both outward)
             // and along it on a neighboured one.
             let pos = (0..n).find(|&e| {
@@ -446,8 +508,12 @@ impl<'m> Tracker<'m> {
                 }
             });
             let Some(e) = pos else { continue };
-            let base = self.base_pts[nf];
-            let rel = (e + n - base) % n;
+            let base = r.base as usize;
+            // (e - base) mod n without a division: e + n - base is in 1..2n.
+            let mut rel = e + n - base;
+            if rel >= n {
+                rel -= n;
+            }
             b.tet_face = nf;
             b.tet_pt = rel.clamp(1, n - 2);
             found = true;
