@@ -36,7 +36,7 @@ fn cpu_seconds() -> f64 {
     (tick(11) + tick(12)) / 100.0
 }
 
-/// How many parcels ahead the loop prefetches (`TRACK_BENCH_PREFETCH`, default 8; 0 = off).
+/// How many parcels ahead the loop prefetches (`TRACK_BENCH_PREFETCH`, default 4: stages at 3x, 2x and 1x that; 0 = off).
 static PREFETCH: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
 
 fn run(t: &Tracker, parcels: &mut [(Bary, Vector3<f64>)], steps: usize, dt: f64) -> TrackStats {
@@ -45,7 +45,7 @@ fn run(t: &Tracker, parcels: &mut [(Bary, Vector3<f64>)], steps: usize, dt: f64)
         std::env::var("TRACK_BENCH_PREFETCH")
             .ok()
             .and_then(|v| v.parse().ok())
-            .unwrap_or(8)
+            .unwrap_or(4)
     });
     for _ in 0..steps {
         let st = parcels
@@ -54,8 +54,12 @@ fn run(t: &Tracker, parcels: &mut [(Bary, Vector3<f64>)], steps: usize, dt: f64)
                 let mut st = TrackStats::default();
                 for i in 0..chunk.len() {
                     // Fetch a few parcels ahead so that their mesh data's memory loads overlap.
-                    if let Some(q) = (ahead > 0).then(|| chunk.get(i + ahead)).flatten() {
-                        t.prefetch(&q.0);
+                    if ahead > 0 {
+                        for (stage, dist) in [(0u8, 3 * ahead), (1, 2 * ahead), (2, ahead)] {
+                            if let Some(q) = chunk.get(i + dist) {
+                                t.prefetch(&q.0, stage);
+                            }
+                        }
                     }
                     let (b, u) = &mut chunk[i];
                     b.step_fraction = 0.0;

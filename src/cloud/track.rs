@@ -293,34 +293,47 @@ impl<'m> Tracker<'m> {
     }
 
     /// Hints the processor to fetch the mesh data of the parcel's tet into cache (a no-op off
-    /// x86_64); a loop over parcels calls it a few parcels ahead so that their memory loads overlap.
-    /// It changes no result.
+    /// x86_64), in three stages because each needs the previous one's data: stage 0 the cell centre
+    /// and face record, stage 1 the face's point labels, stage 2 the points. A loop over parcels calls
+    /// stage 0 some parcels ahead (e.g. 12), stage 1 nearer (8) and stage 2 nearest (4), so that the
+    /// memory loads of several parcels overlap. It changes no result.
     #[inline]
-    pub fn prefetch(&self, b: &Bary) {
+    pub fn prefetch(&self, b: &Bary, stage: u8) {
         #[cfg(target_arch = "x86_64")]
         {
             use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            // SAFETY: a prefetch is only a hint: it never faults and reads nothing into the program;
+            // SSE is part of the x86_64 baseline.
+            let hint = |p: *const u8| unsafe { _mm_prefetch::<_MM_HINT_T0>(p.cast::<i8>()) };
             let Some(r) = self.faces.get(b.tet_face) else {
                 return;
             };
-            let pts = &self.mesh.points;
-            let fp = &self.mesh.faces.data;
-            // SAFETY: a prefetch is only a hint: it never faults and reads nothing into the program;
-            // SSE is part of the x86_64 baseline.
-            let hint = |p: *const f64| unsafe { _mm_prefetch::<_MM_HINT_T0>(p.cast::<i8>()) };
-            if let Some(c) = self.cell_centres.get(b.cell) {
-                hint(c.as_ptr());
-            }
-            if let Some(&[p0, p1, p2, p3]) = fp.get(r.start..r.start + 4) {
-                for p in [p0, p1, p2, p3] {
-                    if let Some(x) = pts.get(p) {
-                        hint(x.as_ptr());
+            match stage {
+                0 => {
+                    if let Some(c) = self.cell_centres.get(b.cell) {
+                        hint(c.as_ptr().cast());
+                    }
+                    hint((r as *const FaceRec).cast());
+                }
+                1 => {
+                    if let Some(p) = self.mesh.faces.data.get(r.start) {
+                        hint((p as *const usize).cast());
+                    }
+                }
+                _ => {
+                    let fp = &self.mesh.faces.data;
+                    if let Some(f) = fp.get(r.start..r.start + r.len as usize) {
+                        for &p in f {
+                            if let Some(x) = self.mesh.points.get(p) {
+                                hint(x.as_ptr().cast());
+                            }
+                        }
                     }
                 }
             }
         }
         #[cfg(not(target_arch = "x86_64"))]
-        let _ = b;
+        let _ = (b, stage);
     }
 
     /// Position of the parcel (m): `y0 A + y1 B + y2 C + y3 D` in v1912's order of operations.
