@@ -19,7 +19,8 @@
 //! parallel to a tet face through which round-off bounces it back and forth: v1912 loops forever there)
 //! takes one step that ignores tet faces the displacement is parallel to within 1e-9, and a call gives
 //! up its remaining displacement after [`MAX_TRI_STEPS`] tet steps; both are counted in
-//! [`TrackStats`], and neither can happen where v1912 terminates normally within those bounds.
+//! [`TrackStats`]. Until a bound is reached the arithmetic is v1912's; v1912 has no such bounds (no
+//! track of the test suite reaches them).
 //!
 //! Everything is `&self`: one [`Tracker`] serves any number of threads, and a parcel's result depends
 //! only on the parcel, so results are bit-identical for any thread count.
