@@ -6,5 +6,6 @@ pub mod cloud;
 pub mod compare;
 pub mod foam;
 pub mod mesh;
+pub mod run;
 pub mod scene;
 pub mod vtk;

@@ -53,6 +53,21 @@ enum Command {
         /// The case directory.
         case: PathBuf,
     },
+    /// Run a case (MPPICFoam's case layout and keywords): scene decision, injection, parcel motion,
+    /// time directories.
+    Run {
+        /// The case directory.
+        case: PathBuf,
+        /// Reproduce an OpenFOAM version step for step instead of the accurate default integration.
+        #[arg(long, value_parser = ["v1912"])]
+        compat: Option<String>,
+        /// The cloud's name.
+        #[arg(long, default_value = "kinematicCloud")]
+        cloud: String,
+        /// Print only errors.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Compare the parcels of two cases (matched by origId) at the given times.
     Compare {
         /// The first case (the reference, e.g. MPPICFoam's run).
@@ -140,6 +155,23 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             if !report.ok() {
                 return Err("mesh checks failed".into());
             }
+        }
+        Command::Run {
+            case,
+            compat,
+            cloud,
+            quiet,
+        } => {
+            let opts = coarsefoam::run::RunOptions {
+                mode: if compat.is_some() {
+                    coarsefoam::cloud::motion::Mode::V1912
+                } else {
+                    coarsefoam::cloud::motion::Mode::Accurate
+                },
+                cloud: Some(cloud),
+                quiet,
+            };
+            coarsefoam::run::run(&case, &opts)?;
         }
         Command::Compare {
             a,

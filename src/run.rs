@@ -57,11 +57,21 @@ fn copy_fields(start: &Path, td: &TimeDir, name: &str, opts: &WriteOptions) -> F
     let Ok(rd) = std::fs::read_dir(start) else {
         return Ok(());
     };
-    let mut files: Vec<PathBuf> = rd.filter_map(Result::ok).map(|e| e.path()).filter(|p| p.is_file()).collect();
+    let mut files: Vec<PathBuf> = rd
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.is_file())
+        .collect();
     files.sort();
     for f in files {
-        let file_name = f.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let object = file_name.strip_suffix(".gz").unwrap_or(&file_name).to_string();
+        let file_name = f
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let object = file_name
+            .strip_suffix(".gz")
+            .unwrap_or(&file_name)
+            .to_string();
         let mut ff = foam::read_file(&f)?;
         if let Some(h) = ff.header.as_mut() {
             if let Some(e) = h.get_exact_mut("location") {
@@ -99,9 +109,10 @@ fn write_uniform_time(td: &TimeDir, name: &str, t: f64, index: u64, dt: f64) -> 
 
 /// Runs a case. Prints the scene and a per-write log line unless quiet.
 pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
+    // Log lines; a closed pipe (`| head`) must not abort the run.
     let say = |s: &str| {
         if !opts.quiet {
-            println!("{s}");
+            let _ = writeln!(std::io::stdout(), "{s}");
         }
     };
     let control = Control::read(case)?;
@@ -121,14 +132,25 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mesh = read_polymesh(&mesh_dir)?;
     let geom = Geometry::new(&mesh);
     let carrier = Carrier::read(case)?;
-    let cloud_name = opts.cloud.clone().unwrap_or_else(|| "kinematicCloud".into());
-    let has_cloud = case.join("constant").join(format!("{cloud_name}Properties")).exists();
+    let cloud_name = opts
+        .cloud
+        .clone()
+        .unwrap_or_else(|| "kinematicCloud".into());
+    let has_cloud = case
+        .join("constant")
+        .join(format!("{cloud_name}Properties"))
+        .exists();
     let settings = if has_cloud {
         Some(CloudSettings::read(case, &cloud_name)?)
     } else {
         None
     };
-    let min_cell = geom.cell_volumes.iter().copied().fold(f64::INFINITY, f64::min).cbrt();
+    let min_cell = geom
+        .cell_volumes
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min)
+        .cbrt();
     let scene = Scene::decide(case, &start_name, &carrier, settings.as_ref(), min_cell)?;
     say(&format!("{scene}"));
     if let CarrierMode::Solve(why) = &scene.carrier {
@@ -142,7 +164,14 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     };
     let g = read_g(case)?;
     let tracker = Tracker::new(&mesh, &geom);
-    let motion = Motion::new(&tracker, &geom.cell_volumes, &settings, g, carrier.rho, opts.mode);
+    let motion = Motion::new(
+        &tracker,
+        &geom.cell_volumes,
+        &settings,
+        g,
+        carrier.rho,
+        opts.mode,
+    );
 
     // Parcels: from the start time's lagrangian files, else empty.
     let start_dir = case.join(&start_name);
@@ -161,13 +190,15 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mut next_id = parcels.orig_id.iter().copied().max().map_or(0, |m| m + 1);
     let mut rng = Rand48::new(0);
     let locate = |x: [f64; 3]| -> Option<Located> {
-        tracker.locate(Vector3::new(x[0], x[1], x[2]), None).map(|b| Located {
-            x,
-            coords: b.coords,
-            cell: b.cell,
-            tet_face: b.tet_face,
-            tet_pt: b.tet_pt,
-        })
+        tracker
+            .locate(Vector3::new(x[0], x[1], x[2]), None)
+            .map(|b| Located {
+                x,
+                coords: b.coords,
+                cell: b.cell,
+                tet_face: b.tet_face,
+                tet_pt: b.tet_pt,
+            })
     };
     let mut injectors = settings
         .injectors
@@ -244,7 +275,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
         // Write control (Time::operator++ in v1912).
         let write_now = match control.write_control {
-            WriteControl::TimeStep(n) => index % n == 0,
+            WriteControl::TimeStep(n) => index.is_multiple_of(n),
             WriteControl::RunTime(w) | WriteControl::AdjustableRunTime(w) => {
                 let wi = (((t - start) + 0.5 * dt) / w) as i64;
                 if wi > write_index {
@@ -269,24 +300,19 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 let old = written_names.remove(0);
                 let _ = std::fs::remove_dir_all(case.join(old));
             }
-            if !opts.quiet {
-                println!(
-                    "Time = {name}: {} parcels, mass {:.6e} kg",
-                    parcels.len(),
-                    parcels.mass()
-                );
-                let _ = std::io::stdout().flush();
-            }
+            say(&format!(
+                "Time = {name}: {} parcels, mass {:.6e} kg",
+                parcels.len(),
+                parcels.mass()
+            ));
         }
     }
     summary.steps = index;
     summary.parcels = parcels.len();
-    if !opts.quiet {
-        let esc: u64 = fates.n_escape.iter().sum();
-        println!(
-            "End: {} steps, {} parcels, {} escaped, {} parcel-steps",
-            index, summary.parcels, esc, summary.parcel_steps
-        );
-    }
+    let esc: u64 = fates.n_escape.iter().sum();
+    say(&format!(
+        "End: {} steps, {} parcels, {} escaped, {} parcel-steps",
+        index, summary.parcels, esc, summary.parcel_steps
+    ));
     Ok(summary)
 }

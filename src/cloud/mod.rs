@@ -3,9 +3,11 @@
 
 pub mod distribution;
 pub mod injection;
+pub mod motion;
 pub mod parcels;
 pub mod random;
 pub mod settings;
+pub mod track;
 
 pub use distribution::SizeDistribution;
 pub use random::Rand48;

@@ -116,7 +116,12 @@ impl<'t, 'm> Motion<'t, 'm> {
     ) -> (bool, bool, Vector3<f64>) {
         let mesh = self.tracker.mesh();
         let kind = mesh.patches.get(patch).map_or("patch", |p| p.kind.as_str());
-        match self.interaction.get(patch).copied().unwrap_or(Interaction::None) {
+        match self
+            .interaction
+            .get(patch)
+            .copied()
+            .unwrap_or(Interaction::None)
+        {
             Interaction::Rebound { e, mu } => (true, true, rebound(u, normal, e, mu)),
             Interaction::Stick => {
                 fates.n_stick[patch] += 1;
@@ -218,7 +223,8 @@ impl<'t, 'm> Motion<'t, 'm> {
                 } else {
                     let patch = self.tracker.patch_of_face(face).unwrap_or(usize::MAX);
                     let n = self.tracker.tri_normal(b);
-                    let (keep, active, u) = self.hit_patch(patch, n, p.u[i], Self::mass(p, i), fates);
+                    let (keep, active, u) =
+                        self.hit_patch(patch, n, p.u[i], Self::mass(p, i), fates);
                     p.u[i] = u;
                     p.active[i] = active;
                     if !keep {
