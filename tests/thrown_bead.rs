@@ -113,3 +113,31 @@ fn thrown_bead_follows_the_parabola_and_bounces() {
         "{checked_before} {checked_after}"
     );
 }
+
+#[test]
+fn v1912_mode_runs_one_step_ahead_with_first_order_drift() {
+    // v1912 moves a parcel injected at the start of a step twice in that step, so x = x0 + v0 (t + dt)
+    // exactly (vx is constant), and integrates positions with the old velocity (first order in z).
+    let case = setup("thrown-bead-v1912", None);
+    let opts = RunOptions {
+        quiet: true,
+        mode: Mode::V1912,
+        ..Default::default()
+    };
+    let summary = run(&case, &opts).unwrap();
+    let gp = G * (1.0 - RHO_AIR / RHO_P);
+    let dt = 1e-3;
+    let (x, _, t) = parcel(&summary.written[9]);
+    assert!((t - 0.1).abs() < 1e-12);
+    assert!(
+        (x[0] - (X0[0] + V0 * (t + dt))).abs() < 1e-12,
+        "x = {}",
+        x[0]
+    );
+    let dz = x[2] - (X0[2] - 0.5 * gp * t * t);
+    // Between -g t dt (one step ahead) and -g t dt / 2 (plus Euler's lag of at most dt / 2).
+    assert!(
+        dz < -0.5 * gp * t * dt && dz > -1.01 * gp * t * dt,
+        "dz = {dz}"
+    );
+}
