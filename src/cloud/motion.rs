@@ -179,6 +179,24 @@ impl<'t, 'm> Motion<'t, 'm> {
         keep
     }
 
+    /// v1912's `hitFace` for a parcel standing on a face: crosses an internal face, applies the patch
+    /// interaction on a boundary face. Returns false if the parcel leaves the domain.
+    fn hit_face(&self, p: &mut Parcels, i: usize, b: &mut Bary, fates: &mut Fates) -> bool {
+        let Some(face) = b.face else {
+            return true;
+        };
+        if self.tracker.on_internal_face(b) {
+            self.tracker.cross_internal_face(b);
+            return true;
+        }
+        let patch = self.tracker.patch_of_face(face).unwrap_or(usize::MAX);
+        let n = self.tracker.tri_normal(b);
+        let (keep, active, u) = self.hit_patch(patch, n, p.u[i], Self::mass(p, i), fates);
+        p.u[i] = u;
+        p.active[i] = active;
+        keep
+    }
+
     fn mass(p: &Parcels, i: usize) -> f64 {
         p.n_particle[i] * p.rho[i] * std::f64::consts::PI * p.d[i].powi(3) / 6.0
     }
@@ -217,20 +235,8 @@ impl<'t, 'm> Motion<'t, 'm> {
                 p.u[i] += a * h;
             }
             p.age[i] += h;
-            if let Some(face) = b.face {
-                if self.tracker.on_internal_face(b) {
-                    self.tracker.cross_internal_face(b);
-                } else {
-                    let patch = self.tracker.patch_of_face(face).unwrap_or(usize::MAX);
-                    let n = self.tracker.tri_normal(b);
-                    let (keep, active, u) =
-                        self.hit_patch(patch, n, p.u[i], Self::mass(p, i), fates);
-                    p.u[i] = u;
-                    p.active[i] = active;
-                    if !keep {
-                        return false;
-                    }
-                }
+            if !self.hit_face(p, i, b, fates) {
+                return false;
             }
         }
         true
@@ -274,16 +280,8 @@ impl<'t, 'm> Motion<'t, 'm> {
             t += done;
             p.age[i] += done;
             p.u[i] = u + a * done;
-            if r > 0.0 {
-                let Some(face) = b.face else { continue };
-                let patch = self.tracker.patch_of_face(face).unwrap_or(usize::MAX);
-                let n = self.tracker.tri_normal(b);
-                let (keep, active, un) = self.hit_patch(patch, n, p.u[i], Self::mass(p, i), fates);
-                p.u[i] = un;
-                p.active[i] = active;
-                if !keep {
-                    return false;
-                }
+            if r > 0.0 && !self.hit_face(p, i, b, fates) {
+                return false;
             }
         }
         true
