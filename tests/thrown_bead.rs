@@ -141,3 +141,50 @@ fn v1912_mode_runs_one_step_ahead_with_first_order_drift() {
         "dz = {dz}"
     );
 }
+
+#[test]
+fn restart_continues_to_the_last_bit() {
+    // Binary output stores every double exactly; a run to 0.4 s (through the bounce at 0.32 s) equals
+    // a run to 0.2 s plus a restart from its latest time to 0.4 s.
+    let edit = |case: &Path, end: &str, start_from: &str| {
+        let cd = case.join("system/controlDict");
+        let text = std::fs::read_to_string(&cd)
+            .unwrap()
+            .replace("writeFormat     ascii;", "writeFormat     binary;")
+            .replace("endTime         0.5;", &format!("endTime         {end};"))
+            .replace("endTime         0.2;", &format!("endTime         {end};"))
+            .replace(
+                "startFrom       startTime;",
+                &format!("startFrom       {start_from};"),
+            );
+        std::fs::write(&cd, text).unwrap();
+    };
+    let quiet = RunOptions {
+        quiet: true,
+        ..Default::default()
+    };
+    let full = setup("thrown-bead-full", None);
+    edit(&full, "0.4", "startTime");
+    run(&full, &quiet).unwrap();
+    let split = setup("thrown-bead-split", None);
+    edit(&split, "0.2", "startTime");
+    run(&split, &quiet).unwrap();
+    edit(&split, "0.4", "latestTime");
+    let second = run(&split, &quiet).unwrap();
+    assert_eq!(second.steps, 200, "the second run must start from 0.2 s");
+    for name in ["coordinates", "U", "age", "d", "origId", "active"] {
+        let a = foam::read_file(&full.join("0.4/lagrangian/kinematicCloud").join(name)).unwrap();
+        let b = foam::read_file(&split.join("0.4/lagrangian/kinematicCloud").join(name)).unwrap();
+        let (la, lb) = (
+            a.items[0].as_list().unwrap().items(),
+            b.items[0].as_list().unwrap().items(),
+        );
+        assert_eq!(
+            format!("{la:?}"),
+            format!("{lb:?}"),
+            "{name} differs after the restart"
+        );
+    }
+    let (_, u, _) = parcel(&full.join("0.4"));
+    assert!(u[2] > 0.0, "the bead has bounced before 0.4 s");
+}
