@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector3;
 
 use crate::case::{Control, TimeDir, WriteControl, list_times, time_name};
-use crate::cloud::injection::{InjectorState, Located, NewParcel};
+use crate::cloud::injection::{InjectorState, Located, NewParcel, PatchTriangles};
 use crate::cloud::motion::{Fates, Mode, Motion};
 use crate::cloud::parcels::{Parcel, Parcels};
 use crate::cloud::random::Rand48;
@@ -200,10 +200,37 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 tet_pt: b.tet_pt,
             })
     };
+    let patch_triangles = |name: &str| -> Option<PatchTriangles> {
+        let patch = mesh.patches.iter().find(|p| p.name == name)?;
+        let mut pt = PatchTriangles::default();
+        let mut area = 0.0;
+        for f in patch.start..patch.start + patch.size {
+            let face = mesh.faces.get(f);
+            let n = geom.face_areas[f] / geom.face_areas[f].norm().max(f64::MIN_POSITIVE);
+            let cc = geom.cell_centres[mesh.owner[f]];
+            let p = |k: usize| -> [f64; 3] {
+                let v = mesh.points[face[k]];
+                [v.x, v.y, v.z]
+            };
+            for k in 1..face.len().saturating_sub(1) {
+                let (a, b, c) = (
+                    mesh.points[face[0]],
+                    mesh.points[face[k]],
+                    mesh.points[face[k + 1]],
+                );
+                area += 0.5 * (b - a).cross(&(c - a)).norm();
+                pt.tris.push([p(0), p(k), p(k + 1)]);
+                pt.cell_centre.push([cc.x, cc.y, cc.z]);
+                pt.normal.push([n.x, n.y, n.z]);
+                pt.cum_area.push(area);
+            }
+        }
+        Some(pt)
+    };
     let mut injectors = settings
         .injectors
         .iter()
-        .map(|s| InjectorState::new(s.clone(), start, &mut rng, &locate))
+        .map(|s| InjectorState::new(s.clone(), start, &mut rng, &locate, &patch_triangles))
         .collect::<FoamResult<Vec<_>>>()?;
     let n_patches = mesh.patches.len();
     let mut fates = Fates {
@@ -223,14 +250,13 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mut written_names: Vec<String> = Vec::new();
     // OpenFOAM's Time::run: continue while t < endTime - dt/2.
     while t < control.end_time - 0.5 * dt {
-        let t_prev = t;
         t += dt;
         index += 1;
         // Inject, then move: injected parcels move for the part of the step after injection
         // (v1912: a full injection move, then again in the step's move).
         new.clear();
         for inj in &mut injectors {
-            inj.inject(t_prev, t, settings.rho0, &mut new);
+            inj.inject(t, settings.rho0, &mut rng, &locate, &mut new);
         }
         let n_old = parcels.len();
         for np in &new {

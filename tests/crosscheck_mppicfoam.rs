@@ -52,3 +52,49 @@ fn gravity_box_equals_mppicfoam_step_for_step() {
         "no parcel hit a side wall: the case does not test wall interaction"
     );
 }
+
+#[test]
+fn patch_injection_matches_mppicfoam_counts_and_velocities() {
+    // patchInjection from the floor of gravity-box at 10^4 parcels/s for 0.01 s: the parcels added per
+    // step and their velocities equal MPPICFoam's. Their random positions and diameters are drawn in
+    // another order than v1912's (not yet reproduced), so positions are only checked to be in the
+    // box near where they entered.
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/gravity-box");
+    let of = common::scratch("xcheck-patchinj-mppicfoam");
+    let cf = common::scratch("xcheck-patchinj-coarsefoam");
+    common::copy_tree(&src, &of);
+    let props = of.join("constant/kinematicCloudProperties");
+    let s = std::fs::read_to_string(&props).unwrap();
+    let a = s.find("        model1\n        {").unwrap();
+    let b = s.find("    dispersionModel").unwrap();
+    let injector = "        model1\n        {\n            type patchInjection; patch floor; parcelBasisType fixed;\n            nParticle 1; SOI 0; duration 0.01; parcelsPerSecond 10000;\n            flowRateProfile constant 1; massTotal 1e-3; U0 (0 0 1);\n            sizeDistribution { type uniform; uniformDistribution { minValue 0.0005; maxValue 0.002; } }\n        }\n    }\n\n";
+    std::fs::write(&props, format!("{}{}{}", &s[..a], injector, &s[b..])).unwrap();
+    let cd = of.join("system/controlDict");
+    let c = std::fs::read_to_string(&cd)
+        .unwrap()
+        .replace("endTime         0.1;", "endTime         0.02;");
+    std::fs::write(&cd, c).unwrap();
+    common::copy_tree(&of, &cf);
+    common::foam_run_ok(&of, "blockMesh");
+    common::foam_run_ok(&of, "MPPICFoam");
+    common::copy_tree(&of.join("constant/polyMesh"), &cf.join("constant/polyMesh"));
+    let opts = RunOptions {
+        quiet: true,
+        mode: Mode::V1912,
+        ..Default::default()
+    };
+    run(&cf, &opts).unwrap();
+    for (t, n) in [("0.001", 10), ("0.005", 50), ("0.02", 100)] {
+        let d = compare_cloud(&of, &cf, "kinematicCloud", t).unwrap();
+        assert_eq!((d.n_a, d.n_b, d.matched), (n, n, n), "t = {t}");
+        assert!(d.max_du_rel < 1e-9, "t = {t}: {d:?}");
+    }
+    // Parcels of the first step entered through the floor and rose at most (U0 dt + a bit).
+    let pos =
+        coarsefoam::foam::read_file(&cf.join("0.001/lagrangian/kinematicCloud/positions")).unwrap();
+    for r in pos.items[0].as_list().unwrap().items().chunks(2) {
+        let x = r[0].as_list().unwrap().to_scalars().unwrap();
+        assert!(x.iter().all(|v| (0.0..=0.1).contains(v)), "{x:?}");
+        assert!(x[2] < 0.01 + 2.0 * 1e-3, "z = {}", x[2]);
+    }
+}

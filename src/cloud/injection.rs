@@ -44,6 +44,19 @@ pub struct NewParcel {
     pub type_id: i64,
 }
 
+/// The triangles of a patch with what patch injection needs (m).
+#[derive(Clone, Debug, Default)]
+pub struct PatchTriangles {
+    /// Triangle corners.
+    pub tris: Vec<[[f64; 3]; 3]>,
+    /// Centre of the owner cell of each triangle's face.
+    pub cell_centre: Vec<[f64; 3]>,
+    /// Outward unit normal of each triangle's face.
+    pub normal: Vec<[f64; 3]>,
+    /// Cumulative triangle areas (m^2), ending at the patch area.
+    pub cum_area: Vec<f64>,
+}
+
 /// An injector with its state across steps.
 #[derive(Clone, Debug)]
 pub struct InjectorState {
@@ -53,6 +66,8 @@ pub struct InjectorState {
     located: Vec<Located>,
     /// Manual injection: diameters sampled once, in file order (m).
     diameters: Vec<f64>,
+    /// Patch injection: the patch's triangles.
+    patch: PatchTriangles,
     /// Total volume to inject (m^3).
     pub volume_total: f64,
     /// Mass injected so far (kg).
@@ -63,6 +78,10 @@ pub struct InjectorState {
     pub n_injections: u64,
     /// Start of the not-yet-injected time window (s).
     pub time_step0: f64,
+    /// Time of the previous `inject` call (s).
+    time0: f64,
+    /// Volume of parcels dropped for having too few particles, carried to the next ones (m^3).
+    delayed_volume: f64,
 }
 
 /// The line of the `k`-th point in a positions file, for error messages (best effort: counts `(`
@@ -91,18 +110,47 @@ fn point_line(file: &Path, k: usize) -> Option<usize> {
     None
 }
 
+/// Integral of a piecewise-linear profile `(t, value)` from `a` to `b` (constant beyond its ends).
+fn integrate(profile: &[(f64, f64)], a: f64, b: f64) -> f64 {
+    if profile.len() == 1 {
+        return profile[0].1 * (b - a);
+    }
+    let value = |t: f64| -> f64 {
+        let k = profile.partition_point(|p| p.0 <= t);
+        if k == 0 {
+            profile[0].1
+        } else if k == profile.len() {
+            profile[k - 1].1
+        } else {
+            let (t0, v0) = profile[k - 1];
+            let (t1, v1) = profile[k];
+            v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+        }
+    };
+    // Exact for piecewise-linear data: trapezoids between the breakpoints inside [a, b].
+    let mut pts = vec![a];
+    pts.extend(profile.iter().map(|p| p.0).filter(|&t| t > a && t < b));
+    pts.push(b);
+    pts.windows(2)
+        .map(|w| 0.5 * (value(w[0]) + value(w[1])) * (w[1] - w[0]))
+        .sum()
+}
+
 impl InjectorState {
     /// Prepares an injector: for manual injection, locates every point (`locate` returns `None` outside
-    /// the mesh) and samples every diameter in file order from `rng`, as v1912's constructor does.
+    /// the mesh) and samples every diameter in file order from `rng`, as v1912's constructor does;
+    /// for patch injection, takes the patch's triangles from `patch_triangles`.
     pub fn new(
         settings: Injector,
         start_time: f64,
         rng: &mut Rand48,
         locate: &dyn Fn([f64; 3]) -> Option<Located>,
+        patch_triangles: &dyn Fn(&str) -> Option<PatchTriangles>,
     ) -> FoamResult<InjectorState> {
         let mut located = Vec::new();
         let mut diameters = Vec::new();
         let mut volume_total = 0.0;
+        let mut patch = PatchTriangles::default();
         match &settings.kind {
             InjectorKind::Manual {
                 positions,
@@ -133,60 +181,199 @@ impl InjectorState {
                     diameters.push(d);
                 }
             }
-            InjectorKind::Patch { .. } => {
-                return Err(FoamError::at(
-                    &settings.pos,
-                    format!(
-                        "injector '{}': patchInjection is read but not available yet; available: manualInjection",
-                        settings.name
-                    ),
-                ));
+            InjectorKind::Patch {
+                patch: name,
+                duration,
+                flow_rate,
+                ..
+            } => {
+                patch = patch_triangles(name).ok_or_else(|| {
+                    FoamError::at(
+                        &settings.pos,
+                        format!(
+                            "injector '{}': the mesh has no patch '{name}'",
+                            settings.name
+                        ),
+                    )
+                })?;
+                if patch.tris.is_empty() {
+                    return Err(FoamError::at(
+                        &settings.pos,
+                        format!("injector '{}': patch '{name}' has no faces", settings.name),
+                    ));
+                }
+                volume_total = integrate(flow_rate, 0.0, *duration);
             }
         }
         Ok(InjectorState {
             settings,
             located,
             diameters,
+            patch,
             volume_total,
             mass_injected: 0.0,
             parcels_added: 0,
             n_injections: 0,
             time_step0: start_time,
+            time0: start_time,
+            delayed_volume: 0.0,
         })
     }
 
-    /// The parcels to add in the step ending at `t` (previous time `t_prev`), pushed to `out`.
-    /// Manual injection releases all its parcels in the first step whose interval contains SOI.
-    pub fn inject(&mut self, t_prev: f64, t: f64, rho0: f64, out: &mut Vec<NewParcel>) {
+    /// End of injection relative to SOI (s).
+    fn time_end(&self) -> f64 {
+        match &self.settings.kind {
+            InjectorKind::Manual { .. } => 1e-150,
+            InjectorKind::Patch { duration, .. } => self.settings.soi + duration,
+        }
+    }
+
+    /// Parcels to inject in the relative window `[t0, t1]` (draws one number for patch injection).
+    fn parcels_to_inject(&self, t0: f64, t1: f64, rng: &mut Rand48) -> usize {
+        match &self.settings.kind {
+            InjectorKind::Manual { .. } => {
+                if t0 <= 0.0 && t1 > 0.0 {
+                    self.located.len()
+                } else {
+                    0
+                }
+            }
+            InjectorKind::Patch {
+                parcels_per_second,
+                duration,
+                ..
+            } => {
+                if t0 >= 0.0 && t0 < *duration {
+                    let n = (t1 - t0) * parcels_per_second;
+                    let r = rng.position(0.0, 1.0);
+                    let mut whole = n.floor() as usize;
+                    if whole > 0 && n - whole as f64 > r {
+                        whole += 1;
+                    }
+                    whole
+                } else {
+                    0
+                }
+            }
+        }
+    }
+
+    /// Volume to inject in the relative window `[t0, t1]` (m^3).
+    fn volume_to_inject(&self, t0: f64, t1: f64) -> f64 {
+        match &self.settings.kind {
+            InjectorKind::Manual { .. } => {
+                if t0 <= 0.0 && t1 > 0.0 {
+                    self.volume_total
+                } else {
+                    0.0
+                }
+            }
+            InjectorKind::Patch {
+                duration,
+                flow_rate,
+                ..
+            } => {
+                if t0 >= 0.0 && t0 < *duration {
+                    integrate(flow_rate, t0, t1.min(*duration))
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// A random point on the patch, moved into the domain (v1912's patchInjectionBase): a triangle
+    /// chosen by area, a uniform point in it, then a fraction 0.1-0.5 of its distance to the owner
+    /// cell centre along the inward normal.
+    fn patch_point(&self, rng: &mut Rand48) -> [f64; 3] {
+        let pt = &self.patch;
+        let total = pt.cum_area[pt.cum_area.len() - 1];
+        let a = rng.position(0.0, total);
+        let k = pt
+            .cum_area
+            .partition_point(|c| *c < a)
+            .min(pt.tris.len() - 1);
+        let [p0, p1, p2] = pt.tris[k];
+        let s = rng.sample01();
+        let t = rng.sample01().sqrt();
+        let w = [1.0 - t, (1.0 - s) * t, s * t];
+        let mut pf = [0.0; 3];
+        for (c, v) in pf.iter_mut().enumerate() {
+            *v = w[0] * p0[c] + w[1] * p1[c] + w[2] * p2[c];
+        }
+        let frac = rng.position(0.1, 0.5);
+        let n = pt.normal[k];
+        let cc = pt.cell_centre[k];
+        let dist = ((pf[0] - cc[0]) * n[0] + (pf[1] - cc[1]) * n[1] + (pf[2] - cc[2]) * n[2]).abs();
+        [
+            pf[0] - frac * dist * n[0],
+            pf[1] - frac * dist * n[1],
+            pf[2] - frac * dist * n[2],
+        ]
+    }
+
+    /// The parcels to add in the step ending at `t` (v1912's InjectionModel::inject), pushed to
+    /// `out`. `locate` places patch-injected points (points it cannot place are skipped).
+    pub fn inject(
+        &mut self,
+        t: f64,
+        rho0: f64,
+        rng: &mut Rand48,
+        locate: &dyn Fn([f64; 3]) -> Option<Located>,
+        out: &mut Vec<NewParcel>,
+    ) {
         self.n_injections += 1;
         let soi = self.settings.soi;
+        let time0 = self.time0;
+        self.time0 = t;
         if t < soi {
             self.time_step0 = t;
             return;
         }
         let t0 = self.time_step0 - soi;
         let t1 = t - soi;
-        self.time_step0 = t;
-        if !(t0 <= 0.0 && t1 > 0.0) || self.located.is_empty() {
+        let n = self.parcels_to_inject(t0, t1, rng);
+        let f = self.volume_to_inject(t0, t1) / (self.volume_total + 1e-300);
+        if f > 0.0 && n > 0 {
+            self.time_step0 = t;
+        } else if f > 0.0 {
+            return; // hold the window open until a parcel is due
+        } else {
+            self.time_step0 = t;
             return;
         }
-        let time_inj = soi.max(t_prev);
-        let n = self.located.len();
+        let dt = t - time0;
+        let dt_inj = dt.min(t - soi).min(self.time_end() - time0).max(0.0);
+        let pad = (soi - time0).max(0.0);
         for k in 0..n {
-            let d = self.diameters[k];
+            let time_inj = time0 + pad + dt_inj * k as f64 / n as f64;
+            let (at, d) = match &self.settings.kind {
+                InjectorKind::Manual { .. } => (self.located[k], self.diameters[k]),
+                InjectorKind::Patch { .. } => {
+                    let x = self.patch_point(rng);
+                    let d = self.settings.size.sample(rng);
+                    match locate(x) {
+                        Some(l) => (l, d),
+                        None => continue,
+                    }
+                }
+            };
             let v = PI * d * d * d / 6.0;
             let n_particle = match self.settings.basis {
                 ParcelBasis::Fixed(np) => np,
-                ParcelBasis::Mass => self.settings.mass_total / rho0 / (n as f64 * v),
+                ParcelBasis::Mass => {
+                    (f * self.settings.mass_total / rho0 + self.delayed_volume) / (n as f64 * v)
+                }
                 ParcelBasis::Number => self.settings.mass_total / (rho0 * self.volume_total),
             };
             if n_particle < self.settings.min_particles_per_parcel {
+                self.delayed_volume += n_particle * v;
                 continue;
             }
             self.mass_injected += n_particle * rho0 * v;
             self.parcels_added += 1;
             out.push(NewParcel {
-                at: self.located[k],
+                at,
                 u: self.settings.u0,
                 d,
                 rho: rho0,
