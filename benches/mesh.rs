@@ -1,5 +1,5 @@
 //! Timing of the mesh layer on a large structured box (run with `--release`):
-//! `cargo run --release --example mesh_bench -- 100` builds 100^3 cells, times `Geometry::new` (checking
+//! `cargo bench --bench mesh` builds 100^3 cells (`target/release/deps/mesh-* N [io]` for other sizes), times `Geometry::new` (checking
 //! that one thread and all threads give bit-identical results), the tet base points, the locator and
 //! 10^6 `find_cell` look-ups of pseudo-random points, and the checkMesh-like report. With a second
 //! argument `io`, also writes the mesh (ASCII and binary) under `target/` and times reading it back.
