@@ -327,9 +327,8 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 let _ = std::fs::remove_dir_all(case.join(old));
             }
             say(&format!(
-                "Time = {name}: {} parcels, mass {:.6e} kg",
-                parcels.len(),
-                parcels.mass()
+                "Time = {name}\n\nCloud: {cloud_name}\n{}\n",
+                parcels.totals()
             ));
         }
     }

@@ -18,7 +18,7 @@ fn gravity_box_equals_mppicfoam_step_for_step() {
     common::copy_tree(&src, &of);
     common::copy_tree(&src, &cf);
     common::foam_run_ok(&of, "blockMesh");
-    common::foam_run_ok(&of, "MPPICFoam");
+    let log = String::from_utf8_lossy(&common::foam_run_ok(&of, "MPPICFoam").stdout).into_owned();
     // Our own mesh (byte-identical to blockMesh's after the banner, see tests/blockmesh_vs_openfoam).
     let m = coarsefoam::mesh::blockmesh::block_mesh_case(&cf).unwrap();
     coarsefoam::mesh::write_polymesh(&cf.join("constant/polyMesh"), &m, &Default::default())

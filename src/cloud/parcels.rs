@@ -50,6 +50,48 @@ pub struct Parcels {
     pub orig_proc: Vec<i64>,
 }
 
+/// Cloud totals, as MPPICFoam's cloud info reports them.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CloudTotals {
+    /// Number of parcels.
+    pub parcels: usize,
+    /// Mass in the system (kg).
+    pub mass: f64,
+    /// Linear momentum (kg m/s).
+    pub momentum: Vector3<f64>,
+    /// Linear kinetic energy (J).
+    pub kinetic_energy: f64,
+    /// Average particles per parcel.
+    pub particles_per_parcel: f64,
+}
+
+impl std::fmt::Display for CloudTotals {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "    Current number of parcels       = {}", self.parcels)?;
+        writeln!(f, "    Current mass in system          = {}", self.mass)?;
+        writeln!(
+            f,
+            "    Linear momentum                 = ({} {} {})",
+            self.momentum.x, self.momentum.y, self.momentum.z
+        )?;
+        writeln!(
+            f,
+            "   |Linear momentum|                = {}",
+            self.momentum.norm()
+        )?;
+        writeln!(
+            f,
+            "    Linear kinetic energy           = {}",
+            self.kinetic_energy
+        )?;
+        write!(
+            f,
+            "    Average particle per parcel     = {}",
+            self.particles_per_parcel
+        )
+    }
+}
+
 /// One parcel's values, for pushing.
 #[derive(Clone, Debug)]
 pub struct Parcel {
@@ -143,6 +185,30 @@ impl Parcels {
                 self.n_particle[i] * self.rho[i] * std::f64::consts::PI * self.d[i].powi(3) / 6.0
             })
             .sum()
+    }
+
+    /// The totals MPPICFoam prints for a cloud: parcels, mass (kg), linear momentum (kg m/s), its
+    /// magnitude, kinetic energy (J), average particles per parcel.
+    pub fn totals(&self) -> CloudTotals {
+        let mut t = CloudTotals {
+            parcels: self.len(),
+            ..Default::default()
+        };
+        let mut particles = 0.0;
+        for i in 0..self.len() {
+            let m =
+                self.n_particle[i] * self.rho[i] * std::f64::consts::PI * self.d[i].powi(3) / 6.0;
+            t.mass += m;
+            t.momentum += m * self.u[i];
+            t.kinetic_energy += 0.5 * m * self.u[i].norm_squared();
+            particles += self.n_particle[i];
+        }
+        t.particles_per_parcel = if self.is_empty() {
+            0.0
+        } else {
+            particles / self.len() as f64
+        };
+        t
     }
 
     /// Writes `lagrangian/<cloud>/` and `uniform/lagrangian/<cloud>/cloudProperties` into a time
