@@ -51,6 +51,44 @@ fn gravity_box_equals_mppicfoam_step_for_step() {
         bounced,
         "no parcel hit a side wall: the case does not test wall interaction"
     );
+    // The cloud totals MPPICFoam logs at the last step equal ours (mass, momentum, kinetic energy).
+    let last = |key: &str| -> String {
+        let line = log
+            .lines()
+            .rev()
+            .find(|l| l.trim_start().starts_with(key))
+            .unwrap();
+        line.split('=').nth(1).unwrap().trim().to_string()
+    };
+    let p = coarsefoam::cloud::parcels::Parcels::read(&cf.join("0.1"), "kinematicCloud").unwrap();
+    let t = p.totals();
+    let mass: f64 = last("Current mass in system").parse().unwrap();
+    let ke: f64 = last("Linear kinetic energy").parse().unwrap();
+    let mom: Vec<f64> = last("Linear momentum")
+        .trim_matches(|c| c == '(' || c == ')')
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    println!("MPPICFoam: mass {mass:e}, momentum {mom:?}, KE {ke:e}\nours:\n{t}");
+    assert!(
+        (t.mass - mass).abs() <= 1e-14 * mass,
+        "mass {} vs {mass}",
+        t.mass
+    );
+    assert!(
+        (t.kinetic_energy - ke).abs() <= 1e-12 * ke,
+        "KE {} vs {ke}",
+        t.kinetic_energy
+    );
+    let mn = t.momentum.norm();
+    for k in 0..3 {
+        assert!(
+            (t.momentum[k] - mom[k]).abs() <= 1e-12 * mn,
+            "momentum {k}: {} vs {}",
+            t.momentum[k],
+            mom[k]
+        );
+    }
 }
 
 #[test]
