@@ -81,15 +81,14 @@ fn gravity_box_equals_mppicfoam_step_for_step() {
         t.kinetic_energy
     );
     let mn = t.momentum.norm();
-    for k in 0..3 {
+    for (k, m) in mom.iter().enumerate() {
         assert!(
-            (t.momentum[k] - mom[k]).abs() <= 1e-12 * mn,
-            "momentum {k}: {} vs {}",
-            t.momentum[k],
-            mom[k]
+            (t.momentum[k] - m).abs() <= 1e-12 * mn,
+            "momentum {k}: {} vs {m}",
+            t.momentum[k]
         );
     }
-}
+}}
 
 #[test]
 fn patch_injection_matches_mppicfoam_counts_and_velocities() {
