@@ -88,7 +88,7 @@ fn gravity_box_equals_mppicfoam_step_for_step() {
             t.momentum[k]
         );
     }
-}}
+}
 
 #[test]
 fn patch_injection_matches_mppicfoam_counts_and_velocities() {
