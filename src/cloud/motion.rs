@@ -191,14 +191,10 @@ impl<'t, 'm> Motion<'t, 'm> {
         }
         let patch = self.tracker.patch_of_face(face).unwrap_or(usize::MAX);
         let n = self.tracker.tri_normal(b);
-        let (keep, active, u) = self.hit_patch(patch, n, p.u[i], Self::mass(p, i), fates);
+        let (keep, active, u) = self.hit_patch(patch, n, p.u[i], p.parcel_mass(i), fates);
         p.u[i] = u;
         p.active[i] = active;
         keep
-    }
-
-    fn mass(p: &Parcels, i: usize) -> f64 {
-        p.n_particle[i] * p.rho[i] * std::f64::consts::PI * p.d[i].powi(3) / 6.0
     }
 
     /// v1912's `KinematicParcel::move` with `stepFraction` starting at `b.step_fraction`.
