@@ -178,13 +178,14 @@ impl Parcels {
         filter(&mut self.orig_proc, keep);
     }
 
-    /// Total mass (kg): sum of nParticle rho pi d^3 / 6.
+    /// Mass of parcel `i` (kg): nParticle rho pi d^3 / 6.
+    pub fn parcel_mass(&self, i: usize) -> f64 {
+        self.n_particle[i] * self.rho[i] * std::f64::consts::PI * self.d[i].powi(3) / 6.0
+    }
+
+    /// Total mass (kg).
     pub fn mass(&self) -> f64 {
-        (0..self.len())
-            .map(|i| {
-                self.n_particle[i] * self.rho[i] * std::f64::consts::PI * self.d[i].powi(3) / 6.0
-            })
-            .sum()
+        (0..self.len()).map(|i| self.parcel_mass(i)).sum()
     }
 
     /// The totals MPPICFoam prints for a cloud: parcels, mass (kg), linear momentum (kg m/s), its
