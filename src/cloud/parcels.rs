@@ -197,8 +197,7 @@ impl Parcels {
         };
         let mut particles = 0.0;
         for i in 0..self.len() {
-            let m =
-                self.n_particle[i] * self.rho[i] * std::f64::consts::PI * self.d[i].powi(3) / 6.0;
+            let m = self.parcel_mass(i);
             t.mass += m;
             t.momentum += m * self.u[i];
             t.kinetic_energy += 0.5 * m * self.u[i].norm_squared();
