@@ -240,6 +240,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         mass_stick: vec![0.0; n_patches],
     };
     let wopts = control.write_options();
+    let patch_names: Vec<String> = mesh.patches.iter().map(|p| p.name.clone()).collect();
     let dt = control.delta_t;
     let mut t = start;
     let mut index: u64 = 0;
@@ -319,6 +320,26 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             copy_fields(&start_dir, &td, &name, &wopts)?;
             write_uniform_time(&td, &name, t, index, dt)?;
             parcels.write(&td, &cloud_name, &name, &wopts)?;
+            let out = crate::cloud::output::output_properties(
+                &cloud_name,
+                &name,
+                &injectors,
+                &fates,
+                &patch_names,
+                &settings.interaction,
+            )?;
+            let ascii = WriteOptions {
+                format: Format::Ascii,
+                precision: 0,
+                compress: false,
+            };
+            write_file(
+                &td.path(&format!(
+                    "uniform/lagrangian/{cloud_name}/{cloud_name}OutputProperties"
+                ))?,
+                &out,
+                &ascii,
+            )?;
             let dir = td.commit()?;
             summary.written.push(dir);
             written_names.push(name.clone());

@@ -4,6 +4,7 @@
 pub mod distribution;
 pub mod injection;
 pub mod motion;
+pub mod output;
 pub mod parcels;
 pub mod random;
 pub mod settings;
