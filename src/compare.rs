@@ -21,12 +21,15 @@ pub struct CloudDiff {
     pub max_dx_rel: f64,
     /// Largest velocity difference over the largest speed of the first cloud.
     pub max_du_rel: f64,
+    /// Largest diameter difference over the largest diameter of the first cloud (`None` when a
+    /// case has no `d` file).
+    pub max_dd_rel: Option<f64>,
     /// `origId` of the parcel with the largest position difference.
     pub worst: i64,
 }
 
-/// Position (m) and velocity (m/s) of a parcel.
-type State = ([f64; 3], [f64; 3]);
+/// Position (m), velocity (m/s) and diameter (m, NaN when the case has no `d` file) of a parcel.
+type State = ([f64; 3], [f64; 3], f64);
 
 /// A cloud's parcels by `origId`.
 fn read_cloud(dir: &Path) -> FoamResult<HashMap<i64, State>> {
@@ -62,16 +65,23 @@ fn read_cloud(dir: &Path) -> FoamResult<HashMap<i64, State>> {
     let ids = list("origId")?
         .to_labels()
         .ok_or_else(|| FoamError::file(&dir.join("origId"), "expected labels"))?;
-    if u.len() != 3 * x.len() || ids.len() != x.len() {
+    let d = if dir.join("d").exists() || dir.join("d.gz").exists() {
+        list("d")?
+            .to_scalars()
+            .ok_or_else(|| FoamError::file(&dir.join("d"), "expected scalars"))?
+    } else {
+        vec![f64::NAN; x.len()]
+    };
+    if u.len() != 3 * x.len() || ids.len() != x.len() || d.len() != x.len() {
         return Err(FoamError::file(
             dir,
-            "positions, U and origId have different lengths",
+            "positions, U, d and origId have different lengths",
         ));
     }
     Ok(ids
         .iter()
         .enumerate()
-        .map(|(i, &id)| (id, (x[i], [u[3 * i], u[3 * i + 1], u[3 * i + 2]])))
+        .map(|(i, &id)| (id, (x[i], [u[3 * i], u[3 * i + 1], u[3 * i + 2]], d[i])))
         .collect())
 }
 
@@ -82,7 +92,9 @@ pub fn compare_cloud(a: &Path, b: &Path, cloud: &str, time: &str) -> FoamResult<
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     let mut umax: f64 = 0.0;
-    for (x, u) in da.values() {
+    let mut dmax: f64 = 0.0;
+    for (x, u, dia) in da.values() {
+        dmax = dmax.max(*dia);
         for k in 0..3 {
             lo[k] = lo[k].min(x[k]);
             hi[k] = hi[k].max(x[k]);
@@ -101,12 +113,13 @@ pub fn compare_cloud(a: &Path, b: &Path, cloud: &str, time: &str) -> FoamResult<
         matched: 0,
         max_dx_rel: 0.0,
         max_du_rel: 0.0,
+        max_dd_rel: Some(0.0),
         worst: -1,
     };
     let mut ids: Vec<&i64> = da.keys().collect();
     ids.sort();
     for id in ids {
-        let (Some((xa, ua)), Some((xb, ub))) = (da.get(id), db.get(id)) else {
+        let (Some((xa, ua, dia)), Some((xb, ub, dib))) = (da.get(id), db.get(id)) else {
             continue;
         };
         d.matched += 1;
@@ -117,6 +130,11 @@ pub fn compare_cloud(a: &Path, b: &Path, cloud: &str, time: &str) -> FoamResult<
             d.worst = *id;
         }
         d.max_du_rel = d.max_du_rel.max(du);
+        if dia.is_nan() || dib.is_nan() {
+            d.max_dd_rel = None;
+        } else if let Some(m) = d.max_dd_rel.as_mut() {
+            *m = m.max((dia - dib).abs() / dmax.max(f64::MIN_POSITIVE));
+        }
     }
     Ok(d)
 }

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector3;
 
 use crate::case::{Control, TimeDir, WriteControl, list_times, time_name};
-use crate::cloud::injection::{InjectorState, Located, NewParcel, PatchTriangles};
+use crate::cloud::injection::{InjectorState, Located, NewParcel, PatchTriangles, split_face};
 use crate::cloud::motion::{Fates, Mode, Motion};
 use crate::cloud::parcels::{Parcel, Parcels};
 use crate::cloud::random::Rand48;
@@ -208,18 +208,23 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             let face = mesh.faces.get(f);
             let n = geom.face_areas[f] / geom.face_areas[f].norm().max(f64::MIN_POSITIVE);
             let cc = geom.cell_centres[mesh.owner[f]];
-            let p = |k: usize| -> [f64; 3] {
-                let v = mesh.points[face[k]];
-                [v.x, v.y, v.z]
-            };
-            for k in 1..face.len().saturating_sub(1) {
+            let corners: Vec<[f64; 3]> = face
+                .iter()
+                .map(|&i| {
+                    let v = mesh.points[i];
+                    [v.x, v.y, v.z]
+                })
+                .collect();
+            let sf = geom.face_areas[f];
+            pt.area += sf.norm();
+            for [i, j, k] in split_face(&corners, [sf.x, sf.y, sf.z]) {
                 let (a, b, c) = (
-                    mesh.points[face[0]],
+                    mesh.points[face[i]],
+                    mesh.points[face[j]],
                     mesh.points[face[k]],
-                    mesh.points[face[k + 1]],
                 );
-                area += 0.5 * (b - a).cross(&(c - a)).norm();
-                pt.tris.push([p(0), p(k), p(k + 1)]);
+                area += (0.5 * (b - a).cross(&(c - a))).norm();
+                pt.tris.push([corners[i], corners[j], corners[k]]);
                 pt.cell_centre.push([cc.x, cc.y, cc.z]);
                 pt.normal.push([n.x, n.y, n.z]);
                 pt.cum_area.push(area);

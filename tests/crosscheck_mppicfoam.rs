@@ -55,10 +55,10 @@ fn gravity_box_equals_mppicfoam_step_for_step() {
 
 #[test]
 fn patch_injection_matches_mppicfoam_counts_and_velocities() {
-    // patchInjection from the floor of gravity-box at 10^4 parcels/s for 0.01 s: the parcels added per
-    // step and their velocities equal MPPICFoam's. Their random positions and diameters are drawn in
-    // another order than v1912's (not yet reproduced), so positions are only checked to be in the
-    // box near where they entered.
+    // patchInjection from the floor of gravity-box at 10^4 parcels/s for 0.01 s (uniform diameters
+    // 0.5-2 mm): in the v1912 compatibility mode the parcels added per step, their positions,
+    // velocities and diameters equal MPPICFoam's (same random draws: count, area, point in the
+    // triangle, offset, diameter; the floor's quads split as v1912 splits them).
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/gravity-box");
     let of = common::scratch("xcheck-patchinj-mppicfoam");
     let cf = common::scratch("xcheck-patchinj-coarsefoam");
@@ -86,15 +86,23 @@ fn patch_injection_matches_mppicfoam_counts_and_velocities() {
     run(&cf, &opts).unwrap();
     for (t, n) in [("0.001", 10), ("0.005", 50), ("0.02", 100)] {
         let d = compare_cloud(&of, &cf, "kinematicCloud", t).unwrap();
+        println!(
+            "{t}: {} parcels, max |dx|/L {:.3e}, max |dU|/Umax {:.3e}, max |dd|/dmax {:?}",
+            d.matched, d.max_dx_rel, d.max_du_rel, d.max_dd_rel
+        );
         assert_eq!((d.n_a, d.n_b, d.matched), (n, n, n), "t = {t}");
-        assert!(d.max_du_rel < 1e-9, "t = {t}: {d:?}");
+        assert!(d.max_dx_rel < 1e-9 && d.max_du_rel < 1e-9, "t = {t}: {d:?}");
+        let dd = d.max_dd_rel.expect("both cases write d");
+        assert!(dd < 1e-12, "t = {t}: {d:?}");
     }
-    // Parcels of the first step entered through the floor and rose at most (U0 dt + a bit).
-    let pos =
-        coarsefoam::foam::read_file(&cf.join("0.001/lagrangian/kinematicCloud/positions")).unwrap();
-    for r in pos.items[0].as_list().unwrap().items().chunks(2) {
-        let x = r[0].as_list().unwrap().to_scalars().unwrap();
-        assert!(x.iter().all(|v| (0.0..=0.1).contains(v)), "{x:?}");
-        assert!(x[2] < 0.01 + 2.0 * 1e-3, "z = {}", x[2]);
-    }
+    // The diameters are sampled (not all equal), so the diameter check means something.
+    let dfile = coarsefoam::foam::read_file(&of.join("0.02/lagrangian/kinematicCloud/d")).unwrap();
+    let ds = dfile.items[0].as_list().unwrap().to_scalars().unwrap();
+    let (lo, hi) = ds
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(l, h), &v| (l.min(v), h.max(v)));
+    assert!(
+        lo >= 5e-4 && hi <= 2e-3 && hi - lo > 1e-4,
+        "d in [{lo}, {hi}]"
+    );
 }

@@ -53,8 +53,69 @@ pub struct PatchTriangles {
     pub cell_centre: Vec<[f64; 3]>,
     /// Outward unit normal of each triangle's face.
     pub normal: Vec<[f64; 3]>,
-    /// Cumulative triangle areas (m^2), ending at the patch area.
+    /// Cumulative triangle areas (m^2): entry k is the area of triangles 0..=k.
     pub cum_area: Vec<f64>,
+    /// Patch area as the sum of the face area magnitudes, in face order (m^2); the area draw scales
+    /// by this (v1912 does), not by the triangle sum.
+    pub area: f64,
+}
+
+fn sub3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn cross3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// Splits a face (corners in order, `area` its area vector) into triangles the way v1912's
+/// `face::triangles` splits a quad: from the corner with the largest interior angle (the first
+/// one on ties, so rounding in the corner coordinates decides on a square), triangles
+/// (s, s+1, s+2) and (s+2, s+3, s). Triangles are copied; larger faces are fanned from corner 0
+/// (v1912 splits those recursively; not reproduced).
+pub fn split_face(corners: &[[f64; 3]], area: [f64; 3]) -> Vec<[usize; 3]> {
+    let n = corners.len();
+    if n < 3 {
+        return Vec::new();
+    }
+    if n != 4 {
+        return (1..n - 1).map(|k| [0, k, k + 1]).collect();
+    }
+    // Unit edge vectors: edge i runs from corner i to corner i+1.
+    let edges: Vec<[f64; 3]> = (0..n)
+        .map(|i| {
+            let e = sub3(corners[(i + 1) % n], corners[i]);
+            let m = dot3(e, e).sqrt() + 1e-300;
+            [e[0] / m, e[1] / m, e[2] / m]
+        })
+        .collect();
+    let mut start = 0;
+    let mut best = f64::NEG_INFINITY;
+    for i in 0..n {
+        let left = edges[(i + n - 1) % n];
+        let right = edges[i];
+        let turn = cross3(right, left);
+        let angle = dot3(left, right).clamp(-1.0, 1.0).acos();
+        let interior = if dot3(turn, area) > 0.0 {
+            std::f64::consts::PI + angle
+        } else {
+            std::f64::consts::PI - angle
+        };
+        if interior > best {
+            best = interior;
+            start = i;
+        }
+    }
+    let (s1, s2, s3) = ((start + 1) % n, (start + 2) % n, (start + 3) % n);
+    vec![[start, s1, s2], [s2, s3, start]]
 }
 
 /// An injector with its state across steps.
@@ -282,21 +343,29 @@ impl InjectorState {
         }
     }
 
-    /// A random point on the patch, moved into the domain (v1912's patchInjectionBase): a triangle
-    /// chosen by area, a uniform point in it, then a fraction 0.1-0.5 of its distance to the owner
-    /// cell centre along the inward normal.
+    /// A random point on the patch, moved into the domain (v1912's patchInjectionBase), drawing
+    /// four numbers: the area fraction (the triangle), two for the point in the triangle, and the
+    /// fraction 0.1-0.5 of the point's distance to the owner cell centre along the inward normal.
     fn patch_point(&self, rng: &mut Rand48) -> [f64; 3] {
         let pt = &self.patch;
-        let total = pt.cum_area[pt.cum_area.len() - 1];
-        let a = rng.position(0.0, total);
+        let a = rng.sample01() * pt.area;
+        // The last triangle whose cumulative start is strictly below the drawn area (the first
+        // one when none is), i.e. the number of cumulative ends below it.
         let k = pt
             .cum_area
             .partition_point(|c| *c < a)
             .min(pt.tris.len() - 1);
         let [p0, p1, p2] = pt.tris[k];
-        let s = rng.sample01();
-        let t = rng.sample01().sqrt();
-        let w = [1.0 - t, (1.0 - s) * t, s * t];
+        // A uniform point in the unit square folded into the triangle across its diagonal. v1912
+        // passes both draws as arguments of one call, and GCC evaluates them last-first, so the
+        // weight of the third corner is drawn before that of the second.
+        let mut t = rng.sample01();
+        let mut s = rng.sample01();
+        if s + t > 1.0 {
+            s = 1.0 - s;
+            t = 1.0 - t;
+        }
+        let w = [1.0 - s - t, s, t];
         let mut pf = [0.0; 3];
         for (c, v) in pf.iter_mut().enumerate() {
             *v = w[0] * p0[c] + w[1] * p1[c] + w[2] * p2[c];
@@ -304,11 +373,11 @@ impl InjectorState {
         let frac = rng.position(0.1, 0.5);
         let n = pt.normal[k];
         let cc = pt.cell_centre[k];
-        let dist = ((pf[0] - cc[0]) * n[0] + (pf[1] - cc[1]) * n[1] + (pf[2] - cc[2]) * n[2]).abs();
+        let dist = dot3(sub3(pf, cc), n).abs();
         [
-            pf[0] - frac * dist * n[0],
-            pf[1] - frac * dist * n[1],
-            pf[2] - frac * dist * n[2],
+            pf[0] - frac * (dist * n[0]),
+            pf[1] - frac * (dist * n[1]),
+            pf[2] - frac * (dist * n[2]),
         ]
     }
 
@@ -382,5 +451,54 @@ impl InjectorState {
                 type_id: self.settings.injector_id,
             });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const UP: [f64; 3] = [0.0, 0.0, 1.0];
+
+    #[test]
+    fn quad_splits_from_its_widest_corner() {
+        // Interior angles 90, 45, 135, 90 degrees: corner 2 is the widest.
+        let q = [
+            [0.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ];
+        assert_eq!(split_face(&q, UP), vec![[2, 3, 0], [0, 1, 2]]);
+        // A reflex corner (index 2) is wider than any convex one.
+        let dart = [
+            [0.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [0.5, 0.5, 0.0],
+            [0.0, 2.0, 0.0],
+        ];
+        assert_eq!(split_face(&dart, UP), vec![[2, 3, 0], [0, 1, 2]]);
+        // Exact right angles everywhere: the first corner wins the tie.
+        let sq = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ];
+        assert_eq!(split_face(&sq, UP), vec![[0, 1, 2], [2, 3, 0]]);
+    }
+
+    #[test]
+    fn triangles_are_kept_and_larger_faces_fanned() {
+        let t = [[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        assert_eq!(split_face(&t, UP), vec![[0, 1, 2]]);
+        let p: Vec<[f64; 3]> = (0..5)
+            .map(|k| {
+                let a = k as f64 * 2.0 * PI / 5.0;
+                [a.cos(), a.sin(), 0.0]
+            })
+            .collect();
+        assert_eq!(split_face(&p, UP), vec![[0, 1, 2], [0, 2, 3], [0, 3, 4]]);
+        assert!(split_face(&t[..2], UP).is_empty());
     }
 }
