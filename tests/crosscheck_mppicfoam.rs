@@ -33,11 +33,12 @@ fn gravity_box_equals_mppicfoam_step_for_step() {
     for t in ["0.001", "0.01", "0.1"] {
         let d = compare_cloud(&of, &cf, "kinematicCloud", t).unwrap();
         println!(
-            "{t}: {} parcels, max |dx|/L {:.3e}, max |dU|/Umax {:.3e}",
-            d.matched, d.max_dx_rel, d.max_du_rel
+            "{t}: {} parcels, max |dx|/L {:.3e}, max |dU|/Umax {:.3e}, max |dd|/dmax {:?}",
+            d.matched, d.max_dx_rel, d.max_du_rel, d.max_dd_rel
         );
         assert_eq!((d.n_a, d.n_b, d.matched), (1000, 1000, 1000), "t = {t}");
         assert!(d.max_dx_rel < 1e-9 && d.max_du_rel < 1e-9, "t = {t}: {d:?}");
+        assert!(d.max_dd_rel.is_some_and(|dd| dd < 1e-12), "t = {t}: {d:?}");
     }
     // The check covers wall bounces: some parcels' velocities are no longer U0 + g' t.
     let u = coarsefoam::foam::read_file(&of.join("0.1/lagrangian/kinematicCloud/U")).unwrap();
