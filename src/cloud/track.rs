@@ -138,8 +138,8 @@ pub fn rebound(u: Vector3<f64>, n: Vector3<f64>, e: f64, mu: f64) -> Vector3<f64
 }
 
 #[inline(always)]
-fn sub(a: &Vector3<f64>, b: &Vector3<f64>) -> [f64; 3] {
-    [a.x - b.x, a.y - b.y, a.z - b.z]
+fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
 #[inline(always)]
@@ -172,13 +172,13 @@ fn rotate(y: &mut [f64; 4], reverse: bool) {
     }
 }
 
-/// What tracking needs of a face, in one record so that a tet step touches one cache line.
+/// What tracking needs of a face, in one 16-byte record (four per cache line).
 #[derive(Clone, Copy, Debug)]
 struct FaceRec {
-    /// Start of the face's points in `mesh.faces.data`.
-    start: usize,
+    /// Start of the face's points in `face_xyz` / `face_lbl` (the same order as `mesh.faces.data`).
+    start: u32,
     /// Owner cell.
-    owner: usize,
+    owner: u32,
     /// Number of points.
     len: u32,
     /// Tet base point (index within the face).
@@ -196,6 +196,20 @@ pub struct Tracker<'m> {
     cell_lengths: Vec<f64>,
     base_pts: Vec<usize>,
     faces: Vec<FaceRec>,
+    /// Coordinates of every face's points, face after face (m): a copy of `mesh.points` in face
+    /// order, so that a tet step reads its triangle from one place instead of label then point.
+    face_xyz: Vec<[f64; 3]>,
+    /// Point labels of every face, face after face, as `u32` (for the edge search of a face change).
+    face_lbl: Vec<u32>,
+    /// Per face edge `e` (slot `start + e`, the edge from point `e` to `e + 1`), seen from the owner
+    /// (`[0]`) and the neighbour (`[1]`): the other face of that cell sharing the edge and the tet
+    /// point there, `(face, tet_pt)`, as `change_face`'s search over the cell's faces finds them;
+    /// `u32::MAX` where none does (open cell, or no neighbour).
+    edge_next: Vec<[(u32, u32); 2]>,
+    /// Offsets of every cell's faces in `cell_face_lbl` (`u32` copy of `cell_faces`).
+    cell_face_off: Vec<u32>,
+    /// Faces of every cell (`u32` copy of `cell_faces`).
+    cell_face_lbl: Vec<u32>,
     cell_faces: CompactLists,
     /// Patch of every boundary face (index `face - n_internal`).
     face_patch: Vec<u32>,
@@ -227,24 +241,109 @@ impl<'m> Tracker<'m> {
         let base_pts = locator.base_points().to_vec();
         let faces = (0..nf)
             .map(|f| FaceRec {
-                start: mesh.faces.offsets[f],
-                owner: mesh.owner[f],
+                start: mesh.faces.offsets[f] as u32,
+                owner: mesh.owner[f] as u32,
                 len: mesh.faces.get(f).len() as u32,
                 base: base_pts[f] as u32,
             })
             .collect();
-        Tracker {
+        let face_xyz = mesh
+            .faces
+            .data
+            .iter()
+            .map(|&p| {
+                let x = mesh.points[p];
+                [x.x, x.y, x.z]
+            })
+            .collect();
+        let face_lbl = mesh.faces.data.iter().map(|&p| p as u32).collect();
+        let cf = cell_faces(mesh);
+        let cell_face_off = cf.offsets.iter().map(|&o| o as u32).collect();
+        let cell_face_lbl = cf.data.iter().map(|&f| f as u32).collect();
+        let mut t = Tracker {
             mesh,
             faces,
+            edge_next: Vec::new(),
+            face_xyz,
+            face_lbl,
+            cell_face_off,
+            cell_face_lbl,
             cell_centres: geom.cell_centres.clone(),
             boundary_normals,
             cell_lengths: geom.cell_volumes.iter().map(|v| v.abs().cbrt()).collect(),
             base_pts,
-            cell_faces: cell_faces(mesh),
+            cell_faces: cf,
             face_patch,
             n_internal,
             locator,
+        };
+        t.edge_next = t.edge_table();
+        t
+    }
+
+    /// Builds `edge_next` with `find_edge_face` for every face edge and side.
+    fn edge_table(&self) -> Vec<[(u32, u32); 2]> {
+        let none = (u32::MAX, u32::MAX);
+        let mut tab = vec![[none; 2]; self.face_lbl.len()];
+        for (f, r) in self.faces.iter().enumerate() {
+            let (s, n) = (r.start as usize, r.len as usize);
+            let lbl = &self.face_lbl[s..s + n];
+            let sides = [Some(r.owner as usize), self.mesh.neighbour.get(f).copied()];
+            for (side, cell) in sides.into_iter().enumerate() {
+                let Some(cell) = cell else { continue };
+                if cell + 1 >= self.cell_face_off.len() {
+                    continue;
+                }
+                for e in 0..n {
+                    let (p, q) = (lbl[e], lbl[if e + 1 == n { 0 } else { e + 1 }]);
+                    // The edge as the tet's triangle runs it, outward from `cell`.
+                    let edge = if side == 0 { [p, q] } else { [q, p] };
+                    if let Some((nf, pt)) = self.find_edge_face(cell, f, edge) {
+                        tab[s + e][side] = (nf as u32, pt as u32);
+                    }
+                }
+            }
         }
+        tab
+    }
+
+    /// The face of `cell` other than `face` holding the edge `edge` (ordered outward from `cell`),
+    /// and the tet point of its fan next to the edge.
+    fn find_edge_face(&self, cell: usize, face: usize, edge: [u32; 2]) -> Option<(usize, usize)> {
+        let (c0, c1) = (
+            self.cell_face_off[cell] as usize,
+            self.cell_face_off[cell + 1] as usize,
+        );
+        for &nf in &self.cell_face_lbl[c0..c1] {
+            let nf = nf as usize;
+            if nf == face {
+                continue;
+            }
+            let r = self.faces[nf];
+            let n = r.len as usize;
+            let s = r.start as usize;
+            let lbl = &self.face_lbl[s..s + n];
+            let owned = r.owner as usize == cell;
+            // The edge runs against the new face's own orientation on an owned face (both outward)
+            // and along it on a neighboured one.
+            let pos = (0..n).find(|&e| {
+                let (p, q) = (lbl[e], lbl[if e + 1 == n { 0 } else { e + 1 }]);
+                if owned {
+                    p == edge[1] && q == edge[0]
+                } else {
+                    p == edge[0] && q == edge[1]
+                }
+            });
+            let Some(e) = pos else { continue };
+            let base = r.base as usize;
+            // (e - base) mod n without a division: e + n - base is in 1..2n.
+            let mut rel = e + n - base;
+            if rel >= n {
+                rel -= n;
+            }
+            return Some((nf, rel.clamp(1, n - 2)));
+        }
+        None
     }
 
     /// The mesh.
@@ -267,37 +366,45 @@ impl<'m> Tracker<'m> {
         &self.cell_faces
     }
 
-    /// Point labels of the tet's face triangle `(base, a, b)`, outward from `cell` (`faceTriIs`).
+    /// Indices in `face_xyz` / `face_lbl` of the tet's face triangle `(base, a, b)`, outward from
+    /// `cell` (`faceTriIs`).
     #[inline(always)]
-    fn tri(&self, cell: usize, face: usize, tet_pt: usize) -> [usize; 3] {
+    fn tri_at(&self, cell: usize, face: usize, tet_pt: usize) -> [usize; 3] {
         let r = self.faces[face];
         let n = r.len as usize;
         let base = r.base as usize;
-        let f = &self.mesh.faces.data[r.start..r.start + n];
+        let s = r.start as usize;
         // (tet_pt + base) mod n, both terms below n.
         let mut i1 = tet_pt + base;
         if i1 >= n {
             i1 -= n;
         }
         let mut i2 = if i1 + 1 == n { 0 } else { i1 + 1 };
-        if r.owner != cell {
+        if r.owner as usize != cell {
             std::mem::swap(&mut i1, &mut i2);
         }
-        [f[base], f[i1], f[i2]]
+        [s + base, s + i1, s + i2]
+    }
+
+    /// Point labels of the tet's face triangle `(base, a, b)`, outward from `cell` (`faceTriIs`).
+    #[inline(always)]
+    fn tri(&self, cell: usize, face: usize, tet_pt: usize) -> [u32; 3] {
+        let [i0, i1, i2] = self.tri_at(cell, face, tet_pt);
+        [self.face_lbl[i0], self.face_lbl[i1], self.face_lbl[i2]]
     }
 
     /// The four vertices (cell centre, base, a, b) of the parcel's tet (m).
     pub fn tet_vertices(&self, b: &Bary) -> [Vector3<f64>; 4] {
-        let [p0, p1, p2] = self.tri(b.cell, b.tet_face, b.tet_pt);
-        let pts = &self.mesh.points;
-        [self.cell_centres[b.cell], pts[p0], pts[p1], pts[p2]]
+        let [i0, i1, i2] = self.tri_at(b.cell, b.tet_face, b.tet_pt);
+        let v = |i: usize| Vector3::from(self.face_xyz[i]);
+        [self.cell_centres[b.cell], v(i0), v(i1), v(i2)]
     }
 
     /// Hints the processor to fetch the mesh data of the parcel's tet into cache (a no-op off
-    /// x86_64), in three stages because each needs the previous one's data: stage 0 the cell centre
-    /// and face record, stage 1 the face's point labels, stage 2 the points. A loop over parcels calls
-    /// stage 0 some parcels ahead (e.g. 12), stage 1 nearer (8) and stage 2 nearest (4), so that the
-    /// memory loads of several parcels overlap. It changes no result.
+    /// x86_64), in stages because each needs the previous one's data: stage 0 the cell centre and
+    /// face record, stage 1 the face's point coordinates, stage 2 the cell's face list. A loop over
+    /// parcels calls stage 0 some parcels ahead (e.g. 12), stage 1 nearer (8) and stage 2 nearest
+    /// (4), so that the memory loads of several parcels overlap. It changes no result.
     #[inline]
     pub fn prefetch(&self, b: &Bary, stage: u8) {
         #[cfg(target_arch = "x86_64")]
@@ -317,17 +424,20 @@ impl<'m> Tracker<'m> {
                     hint((r as *const FaceRec).cast());
                 }
                 1 => {
-                    if let Some(p) = self.mesh.faces.data.get(r.start) {
-                        hint((p as *const usize).cast());
+                    let s = r.start as usize;
+                    if let Some(f) = self.face_xyz.get(s..s + r.len as usize) {
+                        // First and last point: the face's coordinates span at most these lines
+                        // for faces up to 5 points (120 bytes).
+                        if let (Some(p), Some(q)) = (f.first(), f.last()) {
+                            hint(p.as_ptr().cast());
+                            hint(q.as_ptr().cast());
+                        }
                     }
                 }
                 _ => {
-                    let fp = &self.mesh.faces.data;
-                    if let Some(f) = fp.get(r.start..r.start + r.len as usize) {
-                        for &p in f {
-                            if let Some(x) = self.mesh.points.get(p) {
-                                hint(x.as_ptr().cast());
-                            }
+                    if let Some(&o) = self.cell_face_off.get(b.cell) {
+                        if let Some(f) = self.cell_face_lbl.get(o as usize) {
+                            hint((f as *const u32).cast());
                         }
                     }
                 }
@@ -400,10 +510,10 @@ impl<'m> Tracker<'m> {
         fraction: f64,
         tolerant: bool,
     ) -> (f64, Option<usize>) {
-        let [p0, p1, p2] = self.tri(b.cell, b.tet_face, b.tet_pt);
-        let pts = &self.mesh.points;
+        let [i0, i1, i2] = self.tri_at(b.cell, b.tet_face, b.tet_pt);
         let a = &self.cell_centres[b.cell];
-        let (pb, pc, pd) = (&pts[p0], &pts[p1], &pts[p2]);
+        let (pb, pc, pd) = (&self.face_xyz[i0], &self.face_xyz[i1], &self.face_xyz[i2]);
+        let a = &[a.x, a.y, a.z];
         let ab = sub(pb, a);
         let ac = sub(pc, a);
         let ad = sub(pd, a);
@@ -477,7 +587,7 @@ impl<'m> Tracker<'m> {
     /// Moves to the next tet of the cell through tet face `tri` (1-3) (`changeTet`).
     fn change_tet(&self, b: &mut Bary, tri: usize) {
         let r = self.faces[b.tet_face];
-        let is_owner = r.owner == b.cell;
+        let is_owner = r.owner as usize == b.cell;
         let last = r.len as usize - 2;
         // Faces 2 and 3 lead to the neighbouring triangle of the same fan unless the fan ends there.
         let (up, down) = if is_owner { (2, 3) } else { (3, 2) };
@@ -501,43 +611,38 @@ impl<'m> Tracker<'m> {
             2 => [old[2], old[0]],
             _ => [old[0], old[1]],
         };
-        let cell = b.cell;
-        let mut found = false;
-        for &nf in self.cell_faces.get(cell) {
-            if nf == b.tet_face {
-                continue;
+        // The crossed edge's slot in the face (the edge from point `i` to `i + 1` is slot `i`), for
+        // the precomputed answer of the search over the cell's faces.
+        let at = self.tri_at(b.cell, b.tet_face, b.tet_pt);
+        let (u, v) = match tri {
+            1 => (at[1], at[2]),
+            2 => (at[2], at[0]),
+            _ => (at[0], at[1]),
+        };
+        let r = self.faces[b.tet_face];
+        let last = r.start as usize + r.len as usize - 1;
+        let (lo, hi) = (u.min(v), u.max(v));
+        // Adjacent slots (lo, lo + 1), or the closing edge (last, first), which is slot `last`.
+        let side = usize::from(r.owner as usize != b.cell);
+        let next = if hi == lo + 1 {
+            self.edge_next[lo][side]
+        } else if hi == last && lo == r.start as usize {
+            self.edge_next[hi][side]
+        } else {
+            // Not a face edge (change_tet never asks for one): search as the table was built.
+            match self.find_edge_face(b.cell, b.tet_face, edge) {
+                Some((nf, pt)) => (nf as u32, pt as u32),
+                None => (u32::MAX, u32::MAX),
             }
-            let r = self.faces[nf];
-            let n = r.len as usize;
-            let face = &self.mesh.faces.data[r.start..r.start + n];
-            let owned = r.owner == cell;
-            // The edge runs against the new face's own orientation on an owned face (both outward)
-            // and along it on a neighboured one.
-            let pos = (0..n).find(|&e| {
-                let (p, q) = (face[e], face[if e + 1 == n { 0 } else { e + 1 }]);
-                if owned {
-                    p == edge[1] && q == edge[0]
-                } else {
-                    p == edge[0] && q == edge[1]
-                }
-            });
-            let Some(e) = pos else { continue };
-            let base = r.base as usize;
-            // (e - base) mod n without a division: e + n - base is in 1..2n.
-            let mut rel = e + n - base;
-            if rel >= n {
-                rel -= n;
-            }
-            b.tet_face = nf;
-            b.tet_pt = rel.clamp(1, n - 2);
-            found = true;
-            break;
-        }
-        if !found {
+        };
+        let (nf, pt) = next;
+        if nf == u32::MAX {
             // An open cell (broken mesh): stay in the tet; the caller's step bound ends the track.
             return;
         }
-        let in_edge = |p: usize| p == edge[0] || p == edge[1];
+        b.tet_face = nf as usize;
+        b.tet_pt = pt as usize;
+        let in_edge = |p: u32| p == edge[0] || p == edge[1];
         if !in_edge(old[1]) {
             rotate(&mut b.coords, false);
         } else if !in_edge(old[2]) {
