@@ -172,10 +172,15 @@ fn rotate(y: &mut [f64; 4], reverse: bool) {
     }
 }
 
+/// A mesh label or offset as the tracker's `u32`.
+fn lbl(x: usize) -> u32 {
+    u32::try_from(x).expect("the tracker takes meshes of at most 2^32 - 1 face points")
+}
+
 /// What tracking needs of a face, in one 16-byte record (four per cache line).
 #[derive(Clone, Copy, Debug)]
 struct FaceRec {
-    /// Start of the face's points in `face_xyz` / `face_lbl` (the same order as `mesh.faces.data`).
+    /// Start of the face's points in `face_lbl` (the same order as `mesh.faces.data`).
     start: u32,
     /// Owner cell.
     owner: u32,
@@ -196,16 +201,10 @@ pub struct Tracker<'m> {
     cell_lengths: Vec<f64>,
     base_pts: Vec<usize>,
     faces: Vec<FaceRec>,
-    /// Coordinates of every face's points, face after face (m): a copy of `mesh.points` in face
-    /// order, so that a tet step reads its triangle from one place instead of label then point.
-    face_xyz: Vec<[f64; 3]>,
+    /// The mesh points as arrays (m).
+    points: Vec<[f64; 3]>,
     /// Point labels of every face, face after face, as `u32` (for the edge search of a face change).
     face_lbl: Vec<u32>,
-    /// Per face edge `e` (slot `start + e`, the edge from point `e` to `e + 1`), seen from the owner
-    /// (`[0]`) and the neighbour (`[1]`): the other face of that cell sharing the edge and the tet
-    /// point there, `(face, tet_pt)`, as `change_face`'s search over the cell's faces finds them;
-    /// `u32::MAX` where none does (open cell, or no neighbour).
-    edge_next: Vec<[(u32, u32); 2]>,
     /// Offsets of every cell's faces in `cell_face_lbl` (`u32` copy of `cell_faces`).
     cell_face_off: Vec<u32>,
     /// Faces of every cell (`u32` copy of `cell_faces`).
@@ -219,6 +218,7 @@ pub struct Tracker<'m> {
 
 impl<'m> Tracker<'m> {
     /// Builds the tracker of `mesh` with its `geom`etry: tet base points, cell faces and a locator.
+    /// Labels are kept as `u32`: panics on a mesh with 2^32 or more face points (about 10^9 cells).
     pub fn new(mesh: &'m PolyMesh, geom: &Geometry) -> Tracker<'m> {
         let locator = CellLocator::new(mesh, geom);
         let n_internal = mesh.n_internal_faces();
@@ -241,30 +241,21 @@ impl<'m> Tracker<'m> {
         let base_pts = locator.base_points().to_vec();
         let faces = (0..nf)
             .map(|f| FaceRec {
-                start: mesh.faces.offsets[f] as u32,
-                owner: mesh.owner[f] as u32,
-                len: mesh.faces.get(f).len() as u32,
-                base: base_pts[f] as u32,
+                start: lbl(mesh.faces.offsets[f]),
+                owner: lbl(mesh.owner[f]),
+                len: lbl(mesh.faces.get(f).len()),
+                base: lbl(base_pts[f]),
             })
             .collect();
-        let face_xyz = mesh
-            .faces
-            .data
-            .iter()
-            .map(|&p| {
-                let x = mesh.points[p];
-                [x.x, x.y, x.z]
-            })
-            .collect();
-        let face_lbl = mesh.faces.data.iter().map(|&p| p as u32).collect();
+        let points = mesh.points.iter().map(|x| [x.x, x.y, x.z]).collect();
+        let face_lbl = mesh.faces.data.iter().map(|&p| lbl(p)).collect();
         let cf = cell_faces(mesh);
-        let cell_face_off = cf.offsets.iter().map(|&o| o as u32).collect();
-        let cell_face_lbl = cf.data.iter().map(|&f| f as u32).collect();
-        let mut t = Tracker {
+        let cell_face_off = cf.offsets.iter().map(|&o| lbl(o)).collect();
+        let cell_face_lbl = cf.data.iter().map(|&f| lbl(f)).collect();
+        Tracker {
             mesh,
             faces,
-            edge_next: Vec::new(),
-            face_xyz,
+            points,
             face_lbl,
             cell_face_off,
             cell_face_lbl,
@@ -276,35 +267,7 @@ impl<'m> Tracker<'m> {
             face_patch,
             n_internal,
             locator,
-        };
-        t.edge_next = t.edge_table();
-        t
-    }
-
-    /// Builds `edge_next` with `find_edge_face` for every face edge and side.
-    fn edge_table(&self) -> Vec<[(u32, u32); 2]> {
-        let none = (u32::MAX, u32::MAX);
-        let mut tab = vec![[none; 2]; self.face_lbl.len()];
-        for (f, r) in self.faces.iter().enumerate() {
-            let (s, n) = (r.start as usize, r.len as usize);
-            let lbl = &self.face_lbl[s..s + n];
-            let sides = [Some(r.owner as usize), self.mesh.neighbour.get(f).copied()];
-            for (side, cell) in sides.into_iter().enumerate() {
-                let Some(cell) = cell else { continue };
-                if cell + 1 >= self.cell_face_off.len() {
-                    continue;
-                }
-                for e in 0..n {
-                    let (p, q) = (lbl[e], lbl[if e + 1 == n { 0 } else { e + 1 }]);
-                    // The edge as the tet's triangle runs it, outward from `cell`.
-                    let edge = if side == 0 { [p, q] } else { [q, p] };
-                    if let Some((nf, pt)) = self.find_edge_face(cell, f, edge) {
-                        tab[s + e][side] = (nf as u32, pt as u32);
-                    }
-                }
-            }
         }
-        tab
     }
 
     /// The face of `cell` other than `face` holding the edge `edge` (ordered outward from `cell`),
@@ -366,7 +329,7 @@ impl<'m> Tracker<'m> {
         &self.cell_faces
     }
 
-    /// Indices in `face_xyz` / `face_lbl` of the tet's face triangle `(base, a, b)`, outward from
+    /// Indices in `face_lbl` of the tet's face triangle `(base, a, b)`, outward from
     /// `cell` (`faceTriIs`).
     #[inline(always)]
     fn tri_at(&self, cell: usize, face: usize, tet_pt: usize) -> [usize; 3] {
@@ -395,14 +358,14 @@ impl<'m> Tracker<'m> {
 
     /// The four vertices (cell centre, base, a, b) of the parcel's tet (m).
     pub fn tet_vertices(&self, b: &Bary) -> [Vector3<f64>; 4] {
-        let [i0, i1, i2] = self.tri_at(b.cell, b.tet_face, b.tet_pt);
-        let v = |i: usize| Vector3::from(self.face_xyz[i]);
-        [self.cell_centres[b.cell], v(i0), v(i1), v(i2)]
+        let [p0, p1, p2] = self.tri(b.cell, b.tet_face, b.tet_pt);
+        let v = |p: u32| Vector3::from(self.points[p as usize]);
+        [self.cell_centres[b.cell], v(p0), v(p1), v(p2)]
     }
 
     /// Hints the processor to fetch the mesh data of the parcel's tet into cache (a no-op off
     /// x86_64), in stages because each needs the previous one's data: stage 0 the cell centre and
-    /// face record, stage 1 the face's point coordinates, stage 2 the cell's face list. A loop over
+    /// face record, stage 1 the face's point labels, stage 2 the points. A loop over
     /// parcels calls stage 0 some parcels ahead (e.g. 12), stage 1 nearer (8) and stage 2 nearest
     /// (4), so that the memory loads of several parcels overlap. It changes no result.
     #[inline]
@@ -424,20 +387,17 @@ impl<'m> Tracker<'m> {
                     hint((r as *const FaceRec).cast());
                 }
                 1 => {
-                    let s = r.start as usize;
-                    if let Some(f) = self.face_xyz.get(s..s + r.len as usize) {
-                        // First and last point: the face's coordinates span at most these lines
-                        // for faces up to 5 points (120 bytes).
-                        if let (Some(p), Some(q)) = (f.first(), f.last()) {
-                            hint(p.as_ptr().cast());
-                            hint(q.as_ptr().cast());
-                        }
+                    if let Some(p) = self.face_lbl.get(r.start as usize) {
+                        hint((p as *const u32).cast());
                     }
                 }
                 _ => {
-                    if let Some(&o) = self.cell_face_off.get(b.cell) {
-                        if let Some(f) = self.cell_face_lbl.get(o as usize) {
-                            hint((f as *const u32).cast());
+                    let s = r.start as usize;
+                    if let Some(f) = self.face_lbl.get(s..s + r.len as usize) {
+                        for &p in f {
+                            if let Some(x) = self.points.get(p as usize) {
+                                hint(x.as_ptr().cast());
+                            }
                         }
                     }
                 }
@@ -510,9 +470,10 @@ impl<'m> Tracker<'m> {
         fraction: f64,
         tolerant: bool,
     ) -> (f64, Option<usize>) {
-        let [i0, i1, i2] = self.tri_at(b.cell, b.tet_face, b.tet_pt);
+        let [p0, p1, p2] = self.tri(b.cell, b.tet_face, b.tet_pt);
         let a = &self.cell_centres[b.cell];
-        let (pb, pc, pd) = (&self.face_xyz[i0], &self.face_xyz[i1], &self.face_xyz[i2]);
+        let pts = &self.points;
+        let (pb, pc, pd) = (&pts[p0 as usize], &pts[p1 as usize], &pts[p2 as usize]);
         let a = &[a.x, a.y, a.z];
         let ab = sub(pb, a);
         let ac = sub(pc, a);
@@ -611,37 +572,12 @@ impl<'m> Tracker<'m> {
             2 => [old[2], old[0]],
             _ => [old[0], old[1]],
         };
-        // The crossed edge's slot in the face (the edge from point `i` to `i + 1` is slot `i`), for
-        // the precomputed answer of the search over the cell's faces.
-        let at = self.tri_at(b.cell, b.tet_face, b.tet_pt);
-        let (u, v) = match tri {
-            1 => (at[1], at[2]),
-            2 => (at[2], at[0]),
-            _ => (at[0], at[1]),
-        };
-        let r = self.faces[b.tet_face];
-        let last = r.start as usize + r.len as usize - 1;
-        let (lo, hi) = (u.min(v), u.max(v));
-        // Adjacent slots (lo, lo + 1), or the closing edge (last, first), which is slot `last`.
-        let side = usize::from(r.owner as usize != b.cell);
-        let next = if hi == lo + 1 {
-            self.edge_next[lo][side]
-        } else if hi == last && lo == r.start as usize {
-            self.edge_next[hi][side]
-        } else {
-            // Not a face edge (change_tet never asks for one): search as the table was built.
-            match self.find_edge_face(b.cell, b.tet_face, edge) {
-                Some((nf, pt)) => (nf as u32, pt as u32),
-                None => (u32::MAX, u32::MAX),
-            }
-        };
-        let (nf, pt) = next;
-        if nf == u32::MAX {
+        let Some((nf, pt)) = self.find_edge_face(b.cell, b.tet_face, edge) else {
             // An open cell (broken mesh): stay in the tet; the caller's step bound ends the track.
             return;
-        }
-        b.tet_face = nf as usize;
-        b.tet_pt = pt as usize;
+        };
+        b.tet_face = nf;
+        b.tet_pt = pt;
         let in_edge = |p: u32| p == edge[0] || p == edge[1];
         if !in_edge(old[1]) {
             rotate(&mut b.coords, false);
