@@ -138,8 +138,8 @@ pub fn rebound(u: Vector3<f64>, n: Vector3<f64>, e: f64, mu: f64) -> Vector3<f64
 }
 
 #[inline(always)]
-fn sub(a: &Vector3<f64>, b: &Vector3<f64>) -> [f64; 3] {
-    [a.x - b.x, a.y - b.y, a.z - b.z]
+fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
 #[inline(always)]
@@ -172,13 +172,18 @@ fn rotate(y: &mut [f64; 4], reverse: bool) {
     }
 }
 
-/// What tracking needs of a face, in one record so that a tet step touches one cache line.
+/// A mesh label or offset as the tracker's `u32`.
+fn lbl(x: usize) -> u32 {
+    u32::try_from(x).expect("the tracker takes meshes of at most 2^32 - 1 face points")
+}
+
+/// What tracking needs of a face, in one 16-byte record (four per cache line).
 #[derive(Clone, Copy, Debug)]
 struct FaceRec {
-    /// Start of the face's points in `mesh.faces.data`.
-    start: usize,
+    /// Start of the face's points in `face_lbl` (the same order as `mesh.faces.data`).
+    start: u32,
     /// Owner cell.
-    owner: usize,
+    owner: u32,
     /// Number of points.
     len: u32,
     /// Tet base point (index within the face).
@@ -196,6 +201,14 @@ pub struct Tracker<'m> {
     cell_lengths: Vec<f64>,
     base_pts: Vec<usize>,
     faces: Vec<FaceRec>,
+    /// The mesh points as arrays (m).
+    points: Vec<[f64; 3]>,
+    /// Point labels of every face, face after face, as `u32` (for the edge search of a face change).
+    face_lbl: Vec<u32>,
+    /// Offsets of every cell's faces in `cell_face_lbl` (`u32` copy of `cell_faces`).
+    cell_face_off: Vec<u32>,
+    /// Faces of every cell (`u32` copy of `cell_faces`).
+    cell_face_lbl: Vec<u32>,
     cell_faces: CompactLists,
     /// Patch of every boundary face (index `face - n_internal`).
     face_patch: Vec<u32>,
@@ -205,6 +218,7 @@ pub struct Tracker<'m> {
 
 impl<'m> Tracker<'m> {
     /// Builds the tracker of `mesh` with its `geom`etry: tet base points, cell faces and a locator.
+    /// Labels are kept as `u32`: panics on a mesh with 2^32 or more face points (about 10^9 cells).
     pub fn new(mesh: &'m PolyMesh, geom: &Geometry) -> Tracker<'m> {
         let locator = CellLocator::new(mesh, geom);
         let n_internal = mesh.n_internal_faces();
@@ -227,24 +241,72 @@ impl<'m> Tracker<'m> {
         let base_pts = locator.base_points().to_vec();
         let faces = (0..nf)
             .map(|f| FaceRec {
-                start: mesh.faces.offsets[f],
-                owner: mesh.owner[f],
-                len: mesh.faces.get(f).len() as u32,
-                base: base_pts[f] as u32,
+                start: lbl(mesh.faces.offsets[f]),
+                owner: lbl(mesh.owner[f]),
+                len: lbl(mesh.faces.get(f).len()),
+                base: lbl(base_pts[f]),
             })
             .collect();
+        let points = mesh.points.iter().map(|x| [x.x, x.y, x.z]).collect();
+        let face_lbl = mesh.faces.data.iter().map(|&p| lbl(p)).collect();
+        let cf = cell_faces(mesh);
+        let cell_face_off = cf.offsets.iter().map(|&o| lbl(o)).collect();
+        let cell_face_lbl = cf.data.iter().map(|&f| lbl(f)).collect();
         Tracker {
             mesh,
             faces,
+            points,
+            face_lbl,
+            cell_face_off,
+            cell_face_lbl,
             cell_centres: geom.cell_centres.clone(),
             boundary_normals,
             cell_lengths: geom.cell_volumes.iter().map(|v| v.abs().cbrt()).collect(),
             base_pts,
-            cell_faces: cell_faces(mesh),
+            cell_faces: cf,
             face_patch,
             n_internal,
             locator,
         }
+    }
+
+    /// The face of `cell` other than `face` holding the edge `edge` (ordered outward from `cell`),
+    /// and the tet point of its fan next to the edge.
+    fn find_edge_face(&self, cell: usize, face: usize, edge: [u32; 2]) -> Option<(usize, usize)> {
+        let (c0, c1) = (
+            self.cell_face_off[cell] as usize,
+            self.cell_face_off[cell + 1] as usize,
+        );
+        for &nf in &self.cell_face_lbl[c0..c1] {
+            let nf = nf as usize;
+            if nf == face {
+                continue;
+            }
+            let r = self.faces[nf];
+            let n = r.len as usize;
+            let s = r.start as usize;
+            let lbl = &self.face_lbl[s..s + n];
+            let owned = r.owner as usize == cell;
+            // The edge runs against the new face's own orientation on an owned face (both outward)
+            // and along it on a neighboured one.
+            let pos = (0..n).find(|&e| {
+                let (p, q) = (lbl[e], lbl[if e + 1 == n { 0 } else { e + 1 }]);
+                if owned {
+                    p == edge[1] && q == edge[0]
+                } else {
+                    p == edge[0] && q == edge[1]
+                }
+            });
+            let Some(e) = pos else { continue };
+            let base = r.base as usize;
+            // (e - base) mod n without a division: e + n - base is in 1..2n.
+            let mut rel = e + n - base;
+            if rel >= n {
+                rel -= n;
+            }
+            return Some((nf, rel.clamp(1, n - 2)));
+        }
+        None
     }
 
     /// The mesh.
@@ -267,37 +329,45 @@ impl<'m> Tracker<'m> {
         &self.cell_faces
     }
 
-    /// Point labels of the tet's face triangle `(base, a, b)`, outward from `cell` (`faceTriIs`).
+    /// Indices in `face_lbl` of the tet's face triangle `(base, a, b)`, outward from
+    /// `cell` (`faceTriIs`).
     #[inline(always)]
-    fn tri(&self, cell: usize, face: usize, tet_pt: usize) -> [usize; 3] {
+    fn tri_at(&self, cell: usize, face: usize, tet_pt: usize) -> [usize; 3] {
         let r = self.faces[face];
         let n = r.len as usize;
         let base = r.base as usize;
-        let f = &self.mesh.faces.data[r.start..r.start + n];
+        let s = r.start as usize;
         // (tet_pt + base) mod n, both terms below n.
         let mut i1 = tet_pt + base;
         if i1 >= n {
             i1 -= n;
         }
         let mut i2 = if i1 + 1 == n { 0 } else { i1 + 1 };
-        if r.owner != cell {
+        if r.owner as usize != cell {
             std::mem::swap(&mut i1, &mut i2);
         }
-        [f[base], f[i1], f[i2]]
+        [s + base, s + i1, s + i2]
+    }
+
+    /// Point labels of the tet's face triangle `(base, a, b)`, outward from `cell` (`faceTriIs`).
+    #[inline(always)]
+    fn tri(&self, cell: usize, face: usize, tet_pt: usize) -> [u32; 3] {
+        let [i0, i1, i2] = self.tri_at(cell, face, tet_pt);
+        [self.face_lbl[i0], self.face_lbl[i1], self.face_lbl[i2]]
     }
 
     /// The four vertices (cell centre, base, a, b) of the parcel's tet (m).
     pub fn tet_vertices(&self, b: &Bary) -> [Vector3<f64>; 4] {
         let [p0, p1, p2] = self.tri(b.cell, b.tet_face, b.tet_pt);
-        let pts = &self.mesh.points;
-        [self.cell_centres[b.cell], pts[p0], pts[p1], pts[p2]]
+        let v = |p: u32| Vector3::from(self.points[p as usize]);
+        [self.cell_centres[b.cell], v(p0), v(p1), v(p2)]
     }
 
     /// Hints the processor to fetch the mesh data of the parcel's tet into cache (a no-op off
-    /// x86_64), in three stages because each needs the previous one's data: stage 0 the cell centre
-    /// and face record, stage 1 the face's point labels, stage 2 the points. A loop over parcels calls
-    /// stage 0 some parcels ahead (e.g. 12), stage 1 nearer (8) and stage 2 nearest (4), so that the
-    /// memory loads of several parcels overlap. It changes no result.
+    /// x86_64), in stages because each needs the previous one's data: stage 0 the cell centre and
+    /// face record, stage 1 the face's point labels, stage 2 the points. A loop over
+    /// parcels calls stage 0 some parcels ahead (e.g. 12), stage 1 nearer (8) and stage 2 nearest
+    /// (4), so that the memory loads of several parcels overlap. It changes no result.
     #[inline]
     pub fn prefetch(&self, b: &Bary, stage: u8) {
         #[cfg(target_arch = "x86_64")]
@@ -317,15 +387,15 @@ impl<'m> Tracker<'m> {
                     hint((r as *const FaceRec).cast());
                 }
                 1 => {
-                    if let Some(p) = self.mesh.faces.data.get(r.start) {
-                        hint((p as *const usize).cast());
+                    if let Some(p) = self.face_lbl.get(r.start as usize) {
+                        hint((p as *const u32).cast());
                     }
                 }
                 _ => {
-                    let fp = &self.mesh.faces.data;
-                    if let Some(f) = fp.get(r.start..r.start + r.len as usize) {
+                    let s = r.start as usize;
+                    if let Some(f) = self.face_lbl.get(s..s + r.len as usize) {
                         for &p in f {
-                            if let Some(x) = self.mesh.points.get(p) {
+                            if let Some(x) = self.points.get(p as usize) {
                                 hint(x.as_ptr().cast());
                             }
                         }
@@ -401,9 +471,10 @@ impl<'m> Tracker<'m> {
         tolerant: bool,
     ) -> (f64, Option<usize>) {
         let [p0, p1, p2] = self.tri(b.cell, b.tet_face, b.tet_pt);
-        let pts = &self.mesh.points;
         let a = &self.cell_centres[b.cell];
-        let (pb, pc, pd) = (&pts[p0], &pts[p1], &pts[p2]);
+        let pts = &self.points;
+        let (pb, pc, pd) = (&pts[p0 as usize], &pts[p1 as usize], &pts[p2 as usize]);
+        let a = &[a.x, a.y, a.z];
         let ab = sub(pb, a);
         let ac = sub(pc, a);
         let ad = sub(pd, a);
@@ -477,7 +548,7 @@ impl<'m> Tracker<'m> {
     /// Moves to the next tet of the cell through tet face `tri` (1-3) (`changeTet`).
     fn change_tet(&self, b: &mut Bary, tri: usize) {
         let r = self.faces[b.tet_face];
-        let is_owner = r.owner == b.cell;
+        let is_owner = r.owner as usize == b.cell;
         let last = r.len as usize - 2;
         // Faces 2 and 3 lead to the neighbouring triangle of the same fan unless the fan ends there.
         let (up, down) = if is_owner { (2, 3) } else { (3, 2) };
@@ -501,43 +572,13 @@ impl<'m> Tracker<'m> {
             2 => [old[2], old[0]],
             _ => [old[0], old[1]],
         };
-        let cell = b.cell;
-        let mut found = false;
-        for &nf in self.cell_faces.get(cell) {
-            if nf == b.tet_face {
-                continue;
-            }
-            let r = self.faces[nf];
-            let n = r.len as usize;
-            let face = &self.mesh.faces.data[r.start..r.start + n];
-            let owned = r.owner == cell;
-            // The edge runs against the new face's own orientation on an owned face (both outward)
-            // and along it on a neighboured one.
-            let pos = (0..n).find(|&e| {
-                let (p, q) = (face[e], face[if e + 1 == n { 0 } else { e + 1 }]);
-                if owned {
-                    p == edge[1] && q == edge[0]
-                } else {
-                    p == edge[0] && q == edge[1]
-                }
-            });
-            let Some(e) = pos else { continue };
-            let base = r.base as usize;
-            // (e - base) mod n without a division: e + n - base is in 1..2n.
-            let mut rel = e + n - base;
-            if rel >= n {
-                rel -= n;
-            }
-            b.tet_face = nf;
-            b.tet_pt = rel.clamp(1, n - 2);
-            found = true;
-            break;
-        }
-        if !found {
+        let Some((nf, pt)) = self.find_edge_face(b.cell, b.tet_face, edge) else {
             // An open cell (broken mesh): stay in the tet; the caller's step bound ends the track.
             return;
-        }
-        let in_edge = |p: usize| p == edge[0] || p == edge[1];
+        };
+        b.tet_face = nf;
+        b.tet_pt = pt;
+        let in_edge = |p: u32| p == edge[0] || p == edge[1];
         if !in_edge(old[1]) {
             rotate(&mut b.coords, false);
         } else if !in_edge(old[2]) {
