@@ -17,18 +17,18 @@ from paraview.simple import OpenFOAMReader, UpdatePipeline
 from vtkmodules.numpy_interface import dataset_adapter as dsa
 
 
-def leaves(data):
-    if data is None:
-        return []
-    if data.IsA("vtkCompositeDataSet"):
-        out = []
-        it = data.NewIterator()
-        it.InitTraversal()
-        while not it.IsDoneWithTraversal():
-            out.append(it.GetCurrentDataObject())
-            it.GoToNextItem()
-        return out
-    return [data]
+def _load_leaves():
+    """`leaves` from paraview-check.py (one copy of the composite-data walk)."""
+    import importlib.util
+
+    here = os.path.dirname(os.path.abspath(__file__))
+    spec = importlib.util.spec_from_file_location("paraview_check", os.path.join(here, "paraview-check.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod.leaves
+
+
+leaves = _load_leaves()
 
 
 def main():
