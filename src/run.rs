@@ -253,6 +253,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mut summary = RunSummary::default();
     let mut stats = TrackStats::default();
     let mut new = Vec::<NewParcel>::new();
+    let mut keep: Vec<bool> = Vec::new();
     let mut written_names: Vec<String> = Vec::new();
     // OpenFOAM's Time::run: continue while t < endTime - dt/2.
     while t < control.end_time - 0.5 * dt {
@@ -281,7 +282,8 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             });
             next_id += 1;
         }
-        let mut keep = vec![true; parcels.len()];
+        keep.clear();
+        keep.resize(parcels.len(), true);
         for (i, k) in keep.iter_mut().enumerate() {
             let mut track_time = dt;
             if i >= n_old {
