@@ -430,7 +430,14 @@ fn write_atomic(
     Ok(())
 }
 
-fn write_vtk_xml(path: &Path, vtk: Vtk, opts: &WriteOptions) -> FoamResult<()> {
+fn write_vtk_xml(path: &Path, data: DataSet, opts: &WriteOptions) -> FoamResult<()> {
+    let vtk = Vtk {
+        version: Version::new_xml(1, 0),
+        title: String::new(),
+        byte_order: ByteOrder::LittleEndian,
+        data,
+        file_path: None,
+    };
     let level = opts.compression.min(9);
     let file = vtk
         .try_into_xml_format(Compressor::ZLib, level)
@@ -531,14 +538,7 @@ pub fn write_internal_with(
         },
         data: Attributes { point, cell },
     };
-    let vtk = Vtk {
-        version: Version::new_xml(1, 0),
-        title: String::new(),
-        byte_order: ByteOrder::LittleEndian,
-        data: DataSet::inline(piece),
-        file_path: None,
-    };
-    write_vtk_xml(path, vtk, opts)
+    write_vtk_xml(path, DataSet::inline(piece), opts)
 }
 
 fn point_attribute(
@@ -642,14 +642,7 @@ pub fn write_patch(
         },
         ..Default::default()
     };
-    let vtk = Vtk {
-        version: Version::new_xml(1, 0),
-        title: String::new(),
-        byte_order: ByteOrder::LittleEndian,
-        data: DataSet::inline(piece),
-        file_path: None,
-    };
-    write_vtk_xml(path, vtk, opts)
+    write_vtk_xml(path, DataSet::inline(piece), opts)
 }
 
 /// Writes one `<dir>/<patch>.vtp` per non-empty patch (no fields); returns the files in patch order.

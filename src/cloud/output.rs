@@ -45,13 +45,10 @@ pub fn output_properties(
     if let PatchInteraction::Local(entries) = interaction {
         // One value per listed entry (each a one-injector list, as v1912 writes without
         // outputByInjectorId), summed over the mesh patches the entry's first match selects.
-        let mut owner_of = vec![None; patch_names.len()];
-        for (p, name) in patch_names.iter().enumerate() {
-            owner_of[p] = entries.iter().position(|(pat, _)| {
-                pat == name
-                    || regex::Regex::new(&format!("^(?:{pat})$")).is_ok_and(|re| re.is_match(name))
-            });
-        }
+        let owner_of: Vec<Option<usize>> = patch_names
+            .iter()
+            .map(|name| interaction.entry_for(name))
+            .collect();
         let per_entry = |v: &dyn Fn(usize) -> f64| -> String {
             let sums: Vec<String> = (0..entries.len())
                 .map(|k| {

@@ -64,20 +64,26 @@ pub enum PatchInteraction {
 }
 
 impl PatchInteraction {
-    /// The interaction for a patch name: the first matching entry of a local list (names are anchored
-    /// regular expressions, as in OpenFOAM), the wall interaction for walls, else `None`.
-    pub fn for_patch(&self, name: &str, is_wall: bool) -> Interaction {
+    /// The index of the first `localInteraction` entry whose name (an anchored regular expression, as
+    /// in OpenFOAM) matches `name`.
+    pub fn entry_for(&self, name: &str) -> Option<usize> {
         match self {
             PatchInteraction::Local(v) => v
                 .iter()
-                .find(|(p, _)| {
-                    p == name
-                        || regex::Regex::new(&format!("^(?:{p})$"))
-                            .is_ok_and(|re| re.is_match(name))
-                })
-                .map_or(Interaction::None, |(_, i)| *i),
+                .position(|(p, _)| crate::foam::value::pattern_matches(p, name)),
+            _ => None,
+        }
+    }
+
+    /// The interaction for a patch name: the first matching entry of a local list, the wall
+    /// interaction for walls, else `None`.
+    pub fn for_patch(&self, name: &str, is_wall: bool) -> Interaction {
+        match self {
+            PatchInteraction::Local(v) => {
+                self.entry_for(name).map_or(Interaction::None, |k| v[k].1)
+            }
             PatchInteraction::StandardWall(i) if is_wall => *i,
-            _ => Interaction::None,
+            PatchInteraction::None | PatchInteraction::StandardWall(_) => Interaction::None,
         }
     }
 }

@@ -616,27 +616,20 @@ impl<'a> Parser<'a> {
                     }
                 }
             }
-            Tok::Directive(name @ ("include" | "includeIfPresent" | "sinclude")) => {
-                let (tok, s) = self.next()?;
-                let raw = match tok {
-                    Tok::Str(p) => p,
-                    Tok::Word(p) => p.to_string(),
-                    _ => return Err(self.err_at(s, format!("#{name} needs a file name in quotes"))),
-                };
-                let path = self.resolve_include(ctx, &raw);
-                if name != "include" && !exists_or_gz(&path) {
-                    return Ok(());
+            Tok::Directive(
+                name @ ("include"
+                | "includeIfPresent"
+                | "sinclude"
+                | "includeEtc"
+                | "includeEtcIfPresent"),
+            ) => {
+                if let Some((path, bytes)) = self.include_target(ctx, name)? {
+                    let mut sub = Parser::new(&bytes, Some(Arc::new(path)));
+                    ctx.depth += 1;
+                    let r = sub.items_to_eof(ctx, out);
+                    ctx.depth -= 1;
+                    r?;
                 }
-                if ctx.depth >= MAX_INCLUDE_DEPTH {
-                    return Err(self.err_at(s, "#include nested too deeply (recursive include?)"));
-                }
-                let bytes = read_bytes(&path)
-                    .map_err(|e| self.err_at(s, format!("#{name} \"{raw}\": {}", e.message)))?;
-                let mut sub = Parser::new(&bytes, Some(Arc::new(path.clone())));
-                ctx.depth += 1;
-                let r = sub.items_to_eof(ctx, out);
-                ctx.depth -= 1;
-                r?;
             }
             Tok::Directive(name) => {
                 if UNSUPPORTED.contains(&name) {
@@ -1095,43 +1088,13 @@ impl<'a> Parser<'a> {
     fn directive(&mut self, ctx: &mut Ctx, name: &str, start: usize) -> FoamResult<()> {
         match name {
             "include" | "includeIfPresent" | "sinclude" | "includeEtc" | "includeEtcIfPresent" => {
-                let (tok, s) = self.next()?;
-                let raw = match tok {
-                    Tok::Str(p) => p,
-                    Tok::Word(p) => p.to_string(),
-                    _ => {
-                        return Err(self.err_at(s, format!("#{name} needs a file name in quotes")));
-                    }
-                };
-                let optional = name.contains("IfPresent") || name == "sinclude";
-                let path = if name.starts_with("includeEtc") {
-                    match find_etc(&raw) {
-                        Some(p) => p,
-                        None if optional => return Ok(()),
-                        None => {
-                            return Err(self.err_at(
-                                s,
-                                format!("#includeEtc \"{raw}\": not found in OpenFOAM's etc folder (set FOAM_ETC, or install Debian's openfoam: /usr/share/openfoam/etc)"),
-                            ));
-                        }
-                    }
-                } else {
-                    self.resolve_include(ctx, &raw)
-                };
-                if optional && !exists_or_gz(&path) {
-                    return Ok(());
+                if let Some((path, bytes)) = self.include_target(ctx, name)? {
+                    let mut sub = Parser::new(&bytes, Some(Arc::new(path)));
+                    ctx.depth += 1;
+                    let r = sub.entries(ctx, None, false);
+                    ctx.depth -= 1;
+                    r?;
                 }
-                if ctx.depth >= MAX_INCLUDE_DEPTH {
-                    return Err(self.err_at(s, "#include nested too deeply (recursive include?)"));
-                }
-                let bytes = read_bytes(&path).map_err(|e| {
-                    self.err_at(s, format!("#{name} \"{raw}\": {}", e.message))
-                })?;
-                let mut sub = Parser::new(&bytes, Some(Arc::new(path.clone())));
-                ctx.depth += 1;
-                let r = sub.entries(ctx, None, false);
-                ctx.depth -= 1;
-                r?;
                 Ok(())
             }
             "includeFunc" | "includeFuncInFunctions" => {
@@ -1212,6 +1175,42 @@ impl<'a> Parser<'a> {
                 format!("unknown directive '#{name}'; accepted: #include #includeIfPresent #sinclude #includeEtc #includeFunc #remove #inputMode #default #overwrite"),
             )),
         }
+    }
+
+    /// Reads the file name after an `#include`-family directive and the file's bytes: `None` when an
+    /// optional include (`IfPresent`, `#sinclude`) finds nothing. Shared by includes at dictionary
+    /// level and inside values.
+    fn include_target(&mut self, ctx: &Ctx, name: &str) -> FoamResult<Option<(PathBuf, Vec<u8>)>> {
+        let (tok, s) = self.next()?;
+        let raw = match tok {
+            Tok::Str(p) => p,
+            Tok::Word(p) => p.to_string(),
+            _ => return Err(self.err_at(s, format!("#{name} needs a file name in quotes"))),
+        };
+        let optional = name.contains("IfPresent") || name == "sinclude";
+        let path = if name.starts_with("includeEtc") {
+            match find_etc(&raw) {
+                Some(p) => p,
+                None if optional => return Ok(None),
+                None => {
+                    return Err(self.err_at(
+                        s,
+                        format!("#includeEtc \"{raw}\": not found in OpenFOAM's etc folder (set FOAM_ETC, or install Debian's openfoam: /usr/share/openfoam/etc)"),
+                    ));
+                }
+            }
+        } else {
+            self.resolve_include(ctx, &raw)
+        };
+        if optional && !exists_or_gz(&path) {
+            return Ok(None);
+        }
+        if ctx.depth >= MAX_INCLUDE_DEPTH {
+            return Err(self.err_at(s, "#include nested too deeply (recursive include?)"));
+        }
+        let bytes = read_bytes(&path)
+            .map_err(|e| self.err_at(s, format!("#{name} \"{raw}\": {}", e.message)))?;
+        Ok(Some((path, bytes)))
     }
 
     fn resolve_include(&self, ctx: &Ctx, raw: &str) -> PathBuf {

@@ -367,8 +367,11 @@ pub struct Dict {
     pub pos: Pos,
 }
 
-fn pattern_matches(pattern: &str, name: &str) -> bool {
-    // OpenFOAM anchors key regexes at both ends.
+/// True if `name` equals `pattern` or matches it as an OpenFOAM key regex (anchored at both ends).
+pub fn pattern_matches(pattern: &str, name: &str) -> bool {
+    if pattern == name {
+        return true;
+    }
     match regex::Regex::new(&format!("^(?:{pattern})$")) {
         Ok(re) => re.is_match(name),
         Err(_) => pattern == name,
