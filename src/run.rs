@@ -51,11 +51,11 @@ fn read_g(case: &Path) -> FoamResult<Vector3<f64>> {
     Ok(Vector3::new(v[0], v[1], v[2]))
 }
 
-/// Re-writes the start time's field files into a time directory (the carrier is frozen), with the
-/// header's location updated.
-fn copy_fields(start: &Path, td: &TimeDir, name: &str, opts: &WriteOptions) -> FoamResult<()> {
+/// The start time's field files, parsed once: `(object name, file)`. While the carrier is frozen they
+/// are written unchanged into every time directory.
+fn read_start_fields(start: &Path) -> FoamResult<Vec<(String, foam::FoamFile)>> {
     let Ok(rd) = std::fs::read_dir(start) else {
-        return Ok(());
+        return Ok(Vec::new());
     };
     let mut files: Vec<PathBuf> = rd
         .filter_map(Result::ok)
@@ -63,31 +63,46 @@ fn copy_fields(start: &Path, td: &TimeDir, name: &str, opts: &WriteOptions) -> F
         .filter(|p| p.is_file())
         .collect();
     files.sort();
-    for f in files {
-        let file_name = f
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let object = file_name
-            .strip_suffix(".gz")
-            .unwrap_or(&file_name)
-            .to_string();
-        let mut ff = foam::read_file(&f)?;
+    files
+        .into_iter()
+        .map(|f| {
+            let file_name = f
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let object = file_name
+                .strip_suffix(".gz")
+                .unwrap_or(&file_name)
+                .to_string();
+            Ok((object, foam::read_file(&f)?))
+        })
+        .collect()
+}
+
+/// Writes the frozen fields into a time directory with the header's location set to it.
+fn write_fields(
+    fields: &mut [(String, foam::FoamFile)],
+    td: &TimeDir,
+    name: &str,
+    opts: &WriteOptions,
+) -> FoamResult<()> {
+    for (object, ff) in fields.iter_mut() {
         if let Some(h) = ff.header.as_mut() {
+            let loc = Value::Stream(vec![Item::Str(name.to_string())]);
             if let Some(e) = h.get_exact_mut("location") {
-                e.value = Value::Stream(vec![Item::Str(name.to_string())]);
+                e.value = loc;
             } else {
                 h.entries.insert(
                     h.entries.len().saturating_sub(1),
                     foam::Entry {
                         key: foam::Key::Word("location".into()),
-                        value: Value::Stream(vec![Item::Str(name.to_string())]),
+                        value: loc,
                         pos: Default::default(),
                     },
                 );
             }
         }
-        write_file(&td.path(&object)?, &ff, opts)?;
+        write_file(&td.path(object)?, ff, opts)?;
     }
     Ok(())
 }
@@ -246,6 +261,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     };
     let wopts = control.write_options();
     let patch_names: Vec<String> = mesh.patches.iter().map(|p| p.name.clone()).collect();
+    let mut start_fields = read_start_fields(&start_dir)?;
     let dt = control.delta_t;
     let mut t = start;
     let mut index: u64 = 0;
@@ -324,7 +340,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         if write_now || last {
             let name = time_name(t, control.time_format, control.time_precision);
             let td = TimeDir::begin(case, &name)?;
-            copy_fields(&start_dir, &td, &name, &wopts)?;
+            write_fields(&mut start_fields, &td, &name, &wopts)?;
             write_uniform_time(&td, &name, t, index, dt)?;
             parcels.write(&td, &cloud_name, &name, &wopts)?;
             let out = crate::cloud::output::output_properties(
