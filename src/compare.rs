@@ -138,3 +138,240 @@ pub fn compare_cloud(a: &Path, b: &Path, cloud: &str, time: &str) -> FoamResult<
     }
     Ok(d)
 }
+
+/// Differences of one field at one time: internal values and patch `value` entries.
+#[derive(Clone, Debug)]
+pub struct FieldDiff {
+    /// Field (file) name.
+    pub name: String,
+    /// Time directory name.
+    pub time: String,
+    /// Components per value (1 scalar, 3 vector, 6 symmTensor, 9 tensor).
+    pub width: usize,
+    /// Values compared (internal plus boundary).
+    pub n_values: usize,
+    /// Largest |a| over the first case's values (norm over components): the scale of the differences.
+    pub scale: f64,
+    /// Largest |a - b| over the internal values, divided by `scale`.
+    pub max_internal_rel: f64,
+    /// Largest |a - b| over the patch values present in both files, divided by `scale`.
+    pub max_boundary_rel: f64,
+    /// Index of the internal value (cell or face) with the largest difference.
+    pub worst: usize,
+}
+
+/// A field's values as written: `uniform v` (one value) or `nonuniform List<T> n (...)`.
+enum Values {
+    Uniform(Vec<f64>),
+    List(Vec<f64>),
+}
+
+impl Values {
+    /// The `i`-th value (`width` components).
+    fn at(&self, i: usize, width: usize) -> &[f64] {
+        match self {
+            Values::Uniform(v) => v,
+            Values::List(v) => &v[i * width..(i + 1) * width],
+        }
+    }
+    /// Number of values, `None` for a uniform one.
+    fn count(&self, width: usize) -> Option<usize> {
+        match self {
+            Values::Uniform(_) => None,
+            Values::List(v) => Some(v.len() / width),
+        }
+    }
+}
+
+/// Components of one value of a field class.
+fn class_width(class: &str) -> Option<usize> {
+    let base = class
+        .strip_prefix("vol")
+        .or_else(|| class.strip_prefix("surface"))
+        .or_else(|| class.strip_prefix("point"))?;
+    match base {
+        "ScalarField" => Some(1),
+        "VectorField" => Some(3),
+        "SymmTensorField" => Some(6),
+        "TensorField" => Some(9),
+        _ => None,
+    }
+}
+
+/// Parses a `uniform v` / `nonuniform List<T> n (...)` entry of `width` components.
+fn read_values(entry: &foam::Entry, width: usize, what: &str) -> FoamResult<Values> {
+    let items = entry.stream()?;
+    let bad = |msg: &str| {
+        FoamError::at(
+            &entry.pos,
+            format!("{what}: {msg}; expected `uniform <value>` or `nonuniform List<...> N (...)`"),
+        )
+    };
+    let one = |it: &Item| -> Option<Vec<f64>> {
+        if width == 1 {
+            it.as_f64().map(|x| vec![x])
+        } else {
+            it.as_list()
+                .and_then(|l| l.to_scalars())
+                .filter(|v| v.len() == width)
+        }
+    };
+    match items.first().and_then(Item::as_word) {
+        Some("uniform") => items
+            .get(1)
+            .and_then(one)
+            .map(Values::Uniform)
+            .ok_or_else(|| bad("the uniform value has the wrong shape")),
+        Some("nonuniform") => {
+            let list = items
+                .iter()
+                .rev()
+                .find_map(Item::as_list)
+                .ok_or_else(|| bad("no list after `nonuniform`"))?;
+            let v = if width == 1 {
+                list.to_scalars()
+            } else {
+                list.to_tuples(width)
+            };
+            v.map(Values::List)
+                .ok_or_else(|| bad("the list has values of the wrong shape"))
+        }
+        _ => Err(bad("neither `uniform` nor `nonuniform`")),
+    }
+}
+
+/// Euclidean norm of one value.
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// Compares the field file `a/<time>/<name>` with `b/<time>/<name>` (any vol/surface/point field class):
+/// internal values and the `value` entries of the patches both files have.
+pub fn compare_field(a: &Path, b: &Path, time: &str, name: &str) -> FoamResult<FieldDiff> {
+    let pa = a.join(time).join(name);
+    let pb = b.join(time).join(name);
+    let fa = foam::read_file(&pa)?;
+    let fb = foam::read_file(&pb)?;
+    let class = fa.class().unwrap_or("");
+    let width = class_width(class).ok_or_else(|| {
+        FoamError::file(
+            &pa,
+            format!("class `{class}` is not a field class (vol/surface/point Scalar/Vector/Tensor Field)"),
+        )
+    })?;
+    let read_parts = |f: &foam::FoamFile| -> FoamResult<(Values, Vec<(String, Values)>)> {
+        let internal = read_values(f.body.require("internalField")?, width, "internalField")?;
+        let mut patches = Vec::new();
+        if let Some(bf) = f.body.opt_dict("boundaryField")? {
+            for e in &bf.entries {
+                if let Some(d) = e.as_dict()
+                    && let Some(v) = d.get("value")
+                {
+                    let key = e.key.as_str().to_string();
+                    patches.push((key.clone(), read_values(v, width, &key)?));
+                }
+            }
+        }
+        Ok((internal, patches))
+    };
+    let (ia, pa_parts) = read_parts(&fa)?;
+    let (ib, pb_parts) = read_parts(&fb)?;
+    let n = match (ia.count(width), ib.count(width)) {
+        (Some(x), Some(y)) if x != y => {
+            return Err(FoamError::file(
+                &pb,
+                format!(
+                    "internalField has {y} values, the reference {} has {x}",
+                    pa.display()
+                ),
+            ));
+        }
+        (Some(x), _) | (None, Some(x)) => x,
+        (None, None) => 1,
+    };
+    let mut d = FieldDiff {
+        name: name.to_string(),
+        time: time.to_string(),
+        width,
+        n_values: n,
+        scale: 0.0,
+        max_internal_rel: 0.0,
+        max_boundary_rel: 0.0,
+        worst: 0,
+    };
+    let diff =
+        |x: &[f64], y: &[f64]| norm(&x.iter().zip(y).map(|(p, q)| p - q).collect::<Vec<_>>());
+    let mut worst_abs: f64 = 0.0;
+    for i in 0..n {
+        d.scale = d.scale.max(norm(ia.at(i, width)));
+        let e = diff(ia.at(i, width), ib.at(i, width));
+        if e > worst_abs {
+            worst_abs = e;
+            d.worst = i;
+        }
+    }
+    let mut worst_b: f64 = 0.0;
+    for (key, va) in &pa_parts {
+        let Some((_, vb)) = pb_parts.iter().find(|(k, _)| k == key) else {
+            continue;
+        };
+        let m = match (va.count(width), vb.count(width)) {
+            (Some(x), Some(y)) if x != y => {
+                return Err(FoamError::file(
+                    &pb,
+                    format!("patch {key} has {y} values, the reference has {x}"),
+                ));
+            }
+            (Some(x), _) | (None, Some(x)) => x,
+            (None, None) => 1,
+        };
+        for i in 0..m {
+            d.scale = d.scale.max(norm(va.at(i, width)));
+            worst_b = worst_b.max(diff(va.at(i, width), vb.at(i, width)));
+            d.n_values += 1;
+        }
+    }
+    let s = d.scale.max(f64::MIN_POSITIVE);
+    d.max_internal_rel = worst_abs / s;
+    d.max_boundary_rel = worst_b / s;
+    Ok(d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(dir: &Path, body: &str) {
+        std::fs::create_dir_all(dir.join("1")).unwrap();
+        let text = format!(
+            "FoamFile {{ version 2.0; format ascii; class volVectorField; object U; }}\n\
+             dimensions [0 1 -1 0 0 0 0];\n{body}"
+        );
+        std::fs::write(dir.join("1").join("U"), text).unwrap();
+    }
+
+    #[test]
+    fn field_differences_are_relative_to_the_largest_value() {
+        let root = std::env::temp_dir().join(format!("cf-compare-{}", std::process::id()));
+        let (a, b) = (root.join("a"), root.join("b"));
+        write(
+            &a,
+            "internalField nonuniform List<vector> 2((1 0 0)(0 2 0));\n\
+             boundaryField { in { type fixedValue; value uniform (4 0 0); } out { type zeroGradient; } }",
+        );
+        write(
+            &b,
+            "internalField nonuniform List<vector> 2((1 0 0)(0 2 1));\n\
+             boundaryField { in { type fixedValue; value nonuniform List<vector> 1((4 0 2)); } \
+             out { type zeroGradient; } }",
+        );
+        let d = compare_field(&a, &b, "1", "U").unwrap();
+        std::fs::remove_dir_all(&root).unwrap();
+        assert_eq!(d.width, 3);
+        assert_eq!(d.n_values, 3);
+        assert_eq!(d.scale, 4.0);
+        assert_eq!(d.max_internal_rel, 0.25);
+        assert_eq!(d.worst, 1);
+        assert_eq!(d.max_boundary_rel, 0.5);
+    }
+}

@@ -68,7 +68,8 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
-    /// Compare the parcels of two cases (matched by origId) at the given times.
+    /// Compare two cases at the given times: fields (`--fields`, relative to the field's largest value)
+    /// and the parcels (matched by origId) where the first case has a cloud.
     Compare {
         /// The first case (the reference, e.g. MPPICFoam's run).
         a: PathBuf,
@@ -80,6 +81,9 @@ enum Command {
         /// The cloud.
         #[arg(long, default_value = "kinematicCloud")]
         cloud: String,
+        /// Fields to compare (file names in the time directories, e.g. `U p phi`).
+        #[arg(long, num_args = 1..)]
+        fields: Vec<String>,
         /// Fail (non-zero exit) if a relative difference exceeds this.
         #[arg(long)]
         tol: Option<f64>,
@@ -178,22 +182,55 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             b,
             times,
             cloud,
+            fields,
             tol,
         } => {
-            println!(
-                "{:<12} {:>8} {:>8} {:>8} {:>12} {:>12}",
-                "time", "parcelsA", "parcelsB", "matched", "max|dx|/L", "max|dU|/Umax"
-            );
             let mut worst: f64 = 0.0;
-            for t in &times {
-                let d = coarsefoam::compare::compare_cloud(&a, &b, &cloud, t)?;
+            if !fields.is_empty() {
                 println!(
-                    "{:<12} {:>8} {:>8} {:>8} {:>12.3e} {:>12.3e}",
-                    d.time, d.n_a, d.n_b, d.matched, d.max_dx_rel, d.max_du_rel
+                    "{:<12} {:<10} {:>9} {:>12} {:>14} {:>14}",
+                    "time", "field", "values", "max|a|", "max|da|/max|a|", "patches"
                 );
-                worst = worst.max(d.max_dx_rel).max(d.max_du_rel);
-                if d.matched != d.n_a || d.n_a != d.n_b {
-                    worst = f64::INFINITY;
+                for t in &times {
+                    for f in &fields {
+                        let d = coarsefoam::compare::compare_field(&a, &b, t, f)?;
+                        println!(
+                            "{:<12} {:<10} {:>9} {:>12.4e} {:>14.3e} {:>14.3e}",
+                            d.time,
+                            d.name,
+                            d.n_values,
+                            d.scale,
+                            d.max_internal_rel,
+                            d.max_boundary_rel
+                        );
+                        worst = worst.max(d.max_internal_rel).max(d.max_boundary_rel);
+                    }
+                }
+            }
+            let clouds = times
+                .iter()
+                .filter(|t| a.join(t.as_str()).join("lagrangian").join(&cloud).is_dir())
+                .collect::<Vec<_>>();
+            if fields.is_empty() || !clouds.is_empty() {
+                println!(
+                    "{:<12} {:>8} {:>8} {:>8} {:>12} {:>12}",
+                    "time", "parcelsA", "parcelsB", "matched", "max|dx|/L", "max|dU|/Umax"
+                );
+                let times = if fields.is_empty() {
+                    times.iter().collect()
+                } else {
+                    clouds
+                };
+                for t in times {
+                    let d = coarsefoam::compare::compare_cloud(&a, &b, &cloud, t)?;
+                    println!(
+                        "{:<12} {:>8} {:>8} {:>8} {:>12.3e} {:>12.3e}",
+                        d.time, d.n_a, d.n_b, d.matched, d.max_dx_rel, d.max_du_rel
+                    );
+                    worst = worst.max(d.max_dx_rel).max(d.max_du_rel);
+                    if d.matched != d.n_a || d.n_a != d.n_b {
+                        worst = f64::INFINITY;
+                    }
                 }
             }
             if let Some(tol) = tol
