@@ -2,6 +2,7 @@
 //! interpolation, averaging, MPPIC corrections, coupling, IO.
 
 pub mod distribution;
+pub mod forces;
 pub mod injection;
 pub mod motion;
 pub mod output;
