@@ -5,6 +5,7 @@ pub mod distribution;
 pub mod forces;
 pub mod injection;
 pub mod motion;
+pub mod mppic;
 pub mod output;
 pub mod parcels;
 pub mod random;
