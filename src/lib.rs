@@ -5,6 +5,7 @@ pub mod case;
 pub mod cloud;
 pub mod compare;
 pub mod foam;
+pub mod linalg;
 pub mod mesh;
 pub mod run;
 pub mod scene;

@@ -1,0 +1,37 @@
+//! The LDU matrix of a finite-volume discretisation and its linear solvers, with OpenFOAM v1912's
+//! semantics: residual normalisation, `tolerance` / `relTol` / `maxIter` / `minIter`, solver names and
+//! log lines. Pure numerics: depends on nothing else of coarsefoam.
+//!
+//! Solvers: `PCG` (DIC, FDIC, diagonal, none), `PBiCGStab` (DILU, diagonal, none; DIC for symmetric
+//! matrices), `smoothSolver` (GaussSeidel, symGaussSeidel, DIC, DILU, DICGaussSeidel, DILUGaussSeidel),
+//! `GAMG`, and the `diagonal` solve OpenFOAM uses for matrices without off-diagonal coefficients.
+
+// Face loops index several arrays by the same face number, as the algorithms are written.
+#![allow(clippy::needless_range_loop)]
+
+mod addressing;
+mod controls;
+mod gamg;
+mod matrix;
+mod precond;
+mod smoother;
+mod solvers;
+
+pub use addressing::LduAddressing;
+pub use controls::{
+    Agglomerator, GamgControls, Preconditioner, Smoother, SolverControls, SolverKind,
+    SolverPerformance, fmt_g,
+};
+pub use matrix::{Interface, LduMatrix, SMALL, VSMALL, norm_factor, sum_mag, sum_prod};
+pub use solvers::solve;
+
+/// Why a solve could not run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LinalgError {
+    /// The matrix, addressing, interfaces or vectors do not fit together.
+    #[error("{0}")]
+    Input(String),
+    /// The requested solver, preconditioner or smoother does not apply to this matrix.
+    #[error("{0}")]
+    Selection(String),
+}
