@@ -1,6 +1,7 @@
 //! Lagrangian parcels: storage, tracking, injection, size distributions, forces, patch interaction,
 //! interpolation, averaging, MPPIC corrections, coupling, IO.
 
+pub mod coupling;
 pub mod distribution;
 pub mod forces;
 pub mod injection;
