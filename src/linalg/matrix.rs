@@ -92,8 +92,9 @@ impl LduMatrix {
         s.copy_from_slice(&self.diag);
         let lo = self.lower();
         for (f, (&l, &u)) in addr.lower.iter().zip(&addr.upper).enumerate() {
-            s[l as usize] += lo[f];
-            s[u as usize] += self.upper[f];
+            // Row sums: row u holds lower[f], row l holds upper[f].
+            s[u as usize] += lo[f];
+            s[l as usize] += self.upper[f];
         }
         for i in ifs {
             for (&c, &k) in i.face_cells.iter().zip(&i.coeffs) {
@@ -170,7 +171,7 @@ mod tests {
         assert_eq!(r, [1.0, -1.0]);
         let mut s = [0.0; 2];
         a.sum_a(&addr, &[], &mut s);
-        assert_eq!(s, [2.0, 2.0]);
+        assert_eq!(s, [3.0, 1.0]);
     }
 
     #[test]
@@ -204,8 +205,8 @@ mod tests {
         a.amul(&addr, &[], &x, &mut ax);
         assert_eq!(ax, [1.0, 7.0]);
         let mut tmp = [0.0; 2];
-        // xRef = 2, sumA = (2, 2): |1-4| + |0-4| + |7-4| + |1-4| = 13
+        // xRef = 2, sumA = (3, 1): |1-6| + |0-6| + |7-2| + |1-2| = 17
         let nf = norm_factor(&a, &addr, &[], &x, &b, &ax, &mut tmp);
-        assert_eq!(nf, 13.0 + SMALL);
+        assert_eq!(nf, 17.0 + SMALL);
     }
 }
