@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use coarsefoam::case::solution::FvSolution;
 use coarsefoam::foam::{self, Item};
-use coarsefoam::linalg::{LduAddressing, LduMatrix, SolverKind, solve};
+use coarsefoam::linalg::{LduAddressing, LduMatrix, SolverKind, face_area_pair_weights, solve};
 use coarsefoam::mesh::geometry::Geometry;
 use coarsefoam::mesh::io::read_polymesh;
 use coarsefoam::mesh::polymesh::PolyMesh;
@@ -357,10 +357,18 @@ fn run_one(
     let of = parse_log(&log);
     let t_of = read_written_t(&dir.join(format!("{}", ph.dt)).join("T"));
 
-    let ctl = FvSolution::read(&dir)
+    let mut ctl = FvSolution::read(&dir)
         .expect("fvSolution")
         .solver("T")
         .expect("solver entry");
+    if let SolverKind::Gamg(g) = &mut ctl.kind {
+        let ni = mesh.n_internal_faces();
+        let areas: Vec<[f64; 3]> = geom.face_areas[..ni]
+            .iter()
+            .map(|v| [v[0], v[1], v[2]])
+            .collect();
+        g.face_weights = Some(face_area_pair_weights(&areas).into());
+    }
     let t0 = initial_t(mesh.n_cells());
     let (a, addr, b) = assemble(mesh, geom, ph, &t0);
     let mut x = t0.clone();
@@ -480,13 +488,24 @@ const SYM_SOLVERS: &[&str] = &[
     "solver smoothSolver; smoother GaussSeidel; nSweeps 4; tolerance 1e-30; relTol 0; maxIter 20;",
     "solver PCG; preconditioner DIC; tolerance 1e-30; relTol 0; maxIter 5;",
     "solver PCG; preconditioner DIC; tolerance 1; relTol 0; minIter 2;",
+    "solver GAMG; smoother GaussSeidel; tolerance 1e-10; relTol 0;",
+    "solver GAMG; smoother DIC; tolerance 1e-10; relTol 0;",
+    "solver GAMG; smoother DICGaussSeidel; tolerance 1e-10; relTol 0;",
+    "solver GAMG; smoother symGaussSeidel; tolerance 1e-10; relTol 0;",
+    "solver GAMG; smoother GaussSeidel; nCellsInCoarsestLevel 4; directSolveCoarsest yes; tolerance 1e-10; relTol 0;",
+    "solver GAMG; smoother GaussSeidel; nPreSweeps 1; nPostSweeps 3; nFinestSweeps 1; tolerance 1e-10; relTol 0;",
+    "solver GAMG; smoother GaussSeidel; mergeLevels 2; tolerance 1e-10; relTol 0;",
+    "solver GAMG; smoother GaussSeidel; scaleCorrection no; tolerance 1e-10; relTol 0;",
+    "solver GAMG; smoother GaussSeidel; tolerance 1e-6; relTol 0.01;",
 ];
 
 fn run_all(meshed: &(PathBuf, PolyMesh, Geometry), tag: &str, ph: &Physics, solvers: &[&str]) {
     let mut failures = Vec::new();
     for (i, s) in solvers.iter().enumerate() {
         let o = run_one(meshed, &format!("{tag}_{i}"), ph, s);
-        let gamg = s.contains("GAMG");
+        // Our mergeLevels combines levels by re-agglomerating the composed map; the coarse face order
+        // may differ from OpenFOAM's, so only the solution is compared.
+        let gamg = s.contains("mergeLevels");
         // Stopped early (maxIter, minIter, loose tolerance): T is only as close as the residual says.
         let loose = s.contains("maxIter") || s.contains("minIter") || s.contains("relTol 0.01");
         let t_tol = if loose || s.contains("1e-6;") {
@@ -546,6 +565,9 @@ fn convection_2d_every_asymmetric_solver() {
         "solver smoothSolver; smoother symGaussSeidel; tolerance 1e-9; relTol 0;",
         "solver smoothSolver; smoother DILU; nSweeps 2; tolerance 1e-9; relTol 0;",
         "solver smoothSolver; smoother DILUGaussSeidel; tolerance 1e-9; relTol 0;",
+        "solver GAMG; smoother GaussSeidel; tolerance 1e-10; relTol 0;",
+        "solver GAMG; smoother DILU; tolerance 1e-10; relTol 0;",
+        "solver GAMG; smoother DILUGaussSeidel; nCellsInCoarsestLevel 4; directSolveCoarsest yes; tolerance 1e-10; relTol 0;",
     ];
     run_all(&meshed, "linalg_conv2d", &ph, &solvers);
     // The matrix really is asymmetric, so the symmetric-only choices are refused as OpenFOAM does.

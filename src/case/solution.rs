@@ -10,7 +10,7 @@
 //! | `relTol` | 0 | residual relative to the initial one to reach |
 //! | `maxIter` / `minIter` | 1000 / 0 | iteration bounds |
 //! | `nSweeps` | 1 | smoothSolver sweeps between residual checks |
-//! | GAMG: `nCellsInCoarsestLevel` 10, `mergeLevels` 1, `nPreSweeps` 0, `nPostSweeps` 2, `nFinestSweeps` 2, `maxPreSweeps` 4, `maxPostSweeps` 4, `preSweepsLevelMultiplier` 1, `postSweepsLevelMultiplier` 1, `scaleCorrection` yes, `interpolateCorrection` no, `directSolveCoarsest` no, `agglomerator` faceAreaPair; `cacheAgglomeration`, `processorAgglomerator` ignored | | |
+//! | GAMG: `nCellsInCoarsestLevel` 10, `mergeLevels` 1, `nPreSweeps` 0, `nPostSweeps` 2, `nFinestSweeps` 2, `maxPreSweeps` 4, `maxPostSweeps` 4, `preSweepsLevelMultiplier` 1, `postSweepsLevelMultiplier` 1, `scaleCorrection` yes for symmetric / no for asymmetric matrices, `interpolateCorrection` no, `directSolveCoarsest` no, `agglomerator` faceAreaPair; `cacheAgglomeration`, `processorAgglomerator` ignored | | |
 //!
 //! ```text
 //! solvers { p { solver PCG; preconditioner DIC; tolerance 1e-6; relTol 0.05; } "(U|k)Final" { ... } }
@@ -315,9 +315,12 @@ fn gamg_controls(d: &Dict, smoother: Smoother) -> FoamResult<GamgControls> {
         max_post_sweeps: non_negative(d, "maxPostSweeps", def.max_post_sweeps)?,
         n_finest_sweeps: non_negative(d, "nFinestSweeps", def.n_finest_sweeps)?,
         interpolate_correction: d.switch_or("interpolateCorrection", def.interpolate_correction)?,
-        scale_correction: d.switch_or("scaleCorrection", def.scale_correction)?,
+        scale_correction: match d.get("scaleCorrection") {
+            Some(_) => Some(d.switch("scaleCorrection")?),
+            None => def.scale_correction,
+        },
         direct_solve_coarsest: d.switch_or("directSolveCoarsest", def.direct_solve_coarsest)?,
-        face_areas: None,
+        face_weights: None,
     })
 }
 

@@ -151,8 +151,8 @@ impl Smoother {
 /// How GAMG builds its coarse levels.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Agglomerator {
-    /// `faceAreaPair`: pairs cells across the faces of largest (perturbed) area; needs face areas
-    /// ([`super::LduAddressing`] alone has none: the caller passes them with the controls).
+    /// `faceAreaPair`: pairs cells across the faces of largest (perturbed) area; needs face weights
+    /// from the mesh in [`GamgControls::face_weights`].
     FaceAreaPair,
     /// `algebraicPair`: pairs cells across the faces of largest off-diagonal coefficient magnitude.
     AlgebraicPair,
@@ -185,12 +185,13 @@ pub struct GamgControls {
     pub n_finest_sweeps: usize,
     /// `interpolateCorrection` (default no).
     pub interpolate_correction: bool,
-    /// `scaleCorrection` (default yes).
-    pub scale_correction: bool,
+    /// `scaleCorrection`; `None`: OpenFOAM's default, yes for a symmetric matrix, no for an asymmetric one.
+    pub scale_correction: Option<bool>,
     /// `directSolveCoarsest` (default no): factorise the coarsest level instead of iterating on it.
     pub direct_solve_coarsest: bool,
-    /// Face weights for `faceAreaPair` (|Sf| per internal face, m^2), set by the caller from the mesh.
-    pub face_areas: Option<Vec<[f64; 3]>>,
+    /// Face weights for `faceAreaPair`, one per internal face, set by the caller from the mesh with
+    /// [`super::face_area_pair_weights`]; without them GAMG weighs faces by `|upper|` (algebraicPair).
+    pub face_weights: Option<std::sync::Arc<[f64]>>,
 }
 
 impl Default for GamgControls {
@@ -208,9 +209,9 @@ impl Default for GamgControls {
             max_post_sweeps: 4,
             n_finest_sweeps: 2,
             interpolate_correction: false,
-            scale_correction: true,
+            scale_correction: None,
             direct_solve_coarsest: false,
-            face_areas: None,
+            face_weights: None,
         }
     }
 }

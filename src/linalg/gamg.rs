@@ -1,20 +1,638 @@
-//! Geometric-algebraic multigrid (OpenFOAM's GAMG): pairwise agglomeration, V-cycles.
+//! Geometric-algebraic multigrid with OpenFOAM v1912's GAMG semantics: pairwise agglomeration by face
+//! weights (faceAreaPair or algebraicPair), the coarse matrices as sums of fine coefficients, V-cycles
+//! with restricted residuals, prolongation, correction scaling, post-smoothing and finest sweeps, and the
+//! coarsest level solved by PCG/DIC (PBiCGStab/DILU if asymmetric) to the solver's own tolerance, or
+//! directly (dense LU) with `directSolveCoarsest`.
 
 use super::addressing::LduAddressing;
-use super::controls::{GamgControls, SolverControls, SolverPerformance};
-use super::matrix::{Interface, LduMatrix};
+use super::controls::{
+    Agglomerator, GamgControls, Preconditioner, SolverControls, SolverKind, SolverPerformance,
+};
+use super::matrix::{Interface, LduMatrix, VSMALL, norm_factor, sum_mag};
+use super::smoother::Smooth;
+use super::solvers::{pbicgstab, pcg};
+
+/// OpenFOAM's `GAMGAgglomeration` default `maxLevels`.
+const MAX_LEVELS: usize = 50;
+
+/// faceAreaPair's face weights from internal-face area vectors (m^2): `|Sf/sqrt|Sf| * (1, 1.01, 1.02)|`,
+/// the slight anisotropy breaking ties on uniform meshes the way OpenFOAM does.
+pub fn face_area_pair_weights(areas: &[[f64; 3]]) -> Vec<f64> {
+    areas
+        .iter()
+        .map(|s| {
+            let m = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt().sqrt();
+            let v = [s[0] / m, s[1] / m * 1.01, s[2] / m * 1.02];
+            (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+        })
+        .collect()
+}
+
+/// One coarsening step: from a fine level to the next coarser one.
+struct Coarsening {
+    /// Coarse cell of each fine cell.
+    restrict: Vec<u32>,
+    /// Coarse face of each fine face, or `-(c + 1)` if the face lies inside coarse cell `c`.
+    face_restrict: Vec<i64>,
+    /// Whether the fine face's lower cell maps to the coarse face's upper cell.
+    flip: Vec<bool>,
+    /// The coarse level's addressing.
+    addr: LduAddressing,
+}
+
+/// Pairs each unmatched cell with its unmatched neighbour across the heaviest face; a cell left alone
+/// joins the neighbouring cluster across its heaviest face (OpenFOAM's pairGAMGAgglomeration).
+fn pair_agglomerate(addr: &LduAddressing, w: &[f64], forward: bool) -> (Vec<u32>, usize) {
+    let n = addr.n_cells;
+    let (la, ua) = (&addr.lower, &addr.upper);
+    // Faces of each cell: first those it is upper of, then those it is lower of (OpenFOAM's order).
+    let mut offs = vec![0usize; n + 1];
+    for f in 0..ua.len() {
+        offs[ua[f] as usize + 1] += 1;
+        offs[la[f] as usize + 1] += 1;
+    }
+    for c in 0..n {
+        offs[c + 1] += offs[c];
+    }
+    let mut fill = offs[..n].to_vec();
+    let mut cell_faces = vec![0u32; 2 * ua.len()];
+    for f in 0..ua.len() {
+        let u = ua[f] as usize;
+        cell_faces[fill[u]] = f as u32;
+        fill[u] += 1;
+    }
+    for f in 0..la.len() {
+        let l = la[f] as usize;
+        cell_faces[fill[l]] = f as u32;
+        fill[l] += 1;
+    }
+    const NONE: i64 = -1;
+    let mut map = vec![NONE; n];
+    let mut nc: i64 = 0;
+    for k in 0..n {
+        let c = if forward { k } else { n - 1 - k };
+        if map[c] >= 0 {
+            continue;
+        }
+        let mut best = None;
+        let mut best_w = f64::NEG_INFINITY;
+        for &f in &cell_faces[offs[c]..offs[c + 1]] {
+            let f = f as usize;
+            if map[ua[f] as usize] < 0 && map[la[f] as usize] < 0 && w[f] > best_w {
+                best = Some(f);
+                best_w = w[f];
+            }
+        }
+        if let Some(f) = best {
+            map[ua[f] as usize] = nc;
+            map[la[f] as usize] = nc;
+            nc += 1;
+        } else {
+            let mut best = None;
+            let mut best_w = f64::NEG_INFINITY;
+            for &f in &cell_faces[offs[c]..offs[c + 1]] {
+                let f = f as usize;
+                if w[f] > best_w {
+                    best = Some(f);
+                    best_w = w[f];
+                }
+            }
+            if let Some(f) = best {
+                map[c] = map[ua[f] as usize].max(map[la[f] as usize]);
+            }
+        }
+    }
+    for k in 0..n {
+        let c = if forward { k } else { n - 1 - k };
+        if map[c] < 0 {
+            map[c] = nc;
+            nc += 1;
+        }
+    }
+    if !forward {
+        // Renumber so that coarse cells still follow the fine cells' order.
+        for m in &mut map {
+            *m = nc - 1 - *m;
+        }
+    }
+    (map.into_iter().map(|m| m as u32).collect(), nc as usize)
+}
+
+/// The coarse addressing of `restrict`: coarse faces in order of first appearance per coarse owner,
+/// renumbered owner by owner (OpenFOAM's agglomerateLduAddressing).
+fn coarse_addressing(fine: &LduAddressing, restrict: &[u32], nc: usize) -> Coarsening {
+    let (la, ua) = (&fine.lower, &fine.upper);
+    let nf = ua.len();
+    let mut face_restrict = vec![0i64; nf];
+    // Per coarse owner, its coarse faces (provisional numbers) in order of creation.
+    let mut own_faces: Vec<Vec<u32>> = vec![Vec::new(); nc];
+    let mut nbr_of: Vec<u32> = Vec::new();
+    for f in 0..nf {
+        let (ru, rl) = (restrict[ua[f] as usize], restrict[la[f] as usize]);
+        if ru == rl {
+            face_restrict[f] = -(ru as i64 + 1);
+            continue;
+        }
+        let (own, nei) = if ru > rl { (rl, ru) } else { (ru, rl) };
+        let list = &mut own_faces[own as usize];
+        match list.iter().find(|&&cf| nbr_of[cf as usize] == nei) {
+            Some(&cf) => face_restrict[f] = cf as i64,
+            None => {
+                let cf = nbr_of.len() as u32;
+                nbr_of.push(nei);
+                list.push(cf);
+                face_restrict[f] = cf as i64;
+            }
+        }
+    }
+    let ncf = nbr_of.len();
+    let mut lower = Vec::with_capacity(ncf);
+    let mut upper = Vec::with_capacity(ncf);
+    let mut renum = vec![0u32; ncf];
+    for (own, list) in own_faces.iter().enumerate() {
+        for &cf in list {
+            renum[cf as usize] = lower.len() as u32;
+            lower.push(own as u32);
+            upper.push(nbr_of[cf as usize]);
+        }
+    }
+    let mut flip = vec![false; nf];
+    for f in 0..nf {
+        if face_restrict[f] >= 0 {
+            let cf = renum[face_restrict[f] as usize];
+            face_restrict[f] = cf as i64;
+            // The fine face's upper cell lands on the coarse face's lower cell: flipped.
+            flip[f] = lower[cf as usize] == restrict[ua[f] as usize];
+        }
+    }
+    Coarsening {
+        restrict: restrict.to_vec(),
+        face_restrict,
+        flip,
+        addr: LduAddressing::new(nc, lower, upper),
+    }
+}
+
+/// The agglomeration hierarchy: `steps[l]` coarsens level `l` (0 = the finest) to level `l + 1`.
+struct Agglomeration {
+    steps: Vec<Coarsening>,
+}
+
+fn agglomerate(addr: &LduAddressing, weights: Vec<f64>, g: &GamgControls) -> Agglomeration {
+    let mut steps: Vec<Coarsening> = Vec::new();
+    let mut w = weights;
+    let mut forward = true;
+    let mut pair_levels = 0usize;
+    while steps.len() < MAX_LEVELS - 1 {
+        let fine = steps.last().map(|s| &s.addr).unwrap_or(addr);
+        let (map, nc) = pair_agglomerate(fine, &w, forward);
+        forward = !forward;
+        // Stop before a level would fall below nCellsInCoarsestLevel, or if nothing was merged.
+        if nc < g.n_cells_in_coarsest_level || nc >= fine.n_cells {
+            break;
+        }
+        let step = coarse_addressing(fine, &map, nc);
+        let mut cw = vec![0.0; step.addr.n_faces()];
+        for (f, &cf) in step.face_restrict.iter().enumerate() {
+            if cf >= 0 {
+                cw[cf as usize] += w[f];
+            }
+        }
+        w = cw;
+        if !pair_levels.is_multiple_of(g.merge_levels.max(1)) {
+            // mergeLevels: fold this step into the previous one.
+            if let Some(prev) = steps.pop() {
+                let before = steps.last().map(|s| &s.addr).unwrap_or(addr);
+                let combined: Vec<u32> = prev
+                    .restrict
+                    .iter()
+                    .map(|&c| step.restrict[c as usize])
+                    .collect();
+                steps.push(coarse_addressing(before, &combined, nc));
+            }
+        } else {
+            steps.push(step);
+        }
+        pair_levels += 1;
+    }
+    Agglomeration { steps }
+}
+
+/// The coarse matrix and interfaces of one coarsening step.
+fn coarse_matrix(a: &LduMatrix, ifs: &[Interface], s: &Coarsening) -> (LduMatrix, Vec<Interface>) {
+    let nc = s.addr.n_cells;
+    let ncf = s.addr.n_faces();
+    let mut diag = vec![0.0; nc];
+    for (c, &d) in s.restrict.iter().zip(&a.diag) {
+        diag[*c as usize] += d;
+    }
+    let mut upper = vec![0.0; ncf];
+    let lower = if let Some(lo) = &a.lower {
+        let mut cl = vec![0.0; ncf];
+        for (f, &cf) in s.face_restrict.iter().enumerate() {
+            if cf >= 0 {
+                let cf = cf as usize;
+                if s.flip[f] {
+                    upper[cf] += lo[f];
+                    cl[cf] += a.upper[f];
+                } else {
+                    upper[cf] += a.upper[f];
+                    cl[cf] += lo[f];
+                }
+            } else {
+                diag[(-1 - cf) as usize] += a.upper[f] + lo[f];
+            }
+        }
+        Some(cl)
+    } else {
+        for (f, &cf) in s.face_restrict.iter().enumerate() {
+            if cf >= 0 {
+                upper[cf as usize] += a.upper[f];
+            } else {
+                diag[(-1 - cf) as usize] += 2.0 * a.upper[f];
+            }
+        }
+        None
+    };
+    // Interfaces: fine faces with the same (coarse cell, coarse neighbour) pair become one coarse face.
+    let cifs = ifs
+        .iter()
+        .map(|i| {
+            let mut out = Interface::default();
+            let mut seen: std::collections::HashMap<(u32, u32), usize> = Default::default();
+            for ((&fc, &nb), &k) in i.face_cells.iter().zip(&i.nbr_cells).zip(&i.coeffs) {
+                let key = (s.restrict[fc as usize], s.restrict[nb as usize]);
+                let j = *seen.entry(key).or_insert_with(|| {
+                    out.face_cells.push(key.0);
+                    out.nbr_cells.push(key.1);
+                    out.coeffs.push(0.0);
+                    out.coeffs.len() - 1
+                });
+                out.coeffs[j] += k;
+            }
+            out
+        })
+        .collect();
+    (LduMatrix { diag, upper, lower }, cifs)
+}
+
+/// `coarse[restrict[i]] += fine[i]` after zeroing `coarse`.
+fn restrict_field(coarse: &mut [f64], fine: &[f64], restrict: &[u32]) {
+    coarse.iter_mut().for_each(|v| *v = 0.0);
+    for (&c, &v) in restrict.iter().zip(fine) {
+        coarse[c as usize] += v;
+    }
+}
+
+/// `fine[i] = coarse[restrict[i]]`.
+fn prolong_field(fine: &mut [f64], coarse: &[f64], restrict: &[u32]) {
+    for (f, &c) in fine.iter_mut().zip(restrict) {
+        *f = coarse[c as usize];
+    }
+}
+
+/// OpenFOAM's GAMG correction scaling: the factor minimising the energy error along `x`, plus a
+/// Jacobi step. `ax` is scratch.
+fn scale(
+    x: &mut [f64],
+    ax: &mut [f64],
+    a: &LduMatrix,
+    addr: &LduAddressing,
+    ifs: &[Interface],
+    b: &[f64],
+) {
+    a.amul(addr, ifs, x, ax);
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in 0..x.len() {
+        num += b[i] * x[i];
+        den += ax[i] * x[i];
+    }
+    let den = if den >= 0.0 {
+        den + VSMALL
+    } else {
+        den - VSMALL
+    };
+    let sf = num / den;
+    for i in 0..x.len() {
+        x[i] = sf * x[i] + (b[i] - sf * ax[i]) / a.diag[i];
+    }
+}
+
+/// The coarsest-level solver.
+enum Coarsest {
+    Iterative(SolverControls),
+    Direct(nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>),
+}
+
+fn dense(a: &LduMatrix, addr: &LduAddressing, ifs: &[Interface]) -> nalgebra::DMatrix<f64> {
+    let n = addr.n_cells;
+    let mut m = nalgebra::DMatrix::<f64>::zeros(n, n);
+    for c in 0..n {
+        m[(c, c)] = a.diag[c];
+    }
+    let lo = a.lower();
+    for f in 0..addr.n_faces() {
+        let (l, u) = (addr.lower[f] as usize, addr.upper[f] as usize);
+        m[(l, u)] += a.upper[f];
+        m[(u, l)] += lo[f];
+    }
+    for i in ifs {
+        for ((&c, &nb), &k) in i.face_cells.iter().zip(&i.nbr_cells).zip(&i.coeffs) {
+            m[(c as usize, nb as usize)] -= k;
+        }
+    }
+    m
+}
 
 /// Runs GAMG; `Err` carries a message (input problems only).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn solve(
-    _a: &LduMatrix,
-    _addr: &LduAddressing,
-    _ifs: &[Interface],
-    _x: &mut [f64],
-    _b: &[f64],
-    _ctl: &SolverControls,
-    _g: &GamgControls,
-    _field: &str,
+    a: &LduMatrix,
+    addr: &LduAddressing,
+    ifs: &[Interface],
+    x: &mut [f64],
+    b: &[f64],
+    ctl: &SolverControls,
+    g: &GamgControls,
+    field: &str,
 ) -> Result<SolverPerformance, String> {
-    Err("GAMG is not implemented yet".into())
+    let n = x.len();
+    let mut perf = SolverPerformance::new("GAMG", field);
+    if g.interpolate_correction {
+        return Err("GAMG interpolateCorrection yes is not supported; use no (the default)".into());
+    }
+    // OpenFOAM scales corrections by default only for symmetric matrices.
+    let scale_correction = g.scale_correction.unwrap_or(a.symmetric());
+    let mut ax = vec![0.0; n];
+    a.amul(addr, ifs, x, &mut ax);
+    let mut corr = vec![0.0; n];
+    let nf = norm_factor(a, addr, ifs, x, b, &ax, &mut corr);
+    let mut res: Vec<f64> = b.iter().zip(&ax).map(|(&bb, &aa)| bb - aa).collect();
+    perf.initial_residual = sum_mag(&res) / nf;
+    perf.final_residual = perf.initial_residual;
+    if ctl.min_iter == 0 && perf.check_convergence(ctl.tolerance, ctl.rel_tol) {
+        return Ok(perf);
+    }
+
+    let weights = match (g.agglomerator, &g.face_weights) {
+        (Agglomerator::FaceAreaPair, Some(w)) => {
+            if w.len() != addr.n_faces() {
+                return Err(format!(
+                    "GAMG faceAreaPair: {} face weights for {} faces",
+                    w.len(),
+                    addr.n_faces()
+                ));
+            }
+            w.to_vec()
+        }
+        // Without face areas (or for algebraicPair) the coefficient magnitudes weigh the faces.
+        _ => a.upper.iter().map(|u| u.abs()).collect(),
+    };
+    let agg = agglomerate(addr, weights, g);
+    // Coarse matrices: mats[l] is level l + 1.
+    let mut mats: Vec<(LduMatrix, Vec<Interface>)> = Vec::with_capacity(agg.steps.len());
+    for (l, s) in agg.steps.iter().enumerate() {
+        let (fa, fifs) = if l == 0 {
+            (a, ifs)
+        } else {
+            (&mats[l - 1].0, &mats[l - 1].1[..])
+        };
+        let m = coarse_matrix(fa, fifs, s);
+        mats.push(m);
+    }
+    let nl = mats.len();
+    let level_addr = |l: usize| &agg.steps[l].addr;
+    let mut smoothers: Vec<Smooth> = Vec::with_capacity(nl + 1);
+    smoothers.push(Smooth::new(g.smoother, a, addr));
+    for (l, (m, _)) in mats.iter().enumerate() {
+        smoothers.push(Smooth::new(g.smoother, m, level_addr(l)));
+    }
+    let coarsest = if nl == 0 {
+        None
+    } else {
+        let (m, mifs) = &mats[nl - 1];
+        Some(if g.direct_solve_coarsest {
+            Coarsest::Direct(dense(m, level_addr(nl - 1), mifs).lu())
+        } else {
+            let kind = if m.symmetric() {
+                SolverKind::Pcg {
+                    precond: Preconditioner::Dic,
+                }
+            } else {
+                SolverKind::PBiCGStab {
+                    precond: Preconditioner::Dilu,
+                }
+            };
+            Coarsest::Iterative(
+                SolverControls::new(kind).with_tolerance(ctl.tolerance, ctl.rel_tol),
+            )
+        })
+    };
+    let mut cc: Vec<Vec<f64>> = mats.iter().map(|(m, _)| vec![0.0; m.diag.len()]).collect();
+    let mut cs: Vec<Vec<f64>> = cc.clone();
+    let mut scratch1 = vec![0.0; n];
+    let mut scratch2 = vec![0.0; n];
+
+    loop {
+        if nl == 0 {
+            // Too few cells for a coarse level: GAMG degenerates to smoothing the finest level.
+            smoothers[0].smooth(a, addr, ifs, x, b, g.n_finest_sweeps.max(1));
+        } else {
+            v_cycle(
+                a,
+                addr,
+                ifs,
+                g,
+                scale_correction,
+                &agg,
+                &mats,
+                &mut smoothers,
+                coarsest.as_ref(),
+                x,
+                b,
+                &mut ax,
+                &mut corr,
+                &res,
+                &mut cc,
+                &mut cs,
+                &mut scratch1,
+                &mut scratch2,
+            );
+        }
+        a.amul(addr, ifs, x, &mut ax);
+        for ((r, &bb), &aa) in res.iter_mut().zip(b).zip(&ax) {
+            *r = bb - aa;
+        }
+        perf.final_residual = sum_mag(&res) / nf;
+        perf.n_iterations += 1;
+        if !((perf.n_iterations < ctl.max_iter
+            && !perf.check_convergence(ctl.tolerance, ctl.rel_tol))
+            || perf.n_iterations < ctl.min_iter)
+        {
+            break;
+        }
+    }
+    Ok(perf)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn v_cycle(
+    a: &LduMatrix,
+    addr: &LduAddressing,
+    ifs: &[Interface],
+    g: &GamgControls,
+    scale_correction: bool,
+    agg: &Agglomeration,
+    mats: &[(LduMatrix, Vec<Interface>)],
+    smoothers: &mut [Smooth],
+    coarsest: Option<&Coarsest>,
+    x: &mut [f64],
+    b: &[f64],
+    ax: &mut [f64],
+    corr: &mut [f64],
+    res: &[f64],
+    cc: &mut [Vec<f64>],
+    cs: &mut [Vec<f64>],
+    scratch1: &mut [f64],
+    scratch2: &mut [f64],
+) {
+    let nl = mats.len();
+    let top = nl - 1;
+    let la = |l: usize| &agg.steps[l].addr;
+    restrict_field(&mut cs[0], res, &agg.steps[0].restrict);
+    for l in 0..top {
+        if g.n_pre_sweeps > 0 {
+            let (m, mifs) = &mats[l];
+            cc[l].iter_mut().for_each(|v| *v = 0.0);
+            let sweeps = (g.n_pre_sweeps + g.pre_sweeps_level_multiplier * l).min(g.max_pre_sweeps);
+            smoothers[l + 1].smooth(m, la(l), mifs, &mut cc[l], &cs[l], sweeps);
+            let acf = &mut scratch1[..cc[l].len()];
+            if scale_correction && l + 1 < top {
+                scale(&mut cc[l], acf, m, la(l), mifs, &cs[l]);
+            }
+            m.amul(la(l), mifs, &cc[l], acf);
+            for (s, &v) in cs[l].iter_mut().zip(acf.iter()) {
+                *s -= v;
+            }
+        }
+        let (lo, hi) = cs.split_at_mut(l + 1);
+        restrict_field(&mut hi[0], &lo[l], &agg.steps[l + 1].restrict);
+    }
+
+    match coarsest {
+        Some(Coarsest::Direct(lu)) => {
+            let v = nalgebra::DVector::from_column_slice(&cs[top]);
+            match lu.solve(&v) {
+                Some(sol) => cc[top].copy_from_slice(sol.as_slice()),
+                None => cc[top].iter_mut().for_each(|c| *c = 0.0),
+            }
+        }
+        Some(Coarsest::Iterative(c)) => {
+            let (m, mifs) = &mats[top];
+            cc[top].iter_mut().for_each(|v| *v = 0.0);
+            if m.symmetric() {
+                pcg(
+                    m,
+                    la(top),
+                    mifs,
+                    &mut cc[top],
+                    &cs[top],
+                    c,
+                    Preconditioner::Dic,
+                    "coarsestLevelCorr",
+                );
+            } else {
+                pbicgstab(
+                    m,
+                    la(top),
+                    mifs,
+                    &mut cc[top],
+                    &cs[top],
+                    c,
+                    Preconditioner::Dilu,
+                    "coarsestLevelCorr",
+                );
+            }
+        }
+        None => {}
+    }
+
+    for l in (0..top).rev() {
+        let (m, mifs) = &mats[l];
+        let nlc = cc[l].len();
+        let pre = &mut scratch2[..nlc];
+        if g.n_pre_sweeps > 0 {
+            pre.copy_from_slice(&cc[l]);
+        }
+        {
+            let (lo, hi) = cc.split_at_mut(l + 1);
+            prolong_field(&mut lo[l], &hi[0], &agg.steps[l + 1].restrict);
+        }
+        let acf = &mut scratch1[..nlc];
+        if scale_correction && (g.interpolate_correction || l + 1 < top) {
+            scale(&mut cc[l], acf, m, la(l), mifs, &cs[l]);
+        }
+        if g.n_pre_sweeps > 0 {
+            for (c, &p) in cc[l].iter_mut().zip(pre.iter()) {
+                *c += p;
+            }
+        }
+        let sweeps = (g.n_post_sweeps + g.post_sweeps_level_multiplier * l).min(g.max_post_sweeps);
+        smoothers[l + 1].smooth(m, la(l), mifs, &mut cc[l], &cs[l], sweeps);
+    }
+
+    prolong_field(corr, &cc[0], &agg.steps[0].restrict);
+    if scale_correction {
+        scale(corr, ax, a, addr, ifs, res);
+    }
+    for (xi, &c) in x.iter_mut().zip(corr.iter()) {
+        *xi += c;
+    }
+    smoothers[0].smooth(a, addr, ifs, x, b, g.n_finest_sweeps);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pairs_a_chain() {
+        // 6 cells in a row, heavier faces 0-1, 2-3, 4-5.
+        let addr = LduAddressing::new(6, vec![0, 1, 2, 3, 4], vec![1, 2, 3, 4, 5]);
+        let w = [3.0, 1.0, 3.0, 1.0, 3.0];
+        let (map, nc) = pair_agglomerate(&addr, &w, true);
+        assert_eq!((map, nc), (vec![0, 0, 1, 1, 2, 2], 3));
+        let s = coarse_addressing(&addr, &[0, 0, 1, 1, 2, 2], 3);
+        assert_eq!(s.addr.lower, vec![0, 1]);
+        assert_eq!(s.addr.upper, vec![1, 2]);
+        assert_eq!(s.face_restrict, vec![-1, 0, -2, 1, -3]);
+        // Backward: the same pairs, numbered so coarse cells follow the fine order.
+        let (map, nc) = pair_agglomerate(&addr, &w, false);
+        assert_eq!((map, nc), (vec![0, 0, 1, 1, 2, 2], 3));
+        // An odd cell joins its heaviest neighbour's cluster.
+        let addr = LduAddressing::new(3, vec![0, 1], vec![1, 2]);
+        let (map, nc) = pair_agglomerate(&addr, &[2.0, 1.0], true);
+        assert_eq!((map, nc), (vec![0, 0, 0], 1));
+    }
+
+    #[test]
+    fn coarse_matrix_sums_coefficients() {
+        let addr = LduAddressing::new(4, vec![0, 1, 2], vec![1, 2, 3]);
+        let a = LduMatrix {
+            diag: vec![3.0, 3.0, 3.0, 3.0],
+            upper: vec![-1.0, -2.0, -1.0],
+            lower: Some(vec![-0.5, -0.25, -0.5]),
+        };
+        let s = coarse_addressing(&addr, &[0, 0, 1, 1], 2);
+        let (c, _) = coarse_matrix(&a, &[], &s);
+        assert_eq!(c.diag, vec![6.0 - 1.5, 6.0 - 1.5]);
+        assert_eq!(c.upper, vec![-2.0]);
+        assert_eq!(c.lower, Some(vec![-0.25]));
+    }
+
+    #[test]
+    fn face_area_weights() {
+        let w = face_area_pair_weights(&[[4.0, 0.0, 0.0], [0.0, 4.0, 0.0], [0.0, 0.0, 4.0]]);
+        assert_eq!(w, vec![2.0, 2.0 * 1.01, 2.0 * 1.02]);
+    }
 }

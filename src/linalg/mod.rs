@@ -22,6 +22,7 @@ pub use controls::{
     Agglomerator, GamgControls, Preconditioner, Smoother, SolverControls, SolverKind,
     SolverPerformance, fmt_g,
 };
+pub use gamg::face_area_pair_weights;
 pub use matrix::{Interface, LduMatrix, SMALL, VSMALL, norm_factor, sum_mag, sum_prod};
 pub use solvers::solve;
 

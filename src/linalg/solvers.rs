@@ -444,11 +444,7 @@ mod tests {
         for kind in all_kinds(sym) {
             let mut x = vec![0.0; n];
             let p = solve(a, addr, ifs, &mut x, &b, &ctl(kind.clone()), "T");
-            let p = match p {
-                Ok(p) => p,
-                Err(LinalgError::Input(m)) if m.contains("GAMG is not implemented") => continue,
-                Err(e) => panic!("{kind:?}: {e}"),
-            };
+            let p = p.unwrap_or_else(|e| panic!("{kind:?}: {e}"));
             assert!(p.converged, "{kind:?}: {p}");
             for (xi, ti) in x.iter().zip(&x_true) {
                 assert!((xi - ti).abs() < 1e-10, "{kind:?}: {xi} vs {ti}; {p}");
