@@ -4,7 +4,10 @@
 pub mod case;
 pub mod cloud;
 pub mod compare;
+pub mod field;
+pub mod flow;
 pub mod foam;
+pub mod fv;
 pub mod mesh;
 pub mod run;
 pub mod scene;

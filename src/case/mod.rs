@@ -1,6 +1,7 @@
 //! A case on disk: controlDict and time control, time-directory names, atomic writing.
 
 pub mod control;
+pub mod schemes;
 pub mod time;
 
 pub use control::{Control, StartFrom, WriteControl};

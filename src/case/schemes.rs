@@ -1,0 +1,249 @@
+//! `system/fvSchemes`: discretisation schemes looked up by OpenFOAM's term keys (`ddt(U)`,
+//! `div(phi,U)`, `laplacian(nu,U)`, `grad(p)`, `interpolate(HbyA)`), with each section's `default`.
+
+use std::path::{Path, PathBuf};
+
+use crate::foam::value::Pos;
+use crate::foam::{self, Dict, FoamError, FoamResult, Item};
+
+/// Time-derivative schemes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DdtScheme {
+    /// First-order implicit.
+    Euler,
+}
+
+/// Face interpolation schemes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Interp {
+    /// Distance-weighted linear.
+    Linear,
+    /// Upwind on the sign of a flux (convection terms only).
+    Upwind,
+}
+
+/// Surface-normal gradient schemes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SnGrad {
+    /// Non-orthogonal delta with the explicit correction.
+    Corrected,
+    /// Non-orthogonal delta without the correction.
+    Uncorrected,
+    /// `1/|d|`, no correction.
+    Orthogonal,
+}
+
+/// A `Gauss <interpolation> <snGrad>` laplacian scheme.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LaplacianScheme {
+    /// Interpolation of the diffusivity.
+    pub gamma: Interp,
+    /// The normal-gradient scheme.
+    pub sn_grad: SnGrad,
+}
+
+/// Gradient schemes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GradScheme {
+    /// Gauss theorem with linear face values.
+    GaussLinear,
+}
+
+/// The fvSchemes dictionary.
+#[derive(Clone, Debug)]
+pub struct FvSchemes {
+    /// The file's body.
+    pub dict: Dict,
+    /// The file read.
+    pub path: PathBuf,
+}
+
+fn words(items: &[Item]) -> Vec<String> {
+    items
+        .iter()
+        .map(|i| match i {
+            Item::Word(w) => w.clone(),
+            Item::Label(l) => l.to_string(),
+            Item::Scalar(s) => s.to_string(),
+            other => other.kind().to_string(),
+        })
+        .collect()
+}
+
+impl FvSchemes {
+    /// Reads `system/fvSchemes`.
+    pub fn read(case: &Path) -> FoamResult<FvSchemes> {
+        let path = case.join("system/fvSchemes");
+        let f = foam::read_file(&path)?;
+        Ok(FvSchemes { dict: f.body, path })
+    }
+
+    /// From a parsed dictionary (tests).
+    pub fn from_dict(dict: Dict) -> FvSchemes {
+        FvSchemes {
+            dict,
+            path: PathBuf::from("system/fvSchemes"),
+        }
+    }
+
+    /// The scheme words for `key` in `section`, falling back to the section's `default` unless it is
+    /// `none` (OpenFOAM's rule); an error names the key OpenFOAM would look up.
+    pub fn lookup(&self, section: &str, key: &str) -> FoamResult<(Vec<String>, Pos)> {
+        let sec = self.dict.opt_dict(section)?.ok_or_else(|| {
+            FoamError::file(
+                &self.path,
+                format!("no '{section}' dictionary (needed for '{key}')"),
+            )
+        })?;
+        if let Some(e) = sec.get(key) {
+            return Ok((words(e.stream()?), e.pos.clone()));
+        }
+        if let Some(e) = sec.get_exact("default") {
+            let w = words(e.stream()?);
+            if w.first().map(String::as_str) != Some("none") {
+                return Ok((w, e.pos.clone()));
+            }
+        }
+        Err(FoamError::at(
+            &sec.pos,
+            format!(
+                "keyword '{key}' is undefined in '{section}' and there is no default; the solver \
+                 needs an entry '{key}' in {}/{section}",
+                self.path.display()
+            ),
+        ))
+    }
+
+    fn unsupported(pos: &Pos, key: &str, got: &[String], accepted: &str) -> FoamError {
+        FoamError::at(
+            pos,
+            format!(
+                "'{key}': unsupported scheme '{}'; supported: {accepted}",
+                got.join(" ")
+            ),
+        )
+    }
+
+    /// The ddt scheme for `key` (e.g. `ddt(U)`).
+    pub fn ddt(&self, key: &str) -> FoamResult<DdtScheme> {
+        let (w, pos) = self.lookup("ddtSchemes", key)?;
+        match w.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+            ["Euler"] => Ok(DdtScheme::Euler),
+            _ => Err(Self::unsupported(&pos, key, &w, "Euler")),
+        }
+    }
+
+    /// The convection scheme for `key` (e.g. `div(phi,U)`): `Gauss linear` or `Gauss upwind`.
+    pub fn div(&self, key: &str) -> FoamResult<Interp> {
+        let (w, pos) = self.lookup("divSchemes", key)?;
+        match w.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+            ["Gauss", "linear"] => Ok(Interp::Linear),
+            ["Gauss", "upwind"] => Ok(Interp::Upwind),
+            _ => Err(Self::unsupported(
+                &pos,
+                key,
+                &w,
+                "Gauss linear, Gauss upwind",
+            )),
+        }
+    }
+
+    /// The laplacian scheme for `key` (e.g. `laplacian(nu,U)`).
+    pub fn laplacian(&self, key: &str) -> FoamResult<LaplacianScheme> {
+        let (w, pos) = self.lookup("laplacianSchemes", key)?;
+        let sn = match w.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+            ["Gauss", "linear", "corrected"] => SnGrad::Corrected,
+            ["Gauss", "linear", "uncorrected"] => SnGrad::Uncorrected,
+            ["Gauss", "linear", "orthogonal"] => SnGrad::Orthogonal,
+            _ => {
+                return Err(Self::unsupported(
+                    &pos,
+                    key,
+                    &w,
+                    "Gauss linear corrected, Gauss linear uncorrected, Gauss linear orthogonal",
+                ));
+            }
+        };
+        Ok(LaplacianScheme {
+            gamma: Interp::Linear,
+            sn_grad: sn,
+        })
+    }
+
+    /// The gradient scheme for `key` (e.g. `grad(p)`).
+    pub fn grad(&self, key: &str) -> FoamResult<GradScheme> {
+        let (w, pos) = self.lookup("gradSchemes", key)?;
+        match w.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+            ["Gauss", "linear"] => Ok(GradScheme::GaussLinear),
+            _ => Err(Self::unsupported(&pos, key, &w, "Gauss linear")),
+        }
+    }
+
+    /// The interpolation scheme for `key` (e.g. `interpolate(HbyA)`, `flux(HbyA)`).
+    pub fn interpolation(&self, key: &str) -> FoamResult<Interp> {
+        let (w, pos) = self.lookup("interpolationSchemes", key)?;
+        match w.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+            ["linear"] => Ok(Interp::Linear),
+            _ => Err(Self::unsupported(&pos, key, &w, "linear")),
+        }
+    }
+
+    /// The normal-gradient scheme for `key` (e.g. `snGrad(p)`).
+    pub fn sn_grad(&self, key: &str) -> FoamResult<SnGrad> {
+        let (w, pos) = self.lookup("snGradSchemes", key)?;
+        match w.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+            ["corrected"] => Ok(SnGrad::Corrected),
+            ["uncorrected"] => Ok(SnGrad::Uncorrected),
+            ["orthogonal"] => Ok(SnGrad::Orthogonal),
+            _ => Err(Self::unsupported(
+                &pos,
+                key,
+                &w,
+                "corrected, uncorrected, orthogonal",
+            )),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn schemes(text: &str) -> FvSchemes {
+        FvSchemes::from_dict(foam::parse_str(text, None).unwrap().body)
+    }
+
+    #[test]
+    fn key_then_default_then_error() {
+        let s = schemes(
+            "ddtSchemes { default Euler; }\n\
+             divSchemes { default none; div(phi,U) Gauss linear; }\n\
+             laplacianSchemes { default Gauss linear corrected; }\n\
+             gradSchemes { default Gauss linear; }\n",
+        );
+        assert_eq!(s.ddt("ddt(U)").unwrap(), DdtScheme::Euler);
+        assert_eq!(s.div("div(phi,U)").unwrap(), Interp::Linear);
+        assert_eq!(
+            s.laplacian("laplacian(nu,U)").unwrap().sn_grad,
+            SnGrad::Corrected
+        );
+        let e = s.div("div(phiHbyA,U)").unwrap_err().to_string();
+        assert!(
+            e.contains("'div(phiHbyA,U)'") && e.contains("divSchemes"),
+            "{e}"
+        );
+        let e = s
+            .interpolation("interpolate(HbyA)")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("interpolationSchemes"), "{e}");
+    }
+
+    #[test]
+    fn unsupported_scheme_lists_the_supported() {
+        let s = schemes("divSchemes { div(phi,U) Gauss QUICK; }\n");
+        let e = s.div("div(phi,U)").unwrap_err().to_string();
+        assert!(e.contains("QUICK") && e.contains("Gauss upwind"), "{e}");
+        assert!(e.contains(":1:"), "{e}");
+    }
+}

@@ -1,0 +1,507 @@
+//! Cell and face fields with their patch conditions, read from and written to OpenFOAM field files
+//! as OpenFOAM v1912 reads and writes them.
+
+pub mod fvmesh;
+pub mod patch;
+pub mod value;
+
+use std::path::Path;
+
+pub use fvmesh::{FvMesh, FvPatch};
+pub use patch::{Bc, PatchField};
+pub use value::FieldValue;
+
+use crate::foam::{
+    self, Dict, Dims, Entry, FoamError, FoamFile, FoamResult, Item, Key, List, Value,
+};
+
+/// A cell (volume) field: one value per cell and a condition with face values per patch.
+#[derive(Clone, Debug)]
+pub struct VolField<T> {
+    /// Object name (`U`, `p`, `U.air`).
+    pub name: String,
+    /// Dimensions as written in the file.
+    pub dims: Dims,
+    /// Cell values.
+    pub internal: Vec<T>,
+    /// One entry per mesh patch, in mesh order.
+    pub patches: Vec<PatchField<T>>,
+}
+
+/// A face field of scalars (fluxes): internal faces and one value array per patch (empty on `empty`
+/// patches). Patch conditions are `calculated` (`empty` on empty patches).
+#[derive(Clone, Debug)]
+pub struct SurfaceField {
+    /// Object name (`phi`).
+    pub name: String,
+    /// Dimensions.
+    pub dims: Dims,
+    /// True for fluxes (written with `oriented oriented;`).
+    pub oriented: bool,
+    /// Internal face values.
+    pub internal: Vec<f64>,
+    /// Patch face values, per mesh patch.
+    pub patches: Vec<Vec<f64>>,
+}
+
+impl SurfaceField {
+    /// A field of zeros shaped on `mesh`.
+    pub fn zeros(mesh: &FvMesh, name: &str, dims: Dims, oriented: bool) -> SurfaceField {
+        SurfaceField {
+            name: name.to_string(),
+            dims,
+            oriented,
+            internal: vec![0.0; mesh.n_internal],
+            patches: mesh.patches.iter().map(|p| vec![0.0; p.size]).collect(),
+        }
+    }
+
+    /// Reads a `surfaceScalarField` file (patch values of every patch; conditions not kept).
+    pub fn read(path: &Path, mesh: &FvMesh) -> FoamResult<SurfaceField> {
+        let f = foam::read_file(path)?;
+        let name = object_name(&f, path);
+        let dims = read_dims(&f.body)?;
+        let internal = read_values::<f64>(&f.body, "internalField", mesh.n_internal)?;
+        let bf = f.body.dict("boundaryField")?;
+        let mut patches = Vec::with_capacity(mesh.patches.len());
+        for p in &mesh.patches {
+            if p.size == 0 {
+                patches.push(Vec::new());
+                continue;
+            }
+            let d = bf
+                .get(&p.name)
+                .and_then(Entry::as_dict)
+                .ok_or_else(|| missing_patch(&bf.pos, &p.name, &name))?;
+            patches.push(read_values::<f64>(d, "value", p.size)?);
+        }
+        Ok(SurfaceField {
+            name,
+            dims,
+            oriented: f.body.contains("oriented"),
+            internal,
+            patches,
+        })
+    }
+
+    /// The field as an OpenFOAM file for time directory `location`.
+    pub fn to_file(&self, mesh: &FvMesh, location: &str) -> FoamFile {
+        let mut f = FoamFile::new("surfaceScalarField", &self.name, Some(location));
+        let b = &mut f.body;
+        put(b, "dimensions", vec![Item::Dims(self.dims.clone())]);
+        if self.oriented {
+            put(b, "oriented", vec![Item::Word("oriented".into())]);
+        }
+        put(b, "internalField", field_items(&self.internal));
+        let mut bf = Dict::default();
+        for (p, v) in mesh.patches.iter().zip(&self.patches) {
+            let mut pd = Dict::default();
+            if p.is_empty_patch() {
+                put(&mut pd, "type", vec![Item::Word("empty".into())]);
+            } else {
+                put(&mut pd, "type", vec![Item::Word("calculated".into())]);
+            }
+            put(&mut pd, "value", field_items(v));
+            put_dict(&mut bf, &p.name, pd);
+        }
+        put_dict(b, "boundaryField", bf);
+        f
+    }
+}
+
+fn put(d: &mut Dict, key: &str, items: Vec<Item>) {
+    d.entries.push(Entry {
+        key: Key::Word(key.to_string()),
+        value: Value::Stream(items),
+        pos: Default::default(),
+    });
+}
+
+fn put_dict(d: &mut Dict, key: &str, sub: Dict) {
+    d.entries.push(Entry {
+        key: Key::Word(key.to_string()),
+        value: Value::Dict(sub),
+        pos: Default::default(),
+    });
+}
+
+/// `uniform v` when every value is the same, else `nonuniform List<T> N(...)` (OpenFOAM's
+/// `Field::writeEntry`); an empty field is `nonuniform 0()`.
+pub fn field_items<T: FieldValue>(v: &[T]) -> Vec<Item> {
+    if let Some(first) = v.first()
+        && v.iter().all(|x| x == first)
+    {
+        return vec![Item::Word("uniform".into()), first.to_item()];
+    }
+    if v.is_empty() {
+        return vec![
+            Item::Word("nonuniform".into()),
+            Item::List(List::Scalars(Vec::new())),
+        ];
+    }
+    vec![
+        Item::Word("nonuniform".into()),
+        Item::Word(format!("List<{}>", T::TYPE)),
+        Item::List(T::to_list(v)),
+    ]
+}
+
+fn object_name(f: &FoamFile, path: &Path) -> String {
+    f.header
+        .as_ref()
+        .and_then(|h| h.word("object").ok().map(str::to_string))
+        .unwrap_or_else(|| {
+            path.file_name()
+                .map(|n| n.to_string_lossy().trim_end_matches(".gz").to_string())
+                .unwrap_or_default()
+        })
+}
+
+fn read_dims(d: &Dict) -> FoamResult<Dims> {
+    let e = d.require("dimensions")?;
+    match e.stream()? {
+        [Item::Dims(dims)] => Ok(dims.clone()),
+        _ => Err(FoamError::at(
+            &e.pos,
+            "keyword 'dimensions' must be a dimension set such as [0 1 -1 0 0 0 0]",
+        )),
+    }
+}
+
+fn missing_patch(pos: &foam::value::Pos, patch: &str, field: &str) -> FoamError {
+    FoamError::at(
+        pos,
+        format!(
+            "field '{field}': no entry for mesh patch '{patch}' in boundaryField (give the patch \
+             name, one of its groups, or a regular expression that matches it)"
+        ),
+    )
+}
+
+/// Reads `uniform v` or `nonuniform List<T> n(...)` of `n` values from keyword `key`.
+pub fn read_values<T: FieldValue>(d: &Dict, key: &str, n: usize) -> FoamResult<Vec<T>> {
+    let e = d.require(key)?;
+    let s = e.stream()?;
+    let bad = |what: &str| {
+        FoamError::at(
+            &e.pos,
+            format!(
+                "keyword '{key}': {what}; expected 'uniform <{t}>' or 'nonuniform List<{t}> {n}(...)'",
+                t = T::TYPE
+            ),
+        )
+    };
+    match s {
+        [Item::Word(u), v] if u == "uniform" => {
+            let x = T::from_item(v).ok_or_else(|| bad(&format!("not a {}", T::TYPE)))?;
+            Ok(vec![x; n])
+        }
+        [Item::Word(u), rest @ ..] if u == "nonuniform" => {
+            let list = match rest {
+                [Item::Word(_), Item::List(l)] | [Item::List(l)] => l,
+                _ => return Err(bad("malformed nonuniform list")),
+            };
+            if list.is_empty() && n == 0 {
+                return Ok(Vec::new());
+            }
+            let v = T::from_list(list)
+                .ok_or_else(|| bad(&format!("list elements are not {}s", T::TYPE)))?;
+            if v.len() != n {
+                return Err(bad(&format!("{} values for {n} faces or cells", v.len())));
+            }
+            Ok(v)
+        }
+        // OpenFOAM also reads a bare value as uniform (old format).
+        [v] if T::from_item(v).is_some() => Ok(vec![T::from_item(v).unwrap_or(T::zero()); n]),
+        _ => Err(bad("unrecognised value")),
+    }
+}
+
+fn parse_bc<T: FieldValue>(
+    d: &Dict,
+    patch: &FvPatch,
+    internal: &[T],
+    field: &str,
+) -> FoamResult<PatchField<T>> {
+    let te = d.require("type")?;
+    let ty = d.word("type")?;
+    let n = patch.size;
+    let value_or = |d: &Dict| -> FoamResult<Option<Vec<T>>> {
+        if d.contains("value") {
+            read_values(d, "value", n).map(Some)
+        } else {
+            Ok(None)
+        }
+    };
+    if patch.is_empty_patch() != (ty == "empty") {
+        return Err(FoamError::at(
+            &te.pos,
+            format!(
+                "field '{field}', patch '{}': condition '{ty}' on a mesh patch of type '{}'; an \
+                 'empty' mesh patch takes exactly the 'empty' condition",
+                patch.name, patch.kind
+            ),
+        ));
+    }
+    let zeros = || vec![T::zero(); n];
+    let (bc, value) = match ty {
+        "fixedValue" => (Bc::FixedValue, read_values(d, "value", n)?),
+        "noSlip" => (Bc::NoSlip, zeros()),
+        "zeroGradient" => (Bc::ZeroGradient, zeros()),
+        "fixedGradient" => {
+            let g = read_values(d, "gradient", n)?;
+            (Bc::FixedGradient(g), zeros())
+        }
+        "calculated" => (Bc::Calculated, read_values(d, "value", n)?),
+        "extrapolatedCalculated" => (
+            Bc::ExtrapolatedCalculated,
+            value_or(d)?.unwrap_or_else(zeros),
+        ),
+        "slip" => (Bc::Slip, zeros()),
+        "symmetry" => (Bc::Symmetry, zeros()),
+        "symmetryPlane" => (Bc::SymmetryPlane, zeros()),
+        "empty" => (Bc::Empty, Vec::new()),
+        other => {
+            return Err(FoamError::at(
+                &te.pos,
+                format!(
+                    "field '{field}', patch '{}': unknown patch condition '{other}'; supported: {}",
+                    patch.name,
+                    patch::SUPPORTED.join(" ")
+                ),
+            ));
+        }
+    };
+    let mut pf = PatchField { bc, value };
+    // OpenFOAM evaluates gradient-type and constraint conditions when it reads them.
+    if !matches!(pf.bc, Bc::ExtrapolatedCalculated) || !d.contains("value") {
+        pf.evaluate(patch, internal);
+    }
+    Ok(pf)
+}
+
+/// Finds the `boundaryField` entry for each mesh patch as OpenFOAM v1912 does: literal patch names
+/// first, then patch groups (later entries first), then regular expressions; an `empty` mesh patch
+/// without an entry gets `empty`. A literal key that names neither a patch nor a group is an error.
+fn match_patches<'a>(
+    bf: &'a Dict,
+    mesh: &FvMesh,
+    field: &str,
+) -> FoamResult<Vec<Option<&'a Dict>>> {
+    let mut out: Vec<Option<&Dict>> = vec![None; mesh.patches.len()];
+    for e in &bf.entries {
+        let (Key::Word(k), Some(d)) = (&e.key, e.as_dict()) else {
+            continue;
+        };
+        if let Some(i) = mesh.patch_index(k) {
+            out[i] = Some(d);
+        } else if !mesh
+            .patches
+            .iter()
+            .any(|p| p.groups.iter().any(|g| g == k) || p.kind == *k)
+        {
+            return Err(FoamError::at(
+                &e.pos,
+                format!(
+                    "field '{field}': boundaryField entry '{k}' names no patch or patch group of the \
+                     mesh; mesh patches: {}",
+                    mesh.patches
+                        .iter()
+                        .map(|p| p.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                ),
+            ));
+        }
+    }
+    for e in bf.entries.iter().rev() {
+        let (Key::Word(k), Some(d)) = (&e.key, e.as_dict()) else {
+            continue;
+        };
+        for (i, p) in mesh.patches.iter().enumerate() {
+            if out[i].is_none() && p.groups.iter().any(|g| g == k) {
+                out[i] = Some(d);
+            }
+        }
+    }
+    for (i, p) in mesh.patches.iter().enumerate() {
+        if out[i].is_none() && !p.is_empty_patch() {
+            out[i] = bf.get(&p.name).and_then(Entry::as_dict);
+        }
+    }
+    Ok(out)
+}
+
+impl<T: FieldValue> VolField<T> {
+    /// A field of `value` everywhere with the given conditions' types.
+    pub fn uniform(mesh: &FvMesh, name: &str, dims: Dims, value: T, bcs: Vec<Bc<T>>) -> Self {
+        let patches = mesh
+            .patches
+            .iter()
+            .zip(bcs)
+            .map(|(p, bc)| PatchField {
+                bc,
+                value: vec![value; p.size],
+            })
+            .collect();
+        VolField {
+            name: name.to_string(),
+            dims,
+            internal: vec![value; mesh.n_cells],
+            patches,
+        }
+    }
+
+    /// Reads a field file.
+    pub fn read(path: &Path, mesh: &FvMesh) -> FoamResult<Self> {
+        let f = foam::read_file(path)?;
+        let name = object_name(&f, path);
+        let dims = read_dims(&f.body)?;
+        let internal = read_values::<T>(&f.body, "internalField", mesh.n_cells)?;
+        let bf = f.body.dict("boundaryField")?;
+        let matched = match_patches(bf, mesh, &name)?;
+        let mut patches = Vec::with_capacity(mesh.patches.len());
+        for (p, d) in mesh.patches.iter().zip(matched) {
+            let pf = match d {
+                Some(d) => parse_bc(d, p, &internal, &name)?,
+                None if p.is_empty_patch() => PatchField {
+                    bc: Bc::Empty,
+                    value: Vec::new(),
+                },
+                None => return Err(missing_patch(&bf.pos, &p.name, &name)),
+            };
+            patches.push(pf);
+        }
+        Ok(VolField {
+            name,
+            dims,
+            internal,
+            patches,
+        })
+    }
+
+    /// Re-evaluates every patch from the cell values (OpenFOAM's `correctBoundaryConditions`).
+    pub fn correct_boundary_conditions(&mut self, mesh: &FvMesh) {
+        for (pf, p) in self.patches.iter_mut().zip(&mesh.patches) {
+            pf.evaluate(p, &self.internal);
+        }
+    }
+
+    /// True if no patch fixes the value, so a matrix for this field needs a reference level.
+    pub fn needs_reference(&self) -> bool {
+        !self.patches.iter().any(|p| p.bc.fixes_value())
+    }
+
+    /// The field as an OpenFOAM file for time directory `location`.
+    pub fn to_file(&self, mesh: &FvMesh, location: &str) -> FoamFile {
+        let class = format!("vol{}Field", capitalise(T::TYPE));
+        let mut f = FoamFile::new(&class, &self.name, Some(location));
+        let b = &mut f.body;
+        put(b, "dimensions", vec![Item::Dims(self.dims.clone())]);
+        put(b, "internalField", field_items(&self.internal));
+        let mut bf = Dict::default();
+        for (p, pf) in mesh.patches.iter().zip(&self.patches) {
+            let mut pd = Dict::default();
+            put(&mut pd, "type", vec![Item::Word(pf.bc.type_name().into())]);
+            match &pf.bc {
+                Bc::FixedValue | Bc::Calculated | Bc::ExtrapolatedCalculated => {
+                    put(&mut pd, "value", field_items(&pf.value))
+                }
+                Bc::FixedGradient(g) => {
+                    put(&mut pd, "gradient", field_items(g));
+                    put(&mut pd, "value", field_items(&pf.value));
+                }
+                _ => {}
+            }
+            put_dict(&mut bf, &p.name, pd);
+        }
+        put_dict(b, "boundaryField", bf);
+        f
+    }
+}
+
+fn capitalise(s: &str) -> String {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_uppercase().collect::<String>() + c.as_str(),
+        None => String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Geometry;
+    use crate::mesh::boxmesh::box_mesh;
+    use nalgebra::Vector3;
+
+    fn mesh() -> FvMesh {
+        let mut m = box_mesh([2, 1, 1], [2.0, 1.0, 1.0]);
+        m.patches[0].in_groups = vec!["wall".into()];
+        FvMesh::new(&m, &Geometry::new(&m))
+    }
+
+    fn parse(text: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("cf-field-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(format!("f{}", text.len()));
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn reads_group_keys_and_macros() {
+        let m = mesh();
+        let p = parse(
+            "dimensions [0 1 -1 0 0 0 0];\ninternalField uniform (1 2 3);\n\
+             boundaryField { wall { type fixedValue; value $internalField; } }\n",
+        );
+        let u = VolField::<Vector3<f64>>::read(&p, &m).unwrap();
+        assert_eq!(u.internal, vec![Vector3::new(1.0, 2.0, 3.0); 2]);
+        assert_eq!(u.patches[0].bc, Bc::FixedValue);
+        assert_eq!(u.patches[0].value.len(), 10);
+        assert_eq!(u.patches[0].value[3], Vector3::new(1.0, 2.0, 3.0));
+    }
+
+    #[test]
+    fn regex_keys_and_evaluation() {
+        let m = mesh();
+        let p = parse(
+            "dimensions [0 2 -2 0 0 0 0];\ninternalField nonuniform List<scalar> 2(1 5);\n\
+             boundaryField { \"(wa.*|inlet)\" { type zeroGradient; } }\n",
+        );
+        let f = VolField::<f64>::read(&p, &m).unwrap();
+        let cells = &m.patches[0].face_cells;
+        for (v, c) in f.patches[0].value.iter().zip(cells) {
+            assert_eq!(*v, [1.0, 5.0][*c as usize]);
+        }
+        assert!(f.needs_reference());
+    }
+
+    #[test]
+    fn unknown_condition_lists_the_supported_ones() {
+        let m = mesh();
+        let p = parse(
+            "dimensions [0 2 -2 0 0 0 0];\ninternalField uniform 0;\n\
+             boundaryField { walls { type fancyWall; } }\n",
+        );
+        let e = VolField::<f64>::read(&p, &m).unwrap_err().to_string();
+        assert!(e.contains("fancyWall") && e.contains("zeroGradient"), "{e}");
+        assert!(e.contains(":3:"), "position in the message: {e}");
+    }
+
+    #[test]
+    fn patch_names_checked_both_ways() {
+        let m = mesh();
+        let p = parse(
+            "dimensions [0 2 -2 0 0 0 0];\ninternalField uniform 0;\n\
+             boundaryField { walls { type zeroGradient; } outlet { type zeroGradient; } }\n",
+        );
+        let e = VolField::<f64>::read(&p, &m).unwrap_err().to_string();
+        assert!(e.contains("'outlet'") && e.contains("walls"), "{e}");
+        let p =
+            parse("dimensions [0 2 -2 0 0 0 0];\ninternalField uniform 0;\nboundaryField { }\n");
+        let e = VolField::<f64>::read(&p, &m).unwrap_err().to_string();
+        assert!(e.contains("'walls'"), "{e}");
+    }
+}

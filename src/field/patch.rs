@@ -1,0 +1,275 @@
+//! Patch conditions of volume fields, with OpenFOAM's coefficient interface: a face value is
+//! `valueInternalCoeffs * cell value + valueBoundaryCoeffs` and a normal gradient is
+//! `gradientInternalCoeffs * cell value + gradientBoundaryCoeffs`; the implicit operators build their
+//! boundary matrix coefficients from these.
+
+use nalgebra::Vector3;
+
+use super::fvmesh::FvPatch;
+use super::value::FieldValue;
+use crate::foam::{FoamError, FoamResult};
+
+/// The patch condition types coarsefoam supports (OpenFOAM's type names).
+pub const SUPPORTED: &[&str] = &[
+    "fixedValue",
+    "zeroGradient",
+    "calculated",
+    "noSlip",
+    "slip",
+    "symmetry",
+    "symmetryPlane",
+    "empty",
+    "fixedGradient",
+    "extrapolatedCalculated",
+];
+
+/// A patch condition type.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Bc<T> {
+    /// A given value.
+    FixedValue,
+    /// Zero velocity (a fixed value of zero, written without `value`).
+    NoSlip,
+    /// Zero normal gradient.
+    ZeroGradient,
+    /// A given normal gradient (units of the field per m).
+    FixedGradient(Vec<T>),
+    /// Values set by the code that computes the field; not usable in an implicit operator.
+    Calculated,
+    /// Calculated, evaluated as the adjacent cell value.
+    ExtrapolatedCalculated,
+    /// Zero normal component, zero normal gradient of the tangential part (`slip`).
+    Slip,
+    /// The `symmetry` constraint.
+    Symmetry,
+    /// The `symmetryPlane` constraint.
+    SymmetryPlane,
+    /// No faces: the direction is not solved.
+    Empty,
+}
+
+impl<T: FieldValue> Bc<T> {
+    /// OpenFOAM's type name.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Bc::FixedValue => "fixedValue",
+            Bc::NoSlip => "noSlip",
+            Bc::ZeroGradient => "zeroGradient",
+            Bc::FixedGradient(_) => "fixedGradient",
+            Bc::Calculated => "calculated",
+            Bc::ExtrapolatedCalculated => "extrapolatedCalculated",
+            Bc::Slip => "slip",
+            Bc::Symmetry => "symmetry",
+            Bc::SymmetryPlane => "symmetryPlane",
+            Bc::Empty => "empty",
+        }
+    }
+
+    /// True if the condition fixes the value (OpenFOAM's `fixesValue()`).
+    pub fn fixes_value(&self) -> bool {
+        matches!(self, Bc::FixedValue | Bc::NoSlip)
+    }
+
+    /// True if a computed field may overwrite the patch values (OpenFOAM's `assignable()`):
+    /// false for fixed values and for the symmetry-type constraints.
+    pub fn assignable(&self) -> bool {
+        !matches!(
+            self,
+            Bc::FixedValue | Bc::NoSlip | Bc::Slip | Bc::Symmetry | Bc::SymmetryPlane
+        )
+    }
+
+    fn is_transform(&self) -> bool {
+        matches!(self, Bc::Slip | Bc::Symmetry | Bc::SymmetryPlane)
+    }
+}
+
+/// The condition of a field on one patch, with its face values.
+#[derive(Clone, Debug)]
+pub struct PatchField<T> {
+    /// The condition.
+    pub bc: Bc<T>,
+    /// Face values (one per patch face; none on `empty` patches).
+    pub value: Vec<T>,
+}
+
+fn implicit_error<T: FieldValue>(bc: &Bc<T>, patch: &FvPatch) -> FoamError {
+    FoamError::msg(format!(
+        "patch '{}': a '{}' condition cannot be used in an implicit operator (it has no \
+         coefficients); use fixedValue, zeroGradient, fixedGradient or a constraint type",
+        patch.name,
+        bc.type_name()
+    ))
+}
+
+impl<T: FieldValue> PatchField<T> {
+    /// Recomputes the face values from the cell values next to the patch (OpenFOAM's `evaluate`).
+    pub fn evaluate(&mut self, patch: &FvPatch, internal: &[T]) {
+        match &self.bc {
+            Bc::FixedValue | Bc::Calculated | Bc::Empty => {}
+            Bc::NoSlip => self.value.iter_mut().for_each(|v| *v = T::zero()),
+            Bc::ZeroGradient | Bc::ExtrapolatedCalculated => {
+                for (v, &c) in self.value.iter_mut().zip(&patch.face_cells) {
+                    *v = internal[c as usize];
+                }
+            }
+            Bc::FixedGradient(g) => {
+                for (i, v) in self.value.iter_mut().enumerate() {
+                    let c = internal[patch.face_cells[i] as usize];
+                    *v = c + g[i] * (1.0 / patch.delta_coeffs[i]);
+                }
+            }
+            Bc::Slip | Bc::Symmetry | Bc::SymmetryPlane => {
+                for (i, v) in self.value.iter_mut().enumerate() {
+                    let c = internal[patch.face_cells[i] as usize];
+                    *v = (c + c.reflect(&patch.nf[i])) * 0.5;
+                }
+            }
+        }
+    }
+
+    /// The normal gradient at each face (units of the field per m).
+    pub fn sn_grad(&self, patch: &FvPatch, internal: &[T], out: &mut Vec<T>) {
+        out.clear();
+        for i in 0..self.value.len() {
+            let c = internal[patch.face_cells[i] as usize];
+            let g = match &self.bc {
+                Bc::ZeroGradient => T::zero(),
+                Bc::FixedGradient(g) => g[i],
+                Bc::Slip | Bc::Symmetry | Bc::SymmetryPlane => {
+                    (c.reflect(&patch.nf[i]) - c) * (0.5 * patch.delta_coeffs[i])
+                }
+                _ => (self.value[i] - c) * patch.delta_coeffs[i],
+            };
+            out.push(g);
+        }
+    }
+
+    /// `valueInternalCoeffs` and `valueBoundaryCoeffs` at each face, or an error for conditions
+    /// without coefficients.
+    pub fn value_coeffs(
+        &self,
+        patch: &FvPatch,
+        internal: &[T],
+        int_c: &mut Vec<T>,
+        bou_c: &mut Vec<T>,
+    ) -> FoamResult<()> {
+        int_c.clear();
+        bou_c.clear();
+        for i in 0..self.value.len() {
+            let (a, b) = match &self.bc {
+                Bc::FixedValue | Bc::NoSlip => (T::zero(), self.value[i]),
+                Bc::ZeroGradient => (T::splat(1.0), T::zero()),
+                Bc::FixedGradient(g) => (T::splat(1.0), g[i] * (1.0 / patch.delta_coeffs[i])),
+                bc if bc.is_transform() => {
+                    let c = internal[patch.face_cells[i] as usize];
+                    let a = T::splat(1.0) - T::sym_diag(&patch.nf[i]);
+                    (a, self.value[i] - a.cmpt_mul(c))
+                }
+                bc => return Err(implicit_error(bc, patch)),
+            };
+            int_c.push(a);
+            bou_c.push(b);
+        }
+        Ok(())
+    }
+
+    /// `gradientInternalCoeffs` and `gradientBoundaryCoeffs` at each face.
+    pub fn gradient_coeffs(
+        &self,
+        patch: &FvPatch,
+        internal: &[T],
+        int_c: &mut Vec<T>,
+        bou_c: &mut Vec<T>,
+    ) -> FoamResult<()> {
+        int_c.clear();
+        bou_c.clear();
+        for i in 0..self.value.len() {
+            let dc = patch.delta_coeffs[i];
+            let (a, b) = match &self.bc {
+                Bc::FixedValue | Bc::NoSlip => (T::splat(-dc), self.value[i] * dc),
+                Bc::ZeroGradient => (T::zero(), T::zero()),
+                Bc::FixedGradient(g) => (T::zero(), g[i]),
+                bc if bc.is_transform() => {
+                    let c = internal[patch.face_cells[i] as usize];
+                    let n: &Vector3<f64> = &patch.nf[i];
+                    let a = T::sym_diag(n) * (-dc);
+                    let sn = (c.reflect(n) - c) * (0.5 * dc);
+                    (a, sn - a.cmpt_mul(c))
+                }
+                bc => return Err(implicit_error(bc, patch)),
+            };
+            int_c.push(a);
+            bou_c.push(b);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn patch() -> FvPatch {
+        FvPatch {
+            name: "w".into(),
+            kind: "wall".into(),
+            groups: vec![],
+            start: 0,
+            size: 1,
+            face_cells: vec![0],
+            nf: vec![Vector3::new(0.0, 1.0, 0.0)],
+            delta_coeffs: vec![4.0],
+        }
+    }
+
+    #[test]
+    fn coefficients_reproduce_value_and_gradient() {
+        let p = patch();
+        let cell = [Vector3::new(1.0, 2.0, 3.0)];
+        for bc in [
+            Bc::FixedValue,
+            Bc::ZeroGradient,
+            Bc::FixedGradient(vec![Vector3::new(0.5, 0.0, -1.0)]),
+            Bc::Slip,
+            Bc::SymmetryPlane,
+        ] {
+            let mut pf = PatchField {
+                bc,
+                value: vec![Vector3::new(7.0, 0.0, 1.0)],
+            };
+            pf.evaluate(&p, &cell);
+            let (mut a, mut b) = (vec![], vec![]);
+            pf.value_coeffs(&p, &cell, &mut a, &mut b).unwrap();
+            let v = a[0].component_mul(&cell[0]) + b[0];
+            assert!((v - pf.value[0]).norm() < 1e-14, "{:?}", pf.bc);
+            pf.gradient_coeffs(&p, &cell, &mut a, &mut b).unwrap();
+            let g = a[0].component_mul(&cell[0]) + b[0];
+            let mut sn = vec![];
+            pf.sn_grad(&p, &cell, &mut sn);
+            assert!((g - sn[0]).norm() < 1e-14, "{:?}", pf.bc);
+        }
+        // Symmetry: normal component removed, tangential kept; snGrad = -n (n·U) dc.
+        let mut pf = PatchField {
+            bc: Bc::<Vector3<f64>>::Symmetry,
+            value: vec![Vector3::zeros()],
+        };
+        pf.evaluate(&p, &cell);
+        assert_eq!(pf.value[0], Vector3::new(1.0, 0.0, 3.0));
+        let mut sn = vec![];
+        pf.sn_grad(&p, &cell, &mut sn);
+        assert_eq!(sn[0], Vector3::new(0.0, -8.0, 0.0));
+    }
+
+    #[test]
+    fn calculated_has_no_coefficients() {
+        let p = patch();
+        let pf = PatchField {
+            bc: Bc::<f64>::Calculated,
+            value: vec![0.0],
+        };
+        let (mut a, mut b) = (vec![], vec![]);
+        let e = pf.value_coeffs(&p, &[1.0], &mut a, &mut b).unwrap_err();
+        assert!(e.to_string().contains("calculated"), "{e}");
+    }
+}

@@ -1,0 +1,177 @@
+//! The value types a field can hold (scalar, vector; symmTensor later) and their conversion to and
+//! from the OpenFOAM file language.
+
+use std::fmt::Debug;
+use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
+
+use nalgebra::Vector3;
+
+use crate::foam::{Item, List};
+
+/// A field value: a fixed number of f64 components with the arithmetic the operators need.
+pub trait FieldValue:
+    Copy
+    + Debug
+    + PartialEq
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<f64, Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+    + Send
+    + Sync
+    + 'static
+{
+    /// Number of components.
+    const N: usize;
+    /// OpenFOAM's type word (`scalar`, `vector`).
+    const TYPE: &'static str;
+    /// Component suffixes used in solver log lines (`Ux`, `Uy`, `Uz`); empty for scalars.
+    const CMPT_NAMES: &'static [&'static str];
+    /// Zero.
+    fn zero() -> Self;
+    /// Every component equal to `v` (OpenFOAM's `pTraits<T>::one * v`).
+    fn splat(v: f64) -> Self;
+    /// Component `d`.
+    fn cmpt(&self, d: usize) -> f64;
+    /// Sets component `d`.
+    fn set_cmpt(&mut self, d: usize, v: f64);
+    /// Component-wise product.
+    fn cmpt_mul(self, o: Self) -> Self;
+    /// Mean of the components (OpenFOAM's `cmptAv`).
+    fn cmpt_av(&self) -> f64 {
+        (0..Self::N).map(|d| self.cmpt(d)).sum::<f64>() / Self::N as f64
+    }
+    /// Magnitude.
+    fn mag(&self) -> f64;
+    /// The mirror image in a plane of unit normal `n` (`(I - 2nn)·v`); scalars are unchanged.
+    fn reflect(self, n: &Vector3<f64>) -> Self;
+    /// The diagonal of the symmetry transform's normal-gradient part: `|n_i|` per component for a
+    /// vector, zero for a scalar (a scalar's normal gradient on a symmetry plane is zero).
+    fn sym_diag(n: &Vector3<f64>) -> Self;
+    /// Dot product with a vector, as a vector for scalars (`s * v`)... used only for vectors:
+    /// `v · s`. For scalars there is no such product; returns 0.
+    fn dot(&self, s: &Vector3<f64>) -> f64;
+    /// Reads one value from an item (`0.5`, `(1 0 0)`).
+    fn from_item(it: &Item) -> Option<Self>;
+    /// Reads a list of values.
+    fn from_list(l: &List) -> Option<Vec<Self>>;
+    /// One value as an item.
+    fn to_item(&self) -> Item;
+    /// Values as a list.
+    fn to_list(v: &[Self]) -> List;
+}
+
+impl FieldValue for f64 {
+    const N: usize = 1;
+    const TYPE: &'static str = "scalar";
+    const CMPT_NAMES: &'static [&'static str] = &[""];
+    fn zero() -> Self {
+        0.0
+    }
+    fn splat(v: f64) -> Self {
+        v
+    }
+    fn cmpt(&self, _d: usize) -> f64 {
+        *self
+    }
+    fn set_cmpt(&mut self, _d: usize, v: f64) {
+        *self = v;
+    }
+    fn cmpt_mul(self, o: Self) -> Self {
+        self * o
+    }
+    fn mag(&self) -> f64 {
+        self.abs()
+    }
+    fn reflect(self, _n: &Vector3<f64>) -> Self {
+        self
+    }
+    fn sym_diag(_n: &Vector3<f64>) -> Self {
+        0.0
+    }
+    fn dot(&self, _s: &Vector3<f64>) -> f64 {
+        0.0
+    }
+    fn from_item(it: &Item) -> Option<Self> {
+        it.as_f64()
+    }
+    fn from_list(l: &List) -> Option<Vec<Self>> {
+        l.to_scalars()
+    }
+    fn to_item(&self) -> Item {
+        Item::Scalar(*self)
+    }
+    fn to_list(v: &[Self]) -> List {
+        List::Scalars(v.to_vec())
+    }
+}
+
+impl FieldValue for Vector3<f64> {
+    const N: usize = 3;
+    const TYPE: &'static str = "vector";
+    const CMPT_NAMES: &'static [&'static str] = &["x", "y", "z"];
+    fn zero() -> Self {
+        Vector3::zeros()
+    }
+    fn splat(v: f64) -> Self {
+        Vector3::new(v, v, v)
+    }
+    fn cmpt(&self, d: usize) -> f64 {
+        self[d]
+    }
+    fn set_cmpt(&mut self, d: usize, v: f64) {
+        self[d] = v;
+    }
+    fn cmpt_mul(self, o: Self) -> Self {
+        self.component_mul(&o)
+    }
+    fn mag(&self) -> f64 {
+        self.norm()
+    }
+    fn reflect(self, n: &Vector3<f64>) -> Self {
+        self - n * (2.0 * n.dot(&self))
+    }
+    fn sym_diag(n: &Vector3<f64>) -> Self {
+        n.abs()
+    }
+    fn dot(&self, s: &Vector3<f64>) -> f64 {
+        Vector3::dot(self, s)
+    }
+    fn from_item(it: &Item) -> Option<Self> {
+        crate::foam::value::item_vector(it).map(|v| Vector3::new(v[0], v[1], v[2]))
+    }
+    fn from_list(l: &List) -> Option<Vec<Self>> {
+        let flat = l.to_tuples(3)?;
+        Some(
+            flat.chunks_exact(3)
+                .map(|c| Vector3::new(c[0], c[1], c[2]))
+                .collect(),
+        )
+    }
+    fn to_item(&self) -> Item {
+        Item::List(List::Scalars(vec![self.x, self.y, self.z]))
+    }
+    fn to_list(v: &[Self]) -> List {
+        List::Tuples {
+            width: 3,
+            data: v.iter().flat_map(|x| [x.x, x.y, x.z]).collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reflect_and_sym_diag() {
+        let n = Vector3::new(0.0, 1.0, 0.0);
+        let v = Vector3::new(1.0, 2.0, 3.0);
+        assert_eq!(v.reflect(&n), Vector3::new(1.0, -2.0, 3.0));
+        assert_eq!(<Vector3<f64>>::sym_diag(&n), Vector3::new(0.0, 1.0, 0.0));
+        assert_eq!(2.5f64.reflect(&n), 2.5);
+        assert_eq!(Vector3::new(1.0, 2.0, 6.0).cmpt_av(), 3.0);
+    }
+}

@@ -1,0 +1,1 @@
+//! The carrier phase: incompressible PISO/PIMPLE (icoFoam, pimpleFoam, DPMFoam forms).

@@ -1,0 +1,238 @@
+//! Explicit operators: they return fields (OpenFOAM's `fvc`). Face loops go over the owner and
+//! neighbour arrays once, with no allocation per face.
+
+use nalgebra::Vector3;
+
+use crate::field::{FieldValue, FvMesh, SurfaceField, VolField};
+use crate::foam::Dims;
+
+/// Linear face values of a cell field: internal faces, and the patch values on patches.
+pub fn interpolate<T: FieldValue>(mesh: &FvMesh, vf: &VolField<T>) -> (Vec<T>, Vec<Vec<T>>) {
+    let fi = (0..mesh.n_internal)
+        .map(|f| {
+            let w = mesh.weights[f];
+            vf.internal[mesh.owner[f] as usize] * w
+                + vf.internal[mesh.neighbour[f] as usize] * (1.0 - w)
+        })
+        .collect();
+    let fb = vf.patches.iter().map(|p| p.value.clone()).collect();
+    (fi, fb)
+}
+
+/// Linear face values of a scalar cell field as a (non-oriented) surface field.
+pub fn interpolate_scalar(mesh: &FvMesh, vf: &VolField<f64>, name: &str) -> SurfaceField {
+    let (internal, patches) = interpolate(mesh, vf);
+    SurfaceField {
+        name: name.to_string(),
+        dims: vf.dims.clone(),
+        oriented: false,
+        internal,
+        patches,
+    }
+}
+
+/// The volumetric flux of a vector field through the faces, `U_f · S_f` with linear `U_f`
+/// (`fvc::flux(U)`), named `name`.
+pub fn flux(mesh: &FvMesh, u: &VolField<Vector3<f64>>, name: &str) -> SurfaceField {
+    let internal = (0..mesh.n_internal)
+        .map(|f| {
+            let w = mesh.weights[f];
+            let uf = u.internal[mesh.owner[f] as usize] * w
+                + u.internal[mesh.neighbour[f] as usize] * (1.0 - w);
+            uf.dot(&mesh.sf[f])
+        })
+        .collect();
+    let patches = mesh
+        .patches
+        .iter()
+        .zip(&u.patches)
+        .map(|(p, pf)| {
+            pf.value
+                .iter()
+                .enumerate()
+                .map(|(i, v)| v.dot(&mesh.sf[p.start + i]))
+                .collect()
+        })
+        .collect();
+    SurfaceField {
+        name: name.to_string(),
+        dims: Dims::Numeric(vec![0.0, 3.0, -1.0, 0.0, 0.0, 0.0, 0.0]),
+        oriented: true,
+        internal,
+        patches,
+    }
+}
+
+/// Sum of face values into cells, outflow positive, divided by the volume (`fvc::div(phi)`,
+/// OpenFOAM's `surfaceIntegrate`).
+pub fn div(mesh: &FvMesh, phi: &SurfaceField, out: &mut Vec<f64>) {
+    out.clear();
+    out.resize(mesh.n_cells, 0.0);
+    for f in 0..mesh.n_internal {
+        out[mesh.owner[f] as usize] += phi.internal[f];
+        out[mesh.neighbour[f] as usize] -= phi.internal[f];
+    }
+    for (p, v) in mesh.patches.iter().zip(&phi.patches) {
+        for (c, x) in p.face_cells.iter().zip(v) {
+            out[*c as usize] += x;
+        }
+    }
+    for (o, v) in out.iter_mut().zip(&mesh.v) {
+        *o /= v;
+    }
+}
+
+/// Sum of `|phi|` over each cell's faces, not divided by the volume (`fvc::surfaceSum(mag(phi))`).
+pub fn surface_sum_mag(mesh: &FvMesh, phi: &SurfaceField) -> Vec<f64> {
+    let mut out = vec![0.0; mesh.n_cells];
+    for f in 0..mesh.n_internal {
+        let m = phi.internal[f].abs();
+        out[mesh.owner[f] as usize] += m;
+        out[mesh.neighbour[f] as usize] += m;
+    }
+    for (p, v) in mesh.patches.iter().zip(&phi.patches) {
+        for (c, x) in p.face_cells.iter().zip(v) {
+            out[*c as usize] += x.abs();
+        }
+    }
+    out
+}
+
+/// Gauss gradient with linear face values of component `d` of a field, cell values only (1/m times
+/// the field's units).
+pub fn grad_component<T: FieldValue>(
+    mesh: &FvMesh,
+    vf: &VolField<T>,
+    d: usize,
+    out: &mut Vec<Vector3<f64>>,
+) {
+    out.clear();
+    out.resize(mesh.n_cells, Vector3::zeros());
+    for f in 0..mesh.n_internal {
+        let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
+        let w = mesh.weights[f];
+        let vf_f = w * vf.internal[o].cmpt(d) + (1.0 - w) * vf.internal[n].cmpt(d);
+        let s = mesh.sf[f] * vf_f;
+        out[o] += s;
+        out[n] -= s;
+    }
+    for (p, pf) in mesh.patches.iter().zip(&vf.patches) {
+        for (i, (c, x)) in p.face_cells.iter().zip(&pf.value).enumerate() {
+            out[*c as usize] += mesh.sf[p.start + i] * x.cmpt(d);
+        }
+    }
+    for (g, v) in out.iter_mut().zip(&mesh.v) {
+        *g /= *v;
+    }
+}
+
+/// Gauss linear gradient of a scalar field, cell values (`fvc::grad(p)`).
+pub fn grad(mesh: &FvMesh, p: &VolField<f64>) -> Vec<Vector3<f64>> {
+    let mut g = Vec::new();
+    grad_component(mesh, p, 0, &mut g);
+    g
+}
+
+/// ESI v1912's `fvc::ddtCorr(U, phi)` for Euler: `ddtCouplingCoeff * (phi_old - U_old_f·S_f)/dt`,
+/// with the coefficient `1 - min(|phiCorr|/(|phi_old| + SMALL), 1)`, zero on patches where U fixes
+/// the value.
+pub fn ddt_corr(
+    mesh: &FvMesh,
+    u_old: &VolField<Vector3<f64>>,
+    phi_old: &SurfaceField,
+    dt: f64,
+) -> SurfaceField {
+    const SMALL: f64 = 1e-15;
+    let r_dt = 1.0 / dt;
+    let fu = flux(mesh, u_old, "ddtCorr");
+    let corr = |phi: f64, fluxu: f64| {
+        let pc = phi - fluxu;
+        let coeff = 1.0 - (pc.abs() / (phi.abs() + SMALL)).min(1.0);
+        coeff * r_dt * pc
+    };
+    let internal = phi_old
+        .internal
+        .iter()
+        .zip(&fu.internal)
+        .map(|(p, f)| corr(*p, *f))
+        .collect();
+    let patches = phi_old
+        .patches
+        .iter()
+        .zip(&fu.patches)
+        .zip(&u_old.patches)
+        .map(|((p, f), up)| {
+            if up.bc.fixes_value() {
+                vec![0.0; p.len()]
+            } else {
+                p.iter().zip(f).map(|(p, f)| corr(*p, *f)).collect()
+            }
+        })
+        .collect();
+    SurfaceField {
+        name: format!("ddtCorr({},{})", u_old.name, phi_old.name),
+        dims: phi_old.dims.clone(),
+        oriented: true,
+        internal,
+        patches,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::Bc;
+    use crate::mesh::Geometry;
+    use crate::mesh::boxmesh::box_mesh;
+
+    fn linear_field(fv: &FvMesh) -> VolField<f64> {
+        // p = 2x + 3y - z: Gauss linear is exact for a linear field on a uniform box.
+        let f = |x: &Vector3<f64>| 2.0 * x.x + 3.0 * x.y - x.z;
+        let mut p = VolField::uniform(
+            fv,
+            "p",
+            Dims::Numeric(vec![0.0; 7]),
+            0.0,
+            vec![Bc::Calculated],
+        );
+        for (v, c) in p.internal.iter_mut().zip(&fv.c) {
+            *v = f(c);
+        }
+        for (i, v) in p.patches[0].value.iter_mut().enumerate() {
+            *v = f(&fv.cf[fv.patches[0].start + i]);
+        }
+        p
+    }
+
+    #[test]
+    fn gauss_gradient_of_a_linear_field_is_exact() {
+        let m = box_mesh([3, 2, 2], [1.5, 1.0, 2.0]);
+        let fv = FvMesh::new(&m, &Geometry::new(&m));
+        let g = grad(&fv, &linear_field(&fv));
+        for x in g {
+            assert!((x - Vector3::new(2.0, 3.0, -1.0)).norm() < 1e-12, "{x:?}");
+        }
+    }
+
+    #[test]
+    fn divergence_of_a_uniform_flux_is_zero_and_sums_to_the_boundary() {
+        let m = box_mesh([3, 2, 1], [1.5, 1.0, 2.0]);
+        let fv = FvMesh::new(&m, &Geometry::new(&m));
+        let u = VolField::uniform(
+            &fv,
+            "U",
+            Dims::Numeric(vec![0.0; 7]),
+            Vector3::new(1.0, -2.0, 0.5),
+            vec![Bc::FixedValue],
+        );
+        let phi = flux(&fv, &u, "phi");
+        let mut d = Vec::new();
+        div(&fv, &phi, &mut d);
+        for x in d {
+            assert!(x.abs() < 1e-12);
+        }
+        // ddtCorr of a flux consistent with U is zero.
+        let c = ddt_corr(&fv, &u, &phi, 0.1);
+        assert!(c.internal.iter().all(|x| x.abs() < 1e-12));
+    }
+}

@@ -1,0 +1,201 @@
+//! Implicit operators: they build matrices (OpenFOAM's `fvm`).
+
+use nalgebra::Vector3;
+
+use super::fvc;
+use super::matrix::FvMatrix;
+use crate::case::schemes::{Interp, LaplacianScheme, SnGrad};
+use crate::field::{FieldValue, FvMesh, SurfaceField, VolField};
+use crate::foam::FoamResult;
+
+/// `fvm::ddt(psi)`, Euler: `V (psi - psi_old)/dt`.
+pub fn ddt_euler<T: FieldValue>(mesh: &FvMesh, old: &[T], dt: f64) -> FvMatrix<T> {
+    let mut m = FvMatrix::new(mesh);
+    let r = 1.0 / dt;
+    for c in 0..mesh.n_cells {
+        m.diag[c] = r * mesh.v[c];
+        m.source[c] = old[c] * (r * mesh.v[c]);
+    }
+    m
+}
+
+/// `fvm::div(phi, psi)` with Gauss and the given face interpolation.
+pub fn div<T: FieldValue>(
+    mesh: &FvMesh,
+    phi: &SurfaceField,
+    psi: &VolField<T>,
+    scheme: Interp,
+) -> FoamResult<FvMatrix<T>> {
+    let mut m = FvMatrix::new(mesh);
+    let mut lower = vec![0.0; mesh.n_internal];
+    for f in 0..mesh.n_internal {
+        let w = match scheme {
+            Interp::Linear => mesh.weights[f],
+            Interp::Upwind => {
+                if phi.internal[f] >= 0.0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+        };
+        lower[f] = -w * phi.internal[f];
+        m.upper[f] = lower[f] + phi.internal[f];
+    }
+    m.lower = Some(lower);
+    m.neg_sum_diag(mesh);
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    for (pi, p) in mesh.patches.iter().enumerate() {
+        psi.patches[pi].value_coeffs(p, &psi.internal, &mut a, &mut b)?;
+        for i in 0..p.size {
+            let pf = phi.patches[pi][i];
+            m.internal_coeffs[pi][i] = a[i] * pf;
+            m.boundary_coeffs[pi][i] = -(b[i] * pf);
+        }
+    }
+    Ok(m)
+}
+
+/// A diffusivity: one number, or face values.
+#[derive(Clone, Copy, Debug)]
+pub enum Gamma<'a> {
+    /// The same everywhere.
+    Uniform(f64),
+    /// Per face (internal and patches).
+    Faces(&'a SurfaceField),
+}
+
+impl Gamma<'_> {
+    fn internal(&self, f: usize) -> f64 {
+        match self {
+            Gamma::Uniform(g) => *g,
+            Gamma::Faces(s) => s.internal[f],
+        }
+    }
+    fn patch(&self, p: usize, i: usize) -> f64 {
+        match self {
+            Gamma::Uniform(g) => *g,
+            Gamma::Faces(s) => s.patches[p][i],
+        }
+    }
+}
+
+/// `fvm::laplacian(gamma, psi)` with Gauss, linear diffusivity and the scheme's normal gradient.
+pub fn laplacian<T: FieldValue>(
+    mesh: &FvMesh,
+    gamma: Gamma,
+    psi: &VolField<T>,
+    scheme: LaplacianScheme,
+) -> FoamResult<FvMatrix<T>> {
+    let mut m = FvMatrix::new(mesh);
+    let dc = match scheme.sn_grad {
+        SnGrad::Orthogonal => &mesh.delta_coeffs,
+        SnGrad::Corrected | SnGrad::Uncorrected => &mesh.non_orth_delta_coeffs,
+    };
+    for f in 0..mesh.n_internal {
+        m.upper[f] = dc[f] * gamma.internal(f) * mesh.mag_sf[f];
+    }
+    m.neg_sum_diag(mesh);
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    for (pi, p) in mesh.patches.iter().enumerate() {
+        psi.patches[pi].gradient_coeffs(p, &psi.internal, &mut a, &mut b)?;
+        for i in 0..p.size {
+            let g = gamma.patch(pi, i) * mesh.mag_sf[p.start + i];
+            m.internal_coeffs[pi][i] = a[i] * g;
+            m.boundary_coeffs[pi][i] = -(b[i] * g);
+        }
+    }
+    if scheme.sn_grad == SnGrad::Corrected {
+        // The explicit non-orthogonal part: gamma |S| (k · (grad psi)_f) per face, k the correction
+        // vector; zero on non-coupled patches.
+        let mut corr = vec![T::zero(); mesh.n_internal];
+        let mut g: Vec<Vector3<f64>> = Vec::new();
+        for d in 0..T::N {
+            fvc::grad_component(mesh, psi, d, &mut g);
+            for f in 0..mesh.n_internal {
+                let w = mesh.weights[f];
+                let gf = g[mesh.owner[f] as usize] * w + g[mesh.neighbour[f] as usize] * (1.0 - w);
+                let v = gamma.internal(f) * mesh.mag_sf[f] * mesh.non_orth_corr[f].dot(&gf);
+                corr[f].set_cmpt(d, v);
+            }
+        }
+        for f in 0..mesh.n_internal {
+            m.source[mesh.owner[f] as usize] -= corr[f];
+            m.source[mesh.neighbour[f] as usize] += corr[f];
+        }
+        let zeros = mesh
+            .patches
+            .iter()
+            .map(|p| vec![T::zero(); p.size])
+            .collect();
+        m.face_flux_correction = Some((corr, zeros));
+    }
+    Ok(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::Bc;
+    use crate::foam::Dims;
+    use crate::mesh::Geometry;
+    use crate::mesh::boxmesh::box_mesh;
+
+    #[test]
+    fn laplacian_of_a_linear_field_is_zero_with_fixed_values() {
+        let m = box_mesh([4, 3, 2], [2.0, 1.5, 1.0]);
+        let fv = FvMesh::new(&m, &Geometry::new(&m));
+        let f = |x: &Vector3<f64>| 1.0 + x.x - 2.0 * x.y + 0.5 * x.z;
+        let mut p = VolField::uniform(
+            &fv,
+            "p",
+            Dims::Numeric(vec![0.0; 7]),
+            0.0,
+            vec![Bc::FixedValue],
+        );
+        for (v, c) in p.internal.iter_mut().zip(&fv.c) {
+            *v = f(c);
+        }
+        for (i, v) in p.patches[0].value.iter_mut().enumerate() {
+            *v = f(&fv.cf[fv.patches[0].start + i]);
+        }
+        for sn in [SnGrad::Orthogonal, SnGrad::Corrected] {
+            let mat = laplacian(
+                &fv,
+                Gamma::Uniform(0.7),
+                &p,
+                LaplacianScheme {
+                    gamma: Interp::Linear,
+                    sn_grad: sn,
+                },
+            )
+            .unwrap();
+            // M p - source - boundary source = laplacian * V = 0.
+            let h = mat.h(&fv, &p.internal);
+            let a = mat.a(&fv);
+            for c in 0..fv.n_cells {
+                assert!((a[c] * p.internal[c] - h[c]).abs() < 1e-10, "{sn:?} {c}");
+            }
+        }
+    }
+
+    #[test]
+    fn upwind_div_takes_the_upstream_value() {
+        let m = box_mesh([2, 1, 1], [2.0, 1.0, 1.0]);
+        let fv = FvMesh::new(&m, &Geometry::new(&m));
+        let psi = VolField::uniform(
+            &fv,
+            "T",
+            Dims::Numeric(vec![0.0; 7]),
+            0.0,
+            vec![Bc::ZeroGradient],
+        );
+        let mut phi = SurfaceField::zeros(&fv, "phi", Dims::Numeric(vec![0.0; 7]), true);
+        phi.internal[0] = 2.0;
+        let mat = div(&fv, &phi, &psi, Interp::Upwind).unwrap();
+        // Owner row: +2 T0 (outflow), neighbour row: -2 T0.
+        assert_eq!(mat.diag, vec![2.0, 0.0]);
+        assert_eq!(mat.upper, vec![0.0]);
+        assert_eq!(mat.lower(), &[-2.0]);
+    }
+}
