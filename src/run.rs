@@ -169,8 +169,28 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let scene = Scene::decide(case, &start_name, &carrier, settings.as_ref(), min_cell)?;
     say(&format!("{scene}"));
     if let CarrierMode::Solve(why) = &scene.carrier {
+        if settings.is_none() {
+            // The carrier alone (icoFoam/pimpleFoam cases, or a cloud-free DPMFoam case).
+            let fv = crate::field::FvMesh::new(&mesh, &geom);
+            let mut log = |s: &str| say(s);
+            let s = crate::flow::run(
+                case,
+                &control,
+                &fv,
+                &carrier,
+                start,
+                &start_name,
+                &mut log,
+                &write_uniform_time,
+            )?;
+            return Ok(RunSummary {
+                steps: s.steps,
+                written: s.written,
+                ..Default::default()
+            });
+        }
         return Err(FoamError::msg(format!(
-            "{}: the carrier phase must be solved ({why}), and coarsefoam's carrier solver is not available yet",
+            "{}: the carrier phase must be solved ({why}), and coarsefoam cannot yet couple a cloud with a solved carrier (issue 5)",
             case.display()
         )));
     }
