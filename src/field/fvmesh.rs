@@ -192,13 +192,7 @@ mod tests {
         let p = &fv.patches[0];
         assert_eq!(p.size, m.patches[0].size);
         for (i, n) in p.nf.iter().enumerate() {
-            let half = if n.x.abs() > 0.5 {
-                0.5
-            } else if n.y.abs() > 0.5 {
-                0.25
-            } else {
-                0.25
-            };
+            let half = if n.x.abs() > 0.5 { 0.5 } else { 0.25 };
             assert!((p.delta_coeffs[i] - 1.0 / half).abs() < 1e-12, "{i} {n:?}");
         }
     }

@@ -1,11 +1,19 @@
 //! Cell and face fields with their patch conditions, read from and written to OpenFOAM field files
 //! as OpenFOAM v1912 reads and writes them.
 
+// Face and cell loops index several parallel arrays (owner, neighbour, weights, coefficients) by
+// the same face or cell number; explicit indices keep them in step and readable.
+#![allow(clippy::needless_range_loop)]
+
 pub mod fvmesh;
 pub mod patch;
 pub mod value;
+pub mod write;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+use crate::foam::write::WriteOptions;
+use write::{FieldText, PatchEntry, write_field};
 
 pub use fvmesh::{FvMesh, FvPatch};
 pub use patch::{Bc, PatchField};
@@ -82,6 +90,43 @@ impl SurfaceField {
             internal,
             patches,
         })
+    }
+
+    /// Writes the field file `path` for time directory `location` in OpenFOAM's layout.
+    pub fn write(
+        &self,
+        mesh: &FvMesh,
+        path: &Path,
+        location: &str,
+        opts: &WriteOptions,
+    ) -> FoamResult<PathBuf> {
+        let patches = mesh
+            .patches
+            .iter()
+            .zip(&self.patches)
+            .map(|(p, v)| {
+                let ty = if p.is_empty_patch() {
+                    "empty"
+                } else {
+                    "calculated"
+                };
+                (
+                    p.name.as_str(),
+                    ty,
+                    vec![PatchEntry::Field("value", v.as_slice())],
+                )
+            })
+            .collect();
+        let text = FieldText {
+            class: "surfaceScalarField",
+            object: &self.name,
+            location,
+            dims: &self.dims,
+            oriented: self.oriented,
+            internal: &self.internal,
+            patches,
+        };
+        write_field(path, &text, &|| self.to_file(mesh, location), opts)
     }
 
     /// The field as an OpenFOAM file for time directory `location`.
@@ -390,6 +435,45 @@ impl<T: FieldValue> VolField<T> {
     /// True if no patch fixes the value, so a matrix for this field needs a reference level.
     pub fn needs_reference(&self) -> bool {
         !self.patches.iter().any(|p| p.bc.fixes_value())
+    }
+
+    /// Writes the field file `path` for time directory `location` in OpenFOAM's layout.
+    pub fn write(
+        &self,
+        mesh: &FvMesh,
+        path: &Path,
+        location: &str,
+        opts: &WriteOptions,
+    ) -> FoamResult<PathBuf> {
+        let class = format!("vol{}Field", capitalise(T::TYPE));
+        let patches = mesh
+            .patches
+            .iter()
+            .zip(&self.patches)
+            .map(|(p, pf)| {
+                let entries = match &pf.bc {
+                    Bc::FixedValue | Bc::Calculated | Bc::ExtrapolatedCalculated => {
+                        vec![PatchEntry::Field("value", pf.value.as_slice())]
+                    }
+                    Bc::FixedGradient(g) => vec![
+                        PatchEntry::Field("gradient", g.as_slice()),
+                        PatchEntry::Field("value", pf.value.as_slice()),
+                    ],
+                    _ => Vec::new(),
+                };
+                (p.name.as_str(), pf.bc.type_name(), entries)
+            })
+            .collect();
+        let text = FieldText {
+            class: &class,
+            object: &self.name,
+            location,
+            dims: &self.dims,
+            oriented: false,
+            internal: &self.internal,
+            patches,
+        };
+        write_field(path, &text, &|| self.to_file(mesh, location), opts)
     }
 
     /// The field as an OpenFOAM file for time directory `location`.

@@ -1,6 +1,10 @@
 //! The carrier phase: incompressible PISO (icoFoam) and PIMPLE (pimpleFoam; DPMFoam's form with
 //! alpha_c = 1 while no cloud acts on it), step for step as OpenFOAM v1912 does them, with its log.
 
+// Face and cell loops index several parallel arrays (owner, neighbour, weights, coefficients) by
+// the same face or cell number; explicit indices keep them in step and readable.
+#![allow(clippy::needless_range_loop)]
+
 pub mod settings;
 
 use std::path::Path;
@@ -10,7 +14,7 @@ use nalgebra::Vector3;
 use crate::case::schemes::{FvSchemes, Interp, LaplacianScheme};
 use crate::case::{Control, TimeDir};
 use crate::field::{FvMesh, SurfaceField, VolField};
-use crate::foam::write::{WriteOptions, fmt_scalar, write_file};
+use crate::foam::write::{WriteOptions, fmt_scalar};
 use crate::foam::{FoamError, FoamResult};
 use crate::fv::interim::SolverPerformance;
 use crate::fv::{FvMatrix, fvc, fvm};
@@ -344,13 +348,10 @@ impl Flow {
         name: &str,
         opts: &WriteOptions,
     ) -> FoamResult<()> {
-        write_file(&td.path(&self.u.name)?, &self.u.to_file(mesh, name), opts)?;
-        write_file(&td.path(&self.p.name)?, &self.p.to_file(mesh, name), opts)?;
-        write_file(
-            &td.path(&self.phi.name)?,
-            &self.phi.to_file(mesh, name),
-            opts,
-        )?;
+        self.u.write(mesh, &td.path(&self.u.name)?, name, opts)?;
+        self.p.write(mesh, &td.path(&self.p.name)?, name, opts)?;
+        self.phi
+            .write(mesh, &td.path(&self.phi.name)?, name, opts)?;
         Ok(())
     }
 }
@@ -396,6 +397,9 @@ fn adjust_phi(phi: &mut SurfaceField, u: &VolField<V3>) -> FoamResult<()> {
     Ok(())
 }
 
+/// Writes `uniform/time` into a time directory: (dir, name, time, index, deltaT).
+pub type WriteTime = dyn Fn(&TimeDir, &str, f64, u64, f64) -> FoamResult<()>;
+
 /// What a carrier run did.
 #[derive(Clone, Debug, Default)]
 pub struct FlowSummary {
@@ -416,7 +420,7 @@ pub fn run(
     start: f64,
     start_name: &str,
     say: &mut dyn FnMut(&str),
-    write_time: &dyn Fn(&TimeDir, &str, f64, u64, f64) -> FoamResult<()>,
+    write_time: &WriteTime,
 ) -> FoamResult<FlowSummary> {
     use crate::case::{WriteControl, time_name};
     let mut flow = Flow::read(case, &case.join(start_name), mesh, carrier)?;

@@ -212,8 +212,8 @@ pub fn solve(
             if sum_mag(&s) / norm < c.tolerance && it >= c.min_iter {
                 for i in 0..n {
                     x[i] += alpha * y[i];
-                    r[i] = s[i];
                 }
+                r.copy_from_slice(&s);
                 fin = sum_mag(&r) / norm;
                 break;
             }

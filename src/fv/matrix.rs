@@ -323,7 +323,7 @@ mod tests {
         }
         full[0] += 1.0 * psi[1];
         full[1] += 0.5 * psi[0] + 2.0 * psi[2];
-        full[2] += -1.0 * psi[1];
+        full[2] -= psi[1];
         for (i, c) in fv.patches[0].face_cells.iter().enumerate() {
             full[*c as usize] += i as f64 * psi[*c as usize];
         }
