@@ -8,6 +8,7 @@ pub mod field;
 pub mod flow;
 pub mod foam;
 pub mod fv;
+pub mod linalg;
 pub mod mesh;
 pub mod run;
 pub mod scene;

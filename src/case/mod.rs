@@ -2,6 +2,7 @@
 
 pub mod control;
 pub mod schemes;
+pub mod solution;
 pub mod time;
 
 pub use control::{Control, StartFrom, WriteControl};
