@@ -4,6 +4,7 @@
 
 use nalgebra::Vector3;
 
+use crate::linalg::LduAddressing;
 use crate::mesh::{Geometry, PolyMesh};
 
 /// One boundary patch as the finite-volume discretisation sees it.
@@ -67,6 +68,8 @@ pub struct FvMesh {
     pub patches: Vec<FvPatch>,
     /// Components that are solved: false for the direction normal to `empty` patches (2-D cases).
     pub solution_d: [bool; 3],
+    /// LDU addressing of the internal faces, for the linear solvers.
+    pub addr: LduAddressing,
 }
 
 impl FvMesh {
@@ -139,7 +142,9 @@ impl FvMesh {
                 *s = e[d] <= 1e-6;
             }
         }
+        let addr = LduAddressing::new(n_cells, owner.clone(), neighbour.clone());
         FvMesh {
+            addr,
             n_cells,
             n_internal,
             owner,

@@ -12,14 +12,15 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use crate::case::schemes::{FvSchemes, Interp, LaplacianScheme};
+use crate::case::solution::FvSolution;
 use crate::case::{Control, TimeDir};
 use crate::field::{FvMesh, SurfaceField, VolField};
 use crate::foam::write::{WriteOptions, fmt_scalar};
 use crate::foam::{FoamError, FoamResult};
-use crate::fv::interim::SolverPerformance;
 use crate::fv::{FvMatrix, fvc, fvm};
+use crate::linalg::SolverPerformance;
 use crate::scene::Carrier;
-pub use settings::{Algorithm, Solution};
+pub use settings::{Algorithm, Controls};
 
 type V3 = Vector3<f64>;
 
@@ -54,7 +55,8 @@ pub struct Flow {
     phi_old: SurfaceField,
     /// Kinematic viscosity (m^2/s).
     pub nu: f64,
-    solution: Solution,
+    solution: FvSolution,
+    controls: Controls,
     schemes: Schemes,
     p_ref: Option<(usize, f64)>,
     /// Sum of the global continuity errors so far.
@@ -82,8 +84,9 @@ impl Flow {
         mesh: &FvMesh,
         carrier: &Carrier,
     ) -> FoamResult<Flow> {
-        let solution = Solution::read(case)?;
-        let form = match solution.controls.algorithm {
+        let solution = FvSolution::read(case)?;
+        let controls = Controls::read(&solution)?;
+        let form = match controls.algorithm {
             Algorithm::Piso => Form::Ico,
             Algorithm::Pimple => Form::Pimple,
         };
@@ -113,7 +116,7 @@ impl Flow {
         fs.interpolation(&format!("interpolate((1|A({u_name})))"))?;
         fs.interpolation("flux(HbyA)")?;
         let p_ref = if p.needs_reference() {
-            let c = &solution.controls;
+            let c = &controls;
             let (Some(cell), Some(value)) = (c.p_ref_cell, c.p_ref_value) else {
                 return Err(FoamError::at(
                     &c.dict.pos,
@@ -143,6 +146,7 @@ impl Flow {
             phi,
             nu: carrier.nu,
             solution,
+            controls,
             schemes,
             p_ref,
             cumulative_cont_err: 0.0,
@@ -183,7 +187,7 @@ impl Flow {
         }
         self.phi_old.internal.clone_from(&self.phi.internal);
         self.phi_old.patches.clone_from(&self.phi.patches);
-        let n_outer = self.solution.controls.n_outer;
+        let n_outer = self.controls.n_outer;
         for outer in 1..=n_outer {
             let final_outer = outer == n_outer;
             self.outer_iteration(mesh, dt, final_outer, log)?;
@@ -212,9 +216,9 @@ impl Flow {
         final_outer: bool,
         log: &mut dyn FnMut(&str),
     ) -> FoamResult<()> {
-        let pimple = self.solution.controls.algorithm == Algorithm::Pimple;
+        let pimple = self.controls.algorithm == Algorithm::Pimple;
         let u_eqn = self.momentum_matrix(mesh, dt)?;
-        if self.solution.controls.momentum_predictor {
+        if self.controls.momentum_predictor {
             let mut eq = u_eqn.clone();
             let gp = fvc::grad(mesh, &self.p);
             let neg: Vec<V3> = gp.iter().map(|g| -g).collect();
@@ -228,8 +232,8 @@ impl Flow {
             let perfs = eq.solve(mesh, &mut self.u, &ctl)?;
             log_perfs(&perfs, log);
         }
-        let n_corr = self.solution.controls.n_corr;
-        let n_non_orth = self.solution.controls.n_non_orth;
+        let n_corr = self.controls.n_corr;
+        let n_non_orth = self.controls.n_non_orth;
         for corr in 1..=n_corr {
             // rAU = 1/A; HbyA = rAU H, with U's values on patches that fix them.
             let a = u_eqn.a(mesh);

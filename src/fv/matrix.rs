@@ -2,9 +2,9 @@
 //! and boundary coefficients (OpenFOAM's `fvMatrix`). The equation is `M x = source`, with the patch
 //! coefficients added to the diagonal and the source when solving.
 
-use super::interim::{self, Ldu, SolverControls, SolverPerformance};
 use crate::field::{FieldValue, FvMesh, VolField};
 use crate::foam::{FoamError, FoamResult};
+use crate::linalg::{self, LduMatrix, SolverControls, SolverPerformance};
 
 /// A matrix for a field of `T`.
 #[derive(Clone, Debug)]
@@ -226,23 +226,21 @@ impl<T: FieldValue> FvMatrix<T> {
     ) -> FoamResult<Vec<SolverPerformance>> {
         let n = mesh.n_cells;
         let mut perfs = Vec::new();
-        let mut diag = vec![0.0; n];
+        let mut a = LduMatrix {
+            diag: vec![0.0; n],
+            upper: self.upper.clone(),
+            lower: self.lower.clone(),
+        };
         let mut b = vec![0.0; n];
         let mut x = vec![0.0; n];
         for d in 0..T::N {
             if T::N == 3 && !mesh.solution_d[d] {
                 continue;
             }
-            diag.copy_from_slice(&self.diag);
-            for ((p, ic), bc) in mesh
-                .patches
-                .iter()
-                .zip(&self.internal_coeffs)
-                .zip(&self.boundary_coeffs)
-            {
-                for ((c, a), s) in p.face_cells.iter().zip(ic).zip(bc) {
-                    diag[*c as usize] += a.cmpt(d);
-                    let _ = s;
+            a.diag.copy_from_slice(&self.diag);
+            for (p, ic) in mesh.patches.iter().zip(&self.internal_coeffs) {
+                for (c, k) in p.face_cells.iter().zip(ic) {
+                    a.diag[*c as usize] += k.cmpt(d);
                 }
             }
             for (bi, s) in b.iter_mut().zip(&self.source) {
@@ -256,15 +254,9 @@ impl<T: FieldValue> FvMatrix<T> {
             for (xi, v) in x.iter_mut().zip(&psi.internal) {
                 *xi = v.cmpt(d);
             }
-            let m = Ldu {
-                l: &mesh.owner,
-                u: &mesh.neighbour,
-                diag: &diag,
-                upper: &self.upper,
-                lower: self.lower(),
-            };
             let name = format!("{}{}", psi.name, T::CMPT_NAMES[d]);
-            let perf = interim::solve(&m, &mut x, &b, controls, &name);
+            let perf = linalg::solve(&a, &mesh.addr, &[], &mut x, &b, controls, &name)
+                .map_err(|e| FoamError::msg(format!("solving for {name}: {e}")))?;
             if !perf.final_residual.is_finite() || x.iter().any(|v| !v.is_finite()) {
                 return Err(FoamError::msg(format!(
                     "solving for {name}: the solution is not finite (diverged)"

@@ -7,7 +7,6 @@
 
 pub mod fvc;
 pub mod fvm;
-pub mod interim;
 pub mod matrix;
 
 pub use matrix::FvMatrix;
