@@ -1,7 +1,7 @@
 //! icoFoam's cavity tutorial run by Debian's blockMesh + icoFoam and by coarsefoam (mesh + run):
 //! U, p and phi at every written time compared relative to each field's maximum. With every solver
 //! at tolerance 1e-12 and relTol 0 the two must agree to 1e-8; with the tutorial's own tolerances
-//! they differ by about the size of those tolerances.
+//! within the size of those tolerances.
 
 mod common;
 
@@ -158,10 +158,9 @@ fn cavity_near_icofoam_at_tutorial_tolerances() {
     let (a, b) = cases("carrier_icofoam_tutorial", false);
     run_both(&a, &b);
     let w = compare(&a, &b, "tutorial tolerances");
-    // p: 1e-6 (relTol 0.05 in the first corrector), U: 1e-5; measured about 1e-4 at t = 0.1.
-    assert!(w < 1e-3, "worst relative difference {w:.3e}");
-    assert!(
-        w > 0.0,
-        "different solvers and tolerances cannot agree exactly"
-    );
+    // The tutorial stops p at 1e-6 (relTol 0.05 in the first corrector) and U at 1e-5, so a solver
+    // that took a different path would differ by about that much; the bound allows it. linalg runs
+    // OpenFOAM's own DIC-PCG and symGaussSeidel sequences, and the measured difference is round-off
+    // (2e-15 at the time of writing).
+    assert!(w < 1e-4, "worst relative difference {w:.3e}");
 }
