@@ -103,6 +103,10 @@ impl Flow {
         let fs = FvSchemes::read(case)?;
         fs.ddt(&format!("ddt({u_name})"))?;
         fs.grad("grad(p)")?;
+        if form == Form::Pimple {
+            fs.grad(&format!("grad({u_name})"))?;
+            fs.div(&format!("div((nuEff*dev2(T(grad({u_name})))))"))?;
+        }
         let phi_u = format!("div({phi_name},{u_name})");
         let lap_u = match form {
             Form::Ico => fs.laplacian(&format!("laplacian(nu,{u_name})"))?,
@@ -190,6 +194,9 @@ impl Flow {
         let n_outer = self.controls.n_outer;
         for outer in 1..=n_outer {
             let final_outer = outer == n_outer;
+            if n_outer > 1 {
+                log(&format!("PIMPLE: iteration {outer}"));
+            }
             self.outer_iteration(mesh, dt, final_outer, log)?;
         }
         Ok(())
@@ -206,6 +213,25 @@ impl Flow {
             self.schemes.lap_u,
         )?;
         m.add_scaled(&l, -1.0);
+        if self.form == Form::Pimple {
+            // Laminar (Stokes) divDevReff: the explicit part -div(nuEff dev2(T(grad U))) moves to
+            // the source as +V div(...).
+            let (g, gb) = fvc::grad_vector(mesh, &self.u);
+            let t: Vec<_> = g
+                .iter()
+                .map(|x| fvc::dev2(&x.transpose()) * self.nu)
+                .collect();
+            let tb: Vec<Vec<_>> = gb
+                .iter()
+                .map(|p| {
+                    p.iter()
+                        .map(|x| fvc::dev2(&x.transpose()) * self.nu)
+                        .collect()
+                })
+                .collect();
+            let d = fvc::div_tensor(mesh, &t, &tb);
+            m.add_explicit_rhs(mesh, &d);
+        }
         Ok(m)
     }
 

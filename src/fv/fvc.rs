@@ -1,7 +1,7 @@
 //! Explicit operators: they return fields (OpenFOAM's `fvc`). Face loops go over the owner and
 //! neighbour arrays once, with no allocation per face.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use crate::field::{FieldValue, FvMesh, SurfaceField, VolField};
 use crate::foam::Dims;
@@ -178,6 +178,84 @@ pub fn ddt_corr(
     }
 }
 
+/// Gauss linear gradient of a vector field, `G_ij = d U_j / d x_i` (`fvc::grad(U)`): cell values and
+/// patch values. A patch value is the face cell's gradient with its normal part replaced by the
+/// patch's normal gradient (OpenFOAM's `gaussGrad::correctBoundaryConditions`).
+pub fn grad_vector(
+    mesh: &FvMesh,
+    u: &VolField<Vector3<f64>>,
+) -> (Vec<Matrix3<f64>>, Vec<Vec<Matrix3<f64>>>) {
+    let mut g = vec![Matrix3::zeros(); mesh.n_cells];
+    for f in 0..mesh.n_internal {
+        let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
+        let w = mesh.weights[f];
+        let uf = u.internal[o] * w + u.internal[n] * (1.0 - w);
+        let t = mesh.sf[f] * uf.transpose();
+        g[o] += t;
+        g[n] -= t;
+    }
+    for (p, pf) in mesh.patches.iter().zip(&u.patches) {
+        for (i, (c, x)) in p.face_cells.iter().zip(&pf.value).enumerate() {
+            g[*c as usize] += mesh.sf[p.start + i] * x.transpose();
+        }
+    }
+    for (gc, v) in g.iter_mut().zip(&mesh.v) {
+        *gc /= *v;
+    }
+    let mut sn = Vec::new();
+    let gb = mesh
+        .patches
+        .iter()
+        .zip(&u.patches)
+        .map(|(p, pf)| {
+            pf.sn_grad(p, &u.internal, &mut sn);
+            p.face_cells
+                .iter()
+                .enumerate()
+                .map(|(i, c)| {
+                    let gi = g[*c as usize];
+                    let n = p.nf[i];
+                    let ng = gi.transpose() * n;
+                    gi + n * (sn[i] - ng).transpose()
+                })
+                .collect()
+        })
+        .collect();
+    (g, gb)
+}
+
+/// `dev2(A) = A - (2/3) tr(A) I`.
+pub fn dev2(a: &Matrix3<f64>) -> Matrix3<f64> {
+    a - Matrix3::identity() * ((2.0 / 3.0) * a.trace())
+}
+
+/// Gauss linear divergence of a tensor field given by cell and patch values: the face vector is
+/// `S_f · T_f` (`(S·T)_j = S_i T_ij`), summed into cells over the volume (`fvc::div(T)`).
+pub fn div_tensor(
+    mesh: &FvMesh,
+    t: &[Matrix3<f64>],
+    tb: &[Vec<Matrix3<f64>>],
+) -> Vec<Vector3<f64>> {
+    let mut out = vec![Vector3::zeros(); mesh.n_cells];
+    for f in 0..mesh.n_internal {
+        let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
+        let w = mesh.weights[f];
+        let tf = t[o] * w + t[n] * (1.0 - w);
+        let v = tf.transpose() * mesh.sf[f];
+        out[o] += v;
+        out[n] -= v;
+    }
+    for (p, pb) in mesh.patches.iter().zip(tb) {
+        for (i, (c, x)) in p.face_cells.iter().zip(pb).enumerate() {
+            out[*c as usize] += x.transpose() * mesh.sf[p.start + i];
+        }
+    }
+    for (o, v) in out.iter_mut().zip(&mesh.v) {
+        *o /= *v;
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -234,5 +312,39 @@ mod tests {
         // ddtCorr of a flux consistent with U is zero.
         let c = ddt_corr(&fv, &u, &phi, 0.1);
         assert!(c.internal.iter().all(|x| x.abs() < 1e-12));
+    }
+
+    #[test]
+    fn vector_gradient_of_a_linear_field_is_exact_inside_and_on_patches() {
+        let m = box_mesh([3, 2, 2], [1.5, 1.0, 2.0]);
+        let fv = FvMesh::new(&m, &Geometry::new(&m));
+        // U = A x with G = grad U = A^T.
+        let a = Matrix3::new(1.0, 2.0, 0.0, -1.0, 0.5, 3.0, 0.0, 1.0, -2.0);
+        let mut u = VolField::uniform(
+            &fv,
+            "U",
+            Dims::Numeric(vec![0.0; 7]),
+            Vector3::zeros(),
+            vec![Bc::FixedValue],
+        );
+        for (v, c) in u.internal.iter_mut().zip(&fv.c) {
+            *v = a * c;
+        }
+        for (i, v) in u.patches[0].value.iter_mut().enumerate() {
+            *v = a * fv.cf[fv.patches[0].start + i];
+        }
+        let (g, gb) = grad_vector(&fv, &u);
+        for x in g.iter().chain(gb[0].iter()) {
+            assert!((x - a.transpose()).norm() < 1e-12, "{x}");
+        }
+        // div(dev2(T(grad U))) of a linear field is zero.
+        let t: Vec<_> = g.iter().map(|x| dev2(&x.transpose())).collect();
+        let tb: Vec<Vec<_>> = gb
+            .iter()
+            .map(|p| p.iter().map(|x| dev2(&x.transpose())).collect())
+            .collect();
+        for d in div_tensor(&fv, &t, &tb) {
+            assert!(d.norm() < 1e-11, "{d}");
+        }
     }
 }
