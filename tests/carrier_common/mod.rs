@@ -1,0 +1,142 @@
+//! Helpers of the carrier-phase comparisons with OpenFOAM: copy and edit cases, run both codes,
+//! compare the written fields.
+#![allow(dead_code)]
+
+use std::path::Path;
+use std::process::Command;
+
+use coarsefoam::foam::{self, Item, List};
+
+#[path = "../common/mod.rs"]
+mod common;
+pub use common::*;
+
+/// Un-gzips every `.gz` file under `dir` so that both codes and the edits below see plain text.
+pub fn gunzip_tree(dir: &Path) {
+    for e in std::fs::read_dir(dir).expect("read_dir") {
+        let p = e.expect("entry").path();
+        if p.is_dir() {
+            gunzip_tree(&p);
+        } else if p.extension().is_some_and(|x| x == "gz") {
+            let mut text = String::new();
+            let f = std::fs::File::open(&p).expect("open");
+            std::io::Read::read_to_string(&mut flate2::read::GzDecoder::new(f), &mut text)
+                .expect("gunzip");
+            std::fs::write(p.with_extension(""), text).expect("write");
+            std::fs::remove_file(&p).expect("rm");
+        }
+    }
+}
+
+pub fn edit(path: &Path, pairs: &[(&str, &str)]) {
+    let mut s = std::fs::read_to_string(path).expect("read");
+    for (re, to) in pairs {
+        s = regex::Regex::new(re)
+            .expect("regex")
+            .replace_all(&s, *to)
+            .into_owned();
+    }
+    std::fs::write(path, s).expect("write");
+}
+
+/// Copies `src` to `dst` as plain text, with 16 digits in the written files (so a comparison sees the
+/// solution, not the write precision) and, if `tight`, every solver at tolerance 1e-12, relTol 0.
+pub fn prepare(src: &Path, dst: &Path, tight: bool) {
+    copy_tree(src, dst);
+    gunzip_tree(dst);
+    edit(
+        &dst.join("system/controlDict"),
+        &[(r"writePrecision\s+[^;]+;", "writePrecision 16;")],
+    );
+    if tight {
+        edit(
+            &dst.join("system/fvSolution"),
+            &[
+                (r"tolerance\s+[^;]+;", "tolerance 1e-12;"),
+                (r"relTol\s+[^;]+;", "relTol 0;"),
+            ],
+        );
+    }
+}
+
+/// Runs OpenFOAM's blockMesh and `solver` in `a`, coarsefoam's mesh and run in `b`.
+pub fn run_both(a: &Path, b: &Path, solver: &str) {
+    foam_run_ok(a, "blockMesh");
+    foam_run_ok(a, solver);
+    let exe = env!("CARGO_BIN_EXE_coarsefoam");
+    for sub in ["mesh", "run"] {
+        let out = Command::new(exe)
+            .arg(sub)
+            .arg(b)
+            .output()
+            .expect("coarsefoam runs");
+        assert!(
+            out.status.success(),
+            "coarsefoam {sub} failed:\n{}\n{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}
+
+/// The numbers of a field's internalField (cell or internal-face values), flattened.
+pub fn numbers(path: &Path) -> Vec<f64> {
+    let f = foam::read_file(path).unwrap_or_else(|e| panic!("{e}"));
+    match f.body.stream("internalField").expect("internalField") {
+        [Item::Word(_), .., Item::List(l)] => match l {
+            List::Scalars(_) | List::Labels(_) => l.to_scalars().expect("scalars"),
+            _ => l.to_tuples(3).expect("vectors"),
+        },
+        other => panic!(
+            "{}: expected a nonuniform field, found {other:?}",
+            path.display()
+        ),
+    }
+}
+
+/// The worst difference of field `name` at time `t`, relative to the field's maximum in OpenFOAM.
+pub fn worst(a: &Path, b: &Path, t: &str, name: &str) -> f64 {
+    let x = numbers(&a.join(t).join(name));
+    let y = numbers(&b.join(t).join(name));
+    assert_eq!(x.len(), y.len(), "{t}/{name}: sizes differ");
+    let max = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let d = x
+        .iter()
+        .zip(&y)
+        .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+    d / max.max(f64::MIN_POSITIVE)
+}
+
+pub fn written_times(case: &Path) -> Vec<String> {
+    let mut v: Vec<(f64, String)> = std::fs::read_dir(case)
+        .expect("read_dir")
+        .filter_map(|e| {
+            let n = e.ok()?.file_name().to_string_lossy().into_owned();
+            let t: f64 = n.parse().ok()?;
+            (t > 0.0).then_some((t, n))
+        })
+        .collect();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    v.into_iter().map(|(_, n)| n).collect()
+}
+
+/// Compares U, p and phi at every time `a` wrote (there must be `n_times`), printing the worst
+/// relative difference of each; returns the worst over all.
+pub fn compare(a: &Path, b: &Path, label: &str, n_times: usize) -> f64 {
+    let times = written_times(a);
+    assert_eq!(times.len(), n_times, "written times of {}", a.display());
+    assert_eq!(times, written_times(b), "the same time directories");
+    let mut all = 0.0f64;
+    for t in &times {
+        let row: Vec<String> = ["U", "p", "phi"]
+            .iter()
+            .map(|f| {
+                let w = worst(a, b, t, f);
+                all = all.max(w);
+                format!("{f} {w:.3e}")
+            })
+            .collect();
+        println!("{label} t={t}: {}", row.join(", "));
+    }
+    all
+}
