@@ -7,7 +7,9 @@ mod carrier_common;
 
 use std::path::PathBuf;
 
-use carrier_common::{compare, prepare, run_both, scratch, tutorials};
+use carrier_common::{
+    compare, copy_tree, foam_run_ok, prepare, run_both, run_coarsefoam, scratch, tutorials,
+};
 
 /// Two copies of the cavity: `(openfoam, coarsefoam)`.
 fn cases(name: &str, tight: bool) -> (PathBuf, PathBuf) {
@@ -38,4 +40,21 @@ fn cavity_near_icofoam_at_tutorial_tolerances() {
     // OpenFOAM's own DIC-PCG and symGaussSeidel sequences, and the measured difference is round-off
     // (2e-15 at the time of writing).
     assert!(w < 1e-4, "worst relative difference {w:.3e}");
+}
+
+/// The cavity on OpenFOAM's `polyDualMesh 80` of the blockMesh mesh (882 cells, 296 polyhedra):
+/// coarsefoam runs on the mesh and start fields OpenFOAM wrote.
+#[test]
+fn polyhedral_cavity_equals_icofoam_at_tight_tolerances() {
+    let (a, b) = cases("carrier_icofoam_dual", true);
+    foam_run_ok(&a, "blockMesh");
+    foam_run_ok(&a, "polyDualMesh 80 -overwrite");
+    for d in ["constant/polyMesh", "0"] {
+        let _ = std::fs::remove_dir_all(b.join(d));
+        copy_tree(&a.join(d), &b.join(d));
+    }
+    foam_run_ok(&a, "icoFoam");
+    run_coarsefoam(&b, "run");
+    let w = compare(&a, &b, "polyDualMesh, tolerance 1e-12", 5);
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }

@@ -63,20 +63,23 @@ pub fn prepare(src: &Path, dst: &Path, tight: bool) {
 pub fn run_both(a: &Path, b: &Path, solver: &str) {
     foam_run_ok(a, "blockMesh");
     foam_run_ok(a, solver);
-    let exe = env!("CARGO_BIN_EXE_coarsefoam");
-    for sub in ["mesh", "run"] {
-        let out = Command::new(exe)
-            .arg(sub)
-            .arg(b)
-            .output()
-            .expect("coarsefoam runs");
-        assert!(
-            out.status.success(),
-            "coarsefoam {sub} failed:\n{}\n{}",
-            String::from_utf8_lossy(&out.stdout),
-            String::from_utf8_lossy(&out.stderr)
-        );
-    }
+    run_coarsefoam(b, "mesh");
+    run_coarsefoam(b, "run");
+}
+
+/// Runs `coarsefoam <sub> <case>` and asserts success.
+pub fn run_coarsefoam(case: &Path, sub: &str) {
+    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
+        .arg(sub)
+        .arg(case)
+        .output()
+        .expect("coarsefoam runs");
+    assert!(
+        out.status.success(),
+        "coarsefoam {sub} failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 /// The numbers of a field's internalField (cell or internal-face values), flattened.
