@@ -98,6 +98,59 @@ fn fluid_at_rest(case: &Path, start: &str, name: &str) -> FoamResult<Result<(), 
     Ok(Ok(()))
 }
 
+/// Why the pressure or a source can move a fluid that starts at rest: a pressure difference between
+/// fixed-value boundaries, a non-uniform start pressure, or `fvOptions` sources. `None` if none applies
+/// (a case without a pressure file has nothing to say).
+fn fluid_driven(case: &Path, start: &str) -> FoamResult<Option<String>> {
+    for dir in ["constant", "system"] {
+        let f = case.join(dir).join("fvOptions");
+        if f.exists() || f.with_extension("gz").exists() {
+            return Ok(Some(format!("{dir}/fvOptions adds sources to the fluid")));
+        }
+    }
+    let path = case.join(start).join("p");
+    if !path.exists() && !case.join(start).join("p.gz").exists() {
+        return Ok(None);
+    }
+    let f = foam::read_file(&path)?;
+    let uniform = |s: &[Item]| match s {
+        [Item::Word(u), v] if u == "uniform" => v.as_f64(),
+        _ => None,
+    };
+    let Some(p0) = uniform(f.body.stream("internalField")?) else {
+        return Ok(Some("p is not uniform at the start".into()));
+    };
+    if let Some(bf) = f.body.opt_dict("boundaryField")? {
+        for e in &bf.entries {
+            let Some(d) = e.as_dict() else { continue };
+            let ty = d.word("type")?;
+            let passive = matches!(
+                ty,
+                "zeroGradient"
+                    | "fixedFluxPressure"
+                    | "calculated"
+                    | "symmetry"
+                    | "symmetryPlane"
+                    | "empty"
+                    | "wedge"
+                    | "cyclic"
+                    | "extrapolatedCalculated"
+            );
+            if passive {
+                continue;
+            }
+            let same = d.stream("value").ok().and_then(uniform) == Some(p0);
+            if !(ty == "fixedValue" && same) {
+                return Ok(Some(format!(
+                    "patch '{}' of p ({ty}) holds a pressure other than the start value {p0}",
+                    e.key.as_str()
+                )));
+            }
+        }
+    }
+    Ok(None)
+}
+
 impl Scene {
     /// Decides what the case needs. `min_cell_size` is the cube root of the smallest cell volume (m).
     pub fn decide(
@@ -113,9 +166,12 @@ impl Scene {
             CarrierMode::Solve("the cloud is two-way coupled".into())
         } else {
             match fluid_at_rest(case, start_dir, &u_name)? {
-                Ok(()) => CarrierMode::Frozen(format!(
-                    "{u_name} starts at rest, no boundary drives it and the cloud is one-way"
-                )),
+                Ok(()) => match fluid_driven(case, start_dir)? {
+                    None => CarrierMode::Frozen(format!(
+                        "{u_name} starts at rest, no boundary or source drives it and the cloud is one-way"
+                    )),
+                    Some(why) => CarrierMode::Solve(why),
+                },
                 Err(why) => CarrierMode::Solve(why),
             }
         };
