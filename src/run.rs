@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 
 use crate::case::{Control, TimeDir, WriteControl, list_times, time_name};
 use crate::cloud::injection::{InjectorState, Located, NewParcel, PatchTriangles, split_face};
-use crate::cloud::motion::{Fates, Mode, Motion};
+use crate::cloud::motion::{Fates, Mode, Motion, MoveScratch};
 use crate::cloud::parcels::{Parcel, Parcels};
 use crate::cloud::random::Rand48;
 use crate::cloud::settings::CloudSettings;
@@ -186,7 +186,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         g,
         carrier.rho,
         opts.mode,
-    );
+    )?;
 
     // Parcels: from the start time's lagrangian files, else empty.
     let start_dir = case.join(&start_name);
@@ -204,16 +204,22 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     }
     let mut next_id = parcels.orig_id.iter().copied().max().map_or(0, |m| m + 1);
     let mut rng = Rand48::new(0);
+    // v1912 finds the cell of the point as given, then (on a 2-D mesh) moves it onto the centre
+    // plane before placing the parcel.
     let locate = |x: [f64; 3]| -> Option<Located> {
-        tracker
-            .locate(Vector3::new(x[0], x[1], x[2]), None)
-            .map(|b| Located {
-                x,
-                coords: b.coords,
-                cell: b.cell,
-                tet_face: b.tet_face,
-                tet_pt: b.tet_pt,
-            })
+        let p = Vector3::new(x[0], x[1], x[2]);
+        let mut b = tracker.locate(p, None)?;
+        let pc = motion.constrain_to_centre(p);
+        if pc != p {
+            b = tracker.locate(pc, Some(b.cell))?;
+        }
+        Some(Located {
+            x: [pc.x, pc.y, pc.z],
+            coords: b.coords,
+            cell: b.cell,
+            tet_face: b.tet_face,
+            tet_pt: b.tet_pt,
+        })
     };
     let patch_triangles = |name: &str| -> Option<PatchTriangles> {
         let patch = mesh.patches.iter().find(|p| p.name == name)?;
@@ -253,12 +259,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         .map(|s| InjectorState::new(s.clone(), start, &mut rng, &locate, &patch_triangles))
         .collect::<FoamResult<Vec<_>>>()?;
     let n_patches = mesh.patches.len();
-    let mut fates = Fates {
-        n_escape: vec![0; n_patches],
-        mass_escape: vec![0.0; n_patches],
-        n_stick: vec![0; n_patches],
-        mass_stick: vec![0.0; n_patches],
-    };
+    let mut fates = Fates::new(n_patches);
     let wopts = control.write_options();
     let patch_names: Vec<String> = mesh.patches.iter().map(|p| p.name.clone()).collect();
     let mut start_fields = read_start_fields(&start_dir)?;
@@ -270,6 +271,8 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mut stats = TrackStats::default();
     let mut new = Vec::<NewParcel>::new();
     let mut keep: Vec<bool> = Vec::new();
+    let mut since_inj: Vec<f64> = Vec::new();
+    let mut move_scratch = MoveScratch::default();
     let mut written_names: Vec<String> = Vec::new();
     // OpenFOAM's Time::run: continue while t < endTime - dt/2.
     while t < control.end_time - 0.5 * dt {
@@ -289,7 +292,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 cell: np.at.cell,
                 tet_face: np.at.tet_face,
                 tet_pt: np.at.tet_pt,
-                u: Vector3::new(np.u[0], np.u[1], np.u[2]),
+                u: motion.constrain_direction(Vector3::new(np.u[0], np.u[1], np.u[2])),
                 d: np.d,
                 rho: np.rho,
                 n_particle: np.n_particle,
@@ -298,27 +301,18 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             });
             next_id += 1;
         }
-        keep.clear();
-        keep.resize(parcels.len(), true);
-        for (i, k) in keep.iter_mut().enumerate() {
-            let mut track_time = dt;
-            if i >= n_old {
-                let t_inj = new[i - n_old].time_inj;
-                if opts.mode == Mode::V1912 {
-                    // The injection move (trackTime t - t_inj from stepFraction (dt - that)/dt),
-                    // before the step's move of all parcels.
-                    let tt = t - t_inj;
-                    let sf0 = (dt - tt) / dt;
-                    *k = motion.move_parcel(&mut parcels, i, tt, sf0, &mut fates, &mut stats);
-                    if !*k {
-                        continue;
-                    }
-                } else {
-                    track_time = t - t_inj;
-                }
-            }
-            *k = motion.move_parcel(&mut parcels, i, track_time, 0.0, &mut fates, &mut stats);
-        }
+        since_inj.clear();
+        since_inj.extend(new.iter().map(|np| t - np.time_inj));
+        motion.move_all(
+            &mut parcels,
+            dt,
+            n_old,
+            &since_inj,
+            &mut keep,
+            &mut fates,
+            &mut stats,
+            &mut move_scratch,
+        );
         summary.parcel_steps += parcels.len() as u64;
         if keep.iter().any(|k| !k) {
             parcels.retain(&keep);

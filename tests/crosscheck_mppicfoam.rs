@@ -144,3 +144,62 @@ fn patch_injection_matches_mppicfoam_counts_and_velocities() {
         "d in [{lo}, {hi}]"
     );
 }
+
+/// Velocities and positions of a written cloud, in file order.
+fn cloud_u_x(dir: &Path) -> (Vec<[f64; 3]>, Vec<[f64; 3]>) {
+    let p = coarsefoam::cloud::parcels::Parcels::read(dir, "kinematicCloud").unwrap();
+    let pos =
+        coarsefoam::foam::read_file(&dir.join("lagrangian/kinematicCloud/positions")).unwrap();
+    let recs = pos.items[0].as_list().unwrap().items();
+    let x = recs
+        .chunks(2)
+        .map(|r| {
+            let v = r[0].as_list().unwrap().to_scalars().unwrap();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    (p.u.iter().map(|u| [u.x, u.y, u.z]).collect(), x)
+}
+
+#[test]
+fn box_2d_equals_mppicfoam_step_for_step() {
+    // foam-cases/box-2d: one cell thick in y with empty front and back, 200 parcels placed anywhere
+    // in the thickness and thrown with U_y = 0.4 m/s. v1912 puts them on the centre plane, zeroes
+    // U_y and keeps them off the empty faces; so must we, to 1e-9 (measured: 0 difference).
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/box-2d");
+    let of = common::scratch("xcheck-2d-mppicfoam");
+    let cf = common::scratch("xcheck-2d-coarsefoam");
+    common::copy_tree(&src, &of);
+    common::copy_tree(&src, &cf);
+    common::foam_run_ok(&of, "blockMesh");
+    let log = String::from_utf8_lossy(&common::foam_run_ok(&of, "MPPICFoam").stdout).into_owned();
+    assert!(
+        log.contains("Solving 2-D cloud kinematicCloud"),
+        "MPPICFoam sees a 2-D mesh"
+    );
+    common::copy_tree(&of.join("constant/polyMesh"), &cf.join("constant/polyMesh"));
+    let opts = RunOptions {
+        quiet: true,
+        mode: Mode::V1912,
+        ..Default::default()
+    };
+    run(&cf, &opts).unwrap();
+    for t in ["0.001", "0.01", "0.1"] {
+        let d = compare_cloud(&of, &cf, "kinematicCloud", t).unwrap();
+        println!(
+            "{t}: {} parcels, max |dx|/L {:.3e}, max |dU|/Umax {:.3e}",
+            d.matched, d.max_dx_rel, d.max_du_rel
+        );
+        assert_eq!((d.n_a, d.n_b, d.matched), (200, 200, 200), "t = {t}");
+        assert!(d.max_dx_rel < 1e-9 && d.max_du_rel < 1e-9, "t = {t}: {d:?}");
+        let (u, x) = cloud_u_x(&cf.join(t));
+        assert!(u.iter().all(|u| u[1] == 0.0), "t = {t}: U_y must be zero");
+        assert!(
+            x.iter().all(|x| (x[1] - 0.005).abs() < 1e-12),
+            "t = {t}: parcels off the centre plane"
+        );
+    }
+    // Some parcels bounced on the side walls (the walls are part of the check).
+    let (u, _) = cloud_u_x(&of.join("0.1"));
+    assert!(u.iter().any(|u| u[0] < 0.0), "no parcel hit a side wall");
+}

@@ -11,6 +11,9 @@
 
 use nalgebra::Vector3;
 
+use crate::foam::{FoamError, FoamResult};
+use crate::mesh::PolyMesh;
+
 use super::parcels::Parcels;
 use super::settings::{CloudSettings, Force, Interaction, PatchInteraction};
 use super::track::{Bary, TrackStats, Tracker, rebound};
@@ -30,8 +33,98 @@ pub enum Mode {
     V1912,
 }
 
+/// The solution directions of a reduced-dimension (2-D or 1-D) mesh, as v1912's `polyMesh::solutionD`
+/// finds them, and the mesh centre plane parcels are kept on.
+///
+/// A direction is not solved when the summed component magnitudes of the `empty` patches' face area
+/// vectors, normalised, exceed 1e-6 in it. v1912 then (`meshTools::constrainDirection`,
+/// `constrainToMeshCentre`) zeroes that velocity component after every velocity update and at
+/// injection, puts injected points on the centre plane, and subtracts each parcel's deviation from
+/// that plane from its next displacement, so parcels never reach the `empty` faces.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reduced {
+    /// True for each solved direction (x, y, z).
+    pub solved: [bool; 3],
+    /// Midpoint of the mesh's bounding box (m); its unsolved components are the centre plane.
+    pub centre: Vector3<f64>,
+}
+
+impl Reduced {
+    /// The reduced directions of `mesh`, `None` for a 3-D mesh. Wedge (axisymmetric) meshes are
+    /// refused: v1912 stops with "Hitting a wedge patch should not be possible" when a parcel meets
+    /// a wedge patch, and coarsefoam does not implement axisymmetric parcel tracking either.
+    pub fn from_mesh(mesh: &PolyMesh) -> FoamResult<Option<Reduced>> {
+        if let Some(p) = mesh.patches.iter().find(|p| p.kind == "wedge") {
+            return Err(FoamError::msg(format!(
+                "patch '{}' is a wedge: parcels on axisymmetric (wedge) meshes are not supported \
+                 (v1912 stops when a parcel meets a wedge patch); use a 3-D sector or a 2-D planar \
+                 mesh with empty front and back patches",
+                p.name
+            )));
+        }
+        let mut dir = Vector3::<f64>::zeros();
+        let mut n_empty = 0;
+        for p in mesh.patches.iter().filter(|p| p.kind == "empty") {
+            n_empty += 1;
+            for f in p.start..p.start + p.size {
+                let pts = mesh.faces.get(f);
+                // Face area vector: half the sum of the edge cross products (exact for planar faces).
+                let mut a = Vector3::zeros();
+                for (k, &i) in pts.iter().enumerate() {
+                    let j = pts[(k + 1) % pts.len()];
+                    a += mesh.points[i].cross(&mesh.points[j]);
+                }
+                dir += (0.5 * a).abs();
+            }
+        }
+        let m = dir.norm();
+        if n_empty == 0 || m == 0.0 {
+            return Ok(None);
+        }
+        let solved = [0, 1, 2].map(|c| dir[c] / m <= 1e-6);
+        if solved == [true; 3] {
+            return Ok(None);
+        }
+        let mut lo = Vector3::repeat(f64::INFINITY);
+        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+        for p in &mesh.points {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        Ok(Some(Reduced {
+            solved,
+            centre: 0.5 * (lo + hi),
+        }))
+    }
+
+    /// Number of solved directions.
+    pub fn n_solved(&self) -> usize {
+        self.solved.iter().filter(|&&s| s).count()
+    }
+
+    /// `v` with its unsolved components set to zero (`constrainDirection`).
+    pub fn constrain_direction(&self, mut v: Vector3<f64>) -> Vector3<f64> {
+        for c in 0..3 {
+            if !self.solved[c] {
+                v[c] = 0.0;
+            }
+        }
+        v
+    }
+
+    /// `x` (m) moved onto the centre plane (`constrainToMeshCentre`).
+    pub fn constrain_to_centre(&self, mut x: Vector3<f64>) -> Vector3<f64> {
+        for c in 0..3 {
+            if !self.solved[c] {
+                x[c] = self.centre[c];
+            }
+        }
+        x
+    }
+}
+
 /// Per-patch parcel fates, as MPPICFoam counts them.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Fates {
     /// Parcels escaped through each patch.
     pub n_escape: Vec<u64>,
@@ -41,6 +134,74 @@ pub struct Fates {
     pub n_stick: Vec<u64>,
     /// Mass stuck on each patch (kg).
     pub mass_stick: Vec<f64>,
+}
+
+impl Fates {
+    /// Zero counters for `n` patches.
+    pub fn new(n: usize) -> Fates {
+        Fates {
+            n_escape: vec![0; n],
+            mass_escape: vec![0.0; n],
+            n_stick: vec![0; n],
+            mass_stick: vec![0.0; n],
+        }
+    }
+
+    /// Adds `other`'s counters to these (same patches).
+    pub fn add(&mut self, other: &Fates) {
+        for (a, b) in self.n_escape.iter_mut().zip(&other.n_escape) {
+            *a += b;
+        }
+        for (a, b) in self.mass_escape.iter_mut().zip(&other.mass_escape) {
+            *a += b;
+        }
+        for (a, b) in self.n_stick.iter_mut().zip(&other.n_stick) {
+            *a += b;
+        }
+        for (a, b) in self.mass_stick.iter_mut().zip(&other.mass_stick) {
+            *a += b;
+        }
+    }
+
+    /// Sets every counter to zero.
+    pub fn clear(&mut self) {
+        self.n_escape.iter_mut().for_each(|v| *v = 0);
+        self.mass_escape.iter_mut().for_each(|v| *v = 0.0);
+        self.n_stick.iter_mut().for_each(|v| *v = 0);
+        self.mass_stick.iter_mut().for_each(|v| *v = 0.0);
+    }
+}
+
+/// What one parcel's move reads and changes, copied out of the [`Parcels`] arrays so that parcels
+/// can move independently (in parallel).
+#[derive(Clone, Copy, Debug)]
+pub struct MoveState {
+    /// Tracking state.
+    pub bary: Bary,
+    /// Velocity (m/s).
+    pub u: Vector3<f64>,
+    /// Age (s).
+    pub age: f64,
+    /// Active (false once stuck).
+    pub active: bool,
+    /// Density (kg/m^3).
+    pub rho: f64,
+    /// Parcel mass, nParticle times the particle mass (kg).
+    pub mass: f64,
+    /// Kept after the move (false once escaped).
+    pub keep: bool,
+}
+
+/// Parcels moved per work item: results do not depend on how the items are spread over threads,
+/// since fates are summed per item and the items' sums added in item order.
+const CHUNK: usize = 4096;
+
+/// Scratch space of [`Motion::move_all`], reused across steps.
+#[derive(Default)]
+pub struct MoveScratch {
+    states: Vec<MoveState>,
+    fates: Vec<Fates>,
+    stats: Vec<TrackStats>,
 }
 
 /// What the motion needs besides the parcels: the tracker, the per-patch interactions and the
@@ -62,10 +223,13 @@ pub struct Motion<'t, 'm> {
     pub rho_c: f64,
     /// Integration mode.
     pub mode: Mode,
+    /// The reduced directions of a 2-D (or 1-D) mesh, `None` in 3-D.
+    pub reduced: Option<Reduced>,
 }
 
 impl<'t, 'm> Motion<'t, 'm> {
-    /// Prepares the motion of a cloud on the tracker's mesh.
+    /// Prepares the motion of a cloud on the tracker's mesh (refuses wedge meshes, see
+    /// [`Reduced::from_mesh`]).
     pub fn new(
         tracker: &'t Tracker<'m>,
         cell_volumes: &[f64],
@@ -73,7 +237,7 @@ impl<'t, 'm> Motion<'t, 'm> {
         g: Vector3<f64>,
         rho_c: f64,
         mode: Mode,
-    ) -> Self {
+    ) -> FoamResult<Self> {
         let mesh = tracker.mesh();
         let is_wall: Vec<bool> = mesh.patches.iter().map(|p| p.kind == "wall").collect();
         let interaction = mesh
@@ -85,7 +249,7 @@ impl<'t, 'm> Motion<'t, 'm> {
                 pi => pi.for_patch(&p.name, w),
             })
             .collect();
-        Motion {
+        Ok(Motion {
             tracker,
             interaction,
             is_wall,
@@ -94,13 +258,41 @@ impl<'t, 'm> Motion<'t, 'm> {
             gravity: settings.forces.contains(&Force::Gravity).then_some(g),
             rho_c,
             mode,
-        }
+            reduced: Reduced::from_mesh(mesh)?,
+        })
     }
 
     /// The acceleration of a parcel of density `rho_p` from the non-coupled forces (m/s^2).
     fn accel(&self, rho_p: f64) -> Vector3<f64> {
         match self.gravity {
             Some(g) => g * (1.0 - self.rho_c / rho_p),
+            None => Vector3::zeros(),
+        }
+    }
+
+    /// `v` without its unsolved components (unchanged in 3-D).
+    pub fn constrain_direction(&self, v: Vector3<f64>) -> Vector3<f64> {
+        match &self.reduced {
+            Some(r) => r.constrain_direction(v),
+            None => v,
+        }
+    }
+
+    /// `x` (m) on the mesh centre plane (unchanged in 3-D).
+    pub fn constrain_to_centre(&self, x: Vector3<f64>) -> Vector3<f64> {
+        match &self.reduced {
+            Some(r) => r.constrain_to_centre(x),
+            None => x,
+        }
+    }
+
+    /// The parcel's deviation from the mesh centre plane (m): zero in 3-D (`deviationFromMeshCentre`).
+    fn deviation(&self, b: &Bary) -> Vector3<f64> {
+        match &self.reduced {
+            Some(r) => {
+                let x = self.tracker.position(b);
+                x - r.constrain_to_centre(x)
+            }
             None => Vector3::zeros(),
         }
     }
@@ -147,6 +339,38 @@ impl<'t, 'm> Motion<'t, 'm> {
         }
     }
 
+    /// The move state of parcel `i`, from step fraction 0.
+    pub fn state(p: &Parcels, i: usize) -> MoveState {
+        MoveState {
+            bary: Bary {
+                coords: p.coords[i],
+                cell: p.cell[i],
+                tet_face: p.tet_face[i],
+                tet_pt: p.tet_pt[i],
+                face: None,
+                step_fraction: 0.0,
+            },
+            u: p.u[i],
+            age: p.age[i],
+            active: p.active[i],
+            rho: p.rho[i],
+            mass: p.parcel_mass(i),
+            keep: true,
+        }
+    }
+
+    /// Stores a move state back into parcel `i` (with its position).
+    fn store(&self, p: &mut Parcels, i: usize, s: &MoveState) {
+        p.coords[i] = s.bary.coords;
+        p.cell[i] = s.bary.cell;
+        p.tet_face[i] = s.bary.tet_face;
+        p.tet_pt[i] = s.bary.tet_pt;
+        p.x[i] = self.tracker.position(&s.bary);
+        p.u[i] = s.u;
+        p.age[i] = s.age;
+        p.active[i] = s.active;
+    }
+
     /// Moves parcel `i` for `trackTime` `dt` (s), from step fraction `sf0` (v1912 mode; 0 for a normal
     /// move). Returns false if the parcel leaves the domain.
     #[allow(clippy::too_many_arguments)]
@@ -159,29 +383,102 @@ impl<'t, 'm> Motion<'t, 'm> {
         fates: &mut Fates,
         stats: &mut TrackStats,
     ) -> bool {
-        let mut b = Bary {
-            coords: p.coords[i],
-            cell: p.cell[i],
-            tet_face: p.tet_face[i],
-            tet_pt: p.tet_pt[i],
-            face: None,
-            step_fraction: sf0,
+        let mut s = Self::state(p, i);
+        s.bary.step_fraction = sf0;
+        self.move_state(&mut s, dt, fates, stats);
+        self.store(p, i, &s);
+        s.keep
+    }
+
+    /// Moves one parcel for `trackTime` `dt` (s) from its step fraction; sets `s.keep` to false if
+    /// it leaves the domain.
+    pub fn move_state(
+        &self,
+        s: &mut MoveState,
+        dt: f64,
+        fates: &mut Fates,
+        stats: &mut TrackStats,
+    ) {
+        s.keep = match self.mode {
+            Mode::V1912 => self.move_v1912(s, dt, fates, stats),
+            Mode::Accurate => self.move_accurate(s, dt, fates, stats),
         };
-        let keep = match self.mode {
-            Mode::V1912 => self.move_v1912(p, i, &mut b, dt, fates, stats),
-            Mode::Accurate => self.move_accurate(p, i, &mut b, dt, fates, stats),
-        };
-        p.coords[i] = b.coords;
-        p.cell[i] = b.cell;
-        p.tet_face[i] = b.tet_face;
-        p.tet_pt[i] = b.tet_pt;
-        p.x[i] = self.tracker.position(&b);
-        keep
+    }
+
+    /// Moves all parcels through a step of `dt` (s). Parcels `n_old..` were injected in this step,
+    /// `since_inj[k]` (s) before its end for parcel `n_old + k`: in v1912 mode they make v1912's
+    /// injection move first (trackTime `since_inj` from step fraction `(dt - since_inj)/dt`), then
+    /// the step's move like every parcel; in the default mode they move for `since_inj` only.
+    /// Sets `keep[i]` false for parcels that left, adds the fates and tracking counters. The result
+    /// does not depend on the number of threads.
+    #[allow(clippy::too_many_arguments)]
+    pub fn move_all(
+        &self,
+        p: &mut Parcels,
+        dt: f64,
+        n_old: usize,
+        since_inj: &[f64],
+        keep: &mut Vec<bool>,
+        fates: &mut Fates,
+        stats: &mut TrackStats,
+        scratch: &mut MoveScratch,
+    ) {
+        let n = p.len();
+        scratch.states.clear();
+        scratch.states.extend((0..n).map(|i| Self::state(p, i)));
+        let n_chunks = n.div_ceil(CHUNK);
+        let n_patches = fates.n_escape.len();
+        scratch
+            .fates
+            .resize_with(n_chunks, || Fates::new(n_patches));
+        scratch.fates.iter_mut().for_each(Fates::clear);
+        scratch.stats.clear();
+        scratch.stats.resize(n_chunks, TrackStats::default());
+        let work =
+            |(c, ((states, f), st)): (usize, ((&mut [MoveState], &mut Fates), &mut TrackStats))| {
+                for (k, s) in states.iter_mut().enumerate() {
+                    let i = c * CHUNK + k;
+                    let mut track_time = dt;
+                    if i >= n_old {
+                        let tt = since_inj[i - n_old];
+                        if self.mode == Mode::V1912 {
+                            s.bary.step_fraction = (dt - tt) / dt;
+                            self.move_state(s, tt, f, st);
+                            if !s.keep {
+                                continue;
+                            }
+                            s.bary.step_fraction = 0.0;
+                        } else {
+                            track_time = tt;
+                        }
+                    }
+                    self.move_state(s, track_time, f, st);
+                }
+            };
+        scratch
+            .states
+            .chunks_mut(CHUNK)
+            .zip(scratch.fates.iter_mut())
+            .zip(scratch.stats.iter_mut())
+            .enumerate()
+            .for_each(work);
+        keep.clear();
+        keep.extend(scratch.states.iter().map(|s| s.keep));
+        for (i, s) in scratch.states.iter().enumerate() {
+            self.store(p, i, s);
+        }
+        for (f, st) in scratch.fates.iter().zip(&scratch.stats) {
+            fates.add(f);
+            stats.tri_steps += st.tri_steps;
+            stats.recoveries += st.recoveries;
+            stats.abandoned += st.abandoned;
+        }
     }
 
     /// v1912's `hitFace` for a parcel standing on a face: crosses an internal face, applies the patch
     /// interaction on a boundary face. Returns false if the parcel leaves the domain.
-    fn hit_face(&self, p: &mut Parcels, i: usize, b: &mut Bary, fates: &mut Fates) -> bool {
+    fn hit_face(&self, s: &mut MoveState, fates: &mut Fates) -> bool {
+        let b = &mut s.bary;
         let Some(face) = b.face else {
             return true;
         };
@@ -191,47 +488,50 @@ impl<'t, 'm> Motion<'t, 'm> {
         }
         let patch = self.tracker.patch_of_face(face).unwrap_or(usize::MAX);
         let n = self.tracker.tri_normal(b);
-        let (keep, active, u) = self.hit_patch(patch, n, p.u[i], p.parcel_mass(i), fates);
-        p.u[i] = u;
-        p.active[i] = active;
+        let (keep, active, u) = self.hit_patch(patch, n, s.u, s.mass, fates);
+        s.u = u;
+        s.active = active;
         keep
     }
 
-    /// v1912's `KinematicParcel::move` with `stepFraction` starting at `b.step_fraction`.
+    /// v1912's `KinematicParcel::move` with `stepFraction` starting at `s.bary.step_fraction`.
     fn move_v1912(
         &self,
-        p: &mut Parcels,
-        i: usize,
-        b: &mut Bary,
+        s: &mut MoveState,
         dt: f64,
         fates: &mut Fates,
         stats: &mut TrackStats,
     ) -> bool {
-        let a = self.accel(p.rho[i]);
+        let a = self.accel(s.rho);
         let mut guard = 0usize;
-        while b.step_fraction < 1.0 {
+        while s.bary.step_fraction < 1.0 {
             guard += 1;
             if guard > 100_000 {
                 break;
             }
-            let s = dt * p.u[i];
-            let l = self.cell_length[b.cell];
-            let f = (1.0 - b.step_fraction)
+            let disp = dt * s.u;
+            let l = self.cell_length[s.bary.cell];
+            // v1912 subtracts the deviation from the centre plane (zero in 3-D) from the tracked
+            // displacement, not from the one that limits the fraction.
+            let dev = self.deviation(&s.bary);
+            let f = (1.0 - s.bary.step_fraction)
                 .min(self.max_co)
-                .min(self.max_co * l / (SMALL * l).max(s.norm()));
-            let sf0 = b.step_fraction;
-            if p.active[i] {
-                self.tracker.track_to_face_stats(b, f * s, f, stats);
+                .min(self.max_co * l / (SMALL * l).max(disp.norm()));
+            let sf0 = s.bary.step_fraction;
+            if s.active {
+                self.tracker
+                    .track_to_face_stats(&mut s.bary, f * disp - dev, f, stats);
             } else {
-                b.step_fraction += f;
+                s.bary.step_fraction += f;
             }
-            let h = (b.step_fraction - sf0) * dt;
+            let h = (s.bary.step_fraction - sf0) * dt;
             if h > ROOTVSMALL {
-                // Euler with no coupled force: dtEff = dt, U += a dt.
-                p.u[i] += a * h;
+                // Euler with no coupled force: dtEff = dt, U += a dt; then v1912's calc projects
+                // the new velocity on the solution directions.
+                s.u = self.constrain_direction(s.u + a * h);
             }
-            p.age[i] += h;
-            if !self.hit_face(p, i, b, fates) {
+            s.age += h;
+            if !self.hit_face(s, fates) {
                 return false;
             }
         }
@@ -239,44 +539,43 @@ impl<'t, 'm> Motion<'t, 'm> {
     }
 
     /// Exact constant-acceleration sub-steps; a wall hit at a fraction of the chord is taken at that
-    /// fraction of the sub-step.
+    /// fraction of the sub-step. On a reduced mesh the velocity and acceleration are projected on the
+    /// solution directions and the deviation from the centre plane is removed from each chord.
     fn move_accurate(
         &self,
-        p: &mut Parcels,
-        i: usize,
-        b: &mut Bary,
+        s: &mut MoveState,
         dt: f64,
         fates: &mut Fates,
         stats: &mut TrackStats,
     ) -> bool {
-        let a = self.accel(p.rho[i]);
+        let a = self.constrain_direction(self.accel(s.rho));
         let mut t = 0.0;
         let mut guard = 0usize;
         while dt - t > 1e-12 * dt && guard < 100_000 {
             guard += 1;
             let mut h = dt - t;
-            let u = p.u[i];
-            if !p.active[i] {
-                p.age[i] += h;
+            let u = self.constrain_direction(s.u);
+            if !s.active {
+                s.age += h;
                 break;
             }
-            let l = self.cell_length[b.cell];
+            let l = self.cell_length[s.bary.cell];
             // Limit the sub-step so the chord crosses at most maxCo of a cell.
             for _ in 0..3 {
-                let s = u * h + 0.5 * h * h * a;
-                let ls = s.norm();
+                let chord = u * h + 0.5 * h * h * a;
+                let ls = chord.norm();
                 if ls <= self.max_co * l {
                     break;
                 }
                 h *= self.max_co * l / ls;
             }
-            let s = u * h + 0.5 * h * h * a;
-            let r = self.tracker.track(b, s, h / dt, stats);
+            let chord = u * h + 0.5 * h * h * a - self.deviation(&s.bary);
+            let r = self.tracker.track(&mut s.bary, chord, h / dt, stats);
             let done = if r == 0.0 { h } else { (1.0 - r) * h };
             t += done;
-            p.age[i] += done;
-            p.u[i] = u + a * done;
-            if r > 0.0 && !self.hit_face(p, i, b, fates) {
+            s.age += done;
+            s.u = u + a * done;
+            if r > 0.0 && !self.hit_face(s, fates) {
                 return false;
             }
         }
