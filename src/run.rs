@@ -122,6 +122,23 @@ fn write_uniform_time(td: &TimeDir, name: &str, t: f64, index: u64, dt: f64) -> 
     Ok(())
 }
 
+/// The time value (s) and time index of a start directory, from its `uniform/time` when present
+/// (`value`, `index`), else `(start, 0)`.
+fn read_uniform_time(start_dir: &Path, start: f64) -> FoamResult<(f64, u64)> {
+    let path = start_dir.join("uniform/time");
+    if !path.exists() {
+        return Ok((start, 0));
+    }
+    let f = foam::read_file(&path)?;
+    let value = f.body.scalar_or("value", start)?;
+    let index = f.body.label_or("index", 0)?.max(0) as u64;
+    // Only trust a value that names this directory (a hand-copied time directory may not).
+    if (value - start).abs() > 1e-9 * start.abs().max(1e-300) {
+        return Ok((start, 0));
+    }
+    Ok((value, index))
+}
+
 /// Runs a case. Prints the scene and a per-write log line unless quiet.
 pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     // Log lines; a closed pipe (`| head`) must not abort the run.
@@ -202,7 +219,13 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         };
         parcels.x[i] = tracker.position(&b);
     }
-    let mut next_id = parcels.orig_id.iter().copied().max().map_or(0, |m| m + 1);
+    let mut next_id = parcels
+        .orig_id
+        .iter()
+        .copied()
+        .max()
+        .map_or(0, |m| m + 1)
+        .max(parcels.particle_count);
     let mut rng = Rand48::new(0);
     // v1912 finds the cell of the point as given, then (on a 2-D mesh) moves it onto the centre
     // plane before placing the parcel.
@@ -253,19 +276,39 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
         Some(pt)
     };
+    // A restart continues from the exact time value and index v1912 keeps in uniform/time (the
+    // directory name is rounded).
+    let (mut t, mut index) = read_uniform_time(&start_dir, start)?;
+    let first_index = index;
     let mut injectors = settings
         .injectors
         .iter()
-        .map(|s| InjectorState::new(s.clone(), start, &mut rng, &locate, &patch_triangles))
+        .map(|s| InjectorState::new(s.clone(), t, &mut rng, &locate, &patch_triangles))
         .collect::<FoamResult<Vec<_>>>()?;
     let n_patches = mesh.patches.len();
     let mut fates = Fates::new(n_patches);
     let wopts = control.write_options();
     let patch_names: Vec<String> = mesh.patches.iter().map(|p| p.name.clone()).collect();
+    // A restart continues the injectors and fate counters from the start time's OutputProperties,
+    // as v1912 does. v1912 restarts the cloud's random stream at its seed (0); the default mode
+    // continues the stream (and the injectors' delayed volumes) from coarsefoam's own state file,
+    // so that a run of 2T equals T plus a restart for T.
+    crate::cloud::output::read_output_properties(
+        &start_dir,
+        &cloud_name,
+        &mut injectors,
+        &mut fates,
+        &patch_names,
+        &settings.interaction,
+    )?;
+    if opts.mode == Mode::Accurate
+        && let Some(r) =
+            crate::cloud::output::read_state_file(&start_dir, &cloud_name, &mut injectors)?
+    {
+        rng = r;
+    }
     let mut start_fields = read_start_fields(&start_dir)?;
     let dt = control.delta_t;
-    let mut t = start;
-    let mut index: u64 = 0;
     let mut write_index: i64 = 0;
     let mut summary = RunSummary::default();
     let mut stats = TrackStats::default();
@@ -336,6 +379,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             let td = TimeDir::begin(case, &name)?;
             write_fields(&mut start_fields, &td, &name, &wopts)?;
             write_uniform_time(&td, &name, t, index, dt)?;
+            parcels.particle_count = next_id;
             parcels.write(&td, &cloud_name, &name, &wopts)?;
             let out = crate::cloud::output::output_properties(
                 &cloud_name,
@@ -357,6 +401,15 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 &out,
                 &ascii,
             )?;
+            let state = crate::cloud::output::state_file(&cloud_name, &name, &rng, &injectors)?;
+            write_file(
+                &td.path(&format!(
+                    "uniform/lagrangian/{cloud_name}/{}",
+                    crate::cloud::output::STATE_FILE
+                ))?,
+                &state,
+                &ascii,
+            )?;
             let dir = td.commit()?;
             summary.written.push(dir);
             written_names.push(name.clone());
@@ -370,12 +423,12 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             ));
         }
     }
-    summary.steps = index;
+    summary.steps = index - first_index;
     summary.parcels = parcels.len();
     let esc: u64 = fates.n_escape.iter().sum();
     say(&format!(
         "End: {} steps, {} parcels, {} escaped, {} parcel-steps",
-        index, summary.parcels, esc, summary.parcel_steps
+        summary.steps, summary.parcels, esc, summary.parcel_steps
     ));
     Ok(summary)
 }

@@ -142,7 +142,7 @@ pub struct InjectorState {
     /// Time of the previous `inject` call (s).
     time0: f64,
     /// Volume of parcels dropped for having too few particles, carried to the next ones (m^3).
-    delayed_volume: f64,
+    pub delayed_volume: f64,
 }
 
 /// The line of the `k`-th point in a positions file, for error messages (best effort: counts `(`
@@ -238,7 +238,7 @@ impl InjectorState {
                 }
                 for _ in &located {
                     let d = settings.size.sample(rng);
-                    volume_total += PI * d * d * d / 6.0;
+                    volume_total += PI / 6.0 * (d * d * d);
                     diameters.push(d);
                 }
             }
@@ -414,6 +414,8 @@ impl InjectorState {
         let dt = t - time0;
         let dt_inj = dt.min(t - soi).min(self.time_end() - time0).max(0.0);
         let pad = (soi - time0).max(0.0);
+        // v1912 sums the step's parcels first, then adds the sum to the total.
+        let mut mass_added = 0.0;
         for k in 0..n {
             let time_inj = time0 + pad + dt_inj * k as f64 / n as f64;
             let (at, d) = match &self.settings.kind {
@@ -427,7 +429,7 @@ impl InjectorState {
                     }
                 }
             };
-            let v = PI * d * d * d / 6.0;
+            let v = PI / 6.0 * (d * d * d);
             let n_particle = match self.settings.basis {
                 ParcelBasis::Fixed(np) => np,
                 ParcelBasis::Mass => {
@@ -439,7 +441,7 @@ impl InjectorState {
                 self.delayed_volume += n_particle * v;
                 continue;
             }
-            self.mass_injected += n_particle * rho0 * v;
+            mass_added += n_particle * (rho0 * v);
             self.parcels_added += 1;
             out.push(NewParcel {
                 at,
@@ -451,6 +453,7 @@ impl InjectorState {
                 type_id: self.settings.injector_id,
             });
         }
+        self.mass_injected += mass_added;
     }
 }
 

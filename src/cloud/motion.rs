@@ -123,6 +123,24 @@ impl Reduced {
     }
 }
 
+/// OpenFOAM's constraint patch types (`polyPatch::constraintType`).
+fn is_constraint(kind: &str) -> bool {
+    matches!(
+        kind,
+        "empty"
+            | "symmetry"
+            | "symmetryPlane"
+            | "wedge"
+            | "cyclic"
+            | "cyclicAMI"
+            | "cyclicACMI"
+            | "cyclicSlip"
+            | "processor"
+            | "processorCyclic"
+            | "nonuniformTransformCyclic"
+    )
+}
+
 /// Per-patch parcel fates, as MPPICFoam counts them.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Fates {
@@ -134,6 +152,12 @@ pub struct Fates {
     pub n_stick: Vec<u64>,
     /// Mass stuck on each patch (kg).
     pub mass_stick: Vec<f64>,
+    /// v1912's "system" escapes: every hit of a patch that is neither a wall nor a constraint
+    /// (empty, symmetry, cyclic, ...) counts, whatever the interaction then does (v1912's
+    /// `KinematicParcel::hitPatch`; its `localInteraction` escapes on walls do not count here).
+    pub system_escape: u64,
+    /// Mass of those hits (kg).
+    pub system_escape_mass: f64,
 }
 
 impl Fates {
@@ -144,7 +168,14 @@ impl Fates {
             mass_escape: vec![0.0; n],
             n_stick: vec![0; n],
             mass_stick: vec![0.0; n],
+            system_escape: 0,
+            system_escape_mass: 0.0,
         }
+    }
+
+    /// Parcels removed on any patch (by an `escape` interaction or by the generic patch rule).
+    pub fn removed(&self) -> u64 {
+        self.n_escape.iter().sum::<u64>()
     }
 
     /// Adds `other`'s counters to these (same patches).
@@ -161,6 +192,8 @@ impl Fates {
         for (a, b) in self.mass_stick.iter_mut().zip(&other.mass_stick) {
             *a += b;
         }
+        self.system_escape += other.system_escape;
+        self.system_escape_mass += other.system_escape_mass;
     }
 
     /// Sets every counter to zero.
@@ -169,6 +202,8 @@ impl Fates {
         self.mass_escape.iter_mut().for_each(|v| *v = 0.0);
         self.n_stick.iter_mut().for_each(|v| *v = 0);
         self.mass_stick.iter_mut().for_each(|v| *v = 0.0);
+        self.system_escape = 0;
+        self.system_escape_mass = 0.0;
     }
 }
 
@@ -308,6 +343,10 @@ impl<'t, 'm> Motion<'t, 'm> {
     ) -> (bool, bool, Vector3<f64>) {
         let mesh = self.tracker.mesh();
         let kind = mesh.patches.get(patch).map_or("patch", |p| p.kind.as_str());
+        if kind != "wall" && !is_constraint(kind) {
+            fates.system_escape += 1;
+            fates.system_escape_mass += mass;
+        }
         match self
             .interaction
             .get(patch)

@@ -48,6 +48,9 @@ pub struct Parcels {
     pub orig_id: Vec<i64>,
     /// Original processor.
     pub orig_proc: Vec<i64>,
+    /// Parcels ever created on this processor, the next `origId` (v1912's `particleCount`, kept in
+    /// `uniform/lagrangian/<cloud>/cloudProperties`); at least the largest `origId` plus one.
+    pub particle_count: i64,
 }
 
 /// Cloud totals, as MPPICFoam's cloud info reports them.
@@ -180,7 +183,9 @@ impl Parcels {
 
     /// Mass of parcel `i` (kg): nParticle rho pi d^3 / 6.
     pub fn parcel_mass(&self, i: usize) -> f64 {
-        self.n_particle[i] * self.rho[i] * std::f64::consts::PI * self.d[i].powi(3) / 6.0
+        // v1912's order of operations: nParticle*(rho*(pi/6*d^3)).
+        let d = self.d[i];
+        self.n_particle[i] * (self.rho[i] * (std::f64::consts::PI / 6.0 * (d * d * d)))
     }
 
     /// Total mass (kg).
@@ -276,7 +281,12 @@ impl Parcels {
         // uniform/lagrangian/<cloud>/cloudProperties
         let text = format!(
             "geometry coordinates;\nprocessor0 {{ particleCount {}; }}\n",
-            self.orig_id.iter().copied().max().map_or(0, |m| m + 1)
+            self.orig_id
+                .iter()
+                .copied()
+                .max()
+                .map_or(0, |m| m + 1)
+                .max(self.particle_count)
         );
         let mut f = FoamFile::new(
             "dictionary",
@@ -301,7 +311,10 @@ impl Parcels {
     pub fn read(time_dir: &Path, cloud: &str) -> FoamResult<Parcels> {
         let dir = time_dir.join("lagrangian").join(cloud);
         if !dir.join("coordinates").exists() && !dir.join("coordinates.gz").exists() {
-            return Ok(Parcels::default());
+            return Ok(Parcels {
+                particle_count: particle_count(time_dir, cloud)?,
+                ..Default::default()
+            });
         }
         let coords_file = foam::read_file(&dir.join("coordinates"))?;
         let recs = first_list(&coords_file, &dir.join("coordinates"))?.items();
@@ -390,7 +403,22 @@ impl Parcels {
         p.orig_id = lab("origId", 0)?;
         p.orig_proc = lab("origProcId", 0)?;
         p.x = vec![Vector3::zeros(); n];
+        p.particle_count = particle_count(time_dir, cloud)?;
         Ok(p)
+    }
+}
+
+/// `particleCount` of processor 0 in a time's `uniform/lagrangian/<cloud>/cloudProperties` (0 when
+/// absent).
+fn particle_count(time_dir: &Path, cloud: &str) -> FoamResult<i64> {
+    let props = time_dir.join(format!("uniform/lagrangian/{cloud}/cloudProperties"));
+    if !props.exists() {
+        return Ok(0);
+    }
+    let f = foam::read_file(&props)?;
+    match f.body.opt_dict("processor0")? {
+        Some(d) => d.label_or("particleCount", 0),
+        None => Ok(0),
     }
 }
 
