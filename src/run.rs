@@ -286,7 +286,11 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         .map(|s| InjectorState::new(s.clone(), t, &mut rng, &locate, &patch_triangles))
         .collect::<FoamResult<Vec<_>>>()?;
     let n_patches = mesh.patches.len();
+    // Fates since the last write; `fates_written` holds the totals at the last write (restored at
+    // a restart). v1912 prints and writes their sum and folds them at write times, so its sums are
+    // grouped that way.
     let mut fates = Fates::new(n_patches);
+    let mut fates_written = Fates::new(n_patches);
     let wopts = control.write_options();
     let patch_names: Vec<String> = mesh.patches.iter().map(|p| p.name.clone()).collect();
     // A restart continues the injectors and fate counters from the start time's OutputProperties,
@@ -297,7 +301,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         &start_dir,
         &cloud_name,
         &mut injectors,
-        &mut fates,
+        &mut fates_written,
         &patch_names,
         &settings.interaction,
     )?;
@@ -317,6 +321,18 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mut since_inj: Vec<f64> = Vec::new();
     let mut move_scratch = MoveScratch::default();
     let mut written_names: Vec<String> = Vec::new();
+    let is_wall: Vec<bool> = mesh.patches.iter().map(|p| p.kind == "wall").collect();
+    let info_ctx = crate::cloud::output::InfoContext {
+        cloud: &cloud_name,
+        patch_names: &patch_names,
+        is_wall: &is_wall,
+        interaction: &settings.interaction,
+        cell_volumes: &geom.cell_volumes,
+        precision: control.write_precision,
+    };
+    let mut info_scratch = crate::cloud::output::InfoScratch::default();
+    let mut fate_totals = Fates::new(n_patches);
+    let n_dims = motion.reduced.map_or(3, |r| r.n_solved());
     // OpenFOAM's Time::run: continue while t < endTime - dt/2.
     while t < control.end_time - 0.5 * dt {
         t += dt;
@@ -324,8 +340,20 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         // Inject, then move: injected parcels move for the part of the step after injection
         // (v1912: a full injection move, then again in the step's move).
         new.clear();
+        let name = time_name(t, control.time_format, control.time_precision);
+        let mut log = format!(
+            "Time = {name}\n\nEvolving {cloud_name}\n\nSolving {n_dims}-D cloud {cloud_name}\n"
+        );
         for inj in &mut injectors {
+            let before = new.len();
             inj.inject(t, settings.rho0, &mut rng, &locate, &mut new);
+            if new.len() > before {
+                log.push_str(&format!(
+                    "\nCloud: {cloud_name} injector: {}\n    Added {} new parcels\n\n",
+                    inj.settings.name,
+                    new.len() - before
+                ));
+            }
         }
         let n_old = parcels.len();
         for np in &new {
@@ -374,8 +402,21 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             }
         };
         let last = t >= control.end_time - 0.5 * dt;
+        fate_totals.clone_from(&fates_written);
+        fate_totals.add(&fates);
+        if !opts.quiet {
+            log.push_str(&crate::cloud::output::cloud_info(
+                &info_ctx,
+                &parcels,
+                &injectors,
+                &fate_totals,
+                &mut info_scratch,
+            ));
+            say(&log);
+        }
         if write_now || last {
-            let name = time_name(t, control.time_format, control.time_precision);
+            fates_written.clone_from(&fate_totals);
+            fates.clear();
             let td = TimeDir::begin(case, &name)?;
             write_fields(&mut start_fields, &td, &name, &wopts)?;
             write_uniform_time(&td, &name, t, index, dt)?;
@@ -385,7 +426,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 &cloud_name,
                 &name,
                 &injectors,
-                &fates,
+                &fate_totals,
                 &patch_names,
                 &settings.interaction,
             )?;
@@ -417,15 +458,11 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 let old = written_names.remove(0);
                 let _ = std::fs::remove_dir_all(case.join(old));
             }
-            say(&format!(
-                "Time = {name}\n\nCloud: {cloud_name}\n{}\n",
-                parcels.totals()
-            ));
         }
     }
     summary.steps = index - first_index;
     summary.parcels = parcels.len();
-    let esc: u64 = fates.n_escape.iter().sum();
+    let esc = fates_written.removed() + fates.removed();
     say(&format!(
         "End: {} steps, {} parcels, {} escaped, {} parcel-steps",
         summary.steps, summary.parcels, esc, summary.parcel_steps

@@ -7,6 +7,7 @@ use crate::foam::{self, Dict, FoamError, FoamFile, FoamResult, Item};
 
 use super::injection::InjectorState;
 use super::motion::Fates;
+use super::parcels::Parcels;
 use super::random::Rand48;
 use super::settings::PatchInteraction;
 
@@ -223,4 +224,171 @@ pub fn read_state_file(
         }
     }
     Ok(Some(Rand48::from_state(state as u64)))
+}
+
+/// Scratch space of [`cloud_info`], reused across steps.
+#[derive(Default)]
+pub struct InfoScratch {
+    theta: Vec<f64>,
+    count: Vec<u32>,
+}
+
+/// `cloud_info`'s inputs that do not change during a run.
+pub struct InfoContext<'a> {
+    /// The cloud's name.
+    pub cloud: &'a str,
+    /// Mesh patch names.
+    pub patch_names: &'a [String],
+    /// Wall patches.
+    pub is_wall: &'a [bool],
+    /// The patch interaction model.
+    pub interaction: &'a PatchInteraction,
+    /// Cell volumes (m^3).
+    pub cell_volumes: &'a [f64],
+    /// Significant digits of the numbers (`writePrecision`, which v1912's log uses too).
+    pub precision: usize,
+}
+
+/// The cloud block MPPICFoam v1912 prints after each evolve (`KinematicCloud::info` and
+/// `MPPICCloud::info`): parcel count, mass, linear momentum and its magnitude, kinetic energy,
+/// particles per parcel, each injector's totals, the system and per-patch fates, and the cell volume
+/// fraction theta (the parcels' volume in a cell over the cell's volume) with the minimum over
+/// occupied cells of `n theta_max / theta`. Sums run in storage order (in `--compat v1912`, v1912's
+/// list order). `fates` are the totals to print (counts restored at a restart included).
+pub fn cloud_info(
+    ctx: &InfoContext,
+    parcels: &Parcels,
+    injectors: &[InjectorState],
+    fates: &Fates,
+    scratch: &mut InfoScratch,
+) -> String {
+    use std::fmt::Write as _;
+    let p = ctx.precision;
+    let g = |x: f64| {
+        let mut s = String::new();
+        foam::write::fmt_scalar(x, p, &mut s);
+        s
+    };
+    let t = parcels.totals();
+    let mut o = String::new();
+    let _ = writeln!(o, "Cloud: {}", ctx.cloud);
+    let _ = writeln!(o, "    Current number of parcels       = {}", t.parcels);
+    let _ = writeln!(o, "    Current mass in system          = {}", g(t.mass));
+    let _ = writeln!(
+        o,
+        "    Linear momentum                 = ({} {} {})",
+        g(t.momentum.x),
+        g(t.momentum.y),
+        g(t.momentum.z)
+    );
+    let _ = writeln!(
+        o,
+        "   |Linear momentum|                = {}",
+        g(t.momentum.norm())
+    );
+    let _ = writeln!(
+        o,
+        "    Linear kinetic energy           = {}",
+        g(t.kinetic_energy)
+    );
+    let _ = writeln!(
+        o,
+        "    Average particle per parcel     = {}",
+        g(t.particles_per_parcel)
+    );
+    for inj in injectors {
+        let _ = writeln!(o, "    Injector {}:", inj.settings.name);
+        let _ = writeln!(
+            o,
+            "      - parcels added               = {}",
+            inj.parcels_added
+        );
+        let _ = writeln!(
+            o,
+            "      - mass introduced             = {}",
+            g(inj.mass_injected)
+        );
+    }
+    let _ = writeln!(o, "    Parcel fate: system (number, mass)");
+    let _ = writeln!(
+        o,
+        "      - escape                      = {}, {}",
+        fates.system_escape,
+        g(fates.system_escape_mass)
+    );
+    let fate_lines = |o: &mut String, n_e: u64, m_e: f64, n_s: u64, m_s: f64| {
+        let _ = writeln!(o, "      - escape                      = {n_e}, {}", g(m_e));
+        let _ = writeln!(o, "      - stick                       = {n_s}, {}", g(m_s));
+    };
+    match ctx.interaction {
+        PatchInteraction::Local(entries) => {
+            // One block per entry (named as written, a pattern included), summed over the patches
+            // whose first matching entry it is.
+            for (k, (name, _)) in entries.iter().enumerate() {
+                let mut sums = (0, 0.0, 0, 0.0);
+                for (pi, pn) in ctx.patch_names.iter().enumerate() {
+                    if ctx.interaction.entry_for(pn) == Some(k) {
+                        sums.0 += fates.n_escape[pi];
+                        sums.1 += fates.mass_escape[pi];
+                        sums.2 += fates.n_stick[pi];
+                        sums.3 += fates.mass_stick[pi];
+                    }
+                }
+                let _ = writeln!(o, "    Parcel fate: patch {name} (number, mass)");
+                fate_lines(&mut o, sums.0, sums.1, sums.2, sums.3);
+            }
+        }
+        PatchInteraction::StandardWall(_) => {
+            let mut sums = (0, 0.0, 0, 0.0);
+            for pi in 0..ctx.patch_names.len() {
+                if ctx.is_wall.get(pi).copied().unwrap_or(false) {
+                    sums.0 += fates.n_escape[pi];
+                    sums.1 += fates.mass_escape[pi];
+                    sums.2 += fates.n_stick[pi];
+                    sums.3 += fates.mass_stick[pi];
+                }
+            }
+            let _ = writeln!(o, "    Parcel fate: walls (number, mass)");
+            fate_lines(&mut o, sums.0, sums.1, sums.2, sums.3);
+        }
+        PatchInteraction::None => {}
+    }
+    // theta, summed per cell in storage order, then divided by the cell volume (v1912's order).
+    let nc = ctx.cell_volumes.len();
+    scratch.theta.clear();
+    scratch.theta.resize(nc, 0.0);
+    scratch.count.clear();
+    scratch.count.resize(nc, 0);
+    for i in 0..parcels.len() {
+        let c = parcels.cell[i];
+        if c < nc {
+            let d = parcels.d[i];
+            scratch.theta[c] += parcels.n_particle[i] * (std::f64::consts::PI / 6.0 * (d * d * d));
+            scratch.count[c] += 1;
+        }
+    }
+    for (th, v) in scratch.theta.iter_mut().zip(ctx.cell_volumes) {
+        *th /= v;
+    }
+    let lo = scratch.theta.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = scratch
+        .theta
+        .iter()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
+    let _ = writeln!(o, "    Min cell volume fraction        = {}", g(lo));
+    let _ = writeln!(o, "    Max cell volume fraction        = {}", g(hi));
+    if hi >= 1e-15 {
+        let mut n_min = 1e15;
+        for (th, &n) in scratch.theta.iter().zip(&scratch.count) {
+            if n > 0 {
+                let n_pack = f64::from(n) * hi / th;
+                if n_pack < n_min {
+                    n_min = n_pack;
+                }
+            }
+        }
+        let _ = writeln!(o, "    Min dense number of parcels     = {}", g(n_min));
+    }
+    o
 }
