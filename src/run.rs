@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 use crate::case::{Control, TimeDir, WriteControl, list_times, time_name};
 use crate::cloud::injection::{InjectorState, Located, NewParcel, PatchTriangles, split_face};
 use crate::cloud::motion::{Fates, Mode, Motion, MoveScratch};
-use crate::cloud::parcels::{Parcel, Parcels};
+use crate::cloud::parcels::{Parcel, Parcels, SortScratch};
 use crate::cloud::random::Rand48;
 use crate::cloud::settings::CloudSettings;
 use crate::cloud::track::{TrackStats, Tracker};
@@ -39,6 +39,10 @@ pub struct RunSummary {
     pub parcels: usize,
     /// Parcel-steps (parcels moved summed over steps).
     pub parcel_steps: u64,
+    /// Wall-clock time spent moving parcels (s).
+    pub move_seconds: f64,
+    /// Wall-clock time spent sorting parcels by cell (s).
+    pub sort_seconds: f64,
 }
 
 fn read_g(case: &Path) -> FoamResult<Vector3<f64>> {
@@ -320,6 +324,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mut keep: Vec<bool> = Vec::new();
     let mut since_inj: Vec<f64> = Vec::new();
     let mut move_scratch = MoveScratch::default();
+    let mut sort_scratch = SortScratch::default();
+    // v1912's list order (origId order in a serial run), for summing the log's totals as it does.
+    let mut by_id: Vec<usize> = Vec::new();
     let mut written_names: Vec<String> = Vec::new();
     let is_wall: Vec<bool> = mesh.patches.iter().map(|p| p.kind == "wall").collect();
     let info_ctx = crate::cloud::output::InfoContext {
@@ -374,6 +381,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
         since_inj.clear();
         since_inj.extend(new.iter().map(|np| t - np.time_inj));
+        let t_move = std::time::Instant::now();
         motion.move_all(
             &mut parcels,
             dt,
@@ -384,10 +392,14 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             &mut stats,
             &mut move_scratch,
         );
+        summary.move_seconds += t_move.elapsed().as_secs_f64();
         summary.parcel_steps += parcels.len() as u64;
         if keep.iter().any(|k| !k) {
             parcels.retain(&keep);
         }
+        let t_sort = std::time::Instant::now();
+        parcels.sort_by_cell(mesh.n_cells(), &mut sort_scratch);
+        summary.sort_seconds += t_sort.elapsed().as_secs_f64();
         // Write control (Time::operator++ in v1912).
         let write_now = match control.write_control {
             WriteControl::TimeStep(n) => index.is_multiple_of(n),
@@ -405,9 +417,18 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         fate_totals.clone_from(&fates_written);
         fate_totals.add(&fates);
         if !opts.quiet {
+            let order = if opts.mode == Mode::V1912 {
+                by_id.clear();
+                by_id.extend(0..parcels.len());
+                by_id.sort_unstable_by_key(|&i| parcels.orig_id[i]);
+                Some(by_id.as_slice())
+            } else {
+                None
+            };
             log.push_str(&crate::cloud::output::cloud_info(
                 &info_ctx,
                 &parcels,
+                order,
                 &injectors,
                 &fate_totals,
                 &mut info_scratch,

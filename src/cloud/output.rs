@@ -253,11 +253,13 @@ pub struct InfoContext<'a> {
 /// `MPPICCloud::info`): parcel count, mass, linear momentum and its magnitude, kinetic energy,
 /// particles per parcel, each injector's totals, the system and per-patch fates, and the cell volume
 /// fraction theta (the parcels' volume in a cell over the cell's volume) with the minimum over
-/// occupied cells of `n theta_max / theta`. Sums run in storage order (in `--compat v1912`, v1912's
-/// list order). `fates` are the totals to print (counts restored at a restart included).
+/// occupied cells of `n theta_max / theta`. Sums run over the parcels in the order `order` gives
+/// (`None`: storage order); v1912 sums in its list order, which is `origId` order in a serial run.
+/// `fates` are the totals to print (counts restored at a restart included).
 pub fn cloud_info(
     ctx: &InfoContext,
     parcels: &Parcels,
+    order: Option<&[usize]>,
     injectors: &[InjectorState],
     fates: &Fates,
     scratch: &mut InfoScratch,
@@ -269,7 +271,15 @@ pub fn cloud_info(
         foam::write::fmt_scalar(x, p, &mut s);
         s
     };
-    let t = parcels.totals();
+    let all: Vec<usize>;
+    let order = match order {
+        Some(o) => o,
+        None => {
+            all = (0..parcels.len()).collect();
+            &all
+        }
+    };
+    let t = parcels.totals_in(order.iter().copied());
     let mut o = String::new();
     let _ = writeln!(o, "Cloud: {}", ctx.cloud);
     let _ = writeln!(o, "    Current number of parcels       = {}", t.parcels);
@@ -359,7 +369,7 @@ pub fn cloud_info(
     scratch.theta.resize(nc, 0.0);
     scratch.count.clear();
     scratch.count.resize(nc, 0);
-    for i in 0..parcels.len() {
+    for &i in order {
         let c = parcels.cell[i];
         if c < nc {
             let d = parcels.d[i];

@@ -95,6 +95,19 @@ impl std::fmt::Display for CloudTotals {
     }
 }
 
+/// Scratch space of [`Parcels::sort_by_cell`], reused across steps.
+#[derive(Default)]
+pub struct SortScratch {
+    start: Vec<usize>,
+    perm: Vec<usize>,
+    v3: Vec<Vector3<f64>>,
+    c4: Vec<[f64; 4]>,
+    us: Vec<usize>,
+    f: Vec<f64>,
+    b: Vec<bool>,
+    i: Vec<i64>,
+}
+
 /// One parcel's values, for pushing.
 #[derive(Clone, Debug)]
 pub struct Parcel {
@@ -181,6 +194,56 @@ impl Parcels {
         filter(&mut self.orig_proc, keep);
     }
 
+    /// Reorders the parcels by cell, stably (parcels of one cell keep their order), so that each
+    /// cell's parcels are contiguous and a per-cell sum is a deterministic gather. A counting sort,
+    /// O(parcels + cells); does nothing when the parcels are already in cell order. Returns true if
+    /// it reordered.
+    pub fn sort_by_cell(&mut self, n_cells: usize, s: &mut SortScratch) -> bool {
+        if self.cell.windows(2).all(|w| w[0] <= w[1]) {
+            return false;
+        }
+        let n_cells = n_cells.max(self.cell.iter().copied().max().map_or(0, |m| m + 1));
+        s.start.clear();
+        s.start.resize(n_cells + 1, 0);
+        for &c in &self.cell {
+            s.start[c + 1] += 1;
+        }
+        for k in 0..n_cells {
+            s.start[k + 1] += s.start[k];
+        }
+        s.perm.clear();
+        s.perm.resize(self.len(), 0);
+        for (i, &c) in self.cell.iter().enumerate() {
+            s.perm[s.start[c]] = i;
+            s.start[c] += 1;
+        }
+        let perm = &s.perm;
+        fn apply<T: Copy>(v: &mut Vec<T>, perm: &[usize], tmp: &mut Vec<T>) {
+            tmp.clear();
+            tmp.extend(perm.iter().map(|&i| v[i]));
+            std::mem::swap(v, tmp);
+        }
+        apply(&mut self.x, perm, &mut s.v3);
+        apply(&mut self.u, perm, &mut s.v3);
+        apply(&mut self.u_turb, perm, &mut s.v3);
+        apply(&mut self.u_correct, perm, &mut s.v3);
+        apply(&mut self.coords, perm, &mut s.c4);
+        apply(&mut self.cell, perm, &mut s.us);
+        apply(&mut self.tet_face, perm, &mut s.us);
+        apply(&mut self.tet_pt, perm, &mut s.us);
+        apply(&mut self.d, perm, &mut s.f);
+        apply(&mut self.d_target, perm, &mut s.f);
+        apply(&mut self.rho, perm, &mut s.f);
+        apply(&mut self.n_particle, perm, &mut s.f);
+        apply(&mut self.age, perm, &mut s.f);
+        apply(&mut self.t_turb, perm, &mut s.f);
+        apply(&mut self.active, perm, &mut s.b);
+        apply(&mut self.type_id, perm, &mut s.i);
+        apply(&mut self.orig_id, perm, &mut s.i);
+        apply(&mut self.orig_proc, perm, &mut s.i);
+        true
+    }
+
     /// Mass of parcel `i` (kg): nParticle rho pi d^3 / 6.
     pub fn parcel_mass(&self, i: usize) -> f64 {
         // v1912's order of operations: nParticle*(rho*(pi/6*d^3)).
@@ -194,14 +257,19 @@ impl Parcels {
     }
 
     /// The totals MPPICFoam prints for a cloud: parcels, mass (kg), linear momentum (kg m/s), its
-    /// magnitude, kinetic energy (J), average particles per parcel.
+    /// magnitude, kinetic energy (J), average particles per parcel; summed in storage order.
     pub fn totals(&self) -> CloudTotals {
+        self.totals_in(0..self.len())
+    }
+
+    /// [`Parcels::totals`] summed over the parcels in the order `order` gives.
+    pub fn totals_in(&self, order: impl Iterator<Item = usize>) -> CloudTotals {
         let mut t = CloudTotals {
             parcels: self.len(),
             ..Default::default()
         };
         let mut particles = 0.0;
-        for i in 0..self.len() {
+        for i in order {
             let m = self.parcel_mass(i);
             t.mass += m;
             t.momentum += m * self.u[i];
@@ -453,6 +521,39 @@ fn compact(ascii: bool, l: List) -> List {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sort_by_cell_is_stable_and_moves_every_array() {
+        let mut p = Parcels::default();
+        for (k, &cell) in [2usize, 0, 2, 1, 0].iter().enumerate() {
+            p.push(Parcel {
+                x: Vector3::new(k as f64, 0.0, 0.0),
+                coords: [k as f64, 0.0, 0.0, 0.0],
+                cell,
+                tet_face: 10 + k,
+                tet_pt: 1,
+                u: Vector3::new(0.0, k as f64, 0.0),
+                d: k as f64,
+                rho: 1.0,
+                n_particle: 1.0,
+                type_id: -1,
+                orig_id: 100 + k as i64,
+            });
+        }
+        p.active[3] = false;
+        let mut s = SortScratch::default();
+        assert!(p.sort_by_cell(3, &mut s));
+        assert_eq!(p.cell, vec![0, 0, 1, 2, 2]);
+        // Ties keep their order: cell 0 held parcels 1 then 4, cell 2 parcels 0 then 2.
+        assert_eq!(p.orig_id, vec![101, 104, 103, 100, 102]);
+        assert_eq!(p.tet_face, vec![11, 14, 13, 10, 12]);
+        assert_eq!(p.d, vec![1.0, 4.0, 3.0, 0.0, 2.0]);
+        assert_eq!(p.x[1].x, 4.0);
+        assert_eq!(p.u[2].y, 3.0);
+        assert_eq!(p.coords[3][0], 0.0);
+        assert_eq!(p.active, vec![true, true, false, true, true]);
+        assert!(!p.sort_by_cell(3, &mut s), "already in cell order");
+    }
 
     #[test]
     fn lagrangian_files_round_trip_ascii_and_binary() {
