@@ -1,9 +1,11 @@
 //! Lagrangian parcels: storage, tracking, injection, size distributions, forces, patch interaction,
 //! interpolation, averaging, MPPIC corrections, coupling, IO.
 
+pub mod averaging;
 pub mod distribution;
 pub mod forces;
 pub mod injection;
+pub mod interpolation;
 pub mod motion;
 pub mod mppic;
 pub mod output;
