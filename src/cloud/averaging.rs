@@ -589,16 +589,16 @@ mod tests {
         assert_eq!(k, AveragingKind::Moment);
         for (src, want) in [
             ("solution { }", "needs `averagingMethod`"),
-            ("solution { averagingMethod tri; }", "unknown averagingMethod 'tri'"),
+            (
+                "solution { averagingMethod tri; }",
+                "unknown averagingMethod 'tri'",
+            ),
         ] {
             let f = parse_str(src, None).expect("parse");
             let e = AveragingKind::read(f.body.dict("solution").expect("d"))
                 .expect_err(src)
                 .to_string();
-            assert!(
-                e.contains(want) && e.contains("basic, dual, moment"),
-                "{e}"
-            );
+            assert!(e.contains(want) && e.contains("basic, dual, moment"), "{e}");
         }
     }
 }

@@ -225,7 +225,11 @@ pub fn face_area_normal(pts: &[Vector3<f64>], f: &[usize]) -> Vector3<f64> {
 pub fn face_unit_normal(pts: &[Vector3<f64>], f: &[usize]) -> Vector3<f64> {
     let n = face_area_normal(pts, f);
     let s = mag(&n);
-    if s < ROOTVSMALL { Vector3::zeros() } else { n / s }
+    if s < ROOTVSMALL {
+        Vector3::zeros()
+    } else {
+        n / s
+    }
 }
 
 /// The three point labels of a parcel's tet face triangle, outward from its cell (`faceTriIs`), for a
@@ -277,7 +281,10 @@ enum Evaluate {
         tensors: Vec<Matrix3<f64>>,
     },
     /// `(I - n n) v` (wedge).
-    Project { points: Vec<usize>, tensor: Matrix3<f64> },
+    Project {
+        points: Vec<usize>,
+        tensor: Matrix3<f64>,
+    },
 }
 
 /// OpenFOAM's `pointConstraint`: the number of constraint directions and the direction that
@@ -426,11 +433,7 @@ fn patch_points(mesh: &PolyMesh, start: usize, size: usize) -> PatchPoints {
 
 /// The plane normal of a planar patch (symmetryPlane, wedge): the average of its face unit normals;
 /// an error, as v1912 gives, if a face deviates from it (|n - n_f|^2 > SMALL) for a symmetryPlane.
-fn plane_normal(
-    name: &str,
-    kind: &str,
-    face_normals: &[Vector3<f64>],
-) -> FoamResult<Vector3<f64>> {
+fn plane_normal(name: &str, kind: &str, face_normals: &[Vector3<f64>]) -> FoamResult<Vector3<f64>> {
     let mut n = Vector3::zeros();
     for f in face_normals {
         n += f;
@@ -874,7 +877,11 @@ mod tests {
                     let b = bary(&t, y);
                     let x = tet_pos(&m, &g, &tris, &b);
                     let v = cell_point(&tris, &cells, &points, &b);
-                    assert!((v - lin(&x)).abs() < 1e-13, "cell {c} {t:?}: {v} vs {}", lin(&x));
+                    assert!(
+                        (v - lin(&x)).abs() < 1e-13,
+                        "cell {c} {t:?}: {v} vs {}",
+                        lin(&x)
+                    );
                     n += 1;
                 }
             }
@@ -992,7 +999,11 @@ mod tests {
             .expect("interpolate");
         for (p, v) in out.iter().enumerate() {
             let (src, _) = vpi.weights(p);
-            let mean = src.iter().map(|&f| faces[f - m.n_internal_faces()]).sum::<f64>() / 3.0;
+            let mean = src
+                .iter()
+                .map(|&f| faces[f - m.n_internal_faces()])
+                .sum::<f64>()
+                / 3.0;
             assert!((v - mean).abs() < 1e-15, "point {p}: {v} vs {mean}");
         }
     }
@@ -1018,7 +1029,8 @@ mod tests {
 
     #[test]
     fn schemes_reader() {
-        let f = parse_str("s { rho.air cell; U.air cellPoint; mu.air cell; }", None).expect("parse");
+        let f =
+            parse_str("s { rho.air cell; U.air cellPoint; mu.air cell; }", None).expect("parse");
         let d = f.body.dict("s").expect("dict");
         let s = InterpolationSchemes::read(d).expect("read");
         assert_eq!(s.get("U.air").expect("U"), Interpolation::CellPoint);
@@ -1027,14 +1039,20 @@ mod tests {
         assert!(e.contains("'p'") && e.contains("cellPoint"), "{e}");
         for (src, want) in [
             ("s { U.air cellPointFace; }", "not implemented"),
-            ("s { U.air linear; }", "unknown interpolation scheme 'linear'"),
+            (
+                "s { U.air linear; }",
+                "unknown interpolation scheme 'linear'",
+            ),
             ("s { U.air; }", "must name one"),
         ] {
             let f = parse_str(src, None).expect("parse");
             let e = InterpolationSchemes::read(f.body.dict("s").expect("dict"))
                 .expect_err(src)
                 .to_string();
-            assert!(e.contains(want) && e.contains("accepted") || e.contains(want), "{e}");
+            assert!(
+                e.contains(want) && e.contains("accepted") || e.contains(want),
+                "{e}"
+            );
             assert!(e.contains("cellPoint"), "{e}");
         }
     }

@@ -1,0 +1,380 @@
+//! volPointInterpolation against Debian OpenFOAM v1912: `foamToVTK -ascii` writes, as point data of
+//! the internal mesh, the point field v1912's `volPointInterpolation::interpolate` computes. On three
+//! meshes (the MPPICFoam column tutorial's, a graded skewed hex box with wall, patch and two meeting
+//! symmetryPlane patches, and the polyDualMesh of that box) with non-linear cell fields and
+//! non-trivial patch values, our point values must equal foamToVTK's to its ASCII precision.
+//!
+//! foamToVTK writes `Float32` arrays with 6 significant digits, so a printed value `b` stands for
+//! anything within half a unit of its 6th digit, at most `5e-6 |b|`, plus the float32 rounding
+//! (`6e-8 |b|`): the bound used is `5.1e-6 |b|` per component, plus `1e-12` of the field's largest
+//! component for components the constraints set to zero (round-off there is not relative).
+//!
+//! Needs OpenFOAM (blockMesh, polyDualMesh, foamToVTK): fails if it is missing.
+
+mod common;
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use coarsefoam::cloud::interpolation::{VolPointInterpolation, face_unit_normal};
+use coarsefoam::mesh::{Geometry, PolyMesh, read_polymesh};
+use nalgebra::{Matrix3, Vector3};
+
+use common::{copy_tree, foam_run_ok, scratch, tutorials};
+
+/// A patch condition of the test fields and the face values OpenFOAM derives from it.
+#[derive(Clone, Copy)]
+enum Bc {
+    /// `zeroGradient`: the cell value.
+    ZeroGradient,
+    /// `noSlip` (vectors) : zero.
+    NoSlip,
+    /// `fixedValue` with the face values of a function of the face centre.
+    Fixed(fn(&Vector3<f64>) -> Vector3<f64>),
+    /// `symmetry`: the reflection average with the face normal.
+    Symmetry,
+    /// `symmetryPlane`: the reflection average with the patch's plane normal.
+    SymmetryPlane,
+}
+
+fn u_cell(x: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        (7.0 * x.z).sin() + 0.3 * x.x * x.y + 0.05,
+        0.4 * (5.0 * x.x - 3.0 * x.z).cos() - x.y,
+        x.z * x.z * 20.0 - 0.1 * x.x + 0.2,
+    )
+}
+
+fn s_cell(x: &Vector3<f64>) -> f64 {
+    (3.0 * x.x + 2.0 * x.y).exp() * (1.0 + x.z) - 0.5
+}
+
+fn wall_u(x: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(0.2 * x.y, -0.1 + x.z, 0.05 * x.x)
+}
+
+fn wall_s(x: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(1.0 + x.x * x.y + x.z, 0.0, 0.0)
+}
+
+fn uniform_u(_: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(0.3, -0.2, 0.1)
+}
+
+fn face_values(
+    mesh: &PolyMesh,
+    g: &Geometry,
+    cells: &[Vector3<f64>],
+    bcs: &[Bc],
+) -> Vec<Vec<Vector3<f64>>> {
+    mesh.patches
+        .iter()
+        .zip(bcs)
+        .map(|(p, bc)| {
+            let plane = {
+                let mut n = Vector3::zeros();
+                for f in p.start..p.start + p.size {
+                    n += face_unit_normal(&mesh.points, mesh.faces.get(f));
+                }
+                n / p.size.max(1) as f64
+            };
+            (p.start..p.start + p.size)
+                .map(|f| {
+                    let v = cells[mesh.owner[f]];
+                    let reflect = |n: Vector3<f64>| {
+                        let t = Matrix3::identity() - 2.0 * n * n.transpose();
+                        (v + t * v) / 2.0
+                    };
+                    match bc {
+                        Bc::ZeroGradient => v,
+                        Bc::NoSlip => Vector3::zeros(),
+                        Bc::Fixed(fun) => fun(&g.face_centres[f]),
+                        Bc::Symmetry => reflect(g.face_areas[f] / g.face_mag_areas[f]),
+                        Bc::SymmetryPlane => reflect(plane),
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn list<T>(out: &mut String, kind: &str, vals: &[T], fmt: impl Fn(&T) -> String) {
+    writeln!(out, "nonuniform List<{kind}> {}\n(", vals.len()).expect("write");
+    for v in vals {
+        writeln!(out, "{}", fmt(v)).expect("write");
+    }
+    write!(out, ")").expect("write");
+}
+
+fn vec_str(v: &Vector3<f64>) -> String {
+    format!("({:.17e} {:.17e} {:.17e})", v.x, v.y, v.z)
+}
+
+/// Writes `0/<name>` with the cell values and conditions; `scalar` fields take the x component.
+fn write_field(
+    case: &Path,
+    name: &str,
+    scalar: bool,
+    mesh: &PolyMesh,
+    g: &Geometry,
+    cells: &[Vector3<f64>],
+    bcs: &[Bc],
+) {
+    let class = if scalar {
+        "volScalarField"
+    } else {
+        "volVectorField"
+    };
+    let mut s = format!(
+        "FoamFile\n{{\n    version 2.0;\n    format ascii;\n    class {class};\n    object {name};\n}}\n\
+         dimensions [0 1 -1 0 0 0 0];\ninternalField "
+    );
+    if scalar {
+        list(&mut s, "scalar", cells, |v| format!("{:.17e}", v.x));
+    } else {
+        list(&mut s, "vector", cells, vec_str);
+    }
+    s.push_str(";\nboundaryField\n{\n");
+    for (p, bc) in mesh.patches.iter().zip(bcs) {
+        write!(s, "    {}\n    {{\n", p.name).expect("write");
+        match bc {
+            Bc::ZeroGradient => s.push_str("        type zeroGradient;\n"),
+            Bc::NoSlip if scalar => {
+                s.push_str("        type fixedValue;\n        value uniform 0;\n")
+            }
+            Bc::NoSlip => s.push_str("        type noSlip;\n"),
+            Bc::Symmetry => s.push_str("        type symmetry;\n"),
+            Bc::SymmetryPlane => s.push_str("        type symmetryPlane;\n"),
+            Bc::Fixed(fun) => {
+                s.push_str("        type fixedValue;\n        value ");
+                let vals: Vec<Vector3<f64>> = (p.start..p.start + p.size)
+                    .map(|f| fun(&g.face_centres[f]))
+                    .collect();
+                if scalar {
+                    list(&mut s, "scalar", &vals, |v| format!("{:.17e}", v.x));
+                } else {
+                    list(&mut s, "vector", &vals, vec_str);
+                }
+                s.push_str(";\n");
+            }
+        }
+        s.push_str("    }\n");
+    }
+    s.push_str("}\n");
+    std::fs::create_dir_all(case.join("0")).expect("mkdir 0");
+    std::fs::write(case.join("0").join(name), s).expect("write field");
+}
+
+/// The `Name`d PointData array (or the Points array for `None`) of a foamToVTK ASCII .vtu file.
+fn vtu_array(text: &str, section: &str, name: &str) -> Vec<f64> {
+    let sec = text
+        .find(section)
+        .unwrap_or_else(|| panic!("no {section} in vtu"));
+    let key = format!("Name='{name}'");
+    let at = sec
+        + text[sec..]
+            .find(&key)
+            .unwrap_or_else(|| panic!("no {name} in {section}"));
+    let start = at + text[at..].find('>').expect("tag end") + 1;
+    let end = start + text[start..].find("</DataArray>").expect("array end");
+    text[start..end]
+        .split_whitespace()
+        .map(|w| w.parse::<f64>().unwrap_or_else(|e| panic!("{w}: {e}")))
+        .collect()
+}
+
+/// Our point values of U and s against foamToVTK's; returns the largest relative deviations seen.
+fn compare(case: &Path, bcs_u: &[Bc], bcs_s: &[Bc]) -> (f64, f64) {
+    let mesh = read_polymesh(&case.join("constant/polyMesh")).unwrap_or_else(|e| panic!("{e}"));
+    let g = Geometry::new(&mesh);
+    let cu: Vec<Vector3<f64>> = g.cell_centres.iter().map(u_cell).collect();
+    let cs: Vec<Vector3<f64>> = g
+        .cell_centres
+        .iter()
+        .map(|x| Vector3::new(s_cell(x), 0.0, 0.0))
+        .collect();
+    write_field(case, "U", false, &mesh, &g, &cu, bcs_u);
+    write_field(case, "s", true, &mesh, &g, &cs, bcs_s);
+    foam_run_ok(
+        case,
+        "foamToVTK -ascii -time 0 -fields '(U s)' -no-boundary",
+    );
+    let name = case
+        .file_name()
+        .expect("name")
+        .to_string_lossy()
+        .to_string();
+    let vtu = case.join(format!("VTK/{name}_0/internal.vtu"));
+    let text = std::fs::read_to_string(&vtu).unwrap_or_else(|e| panic!("{}: {e}", vtu.display()));
+
+    let vpi = VolPointInterpolation::new(&mesh, &g).unwrap_or_else(|e| panic!("{e}"));
+    let fu = face_values(&mesh, &g, &cu, bcs_u);
+    // A scalar is its own reflection: symmetry faces take the cell value.
+    let bcs_s_faces: Vec<Bc> = bcs_s
+        .iter()
+        .map(|bc| match bc {
+            Bc::Symmetry | Bc::SymmetryPlane => Bc::ZeroGradient,
+            other => *other,
+        })
+        .collect();
+    let fs: Vec<Vec<f64>> = face_values(&mesh, &g, &cs, &bcs_s_faces)
+        .iter()
+        .map(|p| p.iter().map(|v| v.x).collect())
+        .collect();
+    let fu_ref: Vec<&[Vector3<f64>]> = fu.iter().map(|v| v.as_slice()).collect();
+    let fs_ref: Vec<&[f64]> = fs.iter().map(|v| v.as_slice()).collect();
+    let cs_x: Vec<f64> = cs.iter().map(|v| v.x).collect();
+    let np = mesh.n_points();
+    let mut pu = vec![Vector3::zeros(); np];
+    let mut ps = vec![0.0; np];
+    vpi.interpolate(&cu, &fu_ref, &mut pu)
+        .unwrap_or_else(|e| panic!("{e}"));
+    vpi.interpolate(&cs_x, &fs_ref, &mut ps)
+        .unwrap_or_else(|e| panic!("{e}"));
+
+    // The first points of the VTK mesh are the mesh points (decomposed polyhedra add centres after).
+    let pts = vtu_array(&text, "<Points>", "Points");
+    assert!(
+        pts.len() >= 3 * np,
+        "{} point coordinates for {np} points",
+        pts.len()
+    );
+    for (p, x) in mesh.points.iter().enumerate() {
+        for k in 0..3 {
+            let b = pts[3 * p + k];
+            assert!(
+                (x[k] - b).abs() <= 5.1e-6 * b.abs() + 1e-12,
+                "point {p}: {x:?} vs {b}"
+            );
+        }
+    }
+    let vu = vtu_array(&text, "<PointData>", "U");
+    let vs = vtu_array(&text, "<PointData>", "s");
+    let umax = pu.iter().map(|v| v.amax()).fold(0.0, f64::max);
+    let smax = ps.iter().map(|v| v.abs()).fold(0.0, f64::max);
+    let (mut ru, mut rs) = (0.0f64, 0.0f64);
+    for p in 0..np {
+        for k in 0..3 {
+            let (a, b) = (pu[p][k], vu[3 * p + k]);
+            assert!(
+                (a - b).abs() <= 5.1e-6 * b.abs() + 1e-12 * umax,
+                "{name}: U at point {p} {:?}: ours {a:.9e}, foamToVTK {b:.6e} (component {k}); weights {:?}",
+                mesh.points[p],
+                vpi.weights(p)
+            );
+            if b != 0.0 {
+                ru = ru.max((a - b).abs() / b.abs());
+            }
+        }
+        let (a, b) = (ps[p], vs[p]);
+        assert!(
+            (a - b).abs() <= 5.1e-6 * b.abs() + 1e-12 * smax,
+            "{name}: s at point {p}: ours {a:.9e}, foamToVTK {b:.6e}"
+        );
+        if b != 0.0 {
+            rs = rs.max((a - b).abs() / b.abs());
+        }
+    }
+    println!("{name}: {np} points, largest relative deviation U {ru:.2e}, s {rs:.2e}");
+    (ru, rs)
+}
+
+fn minimal_system(case: &Path) {
+    let sys = case.join("system");
+    std::fs::create_dir_all(&sys).expect("mkdir system");
+    let head = |class: &str, obj: &str| {
+        format!(
+            "FoamFile\n{{\n    version 2.0;\n    format ascii;\n    class {class};\n    object {obj};\n}}\n"
+        )
+    };
+    std::fs::write(
+        sys.join("controlDict"),
+        head("dictionary", "controlDict")
+            + "application icoFoam;\nstartFrom startTime;\nstartTime 0;\nstopAt endTime;\nendTime 1;\n\
+               deltaT 1;\nwriteControl timeStep;\nwriteInterval 1;\nwriteFormat ascii;\n\
+               writePrecision 17;\ntimeFormat general;\ntimePrecision 6;\n",
+    )
+    .expect("controlDict");
+    std::fs::write(
+        sys.join("fvSchemes"),
+        head("dictionary", "fvSchemes")
+            + "ddtSchemes { default Euler; }\ngradSchemes { default Gauss linear; }\n\
+               divSchemes { default none; }\nlaplacianSchemes { default Gauss linear corrected; }\n\
+               interpolationSchemes { default linear; }\nsnGradSchemes { default corrected; }\n",
+    )
+    .expect("fvSchemes");
+    std::fs::write(sys.join("fvSolution"), head("dictionary", "fvSolution")).expect("fvSolution");
+}
+
+/// A graded skewed hex box whose two symmetry planes, z = 0 and y = 0.3 z, meet along the x axis
+/// at an angle other than 90 degrees (so that the corner constraint there is not implied by the two
+/// planes' own evaluations). Patch order: xmin wall, xmax patch, ymin symmetryPlane, zmin symmetryPlane, ymax
+/// wall, zmax patch.
+fn box_case(name: &str) -> std::path::PathBuf {
+    let case = scratch(name);
+    minimal_system(&case);
+    let dict = "FoamFile\n{\n    version 2.0;\n    format ascii;\n    class dictionary;\n    object blockMeshDict;\n}\n\
+        scale 1;\n\
+        vertices ((0 0 0) (1 0 0) (1.1 0.8 0) (0 0.8 0) (0 0.18 0.6) (1.05 0.195 0.65) (1.2 0.9 0.7) (-0.1 0.85 0.65));\n\
+        blocks (hex (0 1 2 3 4 5 6 7) (5 4 6) simpleGrading (3 0.5 2));\n\
+        edges ();\n\
+        boundary (\n\
+          xmin { type wall; faces ((0 4 7 3)); }\n\
+          xmax { type patch; faces ((1 2 6 5)); }\n\
+          ymin { type symmetryPlane; faces ((0 1 5 4)); }\n\
+          zmin { type symmetryPlane; faces ((0 3 2 1)); }\n\
+          ymax { type wall; faces ((3 7 6 2)); }\n\
+          zmax { type patch; faces ((4 5 6 7)); }\n\
+        );\n";
+    std::fs::write(case.join("system/blockMeshDict"), dict).expect("blockMeshDict");
+    foam_run_ok(&case, "blockMesh");
+    case
+}
+
+const BOX_U: [Bc; 6] = [
+    Bc::Fixed(wall_u),
+    Bc::ZeroGradient,
+    Bc::SymmetryPlane,
+    Bc::SymmetryPlane,
+    Bc::NoSlip,
+    Bc::Fixed(uniform_u),
+];
+const BOX_S: [Bc; 6] = [
+    Bc::Fixed(wall_s),
+    Bc::ZeroGradient,
+    Bc::SymmetryPlane,
+    Bc::SymmetryPlane,
+    Bc::NoSlip,
+    Bc::ZeroGradient,
+];
+
+#[test]
+fn column_tutorial_mesh() {
+    let src = tutorials().join("lagrangian/MPPICFoam/column");
+    let case = scratch("interp_column");
+    copy_tree(&src.join("system"), &case.join("system"));
+    foam_run_ok(&case, "blockMesh");
+    // The tutorial's patches: sides (symmetry), top and bottom (walls, noSlip in the tutorial; the
+    // bottom here has a non-zero fixed value so that wall points are tested with non-zero data).
+    let u = [Bc::Symmetry, Bc::NoSlip, Bc::Fixed(wall_u)];
+    let s = [Bc::Symmetry, Bc::Fixed(wall_s), Bc::ZeroGradient];
+    compare(&case, &u, &s);
+}
+
+#[test]
+fn graded_box_with_symmetry_planes() {
+    let case = box_case("interp_box");
+    compare(&case, &BOX_U, &BOX_S);
+}
+
+#[test]
+fn poly_dual_mesh() {
+    let case = box_case("interp_dual");
+    foam_run_ok(&case, "polyDualMesh 60 -overwrite");
+    let mesh = read_polymesh(&case.join("constant/polyMesh")).unwrap_or_else(|e| panic!("{e}"));
+    // The dual has polyhedral cells (more than six faces).
+    let cf = coarsefoam::mesh::addressing::cell_faces(&mesh);
+    assert!((0..cf.len()).any(|c| cf.get(c).len() > 6));
+    assert_eq!(mesh.patches.len(), 6);
+    compare(&case, &BOX_U, &BOX_S);
+}
