@@ -229,11 +229,11 @@ impl<'m> AveragingMesh<'m> {
         match kind {
             AveragingKind::Dual => {
                 let mut vd = vec![0.0; mesh.n_points()];
-                for c in 0..nc {
+                for (c, x) in cc.iter().enumerate() {
                     for t in cell_tets(mesh, &cf, c) {
                         let tri = out.tris.tri(c, t.face, t.tet_pt);
                         let p = |k: usize| &mesh.points[tri[k]];
-                        let v = tet_volume(&cc[c], p(0), p(1), p(2));
+                        let v = tet_volume(x, p(0), p(1), p(2));
                         for k in tri {
                             vd[k] += v;
                         }
@@ -251,14 +251,14 @@ impl<'m> AveragingMesh<'m> {
                 ];
                 out.scale = geom.cell_volumes.iter().map(|v| 0.5 * v.cbrt()).collect();
                 out.transform = Vec::with_capacity(nc);
-                for ci in 0..nc {
+                for (ci, &x) in cc.iter().enumerate() {
                     let mut a = Matrix3::<f64>::zeros();
                     for t in cell_tets(mesh, &cf, ci) {
                         let tri = out.tris.tri(ci, t.face, t.tet_pt);
                         let p = |k: usize| mesh.points[tri[k]];
                         // Columns: the triangle's points relative to the centre.
-                        let tt = rows(p(0) - cc[ci], p(1) - cc[ci], p(2) - cc[ci]).transpose();
-                        let vt = tet_volume(&cc[ci], &p(0), &p(1), &p(2));
+                        let tt = rows(p(0) - x, p(1) - x, p(2) - x).transpose();
+                        let vt = tet_volume(&x, &p(0), &p(1), &p(2));
                         let v = 6.0 * vt / geom.cell_volumes[ci];
                         let mut s = Matrix3::<f64>::zeros();
                         for x in &xq {

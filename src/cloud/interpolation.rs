@@ -318,11 +318,9 @@ impl PointConstraint {
                     self.dir = pn / m;
                 }
             }
-            2 => {
-                if dot(cd, &self.dir).abs() > 1e-3 {
-                    self.n = 3;
-                    self.dir = Vector3::zeros();
-                }
+            2 if dot(cd, &self.dir).abs() > 1e-3 => {
+                self.n = 3;
+                self.dir = Vector3::zeros();
             }
             _ => {}
         }
@@ -641,7 +639,9 @@ impl VolPointInterpolation {
             )));
         }
         for (i, (v, &n)) in patches.iter().zip(&self.patch_sizes).enumerate() {
-            if v.len() != n && !(v.is_empty() && !self.patch_proper[i]) {
+            // An empty or coupled patch may come without values: they are never read.
+            let may_skip = v.is_empty() && !self.patch_proper[i];
+            if v.len() != n && !may_skip {
                 return Err(FoamError::msg(format!(
                     "point interpolation: patch {i} has {} values for {n} faces",
                     v.len()
