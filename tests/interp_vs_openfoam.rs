@@ -362,6 +362,30 @@ fn column_tutorial_mesh() {
 }
 
 #[test]
+fn goldschmidt_tutorial_mesh() {
+    // 1 x 15 x 45 cells: walls, a symmetry pair (frontAndBack) meeting the walls, top and bottom.
+    let src = tutorials().join("lagrangian/MPPICFoam/Goldschmidt");
+    let case = scratch("interp_goldschmidt");
+    copy_tree(&src.join("system"), &case.join("system"));
+    foam_run_ok(&case, "blockMesh");
+    let mesh = read_polymesh(&case.join("constant/polyMesh")).unwrap_or_else(|e| panic!("{e}"));
+    let by_name = |u: bool| -> Vec<Bc> {
+        mesh.patches
+            .iter()
+            .map(|p| match p.name.as_str() {
+                "walls" => Bc::NoSlip,
+                "frontAndBack" => Bc::Symmetry,
+                "bottom" if u => Bc::Fixed(wall_u),
+                "bottom" => Bc::Fixed(wall_s),
+                "top" => Bc::ZeroGradient,
+                other => panic!("unexpected patch {other}"),
+            })
+            .collect()
+    };
+    compare(&case, &by_name(true), &by_name(false));
+}
+
+#[test]
 fn graded_box_with_symmetry_planes() {
     let case = box_case("interp_box");
     compare(&case, &BOX_U, &BOX_S);
