@@ -9,14 +9,22 @@
 //! (`6e-8 |b|`): the bound used is `5.1e-6 |b|` per component, plus `1e-12` of the field's largest
 //! component for components the constraints set to zero (round-off there is not relative).
 //!
-//! Needs OpenFOAM (blockMesh, polyDualMesh, foamToVTK): fails if it is missing.
+//! foamToVTK's 6 digits cannot show round-off; so OpenFOAM's `probes` function object with
+//! `interpolationScheme cellPoint` and 17 digits also samples the fields inside the cells, and our
+//! `cellPoint` there (from our point values) must agree to 1e-13 of the field's largest value (seen:
+//! 7e-15 at worst).
+//!
+//! Needs OpenFOAM (blockMesh, polyDualMesh, foamToVTK, postProcess): fails if it is missing.
 
 mod common;
 
 use std::fmt::Write as _;
 use std::path::Path;
 
-use coarsefoam::cloud::interpolation::{VolPointInterpolation, face_unit_normal};
+use coarsefoam::cloud::interpolation::{
+    TetTris, VolPointInterpolation, cell_point, face_unit_normal,
+};
+use coarsefoam::cloud::track::Tracker;
 use coarsefoam::mesh::{Geometry, PolyMesh, read_polymesh};
 use nalgebra::{Matrix3, Vector3};
 
@@ -276,7 +284,92 @@ fn compare(case: &Path, bcs_u: &[Bc], bcs_s: &[Bc]) -> (f64, f64) {
         }
     }
     println!("{name}: {np} points, largest relative deviation U {ru:.2e}, s {rs:.2e}");
+    let (du, ds) = probes(case, &mesh, &g, &cu, &cs_x, &pu, &ps);
+    println!(
+        "{name}: cellPoint at probes, largest deviation over the field's largest value: U {du:.2e}, s {ds:.2e}"
+    );
     (ru, rs)
+}
+
+/// The last line of a probes output file: the values after the time, parentheses removed.
+fn probe_values(file: &Path) -> Vec<f64> {
+    let text = std::fs::read_to_string(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+    let last = text
+        .lines()
+        .rfind(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .expect("values");
+    last.replace(['(', ')'], " ")
+        .split_whitespace()
+        .skip(1)
+        .map(|w| w.parse::<f64>().unwrap_or_else(|e| panic!("{w}: {e}")))
+        .collect()
+}
+
+/// `cellPoint` at points inside the cells (halfway from the centre to the first face's centre), by
+/// OpenFOAM's `probes` (`interpolationScheme cellPoint`; 17 digits: v1912's probes take the
+/// controlDict's `writePrecision`, which is overridden here) and by us (`Tracker::locate`, then
+/// [`cell_point`] with our point values). Both use v1912's tets; the two codes find the barycentric
+/// coordinates differently, so they agree to round-off, not bit for bit. Returns the largest
+/// deviations relative to the fields' largest values.
+fn probes(
+    case: &Path,
+    mesh: &PolyMesh,
+    g: &Geometry,
+    cu: &[Vector3<f64>],
+    cs: &[f64],
+    pu: &[Vector3<f64>],
+    ps: &[f64],
+) -> (f64, f64) {
+    let cf = coarsefoam::mesh::addressing::cell_faces(mesh);
+    let stride = mesh.n_cells().div_ceil(300);
+    let locs: Vec<Vector3<f64>> = (0..mesh.n_cells())
+        .step_by(stride)
+        .map(|c| 0.5 * g.cell_centres[c] + 0.5 * g.face_centres[cf.get(c)[0]])
+        .collect();
+    let mut list = String::new();
+    for x in &locs {
+        write!(list, "({:.17e} {:.17e} {:.17e}) ", x.x, x.y, x.z).expect("write");
+    }
+    let cd = case.join("system/controlDict");
+    let mut text = std::fs::read_to_string(&cd).expect("controlDict");
+    write!(
+        text,
+        "\nwritePrecision 17;\nfunctions\n{{\n    interpProbes\n    {{\n        type probes;\n        libs (\"libsampling.so\");\n        \
+         fields (U s);\n        interpolationScheme cellPoint;\n        writePrecision 17;\n        \
+         probeLocations ({list});\n    }}\n}}\n"
+    )
+    .expect("write");
+    std::fs::write(&cd, text).expect("controlDict");
+    let _ = std::fs::remove_dir_all(case.join("postProcessing"));
+    foam_run_ok(case, "postProcess -time 0 -fields '(U s)'");
+    let fu = probe_values(&case.join("postProcessing/interpProbes/0/U"));
+    let fs = probe_values(&case.join("postProcessing/interpProbes/0/s"));
+    assert_eq!(fu.len(), 3 * locs.len());
+    assert_eq!(fs.len(), locs.len());
+    let tracker = Tracker::new(mesh, g);
+    let tris = TetTris::new(mesh, tracker.base_points());
+    let umax = pu.iter().chain(cu).map(|v| v.amax()).fold(0.0, f64::max);
+    let smax = ps.iter().chain(cs).map(|v| v.abs()).fold(0.0, f64::max);
+    let (mut du, mut ds) = (0.0f64, 0.0f64);
+    for (i, x) in locs.iter().enumerate() {
+        let b = tracker
+            .locate(*x, None)
+            .unwrap_or_else(|| panic!("probe {i} at {x:?} not found"));
+        let u = cell_point(&tris, cu, pu, &b);
+        let sv = cell_point(&tris, cs, ps, &b);
+        for k in 0..3 {
+            du = du.max((u[k] - fu[3 * i + k]).abs() / umax);
+        }
+        ds = ds.max((sv - fs[i]).abs() / smax);
+        assert!(
+            du <= 1e-13 && ds <= 1e-13,
+            "probe {i} at {x:?} (cell {}): U ours {u:?} OpenFOAM {:?}; s ours {sv} OpenFOAM {}",
+            b.cell,
+            &fu[3 * i..3 * i + 3],
+            fs[i]
+        );
+    }
+    (du, ds)
 }
 
 fn minimal_system(case: &Path) {
