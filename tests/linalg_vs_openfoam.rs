@@ -16,7 +16,9 @@ use std::path::{Path, PathBuf};
 
 use coarsefoam::case::solution::FvSolution;
 use coarsefoam::foam::{self, Item};
-use coarsefoam::linalg::{LduAddressing, LduMatrix, SolverKind, face_area_pair_weights, solve};
+use coarsefoam::linalg::{
+    Interface, LduAddressing, LduMatrix, SolverKind, face_area_pair_weights, solve,
+};
 use coarsefoam::mesh::geometry::Geometry;
 use coarsefoam::mesh::io::read_polymesh;
 use coarsefoam::mesh::polymesh::PolyMesh;
@@ -30,6 +32,8 @@ struct BoxSpec {
     grading: [f64; 3],
     size: [f64; 3],
     two_d: bool,
+    /// left/right are a cyclic pair instead of two patches.
+    cyclic_x: bool,
 }
 
 fn block_mesh_dict(b: &BoxSpec) -> String {
@@ -46,9 +50,24 @@ fn block_mesh_dict(b: &BoxSpec) -> String {
     format!(
         "{HEADER}convertToMeters 1;\nvertices ((0 0 0) ({x} 0 0) ({x} {y} 0) (0 {y} 0) (0 0 {z}) ({x} 0 {z}) \
          ({x} {y} {z}) (0 {y} {z}));\nblocks (hex (0 1 2 3 4 5 6 7) ({} {} {}) simpleGrading ({} {} {}));\n\
-         boundary ( left {{ type patch; faces ((0 4 7 3)); }} right {{ type patch; faces ((1 2 6 5)); }}\n\
+         boundary ( left {{ {lt} faces ((0 4 7 3)); }} right {{ {rt} faces ((1 2 6 5)); }}\n\
          walls {{ type wall; faces ({walls}); }} {fb} );\n",
-        b.cells[0], b.cells[1], b.cells[2], b.grading[0], b.grading[1], b.grading[2]
+        b.cells[0],
+        b.cells[1],
+        b.cells[2],
+        b.grading[0],
+        b.grading[1],
+        b.grading[2],
+        lt = if b.cyclic_x {
+            "type cyclic; neighbourPatch right;"
+        } else {
+            "type patch;"
+        },
+        rt = if b.cyclic_x {
+            "type cyclic; neighbourPatch left;"
+        } else {
+            "type patch;"
+        },
     )
 }
 
@@ -58,6 +77,8 @@ enum Bc {
     Fixed(f64),
     ZeroGradient,
     Empty,
+    /// A cyclic patch coupled to the named patch (face i to face i).
+    Cyclic(&'static str),
 }
 
 /// What the case solves.
@@ -154,10 +175,12 @@ fn write_case(dir: &Path, mesh: &PolyMesh, ph: &Physics, solver_entry: &str) {
             Bc::Fixed(v) => writeln!(t, "{name} {{ type fixedValue; value uniform {v}; }}"),
             Bc::ZeroGradient => writeln!(t, "{name} {{ type zeroGradient; }}"),
             Bc::Empty => writeln!(t, "{name} {{ type empty; }}"),
+            Bc::Cyclic(_) => writeln!(t, "{name} {{ type cyclic; }}"),
         };
         if let Some([ux, uy, uz]) = ph.u {
             let _ = match bc {
                 Bc::Empty => writeln!(ufile, "{name} {{ type empty; }}"),
+                Bc::Cyclic(_) => writeln!(ufile, "{name} {{ type cyclic; }}"),
                 _ => writeln!(
                     ufile,
                     "{name} {{ type fixedValue; value uniform ({ux} {uy} {uz}); }}"
@@ -191,7 +214,7 @@ fn assemble(
     g: &Geometry,
     ph: &Physics,
     t0: &[f64],
-) -> (LduMatrix, LduAddressing, Vec<f64>) {
+) -> (LduMatrix, LduAddressing, Vec<f64>, Vec<Interface>) {
     let nc = mesh.n_cells();
     let ni = mesh.n_internal_faces();
     let nf = mesh.n_faces();
@@ -251,6 +274,7 @@ fn assemble(
         .collect();
     let lower: Vec<f64> = (0..ni).map(|f| div_lower[f] - lap_upper[f]).collect();
     // Boundary: internalCoeffs into diag, boundaryCoeffs into the source, patch by patch.
+    let mut interfaces = Vec::new();
     for p in &mesh.patches {
         let bc = ph
             .bcs
@@ -258,6 +282,33 @@ fn assemble(
             .find(|(n, _)| *n == p.name)
             .map(|x| x.1)
             .expect("every patch has a condition");
+        if let Bc::Cyclic(nbr_name) = bc {
+            // A translational cyclic: delta = (Cf - C) - (Cf_nbr - C_nbr), the laplacian's coupled
+            // coefficient g * nonOrthDeltaCoeff goes into diag and, as interfaceBouCoeffs, couples to the
+            // cell behind face i of the neighbour patch.
+            let np = mesh
+                .patches
+                .iter()
+                .find(|q| q.name == nbr_name)
+                .expect("cyclic neighbour patch");
+            let mut itf = Interface::default();
+            for i in 0..p.size {
+                let (f, nf) = (p.start + i, np.start + i);
+                let (c, cn) = (mesh.owner[f], mesh.owner[nf]);
+                let delta = (g.face_centres[f] - g.cell_centres[c])
+                    - (g.face_centres[nf] - g.cell_centres[cn]);
+                let dc = delta_coeff(&g.face_areas[f], g.face_mag_areas[f], &delta);
+                let gms = ph.diffusivity * g.face_mag_areas[f];
+                let lap_ic = gms * -dc;
+                let lap_bc = -gms * dc;
+                diag[c] += -lap_ic;
+                itf.face_cells.push(c as u32);
+                itf.nbr_cells.push(cn as u32);
+                itf.coeffs.push(-lap_bc);
+            }
+            interfaces.push(itf);
+            continue;
+        }
         for f in p.start..p.start + p.size {
             let c = mesh.owner[f];
             let gms = ph.diffusivity * g.face_mag_areas[f];
@@ -267,7 +318,7 @@ fn assemble(
             // patch-normal delta.
             let dc = 1.0 / delta.norm();
             let (div_ic, div_bc, lap_ic, lap_bc) = match bc {
-                Bc::Empty => continue,
+                Bc::Empty | Bc::Cyclic(_) => continue,
                 Bc::ZeroGradient => (phi[f] * 1.0, -phi[f] * 0.0, gms * 0.0, -gms * 0.0),
                 Bc::Fixed(v) => (phi[f] * 0.0, -phi[f] * v, gms * -dc, -gms * (dc * v)),
             };
@@ -286,7 +337,7 @@ fn assemble(
         mesh.neighbour.iter().map(|&c| c as u32).collect(),
     );
     let lower = if conv { Some(lower) } else { None };
-    (LduMatrix { diag, upper, lower }, addr, source)
+    (LduMatrix { diag, upper, lower }, addr, source, interfaces)
 }
 
 /// One "Solving for T" line of an OpenFOAM log.
@@ -370,9 +421,9 @@ fn run_one(
         g.face_weights = Some(face_area_pair_weights(&areas).into());
     }
     let t0 = initial_t(mesh.n_cells());
-    let (a, addr, b) = assemble(mesh, geom, ph, &t0);
+    let (a, addr, b, ifs) = assemble(mesh, geom, ph, &t0);
     let mut x = t0.clone();
-    let ours = solve(&a, &addr, &[], &mut x, &b, &ctl, "T").expect("our solve");
+    let ours = solve(&a, &addr, &ifs, &mut x, &b, &ctl, "T").expect("our solve");
     let tmax = t_of.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let t_diff = x
         .iter()
@@ -445,6 +496,7 @@ fn box_2d() -> BoxSpec {
         grading: [1.0, 1.0, 1.0],
         size: [1.0, 1.0, 0.05],
         two_d: true,
+        cyclic_x: false,
     }
 }
 
@@ -454,6 +506,7 @@ fn box_3d_graded() -> BoxSpec {
         grading: [3.0, 0.4, 2.0],
         size: [1.0, 0.6, 0.5],
         two_d: false,
+        cyclic_x: false,
     }
 }
 
@@ -573,7 +626,7 @@ fn convection_2d_every_asymmetric_solver() {
     // The matrix really is asymmetric, so the symmetric-only choices are refused as OpenFOAM does.
     let (dir, mesh, geom) = &meshed;
     let t0 = initial_t(mesh.n_cells());
-    let (a, addr, b) = assemble(mesh, geom, &ph, &t0);
+    let (a, addr, b, _) = assemble(mesh, geom, &ph, &t0);
     assert!(!a.symmetric());
     let _ = dir;
     let mut x = t0.clone();
@@ -581,4 +634,59 @@ fn convection_2d_every_asymmetric_solver() {
         precond: coarsefoam::linalg::Preconditioner::Dic,
     });
     assert!(solve(&a, &addr, &[], &mut x, &b, &pcg, "T").is_err());
+}
+
+#[test]
+fn cyclic_3d_graded_interfaces_in_every_solver() {
+    let spec = BoxSpec {
+        cyclic_x: true,
+        cells: [10, 6, 5],
+        grading: [1.0, 2.5, 0.5],
+        ..box_3d_graded()
+    };
+    let meshed = mesh_case("linalg_cyc3d_mesh", &spec);
+    // Face i of left must sit opposite face i of right (what OpenFOAM's cyclic assumes).
+    let (_, mesh, geom) = &meshed;
+    let left = mesh
+        .patches
+        .iter()
+        .find(|p| p.name == "left")
+        .expect("left");
+    let right = mesh
+        .patches
+        .iter()
+        .find(|p| p.name == "right")
+        .expect("right");
+    assert_eq!(left.kind, "cyclic");
+    for i in 0..left.size {
+        let d = geom.face_centres[right.start + i] - geom.face_centres[left.start + i];
+        assert!(
+            (d[1].abs() + d[2].abs()) < 1e-12,
+            "cyclic faces {i} do not match"
+        );
+    }
+    let ph = Physics {
+        dt: 0.02,
+        diffusivity: 0.8,
+        u: None,
+        bcs: [
+            ("left", Bc::Cyclic("right")),
+            ("right", Bc::Cyclic("left")),
+            ("walls", Bc::Fixed(0.5)),
+            ("frontAndBack", Bc::Empty),
+        ],
+    };
+    let solvers = [
+        "solver PCG; preconditioner DIC; tolerance 1e-10; relTol 0;",
+        "solver PCG; preconditioner diagonal; tolerance 1e-6; relTol 0;",
+        "solver PBiCGStab; preconditioner DIC; tolerance 1e-10; relTol 0;",
+        "solver smoothSolver; smoother GaussSeidel; tolerance 1e-8; relTol 0;",
+        "solver smoothSolver; smoother symGaussSeidel; tolerance 1e-8; relTol 0;",
+        "solver smoothSolver; smoother DIC; tolerance 1e-8; relTol 0;",
+        "solver smoothSolver; smoother DICGaussSeidel; tolerance 1e-8; relTol 0;",
+        "solver GAMG; smoother GaussSeidel; tolerance 1e-10; relTol 0;",
+        "solver GAMG; smoother DIC; tolerance 1e-10; relTol 0;",
+        "solver GAMG; smoother GaussSeidel; nCellsInCoarsestLevel 4; directSolveCoarsest yes; tolerance 1e-10; relTol 0;",
+    ];
+    run_all(&meshed, "linalg_cyc3d", &ph, &solvers);
 }

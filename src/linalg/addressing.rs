@@ -1,5 +1,35 @@
 //! LDU addressing: the sparsity pattern of a finite-volume matrix, one off-diagonal pair per internal face.
 
+use std::sync::{Arc, Mutex};
+
+/// GAMG's agglomeration of this addressing, kept between solves as OpenFOAM caches it on the mesh
+/// (`cacheAgglomeration`): built from the faceAreaPair weights it is keyed by.
+#[derive(Default)]
+pub(crate) struct AgglomerationCache(pub(crate) Mutex<Option<CachedAgglomeration>>);
+
+/// One cached agglomeration and what it was built from.
+pub(crate) struct CachedAgglomeration {
+    /// The face weights (compared by identity: the caller shares one `Arc` for the mesh).
+    pub(crate) weights: Arc<[f64]>,
+    /// `nCellsInCoarsestLevel` and `mergeLevels` it was built with.
+    pub(crate) params: (usize, usize),
+    /// The hierarchy.
+    pub(crate) agg: Arc<super::gamg::Agglomeration>,
+}
+
+impl Clone for AgglomerationCache {
+    fn clone(&self) -> Self {
+        // A copy of the addressing may be changed independently: it starts without a cache.
+        AgglomerationCache::default()
+    }
+}
+
+impl std::fmt::Debug for AgglomerationCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("AgglomerationCache")
+    }
+}
+
 /// Lower/upper addressing of an LDU matrix: one off-diagonal pair per internal face, lower[f] < upper[f]
 /// (OpenFOAM's owner/neighbour of internal faces, in face order).
 #[derive(Clone, Debug, Default)]
@@ -18,6 +48,8 @@ pub struct LduAddressing {
     pub losort_start: Vec<u32>,
     /// Why the addressing cannot be used, if it cannot (checked by every solve).
     problem: Option<String>,
+    /// GAMG's agglomeration, built on first use.
+    pub(crate) gamg_cache: AgglomerationCache,
 }
 
 impl LduAddressing {
@@ -52,6 +84,7 @@ impl LduAddressing {
             owner_start,
             losort_start,
             problem,
+            gamg_cache: AgglomerationCache::default(),
         }
     }
 

@@ -4,7 +4,9 @@
 //! coarsest level solved by PCG/DIC (PBiCGStab/DILU if asymmetric) to the solver's own tolerance, or
 //! directly (dense LU) with `directSolveCoarsest`.
 
-use super::addressing::LduAddressing;
+use std::sync::Arc;
+
+use super::addressing::{CachedAgglomeration, LduAddressing};
 use super::controls::{
     Agglomerator, GamgControls, Preconditioner, SolverControls, SolverKind, SolverPerformance,
 };
@@ -174,7 +176,7 @@ fn coarse_addressing(fine: &LduAddressing, restrict: &[u32], nc: usize) -> Coars
 }
 
 /// The agglomeration hierarchy: `steps[l]` coarsens level `l` (0 = the finest) to level `l + 1`.
-struct Agglomeration {
+pub(crate) struct Agglomeration {
     steps: Vec<Coarsening>,
 }
 
@@ -301,7 +303,7 @@ fn scale(
     ifs: &[Interface],
     b: &[f64],
 ) {
-    a.amul(addr, ifs, x, ax);
+    a.amul_v(addr, ifs, x, ax);
     let (mut num, mut den) = (0.0, 0.0);
     for i in 0..x.len() {
         num += b[i] * x[i];
@@ -364,7 +366,7 @@ pub(crate) fn solve(
     // OpenFOAM scales corrections by default only for symmetric matrices.
     let scale_correction = g.scale_correction.unwrap_or(a.symmetric());
     let mut ax = vec![0.0; n];
-    a.amul(addr, ifs, x, &mut ax);
+    a.amul_v(addr, ifs, x, &mut ax);
     let mut corr = vec![0.0; n];
     let nf = norm_factor(a, addr, ifs, x, b, &ax, &mut corr);
     let mut res: Vec<f64> = b.iter().zip(&ax).map(|(&bb, &aa)| bb - aa).collect();
@@ -374,7 +376,7 @@ pub(crate) fn solve(
         return Ok(perf);
     }
 
-    let weights = match (g.agglomerator, &g.face_weights) {
+    let agg: Arc<Agglomeration> = match (g.agglomerator, &g.face_weights) {
         (Agglomerator::FaceAreaPair, Some(w)) => {
             if w.len() != addr.n_faces() {
                 return Err(format!(
@@ -383,12 +385,33 @@ pub(crate) fn solve(
                     addr.n_faces()
                 ));
             }
-            w.to_vec()
+            let params = (g.n_cells_in_coarsest_level, g.merge_levels);
+            let mut cache = addr
+                .gamg_cache
+                .0
+                .lock()
+                .unwrap_or_else(|poisoned| poisoned.into_inner());
+            match &*cache {
+                Some(c) if Arc::ptr_eq(&c.weights, w) && c.params == params => c.agg.clone(),
+                _ => {
+                    let agg = Arc::new(agglomerate(addr, w.to_vec(), g));
+                    *cache = Some(CachedAgglomeration {
+                        weights: w.clone(),
+                        params,
+                        agg: agg.clone(),
+                    });
+                    agg
+                }
+            }
         }
-        // Without face areas (or for algebraicPair) the coefficient magnitudes weigh the faces.
-        _ => a.upper.iter().map(|u| u.abs()).collect(),
+        // Without face areas (or for algebraicPair) the coefficient magnitudes weigh the faces; they
+        // change with the matrix, so nothing is cached.
+        _ => Arc::new(agglomerate(
+            addr,
+            a.upper.iter().map(|u| u.abs()).collect(),
+            g,
+        )),
     };
-    let agg = agglomerate(addr, weights, g);
     // Coarse matrices: mats[l] is level l + 1.
     let mut mats: Vec<(LduMatrix, Vec<Interface>)> = Vec::with_capacity(agg.steps.len());
     for (l, s) in agg.steps.iter().enumerate() {
@@ -459,7 +482,7 @@ pub(crate) fn solve(
                 &mut scratch2,
             );
         }
-        a.amul(addr, ifs, x, &mut ax);
+        a.amul_v(addr, ifs, x, &mut ax);
         for ((r, &bb), &aa) in res.iter_mut().zip(b).zip(&ax) {
             *r = bb - aa;
         }
@@ -510,7 +533,7 @@ fn v_cycle(
             if scale_correction && l + 1 < top {
                 scale(&mut cc[l], acf, m, la(l), mifs, &cs[l]);
             }
-            m.amul(la(l), mifs, &cc[l], acf);
+            m.amul_v(la(l), mifs, &cc[l], acf);
             for (s, &v) in cs[l].iter_mut().zip(acf.iter()) {
                 *s -= v;
             }
@@ -628,6 +651,69 @@ mod tests {
         assert_eq!(c.diag, vec![6.0 - 1.5, 6.0 - 1.5]);
         assert_eq!(c.upper, vec![-2.0]);
         assert_eq!(c.lower, Some(vec![-0.25]));
+    }
+
+    #[test]
+    fn agglomeration_is_cached_per_weights() {
+        let n = 40;
+        let addr = LduAddressing::new(n, (0..n as u32 - 1).collect(), (1..n as u32).collect());
+        let a = LduMatrix {
+            diag: vec![2.01; n],
+            upper: vec![-1.0; n - 1],
+            lower: None,
+        };
+        let b = vec![1.0; n];
+        let w: Arc<[f64]> = (0..n - 1).map(|f| 1.0 + (f % 3) as f64).collect();
+        let g = GamgControls {
+            face_weights: Some(w.clone()),
+            ..GamgControls::default()
+        };
+        let ctl =
+            SolverControls::new(SolverKind::Gamg(Box::new(g.clone()))).with_tolerance(1e-12, 0.0);
+        let mut x1 = vec![0.0; n];
+        let p1 = solve(&a, &addr, &[], &mut x1, &b, &ctl, &g, "p").unwrap();
+        let first = addr
+            .gamg_cache
+            .0
+            .lock()
+            .unwrap()
+            .as_ref()
+            .unwrap()
+            .agg
+            .clone();
+        let mut x2 = vec![0.0; n];
+        let p2 = solve(&a, &addr, &[], &mut x2, &b, &ctl, &g, "p").unwrap();
+        let second = addr
+            .gamg_cache
+            .0
+            .lock()
+            .unwrap()
+            .as_ref()
+            .unwrap()
+            .agg
+            .clone();
+        assert!(
+            Arc::ptr_eq(&first, &second),
+            "the second solve rebuilt the agglomeration"
+        );
+        assert_eq!((p1, x1), (p2, x2));
+        // New weights (a new Arc) replace the cached hierarchy.
+        let g2 = GamgControls {
+            face_weights: Some(w.iter().copied().collect()),
+            ..g
+        };
+        let mut x3 = vec![0.0; n];
+        solve(&a, &addr, &[], &mut x3, &b, &ctl, &g2, "p").unwrap();
+        let third = addr
+            .gamg_cache
+            .0
+            .lock()
+            .unwrap()
+            .as_ref()
+            .unwrap()
+            .agg
+            .clone();
+        assert!(!Arc::ptr_eq(&first, &third));
     }
 
     #[test]

@@ -45,15 +45,31 @@ impl LduMatrix {
     }
 
     /// `y = A x` with the interfaces.
+    ///
+    /// # Panics
+    /// If the matrix, addressing, interfaces and vectors do not fit together (see [`verify`]).
     pub fn amul(&self, addr: &LduAddressing, ifs: &[Interface], x: &[f64], y: &mut [f64]) {
+        if let Err(e) = verify(self, addr, ifs, x.len()).and(same_len(x, y)) {
+            panic!("LduMatrix::amul: {e}");
+        }
+        self.amul_v(addr, ifs, x, y);
+    }
+
+    /// `amul` for input that [`verify`] accepted (every solve checks once, then calls this).
+    pub(crate) fn amul_v(&self, addr: &LduAddressing, ifs: &[Interface], x: &[f64], y: &mut [f64]) {
+        debug_assert!(verify(self, addr, ifs, x.len()).is_ok() && y.len() == x.len());
         for ((yc, &d), &xc) in y.iter_mut().zip(&self.diag).zip(x) {
             *yc = d * xc;
         }
-        let lo = self.lower();
-        for (f, (&l, &u)) in addr.lower.iter().zip(&addr.upper).enumerate() {
+        let (xp, yp) = (x.as_ptr(), y.as_mut_ptr());
+        let faces = addr.lower.iter().zip(&addr.upper);
+        for ((&l, &u), (&lo, &up)) in faces.zip(self.lower().iter().zip(&self.upper)) {
             let (l, u) = (l as usize, u as usize);
-            y[u] += lo[f] * x[l];
-            y[l] += self.upper[f] * x[u];
+            // SAFETY: `verify` accepted l < u < n == x.len() == y.len().
+            unsafe {
+                *yp.add(u) += lo * *xp.add(l);
+                *yp.add(l) += up * *xp.add(u);
+            }
         }
         for i in ifs {
             for ((&c, &n), &k) in i.face_cells.iter().zip(&i.nbr_cells).zip(&i.coeffs) {
@@ -63,6 +79,9 @@ impl LduMatrix {
     }
 
     /// `r = b - A x` with the interfaces, accumulated as OpenFOAM's `lduMatrix::residual`.
+    ///
+    /// # Panics
+    /// If the matrix, addressing, interfaces and vectors do not fit together (see [`verify`]).
     pub fn residual(
         &self,
         addr: &LduAddressing,
@@ -71,14 +90,37 @@ impl LduMatrix {
         b: &[f64],
         r: &mut [f64],
     ) {
+        if let Err(e) = verify(self, addr, ifs, x.len())
+            .and(same_len(x, b))
+            .and(same_len(x, r))
+        {
+            panic!("LduMatrix::residual: {e}");
+        }
+        self.residual_v(addr, ifs, x, b, r);
+    }
+
+    /// `residual` for input that [`verify`] accepted.
+    pub(crate) fn residual_v(
+        &self,
+        addr: &LduAddressing,
+        ifs: &[Interface],
+        x: &[f64],
+        b: &[f64],
+        r: &mut [f64],
+    ) {
+        debug_assert!(verify(self, addr, ifs, x.len()).is_ok() && r.len() == x.len());
         for (((rc, &bc), &d), &xc) in r.iter_mut().zip(b).zip(&self.diag).zip(x) {
             *rc = bc - d * xc;
         }
-        let lo = self.lower();
-        for (f, (&l, &u)) in addr.lower.iter().zip(&addr.upper).enumerate() {
+        let (xp, rp) = (x.as_ptr(), r.as_mut_ptr());
+        let faces = addr.lower.iter().zip(&addr.upper);
+        for ((&l, &u), (&lo, &up)) in faces.zip(self.lower().iter().zip(&self.upper)) {
             let (l, u) = (l as usize, u as usize);
-            r[u] -= lo[f] * x[l];
-            r[l] -= self.upper[f] * x[u];
+            // SAFETY: `verify` accepted l < u < n == x.len() == r.len().
+            unsafe {
+                *rp.add(u) -= lo * *xp.add(l);
+                *rp.add(l) -= up * *xp.add(u);
+            }
         }
         for i in ifs {
             for ((&c, &n), &k) in i.face_cells.iter().zip(&i.nbr_cells).zip(&i.coeffs) {
@@ -102,6 +144,84 @@ impl LduMatrix {
             }
         }
     }
+}
+
+fn same_len(a: &[f64], b: &[f64]) -> Result<(), String> {
+    if a.len() == b.len() {
+        Ok(())
+    } else {
+        Err(format!("vectors of {} and {} values", a.len(), b.len()))
+    }
+}
+
+/// Checks that `a`, `addr` and `ifs` fit together for `n` unknowns: sizes, every address in range,
+/// lower < upper, the derived addressing consistent. The solvers' inner loops rely on it.
+pub fn verify(
+    a: &LduMatrix,
+    addr: &LduAddressing,
+    ifs: &[Interface],
+    n: usize,
+) -> Result<(), String> {
+    addr.check()?;
+    if addr.n_cells != n || a.diag.len() != n {
+        return Err(format!(
+            "size mismatch: {} cells in the addressing, {} diagonal coefficients, {n} unknowns",
+            addr.n_cells,
+            a.diag.len()
+        ));
+    }
+    let nf = addr.lower.len();
+    if addr.upper.len() != nf {
+        return Err(format!(
+            "{nf} lower but {} upper addresses",
+            addr.upper.len()
+        ));
+    }
+    if !a.is_diagonal() && (a.upper.len() != nf || a.lower().len() != nf) {
+        return Err(format!(
+            "size mismatch: {nf} faces in the addressing, {} upper and {} lower coefficients",
+            a.upper.len(),
+            a.lower().len()
+        ));
+    }
+    if let Some(f) = (0..nf).find(|&f| {
+        let (l, u) = (addr.lower[f] as usize, addr.upper[f] as usize);
+        l >= u || u >= n
+    }) {
+        return Err(format!(
+            "face {f}: lower {} upper {} with {n} cells",
+            addr.lower[f], addr.upper[f]
+        ));
+    }
+    let os = &addr.owner_start;
+    if os.len() != n + 1
+        || os.first().is_some_and(|&s| s != 0)
+        || os.windows(2).any(|w| w[0] > w[1])
+        || os.last().is_some_and(|&s| s as usize != nf)
+        || addr.losort.len() != nf
+        || addr.losort.iter().any(|&f| f as usize >= nf)
+    {
+        return Err("derived addressing (owner_start, losort) does not match the faces".into());
+    }
+    for (k, i) in ifs.iter().enumerate() {
+        let m = i.face_cells.len();
+        if i.nbr_cells.len() != m || i.coeffs.len() != m {
+            return Err(format!(
+                "interface {k}: {m} face cells, {} neighbour cells, {} coefficients",
+                i.nbr_cells.len(),
+                i.coeffs.len()
+            ));
+        }
+        if let Some(&c) = i
+            .face_cells
+            .iter()
+            .chain(&i.nbr_cells)
+            .find(|&&c| c as usize >= n)
+        {
+            return Err(format!("interface {k} addresses cell {c} of {n}"));
+        }
+    }
+    Ok(())
 }
 
 /// OpenFOAM's `solverPerformance::small_`, added to the normalisation factor and the relTol threshold.

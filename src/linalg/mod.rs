@@ -23,7 +23,7 @@ pub use controls::{
     SolverPerformance, fmt_g,
 };
 pub use gamg::face_area_pair_weights;
-pub use matrix::{Interface, LduMatrix, SMALL, VSMALL, norm_factor, sum_mag, sum_prod};
+pub use matrix::{Interface, LduMatrix, SMALL, VSMALL, norm_factor, sum_mag, sum_prod, verify};
 pub use solvers::solve;
 
 /// Why a solve could not run.

@@ -72,9 +72,11 @@ impl Precon {
         p
     }
 
-    /// `w = M^-1 r`.
+    /// `w = M^-1 r`. Only called inside a solve, after `verify` accepted the matrix and addressing.
     pub(crate) fn apply(&self, a: &LduMatrix, addr: &LduAddressing, r: &[f64], w: &mut [f64]) {
-        let (lo_addr, up_addr) = (&addr.lower, &addr.upper);
+        let (la, ua) = (&addr.lower[..], &addr.upper[..]);
+        let n = w.len();
+        debug_assert!(r.len() == n && ua.iter().all(|&u| (u as usize) < n));
         match self.kind {
             Preconditioner::None => w.copy_from_slice(r),
             Preconditioner::Diagonal => {
@@ -82,48 +84,51 @@ impl Precon {
                     *wc = d * rc;
                 }
             }
-            Preconditioner::Dic => {
-                let rd = &self.rd;
+            Preconditioner::Dic | Preconditioner::Dilu => {
+                let rd = &self.rd[..];
                 for ((wc, &rc), &d) in w.iter_mut().zip(r).zip(rd) {
                     *wc = d * rc;
                 }
-                for f in 0..up_addr.len() {
-                    let (l, u) = (lo_addr[f] as usize, up_addr[f] as usize);
-                    w[u] -= rd[u] * a.upper[f] * w[l];
+                let (wp, rdp) = (w.as_mut_ptr(), rd.as_ptr());
+                if self.kind == Preconditioner::Dic {
+                    for ((&l, &u), &c) in la.iter().zip(ua).zip(&a.upper) {
+                        let (l, u) = (l as usize, u as usize);
+                        // SAFETY: `verify` accepted l < u < n == w.len() == rd.len().
+                        unsafe { *wp.add(u) -= *rdp.add(u) * c * *wp.add(l) };
+                    }
+                } else {
+                    // Forward substitution in upper-cell order, as OpenFOAM's DILU (losort).
+                    let lo = a.lower();
+                    for &sf in &addr.losort {
+                        let sf = sf as usize;
+                        // SAFETY: `verify` accepted losort < n_faces and l < u < n.
+                        unsafe {
+                            let (l, u) = (
+                                *la.get_unchecked(sf) as usize,
+                                *ua.get_unchecked(sf) as usize,
+                            );
+                            *wp.add(u) -= *rdp.add(u) * *lo.get_unchecked(sf) * *wp.add(l);
+                        }
+                    }
                 }
-                for f in (0..up_addr.len()).rev() {
-                    let (l, u) = (lo_addr[f] as usize, up_addr[f] as usize);
-                    w[l] -= rd[l] * a.upper[f] * w[u];
+                for ((&l, &u), &c) in la.iter().zip(ua).zip(&a.upper).rev() {
+                    let (l, u) = (l as usize, u as usize);
+                    // SAFETY: as above.
+                    unsafe { *wp.add(l) -= *rdp.add(l) * c * *wp.add(u) };
                 }
             }
             Preconditioner::Fdic => {
                 for ((wc, &rc), &d) in w.iter_mut().zip(r).zip(&self.rd) {
                     *wc = d * rc;
                 }
-                for f in 0..up_addr.len() {
-                    let (l, u) = (lo_addr[f] as usize, up_addr[f] as usize);
-                    w[u] -= self.rdu_upper[f] * w[l];
+                let wp = w.as_mut_ptr();
+                for ((&l, &u), &c) in la.iter().zip(ua).zip(&self.rdu_upper) {
+                    // SAFETY: `verify` accepted l < u < n == w.len().
+                    unsafe { *wp.add(u as usize) -= c * *wp.add(l as usize) };
                 }
-                for f in (0..up_addr.len()).rev() {
-                    let (l, u) = (lo_addr[f] as usize, up_addr[f] as usize);
-                    w[l] -= self.rdl_upper[f] * w[u];
-                }
-            }
-            Preconditioner::Dilu => {
-                let rd = &self.rd;
-                let lo = a.lower();
-                for ((wc, &rc), &d) in w.iter_mut().zip(r).zip(rd) {
-                    *wc = d * rc;
-                }
-                // Forward substitution in upper-cell order, as OpenFOAM's DILU (losort).
-                for &sf in &addr.losort {
-                    let sf = sf as usize;
-                    let (l, u) = (lo_addr[sf] as usize, up_addr[sf] as usize);
-                    w[u] -= rd[u] * lo[sf] * w[l];
-                }
-                for f in (0..up_addr.len()).rev() {
-                    let (l, u) = (lo_addr[f] as usize, up_addr[f] as usize);
-                    w[l] -= rd[l] * a.upper[f] * w[u];
+                for ((&l, &u), &c) in la.iter().zip(ua).zip(&self.rdl_upper).rev() {
+                    // SAFETY: as above.
+                    unsafe { *wp.add(l as usize) -= c * *wp.add(u as usize) };
                 }
             }
         }

@@ -109,28 +109,36 @@ fn gauss_seidel(
                 bp[c as usize] += k * x[nb as usize];
             }
         }
+        let (xp, bpp) = (x.as_mut_ptr(), bp.as_mut_ptr());
         for c in 0..n {
             let (fs, fe) = (os[c] as usize, os[c + 1] as usize);
-            let mut xi = bp[c];
-            for f in fs..fe {
-                xi -= up[f] * x[ua[f] as usize];
+            // SAFETY: `verify` accepted owner_start non-decreasing up to n_faces and every upper
+            // address < n == x.len() == bp.len().
+            unsafe {
+                let mut xi = *bpp.add(c);
+                for f in fs..fe {
+                    xi -= *up.get_unchecked(f) * *xp.add(*ua.get_unchecked(f) as usize);
+                }
+                xi /= *a.diag.get_unchecked(c);
+                for f in fs..fe {
+                    *bpp.add(*ua.get_unchecked(f) as usize) -= *lo.get_unchecked(f) * xi;
+                }
+                *xp.add(c) = xi;
             }
-            xi /= a.diag[c];
-            for f in fs..fe {
-                bp[ua[f] as usize] -= lo[f] * xi;
-            }
-            x[c] = xi;
         }
         if symmetric {
             // bp[c] still holds b minus the lower-side products of the forward sweep; the upper side
             // is taken from the values this backward sweep has just produced.
             for c in (0..n).rev() {
                 let (fs, fe) = (os[c] as usize, os[c + 1] as usize);
-                let mut xi = bp[c];
-                for f in fs..fe {
-                    xi -= up[f] * x[ua[f] as usize];
+                // SAFETY: as above.
+                unsafe {
+                    let mut xi = *bpp.add(c);
+                    for f in fs..fe {
+                        xi -= *up.get_unchecked(f) * *xp.add(*ua.get_unchecked(f) as usize);
+                    }
+                    *xp.add(c) = xi / *a.diag.get_unchecked(c);
                 }
-                x[c] = xi / a.diag[c];
             }
         }
     }
@@ -152,17 +160,20 @@ fn ic_sweeps(
     let lo = if symmetric { &a.upper[..] } else { a.lower() };
     let (la, ua) = (&addr.lower, &addr.upper);
     for _ in 0..n_sweeps {
-        a.residual(addr, ifs, x, b, r);
+        a.residual_v(addr, ifs, x, b, r);
         for (rc, &d) in r.iter_mut().zip(rd) {
             *rc *= d;
         }
-        for f in 0..ua.len() {
-            let (l, u) = (la[f] as usize, ua[f] as usize);
-            r[u] -= rd[u] * lo[f] * r[l];
+        let (rp, rdp) = (r.as_mut_ptr(), rd.as_ptr());
+        for ((&l, &u), &c) in la.iter().zip(ua.iter()).zip(lo) {
+            let (l, u) = (l as usize, u as usize);
+            // SAFETY: `verify` accepted l < u < n == r.len() == rd.len().
+            unsafe { *rp.add(u) -= *rdp.add(u) * c * *rp.add(l) };
         }
-        for f in (0..ua.len()).rev() {
-            let (l, u) = (la[f] as usize, ua[f] as usize);
-            r[l] -= rd[l] * a.upper[f] * r[u];
+        for ((&l, &u), &c) in la.iter().zip(ua.iter()).zip(&a.upper).rev() {
+            let (l, u) = (l as usize, u as usize);
+            // SAFETY: as above.
+            unsafe { *rp.add(l) -= *rdp.add(l) * c * *rp.add(u) };
         }
         for (xc, &rc) in x.iter_mut().zip(r.iter()) {
             *xc += rc;

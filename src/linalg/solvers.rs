@@ -5,7 +5,7 @@ use super::LinalgError;
 use super::addressing::LduAddressing;
 use super::controls::{Preconditioner, SolverControls, SolverKind, SolverPerformance};
 use super::gamg;
-use super::matrix::{Interface, LduMatrix, norm_factor, sum_mag, sum_prod};
+use super::matrix::{Interface, LduMatrix, norm_factor, sum_mag, sum_prod, verify};
 use super::precond::Precon;
 use super::smoother::Smooth;
 
@@ -128,44 +128,14 @@ fn check_input(
     x: &[f64],
     b: &[f64],
 ) -> Result<(), String> {
-    addr.check()?;
-    let n = addr.n_cells;
-    if a.diag.len() != n || x.len() != n || b.len() != n {
+    if x.len() != b.len() {
         return Err(format!(
-            "size mismatch: {n} cells in the addressing, {} diagonal coefficients, {} unknowns, {} \
-             sources",
-            a.diag.len(),
+            "size mismatch: {} unknowns, {} sources",
             x.len(),
             b.len()
         ));
     }
-    let nf = addr.n_faces();
-    if !a.is_diagonal() && (a.upper.len() != nf || a.lower().len() != nf) {
-        return Err(format!(
-            "size mismatch: {nf} faces in the addressing, {} upper and {} lower coefficients",
-            a.upper.len(),
-            a.lower().len()
-        ));
-    }
-    for (k, i) in ifs.iter().enumerate() {
-        let m = i.face_cells.len();
-        if i.nbr_cells.len() != m || i.coeffs.len() != m {
-            return Err(format!(
-                "interface {k}: {m} face cells, {} neighbour cells, {} coefficients",
-                i.nbr_cells.len(),
-                i.coeffs.len()
-            ));
-        }
-        if let Some(&c) = i
-            .face_cells
-            .iter()
-            .chain(&i.nbr_cells)
-            .find(|&&c| c as usize >= n)
-        {
-            return Err(format!("interface {k} addresses cell {c} of {n}"));
-        }
-    }
-    Ok(())
+    verify(a, addr, ifs, x.len())
 }
 
 /// Preconditioned conjugate gradients (OpenFOAM's PCG).
@@ -185,7 +155,7 @@ pub(crate) fn pcg(
     let mut pa = vec![0.0; n];
     let mut wa = vec![0.0; n];
     let mut ra = vec![0.0; n];
-    a.amul(addr, ifs, x, &mut wa);
+    a.amul_v(addr, ifs, x, &mut wa);
     for ((r, &bc), &w) in ra.iter_mut().zip(b).zip(&wa) {
         *r = bc - w;
     }
@@ -207,7 +177,7 @@ pub(crate) fn pcg(
                     *p = w + beta * *p;
                 }
             }
-            a.amul(addr, ifs, &pa, &mut wa);
+            a.amul_v(addr, ifs, &pa, &mut wa);
             let wp = sum_prod(&wa, &pa);
             if perf.check_singularity(wp.abs() / nf) {
                 break;
@@ -247,7 +217,7 @@ pub(crate) fn pbicgstab(
     let mut pa = vec![0.0; n];
     let mut ya = vec![0.0; n];
     let mut ra = vec![0.0; n];
-    a.amul(addr, ifs, x, &mut ya);
+    a.amul_v(addr, ifs, x, &mut ya);
     for ((r, &bc), &y) in ra.iter_mut().zip(b).zip(&ya) {
         *r = bc - y;
     }
@@ -280,7 +250,7 @@ pub(crate) fn pbicgstab(
                 }
             }
             pc.apply(a, addr, &pa, &mut ya);
-            a.amul(addr, ifs, &ya, &mut aya);
+            a.amul_v(addr, ifs, &ya, &mut aya);
             alpha = r0r / sum_prod(&r0, &aya);
             for ((s, &r), &ay) in sa.iter_mut().zip(&ra).zip(&aya) {
                 *s = r - alpha * ay;
@@ -295,7 +265,7 @@ pub(crate) fn pbicgstab(
                 return perf;
             }
             pc.apply(a, addr, &sa, &mut za);
-            a.amul(addr, ifs, &za, &mut ta);
+            a.amul_v(addr, ifs, &za, &mut ta);
             let tt = ta.iter().fold(0.0, |s, &t| s + t * t);
             omega = sum_prod(&ta, &sa) / tt;
             for i in 0..n {
@@ -339,7 +309,7 @@ pub(crate) fn smooth_solver(
     let sweeps = n_sweeps as usize;
     let mut ax = vec![0.0; n];
     let mut tmp = vec![0.0; n];
-    a.amul(addr, ifs, x, &mut ax);
+    a.amul_v(addr, ifs, x, &mut ax);
     let nf = norm_factor(a, addr, ifs, x, b, &ax, &mut tmp);
     for ((t, &bc), &axc) in tmp.iter_mut().zip(b).zip(&ax) {
         *t = bc - axc;
@@ -349,7 +319,7 @@ pub(crate) fn smooth_solver(
     if ctl.min_iter > 0 || !perf.check_convergence(ctl.tolerance, ctl.rel_tol) {
         loop {
             sm.smooth(a, addr, ifs, x, b, sweeps);
-            a.residual(addr, ifs, x, b, &mut tmp);
+            a.residual_v(addr, ifs, x, b, &mut tmp);
             perf.final_residual = sum_mag(&tmp) / nf;
             perf.n_iterations += sweeps;
             if !((perf.n_iterations < ctl.max_iter
