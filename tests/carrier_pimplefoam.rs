@@ -8,7 +8,7 @@ mod carrier_common;
 
 use std::path::Path;
 
-use carrier_common::{compare, prepare, run_both, scratch};
+use carrier_common::{compare, edit, prepare, run_both, scratch};
 
 #[test]
 fn skewed_channel_equals_pimplefoam_at_tight_tolerances() {
@@ -19,5 +19,33 @@ fn skewed_channel_equals_pimplefoam_at_tight_tolerances() {
     prepare(&src, &b, true);
     run_both(&a, &b, "pimpleFoam");
     let w = compare(&a, &b, "skewed channel, tolerance 1e-12", 5);
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}
+
+/// The same channel with three outer correctors and relaxation (U equation 0.7, p field 0.3, final
+/// iteration 1), so fvMatrix::relax, the Final lookups and p's field relaxation are exercised.
+#[test]
+fn relaxed_outer_iterations_equal_pimplefoam() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/skewed-channel");
+    let base = scratch("carrier_pimplefoam_relaxed");
+    let (a, b) = (base.join("openfoam"), base.join("coarsefoam"));
+    for c in [&a, &b] {
+        prepare(&src, c, true);
+        edit(
+            &c.join("system/fvSolution"),
+            &[
+                (r"nOuterCorrectors\s+1;", "nOuterCorrectors 3;"),
+                (
+                    r"\nPIMPLE\s*\n\{",
+                    "\nrelaxationFactors\n{\n    equations { U 0.7; \".*\" 1; }\n    \
+                     fields { p 0.3; pFinal 1; }\n}\nPIMPLE\n{",
+                ),
+            ],
+        );
+    }
+    let text = std::fs::read_to_string(a.join("system/fvSolution")).expect("fvSolution");
+    assert!(text.contains("nOuterCorrectors 3;") && text.contains("relaxationFactors"));
+    run_both(&a, &b, "pimpleFoam");
+    let w = compare(&a, &b, "skewed channel, 3 outer, relaxed", 5);
     assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }

@@ -243,7 +243,18 @@ impl Flow {
         log: &mut dyn FnMut(&str),
     ) -> FoamResult<()> {
         let pimple = self.controls.algorithm == Algorithm::Pimple;
-        let u_eqn = self.momentum_matrix(mesh, dt)?;
+        let mut u_eqn = self.momentum_matrix(mesh, dt)?;
+        if pimple && let Some(alpha) = self.solution.equation_relaxation(&self.u.name, final_outer)
+        {
+            u_eqn.relax(mesh, &self.u.internal, alpha);
+        }
+        // The pressure of the previous outer iteration, for p's field relaxation.
+        let p_relax = if pimple {
+            self.solution.field_relaxation(&self.p.name, final_outer)
+        } else {
+            None
+        };
+        let p_prev = p_relax.map(|_| self.p.clone());
         if self.controls.momentum_predictor {
             let mut eq = u_eqn.clone();
             let gp = fvc::grad(mesh, &self.p);
@@ -333,6 +344,17 @@ impl Flow {
                 }
             }
             self.continuity_errors(mesh, dt, log);
+            if let (Some(alpha), Some(prev)) = (p_relax, &p_prev) {
+                // p = prev + alpha (p - prev), on the patches too (OpenFOAM's `operator==`).
+                for (x, o) in self.p.internal.iter_mut().zip(&prev.internal) {
+                    *x = o + alpha * (*x - o);
+                }
+                for (pf, po) in self.p.patches.iter_mut().zip(&prev.patches) {
+                    for (x, o) in pf.value.iter_mut().zip(&po.value) {
+                        *x = o + alpha * (*x - o);
+                    }
+                }
+            }
             let gp = fvc::grad(mesh, &self.p);
             for c in 0..mesh.n_cells {
                 self.u.internal[c] = hbya.internal[c] - gp[c] * r_au[c];

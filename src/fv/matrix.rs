@@ -123,6 +123,41 @@ impl<T: FieldValue> FvMatrix<T> {
         }
     }
 
+    /// Under-relaxes the equation by `alpha` (OpenFOAM v1912's `fvMatrix::relax(alpha)`): the
+    /// diagonal, with the largest patch contribution, is made at least the sum of the off-diagonal
+    /// magnitudes, divided by alpha, the smallest patch contribution removed again, and the
+    /// increase times the current `psi` added to the source.
+    pub fn relax(&mut self, mesh: &FvMesh, psi: &[T], alpha: f64) {
+        if alpha <= 0.0 {
+            return;
+        }
+        let d0 = self.diag.clone();
+        let mut sum_off = vec![0.0; mesh.n_cells];
+        let lower = self.lower.as_deref().unwrap_or(&self.upper);
+        for f in 0..mesh.n_internal {
+            sum_off[mesh.neighbour[f] as usize] += lower[f].abs();
+            sum_off[mesh.owner[f] as usize] += self.upper[f].abs();
+        }
+        let cmpt_max_mag = |x: &T| (0..T::N).map(|d| x.cmpt(d).abs()).fold(0.0, f64::max);
+        let cmpt_min = |x: &T| (0..T::N).map(|d| x.cmpt(d)).fold(f64::INFINITY, f64::min);
+        for (p, ic) in mesh.patches.iter().zip(&self.internal_coeffs) {
+            for (c, k) in p.face_cells.iter().zip(ic) {
+                self.diag[*c as usize] += cmpt_max_mag(k);
+            }
+        }
+        for (d, s) in self.diag.iter_mut().zip(&sum_off) {
+            *d = d.abs().max(*s) / alpha;
+        }
+        for (p, ic) in mesh.patches.iter().zip(&self.internal_coeffs) {
+            for (c, k) in p.face_cells.iter().zip(ic) {
+                self.diag[*c as usize] -= cmpt_min(k);
+            }
+        }
+        for c in 0..mesh.n_cells {
+            self.source[c] += psi[c] * (self.diag[c] - d0[c]);
+        }
+    }
+
     /// Diagonal with the component-averaged patch coefficients, per unit volume (`fvMatrix::A()`).
     pub fn a(&self, mesh: &FvMesh) -> Vec<f64> {
         let mut d = self.diag.clone();
