@@ -169,7 +169,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let scene = Scene::decide(case, &start_name, &carrier, settings.as_ref(), min_cell)?;
     say(&format!("{scene}"));
     if let CarrierMode::Solve(why) = &scene.carrier {
-        if settings.is_none() {
+        if settings.as_ref().is_none_or(|c| !c.active) {
             // The carrier alone (icoFoam/pimpleFoam cases, or a cloud-free DPMFoam case).
             let fv = crate::field::FvMesh::new(&mesh, &geom);
             let mut log = |s: &str| say(s);

@@ -297,6 +297,14 @@ fn parse_bc<T: FieldValue>(
             let g = read_values(d, "gradient", n)?;
             (Bc::FixedGradient(g), zeros())
         }
+        "fixedFluxPressure" => {
+            let g = if d.contains("gradient") {
+                read_values(d, "gradient", n)?
+            } else {
+                zeros()
+            };
+            (Bc::FixedFluxPressure(g), zeros())
+        }
         "calculated" => (Bc::Calculated, read_values(d, "value", n)?),
         "extrapolatedCalculated" => (
             Bc::ExtrapolatedCalculated,
@@ -455,7 +463,7 @@ impl<T: FieldValue> VolField<T> {
                     Bc::FixedValue | Bc::Calculated | Bc::ExtrapolatedCalculated => {
                         vec![PatchEntry::Field("value", pf.value.as_slice())]
                     }
-                    Bc::FixedGradient(g) => vec![
+                    Bc::FixedGradient(g) | Bc::FixedFluxPressure(g) => vec![
                         PatchEntry::Field("gradient", g.as_slice()),
                         PatchEntry::Field("value", pf.value.as_slice()),
                     ],
@@ -491,7 +499,7 @@ impl<T: FieldValue> VolField<T> {
                 Bc::FixedValue | Bc::Calculated | Bc::ExtrapolatedCalculated => {
                     put(&mut pd, "value", field_items(&pf.value))
                 }
-                Bc::FixedGradient(g) => {
+                Bc::FixedGradient(g) | Bc::FixedFluxPressure(g) => {
                     put(&mut pd, "gradient", field_items(g));
                     put(&mut pd, "value", field_items(&pf.value));
                 }

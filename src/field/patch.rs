@@ -20,6 +20,7 @@ pub const SUPPORTED: &[&str] = &[
     "symmetryPlane",
     "empty",
     "fixedGradient",
+    "fixedFluxPressure",
     "extrapolatedCalculated",
 ];
 
@@ -34,6 +35,9 @@ pub enum Bc<T> {
     ZeroGradient,
     /// A given normal gradient (units of the field per m).
     FixedGradient(Vec<T>),
+    /// A normal gradient set by the pressure equation so that the flux through the patch is the
+    /// one the velocity condition gives (`fixedFluxPressure`, OpenFOAM's `constrainPressure`).
+    FixedFluxPressure(Vec<T>),
     /// Values set by the code that computes the field; not usable in an implicit operator.
     Calculated,
     /// Calculated, evaluated as the adjacent cell value.
@@ -56,6 +60,7 @@ impl<T: FieldValue> Bc<T> {
             Bc::NoSlip => "noSlip",
             Bc::ZeroGradient => "zeroGradient",
             Bc::FixedGradient(_) => "fixedGradient",
+            Bc::FixedFluxPressure(_) => "fixedFluxPressure",
             Bc::Calculated => "calculated",
             Bc::ExtrapolatedCalculated => "extrapolatedCalculated",
             Bc::Slip => "slip",
@@ -113,7 +118,7 @@ impl<T: FieldValue> PatchField<T> {
                     *v = internal[c as usize];
                 }
             }
-            Bc::FixedGradient(g) => {
+            Bc::FixedGradient(g) | Bc::FixedFluxPressure(g) => {
                 for (i, v) in self.value.iter_mut().enumerate() {
                     let c = internal[patch.face_cells[i] as usize];
                     *v = c + g[i] * (1.0 / patch.delta_coeffs[i]);
@@ -135,7 +140,7 @@ impl<T: FieldValue> PatchField<T> {
             let c = internal[patch.face_cells[i] as usize];
             let g = match &self.bc {
                 Bc::ZeroGradient => T::zero(),
-                Bc::FixedGradient(g) => g[i],
+                Bc::FixedGradient(g) | Bc::FixedFluxPressure(g) => g[i],
                 Bc::Slip | Bc::Symmetry | Bc::SymmetryPlane => {
                     (c.reflect(&patch.nf[i]) - c) * (0.5 * patch.delta_coeffs[i])
                 }
@@ -160,7 +165,9 @@ impl<T: FieldValue> PatchField<T> {
             let (a, b) = match &self.bc {
                 Bc::FixedValue | Bc::NoSlip => (T::zero(), self.value[i]),
                 Bc::ZeroGradient => (T::splat(1.0), T::zero()),
-                Bc::FixedGradient(g) => (T::splat(1.0), g[i] * (1.0 / patch.delta_coeffs[i])),
+                Bc::FixedGradient(g) | Bc::FixedFluxPressure(g) => {
+                    (T::splat(1.0), g[i] * (1.0 / patch.delta_coeffs[i]))
+                }
                 bc if bc.is_transform() => {
                     let c = internal[patch.face_cells[i] as usize];
                     let a = T::splat(1.0) - T::sym_diag(&patch.nf[i]);
@@ -189,7 +196,7 @@ impl<T: FieldValue> PatchField<T> {
             let (a, b) = match &self.bc {
                 Bc::FixedValue | Bc::NoSlip => (T::splat(-dc), self.value[i] * dc),
                 Bc::ZeroGradient => (T::zero(), T::zero()),
-                Bc::FixedGradient(g) => (T::zero(), g[i]),
+                Bc::FixedGradient(g) | Bc::FixedFluxPressure(g) => (T::zero(), g[i]),
                 bc if bc.is_transform() => {
                     let c = internal[patch.face_cells[i] as usize];
                     let n: &Vector3<f64> = &patch.nf[i];

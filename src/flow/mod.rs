@@ -14,7 +14,7 @@ use nalgebra::Vector3;
 use crate::case::schemes::{FvSchemes, Interp, LaplacianScheme};
 use crate::case::solution::FvSolution;
 use crate::case::{Control, TimeDir};
-use crate::field::{FvMesh, SurfaceField, VolField};
+use crate::field::{Bc, FvMesh, SurfaceField, VolField};
 use crate::foam::write::{WriteOptions, fmt_scalar};
 use crate::foam::{FoamError, FoamResult};
 use crate::fv::{FvMatrix, fvc, fvm};
@@ -29,8 +29,11 @@ type V3 = Vector3<f64>;
 pub enum Form {
     /// icoFoam: PISO, `nu` only, laplacian(nu,U).
     Ico,
-    /// pimpleFoam (laminar) or DPMFoam with alpha_c = 1: PIMPLE, divDevReff.
+    /// pimpleFoam (laminar): PIMPLE, divDevReff.
     Pimple,
+    /// DPMFoam's continuous phase (`continuousPhase` in transportProperties): alpha_c-weighted
+    /// PIMPLE with the gravity flux and the reconstructed velocity update.
+    Dpm,
 }
 
 /// The schemes the solver uses, resolved once at start-up.
@@ -39,6 +42,7 @@ struct Schemes {
     div_u: Interp,
     lap_u: LaplacianScheme,
     lap_p: LaplacianScheme,
+    sn_grad_p: crate::case::schemes::SnGrad,
 }
 
 /// The carrier-phase state and its settings.
@@ -55,6 +59,11 @@ pub struct Flow {
     phi_old: SurfaceField,
     /// Kinematic viscosity (m^2/s).
     pub nu: f64,
+    /// Continuous-phase volume fraction (1 for icoFoam/pimpleFoam and without a cloud).
+    pub alpha: VolField<f64>,
+    alpha_old: Vec<f64>,
+    /// Gravity (m/s^2); enters the DPMFoam form through the face-force flux.
+    pub g: V3,
     solution: FvSolution,
     controls: Controls,
     schemes: Schemes,
@@ -86,9 +95,10 @@ impl Flow {
     ) -> FoamResult<Flow> {
         let solution = FvSolution::read(case)?;
         let controls = Controls::read(&solution)?;
-        let form = match controls.algorithm {
-            Algorithm::Piso => Form::Ico,
-            Algorithm::Pimple => Form::Pimple,
+        let form = match (controls.algorithm, &carrier.phase) {
+            (Algorithm::Piso, _) => Form::Ico,
+            (Algorithm::Pimple, None) => Form::Pimple,
+            (Algorithm::Pimple, Some(_)) => Form::Dpm,
         };
         let u_name = carrier.field("U");
         let phi_name = carrier.field("phi");
@@ -101,24 +111,66 @@ impl Flow {
             fvc::flux(mesh, &u, &phi_name)
         };
         let fs = FvSchemes::read(case)?;
-        fs.ddt(&format!("ddt({u_name})"))?;
-        fs.grad("grad(p)")?;
-        if form == Form::Pimple {
-            fs.grad(&format!("grad({u_name})"))?;
-            fs.div(&format!("div((nuEff*dev2(T(grad({u_name})))))"))?;
-        }
-        let phi_u = format!("div({phi_name},{u_name})");
-        let lap_u = match form {
-            Form::Ico => fs.laplacian(&format!("laplacian(nu,{u_name})"))?,
-            Form::Pimple => fs.laplacian(&format!("laplacian(nuEff,{u_name})"))?,
+        let alpha_name = carrier.field("alpha");
+        let nu_eff = carrier.field("nuEff");
+        let schemes = match form {
+            Form::Ico | Form::Pimple => {
+                fs.ddt(&format!("ddt({u_name})"))?;
+                fs.grad("grad(p)")?;
+                let lap_u = if form == Form::Ico {
+                    fs.laplacian(&format!("laplacian(nu,{u_name})"))?
+                } else {
+                    fs.grad(&format!("grad({u_name})"))?;
+                    fs.div(&format!("div((nuEff*dev2(T(grad({u_name})))))"))?;
+                    fs.laplacian(&format!("laplacian(nuEff,{u_name})"))?
+                };
+                fs.interpolation(&format!("interpolate((1|A({u_name})))"))?;
+                fs.interpolation("flux(HbyA)")?;
+                Schemes {
+                    div_u: fs.div(&format!("div({phi_name},{u_name})"))?,
+                    lap_u,
+                    lap_p: fs.laplacian(&format!("laplacian((1|A({u_name})),p)"))?,
+                    sn_grad_p: crate::case::schemes::SnGrad::Corrected,
+                }
+            }
+            Form::Dpm => {
+                fs.ddt(&format!("ddt({alpha_name},{u_name})"))?;
+                fs.ddt(&format!("ddt({alpha_name})"))?;
+                fs.grad(&format!("grad({u_name})"))?;
+                fs.div(&format!(
+                    "div((({alpha_name}*{nu_eff})*dev2(T(grad({u_name})))))"
+                ))?;
+                fs.interpolation(&format!("interpolate({alpha_name})"))?;
+                Schemes {
+                    div_u: fs.div(&format!("div({},{u_name})", carrier.field("alphaPhi")))?,
+                    lap_u: fs.laplacian(&format!("laplacian(({alpha_name}*{nu_eff}),{u_name})"))?,
+                    lap_p: fs.laplacian("laplacian((alphacf*Dp),p)")?,
+                    sn_grad_p: fs.sn_grad("snGrad(p)")?,
+                }
+            }
         };
-        let schemes = Schemes {
-            div_u: fs.div(&phi_u)?,
-            lap_u,
-            lap_p: fs.laplacian(&format!("laplacian((1|A({u_name})),p)"))?,
+        // alpha_c: 1 until a cloud displaces the fluid (DPMFoam: max(1 - theta, alphacMin)).
+        let alpha = VolField::uniform(
+            mesh,
+            &alpha_name,
+            crate::foam::Dims::Numeric(vec![0.0; 7]),
+            1.0,
+            mesh.patches
+                .iter()
+                .map(|p| {
+                    if p.is_empty_patch() {
+                        Bc::Empty
+                    } else {
+                        Bc::Calculated
+                    }
+                })
+                .collect(),
+        );
+        let g = if form == Form::Dpm {
+            read_g(case)?
+        } else {
+            V3::zeros()
         };
-        fs.interpolation(&format!("interpolate((1|A({u_name})))"))?;
-        fs.interpolation("flux(HbyA)")?;
         let p_ref = if p.needs_reference() {
             let c = &controls;
             let (Some(cell), Some(value)) = (c.p_ref_cell, c.p_ref_value) else {
@@ -149,6 +201,9 @@ impl Flow {
             p,
             phi,
             nu: carrier.nu,
+            alpha_old: alpha.internal.clone(),
+            alpha,
+            g,
             solution,
             controls,
             schemes,
@@ -191,13 +246,18 @@ impl Flow {
         }
         self.phi_old.internal.clone_from(&self.phi.internal);
         self.phi_old.patches.clone_from(&self.phi.patches);
+        self.alpha_old.clone_from(&self.alpha.internal);
         let n_outer = self.controls.n_outer;
         for outer in 1..=n_outer {
             let final_outer = outer == n_outer;
             if n_outer > 1 {
                 log(&format!("PIMPLE: iteration {outer}"));
             }
-            self.outer_iteration(mesh, dt, final_outer, log)?;
+            if self.form == Form::Dpm {
+                self.outer_iteration_dpm(mesh, dt, final_outer, log)?;
+            } else {
+                self.outer_iteration(mesh, dt, final_outer, log)?;
+            }
         }
         Ok(())
     }
@@ -312,6 +372,7 @@ impl Flow {
             if self.p_ref.is_some() {
                 adjust_phi(&mut phi_hbya, &self.u)?;
             }
+            constrain_pressure(mesh, &mut self.p, &self.u, &phi_hbya, &r_au_f);
             for non_orth in 0..=n_non_orth {
                 let mut p_eqn = fvm::laplacian(
                     mesh,
@@ -364,8 +425,274 @@ impl Flow {
         Ok(())
     }
 
+    /// DPMFoam's momentum matrix: ddt(alpha, U) + div(alphaPhi, U) - Sp(ddt(alpha) + div(alphaPhi))
+    /// + divDevRhoReff with alpha inside (laminar Stokes).
+    fn momentum_matrix_dpm(
+        &self,
+        mesh: &FvMesh,
+        dt: f64,
+        alpha_f: &SurfaceField,
+        alpha_phi: &SurfaceField,
+    ) -> FoamResult<FvMatrix<V3>> {
+        let r = 1.0 / dt;
+        let mut m = FvMatrix::new(mesh);
+        for c in 0..mesh.n_cells {
+            m.diag[c] = r * self.alpha.internal[c] * mesh.v[c];
+            m.source[c] = self.u_old.internal[c] * (r * self.alpha_old[c] * mesh.v[c]);
+        }
+        m.add_scaled(
+            &fvm::div(mesh, alpha_phi, &self.u, self.schemes.div_u)?,
+            1.0,
+        );
+        let mut div_ap = Vec::new();
+        fvc::div(mesh, alpha_phi, &mut div_ap);
+        for c in 0..mesh.n_cells {
+            let dadt = r * (self.alpha.internal[c] - self.alpha_old[c]);
+            m.diag[c] -= mesh.v[c] * (dadt + div_ap[c]);
+        }
+        let mut gamma = alpha_f.clone();
+        gamma.internal.iter_mut().for_each(|x| *x *= self.nu);
+        gamma
+            .patches
+            .iter_mut()
+            .flatten()
+            .for_each(|x| *x *= self.nu);
+        let l = fvm::laplacian(mesh, fvm::Gamma::Faces(&gamma), &self.u, self.schemes.lap_u)?;
+        m.add_scaled(&l, -1.0);
+        let (g, gb) = fvc::grad_vector(mesh, &self.u);
+        let t: Vec<_> = g
+            .iter()
+            .zip(&self.alpha.internal)
+            .map(|(x, a)| fvc::dev2(&x.transpose()) * (a * self.nu))
+            .collect();
+        let tb: Vec<Vec<_>> = gb
+            .iter()
+            .zip(&self.alpha.patches)
+            .map(|(p, ap)| {
+                p.iter()
+                    .zip(&ap.value)
+                    .map(|(x, a)| fvc::dev2(&x.transpose()) * (a * self.nu))
+                    .collect()
+            })
+            .collect();
+        m.add_explicit_rhs(mesh, &fvc::div_tensor(mesh, &t, &tb));
+        Ok(m)
+    }
+
+    /// One PIMPLE outer iteration of DPMFoam's continuous phase (reference section 1.5/1.6).
+    fn outer_iteration_dpm(
+        &mut self,
+        mesh: &FvMesh,
+        dt: f64,
+        final_outer: bool,
+        log: &mut dyn FnMut(&str),
+    ) -> FoamResult<()> {
+        let alpha_f = fvc::interpolate_scalar(mesh, &self.alpha, "alphacf");
+        let mut alpha_phi = self.phi.clone();
+        alpha_phi.name = "alphaPhic".into();
+        for (x, a) in alpha_phi.internal.iter_mut().zip(&alpha_f.internal) {
+            *x *= a;
+        }
+        for (pv, pa) in alpha_phi.patches.iter_mut().zip(&alpha_f.patches) {
+            for (x, a) in pv.iter_mut().zip(pa) {
+                *x *= a;
+            }
+        }
+        let mut u_eqn = self.momentum_matrix_dpm(mesh, dt, &alpha_f, &alpha_phi)?;
+        if let Some(alpha) = self.solution.equation_relaxation(&self.u.name, final_outer) {
+            u_eqn.relax(mesh, &self.u.internal, alpha);
+        }
+        let p_relax = self.solution.field_relaxation(&self.p.name, final_outer);
+        let p_prev = p_relax.map(|_| self.p.clone());
+        let a = u_eqn.a(mesh);
+        let r_au: Vec<f64> = a.iter().map(|a| 1.0 / a).collect();
+        let mut r_au_f = SurfaceField::zeros(mesh, "Dp", self.p.dims.clone(), false);
+        for f in 0..mesh.n_internal {
+            let w = mesh.weights[f];
+            r_au_f.internal[f] =
+                w * r_au[mesh.owner[f] as usize] + (1.0 - w) * r_au[mesh.neighbour[f] as usize];
+        }
+        for (pi, p) in mesh.patches.iter().enumerate() {
+            for (i, c) in p.face_cells.iter().enumerate() {
+                r_au_f.patches[pi][i] = r_au[*c as usize];
+            }
+        }
+        // The face forces: gravity only while no cloud acts (no alpha_cf on it in v1912).
+        let mut phic_forces = SurfaceField::zeros(mesh, "phicForces", self.phi.dims.clone(), true);
+        for f in 0..mesh.n_internal {
+            phic_forces.internal[f] = r_au_f.internal[f] * self.g.dot(&mesh.sf[f]);
+        }
+        for (pi, p) in mesh.patches.iter().enumerate() {
+            for i in 0..p.size {
+                phic_forces.patches[pi][i] =
+                    r_au_f.patches[pi][i] * self.g.dot(&mesh.sf[p.start + i]);
+            }
+        }
+        if self.controls.momentum_predictor {
+            let (si, sb) = fvc::sn_grad_mag_sf(mesh, &self.p, self.schemes.sn_grad_p);
+            let fi: Vec<f64> = (0..mesh.n_internal)
+                .map(|f| phic_forces.internal[f] / r_au_f.internal[f] - si[f])
+                .collect();
+            let fb: Vec<Vec<f64>> = (0..mesh.patches.len())
+                .map(|pi| {
+                    (0..mesh.patches[pi].size)
+                        .map(|i| phic_forces.patches[pi][i] / r_au_f.patches[pi][i] - sb[pi][i])
+                        .collect()
+                })
+                .collect();
+            let rhs = fvc::reconstruct(mesh, &fi, &fb);
+            let mut eq = u_eqn.clone();
+            eq.add_explicit_rhs(mesh, &rhs);
+            let name = if final_outer {
+                format!("{}Final", self.u.name)
+            } else {
+                self.u.name.clone()
+            };
+            let ctl = self.solution.solver(&name)?;
+            let perfs = eq.solve(mesh, &mut self.u, &ctl)?;
+            log_perfs(&perfs, log);
+        }
+        let n_corr = self.controls.n_corr;
+        let n_non_orth = self.controls.n_non_orth;
+        let r = 1.0 / dt;
+        for corr in 1..=n_corr {
+            let h = u_eqn.h(mesh, &self.u.internal);
+            let mut hbya = self.u.clone();
+            hbya.name = "HbyA".into();
+            for (x, (h, ra)) in hbya.internal.iter_mut().zip(h.iter().zip(&r_au)) {
+                *x = h * *ra;
+            }
+            for (pi, p) in mesh.patches.iter().enumerate() {
+                if self.u.patches[pi].bc.assignable() {
+                    for (i, c) in p.face_cells.iter().enumerate() {
+                        hbya.patches[pi].value[i] = hbya.internal[*c as usize];
+                    }
+                }
+            }
+            let mut phi_hbya = fvc::flux(mesh, &hbya, "phiHbyA");
+            let ddt_corr = fvc::ddt_corr(mesh, &self.u_old, &self.phi_old, dt);
+            for f in 0..mesh.n_internal {
+                phi_hbya.internal[f] +=
+                    alpha_f.internal[f] * r_au_f.internal[f] * ddt_corr.internal[f];
+            }
+            for pi in 0..mesh.patches.len() {
+                for i in 0..mesh.patches[pi].size {
+                    phi_hbya.patches[pi][i] +=
+                        alpha_f.patches[pi][i] * r_au_f.patches[pi][i] * ddt_corr.patches[pi][i];
+                }
+            }
+            if self.p_ref.is_some() {
+                adjust_phi(&mut phi_hbya, &self.u)?;
+            }
+            for (x, y) in phi_hbya.internal.iter_mut().zip(&phic_forces.internal) {
+                *x += y;
+            }
+            for (pv, pf) in phi_hbya.patches.iter_mut().zip(&phic_forces.patches) {
+                for (x, y) in pv.iter_mut().zip(pf) {
+                    *x += y;
+                }
+            }
+            constrain_pressure(mesh, &mut self.p, &self.u, &phi_hbya, &r_au_f);
+            let mut gamma = r_au_f.clone();
+            let mut a_phi = phi_hbya.clone();
+            for f in 0..mesh.n_internal {
+                gamma.internal[f] *= alpha_f.internal[f];
+                a_phi.internal[f] *= alpha_f.internal[f];
+            }
+            for pi in 0..mesh.patches.len() {
+                for i in 0..mesh.patches[pi].size {
+                    gamma.patches[pi][i] *= alpha_f.patches[pi][i];
+                    a_phi.patches[pi][i] *= alpha_f.patches[pi][i];
+                }
+            }
+            let mut rhs = Vec::new();
+            fvc::div(mesh, &a_phi, &mut rhs);
+            for c in 0..mesh.n_cells {
+                rhs[c] += r * (self.alpha.internal[c] - self.alpha_old[c]);
+            }
+            for non_orth in 0..=n_non_orth {
+                let mut p_eqn =
+                    fvm::laplacian(mesh, fvm::Gamma::Faces(&gamma), &self.p, self.schemes.lap_p)?;
+                p_eqn.add_explicit_rhs(mesh, &rhs);
+                if let Some((cell, value)) = self.p_ref {
+                    p_eqn.set_reference(cell, value);
+                }
+                let final_inner = corr == n_corr && non_orth == n_non_orth && final_outer;
+                let ctl = self
+                    .solution
+                    .solver(if final_inner { "pFinal" } else { "p" })?;
+                let perfs = p_eqn.solve(mesh, &mut self.p, &ctl)?;
+                log_perfs(&perfs, log);
+                if non_orth == n_non_orth {
+                    let (fi, fb) = p_eqn.flux(mesh, &self.p);
+                    let mut ri = vec![0.0; mesh.n_internal];
+                    for f in 0..mesh.n_internal {
+                        let fl = fi[f] / alpha_f.internal[f];
+                        self.phi.internal[f] = phi_hbya.internal[f] - fl;
+                        ri[f] = (phic_forces.internal[f] - fl) / r_au_f.internal[f];
+                    }
+                    let mut rb: Vec<Vec<f64>> = Vec::with_capacity(mesh.patches.len());
+                    for pi in 0..mesh.patches.len() {
+                        let mut v = Vec::with_capacity(mesh.patches[pi].size);
+                        for i in 0..mesh.patches[pi].size {
+                            let fl = fb[pi][i] / alpha_f.patches[pi][i];
+                            self.phi.patches[pi][i] = phi_hbya.patches[pi][i] - fl;
+                            v.push((phic_forces.patches[pi][i] - fl) / r_au_f.patches[pi][i]);
+                        }
+                        rb.push(v);
+                    }
+                    if let (Some(alpha), Some(prev)) = (p_relax, &p_prev) {
+                        for (x, o) in self.p.internal.iter_mut().zip(&prev.internal) {
+                            *x = o + alpha * (*x - o);
+                        }
+                        for (pf, po) in self.p.patches.iter_mut().zip(&prev.patches) {
+                            for (x, o) in pf.value.iter_mut().zip(&po.value) {
+                                *x = o + alpha * (*x - o);
+                            }
+                        }
+                    }
+                    let rec = fvc::reconstruct(mesh, &ri, &rb);
+                    for c in 0..mesh.n_cells {
+                        self.u.internal[c] = hbya.internal[c] + rec[c] * r_au[c];
+                    }
+                    self.u.correct_boundary_conditions(mesh);
+                }
+            }
+            self.continuity_errors_dpm(mesh, dt, &alpha_f, log);
+        }
+        Ok(())
+    }
+
+    fn continuity_errors_dpm(
+        &mut self,
+        mesh: &FvMesh,
+        dt: f64,
+        alpha_f: &SurfaceField,
+        log: &mut dyn FnMut(&str),
+    ) {
+        let mut ap = self.phi.clone();
+        for (x, a) in ap.internal.iter_mut().zip(&alpha_f.internal) {
+            *x *= a;
+        }
+        for (pv, pa) in ap.patches.iter_mut().zip(&alpha_f.patches) {
+            for (x, a) in pv.iter_mut().zip(pa) {
+                *x *= a;
+            }
+        }
+        fvc::div(mesh, &ap, &mut self.div_buf);
+        for c in 0..mesh.n_cells {
+            self.div_buf[c] += (self.alpha.internal[c] - self.alpha_old[c]) / dt;
+        }
+        self.log_continuity(mesh, dt, log);
+    }
+
     fn continuity_errors(&mut self, mesh: &FvMesh, dt: f64, log: &mut dyn FnMut(&str)) {
         fvc::div(mesh, &self.phi, &mut self.div_buf);
+        self.log_continuity(mesh, dt, log);
+    }
+
+    /// Prints the continuity-error line of the cell field in `div_buf` (1/s).
+    fn log_continuity(&mut self, mesh: &FvMesh, dt: f64, log: &mut dyn FnMut(&str)) {
         let vol: f64 = mesh.v.iter().sum();
         let local: f64 = self
             .div_buf
@@ -405,6 +732,38 @@ impl Flow {
         self.phi
             .write(mesh, &td.path(&self.phi.name)?, name, opts)?;
         Ok(())
+    }
+}
+
+/// `constant/g` (m/s^2); zero when the file is absent.
+fn read_g(case: &Path) -> FoamResult<V3> {
+    let path = case.join("constant/g");
+    if !path.exists() && !path.with_extension("gz").exists() {
+        return Ok(V3::zeros());
+    }
+    let f = crate::foam::read_file(&path)?;
+    let v = f.body.vector("value")?;
+    Ok(V3::new(v[0], v[1], v[2]))
+}
+
+/// OpenFOAM's `constrainPressure`: on `fixedFluxPressure` patches, the normal gradient of p that
+/// makes the flux equal to the one of the velocity condition,
+/// `(phiHbyA_b - S_f·U_b) / (|S_f| rAUf_b)`.
+fn constrain_pressure(
+    mesh: &FvMesh,
+    p: &mut VolField<f64>,
+    u: &VolField<V3>,
+    phi_hbya: &SurfaceField,
+    r_au_f: &SurfaceField,
+) {
+    for (pi, pa) in mesh.patches.iter().enumerate() {
+        if let Bc::FixedFluxPressure(g) = &mut p.patches[pi].bc {
+            for i in 0..pa.size {
+                let f = pa.start + i;
+                g[i] = (phi_hbya.patches[pi][i] - mesh.sf[f].dot(&u.patches[pi].value[i]))
+                    / (mesh.mag_sf[f] * r_au_f.patches[pi][i]);
+            }
+        }
     }
 }
 

@@ -178,6 +178,84 @@ pub fn ddt_corr(
     }
 }
 
+/// The face-normal gradient of a scalar field times the face area, `snGrad(p) |S_f|` (internal
+/// faces, then patches), with the given scheme; `corrected` adds the non-orthogonal part from the
+/// Gauss linear gradient.
+pub fn sn_grad_mag_sf(
+    mesh: &FvMesh,
+    p: &VolField<f64>,
+    scheme: crate::case::schemes::SnGrad,
+) -> (Vec<f64>, Vec<Vec<f64>>) {
+    use crate::case::schemes::SnGrad;
+    let dc = match scheme {
+        SnGrad::Orthogonal => &mesh.delta_coeffs,
+        SnGrad::Corrected | SnGrad::Uncorrected => &mesh.non_orth_delta_coeffs,
+    };
+    let gp = (scheme == SnGrad::Corrected).then(|| grad(mesh, p));
+    let fi = (0..mesh.n_internal)
+        .map(|f| {
+            let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
+            let mut sn = dc[f] * (p.internal[n] - p.internal[o]);
+            if let Some(g) = &gp {
+                let w = mesh.weights[f];
+                sn += mesh.non_orth_corr[f].dot(&(g[o] * w + g[n] * (1.0 - w)));
+            }
+            sn * mesh.mag_sf[f]
+        })
+        .collect();
+    let mut sn = Vec::new();
+    let fb = mesh
+        .patches
+        .iter()
+        .zip(&p.patches)
+        .map(|(pa, pf)| {
+            pf.sn_grad(pa, &p.internal, &mut sn);
+            sn.iter()
+                .enumerate()
+                .map(|(i, g)| g * mesh.mag_sf[pa.start + i])
+                .collect()
+        })
+        .collect();
+    (fi, fb)
+}
+
+/// The cell vector whose face projections best fit a face field (`fvc::reconstruct`):
+/// `(sum n_f S_f)^-1 · sum n_f phi_f` over each cell's faces, `n_f` the unit normal. Directions that
+/// are not solved (2-D) get a unit diagonal so the sum stays invertible.
+pub fn reconstruct(mesh: &FvMesh, fi: &[f64], fb: &[Vec<f64>]) -> Vec<Vector3<f64>> {
+    let mut t = vec![Matrix3::zeros(); mesh.n_cells];
+    let mut v = vec![Vector3::zeros(); mesh.n_cells];
+    for f in 0..mesh.n_internal {
+        let n = mesh.sf[f] / mesh.mag_sf[f];
+        let nn = n * mesh.sf[f].transpose();
+        let nv = n * fi[f];
+        for c in [mesh.owner[f] as usize, mesh.neighbour[f] as usize] {
+            t[c] += nn;
+            v[c] += nv;
+        }
+    }
+    for (p, pb) in mesh.patches.iter().zip(fb) {
+        for (i, (c, x)) in p.face_cells.iter().zip(pb).enumerate() {
+            let s = mesh.sf[p.start + i];
+            let n = s / mesh.mag_sf[p.start + i];
+            t[*c as usize] += n * s.transpose();
+            v[*c as usize] += n * *x;
+        }
+    }
+    t.iter()
+        .zip(&v)
+        .map(|(t, v)| {
+            let mut t = *t;
+            for d in 0..3 {
+                if !mesh.solution_d[d] {
+                    t[(d, d)] += 1.0;
+                }
+            }
+            t.try_inverse().map_or(Vector3::zeros(), |inv| inv * v)
+        })
+        .collect()
+}
+
 /// Gauss linear gradient of a vector field, `G_ij = d U_j / d x_i` (`fvc::grad(U)`): cell values and
 /// patch values. A patch value is the face cell's gradient with its normal part replaced by the
 /// patch's normal gradient (OpenFOAM's `gaussGrad::correctBoundaryConditions`).
@@ -345,6 +423,22 @@ mod tests {
             .collect();
         for d in div_tensor(&fv, &t, &tb) {
             assert!(d.norm() < 1e-11, "{d}");
+        }
+    }
+
+    #[test]
+    fn reconstruct_recovers_a_uniform_vector_from_its_fluxes() {
+        let m = box_mesh([3, 2, 2], [1.5, 1.0, 2.0]);
+        let fv = FvMesh::new(&m, &Geometry::new(&m));
+        let u = Vector3::new(0.3, -1.0, 2.0);
+        let fi: Vec<f64> = (0..fv.n_internal).map(|f| u.dot(&fv.sf[f])).collect();
+        let fb: Vec<Vec<f64>> = fv
+            .patches
+            .iter()
+            .map(|p| (0..p.size).map(|i| u.dot(&fv.sf[p.start + i])).collect())
+            .collect();
+        for x in reconstruct(&fv, &fi, &fb) {
+            assert!((x - u).norm() < 1e-12, "{x}");
         }
     }
 }
