@@ -24,6 +24,9 @@ pub use settings::{Algorithm, Controls};
 
 type V3 = Vector3<f64>;
 
+/// A Courant number beyond this stops the run as diverging (NaN also stops it).
+pub const MAX_COURANT: f64 = 1e3;
+
 /// Which OpenFOAM solver's equations the case is written for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Form {
@@ -234,10 +237,12 @@ impl Flow {
             g6(mean),
             g6(max)
         ));
-        if !max.is_finite() {
-            return Err(FoamError::msg(
-                "the Courant number is not finite: the solution diverged",
-            ));
+        if max.is_nan() || max > MAX_COURANT {
+            return Err(FoamError::msg(format!(
+                "Courant number {} is beyond {MAX_COURANT}: the solution is diverging; stopped \
+                 (the time directories written so far are complete)",
+                g6(max)
+            )));
         }
         // The new time level: the current fields become the old ones.
         self.u_old.internal.clone_from(&self.u.internal);
@@ -848,7 +853,8 @@ pub fn run(
         index += 1;
         let name = time_name(t, control.time_format, control.time_precision);
         say(&format!("Time = {name}\n"));
-        flow.step(mesh, dt, say)?;
+        flow.step(mesh, dt, say)
+            .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
         let write_now = match control.write_control {
             WriteControl::TimeStep(n) => index.is_multiple_of(n),
             WriteControl::RunTime(w) | WriteControl::AdjustableRunTime(w) => {

@@ -1,0 +1,131 @@
+//! Bad input to the carrier solver: each case is icoFoam's cavity with one thing broken, and
+//! `coarsefoam run` must stop with a message that names it (and what is accepted), never panic.
+//! A diverging run must stop and leave only complete time directories.
+
+mod carrier_common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use carrier_common::{edit, prepare, run_coarsefoam, scratch, tutorials};
+
+fn cavity(name: &str) -> PathBuf {
+    let dir = scratch(name).join("cavity");
+    prepare(
+        &tutorials().join("incompressible/icoFoam/cavity/cavity"),
+        &dir,
+        false,
+    );
+    run_coarsefoam(&dir, "mesh");
+    dir
+}
+
+/// Runs `coarsefoam run`, expects failure, returns stderr.
+fn run_fails(case: &Path) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
+        .arg("run")
+        .arg(case)
+        .output()
+        .expect("coarsefoam runs");
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!out.status.success(), "run should fail; stderr: {err}");
+    assert!(
+        !err.contains("panicked"),
+        "a panic is not a diagnostic: {err}"
+    );
+    err
+}
+
+#[test]
+fn missing_scheme_names_the_key_openfoam_looks_up() {
+    let c = cavity("carrier_bad_missing_scheme");
+    edit(
+        &c.join("system/fvSchemes"),
+        &[(r"div\(phi,U\)\s+Gauss linear;", "")],
+    );
+    let e = run_fails(&c);
+    assert!(
+        e.contains("'div(phi,U)'") && e.contains("divSchemes"),
+        "{e}"
+    );
+}
+
+#[test]
+fn unsupported_scheme_lists_the_supported_ones() {
+    let c = cavity("carrier_bad_scheme");
+    edit(
+        &c.join("system/fvSchemes"),
+        &[(r"div\(phi,U\)\s+Gauss linear;", "div(phi,U) Gauss QUICK;")],
+    );
+    let e = run_fails(&c);
+    assert!(
+        e.contains("QUICK") && e.contains("Gauss upwind") && e.contains("fvSchemes:"),
+        "{e}"
+    );
+}
+
+#[test]
+fn unknown_patch_condition_lists_the_supported_ones() {
+    let c = cavity("carrier_bad_bc");
+    edit(&c.join("0/U"), &[(r"type\s+noSlip;", "type fancyWall;")]);
+    let e = run_fails(&c);
+    assert!(
+        e.contains("fancyWall") && e.contains("zeroGradient") && e.contains("0/U:"),
+        "{e}"
+    );
+}
+
+#[test]
+fn patch_missing_from_the_mesh_names_both() {
+    let c = cavity("carrier_bad_patch");
+    edit(
+        &c.join("0/p"),
+        &[(
+            r"boundaryField\s*\{",
+            "boundaryField\n{\n    inlet { type zeroGradient; }",
+        )],
+    );
+    let e = run_fails(&c);
+    assert!(e.contains("'inlet'") && e.contains("movingWall"), "{e}");
+}
+
+#[test]
+fn divergence_stops_and_leaves_complete_time_directories() {
+    let c = cavity("carrier_bad_divergence");
+    // A negative viscosity is anti-diffusion: the solution blows up within a few dozen steps.
+    edit(
+        &c.join("constant/transportProperties"),
+        &[(r"nu\s+[^;]+;", "nu -0.05;")],
+    );
+    edit(
+        &c.join("system/controlDict"),
+        &[(r"writeInterval\s+[^;]+;", "writeInterval 1;")],
+    );
+    let e = run_fails(&c);
+    assert!(
+        e.contains("Courant number") || e.contains("not finite"),
+        "{e}"
+    );
+    assert!(e.contains("Time = "), "the message says when: {e}");
+    let mut written = Vec::new();
+    for d in std::fs::read_dir(&c).expect("case") {
+        let n = d.expect("entry").file_name().to_string_lossy().into_owned();
+        assert!(
+            !n.ends_with(".partial"),
+            "partial directory {n} left behind"
+        );
+        if n.parse::<f64>().is_ok_and(|t| t > 0.0) {
+            written.push(n);
+        }
+    }
+    assert!(
+        !written.is_empty(),
+        "some steps were written before the divergence"
+    );
+    for n in &written {
+        for f in ["U", "p", "phi", "uniform/time"] {
+            let p = c.join(n).join(f);
+            coarsefoam::foam::read_file(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        }
+    }
+}
