@@ -49,3 +49,46 @@ fn relaxed_outer_iterations_equal_pimplefoam() {
     let w = compare(&a, &b, "skewed channel, 3 outer, relaxed", 5);
     assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }
+
+/// The channel driven by pressure: inlet p = 2 with pressureInletOutletVelocity (inflow: zero
+/// tangential velocity), outlet p = 0 with inletOutlet (outflow: zero gradient). Exercises the
+/// direction-mixed and mixed conditions, their fixesValue (no ddtCorr on them) and assignable.
+#[test]
+fn pressure_driven_channel_with_inlet_outlet_conditions_equals_pimplefoam() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/skewed-channel");
+    let base = scratch("carrier_pimplefoam_inlet_outlet");
+    let (a, b) = (base.join("openfoam"), base.join("coarsefoam"));
+    for c in [&a, &b] {
+        prepare(&src, c, true);
+        edit(
+            &c.join("0/U"),
+            &[
+                (
+                    r"inlet\s*\{[^}]*\}",
+                    "inlet\n    {\n        type            pressureInletOutletVelocity;\n        \
+                     value           uniform (0 0 0);\n    }",
+                ),
+                (
+                    r"outlet\s*\{[^}]*\}",
+                    "outlet\n    {\n        type            inletOutlet;\n        \
+                     inletValue      uniform (0 0 0);\n        value           uniform (0 0 0);\n    }",
+                ),
+            ],
+        );
+        edit(
+            &c.join("0/p"),
+            &[(
+                r"inlet\s*\{[^}]*\}",
+                "inlet\n    {\n        type            fixedValue;\n        value           uniform 2;\n    }",
+            )],
+        );
+    }
+    run_both(&a, &b, "pimpleFoam");
+    let w = compare(&a, &b, "pressure-driven channel, tolerance 1e-12", 5);
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+    // Our written outlet condition keeps OpenFOAM's entries.
+    let text = std::fs::read_to_string(b.join("0.5/U")).expect("0.5/U");
+    assert!(
+        text.contains("type            inletOutlet;\n        inletValue      uniform (0 0 0);")
+    );
+}

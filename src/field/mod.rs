@@ -314,6 +314,29 @@ fn parse_bc<T: FieldValue>(
         "symmetry" => (Bc::Symmetry, zeros()),
         "symmetryPlane" => (Bc::SymmetryPlane, zeros()),
         "empty" => (Bc::Empty, Vec::new()),
+        "inletOutlet" => (
+            Bc::InletOutlet {
+                inlet: read_values(d, "inletValue", n)?,
+                frac: vec![0.0; n],
+                phi: d.word_or("phi", "phi")?.to_string(),
+            },
+            value_or(d)?.unwrap_or_else(zeros),
+        ),
+        "pressureInletOutletVelocity" if T::N == 3 => {
+            if let Some(e) = d.get("tangentialVelocity") {
+                return Err(FoamError::at(
+                    &e.pos,
+                    "pressureInletOutletVelocity: 'tangentialVelocity' is not supported",
+                ));
+            }
+            (
+                Bc::PressureInletOutletVelocity {
+                    frac: vec![nalgebra::Matrix3::zeros(); n],
+                    phi: d.word_or("phi", "phi")?.to_string(),
+                },
+                value_or(d)?.unwrap_or_else(zeros),
+            )
+        }
         other => {
             return Err(FoamError::at(
                 &te.pos,
@@ -326,8 +349,15 @@ fn parse_bc<T: FieldValue>(
         }
     };
     let mut pf = PatchField { bc, value };
-    // OpenFOAM evaluates gradient-type and constraint conditions when it reads them.
-    if !matches!(pf.bc, Bc::ExtrapolatedCalculated) || !d.contains("value") {
+    // OpenFOAM evaluates gradient-type and constraint conditions when it reads them; the others
+    // keep the value the file gives.
+    let keeps_value = matches!(
+        pf.bc,
+        Bc::ExtrapolatedCalculated
+            | Bc::InletOutlet { .. }
+            | Bc::PressureInletOutletVelocity { .. }
+    );
+    if !keeps_value || !d.contains("value") {
         pf.evaluate(patch, internal);
     }
     Ok(pf)
@@ -440,6 +470,13 @@ impl<T: FieldValue> VolField<T> {
         }
     }
 
+    /// Updates the flux-dependent patch conditions from the face flux `phi`.
+    pub fn update_fluxes(&mut self, mesh: &FvMesh, phi: &SurfaceField) {
+        for ((pf, p), f) in self.patches.iter_mut().zip(&mesh.patches).zip(&phi.patches) {
+            pf.update_flux(p, f, &self.internal);
+        }
+    }
+
     /// True if no patch fixes the value, so a matrix for this field needs a reference level.
     pub fn needs_reference(&self) -> bool {
         !self.patches.iter().any(|p| p.bc.fixes_value())
@@ -467,6 +504,23 @@ impl<T: FieldValue> VolField<T> {
                         PatchEntry::Field("gradient", g.as_slice()),
                         PatchEntry::Field("value", pf.value.as_slice()),
                     ],
+                    Bc::InletOutlet { inlet, phi, .. } => {
+                        let mut v = Vec::new();
+                        if phi != "phi" {
+                            v.push(PatchEntry::Word("phi", phi.as_str()));
+                        }
+                        v.push(PatchEntry::Field("inletValue", inlet.as_slice()));
+                        v.push(PatchEntry::Field("value", pf.value.as_slice()));
+                        v
+                    }
+                    Bc::PressureInletOutletVelocity { phi, .. } => {
+                        let mut v = Vec::new();
+                        if phi != "phi" {
+                            v.push(PatchEntry::Word("phi", phi.as_str()));
+                        }
+                        v.push(PatchEntry::Field("value", pf.value.as_slice()));
+                        v
+                    }
                     _ => Vec::new(),
                 };
                 (p.name.as_str(), pf.bc.type_name(), entries)
@@ -501,6 +555,19 @@ impl<T: FieldValue> VolField<T> {
                 }
                 Bc::FixedGradient(g) | Bc::FixedFluxPressure(g) => {
                     put(&mut pd, "gradient", field_items(g));
+                    put(&mut pd, "value", field_items(&pf.value));
+                }
+                Bc::InletOutlet { inlet, phi, .. } => {
+                    if phi != "phi" {
+                        put(&mut pd, "phi", vec![Item::Word(phi.clone())]);
+                    }
+                    put(&mut pd, "inletValue", field_items(inlet));
+                    put(&mut pd, "value", field_items(&pf.value));
+                }
+                Bc::PressureInletOutletVelocity { phi, .. } => {
+                    if phi != "phi" {
+                        put(&mut pd, "phi", vec![Item::Word(phi.clone())]);
+                    }
                     put(&mut pd, "value", field_items(&pf.value));
                 }
                 _ => {}

@@ -3,7 +3,7 @@
 //! `gradientInternalCoeffs * cell value + gradientBoundaryCoeffs`; the implicit operators build their
 //! boundary matrix coefficients from these.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use super::fvmesh::FvPatch;
 use super::value::FieldValue;
@@ -22,6 +22,8 @@ pub const SUPPORTED: &[&str] = &[
     "fixedGradient",
     "fixedFluxPressure",
     "extrapolatedCalculated",
+    "inletOutlet",
+    "pressureInletOutletVelocity",
 ];
 
 /// A patch condition type.
@@ -50,6 +52,24 @@ pub enum Bc<T> {
     SymmetryPlane,
     /// No faces: the direction is not solved.
     Empty,
+    /// `inletValue` where the flux enters, zero gradient where it leaves (a mixed condition whose
+    /// value fraction is 1 on inflow faces).
+    InletOutlet {
+        /// Value on inflow faces.
+        inlet: Vec<T>,
+        /// Value fraction per face (1 inflow, 0 outflow), from the last flux update.
+        frac: Vec<f64>,
+        /// The flux field's name (`phi` keyword).
+        phi: String,
+    },
+    /// Velocity: zero gradient on outflow; on inflow the tangential part is zero and the normal
+    /// part zero-gradient (a direction-mixed condition with fraction `neg(phi) (I - n n)`).
+    PressureInletOutletVelocity {
+        /// Value fraction tensor per face, from the last flux update.
+        frac: Vec<Matrix3<f64>>,
+        /// The flux field's name.
+        phi: String,
+    },
 }
 
 impl<T: FieldValue> Bc<T> {
@@ -67,21 +87,28 @@ impl<T: FieldValue> Bc<T> {
             Bc::Symmetry => "symmetry",
             Bc::SymmetryPlane => "symmetryPlane",
             Bc::Empty => "empty",
+            Bc::InletOutlet { .. } => "inletOutlet",
+            Bc::PressureInletOutletVelocity { .. } => "pressureInletOutletVelocity",
         }
     }
 
-    /// True if the condition fixes the value (OpenFOAM's `fixesValue()`).
+    /// True if the condition fixes the value (OpenFOAM's `fixesValue()`; true for the mixed types
+    /// too, which is what zeroes ddtCorr on them and spares p a reference level).
     pub fn fixes_value(&self) -> bool {
-        matches!(self, Bc::FixedValue | Bc::NoSlip)
+        matches!(
+            self,
+            Bc::FixedValue
+                | Bc::NoSlip
+                | Bc::InletOutlet { .. }
+                | Bc::PressureInletOutletVelocity { .. }
+        )
     }
 
-    /// True if a computed field may overwrite the patch values (OpenFOAM's `assignable()`):
-    /// false for fixed values and for the symmetry-type constraints.
+    /// True if a computed field may overwrite the patch values (OpenFOAM's `assignable()`): false
+    /// for fixed values and slip; true for symmetry (a transform condition), inletOutlet and
+    /// pressureInletOutletVelocity (which override their mixed base).
     pub fn assignable(&self) -> bool {
-        !matches!(
-            self,
-            Bc::FixedValue | Bc::NoSlip | Bc::Slip | Bc::Symmetry | Bc::SymmetryPlane
-        )
+        !matches!(self, Bc::FixedValue | Bc::NoSlip | Bc::Slip)
     }
 
     fn is_transform(&self) -> bool {
@@ -107,7 +134,38 @@ fn implicit_error<T: FieldValue>(bc: &Bc<T>, patch: &FvPatch) -> FoamError {
     ))
 }
 
+/// The per-direction factors `sqrt|S_ii|` of a direction-mixed fraction (OpenFOAM's
+/// `snGradTransformDiag`).
+fn dm_diag<T: FieldValue>(s: &Matrix3<f64>) -> T {
+    T::from_diag(&Vector3::new(
+        s[(0, 0)].abs().sqrt(),
+        s[(1, 1)].abs().sqrt(),
+        s[(2, 2)].abs().sqrt(),
+    ))
+}
+
 impl<T: FieldValue> PatchField<T> {
+    /// Updates flux-dependent conditions from the patch faces' flux `phi` (OpenFOAM's
+    /// `updateCoeffs` of inletOutlet and pressureInletOutletVelocity; the latter also re-evaluates
+    /// its values, as OpenFOAM's does).
+    pub fn update_flux(&mut self, patch: &FvPatch, phi: &[f64], internal: &[T]) {
+        match &mut self.bc {
+            Bc::InletOutlet { frac, .. } => {
+                for (f, p) in frac.iter_mut().zip(phi) {
+                    *f = if *p >= 0.0 { 0.0 } else { 1.0 };
+                }
+            }
+            Bc::PressureInletOutletVelocity { frac, .. } => {
+                for ((f, p), n) in frac.iter_mut().zip(phi).zip(&patch.nf) {
+                    let neg = if *p < 0.0 { 1.0 } else { 0.0 };
+                    *f = (Matrix3::identity() - n * n.transpose()) * neg;
+                }
+                self.evaluate(patch, internal);
+            }
+            _ => {}
+        }
+    }
+
     /// Recomputes the face values from the cell values next to the patch (OpenFOAM's `evaluate`).
     pub fn evaluate(&mut self, patch: &FvPatch, internal: &[T]) {
         match &self.bc {
@@ -130,6 +188,18 @@ impl<T: FieldValue> PatchField<T> {
                     *v = (c + c.reflect(&patch.nf[i])) * 0.5;
                 }
             }
+            Bc::InletOutlet { inlet, frac, .. } => {
+                for (i, v) in self.value.iter_mut().enumerate() {
+                    let c = internal[patch.face_cells[i] as usize];
+                    *v = inlet[i] * frac[i] + c * (1.0 - frac[i]);
+                }
+            }
+            Bc::PressureInletOutletVelocity { frac, .. } => {
+                for (i, v) in self.value.iter_mut().enumerate() {
+                    let c = internal[patch.face_cells[i] as usize];
+                    *v = c - c.transform(&frac[i]);
+                }
+            }
         }
     }
 
@@ -143,6 +213,12 @@ impl<T: FieldValue> PatchField<T> {
                 Bc::FixedGradient(g) | Bc::FixedFluxPressure(g) => g[i],
                 Bc::Slip | Bc::Symmetry | Bc::SymmetryPlane => {
                     (c.reflect(&patch.nf[i]) - c) * (0.5 * patch.delta_coeffs[i])
+                }
+                Bc::InletOutlet { inlet, frac, .. } => {
+                    (inlet[i] - c) * (frac[i] * patch.delta_coeffs[i])
+                }
+                Bc::PressureInletOutletVelocity { frac, .. } => {
+                    -(c.transform(&frac[i]) * patch.delta_coeffs[i])
                 }
                 _ => (self.value[i] - c) * patch.delta_coeffs[i],
             };
@@ -171,6 +247,14 @@ impl<T: FieldValue> PatchField<T> {
                 bc if bc.is_transform() => {
                     let c = internal[patch.face_cells[i] as usize];
                     let a = T::splat(1.0) - T::sym_diag(&patch.nf[i]);
+                    (a, self.value[i] - a.cmpt_mul(c))
+                }
+                Bc::InletOutlet { inlet, frac, .. } => {
+                    (T::splat(1.0 - frac[i]), inlet[i] * frac[i])
+                }
+                Bc::PressureInletOutletVelocity { frac, .. } => {
+                    let c = internal[patch.face_cells[i] as usize];
+                    let a = T::splat(1.0) - dm_diag::<T>(&frac[i]);
                     (a, self.value[i] - a.cmpt_mul(c))
                 }
                 bc => return Err(implicit_error(bc, patch)),
@@ -202,6 +286,15 @@ impl<T: FieldValue> PatchField<T> {
                     let n: &Vector3<f64> = &patch.nf[i];
                     let a = T::sym_diag(n) * (-dc);
                     let sn = (c.reflect(n) - c) * (0.5 * dc);
+                    (a, sn - a.cmpt_mul(c))
+                }
+                Bc::InletOutlet { inlet, frac, .. } => {
+                    (T::splat(-frac[i] * dc), inlet[i] * (frac[i] * dc))
+                }
+                Bc::PressureInletOutletVelocity { frac, .. } => {
+                    let c = internal[patch.face_cells[i] as usize];
+                    let a = dm_diag::<T>(&frac[i]) * (-dc);
+                    let sn = -(c.transform(&frac[i]) * dc);
                     (a, sn - a.cmpt_mul(c))
                 }
                 bc => return Err(implicit_error(bc, patch)),

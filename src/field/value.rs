@@ -53,6 +53,11 @@ pub trait FieldValue:
     /// Dot product with a vector, as a vector for scalars (`s * v`)... used only for vectors:
     /// `v · s`. For scalars there is no such product; returns 0.
     fn dot(&self, s: &Vector3<f64>) -> f64;
+    /// The symmetric-tensor transform `S · v` for a vector; a scalar is unchanged.
+    fn transform(self, s: &nalgebra::Matrix3<f64>) -> Self;
+    /// A vector of per-direction factors as a value (`v` for a vector, 1 for a scalar), as OpenFOAM's
+    /// `transformFieldMask` applies them.
+    fn from_diag(v: &Vector3<f64>) -> Self;
     /// Reads one value from an item (`0.5`, `(1 0 0)`).
     fn from_item(it: &Item) -> Option<Self>;
     /// Reads a list of values.
@@ -93,6 +98,12 @@ impl FieldValue for f64 {
     }
     fn dot(&self, _s: &Vector3<f64>) -> f64 {
         0.0
+    }
+    fn transform(self, _s: &nalgebra::Matrix3<f64>) -> Self {
+        self
+    }
+    fn from_diag(_v: &Vector3<f64>) -> Self {
+        1.0
     }
     fn from_item(it: &Item) -> Option<Self> {
         it.as_f64()
@@ -138,6 +149,12 @@ impl FieldValue for Vector3<f64> {
     }
     fn dot(&self, s: &Vector3<f64>) -> f64 {
         Vector3::dot(self, s)
+    }
+    fn transform(self, s: &nalgebra::Matrix3<f64>) -> Self {
+        s * self
+    }
+    fn from_diag(v: &Vector3<f64>) -> Self {
+        *v
     }
     fn from_item(it: &Item) -> Option<Self> {
         crate::foam::value::item_vector(it).map(|v| Vector3::new(v[0], v[1], v[2]))

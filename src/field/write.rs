@@ -99,6 +99,8 @@ fn dims_text(d: &Dims) -> String {
 pub enum PatchEntry<'a, T> {
     /// `value` or `gradient` and its values.
     Field(&'static str, &'a [T]),
+    /// A keyword and a word (`phi phi.air;`).
+    Word(&'static str, &'a str),
 }
 
 /// Everything the layout needs of one field file.
@@ -158,9 +160,17 @@ pub fn write_field<T: FieldValue>(
         push_key("type", 8, &mut s);
         s.push_str(ty);
         s.push_str(";\n");
-        for PatchEntry::Field(k, v) in entries {
-            push_key(k, 8, &mut s);
-            push_field(v, p, &mut s);
+        for e in entries {
+            match e {
+                PatchEntry::Field(k, v) => {
+                    push_key(k, 8, &mut s);
+                    push_field(v, p, &mut s);
+                }
+                PatchEntry::Word(k, w) => {
+                    push_key(k, 8, &mut s);
+                    s.push_str(w);
+                }
+            }
             s.push_str(";\n");
         }
         s.push_str("    }\n");

@@ -308,6 +308,7 @@ impl Flow {
         log: &mut dyn FnMut(&str),
     ) -> FoamResult<()> {
         let pimple = self.controls.algorithm == Algorithm::Pimple;
+        self.u.update_fluxes(mesh, &self.phi);
         let mut u_eqn = self.momentum_matrix(mesh, dt)?;
         if pimple && let Some(alpha) = self.solution.equation_relaxation(&self.u.name, final_outer)
         {
@@ -378,6 +379,7 @@ impl Flow {
                 adjust_phi(&mut phi_hbya, &self.u)?;
             }
             constrain_pressure(mesh, &mut self.p, &self.u, &phi_hbya, &r_au_f);
+            self.p.update_fluxes(mesh, &self.phi);
             for non_orth in 0..=n_non_orth {
                 let mut p_eqn = fvm::laplacian(
                     mesh,
@@ -425,6 +427,7 @@ impl Flow {
             for c in 0..mesh.n_cells {
                 self.u.internal[c] = hbya.internal[c] - gp[c] * r_au[c];
             }
+            self.u.update_fluxes(mesh, &self.phi);
             self.u.correct_boundary_conditions(mesh);
         }
         Ok(())
@@ -503,6 +506,7 @@ impl Flow {
                 *x *= a;
             }
         }
+        self.u.update_fluxes(mesh, &self.phi);
         let mut u_eqn = self.momentum_matrix_dpm(mesh, dt, &alpha_f, &alpha_phi)?;
         if let Some(alpha) = self.solution.equation_relaxation(&self.u.name, final_outer) {
             u_eqn.relax(mesh, &self.u.internal, alpha);
@@ -598,6 +602,7 @@ impl Flow {
                 }
             }
             constrain_pressure(mesh, &mut self.p, &self.u, &phi_hbya, &r_au_f);
+            self.p.update_fluxes(mesh, &self.phi);
             let mut gamma = r_au_f.clone();
             let mut a_phi = phi_hbya.clone();
             for f in 0..mesh.n_internal {
@@ -660,6 +665,7 @@ impl Flow {
                     for c in 0..mesh.n_cells {
                         self.u.internal[c] = hbya.internal[c] + rec[c] * r_au[c];
                     }
+                    self.u.update_fluxes(mesh, &self.phi);
                     self.u.correct_boundary_conditions(mesh);
                 }
             }
@@ -778,7 +784,8 @@ fn constrain_pressure(
 fn adjust_phi(phi: &mut SurfaceField, u: &VolField<V3>) -> FoamResult<()> {
     let (mut mass_in, mut fixed_out, mut adjustable_out) = (0.0, 0.0, 0.0);
     for (pv, up) in phi.patches.iter().zip(&u.patches) {
-        let fixed = up.bc.fixes_value();
+        // inletOutlet fixes its value but its outflow may be scaled (OpenFOAM's rule).
+        let fixed = up.bc.fixes_value() && !matches!(up.bc, Bc::InletOutlet { .. });
         for &x in pv {
             if x < 0.0 {
                 mass_in -= x;
@@ -804,7 +811,7 @@ fn adjust_phi(phi: &mut SurfaceField, u: &VolField<V3>) -> FoamResult<()> {
         )));
     }
     for (pv, up) in phi.patches.iter_mut().zip(&u.patches) {
-        if !up.bc.fixes_value() {
+        if !up.bc.fixes_value() || matches!(up.bc, Bc::InletOutlet { .. }) {
             for x in pv.iter_mut().filter(|x| **x > 0.0) {
                 *x *= factor;
             }
@@ -847,6 +854,11 @@ pub fn run(
     let mut write_index: i64 = 0;
     let mut summary = FlowSummary::default();
     let mut written_names: Vec<String> = Vec::new();
+    if flow.form != Form::Ico {
+        // pimpleFoam and DPMFoam print the Courant number once before the loop.
+        let (mean, max) = flow.courant(mesh, dt);
+        say(&format!("Courant Number mean: {} max: {}", g6(mean), g6(max)));
+    }
     say("\nStarting time loop\n");
     while t < control.end_time - 0.5 * dt {
         t += dt;
