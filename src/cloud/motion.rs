@@ -10,6 +10,7 @@
 //!   it; parcels injected in a step are moved in the injection and again for the whole step.
 
 use nalgebra::Vector3;
+use rayon::prelude::*;
 
 use crate::foam::{FoamError, FoamResult};
 use crate::mesh::PolyMesh;
@@ -229,7 +230,7 @@ pub struct MoveState {
 
 /// Parcels moved per work item: results do not depend on how the items are spread over threads,
 /// since fates are summed per item and the items' sums added in item order.
-const CHUNK: usize = 4096;
+const CHUNK: usize = 1024;
 
 /// Scratch space of [`Motion::move_all`], reused across steps.
 #[derive(Default)]
@@ -496,9 +497,9 @@ impl<'t, 'm> Motion<'t, 'm> {
             };
         scratch
             .states
-            .chunks_mut(CHUNK)
-            .zip(scratch.fates.iter_mut())
-            .zip(scratch.stats.iter_mut())
+            .par_chunks_mut(CHUNK)
+            .zip(scratch.fates.par_iter_mut())
+            .zip(scratch.stats.par_iter_mut())
             .enumerate()
             .for_each(work);
         keep.clear();
