@@ -65,13 +65,18 @@ fn main() {
     let base = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cloud-run-bench");
     println!("gravity-box, {n} parcels, 50 steps, 1000 cells");
     println!(
-        "{:<8} {:>7} {:>9} {:>9} {:>9} {:>13} {:>8}",
+        "{:<10} {:>7} {:>9} {:>9} {:>9} {:>13} {:>8}",
         "mode", "threads", "run (s)", "move (s)", "sort (s)", "parcel-steps/s", "sort %"
     );
-    for (mode, label) in [(Mode::Accurate, "default"), (Mode::V1912, "v1912")] {
+    println!("(sort every k steps: \"default/k\")");
+    for (mode, label, sort_every) in [
+        (Mode::Accurate, "default", 1),
+        (Mode::Accurate, "default/10", 10),
+        (Mode::V1912, "v1912", 1),
+    ] {
         let mut written = Vec::new();
         for threads in [1usize, 2] {
-            let dir = base.join(format!("{label}-{threads}"));
+            let dir = base.join(format!("{}-{threads}", label.replace('/', "-")));
             make_case(&dir, n);
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -80,13 +85,14 @@ fn main() {
             let opts = RunOptions {
                 mode,
                 quiet: true,
+                sort_every,
                 ..Default::default()
             };
             let t0 = Instant::now();
             let s = pool.install(|| run(&dir, &opts)).unwrap();
             let wall = t0.elapsed().as_secs_f64();
             println!(
-                "{:<8} {:>7} {:>9.3} {:>9.3} {:>9.4} {:>13.3e} {:>7.2}%",
+                "{:<10} {:>7} {:>9.3} {:>9.3} {:>9.4} {:>13.3e} {:>7.2}%",
                 label,
                 threads,
                 wall,

@@ -170,6 +170,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 },
                 cloud: Some(cloud),
                 quiet,
+                ..Default::default()
             };
             coarsefoam::run::run(&case, &opts)?;
         }

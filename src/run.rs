@@ -26,6 +26,9 @@ pub struct RunOptions {
     pub cloud: Option<String>,
     /// Print nothing but errors.
     pub quiet: bool,
+    /// Re-sort the parcels by cell every this many steps (and before every write); 0 or 1: every
+    /// step.
+    pub sort_every: u64,
 }
 
 /// What a run did.
@@ -397,9 +400,6 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         if keep.iter().any(|k| !k) {
             parcels.retain(&keep);
         }
-        let t_sort = std::time::Instant::now();
-        parcels.sort_by_cell(mesh.n_cells(), &mut sort_scratch);
-        summary.sort_seconds += t_sort.elapsed().as_secs_f64();
         // Write control (Time::operator++ in v1912).
         let write_now = match control.write_control {
             WriteControl::TimeStep(n) => index.is_multiple_of(n),
@@ -414,6 +414,11 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             }
         };
         let last = t >= control.end_time - 0.5 * dt;
+        if opts.sort_every <= 1 || index.is_multiple_of(opts.sort_every) || write_now || last {
+            let t_sort = std::time::Instant::now();
+            parcels.sort_by_cell(mesh.n_cells(), &mut sort_scratch);
+            summary.sort_seconds += t_sort.elapsed().as_secs_f64();
+        }
         fate_totals.clone_from(&fates_written);
         fate_totals.add(&fates);
         if !opts.quiet {

@@ -226,6 +226,8 @@ pub struct MoveState {
     pub mass: f64,
     /// Kept after the move (false once escaped).
     pub keep: bool,
+    /// Position after the move (m).
+    pub x: Vector3<f64>,
 }
 
 /// Parcels moved per work item: results do not depend on how the items are spread over threads,
@@ -396,6 +398,7 @@ impl<'t, 'm> Motion<'t, 'm> {
             rho: p.rho[i],
             mass: p.parcel_mass(i),
             keep: true,
+            x: p.x[i],
         }
     }
 
@@ -405,7 +408,7 @@ impl<'t, 'm> Motion<'t, 'm> {
         p.cell[i] = s.bary.cell;
         p.tet_face[i] = s.bary.tet_face;
         p.tet_pt[i] = s.bary.tet_pt;
-        p.x[i] = self.tracker.position(&s.bary);
+        p.x[i] = s.x;
         p.u[i] = s.u;
         p.age[i] = s.age;
         p.active[i] = s.active;
@@ -443,6 +446,7 @@ impl<'t, 'm> Motion<'t, 'm> {
             Mode::V1912 => self.move_v1912(s, dt, fates, stats),
             Mode::Accurate => self.move_accurate(s, dt, fates, stats),
         };
+        s.x = self.tracker.position(&s.bary);
     }
 
     /// Moves all parcels through a step of `dt` (s). Parcels `n_old..` were injected in this step,

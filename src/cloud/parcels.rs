@@ -100,12 +100,7 @@ impl std::fmt::Display for CloudTotals {
 pub struct SortScratch {
     start: Vec<usize>,
     perm: Vec<usize>,
-    v3: Vec<Vector3<f64>>,
-    c4: Vec<[f64; 4]>,
-    us: Vec<usize>,
-    f: Vec<f64>,
-    b: Vec<bool>,
-    i: Vec<i64>,
+    dest: Parcels,
 }
 
 /// One parcel's values, for pushing.
@@ -217,30 +212,35 @@ impl Parcels {
             s.perm[s.start[c]] = i;
             s.start[c] += 1;
         }
+        // Gather every array into the scratch copy, the arrays in parallel, then swap.
         let perm = &s.perm;
-        fn apply<T: Copy>(v: &mut Vec<T>, perm: &[usize], tmp: &mut Vec<T>) {
-            tmp.clear();
-            tmp.extend(perm.iter().map(|&i| v[i]));
-            std::mem::swap(v, tmp);
+        let d = &mut s.dest;
+        fn gather<T: Copy + Send + Sync>(src: &[T], perm: &[usize], dst: &mut Vec<T>) {
+            dst.clear();
+            dst.extend(perm.iter().map(|&i| src[i]));
         }
-        apply(&mut self.x, perm, &mut s.v3);
-        apply(&mut self.u, perm, &mut s.v3);
-        apply(&mut self.u_turb, perm, &mut s.v3);
-        apply(&mut self.u_correct, perm, &mut s.v3);
-        apply(&mut self.coords, perm, &mut s.c4);
-        apply(&mut self.cell, perm, &mut s.us);
-        apply(&mut self.tet_face, perm, &mut s.us);
-        apply(&mut self.tet_pt, perm, &mut s.us);
-        apply(&mut self.d, perm, &mut s.f);
-        apply(&mut self.d_target, perm, &mut s.f);
-        apply(&mut self.rho, perm, &mut s.f);
-        apply(&mut self.n_particle, perm, &mut s.f);
-        apply(&mut self.age, perm, &mut s.f);
-        apply(&mut self.t_turb, perm, &mut s.f);
-        apply(&mut self.active, perm, &mut s.b);
-        apply(&mut self.type_id, perm, &mut s.i);
-        apply(&mut self.orig_id, perm, &mut s.i);
-        apply(&mut self.orig_proc, perm, &mut s.i);
+        rayon::scope(|sc| {
+            sc.spawn(|_| gather(&self.x, perm, &mut d.x));
+            sc.spawn(|_| gather(&self.u, perm, &mut d.u));
+            sc.spawn(|_| gather(&self.u_turb, perm, &mut d.u_turb));
+            sc.spawn(|_| gather(&self.u_correct, perm, &mut d.u_correct));
+            sc.spawn(|_| gather(&self.coords, perm, &mut d.coords));
+            sc.spawn(|_| gather(&self.cell, perm, &mut d.cell));
+            sc.spawn(|_| gather(&self.tet_face, perm, &mut d.tet_face));
+            sc.spawn(|_| gather(&self.tet_pt, perm, &mut d.tet_pt));
+            sc.spawn(|_| gather(&self.d, perm, &mut d.d));
+            sc.spawn(|_| gather(&self.d_target, perm, &mut d.d_target));
+            sc.spawn(|_| gather(&self.rho, perm, &mut d.rho));
+            sc.spawn(|_| gather(&self.n_particle, perm, &mut d.n_particle));
+            sc.spawn(|_| gather(&self.age, perm, &mut d.age));
+            sc.spawn(|_| gather(&self.t_turb, perm, &mut d.t_turb));
+            sc.spawn(|_| gather(&self.active, perm, &mut d.active));
+            sc.spawn(|_| gather(&self.type_id, perm, &mut d.type_id));
+            sc.spawn(|_| gather(&self.orig_id, perm, &mut d.orig_id));
+            sc.spawn(|_| gather(&self.orig_proc, perm, &mut d.orig_proc));
+        });
+        d.particle_count = self.particle_count;
+        std::mem::swap(self, d);
         true
     }
 
