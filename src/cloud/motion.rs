@@ -10,6 +10,7 @@
 //!   it; parcels injected in a step are moved in the injection and again for the whole step.
 
 use nalgebra::Vector3;
+use rayon::prelude::*;
 
 use crate::foam::{FoamError, FoamResult};
 use crate::mesh::PolyMesh;
@@ -225,11 +226,13 @@ pub struct MoveState {
     pub mass: f64,
     /// Kept after the move (false once escaped).
     pub keep: bool,
+    /// Position after the move (m).
+    pub x: Vector3<f64>,
 }
 
 /// Parcels moved per work item: results do not depend on how the items are spread over threads,
 /// since fates are summed per item and the items' sums added in item order.
-const CHUNK: usize = 4096;
+const CHUNK: usize = 1024;
 
 /// Scratch space of [`Motion::move_all`], reused across steps.
 #[derive(Default)]
@@ -395,6 +398,7 @@ impl<'t, 'm> Motion<'t, 'm> {
             rho: p.rho[i],
             mass: p.parcel_mass(i),
             keep: true,
+            x: p.x[i],
         }
     }
 
@@ -404,7 +408,7 @@ impl<'t, 'm> Motion<'t, 'm> {
         p.cell[i] = s.bary.cell;
         p.tet_face[i] = s.bary.tet_face;
         p.tet_pt[i] = s.bary.tet_pt;
-        p.x[i] = self.tracker.position(&s.bary);
+        p.x[i] = s.x;
         p.u[i] = s.u;
         p.age[i] = s.age;
         p.active[i] = s.active;
@@ -442,6 +446,7 @@ impl<'t, 'm> Motion<'t, 'm> {
             Mode::V1912 => self.move_v1912(s, dt, fates, stats),
             Mode::Accurate => self.move_accurate(s, dt, fates, stats),
         };
+        s.x = self.tracker.position(&s.bary);
     }
 
     /// Moves all parcels through a step of `dt` (s). Parcels `n_old..` were injected in this step,
@@ -496,9 +501,9 @@ impl<'t, 'm> Motion<'t, 'm> {
             };
         scratch
             .states
-            .chunks_mut(CHUNK)
-            .zip(scratch.fates.iter_mut())
-            .zip(scratch.stats.iter_mut())
+            .par_chunks_mut(CHUNK)
+            .zip(scratch.fates.par_iter_mut())
+            .zip(scratch.stats.par_iter_mut())
             .enumerate()
             .for_each(work);
         keep.clear();
