@@ -43,6 +43,33 @@ enum Bc {
     Symmetry,
     /// `symmetryPlane`: the reflection average with the patch's plane normal.
     SymmetryPlane,
+    /// `wedge`: the cell value rotated from the wedge's centre plane to the patch plane.
+    Wedge,
+    /// `empty`.
+    Empty,
+}
+
+/// v1912's `rotationTensor(n1, n2)` for non-parallel unit vectors: the rotation taking `n1` to `n2`.
+fn rotation_tensor(n1: &Vector3<f64>, n2: &Vector3<f64>) -> Matrix3<f64> {
+    let s = n1.dot(n2);
+    let n3 = n1.cross(n2);
+    let m = n3.norm_squared();
+    assert!(m > 1e-15, "parallel normals");
+    Matrix3::identity() * s
+        + (n3 * n3.transpose()) * ((1.0 - s) / m)
+        + (n2 * n1.transpose() - n1 * n2.transpose())
+}
+
+/// The `faceT` of a wedge patch with average face normal `n`: the rotation from the centre plane
+/// (the coordinate plane the wedge leans from) to the wedge plane.
+fn wedge_face_t(n: &Vector3<f64>) -> Matrix3<f64> {
+    let sign = |x: f64| if x >= 0.0 { 1.0 } else { -1.0 };
+    let c = Vector3::new(
+        sign(n.x) * (n.x.abs().max(0.5) - 0.5),
+        sign(n.y) * (n.y.abs().max(0.5) - 0.5),
+        sign(n.z) * (n.z.abs().max(0.5) - 0.5),
+    );
+    rotation_tensor(&(c / c.norm()), n)
 }
 
 fn u_cell(x: &Vector3<f64>) -> Vector3<f64> {
@@ -99,6 +126,8 @@ fn face_values(
                         Bc::Fixed(fun) => fun(&g.face_centres[f]),
                         Bc::Symmetry => reflect(g.face_areas[f] / g.face_mag_areas[f]),
                         Bc::SymmetryPlane => reflect(plane),
+                        Bc::Wedge => wedge_face_t(&plane) * v,
+                        Bc::Empty => panic!("an empty patch has no faces here"),
                     }
                 })
                 .collect()
@@ -153,6 +182,8 @@ fn write_field(
             Bc::NoSlip => s.push_str("        type noSlip;\n"),
             Bc::Symmetry => s.push_str("        type symmetry;\n"),
             Bc::SymmetryPlane => s.push_str("        type symmetryPlane;\n"),
+            Bc::Wedge => s.push_str("        type wedge;\n"),
+            Bc::Empty => s.push_str("        type empty;\n"),
             Bc::Fixed(fun) => {
                 s.push_str("        type fixedValue;\n        value ");
                 let vals: Vec<Vector3<f64>> = (p.start..p.start + p.size)
@@ -221,7 +252,7 @@ fn compare(case: &Path, bcs_u: &[Bc], bcs_s: &[Bc]) -> (f64, f64) {
     let bcs_s_faces: Vec<Bc> = bcs_s
         .iter()
         .map(|bc| match bc {
-            Bc::Symmetry | Bc::SymmetryPlane => Bc::ZeroGradient,
+            Bc::Symmetry | Bc::SymmetryPlane | Bc::Wedge => Bc::ZeroGradient,
             other => *other,
         })
         .collect();
@@ -482,6 +513,46 @@ fn goldschmidt_tutorial_mesh() {
 fn graded_box_with_symmetry_planes() {
     let case = box_case("interp_box");
     compare(&case, &BOX_U, &BOX_S);
+}
+
+#[test]
+fn wedge_mesh() {
+    // An axisymmetric 5-degree wedge (axis x, collapsed to an empty patch of no faces): wedge
+    // points are projected on the wedge plane; on the axis the two wedges leave the axis direction.
+    let case = scratch("interp_wedge");
+    minimal_system(&case);
+    let dict = "FoamFile\n{\n    version 2.0;\n    format ascii;\n    class dictionary;\n    object blockMeshDict;\n}\n\
+        scale 1;\n\
+        vertices ((0 0 0) (1 0 0) (1 0.5 -0.0218) (0 0.5 -0.0218) (1 0.5 0.0218) (0 0.5 0.0218));\n\
+        blocks (hex (0 1 2 3 0 1 4 5) (6 5 1) simpleGrading (2 0.5 1));\n\
+        edges ();\n\
+        boundary (\n\
+          front { type wedge; faces ((0 1 4 5)); }\n\
+          back { type wedge; faces ((0 3 2 1)); }\n\
+          wall { type wall; faces ((3 5 4 2)); }\n\
+          inlet { type patch; faces ((0 5 3 0)); }\n\
+          outlet { type patch; faces ((1 2 4 1)); }\n\
+          axis { type empty; faces ((0 1 1 0)); }\n\
+        );\n";
+    std::fs::write(case.join("system/blockMeshDict"), dict).expect("blockMeshDict");
+    foam_run_ok(&case, "blockMesh");
+    let u = [
+        Bc::Wedge,
+        Bc::Wedge,
+        Bc::Fixed(wall_u),
+        Bc::Fixed(uniform_u),
+        Bc::ZeroGradient,
+        Bc::Empty,
+    ];
+    let s = [
+        Bc::Wedge,
+        Bc::Wedge,
+        Bc::NoSlip,
+        Bc::Fixed(wall_s),
+        Bc::ZeroGradient,
+        Bc::Empty,
+    ];
+    compare(&case, &u, &s);
 }
 
 #[test]

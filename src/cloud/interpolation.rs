@@ -12,7 +12,8 @@
 //!   weights `1/|x_p - x_f|` (face centres), normalised; `empty` and coupled faces do not count;
 //! * then the constraint patches act, as `pointConstraints::constrain` does: first every patch in
 //!   order "evaluates" its points (`symmetryPlane` and `symmetry`: `(v + (I - 2 n n) v) / 2` with the
-//!   plane normal, resp. the patch's point normal; `wedge`: `(I - n n) v`), then every point on the
+//!   plane normal, resp. the patch's point normal; `wedge`: `(I - n n) v` with the normal of the
+//!   patch's first point), then every point on the
 //!   edge of a non-empty, non-coupled patch gets the combined constraint of the patches meeting there
 //!   (one normal: `I - n n`; two independent ones: projection on their common line; three: zero), as
 //!   `pointConstraint::applyConstraint` accumulates it. Scalars are not affected by constraints.
@@ -429,8 +430,8 @@ fn patch_points(mesh: &PolyMesh, start: usize, size: usize) -> PatchPoints {
     }
 }
 
-/// The plane normal of a planar patch (symmetryPlane, wedge): the average of its face unit normals;
-/// an error, as v1912 gives, if a face deviates from it (|n - n_f|^2 > SMALL) for a symmetryPlane.
+/// The plane normal of a symmetryPlane patch: the average of its face unit normals; an error, as
+/// v1912 gives, if a face deviates from it (|n - n_f|^2 > SMALL).
 fn plane_normal(name: &str, kind: &str, face_normals: &[Vector3<f64>]) -> FoamResult<Vector3<f64>> {
     let mut n = Vector3::zeros();
     for f in face_normals {
@@ -536,36 +537,42 @@ impl VolPointInterpolation {
                 continue;
             }
             let pp = patch_points(mesh, p.start, p.size);
-            let normal_of: Option<Box<dyn Fn(usize) -> Vector3<f64>>> = match p.kind.as_str() {
-                "symmetryPlane" | "wedge" => {
+            // The normal each point's constraint uses: the plane normal (symmetryPlane) or the
+            // patch's point normal (symmetry, wedge).
+            let normal_of: Box<dyn Fn(usize) -> Vector3<f64>> = match p.kind.as_str() {
+                "symmetryPlane" => {
                     let n = plane_normal(&p.name, &p.kind, &pp.face_normals)?;
-                    Some(Box::new(move |_| n))
+                    evaluate.push(Evaluate::Reflect {
+                        points: pp.points.clone(),
+                        tensors: vec![Matrix3::identity() - 2.0 * sqr(&n); pp.points.len()],
+                    });
+                    Box::new(move |_| n)
                 }
                 "symmetry" => {
+                    evaluate.push(Evaluate::Reflect {
+                        points: pp.points.clone(),
+                        tensors: pp
+                            .normals
+                            .iter()
+                            .map(|n| Matrix3::identity() - 2.0 * sqr(n))
+                            .collect(),
+                    });
                     let normals = pp.normals.clone();
-                    Some(Box::new(move |i| normals[i]))
+                    Box::new(move |i| normals[i])
                 }
-                _ => None,
+                "wedge" if !pp.points.is_empty() => {
+                    // v1912 projects every wedge point with the normal of the patch's first point,
+                    // so that the wedge stays exactly flat.
+                    evaluate.push(Evaluate::Project {
+                        points: pp.points.clone(),
+                        tensor: Matrix3::identity() - sqr(&pp.normals[0]),
+                    });
+                    let normals = pp.normals.clone();
+                    Box::new(move |i| normals[i])
+                }
+                // Walls and plain patches neither evaluate nor constrain their points.
+                _ => continue,
             };
-            // Walls and plain patches neither evaluate nor constrain their points.
-            let Some(normal_of) = normal_of else {
-                continue;
-            };
-            if p.kind == "wedge" {
-                let n = normal_of(0);
-                evaluate.push(Evaluate::Project {
-                    points: pp.points.clone(),
-                    tensor: Matrix3::identity() - sqr(&n),
-                });
-            } else {
-                let tensors = (0..pp.points.len())
-                    .map(|i| Matrix3::identity() - 2.0 * sqr(&normal_of(i)))
-                    .collect();
-                evaluate.push(Evaluate::Reflect {
-                    points: pp.points.clone(),
-                    tensors,
-                });
-            }
             for &i in &pp.edge_points {
                 let pt = pp.points[i];
                 let k = *constraint_of.entry(pt).or_insert_with(|| {
