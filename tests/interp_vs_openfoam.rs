@@ -14,6 +14,8 @@
 //! `cellPoint` there (from our point values) must agree to 1e-13 of the field's largest value (seen:
 //! 7e-15 at worst).
 //!
+//! Also `basic`'s Gauss gradient against `postProcess -func grad(...)` of the same zero-gradient fields.
+//!
 //! Needs OpenFOAM (blockMesh, polyDualMesh, foamToVTK, postProcess): fails if it is missing.
 
 mod common;
@@ -316,10 +318,95 @@ fn compare(case: &Path, bcs_u: &[Bc], bcs_s: &[Bc]) -> (f64, f64) {
     }
     println!("{name}: {np} points, largest relative deviation U {ru:.2e}, s {rs:.2e}");
     let (du, ds) = probes(case, &mesh, &g, &cu, &cs_x, &pu, &ps);
+    basic_gradient(case, &mesh, &g, bcs_u);
     println!(
         "{name}: cellPoint at probes, largest deviation over the field's largest value: U {du:.2e}, s {ds:.2e}"
     );
     (ru, rs)
+}
+
+/// The first list of numbers of `internalField` in an OpenFOAM field file.
+fn internal_field(file: &Path, width: usize) -> Vec<f64> {
+    use coarsefoam::foam::Item;
+    let f = coarsefoam::foam::read_file(file).unwrap_or_else(|e| panic!("{e}"));
+    let e = f.body.get("internalField").expect("internalField");
+    let items = e.stream().unwrap_or_else(|e| panic!("{e}"));
+    let list = items
+        .iter()
+        .find_map(|it| match it {
+            Item::List(l) => Some(l),
+            _ => None,
+        })
+        .expect("a nonuniform list");
+    if width == 1 {
+        list.to_scalars()
+    } else {
+        list.to_tuples(width)
+    }
+    .expect("numbers")
+}
+
+/// `basic`'s Gauss linear gradient of a zero-gradient cell field (constraint patches keep their
+/// type) against `postProcess -func grad(...)` (17 digits) on the same fields: scalar and vector.
+fn basic_gradient(case: &Path, mesh: &PolyMesh, g: &Geometry, bcs: &[Bc]) {
+    use coarsefoam::cloud::averaging::{Average, AveragingKind, AveragingMesh};
+    let zg: Vec<Bc> = bcs
+        .iter()
+        .map(|bc| match bc {
+            Bc::Symmetry | Bc::SymmetryPlane | Bc::Wedge | Bc::Empty => *bc,
+            _ => Bc::ZeroGradient,
+        })
+        .collect();
+    let cu: Vec<Vector3<f64>> = g.cell_centres.iter().map(u_cell).collect();
+    let cs: Vec<Vector3<f64>> = g
+        .cell_centres
+        .iter()
+        .map(|x| Vector3::new(s_cell(x), 0.0, 0.0))
+        .collect();
+    write_field(case, "V", false, mesh, g, &cu, &zg);
+    write_field(case, "G", true, mesh, g, &cs, &zg);
+    foam_run_ok(case, "postProcess -time 0 -funcs '(grad(G) grad(V))'");
+    let og = internal_field(&case.join("0/grad(G)"), 3);
+    let ov = internal_field(&case.join("0/grad(V)"), 9);
+    let tracker = Tracker::new(mesh, g);
+    let am =
+        AveragingMesh::new(AveragingKind::Basic, mesh, g, tracker.base_points()).expect("basic");
+    let mut a = Average::<f64>::new(&am);
+    let mut v = Average::<Vector3<f64>>::new(&am);
+    for c in 0..mesh.n_cells() {
+        a.fields_mut()[0][c] = cs[c].x;
+        v.fields_mut()[0][c] = cu[c];
+    }
+    a.average(&am);
+    v.average(&am);
+    let gmax = og.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let vmax = ov.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let (mut eg, mut ev) = (0.0f64, 0.0f64);
+    for c in 0..mesh.n_cells() {
+        let b = tracker.centre_state(c);
+        let gs = a.interpolate_grad(&am, &b);
+        let gv = v.interpolate_grad(&am, &b);
+        for i in 0..3 {
+            eg = eg.max((gs[i] - og[3 * c + i]).abs() / gmax);
+            for j in 0..3 {
+                ev = ev.max((gv[(i, j)] - ov[9 * c + 3 * i + j]).abs() / vmax);
+            }
+        }
+        assert!(
+            eg <= 1e-13 && ev <= 1e-13,
+            "cell {c}: grad(G) ours {gs:?} OpenFOAM {:?}; grad(V) ours {gv:?} OpenFOAM {:?}",
+            &og[3 * c..3 * c + 3],
+            &ov[9 * c..9 * c + 9]
+        );
+    }
+    let name = case
+        .file_name()
+        .expect("name")
+        .to_string_lossy()
+        .to_string();
+    println!(
+        "{name}: basic gradient vs fvc::grad, largest deviation over the largest gradient: scalar {eg:.2e}, vector {ev:.2e}"
+    );
 }
 
 /// The last line of a probes output file: the values after the time, parentheses removed.

@@ -12,8 +12,8 @@
 //! `V_k` is the dual volume of point `k` (the sum of the volumes of all tets having `k` on their face
 //! triangle); `d = (x_p - x_c) / s` with `s = cbrt(V_c) / 2`, and `S` the inverse of the cell's second
 //! moment tensor of `d`, integrated over the cell's tets with a 4-point rule. `basic`'s gradient is
-//! Gauss linear of the cell values with zero-gradient patches (symmetry patches reflect vectors, empty
-//! patches are skipped), recomputed by every [`Average::average`] call, as v1912 does; `dual`'s is the
+//! Gauss linear of the cell values with zero-gradient patches (symmetry patches reflect vectors, wedge
+//! patches rotate them, empty patches are skipped), recomputed by every [`Average::average`] call, as v1912 does; `dual`'s is the
 //! gradient of the linear interpolant inside the tet; `moment`'s the first moments over `s`.
 //!
 //! Every operation follows v1912's arithmetic, including two oddities that are kept: in
@@ -101,6 +101,38 @@ enum FaceRule {
     Cell,
     /// `(v + (I - 2 n n) v) / 2` (symmetry, symmetryPlane): the cell value for scalars.
     Reflect(Matrix3<f64>),
+    /// `R v` with the wedge's rotation from its centre plane (wedge): the cell value for scalars.
+    Rotate(Matrix3<f64>),
+}
+
+/// The rotation tensor taking unit vector `n1` to unit vector `n2` (OpenFOAM's `rotationTensor`):
+/// identity for equal vectors, a reflection through `n1`'s plane for opposite ones.
+pub fn rotation_tensor(n1: &Vector3<f64>, n2: &Vector3<f64>) -> Matrix3<f64> {
+    let s = super::interpolation::dot(n1, n2);
+    let n3 = n1.cross(n2);
+    let m = super::interpolation::dot(&n3, &n3);
+    let outer = |a: &Vector3<f64>, b: &Vector3<f64>| <Vector3<f64> as FieldValue>::outer(a, *b);
+    if m > SMALL {
+        Matrix3::identity() * s + outer(&n3, &n3) * (1.0 - s) / m + (outer(n2, n1) - outer(n1, n2))
+    } else if s < 0.0 {
+        Matrix3::identity() - outer(n1, n1) * 2.0
+    } else {
+        Matrix3::identity()
+    }
+}
+
+/// A wedge patch's face rotation (`wedgePolyPatch::faceT`) from its average face normal `n`: from
+/// the coordinate plane the wedge leans away from to the wedge plane.
+pub fn wedge_face_rotation(n: &Vector3<f64>) -> Matrix3<f64> {
+    let sign = |x: f64| if x >= 0.0 { 1.0 } else { -1.0 };
+    let c = Vector3::new(
+        sign(n.x) * (n.x.abs().max(0.5) - 0.5),
+        sign(n.y) * (n.y.abs().max(0.5) - 0.5),
+        sign(n.z) * (n.z.abs().max(0.5) - 0.5),
+    );
+    let m = super::interpolation::mag(&c);
+    let c = if m > 0.0 { c / m } else { c };
+    rotation_tensor(&c, n)
 }
 
 /// The per-mesh data of the averaging methods, computed once and shared by all averages of a cloud.
@@ -287,7 +319,7 @@ impl<'m> AveragingMesh<'m> {
                     if p.kind == "empty" {
                         continue;
                     }
-                    let plane = if p.kind == "symmetryPlane" && p.size > 0 {
+                    let plane = if (p.kind == "symmetryPlane" || p.kind == "wedge") && p.size > 0 {
                         let mut n = Vector3::zeros();
                         for f in p.start..p.start + p.size {
                             n += face_unit_normal(&mesh.points, mesh.faces.get(f));
@@ -299,6 +331,7 @@ impl<'m> AveragingMesh<'m> {
                     for f in p.start..p.start + p.size {
                         let rule = match (p.kind.as_str(), plane) {
                             ("symmetryPlane", Some(n)) => Self::reflect(&n),
+                            ("wedge", Some(n)) => FaceRule::Rotate(wedge_face_rotation(&n)),
                             ("symmetry", _) => {
                                 let n = geom.face_areas[f] / geom.face_mag_areas[f];
                                 Self::reflect(&n)
@@ -532,6 +565,7 @@ impl<T: FieldValue> Average<T> {
             let vf = match rule {
                 FaceRule::Cell => v,
                 FaceRule::Reflect(t) => (v + v.transform(&t)) / 2.0,
+                FaceRule::Rotate(t) => v.transform(&t),
             };
             g[c] += T::outer(&am.face_areas[f], vf);
         }
