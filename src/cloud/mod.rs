@@ -2,6 +2,7 @@
 //! interpolation, averaging, MPPIC corrections, coupling, IO.
 
 pub mod averaging;
+pub mod coupling;
 pub mod distribution;
 pub mod forces;
 pub mod injection;
