@@ -101,8 +101,43 @@ impl TimeDir {
         &self.dest
     }
 
-    /// Moves the finished directory into place (replacing an older one of the same name).
+    /// Flushes every file of the finished directory to disk, then moves the directory into place
+    /// (replacing an older one of the same name). The flushes run concurrently so the file system can
+    /// commit them together (one journal commit instead of one per file).
     pub fn commit(mut self) -> FoamResult<PathBuf> {
+        let mut files = Vec::new();
+        let mut stack = vec![self.tmp.clone()];
+        while let Some(d) = stack.pop() {
+            let rd = std::fs::read_dir(&d)
+                .map_err(|e| FoamError::file(&d, format!("cannot list directory: {e}")))?;
+            for e in rd.flatten() {
+                match e.file_type() {
+                    Ok(t) if t.is_dir() => stack.push(e.path()),
+                    Ok(t) if t.is_file() => files.push(e.path()),
+                    _ => {}
+                }
+            }
+        }
+        // I/O-bound: one short-lived thread per file (at most 32 at a time), independent of the
+        // compute thread count.
+        for chunk in files.chunks(32) {
+            std::thread::scope(|s| {
+                let handles: Vec<_> = chunk
+                    .iter()
+                    .map(|f| s.spawn(move || std::fs::File::open(f).and_then(|h| h.sync_all())))
+                    .collect();
+                for (h, f) in handles.into_iter().zip(chunk) {
+                    match h.join() {
+                        Ok(Ok(())) => {}
+                        Ok(Err(e)) => {
+                            return Err(FoamError::file(f, format!("cannot flush to disk: {e}")));
+                        }
+                        Err(_) => return Err(FoamError::file(f, "flushing to disk failed")),
+                    }
+                }
+                Ok(())
+            })?;
+        }
         let err = |p: &Path, e: std::io::Error| FoamError::file(p, format!("cannot rename: {e}"));
         if self.dest.exists() {
             let old = self.tmp.with_extension("old");

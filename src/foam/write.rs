@@ -655,12 +655,27 @@ pub fn to_bytes(file: &FoamFile, opts: &WriteOptions) -> Vec<u8> {
     render(file, opts)
 }
 
-/// Writes bytes to `path` through a temporary sibling and a rename, so a reader never sees a
-/// half-written file.
+/// True if `path` lies inside a time directory being written (`.<time>.partial`, see
+/// `case::time::TimeDir`), which becomes visible as a whole when it is committed.
+fn inside_partial_dir(path: &Path) -> bool {
+    path.ancestors().skip(1).any(|a| {
+        a.file_name()
+            .and_then(|n| n.to_str())
+            .is_some_and(|n| n.starts_with('.') && n.ends_with(".partial"))
+    })
+}
+
+/// Writes bytes to `path` through a temporary sibling, flushed to disk, and a rename, so a reader
+/// never sees a half-written file. Inside a partial time directory the file is written directly: the
+/// directory is the atomic unit there, and its commit flushes all its files at once.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> FoamResult<()> {
     let dir = path.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)
         .map_err(|e| FoamError::file(dir, format!("cannot create directory: {e}")))?;
+    if inside_partial_dir(path) {
+        return std::fs::write(path, bytes)
+            .map_err(|e| FoamError::file(path, format!("cannot write: {e}")));
+    }
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
