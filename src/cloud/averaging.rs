@@ -473,7 +473,9 @@ impl<T: FieldValue> Average<T> {
     }
 
     /// `average(weight)`: as [`Average::average`], then every array divided by the matching array
-    /// of `weight`, bounded below by `SMALL`.
+    /// of `weight`, bounded below by `SMALL`. For `moment` each moment array is divided by the
+    /// weight's moment array (v1912's `FieldField` division): where the weight's linear
+    /// extrapolation is not positive the divisor is `SMALL` and the moment becomes very large.
     pub fn average_by(&mut self, am: &AveragingMesh, weight: &Average<f64>) {
         self.average(am);
         for (f, w) in self.fields.iter_mut().zip(&weight.fields) {
