@@ -3,7 +3,7 @@
 //! `gradientInternalCoeffs * cell value + gradientBoundaryCoeffs`; the implicit operators build their
 //! boundary matrix coefficients from these.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use super::fvmesh::FvPatch;
 use super::value::FieldValue;
@@ -20,7 +20,10 @@ pub const SUPPORTED: &[&str] = &[
     "symmetryPlane",
     "empty",
     "fixedGradient",
+    "fixedFluxPressure",
     "extrapolatedCalculated",
+    "inletOutlet",
+    "pressureInletOutletVelocity",
 ];
 
 /// A patch condition type.
@@ -34,6 +37,9 @@ pub enum Bc<T> {
     ZeroGradient,
     /// A given normal gradient (units of the field per m).
     FixedGradient(Vec<T>),
+    /// A normal gradient set by the pressure equation so that the flux through the patch is the
+    /// one the velocity condition gives (`fixedFluxPressure`, OpenFOAM's `constrainPressure`).
+    FixedFluxPressure(Vec<T>),
     /// Values set by the code that computes the field; not usable in an implicit operator.
     Calculated,
     /// Calculated, evaluated as the adjacent cell value.
@@ -46,6 +52,24 @@ pub enum Bc<T> {
     SymmetryPlane,
     /// No faces: the direction is not solved.
     Empty,
+    /// `inletValue` where the flux enters, zero gradient where it leaves (a mixed condition whose
+    /// value fraction is 1 on inflow faces).
+    InletOutlet {
+        /// Value on inflow faces.
+        inlet: Vec<T>,
+        /// Value fraction per face (1 inflow, 0 outflow), from the last flux update.
+        frac: Vec<f64>,
+        /// The flux field's name (`phi` keyword).
+        phi: String,
+    },
+    /// Velocity: zero gradient on outflow; on inflow the tangential part is zero and the normal
+    /// part zero-gradient (a direction-mixed condition with fraction `neg(phi) (I - n n)`).
+    PressureInletOutletVelocity {
+        /// Value fraction tensor per face, from the last flux update.
+        frac: Vec<Matrix3<f64>>,
+        /// The flux field's name.
+        phi: String,
+    },
 }
 
 impl<T: FieldValue> Bc<T> {
@@ -56,27 +80,35 @@ impl<T: FieldValue> Bc<T> {
             Bc::NoSlip => "noSlip",
             Bc::ZeroGradient => "zeroGradient",
             Bc::FixedGradient(_) => "fixedGradient",
+            Bc::FixedFluxPressure(_) => "fixedFluxPressure",
             Bc::Calculated => "calculated",
             Bc::ExtrapolatedCalculated => "extrapolatedCalculated",
             Bc::Slip => "slip",
             Bc::Symmetry => "symmetry",
             Bc::SymmetryPlane => "symmetryPlane",
             Bc::Empty => "empty",
+            Bc::InletOutlet { .. } => "inletOutlet",
+            Bc::PressureInletOutletVelocity { .. } => "pressureInletOutletVelocity",
         }
     }
 
-    /// True if the condition fixes the value (OpenFOAM's `fixesValue()`).
+    /// True if the condition fixes the value (OpenFOAM's `fixesValue()`; true for the mixed types
+    /// too, which is what zeroes ddtCorr on them and spares p a reference level).
     pub fn fixes_value(&self) -> bool {
-        matches!(self, Bc::FixedValue | Bc::NoSlip)
+        matches!(
+            self,
+            Bc::FixedValue
+                | Bc::NoSlip
+                | Bc::InletOutlet { .. }
+                | Bc::PressureInletOutletVelocity { .. }
+        )
     }
 
-    /// True if a computed field may overwrite the patch values (OpenFOAM's `assignable()`):
-    /// false for fixed values and for the symmetry-type constraints.
+    /// True if a computed field may overwrite the patch values (OpenFOAM's `assignable()`): false
+    /// for fixed values and slip; true for symmetry (a transform condition), inletOutlet and
+    /// pressureInletOutletVelocity (which override their mixed base).
     pub fn assignable(&self) -> bool {
-        !matches!(
-            self,
-            Bc::FixedValue | Bc::NoSlip | Bc::Slip | Bc::Symmetry | Bc::SymmetryPlane
-        )
+        !matches!(self, Bc::FixedValue | Bc::NoSlip | Bc::Slip)
     }
 
     fn is_transform(&self) -> bool {
@@ -102,7 +134,38 @@ fn implicit_error<T: FieldValue>(bc: &Bc<T>, patch: &FvPatch) -> FoamError {
     ))
 }
 
+/// The per-direction factors `sqrt|S_ii|` of a direction-mixed fraction (OpenFOAM's
+/// `snGradTransformDiag`).
+fn dm_diag<T: FieldValue>(s: &Matrix3<f64>) -> T {
+    T::from_diag(&Vector3::new(
+        s[(0, 0)].abs().sqrt(),
+        s[(1, 1)].abs().sqrt(),
+        s[(2, 2)].abs().sqrt(),
+    ))
+}
+
 impl<T: FieldValue> PatchField<T> {
+    /// Updates flux-dependent conditions from the patch faces' flux `phi` (OpenFOAM's
+    /// `updateCoeffs` of inletOutlet and pressureInletOutletVelocity; the latter also re-evaluates
+    /// its values, as OpenFOAM's does).
+    pub fn update_flux(&mut self, patch: &FvPatch, phi: &[f64], internal: &[T]) {
+        match &mut self.bc {
+            Bc::InletOutlet { frac, .. } => {
+                for (f, p) in frac.iter_mut().zip(phi) {
+                    *f = if *p >= 0.0 { 0.0 } else { 1.0 };
+                }
+            }
+            Bc::PressureInletOutletVelocity { frac, .. } => {
+                for ((f, p), n) in frac.iter_mut().zip(phi).zip(&patch.nf) {
+                    let neg = if *p < 0.0 { 1.0 } else { 0.0 };
+                    *f = (Matrix3::identity() - n * n.transpose()) * neg;
+                }
+                self.evaluate(patch, internal);
+            }
+            _ => {}
+        }
+    }
+
     /// Recomputes the face values from the cell values next to the patch (OpenFOAM's `evaluate`).
     pub fn evaluate(&mut self, patch: &FvPatch, internal: &[T]) {
         match &self.bc {
@@ -113,7 +176,7 @@ impl<T: FieldValue> PatchField<T> {
                     *v = internal[c as usize];
                 }
             }
-            Bc::FixedGradient(g) => {
+            Bc::FixedGradient(g) | Bc::FixedFluxPressure(g) => {
                 for (i, v) in self.value.iter_mut().enumerate() {
                     let c = internal[patch.face_cells[i] as usize];
                     *v = c + g[i] * (1.0 / patch.delta_coeffs[i]);
@@ -123,6 +186,18 @@ impl<T: FieldValue> PatchField<T> {
                 for (i, v) in self.value.iter_mut().enumerate() {
                     let c = internal[patch.face_cells[i] as usize];
                     *v = (c + c.reflect(&patch.nf[i])) * 0.5;
+                }
+            }
+            Bc::InletOutlet { inlet, frac, .. } => {
+                for (i, v) in self.value.iter_mut().enumerate() {
+                    let c = internal[patch.face_cells[i] as usize];
+                    *v = inlet[i] * frac[i] + c * (1.0 - frac[i]);
+                }
+            }
+            Bc::PressureInletOutletVelocity { frac, .. } => {
+                for (i, v) in self.value.iter_mut().enumerate() {
+                    let c = internal[patch.face_cells[i] as usize];
+                    *v = c - c.transform(&frac[i]);
                 }
             }
         }
@@ -135,9 +210,15 @@ impl<T: FieldValue> PatchField<T> {
             let c = internal[patch.face_cells[i] as usize];
             let g = match &self.bc {
                 Bc::ZeroGradient => T::zero(),
-                Bc::FixedGradient(g) => g[i],
+                Bc::FixedGradient(g) | Bc::FixedFluxPressure(g) => g[i],
                 Bc::Slip | Bc::Symmetry | Bc::SymmetryPlane => {
                     (c.reflect(&patch.nf[i]) - c) * (0.5 * patch.delta_coeffs[i])
+                }
+                Bc::InletOutlet { inlet, frac, .. } => {
+                    (inlet[i] - c) * (frac[i] * patch.delta_coeffs[i])
+                }
+                Bc::PressureInletOutletVelocity { frac, .. } => {
+                    -(c.transform(&frac[i]) * patch.delta_coeffs[i])
                 }
                 _ => (self.value[i] - c) * patch.delta_coeffs[i],
             };
@@ -160,10 +241,20 @@ impl<T: FieldValue> PatchField<T> {
             let (a, b) = match &self.bc {
                 Bc::FixedValue | Bc::NoSlip => (T::zero(), self.value[i]),
                 Bc::ZeroGradient => (T::splat(1.0), T::zero()),
-                Bc::FixedGradient(g) => (T::splat(1.0), g[i] * (1.0 / patch.delta_coeffs[i])),
+                Bc::FixedGradient(g) | Bc::FixedFluxPressure(g) => {
+                    (T::splat(1.0), g[i] * (1.0 / patch.delta_coeffs[i]))
+                }
                 bc if bc.is_transform() => {
                     let c = internal[patch.face_cells[i] as usize];
                     let a = T::splat(1.0) - T::sym_diag(&patch.nf[i]);
+                    (a, self.value[i] - a.cmpt_mul(c))
+                }
+                Bc::InletOutlet { inlet, frac, .. } => {
+                    (T::splat(1.0 - frac[i]), inlet[i] * frac[i])
+                }
+                Bc::PressureInletOutletVelocity { frac, .. } => {
+                    let c = internal[patch.face_cells[i] as usize];
+                    let a = T::splat(1.0) - dm_diag::<T>(&frac[i]);
                     (a, self.value[i] - a.cmpt_mul(c))
                 }
                 bc => return Err(implicit_error(bc, patch)),
@@ -189,12 +280,21 @@ impl<T: FieldValue> PatchField<T> {
             let (a, b) = match &self.bc {
                 Bc::FixedValue | Bc::NoSlip => (T::splat(-dc), self.value[i] * dc),
                 Bc::ZeroGradient => (T::zero(), T::zero()),
-                Bc::FixedGradient(g) => (T::zero(), g[i]),
+                Bc::FixedGradient(g) | Bc::FixedFluxPressure(g) => (T::zero(), g[i]),
                 bc if bc.is_transform() => {
                     let c = internal[patch.face_cells[i] as usize];
                     let n: &Vector3<f64> = &patch.nf[i];
                     let a = T::sym_diag(n) * (-dc);
                     let sn = (c.reflect(n) - c) * (0.5 * dc);
+                    (a, sn - a.cmpt_mul(c))
+                }
+                Bc::InletOutlet { inlet, frac, .. } => {
+                    (T::splat(-frac[i] * dc), inlet[i] * (frac[i] * dc))
+                }
+                Bc::PressureInletOutletVelocity { frac, .. } => {
+                    let c = internal[patch.face_cells[i] as usize];
+                    let a = dm_diag::<T>(&frac[i]) * (-dc);
+                    let sn = -(c.transform(&frac[i]) * dc);
                     (a, sn - a.cmpt_mul(c))
                 }
                 bc => return Err(implicit_error(bc, patch)),
