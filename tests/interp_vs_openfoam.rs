@@ -303,7 +303,8 @@ fn compare(case: &Path, bcs_u: &[Bc], bcs_s: &[Bc]) -> (f64, f64) {
                 mesh.points[p],
                 vpi.weights(p)
             );
-            if b != 0.0 {
+            // Relative figures only where the printed value is not round-off about zero.
+            if b.abs() > 1e-9 * umax {
                 ru = ru.max((a - b).abs() / b.abs());
             }
         }
@@ -312,7 +313,7 @@ fn compare(case: &Path, bcs_u: &[Bc], bcs_s: &[Bc]) -> (f64, f64) {
             (a - b).abs() <= 5.1e-6 * b.abs() + 1e-12 * smax,
             "{name}: s at point {p}: ours {a:.9e}, foamToVTK {b:.6e}"
         );
-        if b != 0.0 {
+        if b.abs() > 1e-9 * smax {
             rs = rs.max((a - b).abs() / b.abs());
         }
     }
