@@ -7,8 +7,8 @@ use nalgebra::Vector3;
 
 use crate::case::{Control, TimeDir, WriteControl, list_times, time_name};
 use crate::cloud::injection::{InjectorState, Located, NewParcel, PatchTriangles, split_face};
-use crate::cloud::motion::{Fates, Mode, Motion};
-use crate::cloud::parcels::{Parcel, Parcels};
+use crate::cloud::motion::{Fates, Mode, Motion, MoveScratch};
+use crate::cloud::parcels::{Parcel, Parcels, SortScratch};
 use crate::cloud::random::Rand48;
 use crate::cloud::settings::CloudSettings;
 use crate::cloud::track::{TrackStats, Tracker};
@@ -26,6 +26,9 @@ pub struct RunOptions {
     pub cloud: Option<String>,
     /// Print nothing but errors.
     pub quiet: bool,
+    /// Re-sort the parcels by cell every this many steps (and before every write); 0 or 1: every
+    /// step.
+    pub sort_every: u64,
 }
 
 /// What a run did.
@@ -39,6 +42,10 @@ pub struct RunSummary {
     pub parcels: usize,
     /// Parcel-steps (parcels moved summed over steps).
     pub parcel_steps: u64,
+    /// Wall-clock time spent moving parcels (s).
+    pub move_seconds: f64,
+    /// Wall-clock time spent sorting parcels by cell (s).
+    pub sort_seconds: f64,
 }
 
 fn read_g(case: &Path) -> FoamResult<Vector3<f64>> {
@@ -120,6 +127,23 @@ fn write_uniform_time(td: &TimeDir, name: &str, t: f64, index: u64, dt: f64) -> 
     };
     write_file(&td.path("uniform/time")?, &f, &opts)?;
     Ok(())
+}
+
+/// The time value (s) and time index of a start directory, from its `uniform/time` when present
+/// (`value`, `index`), else `(start, 0)`.
+fn read_uniform_time(start_dir: &Path, start: f64) -> FoamResult<(f64, u64)> {
+    let path = start_dir.join("uniform/time");
+    if !path.exists() {
+        return Ok((start, 0));
+    }
+    let f = foam::read_file(&path)?;
+    let value = f.body.scalar_or("value", start)?;
+    let index = f.body.label_or("index", 0)?.max(0) as u64;
+    // Only trust a value that names this directory (a hand-copied time directory may not).
+    if (value - start).abs() > 1e-9 * start.abs().max(1e-300) {
+        return Ok((start, 0));
+    }
+    Ok((value, index))
 }
 
 /// Runs a case. Prints the scene and a per-write log line unless quiet.
@@ -206,7 +230,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         g,
         carrier.rho,
         opts.mode,
-    );
+    )?;
 
     // Parcels: from the start time's lagrangian files, else empty.
     let start_dir = case.join(&start_name);
@@ -222,18 +246,30 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         };
         parcels.x[i] = tracker.position(&b);
     }
-    let mut next_id = parcels.orig_id.iter().copied().max().map_or(0, |m| m + 1);
+    let mut next_id = parcels
+        .orig_id
+        .iter()
+        .copied()
+        .max()
+        .map_or(0, |m| m + 1)
+        .max(parcels.particle_count);
     let mut rng = Rand48::new(0);
+    // v1912 finds the cell of the point as given, then (on a 2-D mesh) moves it onto the centre
+    // plane before placing the parcel.
     let locate = |x: [f64; 3]| -> Option<Located> {
-        tracker
-            .locate(Vector3::new(x[0], x[1], x[2]), None)
-            .map(|b| Located {
-                x,
-                coords: b.coords,
-                cell: b.cell,
-                tet_face: b.tet_face,
-                tet_pt: b.tet_pt,
-            })
+        let p = Vector3::new(x[0], x[1], x[2]);
+        let mut b = tracker.locate(p, None)?;
+        let pc = motion.constrain_to_centre(p);
+        if pc != p {
+            b = tracker.locate(pc, Some(b.cell))?;
+        }
+        Some(Located {
+            x: [pc.x, pc.y, pc.z],
+            coords: b.coords,
+            cell: b.cell,
+            tet_face: b.tet_face,
+            tet_pt: b.tet_pt,
+        })
     };
     let patch_triangles = |name: &str| -> Option<PatchTriangles> {
         let patch = mesh.patches.iter().find(|p| p.name == name)?;
@@ -267,30 +303,66 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
         Some(pt)
     };
+    // A restart continues from the exact time value and index v1912 keeps in uniform/time (the
+    // directory name is rounded).
+    let (mut t, mut index) = read_uniform_time(&start_dir, start)?;
+    let first_index = index;
     let mut injectors = settings
         .injectors
         .iter()
-        .map(|s| InjectorState::new(s.clone(), start, &mut rng, &locate, &patch_triangles))
+        .map(|s| InjectorState::new(s.clone(), t, &mut rng, &locate, &patch_triangles))
         .collect::<FoamResult<Vec<_>>>()?;
     let n_patches = mesh.patches.len();
-    let mut fates = Fates {
-        n_escape: vec![0; n_patches],
-        mass_escape: vec![0.0; n_patches],
-        n_stick: vec![0; n_patches],
-        mass_stick: vec![0.0; n_patches],
-    };
+    // Fates since the last write; `fates_written` holds the totals at the last write (restored at
+    // a restart). v1912 prints and writes their sum and folds them at write times, so its sums are
+    // grouped that way.
+    let mut fates = Fates::new(n_patches);
+    let mut fates_written = Fates::new(n_patches);
     let wopts = control.write_options();
     let patch_names: Vec<String> = mesh.patches.iter().map(|p| p.name.clone()).collect();
+    // A restart continues the injectors and fate counters from the start time's OutputProperties,
+    // as v1912 does. v1912 restarts the cloud's random stream at its seed (0); the default mode
+    // continues the stream (and the injectors' delayed volumes) from coarsefoam's own state file,
+    // so that a run of 2T equals T plus a restart for T.
+    crate::cloud::output::read_output_properties(
+        &start_dir,
+        &cloud_name,
+        &mut injectors,
+        &mut fates_written,
+        &patch_names,
+        &settings.interaction,
+    )?;
+    if opts.mode == Mode::Accurate
+        && let Some(r) =
+            crate::cloud::output::read_state_file(&start_dir, &cloud_name, &mut injectors)?
+    {
+        rng = r;
+    }
     let mut start_fields = read_start_fields(&start_dir)?;
     let dt = control.delta_t;
-    let mut t = start;
-    let mut index: u64 = 0;
     let mut write_index: i64 = 0;
     let mut summary = RunSummary::default();
     let mut stats = TrackStats::default();
     let mut new = Vec::<NewParcel>::new();
     let mut keep: Vec<bool> = Vec::new();
+    let mut since_inj: Vec<f64> = Vec::new();
+    let mut move_scratch = MoveScratch::default();
+    let mut sort_scratch = SortScratch::default();
+    // v1912's list order (origId order in a serial run), for summing the log's totals as it does.
+    let mut by_id: Vec<usize> = Vec::new();
     let mut written_names: Vec<String> = Vec::new();
+    let is_wall: Vec<bool> = mesh.patches.iter().map(|p| p.kind == "wall").collect();
+    let info_ctx = crate::cloud::output::InfoContext {
+        cloud: &cloud_name,
+        patch_names: &patch_names,
+        is_wall: &is_wall,
+        interaction: &settings.interaction,
+        cell_volumes: &geom.cell_volumes,
+        precision: control.write_precision,
+    };
+    let mut info_scratch = crate::cloud::output::InfoScratch::default();
+    let mut fate_totals = Fates::new(n_patches);
+    let n_dims = motion.reduced.map_or(3, |r| r.n_solved());
     // OpenFOAM's Time::run: continue while t < endTime - dt/2.
     while t < control.end_time - 0.5 * dt {
         t += dt;
@@ -298,8 +370,20 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         // Inject, then move: injected parcels move for the part of the step after injection
         // (v1912: a full injection move, then again in the step's move).
         new.clear();
+        let name = time_name(t, control.time_format, control.time_precision);
+        let mut log = format!(
+            "Time = {name}\n\nEvolving {cloud_name}\n\nSolving {n_dims}-D cloud {cloud_name}\n"
+        );
         for inj in &mut injectors {
+            let before = new.len();
             inj.inject(t, settings.rho0, &mut rng, &locate, &mut new);
+            if new.len() > before {
+                log.push_str(&format!(
+                    "\nCloud: {cloud_name} injector: {}\n    Added {} new parcels\n\n",
+                    inj.settings.name,
+                    new.len() - before
+                ));
+            }
         }
         let n_old = parcels.len();
         for np in &new {
@@ -309,7 +393,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 cell: np.at.cell,
                 tet_face: np.at.tet_face,
                 tet_pt: np.at.tet_pt,
-                u: Vector3::new(np.u[0], np.u[1], np.u[2]),
+                u: motion.constrain_direction(Vector3::new(np.u[0], np.u[1], np.u[2])),
                 d: np.d,
                 rho: np.rho,
                 n_particle: np.n_particle,
@@ -318,27 +402,20 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             });
             next_id += 1;
         }
-        keep.clear();
-        keep.resize(parcels.len(), true);
-        for (i, k) in keep.iter_mut().enumerate() {
-            let mut track_time = dt;
-            if i >= n_old {
-                let t_inj = new[i - n_old].time_inj;
-                if opts.mode == Mode::V1912 {
-                    // The injection move (trackTime t - t_inj from stepFraction (dt - that)/dt),
-                    // before the step's move of all parcels.
-                    let tt = t - t_inj;
-                    let sf0 = (dt - tt) / dt;
-                    *k = motion.move_parcel(&mut parcels, i, tt, sf0, &mut fates, &mut stats);
-                    if !*k {
-                        continue;
-                    }
-                } else {
-                    track_time = t - t_inj;
-                }
-            }
-            *k = motion.move_parcel(&mut parcels, i, track_time, 0.0, &mut fates, &mut stats);
-        }
+        since_inj.clear();
+        since_inj.extend(new.iter().map(|np| t - np.time_inj));
+        let t_move = std::time::Instant::now();
+        motion.move_all(
+            &mut parcels,
+            dt,
+            n_old,
+            &since_inj,
+            &mut keep,
+            &mut fates,
+            &mut stats,
+            &mut move_scratch,
+        );
+        summary.move_seconds += t_move.elapsed().as_secs_f64();
         summary.parcel_steps += parcels.len() as u64;
         if keep.iter().any(|k| !k) {
             parcels.retain(&keep);
@@ -357,17 +434,45 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             }
         };
         let last = t >= control.end_time - 0.5 * dt;
+        if opts.sort_every <= 1 || index.is_multiple_of(opts.sort_every) || write_now || last {
+            let t_sort = std::time::Instant::now();
+            parcels.sort_by_cell(mesh.n_cells(), &mut sort_scratch);
+            summary.sort_seconds += t_sort.elapsed().as_secs_f64();
+        }
+        fate_totals.clone_from(&fates_written);
+        fate_totals.add(&fates);
+        if !opts.quiet {
+            let order = if opts.mode == Mode::V1912 {
+                by_id.clear();
+                by_id.extend(0..parcels.len());
+                by_id.sort_unstable_by_key(|&i| parcels.orig_id[i]);
+                Some(by_id.as_slice())
+            } else {
+                None
+            };
+            log.push_str(&crate::cloud::output::cloud_info(
+                &info_ctx,
+                &parcels,
+                order,
+                &injectors,
+                &fate_totals,
+                &mut info_scratch,
+            ));
+            say(&log);
+        }
         if write_now || last {
-            let name = time_name(t, control.time_format, control.time_precision);
+            fates_written.clone_from(&fate_totals);
+            fates.clear();
             let td = TimeDir::begin(case, &name)?;
             write_fields(&mut start_fields, &td, &name, &wopts)?;
             write_uniform_time(&td, &name, t, index, dt)?;
+            parcels.particle_count = next_id;
             parcels.write(&td, &cloud_name, &name, &wopts)?;
             let out = crate::cloud::output::output_properties(
                 &cloud_name,
                 &name,
                 &injectors,
-                &fates,
+                &fate_totals,
                 &patch_names,
                 &settings.interaction,
             )?;
@@ -383,6 +488,15 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 &out,
                 &ascii,
             )?;
+            let state = crate::cloud::output::state_file(&cloud_name, &name, &rng, &injectors)?;
+            write_file(
+                &td.path(&format!(
+                    "uniform/lagrangian/{cloud_name}/{}",
+                    crate::cloud::output::STATE_FILE
+                ))?,
+                &state,
+                &ascii,
+            )?;
             let dir = td.commit()?;
             summary.written.push(dir);
             written_names.push(name.clone());
@@ -390,18 +504,14 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 let old = written_names.remove(0);
                 let _ = std::fs::remove_dir_all(case.join(old));
             }
-            say(&format!(
-                "Time = {name}\n\nCloud: {cloud_name}\n{}\n",
-                parcels.totals()
-            ));
         }
     }
-    summary.steps = index;
+    summary.steps = index - first_index;
     summary.parcels = parcels.len();
-    let esc: u64 = fates.n_escape.iter().sum();
+    let esc = fates_written.removed() + fates.removed();
     say(&format!(
         "End: {} steps, {} parcels, {} escaped, {} parcel-steps",
-        index, summary.parcels, esc, summary.parcel_steps
+        summary.steps, summary.parcels, esc, summary.parcel_steps
     ));
     Ok(summary)
 }
