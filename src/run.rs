@@ -235,6 +235,26 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     // Parcels: from the start time's lagrangian files, else empty.
     let start_dir = case.join(&start_name);
     let mut parcels = Parcels::read(&start_dir, &cloud_name)?;
+    // A state read from a file must name a tet of this mesh before the tracker may use it.
+    let n_cells = tracker.mesh().n_cells();
+    for i in 0..parcels.len() {
+        let (c, f, t) = (parcels.cell[i], parcels.tet_face[i], parcels.tet_pt[i]);
+        let ok = c < n_cells
+            && tracker.cell_faces().get(c).contains(&f)
+            && t >= 1
+            && t + 1 < tracker.mesh().faces.get(f).len();
+        if !ok {
+            return Err(FoamError::file(
+                &start_dir
+                    .join("lagrangian")
+                    .join(&cloud_name)
+                    .join("coordinates"),
+                format!(
+                    "parcel {i}: cell {c}, tetFace {f}, tetPt {t} is not a tet of this mesh                      ({n_cells} cells; tetFace must be a face of the cell, 1 <= tetPt < face size - 1)"
+                ),
+            ));
+        }
+    }
     for i in 0..parcels.len() {
         let b = crate::cloud::track::Bary {
             coords: parcels.coords[i],

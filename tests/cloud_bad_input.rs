@@ -148,3 +148,47 @@ fn bad_cloud_input_is_refused_clearly() {
         ],
     );
 }
+
+/// A restart whose `coordinates` name a cell the mesh does not have is refused (not a panic), and
+/// the time directories already written stay as they are.
+#[test]
+fn restart_with_a_foreign_tet_is_refused() {
+    let case = case_with("bad-restart", "system/controlDict", "endTime", "endTime");
+    let ctl = case.join("system/controlDict");
+    let text = std::fs::read_to_string(&ctl).unwrap();
+    let short: String = regex::Regex::new(r"(?m)^endTime\s+[^;]+;")
+        .unwrap()
+        .replace(&text, "endTime 0.02;")
+        .replace("startFrom       startTime;", "startFrom latestTime;");
+    std::fs::write(&ctl, &short).unwrap();
+    let run = || {
+        Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
+            .args(["run", "--quiet"])
+            .arg(&case)
+            .output()
+            .unwrap()
+    };
+    assert!(run().status.success());
+    let times = coarsefoam::case::list_times(&case).unwrap();
+    let last = times.last().unwrap().1.clone();
+    let coords = case
+        .join(&last)
+        .join("lagrangian/kinematicCloud/coordinates");
+    let text = std::fs::read_to_string(&coords).unwrap();
+    // Records are `(a b c d) celli tetFacei tetPti`: make the cell label huge.
+    let bad: String = regex::Regex::new(r"\) (\d+) (\d+) (\d+)")
+        .unwrap()
+        .replace(&text, ") 99999999 $2 $3")
+        .into_owned();
+    assert_ne!(bad, text, "no record found in {}", coords.display());
+    std::fs::write(&coords, &bad).unwrap();
+    let out = run();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "restart must fail");
+    assert!(
+        err.contains("coordinates") && err.contains("99999999") && err.contains("not a tet"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(coarsefoam::case::list_times(&case).unwrap(), times);
+}
