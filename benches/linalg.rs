@@ -197,8 +197,19 @@ fn main() {
         t.elapsed().as_secs_f64()
     );
     let mut ours = Vec::new();
-    for (label, gamg) in [("PCG+DIC", false), ("GAMG GaussSeidel", true)] {
-        let ctl = controls(gamg, &areas);
+    let gamg_ctl = controls(true, &areas);
+    for (label, gamg) in [
+        ("PCG+DIC", false),
+        ("GAMG GaussSeidel", true),
+        ("GAMG (agglomerated)", true),
+    ] {
+        // The third solve reuses the agglomeration the second cached on the addressing, as every
+        // solve after the first in a run does.
+        let ctl = if gamg {
+            gamg_ctl.clone()
+        } else {
+            controls(false, &areas)
+        };
         let mut x = vec![0.0; addr.n_cells];
         let t = Instant::now();
         match solve(&a, &addr, &[], &mut x, &b, &ctl, "T") {

@@ -612,6 +612,8 @@ fn convection_2d_every_asymmetric_solver() {
     };
     let solvers = [
         "solver PBiCGStab; preconditioner DILU; tolerance 1e-10; relTol 0;",
+        "solver PBiCG; preconditioner DILU; tolerance 1e-10; relTol 0;",
+        "solver PBiCG; preconditioner diagonal; tolerance 1e-8; relTol 0;",
         "solver PBiCGStab; preconditioner diagonal; tolerance 1e-10; relTol 0;",
         "solver PBiCGStab; preconditioner none; tolerance 1e-10; relTol 0;",
         "solver smoothSolver; smoother GaussSeidel; tolerance 1e-9; relTol 0;",

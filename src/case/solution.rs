@@ -3,7 +3,7 @@
 //!
 //! | keyword (in `solvers/<field>`) | default | meaning |
 //! |---|---|---|
-//! | `solver` | required | `PCG`, `PBiCGStab`, `smoothSolver`, `GAMG`, `diagonal` |
+//! | `solver` | required | `PCG`, `PBiCG`, `PBiCGStab`, `smoothSolver`, `GAMG`, `diagonal` |
 //! | `preconditioner` | required by PCG/PBiCGStab | `DIC`, `FDIC`, `DILU`, `diagonal`, `none` (word, or `{ preconditioner DIC; }`) |
 //! | `smoother` | required by smoothSolver/GAMG | `GaussSeidel`, `symGaussSeidel`, `DIC`, `DILU`, `DICGaussSeidel`, ... |
 //! | `tolerance` | 1e-6 | normalised residual to reach |
@@ -21,11 +21,24 @@ use std::path::{Path, PathBuf};
 
 use crate::foam::{self, Dict, Entry, FoamError, FoamResult, Item, Value};
 use crate::linalg::{
-    Agglomerator, GamgControls, Preconditioner, Smoother, SolverControls, SolverKind,
+    Agglomerator, GamgControls, LinalgError, Preconditioner, Smoother, SolverControls, SolverKind,
 };
 
+impl From<LinalgError> for FoamError {
+    fn from(e: LinalgError) -> Self {
+        FoamError::msg(e.to_string())
+    }
+}
+
 /// The solver names accepted in `solver`.
-pub const SOLVER_NAMES: &[&str] = &["GAMG", "PBiCGStab", "PCG", "diagonal", "smoothSolver"];
+pub const SOLVER_NAMES: &[&str] = &[
+    "GAMG",
+    "PBiCG",
+    "PBiCGStab",
+    "PCG",
+    "diagonal",
+    "smoothSolver",
+];
 
 /// A parsed `system/fvSolution`.
 #[derive(Clone, Debug)]
@@ -249,6 +262,9 @@ pub fn solver_controls(e: &Entry) -> FoamResult<SolverControls> {
         "PCG" => SolverKind::Pcg {
             precond: precond()?,
         },
+        "PBiCG" => SolverKind::PBiCG {
+            precond: precond()?,
+        },
         "PBiCGStab" => SolverKind::PBiCGStab {
             precond: precond()?,
         },
@@ -406,7 +422,7 @@ relaxationFactors { fields { p 0.3; } equations { U 0.7; ".*Final" 1; } }
         );
         let e = s.solver("bad2").unwrap_err().to_string();
         assert!(
-            e.contains("ICCX") && e.contains("GAMG PBiCGStab PCG"),
+            e.contains("ICCX") && e.contains("GAMG PBiCG PBiCGStab PCG"),
             "{e}"
         );
         let e = s.solver("bad3").unwrap_err().to_string();

@@ -224,6 +224,11 @@ pub enum SolverKind {
         /// The preconditioner.
         precond: Preconditioner,
     },
+    /// `PBiCG` (asymmetric matrices only) with its `preconditioner`.
+    PBiCG {
+        /// The preconditioner.
+        precond: Preconditioner,
+    },
     /// `PBiCGStab` with its `preconditioner`.
     PBiCGStab {
         /// The preconditioner.

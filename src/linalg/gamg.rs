@@ -126,8 +126,11 @@ fn coarse_addressing(fine: &LduAddressing, restrict: &[u32], nc: usize) -> Coars
     let (la, ua) = (&fine.lower, &fine.upper);
     let nf = ua.len();
     let mut face_restrict = vec![0i64; nf];
-    // Per coarse owner, its coarse faces (provisional numbers) in order of creation.
-    let mut own_faces: Vec<Vec<u32>> = vec![Vec::new(); nc];
+    // Per coarse owner, a chain of its coarse faces (provisional numbers) in order of creation.
+    const END: u32 = u32::MAX;
+    let mut head = vec![END; nc];
+    let mut tail = vec![END; nc];
+    let mut next: Vec<u32> = Vec::new();
     let mut nbr_of: Vec<u32> = Vec::new();
     for f in 0..nf {
         let (ru, rl) = (restrict[ua[f] as usize], restrict[la[f] as usize]);
@@ -136,26 +139,35 @@ fn coarse_addressing(fine: &LduAddressing, restrict: &[u32], nc: usize) -> Coars
             continue;
         }
         let (own, nei) = if ru > rl { (rl, ru) } else { (ru, rl) };
-        let list = &mut own_faces[own as usize];
-        match list.iter().find(|&&cf| nbr_of[cf as usize] == nei) {
-            Some(&cf) => face_restrict[f] = cf as i64,
-            None => {
-                let cf = nbr_of.len() as u32;
-                nbr_of.push(nei);
-                list.push(cf);
-                face_restrict[f] = cf as i64;
-            }
+        let own = own as usize;
+        let mut cf = head[own];
+        while cf != END && nbr_of[cf as usize] != nei {
+            cf = next[cf as usize];
         }
+        if cf == END {
+            cf = nbr_of.len() as u32;
+            nbr_of.push(nei);
+            next.push(END);
+            if head[own] == END {
+                head[own] = cf;
+            } else {
+                next[tail[own] as usize] = cf;
+            }
+            tail[own] = cf;
+        }
+        face_restrict[f] = cf as i64;
     }
     let ncf = nbr_of.len();
     let mut lower = Vec::with_capacity(ncf);
     let mut upper = Vec::with_capacity(ncf);
     let mut renum = vec![0u32; ncf];
-    for (own, list) in own_faces.iter().enumerate() {
-        for &cf in list {
+    for (own, &first) in head.iter().enumerate() {
+        let mut cf = first;
+        while cf != END {
             renum[cf as usize] = lower.len() as u32;
             lower.push(own as u32);
             upper.push(nbr_of[cf as usize]);
+            cf = next[cf as usize];
         }
     }
     let mut flip = vec![false; nf];

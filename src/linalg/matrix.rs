@@ -78,6 +78,30 @@ impl LduMatrix {
         }
     }
 
+    /// `y = A^T x` for input that [`verify`] accepted; the interfaces use their coefficients for the
+    /// transpose too (exact when the coupling is symmetric, as for a laplacian across a cyclic).
+    pub(crate) fn tmul_v(&self, addr: &LduAddressing, ifs: &[Interface], x: &[f64], y: &mut [f64]) {
+        debug_assert!(verify(self, addr, ifs, x.len()).is_ok() && y.len() == x.len());
+        for ((yc, &d), &xc) in y.iter_mut().zip(&self.diag).zip(x) {
+            *yc = d * xc;
+        }
+        let (xp, yp) = (x.as_ptr(), y.as_mut_ptr());
+        let faces = addr.lower.iter().zip(&addr.upper);
+        for ((&l, &u), (&lo, &up)) in faces.zip(self.lower().iter().zip(&self.upper)) {
+            let (l, u) = (l as usize, u as usize);
+            // SAFETY: `verify` accepted l < u < n == x.len() == y.len().
+            unsafe {
+                *yp.add(u) += up * *xp.add(l);
+                *yp.add(l) += lo * *xp.add(u);
+            }
+        }
+        for i in ifs {
+            for ((&c, &n), &k) in i.face_cells.iter().zip(&i.nbr_cells).zip(&i.coeffs) {
+                y[c as usize] -= k * x[n as usize];
+            }
+        }
+    }
+
     /// `r = b - A x` with the interfaces, accumulated as OpenFOAM's `lduMatrix::residual`.
     ///
     /// # Panics

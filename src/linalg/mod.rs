@@ -2,7 +2,7 @@
 //! semantics: residual normalisation, `tolerance` / `relTol` / `maxIter` / `minIter`, solver names and
 //! log lines. Pure numerics: depends on nothing else of coarsefoam.
 //!
-//! Solvers: `PCG` (DIC, FDIC, diagonal, none), `PBiCGStab` (DILU, diagonal, none; DIC for symmetric
+//! Solvers: `PCG` (DIC, FDIC, diagonal, none), `PBiCG` (DILU, diagonal, none), `PBiCGStab` (DILU, diagonal, none; DIC for symmetric
 //! matrices), `smoothSolver` (GaussSeidel, symGaussSeidel, DIC, DILU, DICGaussSeidel, DILUGaussSeidel),
 //! `GAMG`, and the `diagonal` solve OpenFOAM uses for matrices without off-diagonal coefficients.
 

@@ -72,6 +72,38 @@ impl Precon {
         p
     }
 
+    /// `w = M^-T r` (the transposed preconditioner of PBiCG). Only called inside a solve, after
+    /// `verify` accepted the matrix and addressing.
+    pub(crate) fn apply_t(&self, a: &LduMatrix, addr: &LduAddressing, r: &[f64], w: &mut [f64]) {
+        if self.kind != Preconditioner::Dilu {
+            // none, diagonal and the (symmetric) DIC family are their own transposes.
+            return self.apply(a, addr, r, w);
+        }
+        let (la, ua) = (&addr.lower[..], &addr.upper[..]);
+        let rd = &self.rd[..];
+        for ((wc, &rc), &d) in w.iter_mut().zip(r).zip(rd) {
+            *wc = d * rc;
+        }
+        let (wp, rdp) = (w.as_mut_ptr(), rd.as_ptr());
+        for ((&l, &u), &c) in la.iter().zip(ua).zip(&a.upper) {
+            let (l, u) = (l as usize, u as usize);
+            // SAFETY: `verify` accepted l < u < n == w.len() == rd.len().
+            unsafe { *wp.add(u) -= *rdp.add(u) * c * *wp.add(l) };
+        }
+        let lo = a.lower();
+        for &sf in addr.losort.iter().rev() {
+            let sf = sf as usize;
+            // SAFETY: `verify` accepted losort < n_faces and l < u < n.
+            unsafe {
+                let (l, u) = (
+                    *la.get_unchecked(sf) as usize,
+                    *ua.get_unchecked(sf) as usize,
+                );
+                *wp.add(l) -= *rdp.add(l) * *lo.get_unchecked(sf) * *wp.add(u);
+            }
+        }
+    }
+
     /// `w = M^-1 r`. Only called inside a solve, after `verify` accepted the matrix and addressing.
     pub(crate) fn apply(&self, a: &LduMatrix, addr: &LduAddressing, r: &[f64], w: &mut [f64]) {
         let (la, ua) = (&addr.lower[..], &addr.upper[..]);

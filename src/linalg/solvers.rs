@@ -46,6 +46,19 @@ pub fn solve(
             check_precond(*precond, sym, ctl, field)?;
             Ok(pcg(a, addr, interfaces, x, b, ctl, *precond, field))
         }
+        SolverKind::PBiCG { precond } => {
+            if sym {
+                return Err(LinalgError::Selection(context(
+                    ctl,
+                    field,
+                    "solver PBiCG needs an asymmetric matrix; for a symmetric matrix use one of: GAMG \
+                     PBiCGStab PCG smoothSolver"
+                        .into(),
+                )));
+            }
+            check_precond(*precond, sym, ctl, field)?;
+            Ok(pbicg(a, addr, interfaces, x, b, ctl, *precond, field))
+        }
         SolverKind::PBiCGStab { precond } => {
             check_precond(*precond, sym, ctl, field)?;
             Ok(pbicgstab(a, addr, interfaces, x, b, ctl, *precond, field))
@@ -183,9 +196,81 @@ pub(crate) fn pcg(
                 break;
             }
             let alpha = wr / wp;
+            // One pass: update, and sum |r| in cell order (the same sum as a separate gSumMag).
+            let mut rsum = 0.0;
             for (((xc, r), &p), &w) in x.iter_mut().zip(ra.iter_mut()).zip(&pa).zip(&wa) {
                 *xc += alpha * p;
                 *r -= alpha * w;
+                rsum += r.abs();
+            }
+            perf.final_residual = rsum / nf;
+            perf.n_iterations += 1;
+            if !((perf.n_iterations < ctl.max_iter
+                && !perf.check_convergence(ctl.tolerance, ctl.rel_tol))
+                || perf.n_iterations < ctl.min_iter)
+            {
+                break;
+            }
+        }
+    }
+    perf
+}
+
+/// Preconditioned bi-conjugate gradients (OpenFOAM's PBiCG).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn pbicg(
+    a: &LduMatrix,
+    addr: &LduAddressing,
+    ifs: &[Interface],
+    x: &mut [f64],
+    b: &[f64],
+    ctl: &SolverControls,
+    precond: Preconditioner,
+    field: &str,
+) -> SolverPerformance {
+    let n = x.len();
+    let mut perf = SolverPerformance::new(format!("{}PBiCG", precond.name()), field);
+    let mut pa = vec![0.0; n];
+    let mut wa = vec![0.0; n];
+    a.amul_v(addr, ifs, x, &mut wa);
+    let mut ra: Vec<f64> = b.iter().zip(&wa).map(|(&bb, &w)| bb - w).collect();
+    let nf = norm_factor(a, addr, ifs, x, b, &wa, &mut pa);
+    perf.initial_residual = sum_mag(&ra) / nf;
+    perf.final_residual = perf.initial_residual;
+    if ctl.min_iter > 0 || !perf.check_convergence(ctl.tolerance, ctl.rel_tol) {
+        let mut pt = vec![0.0; n];
+        let mut wt = vec![0.0; n];
+        // The transpose residual starts from b - A^T x.
+        a.tmul_v(addr, ifs, x, &mut wt);
+        let mut rt: Vec<f64> = b.iter().zip(&wt).map(|(&bb, &w)| bb - w).collect();
+        let pc = Precon::new(precond, a, addr);
+        let mut wrt = 0.0_f64;
+        loop {
+            let wrt_old = wrt;
+            pc.apply(a, addr, &ra, &mut wa);
+            pc.apply_t(a, addr, &rt, &mut wt);
+            wrt = sum_prod(&wa, &rt);
+            if perf.n_iterations == 0 {
+                pa.copy_from_slice(&wa);
+                pt.copy_from_slice(&wt);
+            } else {
+                let beta = wrt / wrt_old;
+                for i in 0..n {
+                    pa[i] = wa[i] + beta * pa[i];
+                    pt[i] = wt[i] + beta * pt[i];
+                }
+            }
+            a.amul_v(addr, ifs, &pa, &mut wa);
+            a.tmul_v(addr, ifs, &pt, &mut wt);
+            let wpt = sum_prod(&wa, &pt);
+            if perf.check_singularity(wpt.abs() / nf) {
+                break;
+            }
+            let alpha = wrt / wpt;
+            for i in 0..n {
+                x[i] += alpha * pa[i];
+                ra[i] -= alpha * wa[i];
+                rt[i] -= alpha * wt[i];
             }
             perf.final_residual = sum_mag(&ra) / nf;
             perf.n_iterations += 1;
@@ -268,11 +353,13 @@ pub(crate) fn pbicgstab(
             a.amul_v(addr, ifs, &za, &mut ta);
             let tt = ta.iter().fold(0.0, |s, &t| s + t * t);
             omega = sum_prod(&ta, &sa) / tt;
+            let mut rsum = 0.0;
             for i in 0..n {
                 x[i] += alpha * ya[i] + omega * za[i];
                 ra[i] = sa[i] - omega * ta[i];
+                rsum += ra[i].abs();
             }
-            perf.final_residual = sum_mag(&ra) / nf;
+            perf.final_residual = rsum / nf;
             perf.n_iterations += 1;
             if !((perf.n_iterations < ctl.max_iter
                 && !perf.check_convergence(ctl.tolerance, ctl.rel_tol))
@@ -383,6 +470,15 @@ mod tests {
         } else {
             &[Preconditioner::Dilu]
         };
+        if !sym {
+            for p in [
+                Preconditioner::Dilu,
+                Preconditioner::Diagonal,
+                Preconditioner::None,
+            ] {
+                k.push(SolverKind::PBiCG { precond: p });
+            }
+        }
         for &p in pre {
             if sym {
                 k.push(SolverKind::Pcg { precond: p });
