@@ -412,13 +412,13 @@ fn run_one(
         .expect("fvSolution")
         .solver("T")
         .expect("solver entry");
-    if let SolverKind::Gamg(g) = &mut ctl.kind {
+    {
         let ni = mesh.n_internal_faces();
         let areas: Vec<[f64; 3]> = geom.face_areas[..ni]
             .iter()
             .map(|v| [v[0], v[1], v[2]])
             .collect();
-        g.face_weights = Some(face_area_pair_weights(&areas).into());
+        ctl.set_face_weights(face_area_pair_weights(&areas).into());
     }
     let t0 = initial_t(mesh.n_cells());
     let (a, addr, b, ifs) = assemble(mesh, geom, ph, &t0);
@@ -550,6 +550,8 @@ const SYM_SOLVERS: &[&str] = &[
     "solver GAMG; smoother GaussSeidel; mergeLevels 2; tolerance 1e-10; relTol 0;",
     "solver GAMG; smoother GaussSeidel; scaleCorrection no; tolerance 1e-10; relTol 0;",
     "solver GAMG; smoother GaussSeidel; tolerance 1e-6; relTol 0.01;",
+    "solver PCG; preconditioner { preconditioner GAMG; smoother DICGaussSeidel; tolerance 1e-5; relTol 0; } tolerance 1e-10; relTol 0;",
+    "solver PBiCGStab; preconditioner { preconditioner GAMG; smoother GaussSeidel; nVcycles 1; } tolerance 1e-10; relTol 0;",
 ];
 
 fn run_all(meshed: &(PathBuf, PolyMesh, Geometry), tag: &str, ph: &Physics, solvers: &[&str]) {

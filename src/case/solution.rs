@@ -4,7 +4,7 @@
 //! | keyword (in `solvers/<field>`) | default | meaning |
 //! |---|---|---|
 //! | `solver` | required | `PCG`, `PBiCG`, `PBiCGStab`, `smoothSolver`, `GAMG`, `diagonal` |
-//! | `preconditioner` | required by PCG/PBiCGStab | `DIC`, `FDIC`, `DILU`, `diagonal`, `none` (word, or `{ preconditioner DIC; }`) |
+//! | `preconditioner` | required by PCG/PBiCGStab | `DIC`, `FDIC`, `DILU`, `diagonal`, `none` (word, or `{ preconditioner DIC; }`); `{ preconditioner GAMG; smoother ...; nVcycles 2; tolerance; relTol; GAMG keys }` |
 //! | `smoother` | required by smoothSolver/GAMG | `GaussSeidel`, `symGaussSeidel`, `DIC`, `DILU`, `DICGaussSeidel`, ... |
 //! | `tolerance` | 1e-6 | normalised residual to reach |
 //! | `relTol` | 0 | residual relative to the initial one to reach |
@@ -21,7 +21,8 @@ use std::path::{Path, PathBuf};
 
 use crate::foam::{self, Dict, Entry, FoamError, FoamResult, Item, Value};
 use crate::linalg::{
-    Agglomerator, GamgControls, LinalgError, Preconditioner, Smoother, SolverControls, SolverKind,
+    Agglomerator, GamgControls, GamgPreconditionerControls, LinalgError, Preconditioner, Smoother,
+    SolverControls, SolverKind,
 };
 
 impl From<LinalgError> for FoamError {
@@ -227,15 +228,6 @@ pub fn solver_controls(e: &Entry) -> FoamResult<SolverControls> {
     };
     let precond = || -> FoamResult<Preconditioner> {
         let (name, pos) = named_choice(d, "preconditioner")?;
-        if name == "GAMG" {
-            return Err(FoamError::at(
-                &pos,
-                format!(
-                    "preconditioner GAMG is not supported; accepted: {}",
-                    Preconditioner::NAMES.join(" ")
-                ),
-            ));
-        }
         Preconditioner::from_name(name).ok_or_else(|| {
             FoamError::at(
                 &pos,
@@ -290,6 +282,37 @@ pub fn solver_controls(e: &Entry) -> FoamResult<SolverControls> {
     c.max_iter = non_negative(d, "maxIter", SolverControls::DEFAULT_MAX_ITER)?;
     c.min_iter = non_negative(d, "minIter", 0)?;
     c.origin = Some(format!("{} (solvers/{})", e.pos, e.key.as_str()));
+    let uses_gamg = matches!(
+        c.kind,
+        SolverKind::Pcg {
+            precond: Preconditioner::Gamg
+        } | SolverKind::PBiCG {
+            precond: Preconditioner::Gamg
+        } | SolverKind::PBiCGStab {
+            precond: Preconditioner::Gamg
+        }
+    );
+    if uses_gamg {
+        // GAMG as a preconditioner reads its controls from the preconditioner dictionary.
+        let empty = Dict::new(pos_of(d, "preconditioner"));
+        let pd = d.opt_dict("preconditioner")?.unwrap_or(&empty);
+        let (sname, spos) = named_choice(pd, "smoother")?;
+        let sm = Smoother::from_name(sname).ok_or_else(|| {
+            FoamError::at(
+                &spos,
+                format!(
+                    "unknown smoother '{sname}'; accepted: {}",
+                    Smoother::NAMES.join(" ")
+                ),
+            )
+        })?;
+        c.gamg_preconditioner = Some(Box::new(GamgPreconditionerControls {
+            gamg: gamg_controls(pd, sm)?,
+            tolerance: pd.scalar_or("tolerance", 1e-6)?,
+            rel_tol: pd.scalar_or("relTol", 0.0)?,
+            n_vcycles: non_negative(pd, "nVcycles", 2)?.max(1),
+        }));
+    }
     Ok(c)
 }
 
@@ -425,8 +448,18 @@ relaxationFactors { fields { p 0.3; } equations { U 0.7; ".*Final" 1; } }
             e.contains("ICCX") && e.contains("GAMG PBiCG PBiCGStab PCG"),
             "{e}"
         );
-        let e = s.solver("bad3").unwrap_err().to_string();
-        assert!(e.contains("GAMG is not supported"), "{e}");
+        let g = s.solver("bad3").unwrap();
+        assert_eq!(
+            g.kind,
+            SolverKind::Pcg {
+                precond: Preconditioner::Gamg
+            }
+        );
+        let gp = g.gamg_preconditioner.expect("GAMG preconditioner controls");
+        assert_eq!(
+            (gp.gamg.smoother, gp.n_vcycles, gp.tolerance),
+            (Smoother::GaussSeidel, 2, 1e-6)
+        );
         let e = s.solver("rho").unwrap_err().to_string();
         assert!(
             e.contains("'rho'") && e.contains("pFinal") && e.contains("system/fvSolution"),

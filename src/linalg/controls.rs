@@ -15,11 +15,14 @@ pub enum Preconditioner {
     Fdic,
     /// `DILU`: diagonal incomplete LU (asymmetric matrices).
     Dilu,
+    /// `GAMG` (dictionary form `preconditioner { preconditioner GAMG; ... }`): V-cycles from zero,
+    /// controlled by [`SolverControls::gamg_preconditioner`].
+    Gamg,
 }
 
 impl Preconditioner {
     /// Every accepted name, for error messages.
-    pub const NAMES: &'static [&'static str] = &["DIC", "DILU", "FDIC", "diagonal", "none"];
+    pub const NAMES: &'static [&'static str] = &["DIC", "DILU", "FDIC", "GAMG", "diagonal", "none"];
 
     /// OpenFOAM's name.
     pub fn name(self) -> &'static str {
@@ -29,6 +32,7 @@ impl Preconditioner {
             Preconditioner::Dic => "DIC",
             Preconditioner::Fdic => "FDIC",
             Preconditioner::Dilu => "DILU",
+            Preconditioner::Gamg => "GAMG",
         }
     }
 
@@ -40,6 +44,7 @@ impl Preconditioner {
             "DIC" => Preconditioner::Dic,
             "FDIC" => Preconditioner::Fdic,
             "DILU" => Preconditioner::Dilu,
+            "GAMG" => Preconditioner::Gamg,
             _ => return None,
         })
     }
@@ -47,7 +52,7 @@ impl Preconditioner {
     /// Whether OpenFOAM accepts it for a symmetric (`true`) or an asymmetric (`false`) matrix.
     pub fn accepts(self, symmetric: bool) -> bool {
         match self {
-            Preconditioner::None | Preconditioner::Diagonal => true,
+            Preconditioner::None | Preconditioner::Diagonal | Preconditioner::Gamg => true,
             Preconditioner::Dic | Preconditioner::Fdic => symmetric,
             Preconditioner::Dilu => !symmetric,
         }
@@ -56,9 +61,9 @@ impl Preconditioner {
     /// The names OpenFOAM accepts for a symmetric or an asymmetric matrix.
     pub fn names_for(symmetric: bool) -> &'static str {
         if symmetric {
-            "DIC FDIC diagonal none"
+            "DIC FDIC GAMG diagonal none"
         } else {
-            "DILU diagonal none"
+            "DILU GAMG diagonal none"
         }
     }
 }
@@ -216,6 +221,20 @@ impl Default for GamgControls {
     }
 }
 
+/// GAMG as a preconditioner: its own controls, the tolerance its coarsest level is solved to, and
+/// `nVcycles` (default 2).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GamgPreconditionerControls {
+    /// The multigrid controls.
+    pub gamg: GamgControls,
+    /// `tolerance` of the preconditioner dictionary (default 1e-6), for the coarsest level.
+    pub tolerance: f64,
+    /// `relTol` of the preconditioner dictionary (default 0), for the coarsest level.
+    pub rel_tol: f64,
+    /// `nVcycles` (default 2).
+    pub n_vcycles: usize,
+}
+
 /// Which algorithm solves the equation.
 #[derive(Clone, Debug, PartialEq)]
 pub enum SolverKind {
@@ -263,6 +282,8 @@ pub struct SolverControls {
     pub min_iter: usize,
     /// Where these controls were read (e.g. `system/fvSolution:21:5`), for error messages.
     pub origin: Option<String>,
+    /// The controls of a GAMG preconditioner (when `kind` names `Preconditioner::Gamg`).
+    pub gamg_preconditioner: Option<Box<GamgPreconditionerControls>>,
 }
 
 impl SolverControls {
@@ -278,6 +299,18 @@ impl SolverControls {
             max_iter: Self::DEFAULT_MAX_ITER,
             min_iter: 0,
             origin: None,
+            gamg_preconditioner: None,
+        }
+    }
+
+    /// Sets the faceAreaPair face weights of GAMG, as solver or as preconditioner (share one `Arc` per
+    /// mesh: the agglomeration is cached on the addressing by it).
+    pub fn set_face_weights(&mut self, w: std::sync::Arc<[f64]>) {
+        if let SolverKind::Gamg(g) = &mut self.kind {
+            g.face_weights = Some(w.clone());
+        }
+        if let Some(p) = &mut self.gamg_preconditioner {
+            p.gamg.face_weights = Some(w);
         }
     }
 

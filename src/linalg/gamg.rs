@@ -358,6 +358,226 @@ fn dense(a: &LduMatrix, addr: &LduAddressing, ifs: &[Interface]) -> nalgebra::DM
     m
 }
 
+/// Everything a V-cycle needs for one matrix: the agglomeration, coarse matrices, smoothers, the
+/// coarsest-level solver and scratch space.
+pub(crate) struct Hierarchy {
+    agg: Arc<Agglomeration>,
+    mats: Vec<(LduMatrix, Vec<Interface>)>,
+    smoothers: Vec<Smooth>,
+    coarsest: Option<Coarsest>,
+    cc: Vec<Vec<f64>>,
+    cs: Vec<Vec<f64>>,
+    scratch1: Vec<f64>,
+    scratch2: Vec<f64>,
+    scale_correction: bool,
+    g: GamgControls,
+}
+
+impl Hierarchy {
+    /// Builds the hierarchy of `a` (reusing a cached agglomeration); the coarsest level is solved to
+    /// `tolerance` / `rel_tol`.
+    pub(crate) fn build(
+        a: &LduMatrix,
+        addr: &LduAddressing,
+        ifs: &[Interface],
+        g: &GamgControls,
+        tolerance: f64,
+        rel_tol: f64,
+    ) -> Result<Hierarchy, String> {
+        if g.interpolate_correction {
+            return Err(
+                "GAMG interpolateCorrection yes is not supported; use no (the default)".into(),
+            );
+        }
+        let n = addr.n_cells;
+        let ctl = SolverControls::new(SolverKind::Diagonal).with_tolerance(tolerance, rel_tol);
+        let agg: Arc<Agglomeration> = match (g.agglomerator, &g.face_weights) {
+            (Agglomerator::FaceAreaPair, Some(w)) => {
+                if w.len() != addr.n_faces() {
+                    return Err(format!(
+                        "GAMG faceAreaPair: {} face weights for {} faces",
+                        w.len(),
+                        addr.n_faces()
+                    ));
+                }
+                let params = (g.n_cells_in_coarsest_level, g.merge_levels);
+                let mut cache = addr
+                    .gamg_cache
+                    .0
+                    .lock()
+                    .unwrap_or_else(|poisoned| poisoned.into_inner());
+                match &*cache {
+                    Some(c) if Arc::ptr_eq(&c.weights, w) && c.params == params => c.agg.clone(),
+                    _ => {
+                        let agg = Arc::new(agglomerate(addr, w.to_vec(), g));
+                        *cache = Some(CachedAgglomeration {
+                            weights: w.clone(),
+                            params,
+                            agg: agg.clone(),
+                        });
+                        agg
+                    }
+                }
+            }
+            // Without face areas (or for algebraicPair) the coefficient magnitudes weigh the faces; they
+            // change with the matrix, so nothing is cached.
+            _ => Arc::new(agglomerate(
+                addr,
+                a.upper.iter().map(|u| u.abs()).collect(),
+                g,
+            )),
+        };
+        // Coarse matrices: mats[l] is level l + 1.
+        let mut mats: Vec<(LduMatrix, Vec<Interface>)> = Vec::with_capacity(agg.steps.len());
+        for (l, s) in agg.steps.iter().enumerate() {
+            let (fa, fifs) = if l == 0 {
+                (a, ifs)
+            } else {
+                (&mats[l - 1].0, &mats[l - 1].1[..])
+            };
+            let m = coarse_matrix(fa, fifs, s);
+            mats.push(m);
+        }
+        let nl = mats.len();
+        let level_addr = |l: usize| &agg.steps[l].addr;
+        let mut smoothers: Vec<Smooth> = Vec::with_capacity(nl + 1);
+        smoothers.push(Smooth::new(g.smoother, a, addr));
+        for (l, (m, _)) in mats.iter().enumerate() {
+            smoothers.push(Smooth::new(g.smoother, m, level_addr(l)));
+        }
+        let coarsest = if nl == 0 {
+            None
+        } else {
+            let (m, mifs) = &mats[nl - 1];
+            Some(if g.direct_solve_coarsest {
+                Coarsest::Direct(dense(m, level_addr(nl - 1), mifs).lu())
+            } else {
+                let kind = if m.symmetric() {
+                    SolverKind::Pcg {
+                        precond: Preconditioner::Dic,
+                    }
+                } else {
+                    SolverKind::PBiCGStab {
+                        precond: Preconditioner::Dilu,
+                    }
+                };
+                Coarsest::Iterative(
+                    SolverControls::new(kind).with_tolerance(ctl.tolerance, ctl.rel_tol),
+                )
+            })
+        };
+        let cc: Vec<Vec<f64>> = mats.iter().map(|(m, _)| vec![0.0; m.diag.len()]).collect();
+        let cs: Vec<Vec<f64>> = cc.clone();
+        let scratch1 = vec![0.0; n];
+        let scratch2 = vec![0.0; n];
+
+        Ok(Hierarchy {
+            agg,
+            mats,
+            smoothers,
+            coarsest,
+            cc,
+            cs,
+            scratch1,
+            scratch2,
+            // OpenFOAM scales corrections by default only for symmetric matrices.
+            scale_correction: g.scale_correction.unwrap_or(a.symmetric()),
+            g: g.clone(),
+        })
+    }
+
+    /// One V-cycle on `x` for `A x = b`, given the residual `res = b - A x`; `ax` and `corr` are
+    /// finest-level scratch.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn cycle(
+        &mut self,
+        a: &LduMatrix,
+        addr: &LduAddressing,
+        ifs: &[Interface],
+        x: &mut [f64],
+        b: &[f64],
+        ax: &mut [f64],
+        corr: &mut [f64],
+        res: &[f64],
+    ) {
+        if self.mats.is_empty() {
+            // Too few cells for a coarse level: GAMG degenerates to smoothing the finest level.
+            self.smoothers[0].smooth(a, addr, ifs, x, b, self.g.n_finest_sweeps.max(1));
+            return;
+        }
+        v_cycle(
+            a,
+            addr,
+            ifs,
+            &self.g,
+            self.scale_correction,
+            &self.agg,
+            &self.mats,
+            &mut self.smoothers,
+            self.coarsest.as_ref(),
+            x,
+            b,
+            ax,
+            corr,
+            res,
+            &mut self.cc,
+            &mut self.cs,
+            &mut self.scratch1,
+            &mut self.scratch2,
+        );
+    }
+}
+
+/// GAMG used as a preconditioner (`preconditioner { preconditioner GAMG; ... }`): `nVcycles` V-cycles
+/// from zero on `A w = r`.
+pub(crate) struct GamgPrecond {
+    h: Hierarchy,
+    n_vcycles: usize,
+    aw: Vec<f64>,
+    corr: Vec<f64>,
+    res: Vec<f64>,
+}
+
+impl GamgPrecond {
+    pub(crate) fn new(
+        a: &LduMatrix,
+        addr: &LduAddressing,
+        ifs: &[Interface],
+        c: &super::controls::GamgPreconditionerControls,
+    ) -> Result<Self, String> {
+        let n = addr.n_cells;
+        Ok(GamgPrecond {
+            h: Hierarchy::build(a, addr, ifs, &c.gamg, c.tolerance, c.rel_tol)?,
+            n_vcycles: c.n_vcycles,
+            aw: vec![0.0; n],
+            corr: vec![0.0; n],
+            res: vec![0.0; n],
+        })
+    }
+
+    pub(crate) fn apply(
+        &mut self,
+        a: &LduMatrix,
+        addr: &LduAddressing,
+        ifs: &[Interface],
+        r: &[f64],
+        w: &mut [f64],
+    ) {
+        w.iter_mut().for_each(|v| *v = 0.0);
+        self.res.copy_from_slice(r);
+        for cycle in 0..self.n_vcycles {
+            self.h
+                .cycle(a, addr, ifs, w, r, &mut self.aw, &mut self.corr, &self.res);
+            if cycle + 1 < self.n_vcycles {
+                a.amul_v(addr, ifs, w, &mut self.aw);
+                for ((q, &rr), &aw) in self.res.iter_mut().zip(r).zip(&self.aw) {
+                    *q = rr - aw;
+                }
+            }
+        }
+    }
+}
+
 /// Runs GAMG; `Err` carries a message (input problems only).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn solve(
@@ -372,11 +592,6 @@ pub(crate) fn solve(
 ) -> Result<SolverPerformance, String> {
     let n = x.len();
     let mut perf = SolverPerformance::new("GAMG", field);
-    if g.interpolate_correction {
-        return Err("GAMG interpolateCorrection yes is not supported; use no (the default)".into());
-    }
-    // OpenFOAM scales corrections by default only for symmetric matrices.
-    let scale_correction = g.scale_correction.unwrap_or(a.symmetric());
     let mut ax = vec![0.0; n];
     a.amul_v(addr, ifs, x, &mut ax);
     let mut corr = vec![0.0; n];
@@ -388,112 +603,9 @@ pub(crate) fn solve(
         return Ok(perf);
     }
 
-    let agg: Arc<Agglomeration> = match (g.agglomerator, &g.face_weights) {
-        (Agglomerator::FaceAreaPair, Some(w)) => {
-            if w.len() != addr.n_faces() {
-                return Err(format!(
-                    "GAMG faceAreaPair: {} face weights for {} faces",
-                    w.len(),
-                    addr.n_faces()
-                ));
-            }
-            let params = (g.n_cells_in_coarsest_level, g.merge_levels);
-            let mut cache = addr
-                .gamg_cache
-                .0
-                .lock()
-                .unwrap_or_else(|poisoned| poisoned.into_inner());
-            match &*cache {
-                Some(c) if Arc::ptr_eq(&c.weights, w) && c.params == params => c.agg.clone(),
-                _ => {
-                    let agg = Arc::new(agglomerate(addr, w.to_vec(), g));
-                    *cache = Some(CachedAgglomeration {
-                        weights: w.clone(),
-                        params,
-                        agg: agg.clone(),
-                    });
-                    agg
-                }
-            }
-        }
-        // Without face areas (or for algebraicPair) the coefficient magnitudes weigh the faces; they
-        // change with the matrix, so nothing is cached.
-        _ => Arc::new(agglomerate(
-            addr,
-            a.upper.iter().map(|u| u.abs()).collect(),
-            g,
-        )),
-    };
-    // Coarse matrices: mats[l] is level l + 1.
-    let mut mats: Vec<(LduMatrix, Vec<Interface>)> = Vec::with_capacity(agg.steps.len());
-    for (l, s) in agg.steps.iter().enumerate() {
-        let (fa, fifs) = if l == 0 {
-            (a, ifs)
-        } else {
-            (&mats[l - 1].0, &mats[l - 1].1[..])
-        };
-        let m = coarse_matrix(fa, fifs, s);
-        mats.push(m);
-    }
-    let nl = mats.len();
-    let level_addr = |l: usize| &agg.steps[l].addr;
-    let mut smoothers: Vec<Smooth> = Vec::with_capacity(nl + 1);
-    smoothers.push(Smooth::new(g.smoother, a, addr));
-    for (l, (m, _)) in mats.iter().enumerate() {
-        smoothers.push(Smooth::new(g.smoother, m, level_addr(l)));
-    }
-    let coarsest = if nl == 0 {
-        None
-    } else {
-        let (m, mifs) = &mats[nl - 1];
-        Some(if g.direct_solve_coarsest {
-            Coarsest::Direct(dense(m, level_addr(nl - 1), mifs).lu())
-        } else {
-            let kind = if m.symmetric() {
-                SolverKind::Pcg {
-                    precond: Preconditioner::Dic,
-                }
-            } else {
-                SolverKind::PBiCGStab {
-                    precond: Preconditioner::Dilu,
-                }
-            };
-            Coarsest::Iterative(
-                SolverControls::new(kind).with_tolerance(ctl.tolerance, ctl.rel_tol),
-            )
-        })
-    };
-    let mut cc: Vec<Vec<f64>> = mats.iter().map(|(m, _)| vec![0.0; m.diag.len()]).collect();
-    let mut cs: Vec<Vec<f64>> = cc.clone();
-    let mut scratch1 = vec![0.0; n];
-    let mut scratch2 = vec![0.0; n];
-
+    let mut h = Hierarchy::build(a, addr, ifs, g, ctl.tolerance, ctl.rel_tol)?;
     loop {
-        if nl == 0 {
-            // Too few cells for a coarse level: GAMG degenerates to smoothing the finest level.
-            smoothers[0].smooth(a, addr, ifs, x, b, g.n_finest_sweeps.max(1));
-        } else {
-            v_cycle(
-                a,
-                addr,
-                ifs,
-                g,
-                scale_correction,
-                &agg,
-                &mats,
-                &mut smoothers,
-                coarsest.as_ref(),
-                x,
-                b,
-                &mut ax,
-                &mut corr,
-                &res,
-                &mut cc,
-                &mut cs,
-                &mut scratch1,
-                &mut scratch2,
-            );
-        }
+        h.cycle(a, addr, ifs, x, b, &mut ax, &mut corr, &res);
         a.amul_v(addr, ifs, x, &mut ax);
         for ((r, &bb), &aa) in res.iter_mut().zip(b).zip(&ax) {
             *r = bb - aa;
@@ -566,7 +678,7 @@ fn v_cycle(
             let (m, mifs) = &mats[top];
             cc[top].iter_mut().for_each(|v| *v = 0.0);
             if m.symmetric() {
-                pcg(
+                let _ = pcg(
                     m,
                     la(top),
                     mifs,
@@ -577,7 +689,7 @@ fn v_cycle(
                     "coarsestLevelCorr",
                 );
             } else {
-                pbicgstab(
+                let _ = pbicgstab(
                     m,
                     la(top),
                     mifs,

@@ -19,8 +19,8 @@ mod solvers;
 
 pub use addressing::LduAddressing;
 pub use controls::{
-    Agglomerator, GamgControls, Preconditioner, Smoother, SolverControls, SolverKind,
-    SolverPerformance, fmt_g,
+    Agglomerator, GamgControls, GamgPreconditionerControls, Preconditioner, Smoother,
+    SolverControls, SolverKind, SolverPerformance, fmt_g,
 };
 pub use gamg::face_area_pair_weights;
 pub use matrix::{Interface, LduMatrix, SMALL, VSMALL, norm_factor, sum_mag, sum_prod, verify};

@@ -3,11 +3,12 @@
 
 use super::addressing::LduAddressing;
 use super::controls::Preconditioner;
-use super::matrix::LduMatrix;
+use super::matrix::{Interface, LduMatrix};
 
 /// A factorised preconditioner with its reciprocal diagonal (and FDIC's face factors).
 pub(crate) struct Precon {
     kind: Preconditioner,
+    gamg: Option<Box<super::gamg::GamgPrecond>>,
     rd: Vec<f64>,
     // FDIC: upper[f] / D[upper[f]] and upper[f] / D[lower[f]].
     rdu_upper: Vec<f64>,
@@ -41,9 +42,17 @@ pub(crate) fn dilu_reciprocal_d(a: &LduMatrix, addr: &LduAddressing) -> Vec<f64>
 }
 
 impl Precon {
-    pub(crate) fn new(kind: Preconditioner, a: &LduMatrix, addr: &LduAddressing) -> Self {
+    /// Builds the preconditioner; GAMG needs its controls and the interfaces.
+    pub(crate) fn new(
+        kind: Preconditioner,
+        a: &LduMatrix,
+        addr: &LduAddressing,
+        ifs: &[Interface],
+        gamg: Option<&super::controls::GamgPreconditionerControls>,
+    ) -> Result<Self, String> {
         let mut p = Precon {
             kind,
+            gamg: None,
             rd: Vec::new(),
             rdu_upper: Vec::new(),
             rdl_upper: Vec::new(),
@@ -68,16 +77,27 @@ impl Precon {
                     .collect();
             }
             Preconditioner::Dilu => p.rd = dilu_reciprocal_d(a, addr),
+            Preconditioner::Gamg => {
+                let c = gamg.ok_or("preconditioner GAMG without its controls")?;
+                p.gamg = Some(Box::new(super::gamg::GamgPrecond::new(a, addr, ifs, c)?));
+            }
         }
-        p
+        Ok(p)
     }
 
     /// `w = M^-T r` (the transposed preconditioner of PBiCG). Only called inside a solve, after
     /// `verify` accepted the matrix and addressing.
-    pub(crate) fn apply_t(&self, a: &LduMatrix, addr: &LduAddressing, r: &[f64], w: &mut [f64]) {
+    pub(crate) fn apply_t(
+        &mut self,
+        a: &LduMatrix,
+        addr: &LduAddressing,
+        ifs: &[Interface],
+        r: &[f64],
+        w: &mut [f64],
+    ) {
         if self.kind != Preconditioner::Dilu {
             // none, diagonal and the (symmetric) DIC family are their own transposes.
-            return self.apply(a, addr, r, w);
+            return self.apply(a, addr, ifs, r, w);
         }
         let (la, ua) = (&addr.lower[..], &addr.upper[..]);
         let rd = &self.rd[..];
@@ -105,12 +125,22 @@ impl Precon {
     }
 
     /// `w = M^-1 r`. Only called inside a solve, after `verify` accepted the matrix and addressing.
-    pub(crate) fn apply(&self, a: &LduMatrix, addr: &LduAddressing, r: &[f64], w: &mut [f64]) {
+    pub(crate) fn apply(
+        &mut self,
+        a: &LduMatrix,
+        addr: &LduAddressing,
+        ifs: &[Interface],
+        r: &[f64],
+        w: &mut [f64],
+    ) {
+        if let Some(g) = &mut self.gamg {
+            return g.apply(a, addr, ifs, r, w);
+        }
         let (la, ua) = (&addr.lower[..], &addr.upper[..]);
         let n = w.len();
         debug_assert!(r.len() == n && ua.iter().all(|&u| (u as usize) < n));
         match self.kind {
-            Preconditioner::None => w.copy_from_slice(r),
+            Preconditioner::None | Preconditioner::Gamg => w.copy_from_slice(r),
             Preconditioner::Diagonal => {
                 for ((wc, &rc), &d) in w.iter_mut().zip(r).zip(&self.rd) {
                     *wc = d * rc;

@@ -44,7 +44,7 @@ pub fn solve(
                 )));
             }
             check_precond(*precond, sym, ctl, field)?;
-            Ok(pcg(a, addr, interfaces, x, b, ctl, *precond, field))
+            pcg(a, addr, interfaces, x, b, ctl, *precond, field)
         }
         SolverKind::PBiCG { precond } => {
             if sym {
@@ -57,11 +57,18 @@ pub fn solve(
                 )));
             }
             check_precond(*precond, sym, ctl, field)?;
-            Ok(pbicg(a, addr, interfaces, x, b, ctl, *precond, field))
+            if *precond == Preconditioner::Gamg {
+                return Err(LinalgError::Selection(context(
+                    ctl,
+                    field,
+                    "PBiCG cannot use preconditioner GAMG (no transposed V-cycle); use PBiCGStab".into(),
+                )));
+            }
+            pbicg(a, addr, interfaces, x, b, ctl, *precond, field)
         }
         SolverKind::PBiCGStab { precond } => {
             check_precond(*precond, sym, ctl, field)?;
-            Ok(pbicgstab(a, addr, interfaces, x, b, ctl, *precond, field))
+            pbicgstab(a, addr, interfaces, x, b, ctl, *precond, field)
         }
         SolverKind::Smooth { smoother, n_sweeps } => {
             if !smoother.accepts(sym) {
@@ -162,7 +169,7 @@ pub(crate) fn pcg(
     ctl: &SolverControls,
     precond: Preconditioner,
     field: &str,
-) -> SolverPerformance {
+) -> Result<SolverPerformance, LinalgError> {
     let n = x.len();
     let mut perf = SolverPerformance::new(format!("{}PCG", precond.name()), field);
     let mut pa = vec![0.0; n];
@@ -176,11 +183,12 @@ pub(crate) fn pcg(
     perf.initial_residual = sum_mag(&ra) / nf;
     perf.final_residual = perf.initial_residual;
     if ctl.min_iter > 0 || !perf.check_convergence(ctl.tolerance, ctl.rel_tol) {
-        let pc = Precon::new(precond, a, addr);
+        let mut pc = Precon::new(precond, a, addr, ifs, ctl.gamg_preconditioner.as_deref())
+            .map_err(|m| LinalgError::Input(context(ctl, field, m)))?;
         let mut wr = 1e20_f64;
         loop {
             let wr_old = wr;
-            pc.apply(a, addr, &ra, &mut wa);
+            pc.apply(a, addr, ifs, &ra, &mut wa);
             wr = sum_prod(&wa, &ra);
             if perf.n_iterations == 0 {
                 pa.copy_from_slice(&wa);
@@ -213,7 +221,7 @@ pub(crate) fn pcg(
             }
         }
     }
-    perf
+    Ok(perf)
 }
 
 /// Preconditioned bi-conjugate gradients (OpenFOAM's PBiCG).
@@ -227,7 +235,7 @@ pub(crate) fn pbicg(
     ctl: &SolverControls,
     precond: Preconditioner,
     field: &str,
-) -> SolverPerformance {
+) -> Result<SolverPerformance, LinalgError> {
     let n = x.len();
     let mut perf = SolverPerformance::new(format!("{}PBiCG", precond.name()), field);
     let mut pa = vec![0.0; n];
@@ -243,12 +251,13 @@ pub(crate) fn pbicg(
         // The transpose residual starts from b - A^T x.
         a.tmul_v(addr, ifs, x, &mut wt);
         let mut rt: Vec<f64> = b.iter().zip(&wt).map(|(&bb, &w)| bb - w).collect();
-        let pc = Precon::new(precond, a, addr);
+        let mut pc = Precon::new(precond, a, addr, ifs, ctl.gamg_preconditioner.as_deref())
+            .map_err(|m| LinalgError::Input(context(ctl, field, m)))?;
         let mut wrt = 0.0_f64;
         loop {
             let wrt_old = wrt;
-            pc.apply(a, addr, &ra, &mut wa);
-            pc.apply_t(a, addr, &rt, &mut wt);
+            pc.apply(a, addr, ifs, &ra, &mut wa);
+            pc.apply_t(a, addr, ifs, &rt, &mut wt);
             wrt = sum_prod(&wa, &rt);
             if perf.n_iterations == 0 {
                 pa.copy_from_slice(&wa);
@@ -282,7 +291,7 @@ pub(crate) fn pbicg(
             }
         }
     }
-    perf
+    Ok(perf)
 }
 
 /// Preconditioned stabilised bi-conjugate gradients (OpenFOAM's PBiCGStab).
@@ -296,7 +305,7 @@ pub(crate) fn pbicgstab(
     ctl: &SolverControls,
     precond: Preconditioner,
     field: &str,
-) -> SolverPerformance {
+) -> Result<SolverPerformance, LinalgError> {
     let n = x.len();
     let mut perf = SolverPerformance::new(format!("{}PBiCGStab", precond.name()), field);
     let mut pa = vec![0.0; n];
@@ -316,7 +325,8 @@ pub(crate) fn pbicgstab(
         let mut ta = vec![0.0; n];
         let r0 = ra.clone();
         let (mut r0r, mut alpha, mut omega) = (0.0_f64, 0.0_f64, 0.0_f64);
-        let pc = Precon::new(precond, a, addr);
+        let mut pc = Precon::new(precond, a, addr, ifs, ctl.gamg_preconditioner.as_deref())
+            .map_err(|m| LinalgError::Input(context(ctl, field, m)))?;
         loop {
             let r0r_old = r0r;
             r0r = sum_prod(&r0, &ra);
@@ -334,7 +344,7 @@ pub(crate) fn pbicgstab(
                     *p = r + beta * (*p - omega * ay);
                 }
             }
-            pc.apply(a, addr, &pa, &mut ya);
+            pc.apply(a, addr, ifs, &pa, &mut ya);
             a.amul_v(addr, ifs, &ya, &mut aya);
             alpha = r0r / sum_prod(&r0, &aya);
             for ((s, &r), &ay) in sa.iter_mut().zip(&ra).zip(&aya) {
@@ -347,9 +357,9 @@ pub(crate) fn pbicgstab(
                     *xc += alpha * y;
                 }
                 perf.n_iterations += 1;
-                return perf;
+                return Ok(perf);
             }
-            pc.apply(a, addr, &sa, &mut za);
+            pc.apply(a, addr, ifs, &sa, &mut za);
             a.amul_v(addr, ifs, &za, &mut ta);
             let tt = ta.iter().fold(0.0, |s, &t| s + t * t);
             omega = sum_prod(&ta, &sa) / tt;
@@ -369,7 +379,7 @@ pub(crate) fn pbicgstab(
             }
         }
     }
-    perf
+    Ok(perf)
 }
 
 /// OpenFOAM's smoothSolver: `n_sweeps` sweeps between residual evaluations.
@@ -688,7 +698,7 @@ mod tests {
             "U",
         )
         .unwrap_err();
-        assert!(e.to_string().contains("DILU diagonal none"), "{e}");
+        assert!(e.to_string().contains("DILU GAMG diagonal none"), "{e}");
         let (s, saddr) = chain(4, 3.0, None);
         let e = solve(
             &s,
