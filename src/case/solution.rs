@@ -50,6 +50,7 @@ pub struct FvSolution {
     pub dict: Dict,
     fields_relax: Option<Dict>,
     equations_relax: Option<Dict>,
+    face_weights: Option<std::sync::Arc<[f64]>>,
 }
 
 impl FvSolution {
@@ -86,6 +87,7 @@ impl FvSolution {
             dict,
             fields_relax,
             equations_relax,
+            face_weights: None,
         })
     }
 
@@ -127,7 +129,19 @@ impl FvSolution {
                 ),
             ));
         };
-        solver_controls(e)
+        let mut c = solver_controls(e)?;
+        if let Some(w) = &self.face_weights {
+            c.set_face_weights(w.clone());
+        }
+        Ok(c)
+    }
+
+    /// Gives every GAMG (solver or preconditioner) returned by [`FvSolution::solver`] the mesh's
+    /// faceAreaPair weights (from `linalg::face_area_pair_weights` of the internal-face area vectors),
+    /// as OpenFOAM agglomerates; one shared `Arc` also lets the agglomeration be cached between
+    /// solves. Without it GAMG pairs cells by `|upper|` and re-agglomerates at every solve.
+    pub fn set_face_weights(&mut self, w: std::sync::Arc<[f64]>) {
+        self.face_weights = Some(w);
     }
 
     /// The algorithm dictionary `name` (`PISO`, `PIMPLE`, `SIMPLE`), if present.
@@ -425,6 +439,16 @@ relaxationFactors { fields { p 0.3; } equations { U 0.7; ".*Final" 1; } }
             (0, 2, 2)
         );
         assert_eq!(s.solver("Phi").unwrap().max_iter, 50);
+        let mut s2 = s.clone();
+        let w: std::sync::Arc<[f64]> = vec![1.0, 2.0].into();
+        s2.set_face_weights(w.clone());
+        let SolverKind::Gamg(g2) = s2.solver("Phi").unwrap().kind else {
+            panic!("not GAMG")
+        };
+        assert!(std::sync::Arc::ptr_eq(
+            g2.face_weights.as_ref().unwrap(),
+            &w
+        ));
         assert_eq!(
             s.solver("T").unwrap().kind,
             SolverKind::PBiCGStab {

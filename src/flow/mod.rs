@@ -857,7 +857,11 @@ pub fn run(
     if flow.form != Form::Ico {
         // pimpleFoam and DPMFoam print the Courant number once before the loop.
         let (mean, max) = flow.courant(mesh, dt);
-        say(&format!("Courant Number mean: {} max: {}", g6(mean), g6(max)));
+        say(&format!(
+            "Courant Number mean: {} max: {}",
+            g6(mean),
+            g6(max)
+        ));
     }
     say("\nStarting time loop\n");
     while t < control.end_time - 0.5 * dt {
