@@ -96,7 +96,16 @@ impl Flow {
         mesh: &FvMesh,
         carrier: &Carrier,
     ) -> FoamResult<Flow> {
-        let solution = FvSolution::read(case)?;
+        let mut solution = FvSolution::read(case)?;
+        // GAMG agglomerates by faceAreaPair weights, computed once per mesh as OpenFOAM does; the
+        // shared weights also let the agglomeration be cached between solves.
+        let areas: Vec<[f64; 3]> = mesh.sf[..mesh.n_internal]
+            .iter()
+            .map(|s| [s.x, s.y, s.z])
+            .collect();
+        solution.set_face_weights(std::sync::Arc::from(crate::linalg::face_area_pair_weights(
+            &areas,
+        )));
         let controls = Controls::read(&solution)?;
         let form = match (controls.algorithm, &carrier.phase) {
             (Algorithm::Piso, _) => Form::Ico,
