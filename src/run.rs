@@ -192,7 +192,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     if let CarrierMode::Solve(why) = &scene.carrier {
         if settings.is_none() {
             // The carrier alone (icoFoam/pimpleFoam cases, or a cloud-free DPMFoam case).
-            let fv = crate::field::FvMesh::new(&mesh, &geom);
+            let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
             let mut log = |s: &str| say(s);
             let s = crate::flow::run(
                 case,

@@ -24,14 +24,22 @@ pub struct FvPatch {
     pub face_cells: Vec<u32>,
     /// Unit normals (out of the domain).
     pub nf: Vec<Vector3<f64>>,
-    /// `1/|n·(Cf - C)|` (1/m): OpenFOAM's boundary delta coefficients (ESI: patch-normal delta).
+    /// `1/|n·(Cf - C)|` (1/m): OpenFOAM's boundary delta coefficients (ESI: patch-normal delta);
+    /// `1/|d|` across a cyclic pair.
     pub delta_coeffs: Vec<f64>,
+    /// The pairing and interpolation geometry of a `cyclic` patch (None for every other type).
+    pub coupling: Option<Box<super::cyclic::Coupling>>,
 }
 
 impl FvPatch {
     /// True for `empty` patches (no faces in any field).
     pub fn is_empty_patch(&self) -> bool {
         self.kind == "empty"
+    }
+
+    /// True for coupled (cyclic) patches, whose faces join two cells of the mesh.
+    pub fn coupled(&self) -> bool {
+        self.coupling.is_some()
     }
 }
 
@@ -73,8 +81,21 @@ pub struct FvMesh {
 }
 
 impl FvMesh {
-    /// Builds the finite-volume data of a mesh.
+    /// Builds the finite-volume data of a mesh, coupling its cyclic patches; an error if a cyclic
+    /// pair does not match (see [`super::cyclic::couple`]).
+    pub fn try_new(mesh: &PolyMesh, geom: &Geometry) -> crate::foam::FoamResult<FvMesh> {
+        let mut fv = FvMesh::uncoupled(mesh, geom);
+        super::cyclic::couple(mesh, geom, &mut fv.patches)?;
+        Ok(fv)
+    }
+
+    /// Builds the finite-volume data of a mesh; cyclic patches are coupled when they match and left
+    /// uncoupled otherwise (use [`FvMesh::try_new`] on meshes a user gave, to hear why).
     pub fn new(mesh: &PolyMesh, geom: &Geometry) -> FvMesh {
+        FvMesh::try_new(mesh, geom).unwrap_or_else(|_| FvMesh::uncoupled(mesh, geom))
+    }
+
+    fn uncoupled(mesh: &PolyMesh, geom: &Geometry) -> FvMesh {
         let n_cells = mesh.n_cells();
         let n_internal = mesh.n_internal_faces();
         let owner: Vec<u32> = mesh.owner[..n_internal].iter().map(|&o| o as u32).collect();
@@ -132,6 +153,7 @@ impl FvMesh {
                     face_cells,
                     nf,
                     delta_coeffs,
+                    coupling: None,
                 }
             })
             .collect();

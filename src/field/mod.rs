@@ -5,6 +5,7 @@
 // the same face or cell number; explicit indices keep them in step and readable.
 #![allow(clippy::needless_range_loop)]
 
+pub mod cyclic;
 pub mod fvmesh;
 pub mod patch;
 pub mod value;
@@ -37,7 +38,7 @@ pub struct VolField<T> {
 }
 
 /// A face field of scalars (fluxes): internal faces and one value array per patch (empty on `empty`
-/// patches). Patch conditions are `calculated` (`empty` on empty patches).
+/// patches). Patch conditions are `calculated` (`empty` on empty patches, `cyclic` on cyclic ones).
 #[derive(Clone, Debug)]
 pub struct SurfaceField {
     /// Object name (`phi`).
@@ -107,6 +108,8 @@ impl SurfaceField {
             .map(|(p, v)| {
                 let ty = if p.is_empty_patch() {
                     "empty"
+                } else if p.coupled() {
+                    "cyclic"
                 } else {
                     "calculated"
                 };
@@ -143,6 +146,8 @@ impl SurfaceField {
             let mut pd = Dict::default();
             if p.is_empty_patch() {
                 put(&mut pd, "type", vec![Item::Word("empty".into())]);
+            } else if p.coupled() {
+                put(&mut pd, "type", vec![Item::Word("cyclic".into())]);
             } else {
                 put(&mut pd, "type", vec![Item::Word("calculated".into())]);
             }
@@ -288,6 +293,16 @@ fn parse_bc<T: FieldValue>(
             ),
         ));
     }
+    if patch.coupled() != (ty == "cyclic") {
+        return Err(FoamError::at(
+            &te.pos,
+            format!(
+                "field '{field}', patch '{}': condition '{ty}' on a mesh patch of type '{}'; a \
+                 'cyclic' mesh patch takes exactly the 'cyclic' condition, and only there",
+                patch.name, patch.kind
+            ),
+        ));
+    }
     let zeros = || vec![T::zero(); n];
     let (bc, value) = match ty {
         "fixedValue" => (Bc::FixedValue, read_values(d, "value", n)?),
@@ -306,6 +321,7 @@ fn parse_bc<T: FieldValue>(
         "symmetry" => (Bc::Symmetry, zeros()),
         "symmetryPlane" => (Bc::SymmetryPlane, zeros()),
         "empty" => (Bc::Empty, Vec::new()),
+        "cyclic" => (Bc::Cyclic, zeros()),
         other => {
             return Err(FoamError::at(
                 &te.pos,

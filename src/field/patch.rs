@@ -21,6 +21,7 @@ pub const SUPPORTED: &[&str] = &[
     "empty",
     "fixedGradient",
     "extrapolatedCalculated",
+    "cyclic",
 ];
 
 /// A patch condition type.
@@ -46,6 +47,9 @@ pub enum Bc<T> {
     SymmetryPlane,
     /// No faces: the direction is not solved.
     Empty,
+    /// Coupled to the neighbour patch of a translational cyclic pair (the coupling is the mesh
+    /// patch's): the face value interpolates the cells on both sides.
+    Cyclic,
 }
 
 impl<T: FieldValue> Bc<T> {
@@ -62,6 +66,7 @@ impl<T: FieldValue> Bc<T> {
             Bc::Symmetry => "symmetry",
             Bc::SymmetryPlane => "symmetryPlane",
             Bc::Empty => "empty",
+            Bc::Cyclic => "cyclic",
         }
     }
 
@@ -125,6 +130,13 @@ impl<T: FieldValue> PatchField<T> {
                     *v = (c + c.reflect(&patch.nf[i])) * 0.5;
                 }
             }
+            Bc::Cyclic => {
+                if let Some(cp) = &patch.coupling {
+                    for (i, v) in self.value.iter_mut().enumerate() {
+                        *v = cp.interpolate(patch.face_cells[i], i, internal);
+                    }
+                }
+            }
         }
     }
 
@@ -139,6 +151,10 @@ impl<T: FieldValue> PatchField<T> {
                 Bc::Slip | Bc::Symmetry | Bc::SymmetryPlane => {
                     (c.reflect(&patch.nf[i]) - c) * (0.5 * patch.delta_coeffs[i])
                 }
+                Bc::Cyclic if patch.coupled() => {
+                    let n = patch.coupling.as_ref().map_or(0, |cp| cp.nbr_cells[i]);
+                    (internal[n as usize] - c) * patch.delta_coeffs[i]
+                }
                 _ => (self.value[i] - c) * patch.delta_coeffs[i],
             };
             out.push(g);
@@ -146,7 +162,8 @@ impl<T: FieldValue> PatchField<T> {
     }
 
     /// `valueInternalCoeffs` and `valueBoundaryCoeffs` at each face, or an error for conditions
-    /// without coefficients.
+    /// without coefficients. On a cyclic patch they are the patch weights `w` and `1 - w`, and the
+    /// boundary coefficient multiplies the neighbour cell's value.
     pub fn value_coeffs(
         &self,
         patch: &FvPatch,
@@ -161,6 +178,10 @@ impl<T: FieldValue> PatchField<T> {
                 Bc::FixedValue | Bc::NoSlip => (T::zero(), self.value[i]),
                 Bc::ZeroGradient => (T::splat(1.0), T::zero()),
                 Bc::FixedGradient(g) => (T::splat(1.0), g[i] * (1.0 / patch.delta_coeffs[i])),
+                Bc::Cyclic if patch.coupled() => {
+                    let w = patch.coupling.as_ref().map_or(1.0, |cp| cp.weights[i]);
+                    (T::splat(w), T::splat(1.0 - w))
+                }
                 bc if bc.is_transform() => {
                     let c = internal[patch.face_cells[i] as usize];
                     let a = T::splat(1.0) - T::sym_diag(&patch.nf[i]);
@@ -174,7 +195,8 @@ impl<T: FieldValue> PatchField<T> {
         Ok(())
     }
 
-    /// `gradientInternalCoeffs` and `gradientBoundaryCoeffs` at each face.
+    /// `gradientInternalCoeffs` and `gradientBoundaryCoeffs` at each face; on a cyclic patch
+    /// `-deltaCoeffs` and `+deltaCoeffs`, the latter multiplying the neighbour cell's value.
     pub fn gradient_coeffs(
         &self,
         patch: &FvPatch,
@@ -190,6 +212,7 @@ impl<T: FieldValue> PatchField<T> {
                 Bc::FixedValue | Bc::NoSlip => (T::splat(-dc), self.value[i] * dc),
                 Bc::ZeroGradient => (T::zero(), T::zero()),
                 Bc::FixedGradient(g) => (T::zero(), g[i]),
+                Bc::Cyclic if patch.coupled() => (T::splat(-dc), T::splat(dc)),
                 bc if bc.is_transform() => {
                     let c = internal[patch.face_cells[i] as usize];
                     let n: &Vector3<f64> = &patch.nf[i];
@@ -220,6 +243,7 @@ mod tests {
             face_cells: vec![0],
             nf: vec![Vector3::new(0.0, 1.0, 0.0)],
             delta_coeffs: vec![4.0],
+            coupling: None,
         }
     }
 

@@ -62,6 +62,13 @@ pub struct Flow {
     /// Sum of the global continuity errors so far.
     pub cumulative_cont_err: f64,
     div_buf: Vec<f64>,
+    /// The case's fvOptions (sources in the momentum equation, `UEqn == fvOptions(U)`).
+    pub options: crate::fv::options::FvOptions,
+    /// An explicit momentum source per cell (m/s^2), added to the right-hand side of the momentum
+    /// equation beside the fvOptions (for manufactured solutions and coupling code).
+    pub momentum_source: Option<crate::fv::options::CellSource>,
+    /// The time of the current fields (s); `step` advances it.
+    pub time: f64,
 }
 
 fn g6(x: f64) -> String {
@@ -155,6 +162,9 @@ impl Flow {
             p_ref,
             cumulative_cont_err: 0.0,
             div_buf: Vec::new(),
+            options: crate::fv::options::FvOptions::read(case)?,
+            momentum_source: None,
+            time: 0.0,
         })
     }
 
@@ -184,6 +194,7 @@ impl Flow {
                 "the Courant number is not finite: the solution diverged",
             ));
         }
+        self.time += dt;
         // The new time level: the current fields become the old ones.
         self.u_old.internal.clone_from(&self.u.internal);
         for (o, n) in self.u_old.patches.iter_mut().zip(&self.u.patches) {
@@ -231,6 +242,11 @@ impl Flow {
                 .collect();
             let d = fvc::div_tensor(mesh, &t, &tb);
             m.add_explicit_rhs(mesh, &d);
+        }
+        self.options
+            .subtract_from(mesh, &self.u.name, self.time, &self.u.internal, &mut m);
+        if let Some(s) = &self.momentum_source {
+            m.add_explicit_rhs(mesh, s);
         }
         Ok(m)
     }
@@ -284,6 +300,10 @@ impl Flow {
                     w * r_au[mesh.owner[f] as usize] + (1.0 - w) * r_au[mesh.neighbour[f] as usize];
             }
             for (pi, p) in mesh.patches.iter().enumerate() {
+                if let Some(v) = fvc::coupled_face_values(p, &r_au) {
+                    r_au_f.patches[pi] = v;
+                    continue;
+                }
                 for (i, c) in p.face_cells.iter().enumerate() {
                     r_au_f.patches[pi][i] = r_au[*c as usize];
                 }
@@ -391,7 +411,9 @@ impl Flow {
 /// fluxes do not balance.
 fn adjust_phi(phi: &mut SurfaceField, u: &VolField<V3>) -> FoamResult<()> {
     let (mut mass_in, mut fixed_out, mut adjustable_out) = (0.0, 0.0, 0.0);
-    for (pv, up) in phi.patches.iter().zip(&u.patches) {
+    // Coupled (cyclic) faces carry flux between cells of the domain: never counted nor scaled.
+    let open = |up: &crate::field::PatchField<V3>| up.bc != crate::field::Bc::Cyclic;
+    for (pv, up) in phi.patches.iter().zip(&u.patches).filter(|(_, up)| open(up)) {
         let fixed = up.bc.fixes_value();
         for &x in pv {
             if x < 0.0 {
@@ -418,7 +440,7 @@ fn adjust_phi(phi: &mut SurfaceField, u: &VolField<V3>) -> FoamResult<()> {
         )));
     }
     for (pv, up) in phi.patches.iter_mut().zip(&u.patches) {
-        if !up.bc.fixes_value() {
+        if !up.bc.fixes_value() && open(up) {
             for x in pv.iter_mut().filter(|x| **x > 0.0) {
                 *x *= factor;
             }
@@ -454,6 +476,7 @@ pub fn run(
 ) -> FoamResult<FlowSummary> {
     use crate::case::{WriteControl, time_name};
     let mut flow = Flow::read(case, &case.join(start_name), mesh, carrier)?;
+    flow.time = start;
     let wopts = control.write_options();
     let dt = control.delta_t;
     let mut t = start;

@@ -6,7 +6,24 @@ use nalgebra::{Matrix3, Vector3};
 use crate::field::{FieldValue, FvMesh, SurfaceField, VolField};
 use crate::foam::Dims;
 
-/// Linear face values of a cell field: internal faces, and the patch values on patches.
+/// The linear face values of cell values `cells` on a patch: the cells on both sides of a cyclic
+/// patch (as OpenFOAM's linear scheme on coupled patches), else `None` (the patch values count).
+pub fn coupled_face_values<T: FieldValue>(
+    p: &crate::field::FvPatch,
+    cells: &[T],
+) -> Option<Vec<T>> {
+    let cp = p.coupling.as_ref()?;
+    Some(
+        p.face_cells
+            .iter()
+            .enumerate()
+            .map(|(i, c)| cp.interpolate(*c, i, cells))
+            .collect(),
+    )
+}
+
+/// Linear face values of a cell field: internal faces, and the patch values on patches (the
+/// interpolated cells on cyclic patches).
 pub fn interpolate<T: FieldValue>(mesh: &FvMesh, vf: &VolField<T>) -> (Vec<T>, Vec<Vec<T>>) {
     let fi = (0..mesh.n_internal)
         .map(|f| {
@@ -15,7 +32,12 @@ pub fn interpolate<T: FieldValue>(mesh: &FvMesh, vf: &VolField<T>) -> (Vec<T>, V
                 + vf.internal[mesh.neighbour[f] as usize] * (1.0 - w)
         })
         .collect();
-    let fb = vf.patches.iter().map(|p| p.value.clone()).collect();
+    let fb = mesh
+        .patches
+        .iter()
+        .zip(&vf.patches)
+        .map(|(p, pf)| coupled_face_values(p, &vf.internal).unwrap_or_else(|| pf.value.clone()))
+        .collect();
     (fi, fb)
 }
 
@@ -47,7 +69,10 @@ pub fn flux(mesh: &FvMesh, u: &VolField<Vector3<f64>>, name: &str) -> SurfaceFie
         .iter()
         .zip(&u.patches)
         .map(|(p, pf)| {
-            pf.value
+            let coupled = coupled_face_values(p, &u.internal);
+            coupled
+                .as_ref()
+                .unwrap_or(&pf.value)
                 .iter()
                 .enumerate()
                 .map(|(i, v)| v.dot(&mesh.sf[p.start + i]))
@@ -117,7 +142,9 @@ pub fn grad_component<T: FieldValue>(
         out[n] -= s;
     }
     for (p, pf) in mesh.patches.iter().zip(&vf.patches) {
-        for (i, (c, x)) in p.face_cells.iter().zip(&pf.value).enumerate() {
+        let coupled = coupled_face_values(p, &vf.internal);
+        let values = coupled.as_ref().unwrap_or(&pf.value);
+        for (i, (c, x)) in p.face_cells.iter().zip(values).enumerate() {
             out[*c as usize] += mesh.sf[p.start + i] * x.cmpt(d);
         }
     }
@@ -195,7 +222,9 @@ pub fn grad_vector(
         g[n] -= t;
     }
     for (p, pf) in mesh.patches.iter().zip(&u.patches) {
-        for (i, (c, x)) in p.face_cells.iter().zip(&pf.value).enumerate() {
+        let coupled = coupled_face_values(p, &u.internal);
+        let values = coupled.as_ref().unwrap_or(&pf.value);
+        for (i, (c, x)) in p.face_cells.iter().zip(values).enumerate() {
             g[*c as usize] += mesh.sf[p.start + i] * x.transpose();
         }
     }
@@ -208,6 +237,19 @@ pub fn grad_vector(
         .iter()
         .zip(&u.patches)
         .map(|(p, pf)| {
+            // Coupled patches keep the interpolated cell gradients (OpenFOAM corrects the normal
+            // part on the other patches only).
+            if let Some(cp) = &p.coupling {
+                return p
+                    .face_cells
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| {
+                        let w = cp.weights[i];
+                        g[*c as usize] * w + g[cp.nbr_cells[i] as usize] * (1.0 - w)
+                    })
+                    .collect();
+            }
             pf.sn_grad(p, &u.internal, &mut sn);
             p.face_cells
                 .iter()
@@ -247,6 +289,13 @@ pub fn div_tensor(
     }
     for (p, pb) in mesh.patches.iter().zip(tb) {
         for (i, (c, x)) in p.face_cells.iter().zip(pb).enumerate() {
+            let x = match &p.coupling {
+                Some(cp) => {
+                    let w = cp.weights[i];
+                    t[*c as usize] * w + t[cp.nbr_cells[i] as usize] * (1.0 - w)
+                }
+                None => *x,
+            };
             out[*c as usize] += x.transpose() * mesh.sf[p.start + i];
         }
     }

@@ -46,6 +46,20 @@ pub fn div<T: FieldValue>(
     m.neg_sum_diag(mesh);
     let (mut a, mut b) = (Vec::new(), Vec::new());
     for (pi, p) in mesh.patches.iter().enumerate() {
+        if let Some(cp) = &p.coupling {
+            // The scheme's weights on the coupled faces; the boundary coefficient multiplies the
+            // neighbour cell's value.
+            for i in 0..p.size {
+                let pf = phi.patches[pi][i];
+                let w = match scheme {
+                    Interp::Linear => cp.weights[i],
+                    Interp::Upwind => f64::from(u8::from(pf >= 0.0)),
+                };
+                m.internal_coeffs[pi][i] = T::splat(w * pf);
+                m.boundary_coeffs[pi][i] = T::splat(-(1.0 - w) * pf);
+            }
+            continue;
+        }
         psi.patches[pi].value_coeffs(p, &psi.internal, &mut a, &mut b)?;
         for i in 0..p.size {
             let pf = phi.patches[pi][i];
@@ -98,6 +112,20 @@ pub fn laplacian<T: FieldValue>(
     m.neg_sum_diag(mesh);
     let (mut a, mut b) = (Vec::new(), Vec::new());
     for (pi, p) in mesh.patches.iter().enumerate() {
+        if let Some(cp) = &p.coupling {
+            // -gamma |S| dc on the diagonal and as the coefficient of the neighbour cell, dc the
+            // scheme's delta coefficients across the pair.
+            for i in 0..p.size {
+                let dc = match scheme.sn_grad {
+                    SnGrad::Orthogonal => p.delta_coeffs[i],
+                    SnGrad::Corrected | SnGrad::Uncorrected => cp.non_orth_delta_coeffs[i],
+                };
+                let g = gamma.patch(pi, i) * mesh.mag_sf[p.start + i] * dc;
+                m.internal_coeffs[pi][i] = T::splat(-g);
+                m.boundary_coeffs[pi][i] = T::splat(-g);
+            }
+            continue;
+        }
         psi.patches[pi].gradient_coeffs(p, &psi.internal, &mut a, &mut b)?;
         for i in 0..p.size {
             let g = gamma.patch(pi, i) * mesh.mag_sf[p.start + i];
@@ -109,6 +137,11 @@ pub fn laplacian<T: FieldValue>(
         // The explicit non-orthogonal part: gamma |S| (k · (grad psi)_f) per face, k the correction
         // vector; zero on non-coupled patches.
         let mut corr = vec![T::zero(); mesh.n_internal];
+        let mut corr_b: Vec<Vec<T>> = mesh
+            .patches
+            .iter()
+            .map(|p| vec![T::zero(); p.size])
+            .collect();
         let mut g: Vec<Vector3<f64>> = Vec::new();
         for d in 0..T::N {
             fvc::grad_component(mesh, psi, d, &mut g);
@@ -118,17 +151,27 @@ pub fn laplacian<T: FieldValue>(
                 let v = gamma.internal(f) * mesh.mag_sf[f] * mesh.non_orth_corr[f].dot(&gf);
                 corr[f].set_cmpt(d, v);
             }
+            for (pi, p) in mesh.patches.iter().enumerate() {
+                let Some(cp) = &p.coupling else { continue };
+                for (i, c) in p.face_cells.iter().enumerate() {
+                    let gf = cp.interpolate(*c, i, &g);
+                    let v = gamma.patch(pi, i)
+                        * mesh.mag_sf[p.start + i]
+                        * cp.non_orth_corr[i].dot(&gf);
+                    corr_b[pi][i].set_cmpt(d, v);
+                }
+            }
         }
         for f in 0..mesh.n_internal {
             m.source[mesh.owner[f] as usize] -= corr[f];
             m.source[mesh.neighbour[f] as usize] += corr[f];
         }
-        let zeros = mesh
-            .patches
-            .iter()
-            .map(|p| vec![T::zero(); p.size])
-            .collect();
-        m.face_flux_correction = Some((corr, zeros));
+        for (p, cb) in mesh.patches.iter().zip(&corr_b) {
+            for (c, x) in p.face_cells.iter().zip(cb) {
+                m.source[*c as usize] -= *x;
+            }
+        }
+        m.face_flux_correction = Some((corr, corr_b));
     }
     Ok(m)
 }

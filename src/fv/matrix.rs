@@ -162,8 +162,18 @@ impl<T: FieldValue> FvMatrix<T> {
             *hc += *s;
         }
         for (p, bc) in mesh.patches.iter().zip(&self.boundary_coeffs) {
-            for (c, x) in p.face_cells.iter().zip(bc) {
-                h[*c as usize] += *x;
+            match &p.coupling {
+                // Coupled: the boundary coefficient times the neighbour cell's value.
+                Some(cp) => {
+                    for (i, (c, x)) in p.face_cells.iter().zip(bc).enumerate() {
+                        h[*c as usize] += x.cmpt_mul(psi[cp.nbr_cells[i] as usize]);
+                    }
+                }
+                None => {
+                    for (c, x) in p.face_cells.iter().zip(bc) {
+                        h[*c as usize] += *x;
+                    }
+                }
             }
         }
         for (hc, v) in h.iter_mut().zip(&mesh.v) {
@@ -197,8 +207,14 @@ impl<T: FieldValue> FvMatrix<T> {
                     .iter()
                     .enumerate()
                     .map(|(i, c)| {
-                        self.internal_coeffs[pi][i].cmpt_mul(psi.internal[*c as usize])
-                            - self.boundary_coeffs[pi][i]
+                        let own = self.internal_coeffs[pi][i].cmpt_mul(psi.internal[*c as usize]);
+                        match &p.coupling {
+                            Some(cp) => {
+                                own - self.boundary_coeffs[pi][i]
+                                    .cmpt_mul(psi.internal[cp.nbr_cells[i] as usize])
+                            }
+                            None => own - self.boundary_coeffs[pi][i],
+                        }
                     })
                     .collect()
             })
@@ -233,6 +249,19 @@ impl<T: FieldValue> FvMatrix<T> {
         };
         let mut b = vec![0.0; n];
         let mut x = vec![0.0; n];
+        // Coupled patches become matrix interfaces: their boundary coefficients multiply the
+        // neighbour cells inside the solver instead of entering the source.
+        let mut ifs: Vec<linalg::Interface> = mesh
+            .patches
+            .iter()
+            .filter_map(|p| {
+                p.coupling.as_ref().map(|cp| linalg::Interface {
+                    face_cells: p.face_cells.clone(),
+                    nbr_cells: cp.nbr_cells.clone(),
+                    coeffs: vec![0.0; p.size],
+                })
+            })
+            .collect();
         for d in 0..T::N {
             if T::N == 3 && !mesh.solution_d[d] {
                 continue;
@@ -246,7 +275,15 @@ impl<T: FieldValue> FvMatrix<T> {
             for (bi, s) in b.iter_mut().zip(&self.source) {
                 *bi = s.cmpt(d);
             }
+            let mut k = 0;
             for (p, bc) in mesh.patches.iter().zip(&self.boundary_coeffs) {
+                if p.coupled() {
+                    for (o, s) in ifs[k].coeffs.iter_mut().zip(bc) {
+                        *o = s.cmpt(d);
+                    }
+                    k += 1;
+                    continue;
+                }
                 for (c, s) in p.face_cells.iter().zip(bc) {
                     b[*c as usize] += s.cmpt(d);
                 }
@@ -255,7 +292,7 @@ impl<T: FieldValue> FvMatrix<T> {
                 *xi = v.cmpt(d);
             }
             let name = format!("{}{}", psi.name, T::CMPT_NAMES[d]);
-            let perf = linalg::solve(&a, &mesh.addr, &[], &mut x, &b, controls, &name)
+            let perf = linalg::solve(&a, &mesh.addr, &ifs, &mut x, &b, controls, &name)
                 .map_err(|e| FoamError::msg(format!("solving for {name}: {e}")))?;
             if !perf.final_residual.is_finite() || x.iter().any(|v| !v.is_finite()) {
                 return Err(FoamError::msg(format!(

@@ -8,5 +8,6 @@
 pub mod fvc;
 pub mod fvm;
 pub mod matrix;
+pub mod options;
 
 pub use matrix::FvMatrix;

@@ -1,0 +1,264 @@
+//! Translational cyclic patches: the face-to-face pairing of a `cyclic` patch with its
+//! `neighbourPatch`, and the interpolation geometry across the pair as OpenFOAM's `cyclicFvPatch`
+//! defines it (weights from the two face-normal distances, the delta vector from the cell to the
+//! neighbour cell moved across the pair, delta coefficients and non-orthogonal correction vectors).
+//!
+//! Face `i` of a cyclic patch is coupled to face `i` of its neighbour patch (the order blockMesh and
+//! OpenFOAM's `cyclicPolyPatch` write); the pairing is checked, not searched: every pair must be
+//! separated by the same vector (within `matchTolerance` of the face size) and have opposite areas.
+//! Rotational cyclics are refused.
+
+use nalgebra::Vector3;
+
+use super::fvmesh::FvPatch;
+use crate::foam::{FoamError, FoamResult};
+use crate::mesh::{Geometry, PolyMesh};
+
+type V3 = Vector3<f64>;
+
+/// OpenFOAM's default `matchTolerance` of coupled patches (fraction of a face's size).
+pub const DEFAULT_MATCH_TOLERANCE: f64 = 1e-4;
+
+/// The coupling of one cyclic patch to its neighbour patch, face by face.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Coupling {
+    /// Index of the neighbour patch.
+    pub nbr_patch: usize,
+    /// The cell on the other side of each face (the neighbour patch's face cell).
+    pub nbr_cells: Vec<u32>,
+    /// Linear interpolation weight of this side's cell at each face (`cyclicFvPatch::makeWeights`).
+    pub weights: Vec<f64>,
+    /// From this side's cell centre to the neighbour cell centre moved across the pair (m).
+    pub delta: Vec<V3>,
+    /// `1/max(n·d, 0.05|d|)` (1/m), the non-orthogonal delta coefficients.
+    pub non_orth_delta_coeffs: Vec<f64>,
+    /// `n - d * nonOrthDeltaCoeff`, the non-orthogonal correction vectors.
+    pub non_orth_corr: Vec<V3>,
+    /// The translation that carries this patch's faces onto the neighbour's (m).
+    pub separation: V3,
+}
+
+impl Coupling {
+    /// Interpolates a cell field onto face `i`: `w own + (1 - w) neighbour`.
+    #[inline]
+    pub fn interpolate<T: super::FieldValue>(&self, face_cell: u32, i: usize, cells: &[T]) -> T {
+        let w = self.weights[i];
+        cells[face_cell as usize] * w + cells[self.nbr_cells[i] as usize] * (1.0 - w)
+    }
+}
+
+fn err(p: &crate::mesh::Patch, msg: String) -> FoamError {
+    FoamError::msg(format!("constant/polyMesh/boundary: cyclic patch '{}': {msg}", p.name))
+}
+
+/// Pairs every `cyclic` patch of `mesh` with its `neighbourPatch` and stores the coupling in the
+/// finite-volume patches (`fv[i]` is patch `i`); also sets their delta coefficients to `1/|d|`.
+pub fn couple(mesh: &PolyMesh, geom: &Geometry, fv: &mut [FvPatch]) -> FoamResult<()> {
+    let c = &geom.cell_centres;
+    let cf = &geom.face_centres;
+    let sf = &geom.face_areas;
+    let mag = &geom.face_mag_areas;
+    // n·(Cf - C) on each side: the weights use the face-normal distances of both sides.
+    let normal_dist = |f: usize| (sf[f] / mag[f]).dot(&(cf[f] - c[mesh.owner[f]]));
+    for (pi, p) in mesh.patches.iter().enumerate() {
+        if p.kind != "cyclic" {
+            continue;
+        }
+        let nbr_name = p.extra.word("neighbourPatch").map_err(|_| {
+            err(
+                p,
+                "no 'neighbourPatch' keyword (translational cyclics need the name of the \
+                 matching patch)"
+                    .into(),
+            )
+        })?;
+        let ni = mesh
+            .patches
+            .iter()
+            .position(|q| q.name == nbr_name)
+            .ok_or_else(|| err(p, format!("neighbourPatch '{nbr_name}' is not a patch")))?;
+        let q = &mesh.patches[ni];
+        if q.kind != "cyclic" || q.extra.word("neighbourPatch").ok() != Some(p.name.as_str()) {
+            return Err(err(
+                p,
+                format!(
+                    "neighbourPatch '{nbr_name}' must be a cyclic patch whose neighbourPatch is \
+                     '{}'",
+                    p.name
+                ),
+            ));
+        }
+        if q.size != p.size {
+            return Err(err(
+                p,
+                format!(
+                    "{} faces, but its neighbour '{nbr_name}' has {}",
+                    p.size, q.size
+                ),
+            ));
+        }
+        if let Ok(t) = p.extra.word("transform")
+            && !matches!(t, "unknown" | "translational" | "noOrdering" | "coincidentFullMatch")
+        {
+            return Err(err(
+                p,
+                format!(
+                    "transform '{t}' is not supported; accepted: unknown, translational \
+                     (rotational cyclics are not)"
+                ),
+            ));
+        }
+        let tol = p
+            .extra
+            .scalar("matchTolerance")
+            .unwrap_or(DEFAULT_MATCH_TOLERANCE);
+        let n = p.size;
+        let mut coupling = Coupling {
+            nbr_patch: ni,
+            nbr_cells: Vec::with_capacity(n),
+            weights: Vec::with_capacity(n),
+            delta: Vec::with_capacity(n),
+            non_orth_delta_coeffs: Vec::with_capacity(n),
+            non_orth_corr: Vec::with_capacity(n),
+            separation: V3::zeros(),
+        };
+        let mut delta_coeffs = Vec::with_capacity(n);
+        for i in 0..n {
+            let (f, g) = (p.start + i, q.start + i);
+            let sep = cf[g] - cf[f];
+            if i == 0 {
+                coupling.separation = sep;
+            }
+            let size = mag[f].sqrt();
+            let opposite = (sf[f] + sf[g]).norm() <= tol * mag[f];
+            if (sep - coupling.separation).norm() > tol * size || !opposite {
+                return Err(err(
+                    p,
+                    format!(
+                        "face {i} (centre {:?}) does not match face {i} of '{nbr_name}' (centre \
+                         {:?}) by one translation and opposite areas within matchTolerance {tol}; \
+                         only translational cyclics with faces in matching order are supported",
+                        cf[f].as_slice(),
+                        cf[g].as_slice()
+                    ),
+                ));
+            }
+            let (di, dni) = (normal_dist(f), normal_dist(g));
+            coupling.weights.push(dni / (di + dni));
+            coupling.nbr_cells.push(mesh.owner[g] as u32);
+            let d = (cf[f] - c[mesh.owner[f]]) - (cf[g] - c[mesh.owner[g]]);
+            let nf = sf[f] / mag[f];
+            let nodc = 1.0 / nf.dot(&d).max(0.05 * d.norm());
+            coupling.delta.push(d);
+            coupling.non_orth_delta_coeffs.push(nodc);
+            coupling.non_orth_corr.push(nf - d * nodc);
+            delta_coeffs.push(1.0 / d.norm());
+        }
+        fv[pi].delta_coeffs = delta_coeffs;
+        fv[pi].coupling = Some(Box::new(coupling));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::FvMesh;
+    use crate::mesh::boxmesh::box_mesh;
+
+    /// A 3 x 2 x 1 box of 3 m x 1 m x 1 m whose x = 0 and x = 3 faces form the cyclic pair
+    /// `left`/`right` (faces in the same (y, z) order on both sides, `swap` exchanges the first two
+    /// right faces), the rest `walls`; with `stretch` the last column is 0.5 m wide.
+    fn periodic_box(stretch: bool, swap: bool) -> PolyMesh {
+        let mut m = box_mesh([3, 2, 1], [3.0, 1.0, 1.0]);
+        if stretch {
+            for pt in m.points.iter_mut() {
+                if (pt.x - 2.0).abs() < 1e-12 {
+                    pt.x = 2.5;
+                }
+            }
+        }
+        let g = Geometry::new(&m);
+        let ni = m.n_internal_faces();
+        let (mut left, mut right, mut walls) = (vec![], vec![], vec![]);
+        for f in ni..m.n_faces() {
+            let x = g.face_centres[f].x;
+            if x.abs() < 1e-12 {
+                left.push(f);
+            } else if (x - 3.0).abs() < 1e-12 {
+                right.push(f);
+            } else {
+                walls.push(f);
+            }
+        }
+        if swap {
+            right.swap(0, 1);
+        }
+        let mut faces = crate::mesh::CompactLists::new();
+        let mut owner = m.owner[..ni].to_vec();
+        for f in 0..ni {
+            faces.push(m.faces.get(f));
+        }
+        for &f in left.iter().chain(&right).chain(&walls) {
+            faces.push(m.faces.get(f));
+            owner.push(m.owner[f]);
+        }
+        let patch = |name: &str, kind: &str, start: usize, size: usize, extra: &str| {
+            crate::mesh::Patch {
+                name: name.into(),
+                kind: kind.into(),
+                start,
+                size,
+                in_groups: vec![kind.into()],
+                extra: crate::foam::parse_str(extra, None).unwrap().body,
+            }
+        };
+        let (nl, nr) = (left.len(), right.len());
+        m.patches = vec![
+            patch("left", "cyclic", ni, nl, "neighbourPatch right;"),
+            patch("right", "cyclic", ni + nl, nr, "neighbourPatch left;"),
+            patch("walls", "wall", ni + nl + nr, walls.len(), ""),
+        ];
+        m.faces = faces;
+        m.owner = owner;
+        m
+    }
+
+    #[test]
+    fn weights_and_deltas_across_the_pair() {
+        let m = periodic_box(true, false);
+        let g = Geometry::new(&m);
+        let fv = FvMesh::try_new(&m, &g).unwrap();
+        let (l, r) = (&fv.patches[0], &fv.patches[1]);
+        let (cl, cr) = (l.coupling.as_ref().unwrap(), r.coupling.as_ref().unwrap());
+        assert_eq!(cl.nbr_patch, 1);
+        assert_eq!(cr.nbr_patch, 0);
+        assert_eq!(cl.separation, V3::new(3.0, 0.0, 0.0));
+        for i in 0..l.size {
+            // Left cells are 1 m wide (half-width 0.5), right cells 0.5 m (0.25): w = 0.25/0.75.
+            assert!((cl.weights[i] - 1.0 / 3.0).abs() < 1e-14, "{}", cl.weights[i]);
+            assert!((cr.weights[i] - 2.0 / 3.0).abs() < 1e-14);
+            assert!((cl.delta[i] - V3::new(-0.75, 0.0, 0.0)).norm() < 1e-14);
+            assert!((cr.delta[i] + cl.delta[i]).norm() < 1e-14);
+            assert!((l.delta_coeffs[i] - 1.0 / 0.75).abs() < 1e-13);
+            assert!((cl.non_orth_delta_coeffs[i] - 1.0 / 0.75).abs() < 1e-13);
+            assert!(cl.non_orth_corr[i].norm() < 1e-14);
+            // The left cell's partner is the right column's cell in the same row.
+            let (a, b) = (l.face_cells[i] as usize, cl.nbr_cells[i] as usize);
+            assert!((fv.c[a].y - fv.c[b].y).abs() < 1e-14 && fv.c[b].x > 2.5);
+        }
+    }
+
+    #[test]
+    fn mismatched_faces_are_refused() {
+        let m = periodic_box(false, true);
+        let e = FvMesh::try_new(&m, &Geometry::new(&m)).unwrap_err();
+        assert!(e.to_string().contains("does not match face 0"), "{e}");
+        let mut m = periodic_box(false, false);
+        m.patches[1].extra = crate::foam::parse_str("neighbourPatch walls;", None)
+            .unwrap()
+            .body;
+        let e = FvMesh::try_new(&m, &Geometry::new(&m)).unwrap_err();
+        assert!(e.to_string().contains("must be a cyclic patch"), "{e}");
+    }
+}
