@@ -48,7 +48,10 @@ impl Coupling {
 }
 
 fn err(p: &crate::mesh::Patch, msg: String) -> FoamError {
-    FoamError::msg(format!("constant/polyMesh/boundary: cyclic patch '{}': {msg}", p.name))
+    FoamError::msg(format!(
+        "constant/polyMesh/boundary: cyclic patch '{}': {msg}",
+        p.name
+    ))
 }
 
 /// Pairs every `cyclic` patch of `mesh` with its `neighbourPatch` and stores the coupling in the
@@ -98,7 +101,10 @@ pub fn couple(mesh: &PolyMesh, geom: &Geometry, fv: &mut [FvPatch]) -> FoamResul
             ));
         }
         if let Ok(t) = p.extra.word("transform")
-            && !matches!(t, "unknown" | "translational" | "noOrdering" | "coincidentFullMatch")
+            && !matches!(
+                t,
+                "unknown" | "translational" | "noOrdering" | "coincidentFullMatch"
+            )
         {
             return Err(err(
                 p,
@@ -203,16 +209,15 @@ mod tests {
             faces.push(m.faces.get(f));
             owner.push(m.owner[f]);
         }
-        let patch = |name: &str, kind: &str, start: usize, size: usize, extra: &str| {
-            crate::mesh::Patch {
+        let patch =
+            |name: &str, kind: &str, start: usize, size: usize, extra: &str| crate::mesh::Patch {
                 name: name.into(),
                 kind: kind.into(),
                 start,
                 size,
                 in_groups: vec![kind.into()],
                 extra: crate::foam::parse_str(extra, None).unwrap().body,
-            }
-        };
+            };
         let (nl, nr) = (left.len(), right.len());
         m.patches = vec![
             patch("left", "cyclic", ni, nl, "neighbourPatch right;"),
@@ -236,7 +241,11 @@ mod tests {
         assert_eq!(cl.separation, V3::new(3.0, 0.0, 0.0));
         for i in 0..l.size {
             // Left cells are 1 m wide (half-width 0.5), right cells 0.5 m (0.25): w = 0.25/0.75.
-            assert!((cl.weights[i] - 1.0 / 3.0).abs() < 1e-14, "{}", cl.weights[i]);
+            assert!(
+                (cl.weights[i] - 1.0 / 3.0).abs() < 1e-14,
+                "{}",
+                cl.weights[i]
+            );
             assert!((cr.weights[i] - 2.0 / 3.0).abs() < 1e-14);
             assert!((cl.delta[i] - V3::new(-0.75, 0.0, 0.0)).norm() < 1e-14);
             assert!((cr.delta[i] + cl.delta[i]).norm() < 1e-14);

@@ -413,7 +413,12 @@ fn adjust_phi(phi: &mut SurfaceField, u: &VolField<V3>) -> FoamResult<()> {
     let (mut mass_in, mut fixed_out, mut adjustable_out) = (0.0, 0.0, 0.0);
     // Coupled (cyclic) faces carry flux between cells of the domain: never counted nor scaled.
     let open = |up: &crate::field::PatchField<V3>| up.bc != crate::field::Bc::Cyclic;
-    for (pv, up) in phi.patches.iter().zip(&u.patches).filter(|(_, up)| open(up)) {
+    for (pv, up) in phi
+        .patches
+        .iter()
+        .zip(&u.patches)
+        .filter(|(_, up)| open(up))
+    {
         let fixed = up.bc.fixes_value();
         for &x in pv {
             if x < 0.0 {

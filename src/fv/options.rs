@@ -168,11 +168,7 @@ impl FvOptions {
                              {}",
                             fe.key.as_str(),
                             if n_cmpt == 3 { "(Sux Suy Suz)" } else { "Su" },
-                            if n_cmpt == 3 {
-                                "((1 0 0) 0)"
-                            } else {
-                                "(1 0)"
-                            }
+                            if n_cmpt == 3 { "((1 0 0) 0)" } else { "(1 0)" }
                         ),
                     )
                 };
@@ -309,7 +305,9 @@ mod tests {
 
     #[test]
     fn bad_options_are_refused_with_what_is_accepted() {
-        let e = opts("f { type meanVelocityForce; }").unwrap_err().to_string();
+        let e = opts("f { type meanVelocityForce; }")
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("meanVelocityForce") && e.contains("vectorSemiImplicitSource"),
             "{e}"
@@ -320,7 +318,10 @@ mod tests {
         )
         .unwrap_err()
         .to_string();
-        assert!(e.contains("cellZone") && e.contains("supported: all"), "{e}");
+        assert!(
+            e.contains("cellZone") && e.contains("supported: all"),
+            "{e}"
+        );
         let e = opts(
             "f { type vectorSemiImplicitSource; selectionMode all; volumeMode specific; \
              injectionRateSuSp { U (1 0); } }",

@@ -1,0 +1,219 @@
+//! The carrier solver against exact solutions and against Debian's pimpleFoam on coarsefoam's own
+//! cases (`foam-cases/`):
+//!
+//! * `periodic-channel`: a plane channel with a cyclic pair, driven by a `vectorSemiImplicitSource`
+//!   body force f; U and phi equal pimpleFoam's, the steady profile is f y (H - y)/(2 nu), and the net
+//!   flux through the boundary (walls plus both cyclic sides) is round-off every time step.
+//! * `poiseuille-pipe`: an O-grid pipe with arc edges; centre-line velocity G R^2/(4 nu) and wall
+//!   shear G R/2 within 0.5 %, fields equal to pimpleFoam's.
+//! * `skewed-channel`: close to pimpleFoam at the case's own tolerances (the tight-tolerance check is
+//!   in `carrier_pimplefoam.rs`).
+//!
+//! Each test runs OpenFOAM (it must be installed: the tests fail, not skip, without it).
+
+mod carrier_common;
+
+use std::path::Path;
+use std::process::Command;
+
+use carrier_common::{foam_run_ok, numbers, prepare, scratch, worst, written_times};
+use coarsefoam::field::{FvMesh, VolField};
+use coarsefoam::mesh::{Geometry, read_polymesh};
+use nalgebra::Vector3;
+
+fn case(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("foam-cases")
+        .join(name)
+}
+
+/// Runs `coarsefoam <sub> <case>`, asserts success, returns its standard output.
+fn coarsefoam(case: &Path, sub: &str) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
+        .arg(sub)
+        .arg(case)
+        .output()
+        .expect("coarsefoam runs");
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "coarsefoam {sub} failed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
+/// Meshes and runs `src` in `base/openfoam` (blockMesh, pimpleFoam) and `base/coarsefoam` (ours);
+/// returns both directories and coarsefoam's log.
+fn run_both(
+    src: &Path,
+    base: &Path,
+    tight: bool,
+) -> (std::path::PathBuf, std::path::PathBuf, String) {
+    let (a, b) = (base.join("openfoam"), base.join("coarsefoam"));
+    prepare(src, &a, tight);
+    prepare(src, &b, tight);
+    foam_run_ok(&a, "blockMesh");
+    foam_run_ok(&a, "pimpleFoam");
+    coarsefoam(&b, "mesh");
+    let log = coarsefoam(&b, "run");
+    assert_eq!(
+        written_times(&a),
+        written_times(&b),
+        "the same time directories"
+    );
+    (a, b, log)
+}
+
+fn fv_mesh(case: &Path) -> FvMesh {
+    let m = read_polymesh(&case.join("constant/polyMesh")).unwrap_or_else(|e| panic!("{e}"));
+    FvMesh::try_new(&m, &Geometry::new(&m)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn periodic_channel_equals_pimplefoam_gives_the_parabola_and_conserves_mass() {
+    let base = scratch("carrier_exact_periodic");
+    let (a, b, log) = run_both(&case("periodic-channel"), &base, true);
+    let times = written_times(&a);
+    assert_eq!(times, ["0.5", "1", "1.5", "2"]);
+    // The exact pressure is uniform: p is round-off in both codes, so it is compared with the
+    // problem's pressure scale f L = 8 m^2/s^2 instead of its own (round-off) maximum.
+    let (f, nu, h) = (8.0, 1.0, 1.0);
+    let mut all = 0.0f64;
+    for t in &times {
+        let wu = worst(&a, &b, t, "U");
+        let wphi = worst(&a, &b, t, "phi");
+        let pa = numbers(&a.join(t).join("p"));
+        let pb = numbers(&b.join(t).join("p"));
+        let wp = pa
+            .iter()
+            .zip(&pb)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+            / (f * 1.0);
+        println!("periodic channel t={t}: U {wu:.3e}, phi {wphi:.3e}, p/(f L) {wp:.3e}");
+        all = all.max(wu).max(wphi).max(wp);
+    }
+    assert!(all < 1e-8, "worst difference from pimpleFoam {all:.3e}");
+
+    // The steady profile at t = 2 s (the slowest transient decays as exp(-pi^2 nu t/H^2) ~ 3e-9).
+    let mesh = fv_mesh(&b);
+    let u = VolField::<Vector3<f64>>::read(&b.join("2/U"), &mesh).unwrap_or_else(|e| panic!("{e}"));
+    let exact = |y: f64| f * y * (h - y) / (2.0 * nu);
+    let (mut linf, mut l2, mut vol) = (0.0f64, 0.0, 0.0);
+    for (c, (x, v)) in u.internal.iter().zip(mesh.c.iter().zip(&mesh.v)) {
+        let e = (c.x - exact(x.y)).abs();
+        linf = linf.max(e);
+        l2 += e * e * v;
+        vol += v;
+        assert!(c.y.abs() < 1e-12, "no cross-flow: {c}");
+    }
+    let l2 = (l2 / vol).sqrt();
+    // The smallest (wall) cell is dy = 0.5/sum(2^(k/9), k = 0..9) ~ 0.0337 m; the cell-centred
+    // scheme's error is O(dy^2 u'') near the wall, u'' = f/nu = 8: bound 8 * 0.0337^2 ~ 9e-3 of
+    // the centre-line value 1 m/s (the measured error is below it).
+    println!("periodic channel: profile error Linf {linf:.3e}, L2 {l2:.3e} (centre-line 1 m/s)");
+    assert!(linf < 9e-3, "profile error {linf:.3e}");
+
+    // Mass: the net flux over the whole boundary is round-off at every step (our log's global
+    // continuity error is that sum times dt / V) and in every written phi.
+    let globals: Vec<f64> = log
+        .lines()
+        .filter_map(|l| l.split("global = ").nth(1))
+        .filter_map(|s| s.split(',').next()?.trim().parse().ok())
+        .collect();
+    assert_eq!(globals.len(), 200 * 2, "two correctors for 200 steps");
+    let gmax = globals.iter().fold(0.0f64, |m, g| m.max(g.abs()));
+    println!("periodic channel: worst global continuity error over all steps {gmax:.3e}");
+    assert!(gmax < 1e-15, "global continuity error {gmax:.3e}");
+    for t in &times {
+        let phi = coarsefoam::field::SurfaceField::read(&b.join(t).join("phi"), &mesh)
+            .unwrap_or_else(|e| panic!("{e}"));
+        let net: f64 = phi.patches.iter().flatten().sum();
+        let scale: f64 = phi.patches.iter().flatten().map(|x| x.abs()).sum();
+        println!("periodic channel t={t}: net boundary flux {net:.3e} of {scale:.3e}");
+        assert!(net.abs() < 1e-14 * scale, "net boundary flux {net:.3e}");
+    }
+}
+
+#[test]
+fn poiseuille_pipe_exact_and_equal_to_pimplefoam() {
+    let base = scratch("carrier_exact_poiseuille");
+    let (a, b, _) = run_both(&case("poiseuille-pipe"), &base, true);
+    let times = written_times(&a);
+    let mut all = 0.0f64;
+    for t in &times {
+        let row: Vec<String> = ["U", "p", "phi"]
+            .iter()
+            .map(|f| {
+                let w = worst(&a, &b, t, f);
+                all = all.max(w);
+                format!("{f} {w:.3e}")
+            })
+            .collect();
+        println!("poiseuille pipe t={t}: {}", row.join(", "));
+    }
+    assert!(all < 1e-8, "worst difference from pimpleFoam {all:.3e}");
+    // G = 16 m/s^2, R = 0.5 m, nu = 1 m^2/s (the case's comments).
+    let (g, r, nu) = (16.0, 0.5, 1.0);
+    let last = times.last().expect("a written time");
+    let mesh = fv_mesh(&b);
+    for (who, dir) in [("pimpleFoam", &a), ("coarsefoam", &b)] {
+        let u = VolField::<Vector3<f64>>::read(&dir.join(last).join("U"), &mesh)
+            .unwrap_or_else(|e| panic!("{e}"));
+        // Centre line: a least-squares fit u_z = a + b r^2 (the leading terms of any smooth
+        // axisymmetric profile) over the cells within 0.15 m of the axis; a is the axis value.
+        let (mut s0, mut s1, mut s2, mut t0, mut t1) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for (c, v) in mesh.c.iter().zip(&u.internal) {
+            let r2 = c.x * c.x + c.y * c.y;
+            if r2 < 0.15 * 0.15 {
+                s0 += 1.0;
+                s1 += r2;
+                s2 += r2 * r2;
+                t0 += v.z;
+                t1 += v.z * r2;
+            }
+        }
+        let uc = (t0 * s2 - t1 * s1) / (s0 * s2 - s1 * s1);
+        let uc_exact = g * r * r / (4.0 * nu);
+        // Wall shear: nu |U_z| deltaCoeff at each wall face (noSlip: the face normal gradient).
+        let wp = mesh.patch_index("wall").expect("wall patch");
+        let p = &mesh.patches[wp];
+        let tau: Vec<f64> = p
+            .face_cells
+            .iter()
+            .zip(&p.delta_coeffs)
+            .map(|(c, dc)| nu * u.internal[*c as usize].z.abs() * dc)
+            .collect();
+        let mean = tau.iter().sum::<f64>() / tau.len() as f64;
+        let tau_exact = g * r / 2.0;
+        let worst_face = tau.iter().fold(0.0f64, |m, x| m.max((x - tau_exact).abs())) / tau_exact;
+        let ec = (uc - uc_exact) / uc_exact;
+        let em = (mean - tau_exact) / tau_exact;
+        println!(
+            "poiseuille pipe ({who}): centre line {ec:+.3e}, mean wall shear {em:+.3e}, worst \
+             face {worst_face:.3e} (relative)"
+        );
+        assert!(ec.abs() < 5e-3 && em.abs() < 5e-3 && worst_face < 5e-3);
+    }
+}
+
+#[test]
+fn skewed_channel_close_to_pimplefoam_at_its_own_tolerances() {
+    let base = scratch("carrier_exact_skewed_own");
+    let (a, b, _) = run_both(&case("skewed-channel"), &base, false);
+    let mut all = 0.0f64;
+    for t in &written_times(&a) {
+        let row: Vec<String> = ["U", "p", "phi"]
+            .iter()
+            .map(|f| {
+                let w = worst(&a, &b, t, f);
+                all = all.max(w);
+                format!("{f} {w:.3e}")
+            })
+            .collect();
+        println!("skewed channel (tolerance 1e-6) t={t}: {}", row.join(", "));
+    }
+    // The solvers stop at 1e-6 (p: relTol 0.05 before the final corrector): differences of that
+    // order, relative to the field maxima.
+    assert!(all < 1e-5, "worst difference from pimpleFoam {all:.3e}");
+}
