@@ -1,0 +1,227 @@
+//! Method of manufactured solutions for the carrier solver (pimpleFoam's laminar form; the DPMFoam
+//! form with a non-uniform alpha_c has not landed yet, so alpha_c = 1 here).
+//!
+//! On the unit square, periodic in x and y (two cyclic pairs) and one cell thick in z (empty), the
+//! steady solution is a Taylor-Green cell carried by a uniform stream (a, b):
+//! `u = a + sin(kx) cos(ky)`, `v = b - cos(kx) sin(ky)`, `p = cos(kx) cos(ky)/2`, k = 2 pi. The
+//! momentum source that makes it exact (derived by hand, checked by `scripts/mms-source.py`) enters
+//! through the solver's explicit per-cell source (`Flow::momentum_source`), sampled at cell centres.
+//! The mean velocity (a, b) is set by the initial field: on a periodic domain the source has zero
+//! mean, so the discrete mean momentum stays (a, b). Each mesh is run to t = 0.3 s, where the
+//! slowest transient (rate 2 nu k^2) has decayed by e^-24, and the cell errors of U and of p (both
+//! with their mean removed for p, whose level is the reference cell's) are measured in L2 and Linf.
+
+use std::f64::consts::PI;
+use std::path::Path;
+use std::process::Command;
+
+use coarsefoam::field::FvMesh;
+use coarsefoam::flow::Flow;
+use coarsefoam::mesh::{Geometry, read_polymesh};
+use coarsefoam::scene::Carrier;
+use nalgebra::Vector3;
+
+const A: f64 = 1.0;
+const B: f64 = 0.5;
+const NU: f64 = 1.0;
+const K: f64 = 2.0 * PI;
+
+fn exact_u(x: &Vector3<f64>) -> Vector3<f64> {
+    let (sx, cx, sy, cy) = (
+        (K * x.x).sin(),
+        (K * x.x).cos(),
+        (K * x.y).sin(),
+        (K * x.y).cos(),
+    );
+    Vector3::new(A + sx * cy, B - cx * sy, 0.0)
+}
+
+fn exact_p(x: &Vector3<f64>) -> f64 {
+    (K * x.x).cos() * (K * x.y).cos() / 2.0
+}
+
+fn source(x: &Vector3<f64>) -> Vector3<f64> {
+    let (sx, cx, sy, cy) = (
+        (K * x.x).sin(),
+        (K * x.x).cos(),
+        (K * x.y).sin(),
+        (K * x.y).cos(),
+    );
+    Vector3::new(
+        A * K * cx * cy - B * K * sx * sy
+            + 2.0 * NU * K * K * sx * cy
+            + 0.5 * K * (2.0 * K * x.x).sin()
+            - 0.5 * K * sx * cy,
+        A * K * sx * sy - B * K * cx * cy - 2.0 * NU * K * K * cx * sy
+            + 0.5 * K * (2.0 * K * x.y).sin()
+            - 0.5 * K * cx * sy,
+        0.0,
+    )
+}
+
+/// Writes `body` under an OpenFOAM header into `case/rel` (the object named after the file).
+fn write(case: &Path, rel: &str, body: &str) {
+    let p = case.join(rel);
+    std::fs::create_dir_all(p.parent().expect("parent")).expect("mkdir");
+    let object = rel.rsplit('/').next().expect("file name");
+    let class = match object {
+        "U" => "volVectorField",
+        "p" => "volScalarField",
+        _ => "dictionary",
+    };
+    let header =
+        format!("FoamFile {{ version 2.0; format ascii; class {class}; object {object}; }}\n");
+    std::fs::write(p, format!("{header}{body}")).expect("write");
+}
+
+/// Writes the case for an `n x n` mesh.
+fn make_case(case: &Path, n: usize, dt: f64, end: f64) {
+    let _ = std::fs::remove_dir_all(case);
+    write(
+        case,
+        "system/blockMeshDict",
+        &format!(
+            "scale 1;\nvertices ((0 0 0) (1 0 0) (1 1 0) (0 1 0) (0 0 0.1) (1 0 0.1) (1 1 0.1) \
+             (0 1 0.1));\nblocks (hex (0 1 2 3 4 5 6 7) ({n} {n} 1) simpleGrading (1 1 1));\n\
+             edges ();\nboundary (\n\
+             left {{ type cyclic; neighbourPatch right; faces ((0 4 7 3)); }}\n\
+             right {{ type cyclic; neighbourPatch left; faces ((1 2 6 5)); }}\n\
+             bottom {{ type cyclic; neighbourPatch top; faces ((0 1 5 4)); }}\n\
+             top {{ type cyclic; neighbourPatch bottom; faces ((3 7 6 2)); }}\n\
+             frontAndBack {{ type empty; faces ((0 3 2 1) (4 5 6 7)); }}\n);\n"
+        ),
+    );
+    write(
+        case,
+        "system/controlDict",
+        &format!(
+            "application pimpleFoam;\nstartFrom startTime;\nstartTime 0;\nstopAt endTime;\n\
+             endTime {end};\ndeltaT {dt};\nwriteControl timeStep;\nwriteInterval 100000;\n\
+             writeFormat ascii;\nwritePrecision 16;\ntimeFormat general;\ntimePrecision 6;\n"
+        ),
+    );
+    write(
+        case,
+        "system/fvSchemes",
+        "ddtSchemes { default Euler; }\ngradSchemes { default Gauss linear; }\n\
+         divSchemes { default none; div(phi,U) Gauss linear; \
+         div((nuEff*dev2(T(grad(U))))) Gauss linear; }\n\
+         laplacianSchemes { default Gauss linear corrected; }\n\
+         interpolationSchemes { default linear; }\nsnGradSchemes { default corrected; }\n",
+    );
+    write(
+        case,
+        "system/fvSolution",
+        "solvers {\n p { solver PCG; preconditioner DIC; tolerance 1e-12; relTol 0; }\n\
+         pFinal { $p; }\n \"(U|UFinal)\" { solver smoothSolver; smoother symGaussSeidel; \
+         tolerance 1e-12; relTol 0; }\n}\n\
+         PIMPLE { momentumPredictor yes; nOuterCorrectors 1; nCorrectors 2; \
+         nNonOrthogonalCorrectors 0; pRefCell 0; pRefValue 0; }\n",
+    );
+    write(
+        case,
+        "constant/transportProperties",
+        &format!("transportModel Newtonian;\nnu {NU};\n"),
+    );
+    write(
+        case,
+        "constant/turbulenceProperties",
+        "simulationType laminar;\n",
+    );
+    let bf = "boundaryField { \"(left|right|bottom|top)\" { type cyclic; } frontAndBack { type empty; } }\n";
+    write(
+        case,
+        "0/U",
+        &format!("dimensions [0 1 -1 0 0 0 0];\ninternalField uniform ({A} {B} 0);\n{bf}"),
+    );
+    write(
+        case,
+        "0/p",
+        &format!("dimensions [0 2 -2 0 0 0 0];\ninternalField uniform 0;\n{bf}"),
+    );
+}
+
+/// (L2 of |U - U_exact|, Linf of it, L2 of p error, Linf of p error) on an `n x n` mesh.
+fn errors(base: &Path, n: usize) -> [f64; 4] {
+    let case = base.join(format!("n{n}"));
+    // The same dt on every mesh: the steady state of the discrete equations is what is measured.
+    let (dt, end) = (0.005, 0.3);
+    make_case(&case, n, dt, end);
+    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
+        .arg("mesh")
+        .arg(&case)
+        .output()
+        .expect("coarsefoam runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let m = read_polymesh(&case.join("constant/polyMesh")).unwrap_or_else(|e| panic!("{e}"));
+    let mesh = FvMesh::try_new(&m, &Geometry::new(&m)).unwrap_or_else(|e| panic!("{e}"));
+    assert!(mesh.patches[..4].iter().all(|p| p.coupled()));
+    let carrier = Carrier::read(&case).unwrap_or_else(|e| panic!("{e}"));
+    let mut flow =
+        Flow::read(&case, &case.join("0"), &mesh, &carrier).unwrap_or_else(|e| panic!("{e}"));
+    flow.momentum_source = Some(mesh.c.iter().map(source).collect());
+    let steps = (end / dt).round() as usize;
+    for _ in 0..steps {
+        flow.step(&mesh, dt, &mut |_| {})
+            .unwrap_or_else(|e| panic!("{e}"));
+    }
+    let vol: f64 = mesh.v.iter().sum();
+    let mean =
+        |f: &dyn Fn(usize) -> f64| (0..mesh.n_cells).map(|c| f(c) * mesh.v[c]).sum::<f64>() / vol;
+    let p_mean = mean(&|c| flow.p.internal[c]);
+    let pe_mean = mean(&|c| exact_p(&mesh.c[c]));
+    let (mut l2u, mut liu, mut l2p, mut lip) = (0.0, 0.0f64, 0.0, 0.0f64);
+    for c in 0..mesh.n_cells {
+        let eu = (flow.u.internal[c] - exact_u(&mesh.c[c])).norm();
+        let ep = ((flow.p.internal[c] - p_mean) - (exact_p(&mesh.c[c]) - pe_mean)).abs();
+        l2u += eu * eu * mesh.v[c];
+        l2p += ep * ep * mesh.v[c];
+        liu = liu.max(eu);
+        lip = lip.max(ep);
+    }
+    [(l2u / vol).sqrt(), liu, (l2p / vol).sqrt(), lip]
+}
+
+#[test]
+fn manufactured_solution_converges_at_second_order() {
+    let base = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("carrier_mms");
+    let ns = [8, 16, 32, 64];
+    let errs: Vec<[f64; 4]> = ns.iter().map(|&n| errors(&base, n)).collect();
+    let names = ["U L2", "U Linf", "p L2", "p Linf"];
+    for (n, e) in ns.iter().zip(&errs) {
+        println!(
+            "mms n={n:3}: {}",
+            (0..4)
+                .map(|i| format!("{} {:.4e}", names[i], e[i]))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    for w in 1..ns.len() {
+        let orders: Vec<f64> = (0..4)
+            .map(|i| (errs[w - 1][i] / errs[w][i]).log2())
+            .collect();
+        println!(
+            "mms order {}->{}: {}",
+            ns[w - 1],
+            ns[w],
+            (0..4)
+                .map(|i| format!("{} {:.3}", names[i], orders[i]))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        if w == ns.len() - 1 {
+            for (i, o) in orders.iter().enumerate() {
+                assert!(
+                    (1.9..2.1).contains(o),
+                    "observed order of {} between the two finest meshes: {o:.3}",
+                    names[i]
+                );
+            }
+        }
+    }
+}
