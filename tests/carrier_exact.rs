@@ -65,6 +65,23 @@ fn run_both(
     (a, b, log)
 }
 
+/// (Linf, L2) of u_x - f y (H - y)/(2 nu) over the cells at t = 2 s; asserts no cross-flow.
+fn profile_error(case: &Path, f: f64, nu: f64, h: f64) -> (f64, f64) {
+    let mesh = fv_mesh(case);
+    let u =
+        VolField::<Vector3<f64>>::read(&case.join("2/U"), &mesh).unwrap_or_else(|e| panic!("{e}"));
+    let exact = |y: f64| f * y * (h - y) / (2.0 * nu);
+    let (mut linf, mut l2, mut vol) = (0.0f64, 0.0, 0.0);
+    for (c, (x, v)) in u.internal.iter().zip(mesh.c.iter().zip(&mesh.v)) {
+        let e = (c.x - exact(x.y)).abs();
+        linf = linf.max(e);
+        l2 += e * e * v;
+        vol += v;
+        assert!(c.y.abs() < 1e-12, "no cross-flow: {c}");
+    }
+    (linf, (l2 / vol).sqrt())
+}
+
 fn fv_mesh(case: &Path) -> FvMesh {
     let m = read_polymesh(&case.join("constant/polyMesh")).unwrap_or_else(|e| panic!("{e}"));
     FvMesh::try_new(&m, &Geometry::new(&m)).unwrap_or_else(|e| panic!("{e}"))
@@ -95,25 +112,34 @@ fn periodic_channel_equals_pimplefoam_gives_the_parabola_and_conserves_mass() {
     }
     assert!(all < 1e-8, "worst difference from pimpleFoam {all:.3e}");
 
-    // The steady profile at t = 2 s (the slowest transient decays as exp(-pi^2 nu t/H^2) ~ 3e-9).
-    let mesh = fv_mesh(&b);
-    let u = VolField::<Vector3<f64>>::read(&b.join("2/U"), &mesh).unwrap_or_else(|e| panic!("{e}"));
-    let exact = |y: f64| f * y * (h - y) / (2.0 * nu);
-    let (mut linf, mut l2, mut vol) = (0.0f64, 0.0, 0.0);
-    for (c, (x, v)) in u.internal.iter().zip(mesh.c.iter().zip(&mesh.v)) {
-        let e = (c.x - exact(x.y)).abs();
-        linf = linf.max(e);
-        l2 += e * e * v;
-        vol += v;
-        assert!(c.y.abs() < 1e-12, "no cross-flow: {c}");
-    }
-    let l2 = (l2 / vol).sqrt();
-    // The smallest (wall) cell is dy = 0.5/sum(2^(k/9), k = 0..9) ~ 0.0337 m; the cell-centred
-    // scheme's error is O(dy^2 u'') near the wall, u'' = f/nu = 8: bound 8 * 0.0337^2 ~ 9e-3 of
-    // the centre-line value 1 m/s (the measured error is below it).
-    println!("periodic channel: profile error Linf {linf:.3e}, L2 {l2:.3e} (centre-line 1 m/s)");
-    assert!(linf < 9e-3, "profile error {linf:.3e}");
+    // The steady profile at t = 2 s (the slowest transient decays as exp(-pi^2 nu t/H^2) ~ 3e-9),
+    // here and on the same channel with half the cells across (same grading): the error must
+    // grow by about 4 (second order). (The finer channel, 40 cells across, is unstable in both
+    // codes: pimpleFoam v1912 diverges there too, at dt = 0.01 and at 0.0025.)
+    let (linf, l2) = profile_error(&b, f, nu, h);
+    let coarse = base.join("coarse");
+    prepare(&case("periodic-channel"), &coarse, true);
+    carrier_common::edit(
+        &coarse.join("system/blockMeshDict"),
+        &[(r"\(10 20 1\)", "(10 10 1)")],
+    );
+    coarsefoam(&coarse, "mesh");
+    coarsefoam(&coarse, "run");
+    let (linf_coarse, l2_coarse) = profile_error(&coarse, f, nu, h);
+    let order = (linf_coarse / linf).log2();
+    println!(
+        "periodic channel: profile error (centre-line 1 m/s) Linf {linf:.3e}, L2 {l2:.3e} with 20 \
+         cells across; Linf {linf_coarse:.3e}, L2 {l2_coarse:.3e} with 10: order {order:.3}"
+    );
+    assert!((1.8..2.2).contains(&order), "observed order {order:.3}");
+    // Bound on the 20-cell mesh: on a uniform mesh of spacing dy the discrete solution is the exact
+    // parabola shifted by f dy^2/(8 nu) (the interior differences are exact for a quadratic, the
+    // half-cell wall gradient is not); the grading (2^(1/9) per cell) adds truncation error of the
+    // same order, so the bound is 8 times that shift at the coarsest spacing of the mesh, the centre
+    // cells' dy = 0.069 m: f dy^2/nu = 0.038.
+    assert!(linf < 0.038, "profile error {linf:.3e}");
 
+    let mesh_b = fv_mesh(&b);
     // Mass: the net flux over the whole boundary is round-off at every step (our log's global
     // continuity error is that sum times dt / V) and in every written phi.
     let globals: Vec<f64> = log
@@ -126,7 +152,7 @@ fn periodic_channel_equals_pimplefoam_gives_the_parabola_and_conserves_mass() {
     println!("periodic channel: worst global continuity error over all steps {gmax:.3e}");
     assert!(gmax < 1e-15, "global continuity error {gmax:.3e}");
     for t in &times {
-        let phi = coarsefoam::field::SurfaceField::read(&b.join(t).join("phi"), &mesh)
+        let phi = coarsefoam::field::SurfaceField::read(&b.join(t).join("phi"), &mesh_b)
             .unwrap_or_else(|e| panic!("{e}"));
         let net: f64 = phi.patches.iter().flatten().sum();
         let scale: f64 = phi.patches.iter().flatten().map(|x| x.abs()).sum();

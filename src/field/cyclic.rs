@@ -262,12 +262,59 @@ mod tests {
     fn mismatched_faces_are_refused() {
         let m = periodic_box(false, true);
         let e = FvMesh::try_new(&m, &Geometry::new(&m)).unwrap_err();
-        assert!(e.to_string().contains("does not match face 0"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("face 1 (centre [0.0, 0.75, 0.5]) does not match face 1"),
+            "{e}"
+        );
         let mut m = periodic_box(false, false);
         m.patches[1].extra = crate::foam::parse_str("neighbourPatch walls;", None)
             .unwrap()
             .body;
         let e = FvMesh::try_new(&m, &Geometry::new(&m)).unwrap_err();
         assert!(e.to_string().contains("must be a cyclic patch"), "{e}");
+    }
+
+    #[test]
+    fn coupled_laplacian_wraps_around_and_its_flux_balances() {
+        use crate::case::schemes::{Interp, LaplacianScheme, SnGrad};
+        use crate::field::{Bc, VolField};
+        use crate::foam::Dims;
+        use crate::fv::fvm;
+        let m = periodic_box(false, false);
+        let fv = FvMesh::try_new(&m, &Geometry::new(&m)).unwrap();
+        let bcs = vec![Bc::Cyclic, Bc::Cyclic, Bc::ZeroGradient];
+        let mut x = VolField::uniform(&fv, "T", Dims::Numeric(vec![0.0; 7]), 0.0, bcs);
+        // 1, 4, 9 along each row (cells 1 m apart, faces 0.5 m^2, cells 0.5 m^3).
+        for (v, c) in x.internal.iter_mut().zip(&fv.c) {
+            *v = [1.0, 4.0, 9.0][c.x as usize];
+        }
+        x.correct_boundary_conditions(&fv);
+        // Cyclic face values: the mean of the two cells (uniform mesh), 5 on both sides.
+        assert!(x.patches[0].value.iter().all(|v| (*v - 5.0).abs() < 1e-14));
+        assert!(x.patches[1].value.iter().all(|v| (*v - 5.0).abs() < 1e-14));
+        let scheme = LaplacianScheme {
+            gamma: Interp::Linear,
+            sn_grad: SnGrad::Corrected,
+        };
+        let mat = fvm::laplacian(&fv, fvm::Gamma::Uniform(1.0), &x, scheme).unwrap();
+        // A x - H = (M x - b)/V: the periodic second difference sum(x_n - x_c) * 0.5 / 0.5.
+        let (a, h) = (mat.a(&fv), mat.h(&fv, &x.internal));
+        for c in 0..fv.n_cells {
+            let want = [11.0, 2.0, -13.0][fv.c[c].x as usize];
+            assert!((a[c] * x.internal[c] - h[c] - want).abs() < 1e-12, "{c}");
+        }
+        // Face fluxes on the pair: 0.5 * (9 - 1) out of the left face, the same into the right.
+        let (_, fb) = mat.flux(&fv, &x);
+        assert!(
+            fb[0].iter().all(|f| (*f - 4.0).abs() < 1e-12),
+            "{:?}",
+            fb[0]
+        );
+        assert!(
+            fb[1].iter().all(|f| (*f + 4.0).abs() < 1e-12),
+            "{:?}",
+            fb[1]
+        );
     }
 }
