@@ -16,7 +16,7 @@ mod carrier_common;
 use std::path::Path;
 use std::process::Command;
 
-use carrier_common::{foam_run_ok, numbers, prepare, scratch, worst, written_times};
+use carrier_common::{copy_tree, foam_run_ok, numbers, prepare, scratch, worst, written_times};
 use coarsefoam::field::{FvMesh, VolField};
 use coarsefoam::mesh::{Geometry, read_polymesh};
 use nalgebra::Vector3;
@@ -159,6 +159,42 @@ fn periodic_channel_equals_pimplefoam_gives_the_parabola_and_conserves_mass() {
         println!("periodic channel t={t}: net boundary flux {net:.3e} of {scale:.3e}");
         assert!(net.abs() < 1e-14 * scale, "net boundary flux {net:.3e}");
     }
+}
+
+#[test]
+fn periodic_channel_with_mean_velocity_force_equals_pimplefoam() {
+    // The same channel driven by a meanVelocityForce holding the mean velocity at 2/3 m/s (the
+    // exact profile's mean f H^2/(12 nu) for f = 8): fields and the written pressure gradient
+    // (uniform/drivingForceProperties) as pimpleFoam's.
+    let base = scratch("carrier_exact_periodic_mvf");
+    let src = base.join("case");
+    copy_tree(&case("periodic-channel"), &src);
+    let fvo = src.join("constant/fvOptions");
+    let text = std::fs::read_to_string(&fvo).expect("fvOptions");
+    let start = text.find("drivingForce").expect("drivingForce");
+    let end = text[start..].find("\n}\n").expect("end of drivingForce") + start + 3;
+    let mvf = "drivingForce\n{\n    type meanVelocityForce;\n    selectionMode all;\n    \
+               fields (U);\n    Ubar (0.666666666667 0 0);\n    relaxation 1;\n}\n";
+    std::fs::write(&fvo, format!("{}{mvf}{}", &text[..start], &text[end..])).expect("write");
+    let (a, b, log) = run_both(&src, &base.join("runs"), true);
+    assert!(log.contains("Pressure gradient source: uncorrected Ubar = "));
+    let mut all = 0.0f64;
+    for t in &written_times(&a) {
+        let (wu, wphi) = (worst(&a, &b, t, "U"), worst(&a, &b, t, "phi"));
+        let grad = |d: &Path| {
+            coarsefoam::foam::read_file(&d.join(t).join("uniform/drivingForceProperties"))
+                .and_then(|f| f.body.scalar("gradient"))
+                .unwrap_or_else(|e| panic!("{e}"))
+        };
+        let (ga, gb) = (grad(&a), grad(&b));
+        let wg = (ga - gb).abs() / ga.abs();
+        println!(
+            "mean velocity force t={t}: U {wu:.3e}, phi {wphi:.3e}, gradient {ga} vs {gb} \
+             ({wg:.3e})"
+        );
+        all = all.max(wu).max(wphi).max(wg);
+    }
+    assert!(all < 1e-8, "worst difference from pimpleFoam {all:.3e}");
 }
 
 #[test]

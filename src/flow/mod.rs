@@ -162,7 +162,11 @@ impl Flow {
             p_ref,
             cumulative_cont_err: 0.0,
             div_buf: Vec::new(),
-            options: crate::fv::options::FvOptions::read(case)?,
+            options: {
+                let mut o = crate::fv::options::FvOptions::read(case)?;
+                o.read_state(start_dir)?;
+                o
+            },
             momentum_source: None,
             time: 0.0,
         })
@@ -245,6 +249,8 @@ impl Flow {
         }
         self.options
             .subtract_from(mesh, &self.u.name, self.time, &self.u.internal, &mut m);
+        self.options
+            .add_mean_velocity_force(mesh, &self.u.name, &mut m);
         if let Some(s) = &self.momentum_source {
             m.add_explicit_rhs(mesh, s);
         }
@@ -260,6 +266,7 @@ impl Flow {
     ) -> FoamResult<()> {
         let pimple = self.controls.algorithm == Algorithm::Pimple;
         let u_eqn = self.momentum_matrix(mesh, dt)?;
+        self.options.constrain(mesh, &self.u.name, &u_eqn);
         if self.controls.momentum_predictor {
             let mut eq = u_eqn.clone();
             let gp = fvc::grad(mesh, &self.p);
@@ -273,6 +280,7 @@ impl Flow {
             let ctl = self.solution.solver(&name)?;
             let perfs = eq.solve(mesh, &mut self.u, &ctl)?;
             log_perfs(&perfs, log);
+            self.correct_options(mesh, log);
         }
         let n_corr = self.controls.n_corr;
         let n_non_orth = self.controls.n_non_orth;
@@ -358,8 +366,23 @@ impl Flow {
                 self.u.internal[c] = hbya.internal[c] - gp[c] * r_au[c];
             }
             self.u.correct_boundary_conditions(mesh);
+            self.correct_options(mesh, log);
         }
         Ok(())
+    }
+
+    /// `fvOptions.correct(U)`: the mean-velocity forces adjust U after each velocity update.
+    fn correct_options(&mut self, mesh: &FvMesh, log: &mut dyn FnMut(&str)) {
+        if self.options.mean_velocity.is_empty() {
+            return;
+        }
+        for l in self
+            .options
+            .correct(mesh, &self.u.name, &mut self.u.internal)
+        {
+            log(&l);
+        }
+        self.u.correct_boundary_conditions(mesh);
     }
 
     fn continuity_errors(&mut self, mesh: &FvMesh, dt: f64, log: &mut dyn FnMut(&str)) {
@@ -402,6 +425,7 @@ impl Flow {
         self.p.write(mesh, &td.path(&self.p.name)?, name, opts)?;
         self.phi
             .write(mesh, &td.path(&self.phi.name)?, name, opts)?;
+        self.options.write_state(td, name, opts)?;
         Ok(())
     }
 }

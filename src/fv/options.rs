@@ -7,6 +7,7 @@
 //! |------|--------------|
 //! | `vectorSemiImplicitSource` | `Su + Sp U` to a vector equation |
 //! | `scalarSemiImplicitSource` | `Su + Sp T` to a scalar equation |
+//! | `meanVelocityForce` | a uniform force along `Ubar` that holds the mean velocity at `Ubar` |
 //!
 //! Keywords of a semi-implicit source (directly in its dictionary, or in `<type>Coeffs`):
 //!
@@ -17,6 +18,11 @@
 //! | `selectionMode` | cells it acts on: `all` (the only mode supported) | required |
 //! | `volumeMode` | `absolute`: the rates are totals over the selected volume; `specific`: per m^3 | required |
 //! | `injectionRateSuSp` | `{ <field> (<Su> <Sp>); }`, Su in field units/s (per m^3 if specific), Sp in 1/s | required |
+//!
+//! Keywords of `meanVelocityForce`: `fields (U);`, `Ubar` (m/s, the mean velocity to hold; its
+//! direction is the force's), `relaxation` (default 1), `selectionMode all`. Its pressure gradient
+//! (m/s^2) is read from `<start time>/uniform/<name>Properties` (`gradient`) when present and written
+//! there at every write time, as v1912 does.
 //!
 //! ```text
 //! drivingForce
@@ -37,7 +43,11 @@ use crate::field::{FieldValue, FvMesh};
 use crate::foam::{self, Dict, FoamError, FoamResult, Item, value::item_vector};
 
 /// The option types coarsefoam supports (OpenFOAM's type names).
-pub const SUPPORTED: &[&str] = &["vectorSemiImplicitSource", "scalarSemiImplicitSource"];
+pub const SUPPORTED: &[&str] = &[
+    "vectorSemiImplicitSource",
+    "scalarSemiImplicitSource",
+    "meanVelocityForce",
+];
 
 /// How the injection rates relate to the selected cells' volume.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -74,6 +84,45 @@ pub struct SemiImplicitSource {
     pub rates: Vec<SuSp>,
 }
 
+/// A `meanVelocityForce`: a uniform force along `Ubar` whose size is corrected after every velocity
+/// update so that the volume-averaged velocity along `Ubar` equals `|Ubar|` (v1912's algorithm).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeanVelocityForce {
+    /// The option's name (its dictionary key).
+    pub name: String,
+    /// The velocity field it acts on.
+    pub field: String,
+    /// The mean velocity to hold (m/s).
+    pub ubar: Vector3<f64>,
+    /// Under-relaxation of the gradient correction.
+    pub relaxation: f64,
+    /// The pressure gradient of the previous corrections (m/s^2).
+    pub grad_p0: f64,
+    /// The latest correction of the pressure gradient (m/s^2).
+    pub d_grad_p: f64,
+    /// The pressure gradient after the latest correction, written at write times (m/s^2).
+    pub grad_p: f64,
+    /// 1/A of the momentum matrix (s), per cell, kept at `constrain`.
+    pub r_a: Vec<f64>,
+}
+
+impl MeanVelocityForce {
+    fn flow_dir(&self) -> Vector3<f64> {
+        self.ubar / self.ubar.norm()
+    }
+
+    /// Volume-averaged velocity along `Ubar` (m/s).
+    pub fn mag_ubar_ave(&self, mesh: &FvMesh, u: &[Vector3<f64>]) -> f64 {
+        let vol: f64 = mesh.v.iter().sum();
+        let d = self.flow_dir();
+        u.iter()
+            .zip(&mesh.v)
+            .map(|(u, v)| d.dot(u) * v)
+            .sum::<f64>()
+            / vol
+    }
+}
+
 /// The options of a case.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FvOptions {
@@ -81,6 +130,8 @@ pub struct FvOptions {
     pub path: Option<PathBuf>,
     /// The active semi-implicit sources.
     pub sources: Vec<SemiImplicitSource>,
+    /// The active mean-velocity forces.
+    pub mean_velocity: Vec<MeanVelocityForce>,
 }
 
 impl FvOptions {
@@ -101,6 +152,7 @@ impl FvOptions {
     /// The options of a dictionary whose sub-dictionaries are the options.
     pub fn from_dict(d: &Dict) -> FoamResult<FvOptions> {
         let mut sources = Vec::new();
+        let mut mean_velocity = Vec::new();
         for e in &d.entries {
             let Some(od) = e.as_dict() else { continue };
             let name = e.key.as_str().to_string();
@@ -109,6 +161,7 @@ impl FvOptions {
             let n_cmpt = match ty {
                 "vectorSemiImplicitSource" => 3,
                 "scalarSemiImplicitSource" => 1,
+                "meanVelocityForce" => 0,
                 other => {
                     return Err(FoamError::at(
                         &te.pos,
@@ -142,6 +195,42 @@ impl FvOptions {
                         ),
                     ));
                 }
+            }
+            if n_cmpt == 0 {
+                let fe = c.require("fields")?;
+                let field = match fe.stream()? {
+                    [Item::List(l)] if l.len() == 1 => l.item(0).and_then(|i| match i {
+                        Item::Word(w) => Some(w),
+                        _ => None,
+                    }),
+                    _ => None,
+                }
+                .ok_or_else(|| {
+                    FoamError::at(
+                        &fe.pos,
+                        format!("fvOption '{name}': 'fields' must name one velocity, e.g. (U)"),
+                    )
+                })?;
+                let ubar = Vector3::from(c.vector("Ubar")?);
+                if ubar.norm() == 0.0 {
+                    return Err(FoamError::at(
+                        &c.require("Ubar")?.pos,
+                        format!(
+                            "fvOption '{name}': Ubar must not be zero (it gives the direction)"
+                        ),
+                    ));
+                }
+                mean_velocity.push(MeanVelocityForce {
+                    name,
+                    field,
+                    ubar,
+                    relaxation: c.scalar_or("relaxation", 1.0)?,
+                    grad_p0: 0.0,
+                    d_grad_p: 0.0,
+                    grad_p: 0.0,
+                    r_a: Vec::new(),
+                });
+                continue;
             }
             let ve = c.require("volumeMode")?;
             let volume_mode = match c.word("volumeMode")? {
@@ -199,7 +288,107 @@ impl FvOptions {
         Ok(FvOptions {
             path: None,
             sources,
+            mean_velocity,
         })
+    }
+
+    /// Reads the mean-velocity forces' pressure gradients from `start_dir/uniform/<name>Properties`
+    /// where those files exist.
+    pub fn read_state(&mut self, start_dir: &Path) -> FoamResult<()> {
+        for m in &mut self.mean_velocity {
+            let p = start_dir
+                .join("uniform")
+                .join(format!("{}Properties", m.name));
+            if p.exists() {
+                m.grad_p0 = foam::read_file(&p)?.body.scalar("gradient")?;
+                m.grad_p = m.grad_p0;
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes `uniform/<name>Properties` of each mean-velocity force into time directory `td`
+    /// (named `name`), with the write precision of `opts`.
+    pub fn write_state(
+        &self,
+        td: &crate::case::TimeDir,
+        name: &str,
+        opts: &foam::write::WriteOptions,
+    ) -> FoamResult<()> {
+        for m in &self.mean_velocity {
+            let object = format!("{}Properties", m.name);
+            let mut f =
+                foam::FoamFile::new("dictionary", &object, Some(&format!("{name}/uniform")));
+            let mut text = String::from("gradient ");
+            foam::write::fmt_scalar(m.grad_p, opts.precision, &mut text);
+            text.push_str(";\n");
+            f.body = foam::parse_str(&text, None)?.body;
+            let opts = foam::write::WriteOptions {
+                format: foam::write::Format::Ascii,
+                compress: false,
+                ..*opts
+            };
+            foam::write::write_file(&td.path(&format!("uniform/{object}"))?, &f, &opts)?;
+        }
+        Ok(())
+    }
+
+    /// Adds the mean-velocity forces' current gradient along `Ubar` to the source of `m`
+    /// (`addSup`).
+    pub fn add_mean_velocity_force(
+        &self,
+        mesh: &FvMesh,
+        field: &str,
+        m: &mut FvMatrix<Vector3<f64>>,
+    ) {
+        for f in self.mean_velocity.iter().filter(|f| f.field == field) {
+            let s = f.flow_dir() * (f.grad_p0 + f.d_grad_p);
+            for c in 0..mesh.n_cells {
+                m.source[c] += s * mesh.v[c];
+            }
+        }
+    }
+
+    /// Keeps 1/A of the momentum matrix and folds the last correction into the gradient
+    /// (`constrain`, after the matrix is assembled).
+    pub fn constrain(&mut self, mesh: &FvMesh, field: &str, m: &FvMatrix<Vector3<f64>>) {
+        if !self.mean_velocity.iter().any(|f| f.field == field) {
+            return;
+        }
+        let a = m.a(mesh);
+        for f in self.mean_velocity.iter_mut().filter(|f| f.field == field) {
+            f.r_a = a.iter().map(|a| 1.0 / a).collect();
+            f.grad_p0 += f.d_grad_p;
+            f.d_grad_p = 0.0;
+        }
+    }
+
+    /// Corrects the velocity so that its mean along `Ubar` is `|Ubar|` and updates the gradient
+    /// (`correct`, after each velocity update); returns the log lines. The caller re-evaluates the
+    /// velocity's patches.
+    pub fn correct(&mut self, mesh: &FvMesh, field: &str, u: &mut [Vector3<f64>]) -> Vec<String> {
+        let vol: f64 = mesh.v.iter().sum();
+        let mut lines = Vec::new();
+        for f in self.mean_velocity.iter_mut().filter(|f| f.field == field) {
+            if f.r_a.len() != u.len() {
+                continue;
+            }
+            let r_a_ave = f.r_a.iter().zip(&mesh.v).map(|(r, v)| r * v).sum::<f64>() / vol;
+            let ave = f.mag_ubar_ave(mesh, u);
+            f.d_grad_p = f.relaxation * (f.ubar.norm() - ave) / r_a_ave;
+            let d = f.flow_dir();
+            for (x, r) in u.iter_mut().zip(&f.r_a) {
+                *x += d * (r * f.d_grad_p);
+            }
+            f.grad_p = f.grad_p0 + f.d_grad_p;
+            let (mut a, mut g) = (String::new(), String::new());
+            foam::write::fmt_scalar(ave, 6, &mut a);
+            foam::write::fmt_scalar(f.grad_p, 6, &mut g);
+            lines.push(format!(
+                "Pressure gradient source: uncorrected Ubar = {a}, pressure gradient = {g}"
+            ));
+        }
+        lines
     }
 
     /// True if some source acts on field `field` (of `n_cmpt` components).
@@ -305,11 +494,11 @@ mod tests {
 
     #[test]
     fn bad_options_are_refused_with_what_is_accepted() {
-        let e = opts("f { type meanVelocityForce; }")
+        let e = opts("f { type pressureGradientExplicitSource; }")
             .unwrap_err()
             .to_string();
         assert!(
-            e.contains("meanVelocityForce") && e.contains("vectorSemiImplicitSource"),
+            e.contains("pressureGradientExplicitSource") && e.contains("meanVelocityForce"),
             "{e}"
         );
         let e = opts(
@@ -329,5 +518,35 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("((1 0 0) 0)"), "{e}");
+    }
+
+    #[test]
+    fn mean_velocity_force_restores_the_mean() {
+        let mut o = opts(
+            "d { type meanVelocityForce; selectionMode all; fields (U); Ubar (0 2 0); \
+             relaxation 0.5; }",
+        )
+        .unwrap();
+        let m = box_mesh([2, 1, 1], [3.0, 1.0, 1.0]);
+        let mut fv = FvMesh::new(&m, &Geometry::new(&m));
+        fv.v = vec![1.0, 2.0];
+        let mut mat = FvMatrix::<Vector3<f64>>::new(&fv);
+        mat.diag = vec![2.0, 8.0]; // A = diag/V = 2 and 4 per m^3: 1/A = 0.5 and 0.25 s
+        o.mean_velocity[0].d_grad_p = 1.0;
+        o.constrain(&fv, "U", &mat);
+        assert_eq!(o.mean_velocity[0].grad_p0, 1.0);
+        assert_eq!(o.mean_velocity[0].r_a, vec![0.5, 0.25]);
+        let mut u = vec![Vector3::new(1.0, 1.0, 0.0), Vector3::new(0.0, 0.5, 0.0)];
+        // Mean along y: (1 + 2 * 0.5)/3 = 2/3; mean 1/A = (0.5 + 0.5)/3 = 1/3;
+        // dGradP = 0.5 (2 - 2/3)/(1/3) = 2, U_y += 1/A * 2.
+        let lines = o.correct(&fv, "U", &mut u);
+        assert!((o.mean_velocity[0].d_grad_p - 2.0).abs() < 1e-14);
+        assert!((o.mean_velocity[0].grad_p - 3.0).abs() < 1e-14);
+        assert!((u[0].y - 2.0).abs() < 1e-14 && (u[1].y - 1.0).abs() < 1e-14);
+        assert_eq!(u[0].x, 1.0);
+        assert!(lines[0].contains("pressure gradient = 3"), "{}", lines[0]);
+        let mut mat2 = FvMatrix::<Vector3<f64>>::new(&fv);
+        o.add_mean_velocity_force(&fv, "U", &mut mat2);
+        assert!((mat2.source[1] - Vector3::new(0.0, 6.0, 0.0)).norm() < 1e-14);
     }
 }
