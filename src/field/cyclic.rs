@@ -317,4 +317,35 @@ mod tests {
             fb[1]
         );
     }
+
+    #[test]
+    fn a_cyclic_mesh_patch_takes_exactly_the_cyclic_condition() {
+        let m = periodic_box(false, false);
+        let fv = FvMesh::try_new(&m, &Geometry::new(&m)).unwrap();
+        let dir = std::env::temp_dir().join(format!("cf-cyclic-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("T");
+        let head = "dimensions [0 0 0 1 0 0 0];\ninternalField uniform 1;\nboundaryField {\n";
+        std::fs::write(
+            &p,
+            format!("{head}left {{ type zeroGradient; }} right {{ type cyclic; }} walls {{ type zeroGradient; }} }}\n"),
+        )
+        .unwrap();
+        let e = crate::field::VolField::<f64>::read(&p, &fv)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("'left'") && e.contains("exactly the 'cyclic'"),
+            "{e}"
+        );
+        std::fs::write(
+            &p,
+            format!("{head}\"(left|right)\" {{ type cyclic; }} walls {{ type cyclic; }} }}\n"),
+        )
+        .unwrap();
+        let e = crate::field::VolField::<f64>::read(&p, &fv)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("'walls'"), "{e}");
+    }
 }
