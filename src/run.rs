@@ -26,6 +26,9 @@ pub struct RunOptions {
     pub cloud: Option<String>,
     /// Print nothing but errors.
     pub quiet: bool,
+    /// Re-sort the parcels by cell every this many steps (and before every write); 0 or 1: every
+    /// step.
+    pub sort_every: u64,
 }
 
 /// What a run did.
@@ -190,7 +193,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let scene = Scene::decide(case, &start_name, &carrier, settings.as_ref(), min_cell)?;
     say(&format!("{scene}"));
     if let CarrierMode::Solve(why) = &scene.carrier {
-        if settings.is_none() {
+        if settings.as_ref().is_none_or(|c| !c.active) {
             // The carrier alone (icoFoam/pimpleFoam cases, or a cloud-free DPMFoam case).
             let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
             let mut log = |s: &str| say(s);
@@ -417,9 +420,6 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         if keep.iter().any(|k| !k) {
             parcels.retain(&keep);
         }
-        let t_sort = std::time::Instant::now();
-        parcels.sort_by_cell(mesh.n_cells(), &mut sort_scratch);
-        summary.sort_seconds += t_sort.elapsed().as_secs_f64();
         // Write control (Time::operator++ in v1912).
         let write_now = match control.write_control {
             WriteControl::TimeStep(n) => index.is_multiple_of(n),
@@ -434,6 +434,11 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             }
         };
         let last = t >= control.end_time - 0.5 * dt;
+        if opts.sort_every <= 1 || index.is_multiple_of(opts.sort_every) || write_now || last {
+            let t_sort = std::time::Instant::now();
+            parcels.sort_by_cell(mesh.n_cells(), &mut sort_scratch);
+            summary.sort_seconds += t_sort.elapsed().as_secs_f64();
+        }
         fate_totals.clone_from(&fates_written);
         fate_totals.add(&fates);
         if !opts.quiet {

@@ -14,6 +14,8 @@
 //! `cellPoint` there (from our point values) must agree to 1e-13 of the field's largest value (seen:
 //! 7e-15 at worst).
 //!
+//! Also `basic`'s Gauss gradient against `postProcess -func grad(...)` of the same zero-gradient fields.
+//!
 //! Needs OpenFOAM (blockMesh, polyDualMesh, foamToVTK, postProcess): fails if it is missing.
 
 mod common;
@@ -43,6 +45,33 @@ enum Bc {
     Symmetry,
     /// `symmetryPlane`: the reflection average with the patch's plane normal.
     SymmetryPlane,
+    /// `wedge`: the cell value rotated from the wedge's centre plane to the patch plane.
+    Wedge,
+    /// `empty`.
+    Empty,
+}
+
+/// v1912's `rotationTensor(n1, n2)` for non-parallel unit vectors: the rotation taking `n1` to `n2`.
+fn rotation_tensor(n1: &Vector3<f64>, n2: &Vector3<f64>) -> Matrix3<f64> {
+    let s = n1.dot(n2);
+    let n3 = n1.cross(n2);
+    let m = n3.norm_squared();
+    assert!(m > 1e-15, "parallel normals");
+    Matrix3::identity() * s
+        + (n3 * n3.transpose()) * ((1.0 - s) / m)
+        + (n2 * n1.transpose() - n1 * n2.transpose())
+}
+
+/// The `faceT` of a wedge patch with average face normal `n`: the rotation from the centre plane
+/// (the coordinate plane the wedge leans from) to the wedge plane.
+fn wedge_face_t(n: &Vector3<f64>) -> Matrix3<f64> {
+    let sign = |x: f64| if x >= 0.0 { 1.0 } else { -1.0 };
+    let c = Vector3::new(
+        sign(n.x) * (n.x.abs().max(0.5) - 0.5),
+        sign(n.y) * (n.y.abs().max(0.5) - 0.5),
+        sign(n.z) * (n.z.abs().max(0.5) - 0.5),
+    );
+    rotation_tensor(&(c / c.norm()), n)
 }
 
 fn u_cell(x: &Vector3<f64>) -> Vector3<f64> {
@@ -99,6 +128,8 @@ fn face_values(
                         Bc::Fixed(fun) => fun(&g.face_centres[f]),
                         Bc::Symmetry => reflect(g.face_areas[f] / g.face_mag_areas[f]),
                         Bc::SymmetryPlane => reflect(plane),
+                        Bc::Wedge => wedge_face_t(&plane) * v,
+                        Bc::Empty => panic!("an empty patch has no faces here"),
                     }
                 })
                 .collect()
@@ -153,6 +184,8 @@ fn write_field(
             Bc::NoSlip => s.push_str("        type noSlip;\n"),
             Bc::Symmetry => s.push_str("        type symmetry;\n"),
             Bc::SymmetryPlane => s.push_str("        type symmetryPlane;\n"),
+            Bc::Wedge => s.push_str("        type wedge;\n"),
+            Bc::Empty => s.push_str("        type empty;\n"),
             Bc::Fixed(fun) => {
                 s.push_str("        type fixedValue;\n        value ");
                 let vals: Vec<Vector3<f64>> = (p.start..p.start + p.size)
@@ -221,7 +254,7 @@ fn compare(case: &Path, bcs_u: &[Bc], bcs_s: &[Bc]) -> (f64, f64) {
     let bcs_s_faces: Vec<Bc> = bcs_s
         .iter()
         .map(|bc| match bc {
-            Bc::Symmetry | Bc::SymmetryPlane => Bc::ZeroGradient,
+            Bc::Symmetry | Bc::SymmetryPlane | Bc::Wedge => Bc::ZeroGradient,
             other => *other,
         })
         .collect();
@@ -270,7 +303,8 @@ fn compare(case: &Path, bcs_u: &[Bc], bcs_s: &[Bc]) -> (f64, f64) {
                 mesh.points[p],
                 vpi.weights(p)
             );
-            if b != 0.0 {
+            // Relative figures only where the printed value is not round-off about zero.
+            if b.abs() > 1e-9 * umax {
                 ru = ru.max((a - b).abs() / b.abs());
             }
         }
@@ -279,16 +313,101 @@ fn compare(case: &Path, bcs_u: &[Bc], bcs_s: &[Bc]) -> (f64, f64) {
             (a - b).abs() <= 5.1e-6 * b.abs() + 1e-12 * smax,
             "{name}: s at point {p}: ours {a:.9e}, foamToVTK {b:.6e}"
         );
-        if b != 0.0 {
+        if b.abs() > 1e-9 * smax {
             rs = rs.max((a - b).abs() / b.abs());
         }
     }
     println!("{name}: {np} points, largest relative deviation U {ru:.2e}, s {rs:.2e}");
     let (du, ds) = probes(case, &mesh, &g, &cu, &cs_x, &pu, &ps);
+    basic_gradient(case, &mesh, &g, bcs_u);
     println!(
         "{name}: cellPoint at probes, largest deviation over the field's largest value: U {du:.2e}, s {ds:.2e}"
     );
     (ru, rs)
+}
+
+/// The first list of numbers of `internalField` in an OpenFOAM field file.
+fn internal_field(file: &Path, width: usize) -> Vec<f64> {
+    use coarsefoam::foam::Item;
+    let f = coarsefoam::foam::read_file(file).unwrap_or_else(|e| panic!("{e}"));
+    let e = f.body.get("internalField").expect("internalField");
+    let items = e.stream().unwrap_or_else(|e| panic!("{e}"));
+    let list = items
+        .iter()
+        .find_map(|it| match it {
+            Item::List(l) => Some(l),
+            _ => None,
+        })
+        .expect("a nonuniform list");
+    if width == 1 {
+        list.to_scalars()
+    } else {
+        list.to_tuples(width)
+    }
+    .expect("numbers")
+}
+
+/// `basic`'s Gauss linear gradient of a zero-gradient cell field (constraint patches keep their
+/// type) against `postProcess -func grad(...)` (17 digits) on the same fields: scalar and vector.
+fn basic_gradient(case: &Path, mesh: &PolyMesh, g: &Geometry, bcs: &[Bc]) {
+    use coarsefoam::cloud::averaging::{Average, AveragingKind, AveragingMesh};
+    let zg: Vec<Bc> = bcs
+        .iter()
+        .map(|bc| match bc {
+            Bc::Symmetry | Bc::SymmetryPlane | Bc::Wedge | Bc::Empty => *bc,
+            _ => Bc::ZeroGradient,
+        })
+        .collect();
+    let cu: Vec<Vector3<f64>> = g.cell_centres.iter().map(u_cell).collect();
+    let cs: Vec<Vector3<f64>> = g
+        .cell_centres
+        .iter()
+        .map(|x| Vector3::new(s_cell(x), 0.0, 0.0))
+        .collect();
+    write_field(case, "V", false, mesh, g, &cu, &zg);
+    write_field(case, "G", true, mesh, g, &cs, &zg);
+    foam_run_ok(case, "postProcess -time 0 -funcs '(grad(G) grad(V))'");
+    let og = internal_field(&case.join("0/grad(G)"), 3);
+    let ov = internal_field(&case.join("0/grad(V)"), 9);
+    let tracker = Tracker::new(mesh, g);
+    let am =
+        AveragingMesh::new(AveragingKind::Basic, mesh, g, tracker.base_points()).expect("basic");
+    let mut a = Average::<f64>::new(&am);
+    let mut v = Average::<Vector3<f64>>::new(&am);
+    for c in 0..mesh.n_cells() {
+        a.fields_mut()[0][c] = cs[c].x;
+        v.fields_mut()[0][c] = cu[c];
+    }
+    a.average(&am);
+    v.average(&am);
+    let gmax = og.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let vmax = ov.iter().map(|x| x.abs()).fold(0.0, f64::max);
+    let (mut eg, mut ev) = (0.0f64, 0.0f64);
+    for c in 0..mesh.n_cells() {
+        let b = tracker.centre_state(c);
+        let gs = a.interpolate_grad(&am, &b);
+        let gv = v.interpolate_grad(&am, &b);
+        for i in 0..3 {
+            eg = eg.max((gs[i] - og[3 * c + i]).abs() / gmax);
+            for j in 0..3 {
+                ev = ev.max((gv[(i, j)] - ov[9 * c + 3 * i + j]).abs() / vmax);
+            }
+        }
+        assert!(
+            eg <= 1e-13 && ev <= 1e-13,
+            "cell {c}: grad(G) ours {gs:?} OpenFOAM {:?}; grad(V) ours {gv:?} OpenFOAM {:?}",
+            &og[3 * c..3 * c + 3],
+            &ov[9 * c..9 * c + 9]
+        );
+    }
+    let name = case
+        .file_name()
+        .expect("name")
+        .to_string_lossy()
+        .to_string();
+    println!(
+        "{name}: basic gradient vs fvc::grad, largest deviation over the largest gradient: scalar {eg:.2e}, vector {ev:.2e}"
+    );
 }
 
 /// The last line of a probes output file: the values after the time, parentheses removed.
@@ -482,6 +601,46 @@ fn goldschmidt_tutorial_mesh() {
 fn graded_box_with_symmetry_planes() {
     let case = box_case("interp_box");
     compare(&case, &BOX_U, &BOX_S);
+}
+
+#[test]
+fn wedge_mesh() {
+    // An axisymmetric 5-degree wedge (axis x, collapsed to an empty patch of no faces): wedge
+    // points are projected on the wedge plane; on the axis the two wedges leave the axis direction.
+    let case = scratch("interp_wedge");
+    minimal_system(&case);
+    let dict = "FoamFile\n{\n    version 2.0;\n    format ascii;\n    class dictionary;\n    object blockMeshDict;\n}\n\
+        scale 1;\n\
+        vertices ((0 0 0) (1 0 0) (1 0.5 -0.0218) (0 0.5 -0.0218) (1 0.5 0.0218) (0 0.5 0.0218));\n\
+        blocks (hex (0 1 2 3 0 1 4 5) (6 5 1) simpleGrading (2 0.5 1));\n\
+        edges ();\n\
+        boundary (\n\
+          front { type wedge; faces ((0 1 4 5)); }\n\
+          back { type wedge; faces ((0 3 2 1)); }\n\
+          wall { type wall; faces ((3 5 4 2)); }\n\
+          inlet { type patch; faces ((0 5 3 0)); }\n\
+          outlet { type patch; faces ((1 2 4 1)); }\n\
+          axis { type empty; faces ((0 1 1 0)); }\n\
+        );\n";
+    std::fs::write(case.join("system/blockMeshDict"), dict).expect("blockMeshDict");
+    foam_run_ok(&case, "blockMesh");
+    let u = [
+        Bc::Wedge,
+        Bc::Wedge,
+        Bc::Fixed(wall_u),
+        Bc::Fixed(uniform_u),
+        Bc::ZeroGradient,
+        Bc::Empty,
+    ];
+    let s = [
+        Bc::Wedge,
+        Bc::Wedge,
+        Bc::NoSlip,
+        Bc::Fixed(wall_s),
+        Bc::ZeroGradient,
+        Bc::Empty,
+    ];
+    compare(&case, &u, &s);
 }
 
 #[test]
