@@ -9,6 +9,7 @@ pub mod injection;
 pub mod interpolation;
 pub mod motion;
 pub mod mppic;
+pub mod mppic_models;
 pub mod output;
 pub mod parcels;
 pub mod random;

@@ -519,6 +519,37 @@ impl<'t, 'm> Motion<'t, 'm> {
         }
     }
 
+    /// An MPPIC correction pass (v1912's `tpCorrectTrack`): every parcel moves for `dt` (s) with
+    /// the velocity `u_correct[i]` (m/s) alone, forces off (gravity is switched off for the pass),
+    /// with the usual sub-steps and patch interactions applied to that temporary velocity; its
+    /// velocity then becomes the old one plus the step fraction done times the correction, and its
+    /// age is restored. `u_correct` is also stored as the parcels' `UCorrect`. `keep`, `fates`,
+    /// `stats` as in [`Motion::move_all`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn move_corrected(
+        &mut self,
+        p: &mut Parcels,
+        dt: f64,
+        u_correct: &[Vector3<f64>],
+        keep: &mut Vec<bool>,
+        fates: &mut Fates,
+        stats: &mut TrackStats,
+        scratch: &mut MoveScratch,
+    ) {
+        let u_old = p.u.clone();
+        let age_old = p.age.clone();
+        p.u.copy_from_slice(u_correct);
+        let gravity = self.gravity.take();
+        self.move_all(p, dt, p.len(), &[], keep, fates, stats, scratch);
+        self.gravity = gravity;
+        for (i, s) in scratch.states.iter().enumerate() {
+            // The pass starts every parcel at step fraction 0 (v1912's Cloud::move resets it).
+            p.u[i] = u_old[i] + u_correct[i] * s.bary.step_fraction;
+            p.age[i] = age_old[i];
+        }
+        p.u_correct.copy_from_slice(u_correct);
+    }
+
     /// v1912's `hitFace` for a parcel standing on a face: crosses an internal face, applies the patch
     /// interaction on a boundary face. Returns false if the parcel leaves the domain.
     fn hit_face(&self, s: &mut MoveState, fates: &mut Fates) -> bool {

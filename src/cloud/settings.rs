@@ -184,6 +184,8 @@ pub struct CloudSettings {
     pub injectors: Vec<Injector>,
     /// `patchInteractionModel`.
     pub interaction: PatchInteraction,
+    /// The MPPIC packing, damping and isotropy models.
+    pub mppic: super::mppic_models::MppicSettings,
 }
 
 fn err(pos: &Pos, msg: impl Into<String>) -> FoamError {
@@ -416,15 +418,15 @@ impl CloudSettings {
             ("surfaceFilmModel", &["none"], &["standardSurfaceFilmModel"]),
             ("stochasticCollisionModel", &["none"], &[]),
             ("collisionModel", &["none"], &["pairCollision"]),
-            ("packingModel", &["none"], &["explicit", "implicit"]),
-            ("dampingModel", &["none"], &["relaxation"]),
-            ("isotropyModel", &["none"], &["stochastic"]),
         ] {
             if sub.contains(key) {
                 model(sub, key, available, known)?;
             }
         }
 
+        let mppic = super::mppic_models::MppicSettings::read(sub, name, case)?;
+        // Remove once run.rs calls the correction passes (mppic_models, Motion::move_corrected).
+        mppic.check_applied(sub)?;
         Ok(CloudSettings {
             name: name.to_string(),
             active,
@@ -442,6 +444,7 @@ impl CloudSettings {
             forces,
             injectors,
             interaction,
+            mppic,
         })
     }
 

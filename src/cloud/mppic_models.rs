@@ -1,0 +1,855 @@
+//! The MPPIC sub-models of v1912 that act on the parcels after the linear track: the cloud
+//! averages (`updateAverages`), packing (`explicit`; `implicit` is read but not applied yet), damping
+//! (`relaxation`) and isotropy (`stochastic`), with their dictionaries.
+//!
+//! Dictionaries, in `subModels` of `constant/<cloud>Properties`:
+//!
+//! | selection | models | `<model>Coeffs` keys |
+//! |---|---|---|
+//! | `packingModel` | `none`, `explicit`, `implicit` | explicit: `particleStressModel`, `correctionLimitingMethod`; implicit: `alphaMin`, `rhoMin`, `applyLimiting`, `applyGravity`, `particleStressModel` |
+//! | `dampingModel` | `none`, `relaxation` | `timeScaleModel` |
+//! | `isotropyModel` | `none`, `stochastic` | `timeScaleModel` |
+//!
+//! The implicit model solves an equation for the volume fraction with the `kinematicCloud:alpha`
+//! (`<cloud>:alpha`) entry of `system/fvSolution`, so that entry is required when it is selected.
+//! A missing selection means `none` (v1912 requires the keys; accepting their absence is harmless).
+//!
+//! Every loop runs over the parcels in list order, sequentially, so results do not depend on the
+//! thread count and follow v1912's order of deposits and random draws.
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use nalgebra::Vector3;
+
+use crate::foam::{self, Dict, FoamError, FoamResult};
+
+use super::averaging::{Average, AveragingMesh};
+use super::mppic::{CorrectionLimiting, StressModel, TimeScale, relaxation_correction};
+use super::parcels::Parcels;
+use super::random::Rand48;
+use super::track::Bary;
+
+/// v1912's SMALL.
+const SMALL: f64 = 1e-15;
+
+/// A packing model (`packingModel`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum PackingModel {
+    /// Stress gradient applied to parcels moving up the volume-fraction gradient.
+    Explicit {
+        /// `particleStressModel`.
+        stress: StressModel,
+        /// `correctionLimitingMethod`.
+        limiting: CorrectionLimiting,
+    },
+    /// A volume-fraction equation whose flux gives the correction velocity.
+    Implicit {
+        /// `particleStressModel` (one with d tau / d alpha: not Lun).
+        stress: StressModel,
+        /// `alphaMin`: lower bound of the volume fraction in the equation.
+        alpha_min: f64,
+        /// `rhoMin` (kg/m^3): lower bound of the averaged particle density.
+        rho_min: f64,
+        /// `applyLimiting`: limit the correction flux by the mean particle flux.
+        apply_limiting: bool,
+        /// `applyGravity`: add the buoyancy-corrected gravity flux.
+        apply_gravity: bool,
+    },
+}
+
+/// A damping model (`dampingModel`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum DampingModel {
+    /// Relaxation of each parcel's velocity towards the mean over the collision time scale.
+    Relaxation {
+        /// `timeScaleModel`.
+        time_scale: TimeScale,
+    },
+}
+
+/// An isotropy model (`isotropyModel`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum IsotropyModel {
+    /// Random redistribution of the velocity fluctuation, then a correction conserving the mean and
+    /// variance.
+    Stochastic {
+        /// `timeScaleModel`.
+        time_scale: TimeScale,
+    },
+}
+
+/// The MPPIC sub-models of a cloud; `None` for each one set to `none`.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct MppicSettings {
+    /// `packingModel`.
+    pub packing: Option<PackingModel>,
+    /// `dampingModel`.
+    pub damping: Option<DampingModel>,
+    /// `isotropyModel`.
+    pub isotropy: Option<IsotropyModel>,
+}
+
+/// The word selected by `key` among `accepted`; `None` if the key is absent.
+fn selection<'a>(sub: &'a Dict, key: &str, accepted: &[&str]) -> FoamResult<Option<&'a str>> {
+    let Some(e) = sub.get(key) else {
+        return Ok(None);
+    };
+    let w = sub.word(key)?;
+    if accepted.contains(&w) {
+        Ok(Some(w))
+    } else {
+        Err(FoamError::at(
+            &e.pos,
+            format!("unknown {key} '{w}'; accepted: {}", accepted.join(", ")),
+        ))
+    }
+}
+
+impl MppicSettings {
+    /// True if no model is active (the correction passes are skipped).
+    pub fn is_none(&self) -> bool {
+        self.packing.is_none() && self.damping.is_none() && self.isotropy.is_none()
+    }
+
+    /// Refuses active models until the run loop applies the correction passes (the models are
+    /// computed here, but `run.rs` does not call them yet, and a silently ignored model would give
+    /// wrong results); the implicit packing model is not computed yet at all.
+    pub fn check_applied(&self, sub: &Dict) -> FoamResult<()> {
+        let refuse = |key: &str, what: &str| -> FoamResult<()> {
+            Err(FoamError::at(
+                &sub.require(key)?.pos,
+                format!(
+                    "{key} {what} is a v1912 model that coarsefoam does not apply yet; available: none"
+                ),
+            ))
+        };
+        if let Some(p) = &self.packing {
+            let w = match p {
+                PackingModel::Explicit { .. } => "explicit",
+                PackingModel::Implicit { .. } => "implicit",
+            };
+            return refuse("packingModel", w);
+        }
+        if self.damping.is_some() {
+            return refuse("dampingModel", "relaxation");
+        }
+        if self.isotropy.is_some() {
+            return refuse("isotropyModel", "stochastic");
+        }
+        Ok(())
+    }
+
+    /// Reads the three selections from `sub` (the cloud's `subModels`); `fv_solution_solvers` is the
+    /// `solvers` dictionary of `system/fvSolution` (needed by the implicit packing model) and
+    /// `cloud` the cloud's name (`kinematicCloud`).
+    pub fn from_dict(
+        sub: &Dict,
+        cloud: &str,
+        fv_solution_solvers: Option<&Dict>,
+    ) -> FoamResult<MppicSettings> {
+        let packing = match selection(sub, "packingModel", &["none", "explicit", "implicit"])? {
+            Some("explicit") => {
+                let c = sub.dict("explicitCoeffs")?;
+                Some(PackingModel::Explicit {
+                    stress: StressModel::read(c.dict("particleStressModel")?)?,
+                    limiting: CorrectionLimiting::read(c.dict("correctionLimitingMethod")?)?,
+                })
+            }
+            Some("implicit") => {
+                let c = sub.dict("implicitCoeffs")?;
+                let sd = c.dict("particleStressModel")?;
+                let stress = StressModel::read(sd)?;
+                if matches!(stress, StressModel::Lun { .. }) {
+                    return Err(FoamError::at(
+                        &sd.require("type")?.pos,
+                        "the implicit packing model needs d tau / d alpha, which v1912's Lun stress \
+                         model does not have; use HarrisCrighton or exponential, or packingModel explicit",
+                    ));
+                }
+                let field = format!("{cloud}:alpha");
+                let found = fv_solution_solvers.is_some_and(|s| s.get(&field).is_some());
+                if !found {
+                    let pos = &sub.require("packingModel")?.pos;
+                    return Err(FoamError::at(
+                        pos,
+                        format!(
+                            "packingModel implicit solves an equation for `{field}`: add a solver \
+                             entry `{field}` (or a matching regex) to the solvers dictionary of \
+                             system/fvSolution"
+                        ),
+                    ));
+                }
+                Some(PackingModel::Implicit {
+                    stress,
+                    alpha_min: c.scalar("alphaMin")?,
+                    rho_min: c.scalar("rhoMin")?,
+                    apply_limiting: c.switch("applyLimiting")?,
+                    apply_gravity: c.switch("applyGravity")?,
+                })
+            }
+            _ => None,
+        };
+        let damping = match selection(sub, "dampingModel", &["none", "relaxation"])? {
+            Some("relaxation") => Some(DampingModel::Relaxation {
+                time_scale: TimeScale::read(sub.dict("relaxationCoeffs")?.dict("timeScaleModel")?)?,
+            }),
+            _ => None,
+        };
+        let isotropy = match selection(sub, "isotropyModel", &["none", "stochastic"])? {
+            Some("stochastic") => Some(IsotropyModel::Stochastic {
+                time_scale: TimeScale::read(sub.dict("stochasticCoeffs")?.dict("timeScaleModel")?)?,
+            }),
+            _ => None,
+        };
+        Ok(MppicSettings {
+            packing,
+            damping,
+            isotropy,
+        })
+    }
+
+    /// As [`MppicSettings::from_dict`], reading `case/system/fvSolution` only if the implicit packing
+    /// model is selected.
+    pub fn read(sub: &Dict, cloud: &str, case: &Path) -> FoamResult<MppicSettings> {
+        if sub.word("packingModel").ok() == Some("implicit") {
+            let f = foam::read_file(&case.join("system").join("fvSolution"))?;
+            let solvers = f.body.opt_dict("solvers")?;
+            Self::from_dict(sub, cloud, solvers)
+        } else {
+            Self::from_dict(sub, cloud, None)
+        }
+    }
+}
+
+/// v1912's `Stochastic::sampleGauss`: Marsaglia's polar method with one cached value. The cache
+/// flag starts set and the cached value at 0, so the first call returns 0 without drawing (a v1912
+/// quirk kept for parity). One per cloud run (v1912: one per process).
+#[derive(Clone, Debug)]
+pub struct GaussSampler {
+    cached: bool,
+    x_cached: f64,
+}
+
+impl Default for GaussSampler {
+    fn default() -> Self {
+        GaussSampler {
+            cached: true,
+            x_cached: 0.0,
+        }
+    }
+}
+
+impl GaussSampler {
+    /// The next standard normal sample, drawing from `rnd` every other call.
+    pub fn sample(&mut self, rnd: &mut Rand48) -> f64 {
+        if self.cached {
+            self.cached = false;
+            return self.x_cached;
+        }
+        let (x, y, m) = loop {
+            let x = 2.0 * rnd.sample01() - 1.0;
+            let y = 2.0 * rnd.sample01() - 1.0;
+            let m = x * x + y * y;
+            if m < 1.0 && m != 0.0 {
+                break (x, y, m);
+            }
+        };
+        let f = (-2.0 * m.ln() / m).sqrt();
+        self.x_cached = x * f;
+        self.cached = true;
+        y * f
+    }
+}
+
+/// The barycentric state of parcel `i` (what the averaging methods read).
+pub fn parcel_bary(p: &Parcels, i: usize) -> Bary {
+    Bary {
+        coords: p.coords[i],
+        cell: p.cell[i],
+        tet_face: p.tet_face[i],
+        tet_pt: p.tet_pt[i],
+        face: None,
+        step_fraction: 0.0,
+    }
+}
+
+/// Volume of one particle of diameter `d` (m^3): pi/6 d^3.
+fn particle_volume(d: f64) -> f64 {
+    PI / 6.0 * (d * d * d)
+}
+
+/// The cloud averages of v1912's MPPIC tracking data.
+#[derive(Clone, Debug)]
+pub struct Averages {
+    /// Particle volume fraction.
+    pub volume: Average<f64>,
+    /// Mass-weighted particle density (kg/m^3).
+    pub rho: Average<f64>,
+    /// Mass-weighted particle velocity (m/s).
+    pub u: Average<Vector3<f64>>,
+    /// Mass-weighted squared velocity deviation (m^2/s^2).
+    pub u_sqr: Average<f64>,
+    /// Sum nV / sum nV^(2/3) (m): the "Sauter mean radius" of v1912 ((pi/6)^(1/3) d32).
+    pub radius: Average<f64>,
+    /// Collision frequency, sum n f^2 / sum n f (1/s).
+    pub frequency: Average<f64>,
+    /// Particle mass per unit volume (kg/m^3).
+    pub mass: Average<f64>,
+}
+
+impl Averages {
+    /// Zero averages on the mesh of `am`.
+    pub fn new(am: &AveragingMesh) -> Averages {
+        Averages {
+            volume: Average::new(am),
+            rho: Average::new(am),
+            u: Average::new(am),
+            u_sqr: Average::new(am),
+            radius: Average::new(am),
+            frequency: Average::new(am),
+            mass: Average::new(am),
+        }
+    }
+
+    /// `updateAverages`: recomputes every average from the parcels, in v1912's order.
+    pub fn update(&mut self, am: &AveragingMesh, p: &Parcels) {
+        let n = p.x.len();
+        let bary: Vec<Bary> = (0..n).map(|i| parcel_bary(p, i)).collect();
+        self.volume.reset();
+        self.radius.reset();
+        self.rho.reset();
+        self.u.reset();
+        self.u_sqr.reset();
+        self.frequency.reset();
+        self.mass.reset();
+        let mut weight = Average::<f64>::new(am);
+
+        for (i, b) in bary.iter().enumerate() {
+            let vol = particle_volume(p.d[i]);
+            let m = p.n_particle[i] * (p.rho[i] * vol);
+            self.volume.add(am, b, p.n_particle[i] * vol);
+            self.rho.add(am, b, m * p.rho[i]);
+            self.u.add(am, b, p.u[i] * m);
+            self.mass.add(am, b, m);
+        }
+        self.volume.average(am);
+        self.mass.average(am);
+        self.rho.average_by(am, &self.mass);
+        self.u.average_by(am, &self.mass);
+
+        for (i, b) in bary.iter().enumerate() {
+            let ub = self.u.interpolate(am, b);
+            let m = p.n_particle[i] * (p.rho[i] * particle_volume(p.d[i]));
+            self.u_sqr.add(am, b, m * (p.u[i] - ub).norm_squared());
+        }
+        self.u_sqr.average_by(am, &self.mass);
+
+        // The radius starts as a copy of the volume fraction (v1912's assignment also refreshes
+        // basic's gradient, which a copy already holds).
+        self.radius = self.volume.clone();
+        for (i, b) in bary.iter().enumerate() {
+            weight.add(
+                am,
+                b,
+                p.n_particle[i] * particle_volume(p.d[i]).powf(2.0 / 3.0),
+            );
+        }
+        weight.average(am);
+        self.radius.average_by(am, &weight);
+
+        weight.reset();
+        for (i, b) in bary.iter().enumerate() {
+            let a = self.volume.interpolate(am, b);
+            let r = self.radius.interpolate(am, b);
+            let ub = self.u.interpolate(am, b);
+            let s = 0.5 * p.d[i] + r;
+            let f = 0.75 * a / (r * r * r) * (s * s) * (p.u[i] - ub).norm();
+            self.frequency.add(am, b, p.n_particle[i] * f * f);
+            weight.add(am, b, p.n_particle[i] * f);
+        }
+        // v1912 divides by the frequency weight without finishing it first (no effect on one
+        // processor: finishing only refreshes basic's gradient of the weight).
+        self.frequency.average_by(am, &weight);
+    }
+}
+
+/// An average whose every stored value is `f` of the matching values of the inputs (v1912's
+/// component-wise `FieldField` functions), finished with [`Average::average`] as v1912's assignment
+/// refreshes `basic`'s gradient.
+fn map4(
+    am: &AveragingMesh,
+    a: &Average<f64>,
+    b: &Average<f64>,
+    c: &Average<f64>,
+    d: &Average<f64>,
+    f: impl Fn(f64, f64, f64, f64) -> f64,
+) -> Average<f64> {
+    let mut out = Average::<f64>::new(am);
+    for (k, o) in out.fields_mut().iter_mut().enumerate() {
+        let (fa, fb, fc, fd) = (
+            &a.fields()[k],
+            &b.fields()[k],
+            &c.fields()[k],
+            &d.fields()[k],
+        );
+        for (j, v) in o.iter_mut().enumerate() {
+            *v = f(fa[j], fb[j], fc[j], fd[j]);
+        }
+    }
+    out.average(am);
+    out
+}
+
+/// 1/tau (1/s) of `ts` on every stored value of the averages.
+pub fn one_by_tau_average(am: &AveragingMesh, avg: &Averages, ts: &TimeScale) -> Average<f64> {
+    map4(
+        am,
+        &avg.volume,
+        &avg.radius,
+        &avg.u_sqr,
+        &avg.frequency,
+        |a, r, u2, f| ts.one_by_tau(a, r, u2, f),
+    )
+}
+
+/// The explicit packing model's cached stress average tau (Pa) on every stored value.
+pub fn stress_average(am: &AveragingMesh, avg: &Averages, stress: &StressModel) -> Average<f64> {
+    map4(
+        am,
+        &avg.volume,
+        &avg.rho,
+        &avg.u_sqr,
+        &avg.volume,
+        |a, rho, u2, _| stress.tau(a, rho, u2),
+    )
+}
+
+/// The explicit packing correction (m/s) of parcel `i`: the stress gradient, applied only when the
+/// parcel moves up the volume-fraction gradient, then limited.
+#[allow(clippy::too_many_arguments)]
+pub fn explicit_correction(
+    am: &AveragingMesh,
+    avg: &Averages,
+    stress_avg: &Average<f64>,
+    limiting: &CorrectionLimiting,
+    p: &Parcels,
+    i: usize,
+    dt: f64,
+) -> Vector3<f64> {
+    let b = parcel_bary(p, i);
+    let alpha = avg.volume.interpolate(am, &b);
+    let alpha_grad = avg.volume.interpolate_grad(am, &b);
+    let ub = avg.u.interpolate(am, &b);
+    let tau_grad = stress_avg.interpolate_grad(am, &b);
+    let u_rel = p.u[i] - ub;
+    let du = if u_rel.dot(&alpha_grad) > 0.0 {
+        tau_grad * (-dt) / (p.rho[i] * alpha)
+    } else {
+        Vector3::zeros()
+    };
+    limiting.limited(p.u[i], du, ub)
+}
+
+/// The relaxation damping correction (m/s) of parcel `i`, `one_by_tau` from
+/// [`one_by_tau_average`].
+pub fn relaxation_damping_correction(
+    am: &AveragingMesh,
+    avg: &Averages,
+    one_by_tau: &Average<f64>,
+    p: &Parcels,
+    i: usize,
+    dt: f64,
+) -> Vector3<f64> {
+    let b = parcel_bary(p, i);
+    let x = dt * one_by_tau.interpolate(am, &b);
+    let ub = avg.u.interpolate(am, &b);
+    relaxation_correction(p.u[i], ub, x)
+}
+
+/// Stochastic isotropy (`calculate`): changes the parcels' velocities in place. `avg` must be
+/// up to date; draws from the cloud's `rnd` stream in parcel order.
+pub fn stochastic_isotropy(
+    am: &AveragingMesh,
+    avg: &Averages,
+    ts: &TimeScale,
+    p: &mut Parcels,
+    dt: f64,
+    rnd: &mut Rand48,
+    gauss: &mut GaussSampler,
+) {
+    let one_by_sqrt_three = (1.0f64 / 3.0).sqrt();
+    let n = p.x.len();
+    let bary: Vec<Bary> = (0..n).map(|i| parcel_bary(p, i)).collect();
+    let mut expo = one_by_tau_average(am, avg, ts);
+    for f in expo.fields_mut() {
+        for v in f.iter_mut() {
+            *v = (-dt * *v).exp();
+        }
+    }
+    expo.average(am);
+
+    for (i, b) in bary.iter().enumerate() {
+        let x = expo.interpolate(am, b);
+        if x < rnd.sample01() {
+            // GCC evaluates a constructor's arguments right to left: z is drawn first.
+            let rz = gauss.sample(rnd);
+            let ry = gauss.sample(rnd);
+            let rx = gauss.sample(rnd);
+            let r = Vector3::new(rx, ry, rz);
+            let ub = avg.u.interpolate(am, b);
+            let u_rms = avg.u_sqr.interpolate(am, b).max(0.0).sqrt();
+            p.u[i] = ub + r * u_rms * one_by_sqrt_three;
+        }
+    }
+
+    let mass = |p: &Parcels, i: usize| p.n_particle[i] * (p.rho[i] * particle_volume(p.d[i]));
+    let mut u_tilde = Average::<Vector3<f64>>::new(am);
+    for (i, b) in bary.iter().enumerate() {
+        u_tilde.add(am, b, p.u[i] * mass(p, i));
+    }
+    u_tilde.average_by(am, &avg.mass);
+    let mut u_tilde_sqr = Average::<f64>::new(am);
+    for (i, b) in bary.iter().enumerate() {
+        let ut = u_tilde.interpolate(am, b);
+        u_tilde_sqr.add(am, b, mass(p, i) * (p.u[i] - ut).norm_squared());
+    }
+    u_tilde_sqr.average_by(am, &avg.mass);
+
+    for (i, b) in bary.iter().enumerate() {
+        let ub = avg.u.interpolate(am, b);
+        let u_rms = avg.u_sqr.interpolate(am, b).max(0.0).sqrt();
+        let ut = u_tilde.interpolate(am, b);
+        let ut_rms = u_tilde_sqr.interpolate(am, b).max(0.0).sqrt();
+        p.u[i] = ub + (p.u[i] - ut) * u_rms / ut_rms.max(SMALL);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cloud::averaging::AveragingKind;
+    use crate::cloud::parcels::Parcel;
+    use crate::cloud::track::Tracker;
+    use crate::foam::parse_str;
+    use crate::mesh::Geometry;
+    use crate::mesh::boxmesh::box_mesh;
+
+    fn sub(text: &str) -> Dict {
+        parse_str(text, None)
+            .map(|f| f.body)
+            .expect("test dictionary parses")
+    }
+
+    const STRESS: &str = "particleStressModel { type HarrisCrighton; alphaPacked 0.6; pSolid 10; \
+                          beta 2; eps 1e-7; }";
+
+    #[test]
+    fn selections_and_errors() {
+        let s = MppicSettings::from_dict(&sub("packingModel none;"), "kinematicCloud", None)
+            .expect("none reads");
+        assert!(s.is_none());
+        let e = MppicSettings::from_dict(&sub("dampingModel foo;"), "kinematicCloud", None)
+            .expect_err("unknown damping");
+        assert!(e.to_string().contains("accepted: none, relaxation"), "{e}");
+        let explicit = format!(
+            "packingModel explicit; explicitCoeffs {{ {STRESS} \
+             correctionLimitingMethod {{ type absolute; e 0.9; }} }}"
+        );
+        let s = MppicSettings::from_dict(&sub(&explicit), "kinematicCloud", None)
+            .expect("explicit reads");
+        assert!(matches!(
+            s.packing,
+            Some(PackingModel::Explicit {
+                limiting: CorrectionLimiting::Absolute { e: 0.9 },
+                ..
+            })
+        ));
+        let implicit = format!(
+            "packingModel implicit; implicitCoeffs {{ alphaMin 1e-4; rhoMin 1; \
+             applyLimiting true; applyGravity false; {STRESS} }}"
+        );
+        let e = MppicSettings::from_dict(&sub(&implicit), "kinematicCloud", None)
+            .expect_err("no fvSolution entry");
+        assert!(e.to_string().contains("kinematicCloud:alpha"), "{e}");
+        let solvers = sub("\"kinematicCloud:alpha\" { solver PCG; }");
+        let s = MppicSettings::from_dict(&sub(&implicit), "kinematicCloud", Some(&solvers))
+            .expect("implicit reads");
+        assert_eq!(
+            s.packing,
+            Some(PackingModel::Implicit {
+                stress: StressModel::HarrisCrighton {
+                    alpha_packed: 0.6,
+                    p_solid: 10.0,
+                    beta: 2.0,
+                    eps: 1e-7
+                },
+                alpha_min: 1e-4,
+                rho_min: 1.0,
+                apply_limiting: true,
+                apply_gravity: false,
+            })
+        );
+        let lun = "packingModel implicit; implicitCoeffs { alphaMin 1e-4; rhoMin 1; \
+                   applyLimiting true; applyGravity false; \
+                   particleStressModel { type Lun; alphaPacked 0.6; e 0.9; eps 1e-7; } }";
+        let e = MppicSettings::from_dict(&sub(lun), "kinematicCloud", Some(&solvers))
+            .expect_err("Lun refused");
+        assert!(e.to_string().contains("Lun"), "{e}");
+        let iso = "isotropyModel stochastic; stochasticCoeffs { timeScaleModel \
+                   { type isotropic; alphaPacked 0.6; e 0.9; } }";
+        let s = MppicSettings::from_dict(&sub(iso), "kinematicCloud", None).expect("iso");
+        assert!(matches!(s.isotropy, Some(IsotropyModel::Stochastic { .. })));
+        // Until the run loop applies them, an active model is refused where it is selected.
+        let e = s.check_applied(&sub(iso)).expect_err("not applied yet");
+        assert!(e.to_string().contains("isotropyModel stochastic"), "{e}");
+        assert!(MppicSettings::default().check_applied(&sub("")).is_ok());
+    }
+
+    #[test]
+    fn gauss_first_call_is_zero_without_drawing() {
+        let mut rnd = Rand48::new(0);
+        let mut g = GaussSampler::default();
+        assert_eq!(g.sample(&mut rnd), 0.0);
+        assert_eq!(rnd.state(), Rand48::new(0).state());
+        // Second call: one polar pair from the stream, third call: its cached partner.
+        let mut r2 = Rand48::new(0);
+        let (x, y) = loop {
+            let x = 2.0 * r2.sample01() - 1.0;
+            let y = 2.0 * r2.sample01() - 1.0;
+            let m = x * x + y * y;
+            if m < 1.0 && m != 0.0 {
+                let f = (-2.0 * m.ln() / m).sqrt();
+                break (x * f, y * f);
+            }
+        };
+        assert_eq!(g.sample(&mut rnd), y);
+        let state = rnd.state();
+        assert_eq!(g.sample(&mut rnd), x);
+        assert_eq!(rnd.state(), state);
+    }
+
+    /// Parcels at fixed points of a 2x2x2 unit box, two per cell in some cells.
+    fn setup(kind: AveragingKind) -> (crate::mesh::PolyMesh, Geometry) {
+        let _ = kind;
+        let m = box_mesh([2, 2, 2], [1.0, 1.0, 1.0]);
+        let g = Geometry::new(&m);
+        (m, g)
+    }
+
+    fn parcels(tr: &Tracker, pts: &[([f64; 3], [f64; 3], f64)]) -> Parcels {
+        let mut p = Parcels::default();
+        for (k, (x, u, d)) in pts.iter().enumerate() {
+            let x = Vector3::new(x[0], x[1], x[2]);
+            let b = tr.locate(x, None).expect("point inside the box");
+            p.push(Parcel {
+                x,
+                coords: b.coords,
+                cell: b.cell,
+                tet_face: b.tet_face,
+                tet_pt: b.tet_pt,
+                u: Vector3::new(u[0], u[1], u[2]),
+                d: *d,
+                rho: 2500.0,
+                n_particle: 10.0 + k as f64,
+                type_id: -1,
+                orig_id: k as i64,
+            });
+        }
+        p
+    }
+
+    const PTS: &[([f64; 3], [f64; 3], f64)] = &[
+        ([0.2, 0.3, 0.1], [1.0, 0.0, 0.5], 1e-3),
+        ([0.3, 0.2, 0.4], [0.0, 2.0, 0.0], 2e-3),
+        ([0.7, 0.6, 0.2], [0.3, -1.0, 0.1], 1.5e-3),
+        ([0.8, 0.9, 0.8], [0.0, 0.0, -1.0], 1e-3),
+        ([0.6, 0.8, 0.9], [0.5, 0.5, 0.5], 3e-3),
+    ];
+
+    #[test]
+    fn basic_averages_conserve_and_match_hand_sums() {
+        let (m, g) = setup(AveragingKind::Basic);
+        let tr = Tracker::new(&m, &g);
+        let am = AveragingMesh::new(AveragingKind::Basic, &m, &g, tr.base_points())
+            .expect("averaging mesh");
+        let p = parcels(&tr, PTS);
+        let mut avg = Averages::new(&am);
+        avg.update(&am, &p);
+        // Cell volume 1/8: the volume fraction of a cell is 8 sum n V_p over its parcels.
+        let total: f64 = (0..p.len())
+            .map(|i| p.n_particle[i] * particle_volume(p.d[i]))
+            .sum();
+        let deposited: f64 = avg
+            .volume
+            .cell_values()
+            .iter()
+            .zip(&g.cell_volumes)
+            .map(|(a, v)| a * v)
+            .sum();
+        assert!((deposited - total).abs() <= 1e-12 * total);
+        // Uniform density: its mass-weighted average is the density in occupied cells.
+        for (c, &r) in avg.rho.cell_values().iter().enumerate() {
+            let occupied = p.cell.contains(&c);
+            if occupied {
+                assert!((r - 2500.0).abs() < 1e-9, "cell {c}: {r}");
+            } else {
+                assert_eq!(r, 0.0);
+            }
+        }
+        // The mass-weighted mean velocity conserves each cell's momentum, and the velocity
+        // variance is the mass-weighted spread about it.
+        for c in 0..8 {
+            let ids: Vec<usize> = (0..p.len()).filter(|&i| p.cell[i] == c).collect();
+            if ids.is_empty() {
+                continue;
+            }
+            let mass = |i: usize| p.n_particle[i] * p.rho[i] * particle_volume(p.d[i]);
+            let mt: f64 = ids.iter().map(|&i| mass(i)).sum();
+            let mom: Vector3<f64> = ids.iter().map(|&i| p.u[i] * mass(i)).sum();
+            let ub = mom / mt;
+            assert!((avg.u.cell_values()[c] - ub).norm() < 1e-12);
+            let var: f64 = ids
+                .iter()
+                .map(|&i| mass(i) * (p.u[i] - ub).norm_squared())
+                .sum::<f64>()
+                / mt;
+            assert!((avg.u_sqr.cell_values()[c] - var).abs() <= 1e-12 * (1.0 + var));
+            // radius = sum nV / sum nV^(2/3); one size gives (pi/6)^(1/3) d.
+            let nv: f64 = ids
+                .iter()
+                .map(|&i| p.n_particle[i] * particle_volume(p.d[i]))
+                .sum();
+            let nv23: f64 = ids
+                .iter()
+                .map(|&i| p.n_particle[i] * particle_volume(p.d[i]).powf(2.0 / 3.0))
+                .sum();
+            let r = avg.radius.cell_values()[c];
+            assert!((r - nv / nv23).abs() <= 1e-12 * r, "cell {c}");
+            if ids.len() == 1 {
+                assert!(
+                    (r - (PI / 6.0).cbrt() * p.d[ids[0]]).abs() <= 1e-12 * r,
+                    "cell {c}"
+                );
+                // One parcel: no deviation from the mean, so no collision frequency.
+                assert_eq!(avg.frequency.cell_values()[c], 0.0);
+            }
+        }
+    }
+
+    #[test]
+    fn stochastic_isotropy_conserves_mean_and_variance() {
+        for kind in [
+            AveragingKind::Basic,
+            AveragingKind::Dual,
+            AveragingKind::Moment,
+        ] {
+            let (m, g) = setup(kind);
+            let tr = Tracker::new(&m, &g);
+            let am = AveragingMesh::new(kind, &m, &g, tr.base_points()).expect("averaging mesh");
+            let mut p = parcels(&tr, PTS);
+            let mut avg = Averages::new(&am);
+            avg.update(&am, &p);
+            let ts = TimeScale {
+                kind: crate::cloud::mppic::TimeScaleKind::Isotropic,
+                alpha_packed: 0.6,
+                e: 0.9,
+            };
+            let mut rnd = Rand48::new(0);
+            let mut gs = GaussSampler::default();
+            let before = p.u.clone();
+            // A huge time step: every parcel is resampled (x = exp(-dt/tau) ~ 0 where f > 0).
+            stochastic_isotropy(&am, &avg, &ts, &mut p, 1e6, &mut rnd, &mut gs);
+            assert_ne!(rnd.state(), Rand48::new(0).state(), "{kind:?} drew");
+            if kind == AveragingKind::Basic {
+                // Per cell (basic: interpolation is the cell value), the correction restores the
+                // mass-weighted mean and variance.
+                let mut a2 = Averages::new(&am);
+                a2.update(&am, &p);
+                for c in 0..8 {
+                    let u0 = avg.u.cell_values()[c];
+                    let u1 = a2.u.cell_values()[c];
+                    assert!((u0 - u1).norm() < 1e-12, "cell {c}: {u0} vs {u1}");
+                    let (s0, s1) = (avg.u_sqr.cell_values()[c], a2.u_sqr.cell_values()[c]);
+                    assert!(
+                        (s0 - s1).abs() < 1e-12 * (1.0 + s0),
+                        "cell {c}: {s0} vs {s1}"
+                    );
+                }
+                assert_ne!(before, p.u);
+            }
+        }
+    }
+
+    #[test]
+    fn relaxation_goes_towards_the_mean() {
+        let (m, g) = setup(AveragingKind::Basic);
+        let tr = Tracker::new(&m, &g);
+        let am = AveragingMesh::new(AveragingKind::Basic, &m, &g, tr.base_points())
+            .expect("averaging mesh");
+        let p = parcels(&tr, PTS);
+        let mut avg = Averages::new(&am);
+        avg.update(&am, &p);
+        let ts = TimeScale {
+            kind: crate::cloud::mppic::TimeScaleKind::NonEquilibrium,
+            alpha_packed: 0.6,
+            e: 0.9,
+        };
+        let obt = one_by_tau_average(&am, &avg, &ts);
+        for i in 0..p.len() {
+            let b = parcel_bary(&p, i);
+            let x = 0.01 * obt.interpolate(&am, &b);
+            let ub = avg.u.interpolate(&am, &b);
+            let du = relaxation_damping_correction(&am, &avg, &obt, &p, i, 0.01);
+            assert_eq!(du, (ub - p.u[i]) * x / (x + 2.0));
+        }
+    }
+
+    #[test]
+    fn correction_pass_moves_by_the_correction_only() {
+        use crate::cloud::motion::{Fates, Mode, Motion, MoveScratch};
+        use crate::cloud::settings::Interaction;
+        use crate::cloud::track::TrackStats;
+        let m = box_mesh([2, 2, 2], [1.0, 1.0, 1.0]);
+        let g = Geometry::new(&m);
+        let tr = Tracker::new(&m, &g);
+        let gravity = Some(Vector3::new(0.0, 0.0, -9.81));
+        let mut motion = Motion {
+            tracker: &tr,
+            interaction: vec![Interaction::Rebound { e: 1.0, mu: 0.0 }; m.patches.len()],
+            is_wall: vec![true; m.patches.len()],
+            max_co: 0.3,
+            cell_length: g.cell_volumes.iter().map(|v| v.cbrt()).collect(),
+            gravity,
+            rho_c: 1.2,
+            mode: Mode::V1912,
+            reduced: None,
+        };
+        let mut p = parcels(&tr, &[([0.25, 0.25, 0.25], [1.0, 0.0, 0.0], 1e-3)]);
+        p.age[0] = 3.0;
+        let uc = [Vector3::new(0.5, 0.25, 0.0)];
+        let (mut keep, mut fates, mut stats, mut scratch) = (
+            Vec::new(),
+            Fates::new(m.patches.len()),
+            TrackStats::default(),
+            MoveScratch::default(),
+        );
+        motion.move_corrected(
+            &mut p,
+            0.5,
+            &uc,
+            &mut keep,
+            &mut fates,
+            &mut stats,
+            &mut scratch,
+        );
+        assert_eq!(keep, vec![true]);
+        // Displaced by u_correct dt = (0.25, 0.125, 0): no gravity, no parcel velocity.
+        let dx = p.x[0] - Vector3::new(0.25, 0.25, 0.25);
+        assert!((dx - Vector3::new(0.25, 0.125, 0.0)).norm() < 1e-12, "{dx}");
+        assert_eq!(p.u[0], Vector3::new(1.5, 0.25, 0.0));
+        assert_eq!(p.age[0], 3.0);
+        assert_eq!(p.u_correct[0], uc[0]);
+        assert_eq!(motion.gravity, gravity);
+    }
+}
