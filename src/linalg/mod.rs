@@ -2,7 +2,7 @@
 //! semantics: residual normalisation, `tolerance` / `relTol` / `maxIter` / `minIter`, solver names and
 //! log lines. Pure numerics: depends on nothing else of coarsefoam.
 //!
-//! Solvers: `PCG` (DIC, FDIC, diagonal, none), `PBiCGStab` (DILU, diagonal, none; DIC for symmetric
+//! Solvers: `PCG` (DIC, FDIC, diagonal, none), `PBiCG` (DILU, diagonal, none), `PBiCGStab` (DILU, diagonal, none; DIC for symmetric
 //! matrices), `smoothSolver` (GaussSeidel, symGaussSeidel, DIC, DILU, DICGaussSeidel, DILUGaussSeidel),
 //! `GAMG`, and the `diagonal` solve OpenFOAM uses for matrices without off-diagonal coefficients.
 
@@ -19,8 +19,8 @@ mod solvers;
 
 pub use addressing::LduAddressing;
 pub use controls::{
-    Agglomerator, GamgControls, Preconditioner, Smoother, SolverControls, SolverKind,
-    SolverPerformance, fmt_g,
+    Agglomerator, GamgControls, GamgPreconditionerControls, Preconditioner, Smoother,
+    SolverControls, SolverKind, SolverPerformance, fmt_g,
 };
 pub use gamg::face_area_pair_weights;
 pub use matrix::{Interface, LduMatrix, SMALL, VSMALL, norm_factor, sum_mag, sum_prod, verify};
