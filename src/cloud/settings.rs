@@ -8,6 +8,7 @@ use std::path::Path;
 use crate::foam::{self, Dict, FoamError, FoamResult, Pos, Value};
 
 use super::distribution::SizeDistribution;
+pub use super::forces::ForceModel as Force;
 
 /// How a carrier field is interpolated to a parcel (`interpolationSchemes`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -25,13 +26,6 @@ pub enum Integration {
     Euler,
     /// Exact exponential for constant coefficients.
     Analytical,
-}
-
-/// A particle force (`particleForces`).
-#[derive(Clone, Debug, PartialEq)]
-pub enum Force {
-    /// Gravity with buoyancy: m g (1 - rho_c / rho_p).
-    Gravity,
 }
 
 /// What a patch does to a parcel that hits it (`localInteraction`).
@@ -236,18 +230,8 @@ fn interaction_of(d: &Dict) -> FoamResult<Interaction> {
     })
 }
 
-const FORCES_V1912: &[&str] = &[
-    "sphereDrag",
-    "WenYuDrag",
-    "ErgunWenYuDrag",
-    "PlessisMasliyahDrag",
-    "nonSphereDrag",
-    "pressureGradient",
-    "virtualMass",
-    "SaffmanMeiLiftForce",
-    "TomiyamaLift",
-    "paramagnetic",
-];
+/// v1912 particle forces that the forces module does not read.
+const FORCES_V1912_UNREAD: &[&str] = &["SaffmanMeiLiftForce", "TomiyamaLift", "paramagnetic"];
 
 impl CloudSettings {
     /// Reads `case/constant/<name>Properties`.
@@ -337,23 +321,31 @@ impl CloudSettings {
         let sub = d.dict("subModels")?;
         let mut forces = Vec::new();
         if let Some(pf) = sub.opt_dict("particleForces")? {
+            // Every v1912 force is read and checked (coefficients, `alphac`) by the forces module;
+            // those the parcel integration does not apply yet are refused here, where the entry's
+            // position is known, rather than silently ignored.
             for e in &pf.entries {
-                match e.key.as_str() {
-                    "gravity" => forces.push(Force::Gravity),
-                    k if FORCES_V1912.contains(&k) => {
-                        return Err(err(
-                            &e.pos,
-                            format!(
-                                "particle force '{k}' is a v1912 model that coarsefoam does not implement yet; available: gravity"
-                            ),
-                        ));
-                    }
-                    k => {
-                        return Err(err(
-                            &e.pos,
-                            format!("unknown particle force '{k}'; accepted: gravity"),
-                        ));
-                    }
+                let k = e.key.as_str();
+                if FORCES_V1912_UNREAD.contains(&k) {
+                    return Err(err(
+                        &e.pos,
+                        format!(
+                            "particle force '{k}' is a v1912 model that coarsefoam does not implement; accepted: {}",
+                            super::forces::FORCE_NAMES.join(", ")
+                        ),
+                    ));
+                }
+            }
+            forces = super::forces::read_particle_forces(pf)?;
+            for (e, f) in pf.entries.iter().zip(&forces) {
+                if *f != Force::Gravity {
+                    return Err(err(
+                        &e.pos,
+                        format!(
+                            "particle force '{}' is read but the parcel integration does not apply it yet; available: gravity",
+                            e.key.as_str()
+                        ),
+                    ));
                 }
             }
         }
@@ -572,5 +564,49 @@ mod tests {
             Interaction::Rebound { e: 0.9, mu: 0.0 }
         );
         assert_eq!(s.interaction.for_patch("nowhere", true), Interaction::None);
+    }
+
+    /// A minimal cloud with `forces` as the body of `particleForces` (from line 4 of the text).
+    fn with_forces(forces: &str) -> FoamResult<CloudSettings> {
+        let text = format!(
+            "solution {{ active true; coupled true; transient yes; cellValueSourceCorrection off; \
+             maxCo 0.3; interpolationSchemes {{ U cell; }} integrationSchemes {{ U Euler; }} }}\n\
+             constantProperties {{ rho0 2600; }}\n\
+             subModels {{ patchInteractionModel none; particleForces {{\n{forces}\n}} }}\n"
+        );
+        let f = foam::parse_str(&text, Some(Path::new("cloudProperties")))?;
+        CloudSettings::from_dict(&f.body, Path::new("."), "kinematicCloud")
+    }
+
+    #[test]
+    fn gravity_is_read_through_the_forces_module() {
+        let s = with_forces("gravity;").unwrap();
+        assert_eq!(s.forces, vec![Force::Gravity]);
+    }
+
+    #[test]
+    fn forces_not_applied_yet_are_refused_at_their_line() {
+        let e = with_forces("gravity;\nsphereDrag;")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cloudProperties:5:1:"), "{e}");
+        assert!(
+            e.contains("'sphereDrag'") && e.contains("does not apply it yet"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_drag_model_without_alphac_is_an_error() {
+        let e = with_forces("WenYuDrag { }").unwrap_err().to_string();
+        assert!(e.contains("alphac"), "{e}");
+    }
+
+    #[test]
+    fn unread_v1912_forces_and_unknown_names_are_refused() {
+        let e = with_forces("TomiyamaLift;").unwrap_err().to_string();
+        assert!(e.contains("v1912 model") && e.contains("sphereDrag"), "{e}");
+        let e = with_forces("magic;").unwrap_err().to_string();
+        assert!(e.contains("unknown particle force `magic`"), "{e}");
     }
 }
