@@ -9,6 +9,7 @@ use crate::foam::{self, Dict, FoamError, FoamResult, Pos, Value};
 
 use super::distribution::SizeDistribution;
 pub use super::forces::ForceModel as Force;
+use super::interpolation::InterpolationSchemes;
 
 /// How a carrier field is interpolated to a parcel (`interpolationSchemes`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -158,8 +159,8 @@ pub struct CloudSettings {
     pub cell_value_source_correction: bool,
     /// `solution.maxCo` (default 0.3): the largest fraction of a cell a parcel crosses per sub-step.
     pub max_co: f64,
-    /// `solution.interpolationSchemes`, per field name.
-    pub interpolation: Vec<(String, Interpolation)>,
+    /// `solution.interpolationSchemes`, per carrier field name.
+    pub interpolation: InterpolationSchemes,
     /// `solution.integrationSchemes.U`.
     pub integration: Integration,
     /// `solution.averagingMethod`, if given (required for MPPIC clouds).
@@ -261,31 +262,13 @@ impl CloudSettings {
                 format!("solution.maxCo must be in (0, 1], found {max_co}"),
             ));
         }
-        let mut interpolation = Vec::new();
-        if let Some(is) = sol.opt_dict("interpolationSchemes")? {
-            for e in &is.entries {
-                let w = match e.stream()? {
-                    [it] => it.as_word().unwrap_or(""),
-                    _ => "",
-                };
-                let s = match w {
-                    "cell" => Interpolation::Cell,
-                    "cellPoint" => Interpolation::CellPoint,
-                    other => {
-                        return Err(err(
-                            &e.pos,
-                            format!(
-                                "interpolation scheme '{other}' for '{}'; accepted: cell cellPoint",
-                                e.key.as_str()
-                            ),
-                        ));
-                    }
-                };
-                interpolation.push((e.key.as_str().to_string(), s));
-            }
-        } else if active {
-            return Err(sol.missing("interpolationSchemes"));
-        }
+        // One parser for the schemes: the interpolation module's, whose `get` also names the
+        // dictionary when a carrier field has no entry.
+        let interpolation = match sol.opt_dict("interpolationSchemes")? {
+            Some(is) => InterpolationSchemes::read(is)?,
+            None if active => return Err(sol.missing("interpolationSchemes")),
+            None => InterpolationSchemes::default(),
+        };
         let integration = match sol.opt_dict("integrationSchemes")? {
             Some(is) => match model(is, "U", &["Euler", "analytical"], &[])? {
                 "analytical" => Integration::Analytical,
@@ -576,6 +559,14 @@ mod tests {
         );
         let f = foam::parse_str(&text, Some(Path::new("cloudProperties")))?;
         CloudSettings::from_dict(&f.body, Path::new("."), "kinematicCloud")
+    }
+
+    #[test]
+    fn interpolation_schemes_are_read_by_the_interpolation_module() {
+        let s = with_forces("gravity;").unwrap();
+        assert_eq!(s.interpolation.get("U").unwrap(), Interpolation::Cell);
+        let e = s.interpolation.get("rho").unwrap_err().to_string();
+        assert!(e.contains("no entry for 'rho'"), "{e}");
     }
 
     #[test]
