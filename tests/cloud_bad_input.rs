@@ -143,8 +143,7 @@ fn bad_cloud_input_is_refused_clearly() {
     run_fails(
         &c,
         &[
-            "kinematicCloudProperties:",
-            "'sphereDrag' is a v1912 model that coarsefoam does not implement yet",
+            "kinematicCloudProperties:57:9: particle force 'sphereDrag' is read but the parcel integration does not apply it yet",
         ],
     );
 }

@@ -277,7 +277,12 @@ impl CloudSettings {
             None if active => return Err(sol.missing("integrationSchemes")),
             None => Integration::Euler,
         };
-        let averaging_method = sol.word("averagingMethod").ok().map(str::to_string);
+        let averaging_method = match sol.get("averagingMethod") {
+            Some(_) => {
+                Some(model(sol, "averagingMethod", &["basic", "dual", "moment"], &[])?.to_string())
+            }
+            None => None,
+        };
 
         let cp = d.dict("constantProperties")?;
         let rho0 = cp.scalar("rho0")?;
@@ -398,6 +403,16 @@ impl CloudSettings {
             if sub.contains(key) {
                 model(sub, key, available, known)?;
             }
+        }
+
+        // An MPPIC cloud (it names the MPPIC sub-models) builds its averages in every step's tracking
+        // data, so v1912 stops without `averagingMethod`; say so before the run rather than at it.
+        if active && averaging_method.is_none() && sub.contains("packingModel") {
+            return Err(err(
+                &sol.pos,
+                "solution.averagingMethod is required for an MPPIC cloud (subModels has packingModel); \
+                 accepted: basic, dual, moment",
+            ));
         }
 
         Ok(CloudSettings {
@@ -559,6 +574,43 @@ mod tests {
         );
         let f = foam::parse_str(&text, Some(Path::new("cloudProperties")))?;
         CloudSettings::from_dict(&f.body, Path::new("."), "kinematicCloud")
+    }
+
+    fn from_text(text: &str) -> FoamResult<CloudSettings> {
+        let f = foam::parse_str(text, Some(Path::new("cloudProperties")))?;
+        CloudSettings::from_dict(&f.body, Path::new("."), "kinematicCloud")
+    }
+
+    const SOLUTION: &str = "solution\n{ active true; coupled true; transient yes; \
+        cellValueSourceCorrection off; maxCo 0.3; interpolationSchemes { U cell; } \
+        integrationSchemes { U Euler; } AVERAGING }\n";
+
+    #[test]
+    fn an_mppic_cloud_without_averaging_method_is_an_error_at_solution() {
+        let sub = "constantProperties { rho0 2600; }\nsubModels { patchInteractionModel none; \
+                   packingModel none; }\n";
+        let text = SOLUTION.replace("AVERAGING", "") + sub;
+        let e = from_text(&text).unwrap_err().to_string();
+        assert!(e.starts_with("cloudProperties:2:1:"), "{e}");
+        assert!(e.contains("averagingMethod is required"), "{e}");
+        let ok = SOLUTION.replace("AVERAGING", "averagingMethod dual;") + sub;
+        assert_eq!(
+            from_text(&ok).unwrap().averaging_method.as_deref(),
+            Some("dual")
+        );
+        let bad = SOLUTION.replace("AVERAGING", "averagingMethod mean;") + sub;
+        let e = from_text(&bad).unwrap_err().to_string();
+        assert!(e.contains("averagingMethod") && e.contains("mean"), "{e}");
+    }
+
+    #[test]
+    fn alpha_max_above_one_is_an_error_at_its_line() {
+        let text = SOLUTION.replace("AVERAGING", "")
+            + "constantProperties\n{\n    rho0 2600;\n    alphaMax 1.2;\n}\n\
+               subModels { patchInteractionModel none; }\n";
+        let e = from_text(&text).unwrap_err().to_string();
+        assert!(e.starts_with("cloudProperties:6:"), "{e}");
+        assert!(e.contains("alphaMax must be in (0, 1], found 1.2"), "{e}");
     }
 
     #[test]
