@@ -3,8 +3,8 @@
 //!
 //! | keyword (in `solvers/<field>`) | default | meaning |
 //! |---|---|---|
-//! | `solver` | required | `PCG`, `PBiCGStab`, `smoothSolver`, `GAMG`, `diagonal` |
-//! | `preconditioner` | required by PCG/PBiCGStab | `DIC`, `FDIC`, `DILU`, `diagonal`, `none` (word, or `{ preconditioner DIC; }`) |
+//! | `solver` | required | `PCG`, `PBiCG`, `PBiCGStab`, `smoothSolver`, `GAMG`, `diagonal` |
+//! | `preconditioner` | required by PCG/PBiCGStab | `DIC`, `FDIC`, `DILU`, `diagonal`, `none` (word, or `{ preconditioner DIC; }`); `{ preconditioner GAMG; smoother ...; nVcycles 2; tolerance; relTol; GAMG keys }` |
 //! | `smoother` | required by smoothSolver/GAMG | `GaussSeidel`, `symGaussSeidel`, `DIC`, `DILU`, `DICGaussSeidel`, ... |
 //! | `tolerance` | 1e-6 | normalised residual to reach |
 //! | `relTol` | 0 | residual relative to the initial one to reach |
@@ -21,11 +21,25 @@ use std::path::{Path, PathBuf};
 
 use crate::foam::{self, Dict, Entry, FoamError, FoamResult, Item, Value};
 use crate::linalg::{
-    Agglomerator, GamgControls, Preconditioner, Smoother, SolverControls, SolverKind,
+    Agglomerator, GamgControls, GamgPreconditionerControls, LinalgError, Preconditioner, Smoother,
+    SolverControls, SolverKind,
 };
 
+impl From<LinalgError> for FoamError {
+    fn from(e: LinalgError) -> Self {
+        FoamError::msg(e.to_string())
+    }
+}
+
 /// The solver names accepted in `solver`.
-pub const SOLVER_NAMES: &[&str] = &["GAMG", "PBiCGStab", "PCG", "diagonal", "smoothSolver"];
+pub const SOLVER_NAMES: &[&str] = &[
+    "GAMG",
+    "PBiCG",
+    "PBiCGStab",
+    "PCG",
+    "diagonal",
+    "smoothSolver",
+];
 
 /// A parsed `system/fvSolution`.
 #[derive(Clone, Debug)]
@@ -36,6 +50,7 @@ pub struct FvSolution {
     pub dict: Dict,
     fields_relax: Option<Dict>,
     equations_relax: Option<Dict>,
+    face_weights: Option<std::sync::Arc<[f64]>>,
 }
 
 impl FvSolution {
@@ -72,6 +87,7 @@ impl FvSolution {
             dict,
             fields_relax,
             equations_relax,
+            face_weights: None,
         })
     }
 
@@ -113,7 +129,19 @@ impl FvSolution {
                 ),
             ));
         };
-        solver_controls(e)
+        let mut c = solver_controls(e)?;
+        if let Some(w) = &self.face_weights {
+            c.set_face_weights(w.clone());
+        }
+        Ok(c)
+    }
+
+    /// Gives every GAMG (solver or preconditioner) returned by [`FvSolution::solver`] the mesh's
+    /// faceAreaPair weights (from `linalg::face_area_pair_weights` of the internal-face area vectors),
+    /// as OpenFOAM agglomerates; one shared `Arc` also lets the agglomeration be cached between
+    /// solves. Without it GAMG pairs cells by `|upper|` and re-agglomerates at every solve.
+    pub fn set_face_weights(&mut self, w: std::sync::Arc<[f64]>) {
+        self.face_weights = Some(w);
     }
 
     /// The algorithm dictionary `name` (`PISO`, `PIMPLE`, `SIMPLE`), if present.
@@ -214,15 +242,6 @@ pub fn solver_controls(e: &Entry) -> FoamResult<SolverControls> {
     };
     let precond = || -> FoamResult<Preconditioner> {
         let (name, pos) = named_choice(d, "preconditioner")?;
-        if name == "GAMG" {
-            return Err(FoamError::at(
-                &pos,
-                format!(
-                    "preconditioner GAMG is not supported; accepted: {}",
-                    Preconditioner::NAMES.join(" ")
-                ),
-            ));
-        }
         Preconditioner::from_name(name).ok_or_else(|| {
             FoamError::at(
                 &pos,
@@ -247,6 +266,9 @@ pub fn solver_controls(e: &Entry) -> FoamResult<SolverControls> {
     };
     let kind = match solver_name.as_str() {
         "PCG" => SolverKind::Pcg {
+            precond: precond()?,
+        },
+        "PBiCG" => SolverKind::PBiCG {
             precond: precond()?,
         },
         "PBiCGStab" => SolverKind::PBiCGStab {
@@ -274,6 +296,37 @@ pub fn solver_controls(e: &Entry) -> FoamResult<SolverControls> {
     c.max_iter = non_negative(d, "maxIter", SolverControls::DEFAULT_MAX_ITER)?;
     c.min_iter = non_negative(d, "minIter", 0)?;
     c.origin = Some(format!("{} (solvers/{})", e.pos, e.key.as_str()));
+    let uses_gamg = matches!(
+        c.kind,
+        SolverKind::Pcg {
+            precond: Preconditioner::Gamg
+        } | SolverKind::PBiCG {
+            precond: Preconditioner::Gamg
+        } | SolverKind::PBiCGStab {
+            precond: Preconditioner::Gamg
+        }
+    );
+    if uses_gamg {
+        // GAMG as a preconditioner reads its controls from the preconditioner dictionary.
+        let empty = Dict::new(pos_of(d, "preconditioner"));
+        let pd = d.opt_dict("preconditioner")?.unwrap_or(&empty);
+        let (sname, spos) = named_choice(pd, "smoother")?;
+        let sm = Smoother::from_name(sname).ok_or_else(|| {
+            FoamError::at(
+                &spos,
+                format!(
+                    "unknown smoother '{sname}'; accepted: {}",
+                    Smoother::NAMES.join(" ")
+                ),
+            )
+        })?;
+        c.gamg_preconditioner = Some(Box::new(GamgPreconditionerControls {
+            gamg: gamg_controls(pd, sm)?,
+            tolerance: pd.scalar_or("tolerance", 1e-6)?,
+            rel_tol: pd.scalar_or("relTol", 0.0)?,
+            n_vcycles: non_negative(pd, "nVcycles", 2)?.max(1),
+        }));
+    }
     Ok(c)
 }
 
@@ -386,6 +439,16 @@ relaxationFactors { fields { p 0.3; } equations { U 0.7; ".*Final" 1; } }
             (0, 2, 2)
         );
         assert_eq!(s.solver("Phi").unwrap().max_iter, 50);
+        let mut s2 = s.clone();
+        let w: std::sync::Arc<[f64]> = vec![1.0, 2.0].into();
+        s2.set_face_weights(w.clone());
+        let SolverKind::Gamg(g2) = s2.solver("Phi").unwrap().kind else {
+            panic!("not GAMG")
+        };
+        assert!(std::sync::Arc::ptr_eq(
+            g2.face_weights.as_ref().unwrap(),
+            &w
+        ));
         assert_eq!(
             s.solver("T").unwrap().kind,
             SolverKind::PBiCGStab {
@@ -406,11 +469,21 @@ relaxationFactors { fields { p 0.3; } equations { U 0.7; ".*Final" 1; } }
         );
         let e = s.solver("bad2").unwrap_err().to_string();
         assert!(
-            e.contains("ICCX") && e.contains("GAMG PBiCGStab PCG"),
+            e.contains("ICCX") && e.contains("GAMG PBiCG PBiCGStab PCG"),
             "{e}"
         );
-        let e = s.solver("bad3").unwrap_err().to_string();
-        assert!(e.contains("GAMG is not supported"), "{e}");
+        let g = s.solver("bad3").unwrap();
+        assert_eq!(
+            g.kind,
+            SolverKind::Pcg {
+                precond: Preconditioner::Gamg
+            }
+        );
+        let gp = g.gamg_preconditioner.expect("GAMG preconditioner controls");
+        assert_eq!(
+            (gp.gamg.smoother, gp.n_vcycles, gp.tolerance),
+            (Smoother::GaussSeidel, 2, 1e-6)
+        );
         let e = s.solver("rho").unwrap_err().to_string();
         assert!(
             e.contains("'rho'") && e.contains("pFinal") && e.contains("system/fvSolution"),
