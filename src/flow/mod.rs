@@ -925,6 +925,7 @@ pub fn run(
         ));
     }
     say("\nStarting time loop\n");
+    let clock = std::time::Instant::now();
     while t < control.end_time - 0.5 * dt {
         t += dt;
         index += 1;
@@ -956,7 +957,13 @@ pub fn run(
                 let _ = std::fs::remove_dir_all(case.join(old));
             }
         }
-        say("");
+        // OpenFOAM's line; ExecutionTime is its process CPU time, ours the elapsed time since the
+        // loop started (with several threads CPU time would overstate the cost).
+        let e = clock.elapsed().as_secs_f64();
+        say(&format!(
+            "ExecutionTime = {e:.2} s  ClockTime = {} s\n",
+            e.round() as u64
+        ));
     }
     summary.steps = index;
     say("End\n");
