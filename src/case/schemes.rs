@@ -11,6 +11,8 @@ use crate::foam::{self, Dict, FoamError, FoamResult, Item};
 pub enum DdtScheme {
     /// First-order implicit.
     Euler,
+    /// Second-order implicit on three time levels.
+    Backward,
 }
 
 /// Face interpolation schemes.
@@ -129,7 +131,8 @@ impl FvSchemes {
         let (w, pos) = self.lookup("ddtSchemes", key)?;
         match w.iter().map(String::as_str).collect::<Vec<_>>()[..] {
             ["Euler"] => Ok(DdtScheme::Euler),
-            _ => Err(Self::unsupported(&pos, key, &w, "Euler")),
+            ["backward"] => Ok(DdtScheme::Backward),
+            _ => Err(Self::unsupported(&pos, key, &w, "Euler, backward")),
         }
     }
 

@@ -11,13 +11,13 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use crate::case::schemes::{FvSchemes, Interp, LaplacianScheme};
+use crate::case::schemes::{DdtScheme, FvSchemes, Interp, LaplacianScheme};
 use crate::case::solution::FvSolution;
 use crate::case::{Control, TimeDir};
 use crate::field::{Bc, FvMesh, SurfaceField, VolField};
 use crate::foam::write::{WriteOptions, fmt_scalar};
 use crate::foam::{FoamError, FoamResult};
-use crate::fv::{FvMatrix, fvc, fvm};
+use crate::fv::{FvMatrix, ddt, fvc, fvm};
 use crate::linalg::SolverPerformance;
 use crate::scene::Carrier;
 pub use settings::{Algorithm, Controls};
@@ -42,6 +42,7 @@ pub enum Form {
 /// The schemes the solver uses, resolved once at start-up.
 #[derive(Clone, Debug)]
 struct Schemes {
+    ddt_u: DdtScheme,
     div_u: Interp,
     lap_u: LaplacianScheme,
     lap_p: LaplacianScheme,
@@ -60,6 +61,13 @@ pub struct Flow {
     pub phi: SurfaceField,
     u_old: VolField<V3>,
     phi_old: SurfaceField,
+    /// The level before `u_old`/`phi_old` (used by `backward`).
+    u_old_old: VolField<V3>,
+    phi_old_old: SurfaceField,
+    /// Steps taken in this run (OpenFOAM's time index less the start index).
+    step_index: u64,
+    /// The previous step's length (s), once a step has been taken.
+    dt_prev: Option<f64>,
     /// Kinematic viscosity (m^2/s).
     pub nu: f64,
     /// Continuous-phase volume fraction (1 for icoFoam/pimpleFoam and without a cloud).
@@ -118,7 +126,7 @@ impl Flow {
         let nu_eff = carrier.field("nuEff");
         let schemes = match form {
             Form::Ico | Form::Pimple => {
-                fs.ddt(&format!("ddt({u_name})"))?;
+                let ddt_u = fs.ddt(&format!("ddt({u_name})"))?;
                 fs.grad("grad(p)")?;
                 let lap_u = if form == Form::Ico {
                     fs.laplacian(&format!("laplacian(nu,{u_name})"))?
@@ -130,6 +138,7 @@ impl Flow {
                 fs.interpolation(&format!("interpolate((1|A({u_name})))"))?;
                 fs.interpolation("flux(HbyA)")?;
                 Schemes {
+                    ddt_u,
                     div_u: fs.div(&format!("div({phi_name},{u_name})"))?,
                     lap_u,
                     lap_p: fs.laplacian(&format!("laplacian((1|A({u_name})),p)"))?,
@@ -137,14 +146,28 @@ impl Flow {
                 }
             }
             Form::Dpm => {
-                fs.ddt(&format!("ddt({alpha_name},{u_name})"))?;
-                fs.ddt(&format!("ddt({alpha_name})"))?;
+                for key in [
+                    format!("ddt({alpha_name},{u_name})"),
+                    format!("ddt({alpha_name})"),
+                ] {
+                    if fs.ddt(&key)? != DdtScheme::Euler {
+                        let (_, pos) = fs.lookup("ddtSchemes", &key)?;
+                        return Err(FoamError::at(
+                            &pos,
+                            format!(
+                                "'{key}': only Euler is supported for the DPMFoam carrier \
+                                 (backward is supported for icoFoam and pimpleFoam)"
+                            ),
+                        ));
+                    }
+                }
                 fs.grad(&format!("grad({u_name})"))?;
                 fs.div(&format!(
                     "div((({alpha_name}*{nu_eff})*dev2(T(grad({u_name})))))"
                 ))?;
                 fs.interpolation(&format!("interpolate({alpha_name})"))?;
                 Schemes {
+                    ddt_u: DdtScheme::Euler,
                     div_u: fs.div(&format!("div({},{u_name})", carrier.field("alphaPhi")))?,
                     lap_u: fs.laplacian(&format!("laplacian(({alpha_name}*{nu_eff}),{u_name})"))?,
                     lap_p: fs.laplacian("laplacian((alphacf*Dp),p)")?,
@@ -200,6 +223,10 @@ impl Flow {
             form,
             u_old: u.clone(),
             phi_old: phi.clone(),
+            u_old_old: u.clone(),
+            phi_old_old: phi.clone(),
+            step_index: 0,
+            dt_prev: None,
             u,
             p,
             phi,
@@ -244,7 +271,17 @@ impl Flow {
                 g6(max)
             )));
         }
-        // The new time level: the current fields become the old ones.
+        // The new time level: the current fields become the old ones (and the old the old-old;
+        // on the first step all three are the start fields, as OpenFOAM's lazily made copies).
+        self.step_index += 1;
+        if self.schemes.ddt_u == DdtScheme::Backward {
+            std::mem::swap(&mut self.u_old_old, &mut self.u_old);
+            std::mem::swap(&mut self.phi_old_old, &mut self.phi_old);
+            if self.step_index == 1 {
+                self.u_old_old.clone_from(&self.u);
+                self.phi_old_old.clone_from(&self.phi);
+            }
+        }
         self.u_old.internal.clone_from(&self.u.internal);
         for (o, n) in self.u_old.patches.iter_mut().zip(&self.u.patches) {
             o.value.clone_from(&n.value);
@@ -264,11 +301,31 @@ impl Flow {
                 self.outer_iteration(mesh, dt, final_outer, log)?;
             }
         }
+        self.dt_prev = Some(dt);
         Ok(())
     }
 
+    /// `backward`'s weights for this step: v1912 takes the old-old step as `GREAT` while the time
+    /// index is below 2 (the first step of a run).
+    fn backward_coeffs(&self, dt: f64) -> ddt::BackwardCoeffs {
+        let dt0 = if self.step_index < 2 {
+            None
+        } else {
+            self.dt_prev
+        };
+        ddt::BackwardCoeffs::new(dt, dt0)
+    }
+
     fn momentum_matrix(&self, mesh: &FvMesh, dt: f64) -> FoamResult<FvMatrix<V3>> {
-        let mut m = fvm::ddt_euler(mesh, &self.u_old.internal, dt);
+        let mut m = match self.schemes.ddt_u {
+            DdtScheme::Euler => fvm::ddt_euler(mesh, &self.u_old.internal, dt),
+            DdtScheme::Backward => ddt::fvm_backward(
+                mesh,
+                &self.u_old.internal,
+                &self.u_old_old.internal,
+                self.backward_coeffs(dt),
+            ),
+        };
         let c = fvm::div(mesh, &self.phi, &self.u, self.schemes.div_u)?;
         m.add_scaled(&c, 1.0);
         let l = fvm::laplacian(
@@ -366,7 +423,17 @@ impl Flow {
                 }
             }
             let mut phi_hbya = fvc::flux(mesh, &hbya, "phiHbyA");
-            let ddt_corr = fvc::ddt_corr(mesh, &self.u_old, &self.phi_old, dt);
+            let ddt_corr = match self.schemes.ddt_u {
+                DdtScheme::Euler => fvc::ddt_corr(mesh, &self.u_old, &self.phi_old, dt),
+                DdtScheme::Backward => ddt::ddt_corr_backward(
+                    mesh,
+                    &self.u_old,
+                    &self.u_old_old,
+                    &self.phi_old,
+                    &self.phi_old_old,
+                    self.backward_coeffs(dt),
+                ),
+            };
             for f in 0..mesh.n_internal {
                 phi_hbya.internal[f] += r_au_f.internal[f] * ddt_corr.internal[f];
             }

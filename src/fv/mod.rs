@@ -5,6 +5,7 @@
 // the same face or cell number; explicit indices keep them in step and readable.
 #![allow(clippy::needless_range_loop)]
 
+pub mod ddt;
 pub mod fvc;
 pub mod fvm;
 pub mod matrix;

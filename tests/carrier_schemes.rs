@@ -1,0 +1,38 @@
+//! Further carrier schemes against Debian's pimpleFoam on `foam-cases/skewed-channel` (graded,
+//! skewed, non-orthogonal), each switched in by an fvSchemes edit made in both copies. Every solver at
+//! tolerance 1e-12, relTol 0; U, p and phi at every written time within 1e-8 of OpenFOAM's, relative
+//! to each field's maximum.
+
+mod carrier_common;
+
+use std::path::Path;
+
+use carrier_common::{compare, edit, prepare, run_both, scratch};
+
+/// Runs both solvers on the channel with `pairs` applied to system/fvSchemes; returns the worst
+/// relative difference over U, p, phi and the written times.
+fn channel_with_schemes(name: &str, pairs: &[(&str, &str)], expect: &str) -> f64 {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/skewed-channel");
+    let base = scratch(name);
+    let (a, b) = (base.join("openfoam"), base.join("coarsefoam"));
+    for c in [&a, &b] {
+        prepare(&src, c, true);
+        edit(&c.join("system/fvSchemes"), pairs);
+        let text = std::fs::read_to_string(c.join("system/fvSchemes")).expect("fvSchemes");
+        assert!(text.contains(expect), "the edit did not apply: {text}");
+    }
+    run_both(&a, &b, "pimpleFoam");
+    compare(&a, &b, name, 5)
+}
+
+/// ddt backward: three time levels, Euler-like first step (v1912's GREAT old-old step), and the
+/// backward ddtCorr in the pressure flux.
+#[test]
+fn backward_ddt_equals_pimplefoam() {
+    let w = channel_with_schemes(
+        "carrier_schemes_backward",
+        &[(r"default\s+Euler;", "default         backward;")],
+        "default         backward;",
+    );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}
