@@ -36,3 +36,31 @@ fn backward_ddt_equals_pimplefoam() {
     );
     assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }
+
+/// div(phi,U) Gauss limitedLinear 1: TVD weights from magSqr(U) and its Gauss linear gradient.
+#[test]
+fn limited_linear_convection_equals_pimplefoam() {
+    let w = channel_with_schemes(
+        "carrier_schemes_limited_linear",
+        &[(
+            r"div\(phi,U\)\s+Gauss linear;",
+            "div(phi,U)      Gauss limitedLinear 1;",
+        )],
+        "Gauss limitedLinear 1;",
+    );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}
+
+/// div(phi,U) Gauss vanLeer.
+#[test]
+fn van_leer_convection_equals_pimplefoam() {
+    let w = channel_with_schemes(
+        "carrier_schemes_van_leer",
+        &[(
+            r"div\(phi,U\)\s+Gauss linear;",
+            "div(phi,U)      Gauss vanLeer;",
+        )],
+        "Gauss vanLeer;",
+    );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}

@@ -22,6 +22,10 @@ pub enum Interp {
     Linear,
     /// Upwind on the sign of a flux (convection terms only).
     Upwind,
+    /// TVD blend of linear and upwind, limiter `min(2r/k, 1)` clipped at 0 (convection only).
+    LimitedLinear(f64),
+    /// TVD blend with van Leer's limiter `(r + |r|)/(1 + |r|)` (convection only).
+    VanLeer,
 }
 
 /// Surface-normal gradient schemes.
@@ -142,11 +146,21 @@ impl FvSchemes {
         match w.iter().map(String::as_str).collect::<Vec<_>>()[..] {
             ["Gauss", "linear"] => Ok(Interp::Linear),
             ["Gauss", "upwind"] => Ok(Interp::Upwind),
+            ["Gauss", "vanLeer"] => Ok(Interp::VanLeer),
+            ["Gauss", "limitedLinear", k] => match k.parse::<f64>() {
+                Ok(k) if (0.0..=1.0).contains(&k) => Ok(Interp::LimitedLinear(k)),
+                _ => Err(FoamError::at(
+                    &pos,
+                    format!(
+                        "'{key}': limitedLinear's coefficient must be a number in [0, 1], got '{k}'"
+                    ),
+                )),
+            },
             _ => Err(Self::unsupported(
                 &pos,
                 key,
                 &w,
-                "Gauss linear, Gauss upwind",
+                "Gauss linear, Gauss upwind, Gauss limitedLinear <k in [0,1]>, Gauss vanLeer",
             )),
         }
     }

@@ -137,9 +137,14 @@ impl Flow {
                 };
                 fs.interpolation(&format!("interpolate((1|A({u_name})))"))?;
                 fs.interpolation("flux(HbyA)")?;
+                let div_u = fs.div(&format!("div({phi_name},{u_name})"))?;
+                if matches!(div_u, Interp::LimitedLinear(_) | Interp::VanLeer) {
+                    // The limiter's ratio uses the Gauss linear gradient of magSqr(U).
+                    fs.grad(&format!("grad(magSqr({u_name}))"))?;
+                }
                 Schemes {
                     ddt_u,
-                    div_u: fs.div(&format!("div({phi_name},{u_name})"))?,
+                    div_u,
                     lap_u,
                     lap_p: fs.laplacian(&format!("laplacian((1|A({u_name})),p)"))?,
                     sn_grad_p: crate::case::schemes::SnGrad::Corrected,

@@ -28,8 +28,10 @@ pub fn div<T: FieldValue>(
 ) -> FoamResult<FvMatrix<T>> {
     let mut m = FvMatrix::new(mesh);
     let mut lower = vec![0.0; mesh.n_internal];
+    let limited = super::interp_schemes::limited_weights(mesh, phi, psi, scheme);
     for f in 0..mesh.n_internal {
         let w = match scheme {
+            Interp::LimitedLinear(_) | Interp::VanLeer => limited.as_ref().map_or(1.0, |l| l[f]),
             Interp::Linear => mesh.weights[f],
             Interp::Upwind => {
                 if phi.internal[f] >= 0.0 {

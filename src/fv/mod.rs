@@ -8,6 +8,7 @@
 pub mod ddt;
 pub mod fvc;
 pub mod fvm;
+pub mod interp_schemes;
 pub mod matrix;
 
 pub use matrix::FvMatrix;

@@ -1,0 +1,119 @@
+//! TVD-limited convection weights (OpenFOAM's `limitedLinear k` and `vanLeer` with the NVD/TVD `r`
+//! of the scalar `magSqr` of the field): face weight `l w_linear + (1 - l) pos0(phi)` with the
+//! limiter `l` of each internal face.
+
+use nalgebra::Vector3;
+
+use super::fvc;
+use crate::case::schemes::Interp;
+use crate::field::{Bc, FieldValue, FvMesh, PatchField, SurfaceField, VolField};
+
+/// OpenFOAM's `SMALL`.
+const SMALL: f64 = 1e-15;
+
+/// The TVD gradient ratio `r` of a face: `2 (d · grad_upwind)/(phiN - phiP) - 1`, capped at
+/// `±1999` where the face difference is tiny against the upwind cell's.
+pub fn tvd_r(
+    face_flux: f64,
+    phi_p: f64,
+    phi_n: f64,
+    grad_p: &Vector3<f64>,
+    grad_n: &Vector3<f64>,
+    d: &Vector3<f64>,
+) -> f64 {
+    let gradf = phi_n - phi_p;
+    let gradcf = if face_flux > 0.0 {
+        d.dot(grad_p)
+    } else {
+        d.dot(grad_n)
+    };
+    // OpenFOAM's sign(): +1 at zero.
+    let sign = |x: f64| if x >= 0.0 { 1.0 } else { -1.0 };
+    if gradcf.abs() >= 1000.0 * gradf.abs() {
+        2.0 * 1000.0 * sign(gradcf) * sign(gradf) - 1.0
+    } else {
+        2.0 * (gradcf / gradf) - 1.0
+    }
+}
+
+/// The limiter of `scheme` for gradient ratio `r` (`None` for schemes without one).
+pub fn limiter(scheme: Interp, r: f64) -> Option<f64> {
+    match scheme {
+        Interp::LimitedLinear(k) => {
+            let two_by_k = 2.0 / k.max(SMALL);
+            Some((two_by_k * r).min(1.0).max(0.0))
+        }
+        Interp::VanLeer => Some((r + r.abs()) / (1.0 + r.abs())),
+        Interp::Linear | Interp::Upwind => None,
+    }
+}
+
+/// The internal-face weights of a limited scheme for convecting `psi` by `phi`, or `None` for a
+/// scheme whose weights are not limited (linear, upwind).
+pub fn limited_weights<T: FieldValue>(
+    mesh: &FvMesh,
+    phi: &SurfaceField,
+    psi: &VolField<T>,
+    scheme: Interp,
+) -> Option<Vec<f64>> {
+    limiter(scheme, 0.0)?;
+    let mag_sqr = |v: &T| (0..T::N).map(|d| v.cmpt(d) * v.cmpt(d)).sum::<f64>();
+    // magSqr(psi) as a field (patch values from psi's) and its Gauss linear gradient.
+    let lphi = VolField::<f64> {
+        name: format!("magSqr({})", psi.name),
+        dims: psi.dims.clone(),
+        internal: psi.internal.iter().map(mag_sqr).collect(),
+        patches: psi
+            .patches
+            .iter()
+            .map(|p| PatchField {
+                bc: Bc::Calculated,
+                value: p.value.iter().map(mag_sqr).collect(),
+            })
+            .collect(),
+    };
+    let grad = fvc::grad(mesh, &lphi);
+    let w = (0..mesh.n_internal)
+        .map(|f| {
+            let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
+            let d = mesh.c[n] - mesh.c[o];
+            let r = tvd_r(
+                phi.internal[f],
+                lphi.internal[o],
+                lphi.internal[n],
+                &grad[o],
+                &grad[n],
+                &d,
+            );
+            let l = limiter(scheme, r).unwrap_or(1.0);
+            let up = if phi.internal[f] >= 0.0 { 1.0 } else { 0.0 };
+            l * mesh.weights[f] + (1.0 - l) * up
+        })
+        .collect();
+    Some(w)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tvd_ratio_and_limiters() {
+        let z = Vector3::zeros();
+        let d = Vector3::new(1.0, 0.0, 0.0);
+        let g = Vector3::new(2.0, 0.0, 0.0);
+        // Flux from P: d·gradP = 2, phiN - phiP = 1: r = 3.
+        assert_eq!(tvd_r(1.0, 0.0, 1.0, &g, &z, &d), 3.0);
+        // Flux from N uses gradN = 0: r = -1.
+        assert_eq!(tvd_r(-1.0, 0.0, 1.0, &g, &z, &d), -1.0);
+        // A flat face difference caps r at 2*1000 - 1.
+        assert_eq!(tvd_r(1.0, 1.0, 1.0, &g, &z, &d), 1999.0);
+        assert_eq!(limiter(Interp::LimitedLinear(1.0), 0.25), Some(0.5));
+        assert_eq!(limiter(Interp::LimitedLinear(1.0), 3.0), Some(1.0));
+        assert_eq!(limiter(Interp::LimitedLinear(1.0), -1.0), Some(0.0));
+        assert_eq!(limiter(Interp::VanLeer, 1.0), Some(1.0));
+        assert_eq!(limiter(Interp::VanLeer, 3.0), Some(1.5));
+        assert_eq!(limiter(Interp::VanLeer, -2.0), Some(0.0));
+        assert_eq!(limiter(Interp::Linear, 1.0), None);
+    }
+}
