@@ -64,3 +64,31 @@ fn van_leer_convection_equals_pimplefoam() {
     );
     assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }
+
+/// div(phi,U) Gauss linearUpwind grad(U): upwind weights and the explicit gradient correction.
+#[test]
+fn linear_upwind_convection_equals_pimplefoam() {
+    let w = channel_with_schemes(
+        "carrier_schemes_linear_upwind",
+        &[(
+            r"div\(phi,U\)\s+Gauss linear;",
+            "div(phi,U)      Gauss linearUpwind grad(U);",
+        )],
+        "Gauss linearUpwind grad(U);",
+    );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}
+
+/// div(phi,U) Gauss LUST grad(U): 3/4 linear + 1/4 linearUpwind.
+#[test]
+fn lust_convection_equals_pimplefoam() {
+    let w = channel_with_schemes(
+        "carrier_schemes_lust",
+        &[(
+            r"div\(phi,U\)\s+Gauss linear;",
+            "div(phi,U)      Gauss LUST grad(U);",
+        )],
+        "Gauss LUST grad(U);",
+    );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}

@@ -26,6 +26,10 @@ pub enum Interp {
     LimitedLinear(f64),
     /// TVD blend with van Leer's limiter `(r + |r|)/(1 + |r|)` (convection only).
     VanLeer,
+    /// Upwind weights plus the explicit correction `(C_f - C_upwind) · grad` (convection only).
+    LinearUpwind,
+    /// 3/4 linear + 1/4 linearUpwind (convection only).
+    Lust,
 }
 
 /// Surface-normal gradient schemes.
@@ -147,6 +151,15 @@ impl FvSchemes {
             ["Gauss", "linear"] => Ok(Interp::Linear),
             ["Gauss", "upwind"] => Ok(Interp::Upwind),
             ["Gauss", "vanLeer"] => Ok(Interp::VanLeer),
+            ["Gauss", s @ ("linearUpwind" | "LUST"), g] => {
+                // The gradient named is looked up in gradSchemes; only Gauss linear exists.
+                self.grad(g)?;
+                Ok(if s == "LUST" {
+                    Interp::Lust
+                } else {
+                    Interp::LinearUpwind
+                })
+            }
             ["Gauss", "limitedLinear", k] => match k.parse::<f64>() {
                 Ok(k) if (0.0..=1.0).contains(&k) => Ok(Interp::LimitedLinear(k)),
                 _ => Err(FoamError::at(
@@ -160,7 +173,8 @@ impl FvSchemes {
                 &pos,
                 key,
                 &w,
-                "Gauss linear, Gauss upwind, Gauss limitedLinear <k in [0,1]>, Gauss vanLeer",
+                "Gauss linear, Gauss upwind, Gauss limitedLinear <k in [0,1]>, Gauss vanLeer, \
+                 Gauss linearUpwind <grad key>, Gauss LUST <grad key>",
             )),
         }
     }

@@ -32,6 +32,14 @@ pub fn div<T: FieldValue>(
     for f in 0..mesh.n_internal {
         let w = match scheme {
             Interp::LimitedLinear(_) | Interp::VanLeer => limited.as_ref().map_or(1.0, |l| l[f]),
+            Interp::LinearUpwind | Interp::Lust => {
+                let up = if phi.internal[f] >= 0.0 { 1.0 } else { 0.0 };
+                if scheme == Interp::Lust {
+                    0.75 * mesh.weights[f] + 0.25 * up
+                } else {
+                    up
+                }
+            }
             Interp::Linear => mesh.weights[f],
             Interp::Upwind => {
                 if phi.internal[f] >= 0.0 {
@@ -53,6 +61,13 @@ pub fn div<T: FieldValue>(
             let pf = phi.patches[pi][i];
             m.internal_coeffs[pi][i] = a[i] * pf;
             m.boundary_coeffs[pi][i] = -(b[i] * pf);
+        }
+    }
+    // Corrected schemes (linearUpwind, LUST): fvm += surfaceIntegrate(phi corr), i.e. the source
+    // loses V times it.
+    if let Some(c) = super::interp_schemes::explicit_correction(mesh, phi, psi, scheme) {
+        for ((s, v), x) in m.source.iter_mut().zip(&mesh.v).zip(&c) {
+            *s -= *x * *v;
         }
     }
     Ok(m)

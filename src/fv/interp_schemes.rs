@@ -44,7 +44,7 @@ pub fn limiter(scheme: Interp, r: f64) -> Option<f64> {
             Some((two_by_k * r).min(1.0).max(0.0))
         }
         Interp::VanLeer => Some((r + r.abs()) / (1.0 + r.abs())),
-        Interp::Linear | Interp::Upwind => None,
+        Interp::Linear | Interp::Upwind | Interp::LinearUpwind | Interp::Lust => None,
     }
 }
 
@@ -91,6 +91,54 @@ pub fn limited_weights<T: FieldValue>(
         })
         .collect();
     Some(w)
+}
+
+/// The explicit part of a corrected convection scheme, `surfaceIntegrate(phi corr)` per unit
+/// volume, where `corr` is linearUpwind's `(C_f - C_upwind) · grad(psi)_upwind` (the upwind cell
+/// on `phi > 0`, strictly), times 1/4 for LUST; `None` for uncorrected schemes. Patch faces carry
+/// no correction (no coupled patches yet).
+pub fn explicit_correction<T: FieldValue>(
+    mesh: &FvMesh,
+    phi: &SurfaceField,
+    psi: &VolField<T>,
+    scheme: Interp,
+) -> Option<Vec<T>> {
+    let scale = match scheme {
+        Interp::LinearUpwind => None,
+        Interp::Lust => Some(0.25),
+        _ => return None,
+    };
+    // Gauss linear gradient of each component (grad(U)'s column j is grad(U_j)).
+    let mut grads: Vec<Vec<Vector3<f64>>> = Vec::with_capacity(T::N);
+    for d in 0..T::N {
+        let mut g = Vec::new();
+        fvc::grad_component(mesh, psi, d, &mut g);
+        grads.push(g);
+    }
+    let mut out = vec![T::zero(); mesh.n_cells];
+    for f in 0..mesh.n_internal {
+        let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
+        let c = if phi.internal[f] > 0.0 { o } else { n };
+        let d = mesh.cf[f] - mesh.c[c];
+        let mut corr = T::zero();
+        for (k, g) in grads.iter().enumerate() {
+            let gc = &g[c];
+            corr.set_cmpt(k, d.x * gc.x + d.y * gc.y + d.z * gc.z);
+        }
+        if let Some(s) = scale {
+            corr = corr * s;
+        }
+        let x = corr * phi.internal[f];
+        out[o] += x;
+        out[n] -= x;
+    }
+    // Divided per component, as OpenFOAM's `/= V` does (not times 1/V).
+    for (x, v) in out.iter_mut().zip(&mesh.v) {
+        for k in 0..T::N {
+            x.set_cmpt(k, x.cmpt(k) / *v);
+        }
+    }
+    Some(out)
 }
 
 #[cfg(test)]
