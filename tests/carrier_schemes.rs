@@ -92,3 +92,32 @@ fn lust_convection_equals_pimplefoam() {
     );
     assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }
+
+/// laplacianSchemes default Gauss linear limited corrected 0.33 (for U and p): the non-orthogonal
+/// correction scaled down where it exceeds 0.33/0.67 of the orthogonal part (up to 43 degrees here).
+#[test]
+fn limited_corrected_laplacian_equals_pimplefoam() {
+    let w = channel_with_schemes(
+        "carrier_schemes_limited_033",
+        &[(
+            r"default\s+Gauss linear corrected;",
+            "default         Gauss linear limited corrected 0.33;",
+        )],
+        "Gauss linear limited corrected 0.33;",
+    );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}
+
+/// The older spelling `Gauss linear limited 0.5`.
+#[test]
+fn limited_laplacian_old_spelling_equals_pimplefoam() {
+    let w = channel_with_schemes(
+        "carrier_schemes_limited_05",
+        &[(
+            r"default\s+Gauss linear corrected;",
+            "default         Gauss linear limited 0.5;",
+        )],
+        "Gauss linear limited 0.5;",
+    );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}

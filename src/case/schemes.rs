@@ -41,6 +41,9 @@ pub enum SnGrad {
     Uncorrected,
     /// `1/|d|`, no correction.
     Orthogonal,
+    /// The corrected scheme with the correction limited by coefficient `c` in [0, 1] (laplacian
+    /// schemes only): at most `c/(1-c)` times the orthogonal part.
+    Limited(f64),
 }
 
 /// A `Gauss <interpolation> <snGrad>` laplacian scheme.
@@ -183,6 +186,20 @@ impl FvSchemes {
     pub fn laplacian(&self, key: &str) -> FoamResult<LaplacianScheme> {
         let (w, pos) = self.lookup("laplacianSchemes", key)?;
         let sn = match w.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+            ["Gauss", "linear", "limited", "corrected", c] | ["Gauss", "linear", "limited", c] => {
+                match c.parse::<f64>() {
+                    Ok(c) if (0.0..=1.0).contains(&c) => SnGrad::Limited(c),
+                    _ => {
+                        return Err(FoamError::at(
+                            &pos,
+                            format!(
+                                "'{key}': the limited coefficient must be a number in [0, 1], \
+                                 got '{c}'"
+                            ),
+                        ));
+                    }
+                }
+            }
             ["Gauss", "linear", "corrected"] => SnGrad::Corrected,
             ["Gauss", "linear", "uncorrected"] => SnGrad::Uncorrected,
             ["Gauss", "linear", "orthogonal"] => SnGrad::Orthogonal,
@@ -191,7 +208,8 @@ impl FvSchemes {
                     &pos,
                     key,
                     &w,
-                    "Gauss linear corrected, Gauss linear uncorrected, Gauss linear orthogonal",
+                    "Gauss linear corrected, Gauss linear uncorrected, Gauss linear orthogonal, \
+                     Gauss linear limited corrected <c>, Gauss linear limited <c>",
                 ));
             }
         };

@@ -189,9 +189,10 @@ pub fn sn_grad_mag_sf(
     use crate::case::schemes::SnGrad;
     let dc = match scheme {
         SnGrad::Orthogonal => &mesh.delta_coeffs,
-        SnGrad::Corrected | SnGrad::Uncorrected => &mesh.non_orth_delta_coeffs,
+        // Limited is a laplacian-only scheme (never from snGradSchemes); taken as corrected here.
+        SnGrad::Corrected | SnGrad::Uncorrected | SnGrad::Limited(_) => &mesh.non_orth_delta_coeffs,
     };
-    let gp = (scheme == SnGrad::Corrected).then(|| grad(mesh, p));
+    let gp = matches!(scheme, SnGrad::Corrected | SnGrad::Limited(_)).then(|| grad(mesh, p));
     let fi = (0..mesh.n_internal)
         .map(|f| {
             let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);

@@ -107,7 +107,7 @@ pub fn laplacian<T: FieldValue>(
     let mut m = FvMatrix::new(mesh);
     let dc = match scheme.sn_grad {
         SnGrad::Orthogonal => &mesh.delta_coeffs,
-        SnGrad::Corrected | SnGrad::Uncorrected => &mesh.non_orth_delta_coeffs,
+        SnGrad::Corrected | SnGrad::Uncorrected | SnGrad::Limited(_) => &mesh.non_orth_delta_coeffs,
     };
     for f in 0..mesh.n_internal {
         m.upper[f] = dc[f] * gamma.internal(f) * mesh.mag_sf[f];
@@ -122,7 +122,7 @@ pub fn laplacian<T: FieldValue>(
             m.boundary_coeffs[pi][i] = -(b[i] * g);
         }
     }
-    if scheme.sn_grad == SnGrad::Corrected {
+    if matches!(scheme.sn_grad, SnGrad::Corrected | SnGrad::Limited(_)) {
         // The explicit non-orthogonal part: gamma |S| (k · (grad psi)_f) per face, k the correction
         // vector; zero on non-coupled patches.
         let mut corr = vec![T::zero(); mesh.n_internal];
@@ -132,9 +132,22 @@ pub fn laplacian<T: FieldValue>(
             for f in 0..mesh.n_internal {
                 let w = mesh.weights[f];
                 let gf = g[mesh.owner[f] as usize] * w + g[mesh.neighbour[f] as usize] * (1.0 - w);
-                let v = gamma.internal(f) * mesh.mag_sf[f] * mesh.non_orth_corr[f].dot(&gf);
-                corr[f].set_cmpt(d, v);
+                corr[f].set_cmpt(d, mesh.non_orth_corr[f].dot(&gf));
             }
+        }
+        if let SnGrad::Limited(psi_lim) = scheme.sn_grad {
+            // limited: the correction scaled by min(c |snGrad_uncorrected| / ((1 - c) |corr| +
+            // SMALL), 1), so it never exceeds c/(1-c) times the orthogonal part.
+            const SMALL: f64 = 1e-15;
+            for f in 0..mesh.n_internal {
+                let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
+                let sn = (psi.internal[n] - psi.internal[o]) * dc[f];
+                let l = (psi_lim * sn.mag() / ((1.0 - psi_lim) * corr[f].mag() + SMALL)).min(1.0);
+                corr[f] = corr[f] * l;
+            }
+        }
+        for f in 0..mesh.n_internal {
+            corr[f] = corr[f] * (gamma.internal(f) * mesh.mag_sf[f]);
         }
         for f in 0..mesh.n_internal {
             m.source[mesh.owner[f] as usize] -= corr[f];

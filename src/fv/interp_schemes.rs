@@ -41,7 +41,7 @@ pub fn limiter(scheme: Interp, r: f64) -> Option<f64> {
     match scheme {
         Interp::LimitedLinear(k) => {
             let two_by_k = 2.0 / k.max(SMALL);
-            Some((two_by_k * r).min(1.0).max(0.0))
+            Some((two_by_k * r).clamp(0.0, 1.0))
         }
         Interp::VanLeer => Some((r + r.abs()) / (1.0 + r.abs())),
         Interp::Linear | Interp::Upwind | Interp::LinearUpwind | Interp::Lust => None,
