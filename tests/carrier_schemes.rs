@@ -121,3 +121,51 @@ fn limited_laplacian_old_spelling_equals_pimplefoam() {
     );
     assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }
+
+/// `key value;` of a written time's uniform/time file, as a number.
+fn time_entry(case: &Path, t: &str, key: &str) -> f64 {
+    let text = std::fs::read_to_string(case.join(t).join("uniform/time")).expect("uniform/time");
+    let re = regex::Regex::new(&format!(r"\n\s*{key}\s+([^;\s]+);")).expect("regex");
+    let cap = re
+        .captures(&text)
+        .unwrap_or_else(|| panic!("no {key} in {t}/uniform/time"));
+    cap[1].parse().expect("a number")
+}
+
+/// adjustTimeStep yes, maxCo 0.5, maxDeltaT 0.02 with writeControl adjustableRunTime: the step
+/// grows from 0.01 by at most 1.2 a step and is fitted to the write times. The step count and
+/// step length at every written time equal pimpleFoam's, and the fields too.
+#[test]
+fn adjustable_time_step_equals_pimplefoam() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/skewed-channel");
+    let base = scratch("carrier_schemes_adjust_dt");
+    let (a, b) = (base.join("openfoam"), base.join("coarsefoam"));
+    for c in [&a, &b] {
+        prepare(&src, c, true);
+        edit(
+            &c.join("system/controlDict"),
+            &[
+                (
+                    r"writeControl\s+timeStep;",
+                    "writeControl    adjustableRunTime;",
+                ),
+                (
+                    r"writeInterval\s+10;",
+                    "writeInterval   0.1;\nadjustTimeStep  yes;\nmaxCo           0.5;\nmaxDeltaT       0.02;",
+                ),
+            ],
+        );
+        let text = std::fs::read_to_string(c.join("system/controlDict")).expect("controlDict");
+        assert!(text.contains("adjustTimeStep  yes;") && text.contains("adjustableRunTime;"));
+    }
+    run_both(&a, &b, "pimpleFoam");
+    let w = compare(&a, &b, "adjustable time step", 5);
+    for t in carrier_common::written_times(&a) {
+        let (ia, ib) = (time_entry(&a, &t, "index"), time_entry(&b, &t, "index"));
+        let (da, db) = (time_entry(&a, &t, "deltaT"), time_entry(&b, &t, "deltaT"));
+        println!("t={t}: index {ia} {ib}, deltaT {da:e} {db:e}");
+        assert_eq!(ia, ib, "step count at {t}");
+        assert!((da - db).abs() <= 1e-12 * da, "deltaT at {t}: {da} vs {db}");
+    }
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}

@@ -892,6 +892,28 @@ fn adjust_phi(phi: &mut SurfaceField, u: &VolField<V3>) -> FoamResult<()> {
     Ok(())
 }
 
+/// v1912's `Time::adjustDeltaT` after `setDeltaT(dt)`: with `writeControl adjustableRunTime`,
+/// the step is made a whole fraction (rounded, at least 1) of the time to the next write, within
+/// a factor 2 up and 5 down of `dt`; other write controls keep `dt` (s). `elapsed` is the time since
+/// the start (s), `write_index` the index of the last write interval passed.
+fn fit_to_write(control: &Control, dt: f64, elapsed: f64, write_index: i64) -> f64 {
+    let crate::case::WriteControl::AdjustableRunTime(w) = control.write_control else {
+        return dt;
+    };
+    let to_next = ((write_index + 1) as f64 * w - elapsed).max(0.0);
+    let n_steps = to_next / dt;
+    if n_steps >= i32::MAX as f64 {
+        return dt;
+    }
+    let n = n_steps.round().max(1.0);
+    let new = to_next / n;
+    if new >= dt {
+        new.min(2.0 * dt)
+    } else {
+        new.max(0.2 * dt)
+    }
+}
+
 /// Writes `uniform/time` into a time directory: (dir, name, time, index, deltaT).
 pub type WriteTime = dyn Fn(&TimeDir, &str, f64, u64, f64) -> FoamResult<()>;
 
@@ -920,7 +942,7 @@ pub fn run(
     use crate::case::{WriteControl, time_name};
     let mut flow = Flow::read(case, &case.join(start_name), mesh, carrier)?;
     let wopts = control.write_options();
-    let dt = control.delta_t;
+    let mut dt = control.delta_t;
     let mut t = start;
     let mut index: u64 = 0;
     let mut write_index: i64 = 0;
@@ -935,8 +957,31 @@ pub fn run(
             g6(max)
         ));
     }
+    // adjustTimeStep (pimpleFoam and DPMFoam; icoFoam has a fixed step): v1912's setInitialDeltaT
+    // before the loop, setDeltaT before each step, both through Time::setDeltaT's write-time fit.
+    let adjust = control.adjust_time_step && flow.form != Form::Ico;
+    const SMALL: f64 = 1e-15;
+    if adjust {
+        let (_, co) = flow.courant(mesh, dt);
+        if co > SMALL {
+            let new = (control.max_co * dt / co).min(dt.min(control.max_delta_t));
+            dt = fit_to_write(control, new, t - start, write_index);
+        }
+    }
     say("\nStarting time loop\n");
     while t < control.end_time - 0.5 * dt {
+        if adjust {
+            let (_, co) = flow.courant(mesh, dt);
+            let max_fact = control.max_co / (co + SMALL);
+            let fact = max_fact.min(1.0 + 0.1 * max_fact).min(1.2);
+            dt = fit_to_write(
+                control,
+                (fact * dt).min(control.max_delta_t),
+                t - start,
+                write_index,
+            );
+            say(&format!("deltaT = {}", g6(dt)));
+        }
         t += dt;
         index += 1;
         let name = time_name(t, control.time_format, control.time_precision);
