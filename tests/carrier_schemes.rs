@@ -137,8 +137,56 @@ fn time_entry(case: &Path, t: &str, key: &str) -> f64 {
 /// step length at every written time equal pimpleFoam's, and the fields too.
 #[test]
 fn adjustable_time_step_equals_pimplefoam() {
+    adjustable_time_step("carrier_schemes_adjust_dt", "0.5");
+}
+
+/// The same with maxCo 0.2, well below the channel's Courant number at deltaT 0.01 (about 0.4
+/// once the flow is set up), so the Courant limit, not maxDeltaT, sets the steps.
+#[test]
+fn courant_limited_time_step_equals_pimplefoam() {
+    adjustable_time_step("carrier_schemes_adjust_dt_co", "0.2");
+}
+
+fn adjustable_time_step(name: &str, max_co: &str) {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/skewed-channel");
-    let base = scratch("carrier_schemes_adjust_dt");
+    let base = scratch(name);
+    let (a, b) = (base.join("openfoam"), base.join("coarsefoam"));
+    let interval = format!(
+        "writeInterval   0.1;\nadjustTimeStep  yes;\nmaxCo           {max_co};\n\
+         maxDeltaT       0.02;"
+    );
+    for c in [&a, &b] {
+        prepare(&src, c, true);
+        edit(
+            &c.join("system/controlDict"),
+            &[
+                (
+                    r"writeControl\s+timeStep;",
+                    "writeControl    adjustableRunTime;",
+                ),
+                (r"writeInterval\s+10;", interval.as_str()),
+            ],
+        );
+        let text = std::fs::read_to_string(c.join("system/controlDict")).expect("controlDict");
+        assert!(text.contains("adjustTimeStep  yes;") && text.contains("adjustableRunTime;"));
+    }
+    run_both(&a, &b, "pimpleFoam");
+    let w = compare(&a, &b, name, 5);
+    for t in carrier_common::written_times(&a) {
+        let (ia, ib) = (time_entry(&a, &t, "index"), time_entry(&b, &t, "index"));
+        let (da, db) = (time_entry(&a, &t, "deltaT"), time_entry(&b, &t, "deltaT"));
+        println!("t={t}: index {ia} {ib}, deltaT {da:e} {db:e}");
+        assert_eq!(ia, ib, "step count at {t}");
+        assert!((da - db).abs() <= 1e-12 * da, "deltaT at {t}: {da} vs {db}");
+    }
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}
+
+/// backward with a changing step (maxCo 0.2): the three-level weights with dt != dt0.
+#[test]
+fn backward_with_adjustable_time_step_equals_pimplefoam() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/skewed-channel");
+    let base = scratch("carrier_schemes_backward_adjust");
     let (a, b) = (base.join("openfoam"), base.join("coarsefoam"));
     for c in [&a, &b] {
         prepare(&src, c, true);
@@ -151,21 +199,18 @@ fn adjustable_time_step_equals_pimplefoam() {
                 ),
                 (
                     r"writeInterval\s+10;",
-                    "writeInterval   0.1;\nadjustTimeStep  yes;\nmaxCo           0.5;\nmaxDeltaT       0.02;",
+                    "writeInterval   0.1;\nadjustTimeStep  yes;\nmaxCo           0.2;",
                 ),
             ],
         );
-        let text = std::fs::read_to_string(c.join("system/controlDict")).expect("controlDict");
-        assert!(text.contains("adjustTimeStep  yes;") && text.contains("adjustableRunTime;"));
+        edit(
+            &c.join("system/fvSchemes"),
+            &[(r"default\s+Euler;", "default         backward;")],
+        );
+        let text = std::fs::read_to_string(c.join("system/fvSchemes")).expect("fvSchemes");
+        assert!(text.contains("backward;"));
     }
     run_both(&a, &b, "pimpleFoam");
-    let w = compare(&a, &b, "adjustable time step", 5);
-    for t in carrier_common::written_times(&a) {
-        let (ia, ib) = (time_entry(&a, &t, "index"), time_entry(&b, &t, "index"));
-        let (da, db) = (time_entry(&a, &t, "deltaT"), time_entry(&b, &t, "deltaT"));
-        println!("t={t}: index {ia} {ib}, deltaT {da:e} {db:e}");
-        assert_eq!(ia, ib, "step count at {t}");
-        assert!((da - db).abs() <= 1e-12 * da, "deltaT at {t}: {da} vs {db}");
-    }
+    let w = compare(&a, &b, "backward, adjustable step", 5);
     assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }
