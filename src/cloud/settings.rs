@@ -8,6 +8,8 @@ use std::path::Path;
 use crate::foam::{self, Dict, FoamError, FoamResult, Pos, Value};
 
 use super::distribution::SizeDistribution;
+pub use super::forces::ForceModel as Force;
+use super::interpolation::InterpolationSchemes;
 
 /// How a carrier field is interpolated to a parcel (`interpolationSchemes`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -25,13 +27,6 @@ pub enum Integration {
     Euler,
     /// Exact exponential for constant coefficients.
     Analytical,
-}
-
-/// A particle force (`particleForces`).
-#[derive(Clone, Debug, PartialEq)]
-pub enum Force {
-    /// Gravity with buoyancy: m g (1 - rho_c / rho_p).
-    Gravity,
 }
 
 /// What a patch does to a parcel that hits it (`localInteraction`).
@@ -164,8 +159,8 @@ pub struct CloudSettings {
     pub cell_value_source_correction: bool,
     /// `solution.maxCo` (default 0.3): the largest fraction of a cell a parcel crosses per sub-step.
     pub max_co: f64,
-    /// `solution.interpolationSchemes`, per field name.
-    pub interpolation: Vec<(String, Interpolation)>,
+    /// `solution.interpolationSchemes`, per carrier field name.
+    pub interpolation: InterpolationSchemes,
     /// `solution.integrationSchemes.U`.
     pub integration: Integration,
     /// `solution.averagingMethod`, if given (required for MPPIC clouds).
@@ -184,6 +179,8 @@ pub struct CloudSettings {
     pub injectors: Vec<Injector>,
     /// `patchInteractionModel`.
     pub interaction: PatchInteraction,
+    /// The MPPIC packing, damping and isotropy models.
+    pub mppic: super::mppic_models::MppicSettings,
 }
 
 fn err(pos: &Pos, msg: impl Into<String>) -> FoamError {
@@ -236,18 +233,8 @@ fn interaction_of(d: &Dict) -> FoamResult<Interaction> {
     })
 }
 
-const FORCES_V1912: &[&str] = &[
-    "sphereDrag",
-    "WenYuDrag",
-    "ErgunWenYuDrag",
-    "PlessisMasliyahDrag",
-    "nonSphereDrag",
-    "pressureGradient",
-    "virtualMass",
-    "SaffmanMeiLiftForce",
-    "TomiyamaLift",
-    "paramagnetic",
-];
+/// v1912 particle forces that the forces module does not read.
+const FORCES_V1912_UNREAD: &[&str] = &["SaffmanMeiLiftForce", "TomiyamaLift", "paramagnetic"];
 
 impl CloudSettings {
     /// Reads `case/constant/<name>Properties`.
@@ -277,31 +264,13 @@ impl CloudSettings {
                 format!("solution.maxCo must be in (0, 1], found {max_co}"),
             ));
         }
-        let mut interpolation = Vec::new();
-        if let Some(is) = sol.opt_dict("interpolationSchemes")? {
-            for e in &is.entries {
-                let w = match e.stream()? {
-                    [it] => it.as_word().unwrap_or(""),
-                    _ => "",
-                };
-                let s = match w {
-                    "cell" => Interpolation::Cell,
-                    "cellPoint" => Interpolation::CellPoint,
-                    other => {
-                        return Err(err(
-                            &e.pos,
-                            format!(
-                                "interpolation scheme '{other}' for '{}'; accepted: cell cellPoint",
-                                e.key.as_str()
-                            ),
-                        ));
-                    }
-                };
-                interpolation.push((e.key.as_str().to_string(), s));
-            }
-        } else if active {
-            return Err(sol.missing("interpolationSchemes"));
-        }
+        // One parser for the schemes: the interpolation module's, whose `get` also names the
+        // dictionary when a carrier field has no entry.
+        let interpolation = match sol.opt_dict("interpolationSchemes")? {
+            Some(is) => InterpolationSchemes::read(is)?,
+            None if active => return Err(sol.missing("interpolationSchemes")),
+            None => InterpolationSchemes::default(),
+        };
         let integration = match sol.opt_dict("integrationSchemes")? {
             Some(is) => match model(is, "U", &["Euler", "analytical"], &[])? {
                 "analytical" => Integration::Analytical,
@@ -310,7 +279,12 @@ impl CloudSettings {
             None if active => return Err(sol.missing("integrationSchemes")),
             None => Integration::Euler,
         };
-        let averaging_method = sol.word("averagingMethod").ok().map(str::to_string);
+        let averaging_method = match sol.get("averagingMethod") {
+            Some(_) => {
+                Some(model(sol, "averagingMethod", &["basic", "dual", "moment"], &[])?.to_string())
+            }
+            None => None,
+        };
 
         let cp = d.dict("constantProperties")?;
         let rho0 = cp.scalar("rho0")?;
@@ -337,23 +311,31 @@ impl CloudSettings {
         let sub = d.dict("subModels")?;
         let mut forces = Vec::new();
         if let Some(pf) = sub.opt_dict("particleForces")? {
+            // Every v1912 force is read and checked (coefficients, `alphac`) by the forces module;
+            // those the parcel integration does not apply yet are refused here, where the entry's
+            // position is known, rather than silently ignored.
             for e in &pf.entries {
-                match e.key.as_str() {
-                    "gravity" => forces.push(Force::Gravity),
-                    k if FORCES_V1912.contains(&k) => {
-                        return Err(err(
-                            &e.pos,
-                            format!(
-                                "particle force '{k}' is a v1912 model that coarsefoam does not implement yet; available: gravity"
-                            ),
-                        ));
-                    }
-                    k => {
-                        return Err(err(
-                            &e.pos,
-                            format!("unknown particle force '{k}'; accepted: gravity"),
-                        ));
-                    }
+                let k = e.key.as_str();
+                if FORCES_V1912_UNREAD.contains(&k) {
+                    return Err(err(
+                        &e.pos,
+                        format!(
+                            "particle force '{k}' is a v1912 model that coarsefoam does not implement; accepted: {}",
+                            super::forces::FORCE_NAMES.join(", ")
+                        ),
+                    ));
+                }
+            }
+            forces = super::forces::read_particle_forces(pf)?;
+            for (e, f) in pf.entries.iter().zip(&forces) {
+                if *f != Force::Gravity {
+                    return Err(err(
+                        &e.pos,
+                        format!(
+                            "particle force '{}' is read but the parcel integration does not apply it yet; available: gravity",
+                            e.key.as_str()
+                        ),
+                    ));
                 }
             }
         }
@@ -416,15 +398,25 @@ impl CloudSettings {
             ("surfaceFilmModel", &["none"], &["standardSurfaceFilmModel"]),
             ("stochasticCollisionModel", &["none"], &[]),
             ("collisionModel", &["none"], &["pairCollision"]),
-            ("packingModel", &["none"], &["explicit", "implicit"]),
-            ("dampingModel", &["none"], &["relaxation"]),
-            ("isotropyModel", &["none"], &["stochastic"]),
         ] {
             if sub.contains(key) {
                 model(sub, key, available, known)?;
             }
         }
 
+        // An MPPIC cloud (it names the MPPIC sub-models) builds its averages in every step's tracking
+        // data, so v1912 stops without `averagingMethod`; say so before the run rather than at it.
+        if active && averaging_method.is_none() && sub.contains("packingModel") {
+            return Err(err(
+                &sol.pos,
+                "solution.averagingMethod is required for an MPPIC cloud (subModels has packingModel); \
+                 accepted: basic, dual, moment",
+            ));
+        }
+
+        let mppic = super::mppic_models::MppicSettings::read(sub, name, case)?;
+        // Remove once run.rs calls the correction passes (mppic_models, Motion::move_corrected).
+        mppic.check_applied(sub)?;
         Ok(CloudSettings {
             name: name.to_string(),
             active,
@@ -442,6 +434,7 @@ impl CloudSettings {
             forces,
             injectors,
             interaction,
+            mppic,
         })
     }
 
@@ -572,5 +565,94 @@ mod tests {
             Interaction::Rebound { e: 0.9, mu: 0.0 }
         );
         assert_eq!(s.interaction.for_patch("nowhere", true), Interaction::None);
+    }
+
+    /// A minimal cloud with `forces` as the body of `particleForces` (from line 4 of the text).
+    fn with_forces(forces: &str) -> FoamResult<CloudSettings> {
+        let text = format!(
+            "solution {{ active true; coupled true; transient yes; cellValueSourceCorrection off; \
+             maxCo 0.3; interpolationSchemes {{ U cell; }} integrationSchemes {{ U Euler; }} }}\n\
+             constantProperties {{ rho0 2600; }}\n\
+             subModels {{ patchInteractionModel none; particleForces {{\n{forces}\n}} }}\n"
+        );
+        let f = foam::parse_str(&text, Some(Path::new("cloudProperties")))?;
+        CloudSettings::from_dict(&f.body, Path::new("."), "kinematicCloud")
+    }
+
+    fn from_text(text: &str) -> FoamResult<CloudSettings> {
+        let f = foam::parse_str(text, Some(Path::new("cloudProperties")))?;
+        CloudSettings::from_dict(&f.body, Path::new("."), "kinematicCloud")
+    }
+
+    const SOLUTION: &str = "solution\n{ active true; coupled true; transient yes; \
+        cellValueSourceCorrection off; maxCo 0.3; interpolationSchemes { U cell; } \
+        integrationSchemes { U Euler; } AVERAGING }\n";
+
+    #[test]
+    fn an_mppic_cloud_without_averaging_method_is_an_error_at_solution() {
+        let sub = "constantProperties { rho0 2600; }\nsubModels { patchInteractionModel none; \
+                   packingModel none; }\n";
+        let text = SOLUTION.replace("AVERAGING", "") + sub;
+        let e = from_text(&text).unwrap_err().to_string();
+        assert!(e.starts_with("cloudProperties:2:1:"), "{e}");
+        assert!(e.contains("averagingMethod is required"), "{e}");
+        let ok = SOLUTION.replace("AVERAGING", "averagingMethod dual;") + sub;
+        assert_eq!(
+            from_text(&ok).unwrap().averaging_method.as_deref(),
+            Some("dual")
+        );
+        let bad = SOLUTION.replace("AVERAGING", "averagingMethod mean;") + sub;
+        let e = from_text(&bad).unwrap_err().to_string();
+        assert!(e.contains("averagingMethod") && e.contains("mean"), "{e}");
+    }
+
+    #[test]
+    fn alpha_max_above_one_is_an_error_at_its_line() {
+        let text = SOLUTION.replace("AVERAGING", "")
+            + "constantProperties\n{\n    rho0 2600;\n    alphaMax 1.2;\n}\n\
+               subModels { patchInteractionModel none; }\n";
+        let e = from_text(&text).unwrap_err().to_string();
+        assert!(e.starts_with("cloudProperties:6:"), "{e}");
+        assert!(e.contains("alphaMax must be in (0, 1], found 1.2"), "{e}");
+    }
+
+    #[test]
+    fn interpolation_schemes_are_read_by_the_interpolation_module() {
+        let s = with_forces("gravity;").unwrap();
+        assert_eq!(s.interpolation.get("U").unwrap(), Interpolation::Cell);
+        let e = s.interpolation.get("rho").unwrap_err().to_string();
+        assert!(e.contains("no entry for 'rho'"), "{e}");
+    }
+
+    #[test]
+    fn gravity_is_read_through_the_forces_module() {
+        let s = with_forces("gravity;").unwrap();
+        assert_eq!(s.forces, vec![Force::Gravity]);
+    }
+
+    #[test]
+    fn forces_not_applied_yet_are_refused_at_their_line() {
+        let e = with_forces("gravity;\nsphereDrag;")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cloudProperties:5:1:"), "{e}");
+        assert!(
+            e.contains("'sphereDrag'") && e.contains("does not apply it yet"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_drag_model_without_alphac_is_an_error() {
+        let e = with_forces("WenYuDrag { }").unwrap_err().to_string();
+        assert!(e.contains("alphac"), "{e}");
+    }
+
+    #[test]
+    fn unread_v1912_forces_and_unknown_names_are_refused() {
+        let e = with_forces("TomiyamaLift;").unwrap_err().to_string();
+        assert!(e.contains("v1912 model") && e.contains("sphereDrag"), "{e}");
+        let e = with_forces("magic;").unwrap_err().to_string();
+        assert!(e.contains("unknown particle force `magic`"), "{e}");
     }
 }

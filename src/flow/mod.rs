@@ -82,6 +82,13 @@ pub struct Flow {
     /// Sum of the global continuity errors so far.
     pub cumulative_cont_err: f64,
     div_buf: Vec<f64>,
+    /// The case's fvOptions (sources in the momentum equation, `UEqn == fvOptions(U)`).
+    pub options: crate::fv::options::FvOptions,
+    /// An explicit momentum source per cell (m/s^2), added to the right-hand side of the momentum
+    /// equation beside the fvOptions (for manufactured solutions and coupling code).
+    pub momentum_source: Option<crate::fv::options::CellSource>,
+    /// The time of the current fields (s); `step` advances it.
+    pub time: f64,
 }
 
 fn g6(x: f64) -> String {
@@ -104,7 +111,16 @@ impl Flow {
         mesh: &FvMesh,
         carrier: &Carrier,
     ) -> FoamResult<Flow> {
-        let solution = FvSolution::read(case)?;
+        let mut solution = FvSolution::read(case)?;
+        // GAMG agglomerates by faceAreaPair weights, computed once per mesh as OpenFOAM does; the
+        // shared weights also let the agglomeration be cached between solves.
+        let areas: Vec<[f64; 3]> = mesh.sf[..mesh.n_internal]
+            .iter()
+            .map(|s| [s.x, s.y, s.z])
+            .collect();
+        solution.set_face_weights(std::sync::Arc::from(crate::linalg::face_area_pair_weights(
+            &areas,
+        )));
         let controls = Controls::read(&solution)?;
         let form = match (controls.algorithm, &carrier.phase) {
             (Algorithm::Piso, _) => Form::Ico,
@@ -245,6 +261,13 @@ impl Flow {
             p_ref,
             cumulative_cont_err: 0.0,
             div_buf: Vec::new(),
+            options: {
+                let mut o = crate::fv::options::FvOptions::read(case)?;
+                o.read_state(start_dir)?;
+                o
+            },
+            momentum_source: None,
+            time: 0.0,
         })
     }
 
@@ -276,6 +299,7 @@ impl Flow {
                 g6(max)
             )));
         }
+        self.time += dt;
         // The new time level: the current fields become the old ones (and the old the old-old;
         // on the first step all three are the start fields, as OpenFOAM's lazily made copies).
         self.step_index += 1;
@@ -359,6 +383,13 @@ impl Flow {
             let d = fvc::div_tensor(mesh, &t, &tb);
             m.add_explicit_rhs(mesh, &d);
         }
+        self.options
+            .subtract_from(mesh, &self.u.name, self.time, &self.u.internal, &mut m);
+        self.options
+            .add_mean_velocity_force(mesh, &self.u.name, &mut m);
+        if let Some(s) = &self.momentum_source {
+            m.add_explicit_rhs(mesh, s);
+        }
         Ok(m)
     }
 
@@ -383,6 +414,7 @@ impl Flow {
             None
         };
         let p_prev = p_relax.map(|_| self.p.clone());
+        self.options.constrain(mesh, &self.u.name, &u_eqn);
         if self.controls.momentum_predictor {
             let mut eq = u_eqn.clone();
             let gp = fvc::grad(mesh, &self.p);
@@ -396,6 +428,7 @@ impl Flow {
             let ctl = self.solution.solver(&name)?;
             let perfs = eq.solve(mesh, &mut self.u, &ctl)?;
             log_perfs(&perfs, log);
+            self.correct_options(mesh, log);
         }
         let n_corr = self.controls.n_corr;
         let n_non_orth = self.controls.n_non_orth;
@@ -423,6 +456,10 @@ impl Flow {
                     w * r_au[mesh.owner[f] as usize] + (1.0 - w) * r_au[mesh.neighbour[f] as usize];
             }
             for (pi, p) in mesh.patches.iter().enumerate() {
+                if let Some(v) = fvc::coupled_face_values(p, &r_au) {
+                    r_au_f.patches[pi] = v;
+                    continue;
+                }
                 for (i, c) in p.face_cells.iter().enumerate() {
                     r_au_f.patches[pi][i] = r_au[*c as usize];
                 }
@@ -501,8 +538,23 @@ impl Flow {
             }
             self.u.update_fluxes(mesh, &self.phi);
             self.u.correct_boundary_conditions(mesh);
+            self.correct_options(mesh, log);
         }
         Ok(())
+    }
+
+    /// `fvOptions.correct(U)`: the mean-velocity forces adjust U after each velocity update.
+    fn correct_options(&mut self, mesh: &FvMesh, log: &mut dyn FnMut(&str)) {
+        if self.options.mean_velocity.is_empty() {
+            return;
+        }
+        for l in self
+            .options
+            .correct(mesh, &self.u.name, &mut self.u.internal)
+        {
+            log(&l);
+        }
+        self.u.correct_boundary_conditions(mesh);
     }
 
     /// DPMFoam's momentum matrix: ddt(alpha, U) + div(alphaPhi, U) - Sp(ddt(alpha) + div(alphaPhi))
@@ -814,6 +866,7 @@ impl Flow {
         self.p.write(mesh, &td.path(&self.p.name)?, name, opts)?;
         self.phi
             .write(mesh, &td.path(&self.phi.name)?, name, opts)?;
+        self.options.write_state(td, name, opts)?;
         Ok(())
     }
 }
@@ -855,7 +908,14 @@ fn constrain_pressure(
 /// fluxes do not balance.
 fn adjust_phi(phi: &mut SurfaceField, u: &VolField<V3>) -> FoamResult<()> {
     let (mut mass_in, mut fixed_out, mut adjustable_out) = (0.0, 0.0, 0.0);
-    for (pv, up) in phi.patches.iter().zip(&u.patches) {
+    // Coupled (cyclic) faces carry flux between cells of the domain: never counted nor scaled.
+    let open = |up: &crate::field::PatchField<V3>| up.bc != crate::field::Bc::Cyclic;
+    for (pv, up) in phi
+        .patches
+        .iter()
+        .zip(&u.patches)
+        .filter(|(_, up)| open(up))
+    {
         // inletOutlet fixes its value but its outflow may be scaled (OpenFOAM's rule).
         let fixed = up.bc.fixes_value() && !matches!(up.bc, Bc::InletOutlet { .. });
         for &x in pv {
@@ -883,7 +943,7 @@ fn adjust_phi(phi: &mut SurfaceField, u: &VolField<V3>) -> FoamResult<()> {
         )));
     }
     for (pv, up) in phi.patches.iter_mut().zip(&u.patches) {
-        if !up.bc.fixes_value() || matches!(up.bc, Bc::InletOutlet { .. }) {
+        if open(up) && (!up.bc.fixes_value() || matches!(up.bc, Bc::InletOutlet { .. })) {
             for x in pv.iter_mut().filter(|x| **x > 0.0) {
                 *x *= factor;
             }
@@ -941,6 +1001,7 @@ pub fn run(
 ) -> FoamResult<FlowSummary> {
     use crate::case::{WriteControl, time_name};
     let mut flow = Flow::read(case, &case.join(start_name), mesh, carrier)?;
+    flow.time = start;
     let wopts = control.write_options();
     let mut dt = control.delta_t;
     let mut t = start;

@@ -6,7 +6,7 @@ use super::fvc;
 use super::matrix::FvMatrix;
 use crate::case::schemes::{Interp, LaplacianScheme, SnGrad};
 use crate::field::{FieldValue, FvMesh, SurfaceField, VolField};
-use crate::foam::FoamResult;
+use crate::foam::{FoamError, FoamResult};
 
 /// `fvm::ddt(psi)`, Euler: `V (psi - psi_old)/dt`.
 pub fn ddt_euler<T: FieldValue>(mesh: &FvMesh, old: &[T], dt: f64) -> FvMatrix<T> {
@@ -56,6 +56,27 @@ pub fn div<T: FieldValue>(
     m.neg_sum_diag(mesh);
     let (mut a, mut b) = (Vec::new(), Vec::new());
     for (pi, p) in mesh.patches.iter().enumerate() {
+        if let Some(cp) = &p.coupling {
+            // The scheme's weights on the coupled faces; the boundary coefficient multiplies the
+            // neighbour cell's value.
+            for i in 0..p.size {
+                let pf = phi.patches[pi][i];
+                let w = match scheme {
+                    Interp::Linear => cp.weights[i],
+                    Interp::Upwind => f64::from(u8::from(pf >= 0.0)),
+                    _ => {
+                        return Err(FoamError::msg(format!(
+                            "patch '{}': convection scheme {scheme:?} is not supported on coupled \
+                             (cyclic) patches yet; use Gauss linear or Gauss upwind",
+                            p.name
+                        )));
+                    }
+                };
+                m.internal_coeffs[pi][i] = T::splat(w * pf);
+                m.boundary_coeffs[pi][i] = T::splat(-(1.0 - w) * pf);
+            }
+            continue;
+        }
         psi.patches[pi].value_coeffs(p, &psi.internal, &mut a, &mut b)?;
         for i in 0..p.size {
             let pf = phi.patches[pi][i];
@@ -115,6 +136,27 @@ pub fn laplacian<T: FieldValue>(
     m.neg_sum_diag(mesh);
     let (mut a, mut b) = (Vec::new(), Vec::new());
     for (pi, p) in mesh.patches.iter().enumerate() {
+        if let Some(cp) = &p.coupling {
+            // -gamma |S| dc on the diagonal and as the coefficient of the neighbour cell, dc the
+            // scheme's delta coefficients across the pair.
+            for i in 0..p.size {
+                let dc = match scheme.sn_grad {
+                    SnGrad::Orthogonal => p.delta_coeffs[i],
+                    SnGrad::Corrected | SnGrad::Uncorrected => cp.non_orth_delta_coeffs[i],
+                    SnGrad::Limited(_) => {
+                        return Err(FoamError::msg(format!(
+                            "patch '{}': the limited laplacian scheme is not supported on coupled \
+                             (cyclic) patches yet; use corrected, uncorrected or orthogonal",
+                            p.name
+                        )));
+                    }
+                };
+                let g = gamma.patch(pi, i) * mesh.mag_sf[p.start + i] * dc;
+                m.internal_coeffs[pi][i] = T::splat(-g);
+                m.boundary_coeffs[pi][i] = T::splat(-g);
+            }
+            continue;
+        }
         psi.patches[pi].gradient_coeffs(p, &psi.internal, &mut a, &mut b)?;
         for i in 0..p.size {
             let g = gamma.patch(pi, i) * mesh.mag_sf[p.start + i];
@@ -126,6 +168,11 @@ pub fn laplacian<T: FieldValue>(
         // The explicit non-orthogonal part: gamma |S| (k · (grad psi)_f) per face, k the correction
         // vector; zero on non-coupled patches.
         let mut corr = vec![T::zero(); mesh.n_internal];
+        let mut corr_b: Vec<Vec<T>> = mesh
+            .patches
+            .iter()
+            .map(|p| vec![T::zero(); p.size])
+            .collect();
         let mut g: Vec<Vector3<f64>> = Vec::new();
         for d in 0..T::N {
             fvc::grad_component(mesh, psi, d, &mut g);
@@ -133,6 +180,16 @@ pub fn laplacian<T: FieldValue>(
                 let w = mesh.weights[f];
                 let gf = g[mesh.owner[f] as usize] * w + g[mesh.neighbour[f] as usize] * (1.0 - w);
                 corr[f].set_cmpt(d, mesh.non_orth_corr[f].dot(&gf));
+            }
+            for (pi, p) in mesh.patches.iter().enumerate() {
+                let Some(cp) = &p.coupling else { continue };
+                for (i, c) in p.face_cells.iter().enumerate() {
+                    let gf = cp.interpolate(*c, i, &g);
+                    let v = gamma.patch(pi, i)
+                        * mesh.mag_sf[p.start + i]
+                        * cp.non_orth_corr[i].dot(&gf);
+                    corr_b[pi][i].set_cmpt(d, v);
+                }
             }
         }
         if let SnGrad::Limited(psi_lim) = scheme.sn_grad {
@@ -153,12 +210,12 @@ pub fn laplacian<T: FieldValue>(
             m.source[mesh.owner[f] as usize] -= corr[f];
             m.source[mesh.neighbour[f] as usize] += corr[f];
         }
-        let zeros = mesh
-            .patches
-            .iter()
-            .map(|p| vec![T::zero(); p.size])
-            .collect();
-        m.face_flux_correction = Some((corr, zeros));
+        for (p, cb) in mesh.patches.iter().zip(&corr_b) {
+            for (c, x) in p.face_cells.iter().zip(cb) {
+                m.source[*c as usize] -= *x;
+            }
+        }
+        m.face_flux_correction = Some((corr, corr_b));
     }
     Ok(m)
 }

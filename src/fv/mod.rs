@@ -10,5 +10,6 @@ pub mod fvc;
 pub mod fvm;
 pub mod interp_schemes;
 pub mod matrix;
+pub mod options;
 
 pub use matrix::FvMatrix;
