@@ -289,6 +289,42 @@ mod tests {
     }
 
     #[test]
+    fn new_schemes_parse_and_bad_coefficients_are_errors() {
+        let s = schemes(
+            "ddtSchemes { default backward; }\n\
+             gradSchemes { default Gauss linear; }\n\
+             divSchemes { a Gauss limitedLinear 1; b Gauss vanLeer; c Gauss linearUpwind grad(U);\n\
+             d Gauss LUST grad(U); e Gauss limitedLinear 2; }\n\
+             laplacianSchemes { a Gauss linear limited corrected 0.33; b Gauss linear limited 0.5;\n\
+             c Gauss linear limited corrected x; }\n",
+        );
+        assert_eq!(s.ddt("ddt(U)").unwrap(), DdtScheme::Backward);
+        assert_eq!(s.div("a").unwrap(), Interp::LimitedLinear(1.0));
+        assert_eq!(s.div("b").unwrap(), Interp::VanLeer);
+        assert_eq!(s.div("c").unwrap(), Interp::LinearUpwind);
+        assert_eq!(s.div("d").unwrap(), Interp::Lust);
+        let e = s.div("e").unwrap_err().to_string();
+        assert!(
+            e.contains("[0, 1]") && e.contains("'2'") && e.contains(":4:"),
+            "{e}"
+        );
+        assert_eq!(s.laplacian("a").unwrap().sn_grad, SnGrad::Limited(0.33));
+        assert_eq!(s.laplacian("b").unwrap().sn_grad, SnGrad::Limited(0.5));
+        let e = s.laplacian("c").unwrap_err().to_string();
+        assert!(e.contains("'x'"), "{e}");
+    }
+
+    #[test]
+    fn linear_upwind_needs_its_gradient_scheme() {
+        let s = schemes(
+            "gradSchemes { default none; }\n\
+             divSchemes { div(phi,U) Gauss linearUpwind grad(U); }\n",
+        );
+        let e = s.div("div(phi,U)").unwrap_err().to_string();
+        assert!(e.contains("'grad(U)'") && e.contains("gradSchemes"), "{e}");
+    }
+
+    #[test]
     fn unsupported_scheme_lists_the_supported() {
         let s = schemes("divSchemes { div(phi,U) Gauss QUICK; }\n");
         let e = s.div("div(phi,U)").unwrap_err().to_string();

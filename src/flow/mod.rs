@@ -1018,9 +1018,10 @@ pub fn run(
             g6(max)
         ));
     }
-    // adjustTimeStep (pimpleFoam and DPMFoam; icoFoam has a fixed step): v1912's setInitialDeltaT
-    // before the loop, setDeltaT before each step, both through Time::setDeltaT's write-time fit.
-    let adjust = control.adjust_time_step && flow.form != Form::Ico;
+    // adjustTimeStep (pimpleFoam; icoFoam has a fixed step, DPMFoam's is not checked against
+    // OpenFOAM yet): v1912's setInitialDeltaT before the loop, setDeltaT before each step, both
+    // through Time::setDeltaT's write-time fit.
+    let adjust = control.adjust_time_step && flow.form == Form::Pimple;
     const SMALL: f64 = 1e-15;
     if adjust {
         let (_, co) = flow.courant(mesh, dt);
