@@ -11,6 +11,8 @@ use crate::foam::{self, Dict, FoamError, FoamResult, Item};
 pub enum DdtScheme {
     /// First-order implicit.
     Euler,
+    /// Second-order implicit on three time levels.
+    Backward,
 }
 
 /// Face interpolation schemes.
@@ -20,6 +22,14 @@ pub enum Interp {
     Linear,
     /// Upwind on the sign of a flux (convection terms only).
     Upwind,
+    /// TVD blend of linear and upwind, limiter `min(2r/k, 1)` clipped at 0 (convection only).
+    LimitedLinear(f64),
+    /// TVD blend with van Leer's limiter `(r + |r|)/(1 + |r|)` (convection only).
+    VanLeer,
+    /// Upwind weights plus the explicit correction `(C_f - C_upwind) · grad` (convection only).
+    LinearUpwind,
+    /// 3/4 linear + 1/4 linearUpwind (convection only).
+    Lust,
 }
 
 /// Surface-normal gradient schemes.
@@ -31,6 +41,9 @@ pub enum SnGrad {
     Uncorrected,
     /// `1/|d|`, no correction.
     Orthogonal,
+    /// The corrected scheme with the correction limited by coefficient `c` in [0, 1] (laplacian
+    /// schemes only): at most `c/(1-c)` times the orthogonal part.
+    Limited(f64),
 }
 
 /// A `Gauss <interpolation> <snGrad>` laplacian scheme.
@@ -129,7 +142,8 @@ impl FvSchemes {
         let (w, pos) = self.lookup("ddtSchemes", key)?;
         match w.iter().map(String::as_str).collect::<Vec<_>>()[..] {
             ["Euler"] => Ok(DdtScheme::Euler),
-            _ => Err(Self::unsupported(&pos, key, &w, "Euler")),
+            ["backward"] => Ok(DdtScheme::Backward),
+            _ => Err(Self::unsupported(&pos, key, &w, "Euler, backward")),
         }
     }
 
@@ -139,11 +153,31 @@ impl FvSchemes {
         match w.iter().map(String::as_str).collect::<Vec<_>>()[..] {
             ["Gauss", "linear"] => Ok(Interp::Linear),
             ["Gauss", "upwind"] => Ok(Interp::Upwind),
+            ["Gauss", "vanLeer"] => Ok(Interp::VanLeer),
+            ["Gauss", s @ ("linearUpwind" | "LUST"), g] => {
+                // The gradient named is looked up in gradSchemes; only Gauss linear exists.
+                self.grad(g)?;
+                Ok(if s == "LUST" {
+                    Interp::Lust
+                } else {
+                    Interp::LinearUpwind
+                })
+            }
+            ["Gauss", "limitedLinear", k] => match k.parse::<f64>() {
+                Ok(k) if (0.0..=1.0).contains(&k) => Ok(Interp::LimitedLinear(k)),
+                _ => Err(FoamError::at(
+                    &pos,
+                    format!(
+                        "'{key}': limitedLinear's coefficient must be a number in [0, 1], got '{k}'"
+                    ),
+                )),
+            },
             _ => Err(Self::unsupported(
                 &pos,
                 key,
                 &w,
-                "Gauss linear, Gauss upwind",
+                "Gauss linear, Gauss upwind, Gauss limitedLinear <k in [0,1]>, Gauss vanLeer, \
+                 Gauss linearUpwind <grad key>, Gauss LUST <grad key>",
             )),
         }
     }
@@ -152,6 +186,20 @@ impl FvSchemes {
     pub fn laplacian(&self, key: &str) -> FoamResult<LaplacianScheme> {
         let (w, pos) = self.lookup("laplacianSchemes", key)?;
         let sn = match w.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+            ["Gauss", "linear", "limited", "corrected", c] | ["Gauss", "linear", "limited", c] => {
+                match c.parse::<f64>() {
+                    Ok(c) if (0.0..=1.0).contains(&c) => SnGrad::Limited(c),
+                    _ => {
+                        return Err(FoamError::at(
+                            &pos,
+                            format!(
+                                "'{key}': the limited coefficient must be a number in [0, 1], \
+                                 got '{c}'"
+                            ),
+                        ));
+                    }
+                }
+            }
             ["Gauss", "linear", "corrected"] => SnGrad::Corrected,
             ["Gauss", "linear", "uncorrected"] => SnGrad::Uncorrected,
             ["Gauss", "linear", "orthogonal"] => SnGrad::Orthogonal,
@@ -160,7 +208,8 @@ impl FvSchemes {
                     &pos,
                     key,
                     &w,
-                    "Gauss linear corrected, Gauss linear uncorrected, Gauss linear orthogonal",
+                    "Gauss linear corrected, Gauss linear uncorrected, Gauss linear orthogonal, \
+                     Gauss linear limited corrected <c>, Gauss linear limited <c>",
                 ));
             }
         };
@@ -237,6 +286,42 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("interpolationSchemes"), "{e}");
+    }
+
+    #[test]
+    fn new_schemes_parse_and_bad_coefficients_are_errors() {
+        let s = schemes(
+            "ddtSchemes { default backward; }\n\
+             gradSchemes { default Gauss linear; }\n\
+             divSchemes { a Gauss limitedLinear 1; b Gauss vanLeer; c Gauss linearUpwind grad(U);\n\
+             d Gauss LUST grad(U); e Gauss limitedLinear 2; }\n\
+             laplacianSchemes { a Gauss linear limited corrected 0.33; b Gauss linear limited 0.5;\n\
+             c Gauss linear limited corrected x; }\n",
+        );
+        assert_eq!(s.ddt("ddt(U)").unwrap(), DdtScheme::Backward);
+        assert_eq!(s.div("a").unwrap(), Interp::LimitedLinear(1.0));
+        assert_eq!(s.div("b").unwrap(), Interp::VanLeer);
+        assert_eq!(s.div("c").unwrap(), Interp::LinearUpwind);
+        assert_eq!(s.div("d").unwrap(), Interp::Lust);
+        let e = s.div("e").unwrap_err().to_string();
+        assert!(
+            e.contains("[0, 1]") && e.contains("'2'") && e.contains(":4:"),
+            "{e}"
+        );
+        assert_eq!(s.laplacian("a").unwrap().sn_grad, SnGrad::Limited(0.33));
+        assert_eq!(s.laplacian("b").unwrap().sn_grad, SnGrad::Limited(0.5));
+        let e = s.laplacian("c").unwrap_err().to_string();
+        assert!(e.contains("'x'"), "{e}");
+    }
+
+    #[test]
+    fn linear_upwind_needs_its_gradient_scheme() {
+        let s = schemes(
+            "gradSchemes { default none; }\n\
+             divSchemes { div(phi,U) Gauss linearUpwind grad(U); }\n",
+        );
+        let e = s.div("div(phi,U)").unwrap_err().to_string();
+        assert!(e.contains("'grad(U)'") && e.contains("gradSchemes"), "{e}");
     }
 
     #[test]

@@ -6,7 +6,7 @@ use super::fvc;
 use super::matrix::FvMatrix;
 use crate::case::schemes::{Interp, LaplacianScheme, SnGrad};
 use crate::field::{FieldValue, FvMesh, SurfaceField, VolField};
-use crate::foam::FoamResult;
+use crate::foam::{FoamError, FoamResult};
 
 /// `fvm::ddt(psi)`, Euler: `V (psi - psi_old)/dt`.
 pub fn ddt_euler<T: FieldValue>(mesh: &FvMesh, old: &[T], dt: f64) -> FvMatrix<T> {
@@ -28,8 +28,18 @@ pub fn div<T: FieldValue>(
 ) -> FoamResult<FvMatrix<T>> {
     let mut m = FvMatrix::new(mesh);
     let mut lower = vec![0.0; mesh.n_internal];
+    let limited = super::interp_schemes::limited_weights(mesh, phi, psi, scheme);
     for f in 0..mesh.n_internal {
         let w = match scheme {
+            Interp::LimitedLinear(_) | Interp::VanLeer => limited.as_ref().map_or(1.0, |l| l[f]),
+            Interp::LinearUpwind | Interp::Lust => {
+                let up = if phi.internal[f] >= 0.0 { 1.0 } else { 0.0 };
+                if scheme == Interp::Lust {
+                    0.75 * mesh.weights[f] + 0.25 * up
+                } else {
+                    up
+                }
+            }
             Interp::Linear => mesh.weights[f],
             Interp::Upwind => {
                 if phi.internal[f] >= 0.0 {
@@ -54,6 +64,13 @@ pub fn div<T: FieldValue>(
                 let w = match scheme {
                     Interp::Linear => cp.weights[i],
                     Interp::Upwind => f64::from(u8::from(pf >= 0.0)),
+                    _ => {
+                        return Err(FoamError::msg(format!(
+                            "patch '{}': convection scheme {scheme:?} is not supported on coupled \
+                             (cyclic) patches yet; use Gauss linear or Gauss upwind",
+                            p.name
+                        )));
+                    }
                 };
                 m.internal_coeffs[pi][i] = T::splat(w * pf);
                 m.boundary_coeffs[pi][i] = T::splat(-(1.0 - w) * pf);
@@ -65,6 +82,13 @@ pub fn div<T: FieldValue>(
             let pf = phi.patches[pi][i];
             m.internal_coeffs[pi][i] = a[i] * pf;
             m.boundary_coeffs[pi][i] = -(b[i] * pf);
+        }
+    }
+    // Corrected schemes (linearUpwind, LUST): fvm += surfaceIntegrate(phi corr), i.e. the source
+    // loses V times it.
+    if let Some(c) = super::interp_schemes::explicit_correction(mesh, phi, psi, scheme) {
+        for ((s, v), x) in m.source.iter_mut().zip(&mesh.v).zip(&c) {
+            *s -= *x * *v;
         }
     }
     Ok(m)
@@ -104,7 +128,7 @@ pub fn laplacian<T: FieldValue>(
     let mut m = FvMatrix::new(mesh);
     let dc = match scheme.sn_grad {
         SnGrad::Orthogonal => &mesh.delta_coeffs,
-        SnGrad::Corrected | SnGrad::Uncorrected => &mesh.non_orth_delta_coeffs,
+        SnGrad::Corrected | SnGrad::Uncorrected | SnGrad::Limited(_) => &mesh.non_orth_delta_coeffs,
     };
     for f in 0..mesh.n_internal {
         m.upper[f] = dc[f] * gamma.internal(f) * mesh.mag_sf[f];
@@ -119,6 +143,13 @@ pub fn laplacian<T: FieldValue>(
                 let dc = match scheme.sn_grad {
                     SnGrad::Orthogonal => p.delta_coeffs[i],
                     SnGrad::Corrected | SnGrad::Uncorrected => cp.non_orth_delta_coeffs[i],
+                    SnGrad::Limited(_) => {
+                        return Err(FoamError::msg(format!(
+                            "patch '{}': the limited laplacian scheme is not supported on coupled \
+                             (cyclic) patches yet; use corrected, uncorrected or orthogonal",
+                            p.name
+                        )));
+                    }
                 };
                 let g = gamma.patch(pi, i) * mesh.mag_sf[p.start + i] * dc;
                 m.internal_coeffs[pi][i] = T::splat(-g);
@@ -133,7 +164,7 @@ pub fn laplacian<T: FieldValue>(
             m.boundary_coeffs[pi][i] = -(b[i] * g);
         }
     }
-    if scheme.sn_grad == SnGrad::Corrected {
+    if matches!(scheme.sn_grad, SnGrad::Corrected | SnGrad::Limited(_)) {
         // The explicit non-orthogonal part: gamma |S| (k · (grad psi)_f) per face, k the correction
         // vector; zero on non-coupled patches.
         let mut corr = vec![T::zero(); mesh.n_internal];
@@ -148,8 +179,7 @@ pub fn laplacian<T: FieldValue>(
             for f in 0..mesh.n_internal {
                 let w = mesh.weights[f];
                 let gf = g[mesh.owner[f] as usize] * w + g[mesh.neighbour[f] as usize] * (1.0 - w);
-                let v = gamma.internal(f) * mesh.mag_sf[f] * mesh.non_orth_corr[f].dot(&gf);
-                corr[f].set_cmpt(d, v);
+                corr[f].set_cmpt(d, mesh.non_orth_corr[f].dot(&gf));
             }
             for (pi, p) in mesh.patches.iter().enumerate() {
                 let Some(cp) = &p.coupling else { continue };
@@ -161,6 +191,20 @@ pub fn laplacian<T: FieldValue>(
                     corr_b[pi][i].set_cmpt(d, v);
                 }
             }
+        }
+        if let SnGrad::Limited(psi_lim) = scheme.sn_grad {
+            // limited: the correction scaled by min(c |snGrad_uncorrected| / ((1 - c) |corr| +
+            // SMALL), 1), so it never exceeds c/(1-c) times the orthogonal part.
+            const SMALL: f64 = 1e-15;
+            for f in 0..mesh.n_internal {
+                let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
+                let sn = (psi.internal[n] - psi.internal[o]) * dc[f];
+                let l = (psi_lim * sn.mag() / ((1.0 - psi_lim) * corr[f].mag() + SMALL)).min(1.0);
+                corr[f] = corr[f] * l;
+            }
+        }
+        for f in 0..mesh.n_internal {
+            corr[f] = corr[f] * (gamma.internal(f) * mesh.mag_sf[f]);
         }
         for f in 0..mesh.n_internal {
             m.source[mesh.owner[f] as usize] -= corr[f];

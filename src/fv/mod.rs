@@ -5,8 +5,10 @@
 // the same face or cell number; explicit indices keep them in step and readable.
 #![allow(clippy::needless_range_loop)]
 
+pub mod ddt;
 pub mod fvc;
 pub mod fvm;
+pub mod interp_schemes;
 pub mod matrix;
 pub mod options;
 
