@@ -1021,6 +1021,15 @@ pub fn run(
     // adjustTimeStep (pimpleFoam; icoFoam has a fixed step, DPMFoam's is not checked against
     // OpenFOAM yet): v1912's setInitialDeltaT before the loop, setDeltaT before each step, both
     // through Time::setDeltaT's write-time fit.
+    if control.adjust_time_step && flow.form == Form::Dpm {
+        // DPMFoam adjusts its step; ours is not checked against it yet: refuse rather than run a
+        // different time sequence silently.
+        return Err(FoamError::file(
+            &case.join("system").join("controlDict"),
+            "adjustTimeStep yes: coarsefoam adjusts the time step for pimpleFoam cases only so far; \
+             set adjustTimeStep no (fixed deltaT) for a DPMFoam/MPPICFoam carrier",
+        ));
+    }
     let adjust = control.adjust_time_step && flow.form == Form::Pimple;
     const SMALL: f64 = 1e-15;
     if adjust {
