@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 
-use crate::case::{Control, TimeDir, WriteControl, list_times, time_name};
+use crate::case::{Control, TimeDir, list_times, time_name};
 use crate::cloud::injection::{InjectorState, Located, NewParcel, PatchTriangles, split_face};
 use crate::cloud::motion::{Fates, Mode, Motion, MoveScratch};
 use crate::cloud::parcels::{Parcel, Parcels, SortScratch};
@@ -441,18 +441,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             parcels.retain(&keep);
         }
         // Write control (Time::operator++ in v1912).
-        let write_now = match control.write_control {
-            WriteControl::TimeStep(n) => index.is_multiple_of(n),
-            WriteControl::RunTime(w) | WriteControl::AdjustableRunTime(w) => {
-                let wi = (((t - start) + 0.5 * dt) / w) as i64;
-                if wi > write_index {
-                    write_index = wi;
-                    true
-                } else {
-                    false
-                }
-            }
-        };
+        let write_now = control.write_now(index, t, start, dt, &mut write_index);
         let last = t >= control.end_time - 0.5 * dt;
         if opts.sort_every <= 1 || index.is_multiple_of(opts.sort_every) || write_now || last {
             let t_sort = std::time::Instant::now();

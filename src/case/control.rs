@@ -80,6 +80,31 @@ fn one_of<'a>(d: &'a Dict, key: &str, accepted: &[&str], default: &'a str) -> Fo
 }
 
 impl Control {
+    /// Whether the step that just reached time `t` (step `index`, of length `dt`, in a run that started
+    /// at `start`) writes, as v1912's `Time::operator++` decides; `write_index` is the run-time write
+    /// counter it keeps between steps.
+    pub fn write_now(
+        &self,
+        index: u64,
+        t: f64,
+        start: f64,
+        dt: f64,
+        write_index: &mut i64,
+    ) -> bool {
+        match self.write_control {
+            WriteControl::TimeStep(n) => index.is_multiple_of(n),
+            WriteControl::RunTime(w) | WriteControl::AdjustableRunTime(w) => {
+                let wi = (((t - start) + 0.5 * dt) / w) as i64;
+                if wi > *write_index {
+                    *write_index = wi;
+                    true
+                } else {
+                    false
+                }
+            }
+        }
+    }
+
     /// Reads `case/system/controlDict`.
     pub fn read(case: &Path) -> FoamResult<Control> {
         let f = foam::read_file(&case.join("system").join("controlDict"))?;

@@ -999,7 +999,7 @@ pub fn run(
     say: &mut dyn FnMut(&str),
     write_time: &WriteTime,
 ) -> FoamResult<FlowSummary> {
-    use crate::case::{WriteControl, time_name};
+    use crate::case::time_name;
     let mut flow = Flow::read(case, &case.join(start_name), mesh, carrier)?;
     flow.time = start;
     let wopts = control.write_options();
@@ -1060,18 +1060,7 @@ pub fn run(
         say(&format!("Time = {name}\n"));
         flow.step(mesh, dt, say)
             .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
-        let write_now = match control.write_control {
-            WriteControl::TimeStep(n) => index.is_multiple_of(n),
-            WriteControl::RunTime(w) | WriteControl::AdjustableRunTime(w) => {
-                let wi = (((t - start) + 0.5 * dt) / w) as i64;
-                if wi > write_index {
-                    write_index = wi;
-                    true
-                } else {
-                    false
-                }
-            }
-        };
+        let write_now = control.write_now(index, t, start, dt, &mut write_index);
         let last = t >= control.end_time - 0.5 * dt;
         if write_now || last {
             let td = TimeDir::begin(case, &name)?;
