@@ -9,7 +9,7 @@ mod carrier_common;
 
 use std::path::Path;
 
-use carrier_common::{edit, numbers, prepare, run_both, scratch, worst, written_times};
+use carrier_common::{compare_fields, edit, numbers, prepare, run_both, scratch, written_times};
 
 const HEADER: &str = "FoamFile\n{\n    version     2.0;\n    format      ascii;\n";
 
@@ -110,18 +110,7 @@ fn skewed_channel_with_gravity_equals_dpmfoam_at_tight_tolerances() {
     let times = written_times(&a);
     assert_eq!(times.len(), 5, "DPMFoam writes 0.1 ... 0.5");
     assert_eq!(times, written_times(&b));
-    let mut all = 0.0f64;
-    for t in &times {
-        let row: Vec<String> = ["U.air", "p", "phi.air"]
-            .iter()
-            .map(|f| {
-                let w = worst(&a, &b, t, f);
-                all = all.max(w);
-                format!("{f} {w:.3e}")
-            })
-            .collect();
-        println!("DPMFoam form t={t}: {}", row.join(", "));
-    }
+    let all = compare_fields(&a, &b, "DPMFoam form", &["U.air", "p", "phi.air"]);
     // Gravity made p hydrostatic across the duct: it is far from uniform.
     let p = numbers(&a.join(&times[4]).join("p"));
     let spread =

@@ -16,7 +16,9 @@ mod carrier_common;
 use std::path::Path;
 use std::process::Command;
 
-use carrier_common::{copy_tree, foam_run_ok, numbers, prepare, scratch, worst, written_times};
+use carrier_common::{
+    compare_fields, copy_tree, foam_run_ok, numbers, prepare, scratch, worst, written_times,
+};
 use coarsefoam::field::{FvMesh, VolField};
 use coarsefoam::mesh::{Geometry, read_polymesh};
 use nalgebra::Vector3;
@@ -202,18 +204,7 @@ fn poiseuille_pipe_exact_and_equal_to_pimplefoam() {
     let base = scratch("carrier_exact_poiseuille");
     let (a, b, _) = run_both(&case("poiseuille-pipe"), &base, true);
     let times = written_times(&a);
-    let mut all = 0.0f64;
-    for t in &times {
-        let row: Vec<String> = ["U", "p", "phi"]
-            .iter()
-            .map(|f| {
-                let w = worst(&a, &b, t, f);
-                all = all.max(w);
-                format!("{f} {w:.3e}")
-            })
-            .collect();
-        println!("poiseuille pipe t={t}: {}", row.join(", "));
-    }
+    let all = compare_fields(&a, &b, "poiseuille pipe", &["U", "p", "phi"]);
     assert!(all < 1e-8, "worst difference from pimpleFoam {all:.3e}");
     // G = 16 m/s^2, R = 0.5 m, nu = 1 m^2/s (the case's comments).
     let (g, r, nu) = (16.0, 0.5, 1.0);
@@ -263,18 +254,12 @@ fn poiseuille_pipe_exact_and_equal_to_pimplefoam() {
 fn skewed_channel_close_to_pimplefoam_at_its_own_tolerances() {
     let base = scratch("carrier_exact_skewed_own");
     let (a, b, _) = run_both(&case("skewed-channel"), &base, false);
-    let mut all = 0.0f64;
-    for t in &written_times(&a) {
-        let row: Vec<String> = ["U", "p", "phi"]
-            .iter()
-            .map(|f| {
-                let w = worst(&a, &b, t, f);
-                all = all.max(w);
-                format!("{f} {w:.3e}")
-            })
-            .collect();
-        println!("skewed channel (tolerance 1e-6) t={t}: {}", row.join(", "));
-    }
+    let all = compare_fields(
+        &a,
+        &b,
+        "skewed channel (tolerance 1e-6)",
+        &["U", "p", "phi"],
+    );
     // The solvers stop at 1e-6 (p: relTol 0.05 before the final corrector): differences of that
     // order, relative to the field maxima.
     assert!(all < 1e-5, "worst difference from pimpleFoam {all:.3e}");

@@ -363,6 +363,14 @@ impl SolverPerformance {
         self.converged
     }
 
+    /// OpenFOAM's loop test after an iteration: go on while below `maxIter` and not converged, or
+    /// below `minIter`. The convergence check (which sets `converged`) runs only below `maxIter`, as in
+    /// OpenFOAM's short-circuited condition.
+    pub(crate) fn keep_iterating(&mut self, ctl: &SolverControls) -> bool {
+        (self.n_iterations < ctl.max_iter && !self.check_convergence(ctl.tolerance, ctl.rel_tol))
+            || self.n_iterations < ctl.min_iter
+    }
+
     /// OpenFOAM's `checkSingularity`: sets and returns `singular`.
     pub(crate) fn check_singularity(&mut self, residual: f64) -> bool {
         self.singular = residual < super::matrix::VSMALL;

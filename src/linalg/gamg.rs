@@ -612,10 +612,7 @@ pub(crate) fn solve(
         }
         perf.final_residual = sum_mag(&res) / nf;
         perf.n_iterations += 1;
-        if !((perf.n_iterations < ctl.max_iter
-            && !perf.check_convergence(ctl.tolerance, ctl.rel_tol))
-            || perf.n_iterations < ctl.min_iter)
-        {
+        if !perf.keep_iterating(ctl) {
             break;
         }
     }

@@ -213,10 +213,7 @@ pub(crate) fn pcg(
             }
             perf.final_residual = rsum / nf;
             perf.n_iterations += 1;
-            if !((perf.n_iterations < ctl.max_iter
-                && !perf.check_convergence(ctl.tolerance, ctl.rel_tol))
-                || perf.n_iterations < ctl.min_iter)
-            {
+            if !perf.keep_iterating(ctl) {
                 break;
             }
         }
@@ -283,10 +280,7 @@ pub(crate) fn pbicg(
             }
             perf.final_residual = sum_mag(&ra) / nf;
             perf.n_iterations += 1;
-            if !((perf.n_iterations < ctl.max_iter
-                && !perf.check_convergence(ctl.tolerance, ctl.rel_tol))
-                || perf.n_iterations < ctl.min_iter)
-            {
+            if !perf.keep_iterating(ctl) {
                 break;
             }
         }
@@ -371,10 +365,7 @@ pub(crate) fn pbicgstab(
             }
             perf.final_residual = rsum / nf;
             perf.n_iterations += 1;
-            if !((perf.n_iterations < ctl.max_iter
-                && !perf.check_convergence(ctl.tolerance, ctl.rel_tol))
-                || perf.n_iterations < ctl.min_iter)
-            {
+            if !perf.keep_iterating(ctl) {
                 break;
             }
         }
@@ -419,10 +410,7 @@ pub(crate) fn smooth_solver(
             a.residual_v(addr, ifs, x, b, &mut tmp);
             perf.final_residual = sum_mag(&tmp) / nf;
             perf.n_iterations += sweeps;
-            if !((perf.n_iterations < ctl.max_iter
-                && !perf.check_convergence(ctl.tolerance, ctl.rel_tol))
-                || perf.n_iterations < ctl.min_iter)
-            {
+            if !perf.keep_iterating(ctl) {
                 break;
             }
             if sweeps == 0 {

@@ -129,9 +129,14 @@ pub fn compare(a: &Path, b: &Path, label: &str, n_times: usize) -> f64 {
     let times = written_times(a);
     assert_eq!(times.len(), n_times, "written times of {}", a.display());
     assert_eq!(times, written_times(b), "the same time directories");
+    compare_fields(a, b, label, &["U", "p", "phi"])
+}
+
+/// The worst relative difference of `fields` over every time `a` wrote, printing a row per time.
+pub fn compare_fields(a: &Path, b: &Path, label: &str, fields: &[&str]) -> f64 {
     let mut all = 0.0f64;
-    for t in &times {
-        let row: Vec<String> = ["U", "p", "phi"]
+    for t in &written_times(a) {
+        let row: Vec<String> = fields
             .iter()
             .map(|f| {
                 let w = worst(a, b, t, f);
