@@ -64,14 +64,24 @@ fn paraview_reads_the_parcels() {
         )
         .unwrap();
         let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/paraview-lagrangian.py");
-        let out = Command::new("xvfb-run")
-            .args(["-a", "pvpython"])
-            .arg(&script)
-            .arg(&case)
-            .arg(time)
-            .arg(&expect)
-            .output()
-            .expect("xvfb-run and pvpython must be installed (Debian paraview, xvfb; .ci/run installs them)");
+        // Up to three tries while the virtual display itself fails ("bad X server connection").
+        let mut tries = 0;
+        let out = loop {
+            let out = Command::new("xvfb-run")
+                .args(["-a", "pvpython"])
+                .arg(&script)
+                .arg(&case)
+                .arg(time)
+                .arg(&expect)
+                .output()
+                .expect("xvfb-run and pvpython must be installed (Debian paraview, xvfb; .ci/run installs them)");
+            tries += 1;
+            if tries == 3
+                || !String::from_utf8_lossy(&out.stderr).contains("bad X server connection")
+            {
+                break out;
+            }
+        };
         let text = String::from_utf8_lossy(&out.stdout);
         println!("{time}: {text}");
         assert!(

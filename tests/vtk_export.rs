@@ -404,7 +404,10 @@ fn run_pvpython(args: &[&std::ffi::OsStr]) -> std::process::Output {
             .expect(
                 "xvfb-run and pvpython must be installed (Debian paraview, xvfb; .ci/run does)",
             );
-        if String::from_utf8_lossy(&out.stdout).contains("PARAVIEW_RESULT") {
+        // A display that went away (Xvfb lost: "bad X server connection") is the environment, not a
+        // verdict: try again. Anything else with a verdict is the answer.
+        let display_lost = String::from_utf8_lossy(&out.stderr).contains("bad X server connection");
+        if String::from_utf8_lossy(&out.stdout).contains("PARAVIEW_RESULT") && !display_lost {
             return out;
         }
         eprintln!(
