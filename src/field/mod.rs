@@ -196,15 +196,19 @@ pub fn field_items<T: FieldValue>(v: &[T]) -> Vec<Item> {
     ]
 }
 
+/// The field's name: the file's name (`U.air`), as OpenFOAM registers a field by its IOobject name
+/// whatever the header's `object` says (the injectionChannel tutorial's `0/U.air` says `object U;`).
+/// The header is the fallback for a path without a file name.
 fn object_name(f: &FoamFile, path: &Path) -> String {
-    f.header
-        .as_ref()
-        .and_then(|h| h.word("object").ok().map(str::to_string))
-        .unwrap_or_else(|| {
-            path.file_name()
-                .map(|n| n.to_string_lossy().trim_end_matches(".gz").to_string())
-                .unwrap_or_default()
+    path.file_name()
+        .map(|n| n.to_string_lossy().trim_end_matches(".gz").to_string())
+        .filter(|n| !n.is_empty())
+        .or_else(|| {
+            f.header
+                .as_ref()
+                .and_then(|h| h.word("object").ok().map(str::to_string))
         })
+        .unwrap_or_default()
 }
 
 fn read_dims(d: &Dict) -> FoamResult<Dims> {
@@ -678,5 +682,24 @@ mod tests {
             parse("dimensions [0 2 -2 0 0 0 0];\ninternalField uniform 0;\nboundaryField { }\n");
         let e = VolField::<f64>::read(&p, &m).unwrap_err().to_string();
         assert!(e.contains("'walls'"), "{e}");
+    }
+
+    #[test]
+    fn the_file_name_names_the_field_not_the_header() {
+        let m = mesh();
+        let dir = std::env::temp_dir().join(format!("cf-field-name-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("U.air");
+        std::fs::write(
+            &p,
+            "FoamFile { version 2.0; format ascii; class volVectorField; object U; }
+             dimensions [0 1 -1 0 0 0 0];
+internalField uniform (0 0 0);
+             boundaryField { walls { type noSlip; } }
+",
+        )
+        .unwrap();
+        let u = VolField::<Vector3<f64>>::read(&p, &m).unwrap();
+        assert_eq!(u.name, "U.air");
     }
 }
