@@ -337,6 +337,172 @@ pub fn compare_field(a: &Path, b: &Path, time: &str, name: &str) -> FoamResult<F
     Ok(d)
 }
 
+/// One line of the cloud summary (e.g. `Current mass in system`) compared over every step.
+#[derive(Clone, Debug)]
+pub struct LogLine {
+    /// The line's label with its section (`Injector model1: - parcels added`).
+    pub label: String,
+    /// Steps where both logs have the line.
+    pub lines: usize,
+    /// Steps where the line is the same text in both logs (equal to every printed digit).
+    pub equal: usize,
+    /// Largest difference of a number on the line: a vector's relative to its largest component,
+    /// other numbers (a fate's `number, mass`) each relative to itself.
+    pub max_rel: f64,
+    /// The first step (1-based) where the text differs.
+    pub first_diff: Option<usize>,
+}
+
+/// The cloud summaries of two logs compared step by step.
+#[derive(Clone, Debug)]
+pub struct LogDiff {
+    /// Summaries in the first log.
+    pub steps_a: usize,
+    /// Summaries in the second log.
+    pub steps_b: usize,
+    /// The lines, in the order they first appear.
+    pub lines: Vec<LogLine>,
+    /// Lines present in one log's summary but not the other's, as `(step, text)`.
+    pub unmatched: Vec<(usize, String)>,
+}
+
+impl LogDiff {
+    /// The worst relative difference over all lines (infinite when the logs do not line up).
+    pub fn worst(&self) -> f64 {
+        if self.steps_a != self.steps_b || !self.unmatched.is_empty() {
+            return f64::INFINITY;
+        }
+        self.lines.iter().map(|l| l.max_rel).fold(0.0, f64::max)
+    }
+}
+
+/// The cloud summary blocks of a log as MPPICFoam prints them once per step: the lines after
+/// `Cloud: <cloud>` (not the injector lines `Cloud: <cloud> injector: ...`) up to the next blank line.
+pub fn cloud_blocks(log: &str, cloud: &str) -> Vec<Vec<String>> {
+    let head = format!("Cloud: {cloud}");
+    let mut out = Vec::new();
+    let mut cur: Option<Vec<String>> = None;
+    for line in log.lines() {
+        if let Some(b) = cur.as_mut() {
+            if line.trim().is_empty() || line.starts_with("PIMPLE") || line.starts_with("Time =") {
+                out.extend(cur.take());
+            } else {
+                b.push(line.trim_end().to_string());
+            }
+        } else if line.trim_end() == head {
+            cur = Some(Vec::new());
+        }
+    }
+    out.extend(cur);
+    out
+}
+
+/// The numbers after a line's `=` (vectors' components included); words are skipped.
+fn log_numbers(line: &str) -> Vec<f64> {
+    line.split_once('=')
+        .map(|(_, v)| {
+            v.split(|c: char| c == '(' || c == ')' || c == ',' || c.is_whitespace())
+                .filter_map(|t| t.parse::<f64>().ok())
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// Keys a block's lines by section and label, so that an injector's `- parcels added` and a patch's
+/// `- escape` lines are told apart.
+fn keyed(block: &[String]) -> Vec<(String, &str)> {
+    // (header text, its indentation): lines indented deeper than the header belong to it.
+    let mut section: Option<(String, usize)> = None;
+    block
+        .iter()
+        .map(|l| {
+            let t = l.trim();
+            let indent = l.len() - l.trim_start().len();
+            if section.as_ref().is_some_and(|(_, i)| indent <= *i) {
+                section = None;
+            }
+            match t.split_once('=') {
+                Some((label, _)) => match &section {
+                    Some((h, _)) => (format!("{h} {}", label.trim()), l.as_str()),
+                    None => (label.trim().to_string(), l.as_str()),
+                },
+                None => {
+                    section = Some((t.to_string(), indent));
+                    (t.to_string(), l.as_str())
+                }
+            }
+        })
+        .collect()
+}
+
+/// Compares the cloud summaries of two logs (e.g. MPPICFoam's and ours) step by step.
+pub fn compare_logs(a: &str, b: &str, cloud: &str) -> LogDiff {
+    let (ba, bb) = (cloud_blocks(a, cloud), cloud_blocks(b, cloud));
+    let mut lines: Vec<LogLine> = Vec::new();
+    let mut index: HashMap<String, usize> = HashMap::new();
+    let mut unmatched = Vec::new();
+    for (step, (xa, xb)) in ba.iter().zip(&bb).enumerate() {
+        let (ka, kb) = (keyed(xa), keyed(xb));
+        let other: HashMap<&str, &str> = kb.iter().map(|(k, l)| (k.as_str(), *l)).collect();
+        for (k, la) in &ka {
+            let Some(lb) = other.get(k.as_str()) else {
+                unmatched.push((step + 1, la.to_string()));
+                continue;
+            };
+            let i = *index.entry(k.clone()).or_insert_with(|| {
+                lines.push(LogLine {
+                    label: k.clone(),
+                    lines: 0,
+                    equal: 0,
+                    max_rel: 0.0,
+                    first_diff: None,
+                });
+                lines.len() - 1
+            });
+            let line = &mut lines[i];
+            line.lines += 1;
+            if la == lb {
+                line.equal += 1;
+                continue;
+            }
+            line.first_diff.get_or_insert(step + 1);
+            let (va, vb) = (log_numbers(la), log_numbers(lb));
+            if va.len() != vb.len() {
+                line.max_rel = f64::INFINITY;
+                continue;
+            }
+            // A vector's components are relative to its largest one; the numbers of a list such as
+            // a fate's `number, mass` each to itself.
+            let vector = la.split_once('=').is_some_and(|(_, v)| v.contains('('));
+            let line_scale = va.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for (x, y) in va.iter().zip(&vb) {
+                let scale = if vector { line_scale } else { x.abs() };
+                let d = (x - y).abs();
+                let rel = if scale > 0.0 {
+                    d / scale
+                } else if d > 0.0 {
+                    f64::INFINITY
+                } else {
+                    0.0
+                };
+                line.max_rel = line.max_rel.max(rel);
+            }
+        }
+        let mine: std::collections::HashSet<&str> = ka.iter().map(|(k, _)| k.as_str()).collect();
+        for (k, lb) in &kb {
+            if !mine.contains(k.as_str()) {
+                unmatched.push((step + 1, lb.to_string()));
+            }
+        }
+    }
+    LogDiff {
+        steps_a: ba.len(),
+        steps_b: bb.len(),
+        lines,
+        unmatched,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -373,5 +539,45 @@ mod tests {
         assert_eq!(d.max_internal_rel, 0.25);
         assert_eq!(d.worst, 1);
         assert_eq!(d.max_boundary_rel, 0.5);
+    }
+
+    const LOG_A: &str = "Time = 1\n\nCloud: kinematicCloud injector: model1\n    Added 3 new parcels\n\n\
+Cloud: kinematicCloud\n    Current number of parcels       = 3\n    Current mass in system          = 1.5e-05\n\
+    Linear momentum                 = (1 -2 0)\n    Injector model1:\n      - parcels added               = 3\n\
+    Parcel fate: patch walls (number, mass)\n      - escape                      = 0, 0\n\
+    Min cell volume fraction        = 0\n\nPIMPLE: iteration 1\n";
+
+    #[test]
+    fn log_summaries_are_compared_by_section_and_label() {
+        let b = LOG_A
+            .replace("(1 -2 0)", "(1 -2.5 0)")
+            .replace(
+                "escape                      = 0, 0",
+                "escape                      = 1, 2e-6",
+            )
+            .replace("= 1.5e-05", "= 1.6e-05");
+        let d = compare_logs(LOG_A, &b, "kinematicCloud");
+        assert_eq!((d.steps_a, d.steps_b), (1, 1));
+        assert!(d.unmatched.is_empty(), "{:?}", d.unmatched);
+        let get = |l: &str| d.lines.iter().find(|x| x.label == l).unwrap();
+        let mass = get("Current mass in system");
+        assert_eq!(mass.equal, 0);
+        assert!((mass.max_rel - 0.1 / 1.5).abs() < 1e-12, "{}", mass.max_rel);
+        assert_eq!(get("Injector model1: - parcels added").equal, 1);
+        assert_eq!(get("Min cell volume fraction").equal, 1);
+        let m = get("Linear momentum");
+        assert_eq!((m.equal, m.first_diff), (0, Some(1)));
+        assert_eq!(m.max_rel, 0.25);
+        assert_eq!(
+            get("Parcel fate: patch walls (number, mass) - escape").max_rel,
+            f64::INFINITY
+        );
+        assert_eq!(d.worst(), f64::INFINITY);
+        let same = compare_logs(LOG_A, LOG_A, "kinematicCloud");
+        assert_eq!(same.worst(), 0.0);
+        assert_eq!(
+            compare_logs(LOG_A, "", "kinematicCloud").worst(),
+            f64::INFINITY
+        );
     }
 }

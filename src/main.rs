@@ -69,15 +69,19 @@ enum Command {
         quiet: bool,
     },
     /// Compare two cases at the given times: fields (`--fields`, relative to the field's largest value)
-    /// and the parcels (matched by origId) where the first case has a cloud.
+    /// and the parcels (matched by origId) where the first case has a cloud; with `--logs`, also the
+    /// cloud summaries the two runs logged at every step (parcels, mass, momentum, fates).
     Compare {
         /// The first case (the reference, e.g. MPPICFoam's run).
         a: PathBuf,
         /// The second case.
         b: PathBuf,
         /// Time directory names to compare.
-        #[arg(long, required = true, num_args = 1..)]
+        #[arg(long, num_args = 1.., required_unless_present = "logs")]
         times: Vec<String>,
+        /// The two runs' logs (first case's, second case's), compared step by step.
+        #[arg(long, num_args = 2, value_names = ["LOG_A", "LOG_B"])]
+        logs: Vec<PathBuf>,
         /// The cloud.
         #[arg(long, default_value = "kinematicCloud")]
         cloud: String,
@@ -185,8 +189,41 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             cloud,
             fields,
             tol,
+            logs,
         } => {
             let mut worst: f64 = 0.0;
+            if let [la, lb] = logs.as_slice() {
+                let read = |p: &PathBuf| {
+                    std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))
+                };
+                let d = coarsefoam::compare::compare_logs(&read(la)?, &read(lb)?, &cloud);
+                println!(
+                    "cloud summaries: {} steps in {}, {} in {}",
+                    d.steps_a,
+                    la.display(),
+                    d.steps_b,
+                    lb.display()
+                );
+                println!(
+                    "{:<58} {:>6} {:>6} {:>12} {:>10}",
+                    "line", "steps", "equal", "max rel diff", "first diff"
+                );
+                for l in &d.lines {
+                    println!(
+                        "{:<58} {:>6} {:>6} {:>12.3e} {:>10}",
+                        l.label,
+                        l.lines,
+                        l.equal,
+                        l.max_rel,
+                        l.first_diff.map_or("-".to_string(), |s| s.to_string())
+                    );
+                }
+                for (step, line) in d.unmatched.iter().take(10) {
+                    println!("step {step}: only in one log: {}", line.trim());
+                }
+                worst = worst.max(d.worst());
+            }
+
             if !fields.is_empty() {
                 println!(
                     "{:<12} {:<10} {:>9} {:>12} {:>14} {:>14}",
@@ -212,7 +249,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 .iter()
                 .filter(|t| a.join(t.as_str()).join("lagrangian").join(&cloud).is_dir())
                 .collect::<Vec<_>>();
-            if fields.is_empty() || !clouds.is_empty() {
+            if (fields.is_empty() && !times.is_empty()) || !clouds.is_empty() {
                 println!(
                     "{:<12} {:>8} {:>8} {:>8} {:>12} {:>12}",
                     "time", "parcelsA", "parcelsB", "matched", "max|dx|/L", "max|dU|/Umax"

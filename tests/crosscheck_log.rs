@@ -8,77 +8,9 @@ mod cloud_cases;
 mod common;
 
 use std::path::Path;
+
+use coarsefoam::compare;
 use std::process::Command;
-
-/// The cloud info blocks of a log, one per step: lines from "Cloud: <cloud>" (not the injector
-/// line) to the first blank line.
-fn blocks(log: &str) -> Vec<Vec<String>> {
-    let mut out = Vec::new();
-    let mut cur: Option<Vec<String>> = None;
-    for line in log.lines() {
-        if let Some(b) = cur.as_mut() {
-            if line.trim().is_empty() || line.starts_with("PIMPLE") || line.starts_with("Time =") {
-                out.push(cur.take().unwrap_or_default());
-            } else {
-                b.push(line.to_string());
-            }
-        } else if line == "Cloud: kinematicCloud" {
-            cur = Some(Vec::new());
-        }
-    }
-    if let Some(b) = cur {
-        out.push(b);
-    }
-    out
-}
-
-/// The numbers on a line after its `=`.
-fn numbers(line: &str) -> Vec<f64> {
-    line.split_once('=')
-        .map(|(_, v)| {
-            v.split(|c: char| c == '(' || c == ')' || c == ',' || c.is_whitespace())
-                .filter(|t| !t.is_empty())
-                .map(|t| t.parse::<f64>().unwrap())
-                .collect()
-        })
-        .unwrap_or_default()
-}
-
-/// Compares the blocks; returns (lines compared, lines equal as text, largest relative difference
-/// of a number, relative to the largest magnitude on its line).
-fn compare(of: &[Vec<String>], cf: &[Vec<String>]) -> (usize, usize, f64) {
-    assert_eq!(of.len(), cf.len(), "one block per step in both logs");
-    let (mut n, mut same, mut worst) = (0, 0, 0.0f64);
-    for (step, (a, b)) in of.iter().zip(cf).enumerate() {
-        assert_eq!(a.len(), b.len(), "step {}: {a:#?}\nvs\n{b:#?}", step + 1);
-        for (la, lb) in a.iter().zip(b) {
-            n += 1;
-            if la == lb {
-                same += 1;
-                continue;
-            }
-            println!("step {}:\n  MPPICFoam  {la}\n  coarsefoam {lb}", step + 1);
-            let (ka, kb) = (la.split('=').next(), lb.split('=').next());
-            assert_eq!(ka, kb, "step {}: labels differ", step + 1);
-            let (va, vb) = (numbers(la), numbers(lb));
-            assert_eq!(va.len(), vb.len(), "step {}: {la} vs {lb}", step + 1);
-            let scale = va.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            for (x, y) in va.iter().zip(&vb) {
-                let counts = la.contains("number of parcels")
-                    || la.contains("parcels added")
-                    || la.contains("escape")
-                    || la.contains("stick");
-                if counts && x.fract() == 0.0 && y.fract() == 0.0 {
-                    assert_eq!(x, y, "step {}: {la} vs {lb}", step + 1);
-                }
-                if scale > 0.0 {
-                    worst = worst.max((x - y).abs() / scale);
-                }
-            }
-        }
-    }
-    (n, same, worst)
-}
 
 fn our_log(case: &Path) -> String {
     let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
@@ -97,23 +29,43 @@ fn our_log(case: &Path) -> String {
 fn check(of: &Path, cf: &Path, what: &str) {
     common::foam_run_ok(of, "blockMesh");
     common::copy_tree(&of.join("constant/polyMesh"), &cf.join("constant/polyMesh"));
-    let a = blocks(&String::from_utf8_lossy(
-        &common::foam_run_ok(of, "MPPICFoam").stdout,
-    ));
-    let b = blocks(&our_log(cf));
-    assert!(!a.is_empty());
+    let a = String::from_utf8_lossy(&common::foam_run_ok(of, "MPPICFoam").stdout).into_owned();
+    let b = our_log(cf);
+    let blocks = compare::cloud_blocks(&a, "kinematicCloud");
+    assert!(!blocks.is_empty());
     assert!(
-        a[0].iter()
+        blocks[0]
+            .iter()
             .any(|l| l.contains("Min dense number of parcels")),
         "{:#?}",
-        a[0]
+        blocks[0]
     );
-    let (n, same, worst) = compare(&a, &b);
+    let d = compare::compare_logs(&a, &b, "kinematicCloud");
+    assert_eq!(d.steps_a, d.steps_b, "one summary per step in both logs");
+    assert!(
+        d.unmatched.is_empty(),
+        "{:?}",
+        &d.unmatched[..d.unmatched.len().min(5)]
+    );
+    let n: usize = d.lines.iter().map(|l| l.lines).sum();
+    let same: usize = d.lines.iter().map(|l| l.equal).sum();
+    for l in d.lines.iter().filter(|l| l.equal < l.lines) {
+        println!(
+            "{what}: '{}' differs at {} of {} steps (first {:?}), max relative {:.3e}",
+            l.label,
+            l.lines - l.equal,
+            l.lines,
+            l.first_diff,
+            l.max_rel
+        );
+    }
     println!(
-        "{what}: {} steps, {n} lines, {same} equal to every printed digit, largest relative difference {worst:.3e}",
-        a.len()
+        "{what}: {} steps, {n} lines, {same} equal to every printed digit, largest relative difference {:.3e}",
+        d.steps_a,
+        d.worst()
     );
-    assert!(worst < 1e-12, "{what}: {worst}");
+    // A parcel count or fate count that differs gives at least 1/N: far above this bound.
+    assert!(d.worst() < 1e-12, "{what}: {}", d.worst());
 }
 
 #[test]
