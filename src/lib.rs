@@ -10,6 +10,7 @@ pub mod foam;
 pub mod fv;
 pub mod linalg;
 pub mod mesh;
+pub mod post;
 pub mod run;
 pub mod scene;
 pub mod vtk;

@@ -103,6 +103,27 @@ enum Command {
         #[arg(long)]
         no_patches: bool,
     },
+    /// Layer-averaged profile of a cell field along an axis (volume-weighted over slabs: one per cell
+    /// layer of a layered mesh, else `--bins` equal slabs), for one case or two side by side with
+    /// their L1 difference; for `alpha.*` fields also the bed height.
+    Profile {
+        /// The case.
+        a: PathBuf,
+        /// A second case on the same mesh, compared with the first.
+        b: Option<PathBuf>,
+        /// The time directory.
+        #[arg(long)]
+        time: String,
+        /// The scalar field (e.g. `alpha.air`, `p`).
+        #[arg(long)]
+        field: String,
+        /// The axis along which the profile runs.
+        #[arg(long, default_value = "z", value_parser = ["x", "y", "z"])]
+        axis: String,
+        /// Equal slabs instead of one per cell layer.
+        #[arg(long)]
+        bins: Option<usize>,
+    },
 }
 
 fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
@@ -275,6 +296,56 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 && worst > tol
             {
                 return Err(format!("differences above {tol:e}").into());
+            }
+        }
+        Command::Profile {
+            a,
+            b,
+            time,
+            field,
+            axis,
+            bins,
+        } => {
+            let axis = match axis.as_str() {
+                "x" => 0,
+                "y" => 1,
+                _ => 2,
+            };
+            let pa = coarsefoam::post::profile(&a, &time, &field, axis, bins)?;
+            let pb = match &b {
+                Some(b) => Some(coarsefoam::post::profile(b, &time, &field, axis, bins)?),
+                None => None,
+            };
+            println!("# {field} at {time}, {} slabs", pa.values.len());
+            for (k, c) in pa.centres().iter().enumerate() {
+                match &pb {
+                    Some(pb) => {
+                        println!("{c:<14.6e} {:<14.6e} {:<14.6e}", pa.values[k], pb.values[k])
+                    }
+                    None => println!("{c:<14.6e} {:<14.6e}", pa.values[k]),
+                }
+            }
+            let ends = |p: &coarsefoam::post::Profile| {
+                p.values.first().copied().unwrap_or(f64::NAN)
+                    - p.values.last().copied().unwrap_or(f64::NAN)
+            };
+            println!("# first - last slab: {:.6e}", ends(&pa));
+            if let Some(pb) = &pb {
+                println!("# first - last slab (b): {:.6e}", ends(pb));
+                println!(
+                    "# L1 difference: {:.4e}",
+                    coarsefoam::post::l1_relative(&pa, pb)?
+                );
+            }
+            if field.starts_with("alpha.") {
+                let h = |p: &coarsefoam::post::Profile| {
+                    coarsefoam::post::bed_height(p)
+                        .map_or("none".to_string(), |h| format!("{h:.6e}"))
+                };
+                println!("# bed height: {}", h(&pa));
+                if let Some(pb) = &pb {
+                    println!("# bed height (b): {}", h(pb));
+                }
             }
         }
         Command::Vtk {
