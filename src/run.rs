@@ -10,7 +10,13 @@ use crate::cloud::injection::{InjectorState, Located, NewParcel, PatchTriangles,
 use crate::cloud::motion::{Fates, Mode, Motion, MoveScratch};
 use crate::cloud::parcels::{Parcel, Parcels, SortScratch};
 use crate::cloud::random::Rand48;
-use crate::cloud::settings::CloudSettings;
+use crate::cloud::coupled_output::{derived_scalar, write_cumulative_cont_err, write_sources};
+use crate::cloud::coupling::{CarrierSource, SourceTerms, Sources};
+use crate::cloud::evolve::{
+    CarrierField, CarrierState, EvolveInput, EvolveScratch, ParcelForces, evolve,
+};
+use crate::cloud::interpolation::{TetTris, VolPointInterpolation};
+use crate::cloud::settings::{CloudSettings, Force, Interpolation};
 use crate::cloud::track::{TrackStats, Tracker};
 use crate::foam::write::{Format, WriteOptions, write_file};
 use crate::foam::{self, FoamError, FoamResult, Item, Value};
@@ -146,6 +152,142 @@ fn read_uniform_time(start_dir: &Path, start: f64) -> FoamResult<(f64, u64)> {
     Ok((value, index))
 }
 
+/// theta per cell: the parcels' volume n pi d^3 / 6 over the cell volume, summed in `order`
+/// (storage order if `None`), as v1912's `KinematicCloud::theta`.
+fn cell_theta(p: &Parcels, order: Option<&[usize]>, volumes: &[f64], theta: &mut [f64]) {
+    theta.fill(0.0);
+    let mut add = |i: usize| {
+        let d = p.d[i];
+        theta[p.cell[i]] += p.n_particle[i] * (std::f64::consts::PI / 6.0 * (d * d * d));
+    };
+    match order {
+        Some(o) => o.iter().for_each(|&i| add(i)),
+        None => (0..p.len()).for_each(&mut add),
+    }
+    for (t, v) in theta.iter_mut().zip(volumes) {
+        *t /= v;
+    }
+}
+
+/// The carrier values the parcels read in this step (v1912 builds them when the step's tracking
+/// data is made: the fields of the previous step): rho, U and mu by `schemes`, alpha_c, and DUcDt
+/// = ddt(U) + U & grad(U) when `du_dt` names its scheme (its patch values are the adjacent cells').
+#[allow(clippy::too_many_arguments)]
+fn fill_carrier(
+    cs: &mut CarrierState,
+    flow: &crate::flow::Flow,
+    fv: &crate::field::FvMesh,
+    vpi: Option<&VolPointInterpolation>,
+    schemes: [Interpolation; 3],
+    du_dt: Option<Interpolation>,
+    rho: f64,
+    dt: f64,
+) -> FoamResult<()> {
+    let nc = fv.n_cells;
+    let none = || FoamError::msg("cellPoint interpolation without point weights");
+    let set_scalar = |f: &mut CarrierField<f64>, scheme: Interpolation, value: f64| -> FoamResult<()> {
+        let cells = vec![value; nc];
+        let patches: Vec<Vec<f64>> = fv.patches.iter().map(|p| vec![value; p.size]).collect();
+        let pr: Vec<&[f64]> = patches.iter().map(|v| v.as_slice()).collect();
+        match (scheme, vpi) {
+            (Interpolation::CellPoint, Some(v)) => f.set(scheme, v, &cells, &pr),
+            (Interpolation::CellPoint, None) => Err(none()),
+            _ => {
+                *f = CarrierField::uniform(value, nc);
+                Ok(())
+            }
+        }
+    };
+    if cs.rho.cells.len() != nc {
+        set_scalar(&mut cs.rho, schemes[0], rho)?;
+        set_scalar(&mut cs.mu, schemes[2], rho * flow.nu)?;
+    }
+    let u = &flow.u;
+    let up: Vec<&[Vector3<f64>]> = u.patches.iter().map(|p| p.value.as_slice()).collect();
+    match (schemes[1], vpi) {
+        (Interpolation::CellPoint, Some(v)) => cs.u.set(schemes[1], v, &u.internal, &up)?,
+        (Interpolation::CellPoint, None) => return Err(none()),
+        (s, _) => {
+            cs.u.scheme = Some(s);
+            cs.u.cells.clone_from(&u.internal);
+        }
+    }
+    cs.alpha_c.clone_from(&flow.alpha.internal);
+    if let Some(scheme) = du_dt {
+        let (g, _) = crate::fv::fvc::grad_vector(fv, u);
+        let old = &flow.u_old().internal;
+        let r = 1.0 / dt;
+        let cells: Vec<Vector3<f64>> = (0..nc)
+            .map(|c| {
+                let uc = u.internal[c];
+                (uc - old[c]) * r + g[c].transpose() * uc
+            })
+            .collect();
+        let patches: Vec<Vec<Vector3<f64>>> = fv
+            .patches
+            .iter()
+            .map(|p| p.face_cells.iter().map(|c| cells[*c as usize]).collect())
+            .collect();
+        let pr: Vec<&[Vector3<f64>]> = patches.iter().map(|v| v.as_slice()).collect();
+        let f = cs.du_dt.get_or_insert_with(CarrierField::default);
+        match (scheme, vpi) {
+            (Interpolation::CellPoint, Some(v)) => f.set(scheme, v, &cells, &pr)?,
+            (Interpolation::CellPoint, None) => return Err(none()),
+            (s, _) => {
+                f.scheme = Some(s);
+                f.cells = cells;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks that the fields the forces name exist: a drag model's `alphac` must be the carrier's
+/// volume fraction `alpha` (the only one a case has), a pressure-gradient or virtual-mass force's
+/// `U` the carrier velocity. The error names the key's file and line.
+fn check_force_fields(
+    case: &Path,
+    cloud: &str,
+    settings: &CloudSettings,
+    u_name: &str,
+    alpha_name: &str,
+    forced: bool,
+) -> FoamResult<()> {
+    if !forced {
+        return Ok(());
+    }
+    let file = case.join("constant").join(format!("{cloud}Properties"));
+    for f in &settings.forces {
+        let (key, name, want) = match f {
+            Force::Drag(d) => match d.alphac_field() {
+                Some(a) => ("alphac", a, alpha_name),
+                None => continue,
+            },
+            Force::PressureGradient { u } | Force::VirtualMass { u, .. } => ("U", u.as_str(), u_name),
+            Force::Gravity => continue,
+        };
+        if name == want {
+            continue;
+        }
+        let pf = foam::read_file(&file)?;
+        let forces = pf.body.dict("subModels")?.dict("particleForces")?;
+        let pos = forces
+            .entries
+            .iter()
+            .filter_map(|e| e.as_dict())
+            .find_map(|d| d.get(key).filter(|e| e.stream().ok().and_then(|s| s.first().and_then(|i| i.as_word())) == Some(name)))
+            .map_or_else(|| forces.pos.clone(), |e| e.pos.clone());
+        return Err(FoamError::at(
+            &pos,
+            format!(
+                "`{key} {name}`: the case has no field '{name}'; the carrier fields are '{alpha_name}' \
+                 (volume fraction) and '{u_name}' (velocity)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Runs a case. Prints the scene and a per-write log line unless quiet.
 pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     // Log lines; a closed pipe (`| head`) must not abort the run.
@@ -192,38 +334,62 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         .cbrt();
     let scene = Scene::decide(case, &start_name, &carrier, settings.as_ref(), min_cell)?;
     say(&format!("{scene}"));
-    if let CarrierMode::Solve(why) = &scene.carrier {
-        if settings.as_ref().is_none_or(|c| !c.active) {
-            // The carrier alone (icoFoam/pimpleFoam cases, or a cloud-free DPMFoam case).
-            let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
-            let mut log = |s: &str| say(s);
-            let s = crate::flow::run(
-                case,
-                &control,
-                &fv,
-                &carrier,
-                start,
-                &start_name,
-                &mut log,
-                &write_uniform_time,
-            )?;
-            return Ok(RunSummary {
-                steps: s.steps,
-                written: s.written,
-                ..Default::default()
-            });
-        }
-        return Err(FoamError::msg(format!(
-            "{}: the carrier phase must be solved ({why}), and coarsefoam cannot yet couple a cloud with a solved carrier (issue 5)",
-            case.display()
-        )));
+    if matches!(scene.carrier, CarrierMode::Solve(_)) && settings.as_ref().is_none_or(|c| !c.active)
+    {
+        // The carrier alone (icoFoam/pimpleFoam cases, or a cloud-free DPMFoam case).
+        let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
+        let mut log = |s: &str| say(s);
+        let s = crate::flow::run(
+            case,
+            &control,
+            &fv,
+            &carrier,
+            start,
+            &start_name,
+            &mut log,
+            &write_uniform_time,
+        )?;
+        return Ok(RunSummary {
+            steps: s.steps,
+            written: s.written,
+            ..Default::default()
+        });
     }
     let Some(settings) = settings else {
         return Err(FoamError::msg("no cloud to move"));
     };
+    // The carrier solved with the cloud (MPPICFoam's loop), or frozen.
+    let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
+    let mut flow = match &scene.carrier {
+        CarrierMode::Solve(_) => {
+            if carrier.phase.is_none() {
+                return Err(FoamError::file(
+                    &case.join("constant/transportProperties"),
+                    "a cloud with a solved carrier needs `continuousPhase <name>;` (MPPICFoam/DPMFoam \
+                     cases)",
+                ));
+            }
+            let mut f = crate::flow::Flow::read(case, &case.join(&start_name), &fv, &carrier)?;
+            f.time = start;
+            if f.form != crate::flow::Form::Dpm {
+                return Err(FoamError::msg(
+                    "a cloud with a solved carrier needs the PIMPLE dictionary (MPPICFoam/DPMFoam form)",
+                ));
+            }
+            if control.adjust_time_step {
+                return Err(FoamError::file(
+                    &case.join("system").join("controlDict"),
+                    "adjustTimeStep yes: coarsefoam adjusts the time step for pimpleFoam cases only \
+                     so far; set adjustTimeStep no (fixed deltaT) for an MPPICFoam case",
+                ));
+            }
+            Some(f)
+        }
+        CarrierMode::Frozen(_) => None,
+    };
     let g = read_g(case)?;
     let tracker = Tracker::new(&mesh, &geom);
-    let motion = Motion::new(
+    let mut motion = Motion::new(
         &tracker,
         &geom.cell_volumes,
         &settings,
@@ -276,10 +442,11 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mut rng = Rand48::new(0);
     // v1912 finds the cell of the point as given, then (on a 2-D mesh) moves it onto the centre
     // plane before placing the parcel.
+    let reduced = motion.reduced;
     let locate = |x: [f64; 3]| -> Option<Located> {
         let p = Vector3::new(x[0], x[1], x[2]);
         let mut b = tracker.locate(p, None)?;
-        let pc = motion.constrain_to_centre(p);
+        let pc = reduced.map_or(p, |r| r.constrain_to_centre(p));
         if pc != p {
             b = tracker.locate(pc, Some(b.cell))?;
         }
@@ -383,6 +550,87 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mut info_scratch = crate::cloud::output::InfoScratch::default();
     let mut fate_totals = Fates::new(n_patches);
     let n_dims = motion.reduced.map_or(3, |r| r.n_solved());
+
+    // The forces beyond gravity, or a solved carrier, move the parcels through `cloud::evolve`
+    // with the carrier's values at the parcels.
+    let forced = flow.is_some() || settings.forces.iter().any(|f| *f != Force::Gravity);
+    let coupled = flow.is_some() && settings.coupled;
+    let tris = TetTris::new(&mesh, tracker.base_points());
+    let needs_du_dt = settings.forces.iter().any(|f| {
+        matches!(
+            f,
+            Force::PressureGradient { .. } | Force::VirtualMass { .. }
+        )
+    });
+    let u_name = carrier.field("U");
+    let alpha_name = carrier.field("alpha");
+    check_force_fields(case, &cloud_name, &settings, &u_name, &alpha_name, forced)?;
+    let schemes = if forced {
+        Some((
+            settings.interpolation.get(&carrier.field("rho"))?,
+            settings.interpolation.get(&u_name)?,
+            settings.interpolation.get(&carrier.field("mu"))?,
+            if needs_du_dt {
+                Some(settings.interpolation.get("DUcDt")?)
+            } else {
+                None
+            },
+        ))
+    } else {
+        None
+    };
+    let vpi = match schemes {
+        Some((a, b, c, d)) if [Some(a), Some(b), Some(c), d].contains(&Some(Interpolation::CellPoint)) => {
+            Some(VolPointInterpolation::new(&mesh, &geom)?)
+        }
+        _ => None,
+    };
+    let source_terms = if coupled {
+        Some(SourceTerms::read(
+            foam::read_file(&case.join("constant").join(format!("{cloud_name}Properties")))?
+                .body
+                .dict("solution")?,
+        )?)
+    } else {
+        None
+    };
+    let alpha_min = match (&flow, settings.alpha_max) {
+        (Some(_), Some(a)) => 1.0 - a,
+        (Some(_), None) => {
+            return Err(FoamError::file(
+                &case.join("constant").join(format!("{cloud_name}Properties")),
+                "constantProperties.alphaMax is required when the carrier is solved with the cloud \
+                 (MPPICFoam: alpha_c = max(1 - theta, 1 - alphaMax))",
+            ));
+        }
+        (None, _) => 0.0,
+    };
+    let mut carrier_state = CarrierState::default();
+    if flow.is_none() && forced {
+        // A frozen carrier at rest: uniform values.
+        let nc = mesh.n_cells();
+        carrier_state.rho = CarrierField::uniform(carrier.rho, nc);
+        carrier_state.u = CarrierField::uniform(Vector3::zeros(), nc);
+        carrier_state.mu = CarrierField::uniform(carrier.rho * carrier.nu, nc);
+        carrier_state.alpha_c = vec![1.0; nc];
+        if needs_du_dt {
+            carrier_state.du_dt = Some(CarrierField::uniform(Vector3::zeros(), nc));
+        }
+    }
+    let mut sources = Sources::new(mesh.n_cells());
+    let mut evolve_scratch = EvolveScratch::default();
+    let mut theta = vec![0.0; mesh.n_cells()];
+    let mut alpha_c = vec![1.0; mesh.n_cells()];
+    let mut carrier_src = CarrierSource::default();
+    if let Some(f) = flow.as_mut() {
+        // createFields: alpha_c from the start cloud; it is the old value of the first step.
+        cell_theta(&parcels, None, &geom.cell_volumes, &mut theta);
+        for (a, t) in alpha_c.iter_mut().zip(&theta) {
+            *a = (1.0 - t).max(alpha_min);
+        }
+        f.set_alpha_c(&fv, &alpha_c);
+    }
+    let clock = std::time::Instant::now();
     // OpenFOAM's Time::run: continue while t < endTime - dt/2.
     while t < control.end_time - 0.5 * dt {
         t += dt;
@@ -425,21 +673,75 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         since_inj.clear();
         since_inj.extend(new.iter().map(|np| t - np.time_inj));
         let t_move = std::time::Instant::now();
-        motion.move_all(
-            &mut parcels,
-            dt,
-            n_old,
-            &since_inj,
-            &mut keep,
-            &mut fates,
-            &mut stats,
-            &mut move_scratch,
-        );
+        let order_v1912 = if opts.mode == Mode::V1912 {
+            by_id.clear();
+            by_id.extend(0..parcels.len());
+            by_id.sort_unstable_by_key(|&i| parcels.orig_id[i]);
+            true
+        } else {
+            false
+        };
+        if forced {
+            if let (Some(f), Some((rs, us, ms, ds))) = (flow.as_ref(), schemes) {
+                fill_carrier(
+                    &mut carrier_state,
+                    f,
+                    &fv,
+                    vpi.as_ref(),
+                    [rs, us, ms],
+                    ds,
+                    carrier.rho,
+                    dt,
+                )?;
+            }
+            let pf = ParcelForces {
+                forces: &settings.forces,
+                integration: settings.integration,
+                g,
+                carrier: &carrier_state,
+                coupled,
+                cell_value_source_correction: settings.cell_value_source_correction,
+                rho_min: settings.rho_min,
+                tris: &tris,
+                cell_volumes: &geom.cell_volumes,
+            };
+            let input = EvolveInput {
+                dt,
+                n_old,
+                since_inj: &since_inj,
+                order: order_v1912.then_some(by_id.as_slice()),
+            };
+            evolve(
+                &mut motion,
+                &mut parcels,
+                &input,
+                &pf,
+                source_terms.map_or(1.0, |s| s.relax),
+                &mut sources,
+                None,
+                &mut keep,
+                &mut fates,
+                &mut stats,
+                &mut evolve_scratch,
+            )
+            .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
+        } else {
+            motion.move_all(
+                &mut parcels,
+                dt,
+                n_old,
+                &since_inj,
+                &mut keep,
+                &mut fates,
+                &mut stats,
+                &mut move_scratch,
+            );
+            if keep.iter().any(|k| !k) {
+                parcels.retain(&keep);
+            }
+        }
         summary.move_seconds += t_move.elapsed().as_secs_f64();
         summary.parcel_steps += parcels.len() as u64;
-        if keep.iter().any(|k| !k) {
-            parcels.retain(&keep);
-        }
         // Write control (Time::operator++ in v1912).
         let write_now = control.write_now(index, t, start, dt, &mut write_index);
         let last = t >= control.end_time - 0.5 * dt;
@@ -469,11 +771,77 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             ));
             say(&log);
         }
+        if let Some(f) = flow.as_mut() {
+            // DPMFoam after evolve: alpha_c from the cloud, the cloud's source split, PIMPLE.
+            let order = if opts.mode == Mode::V1912 {
+                by_id.clear();
+                by_id.extend(0..parcels.len());
+                by_id.sort_unstable_by_key(|&i| parcels.orig_id[i]);
+                Some(by_id.as_slice())
+            } else {
+                None
+            };
+            cell_theta(&parcels, order, &geom.cell_volumes, &mut theta);
+            for (a, t) in alpha_c.iter_mut().zip(&theta) {
+                *a = (1.0 - t).max(alpha_min);
+            }
+            f.set_alpha_c(&fv, &alpha_c);
+            f.cloud_source = match source_terms {
+                Some(st) => {
+                    sources.carrier_source(
+                        st.scheme,
+                        &f.u.internal,
+                        &fv.v,
+                        dt,
+                        carrier.rho,
+                        &mut carrier_src,
+                    );
+                    Some(carrier_src.clone())
+                }
+                None => None,
+            };
+            let mut log = |s: &str| say(s);
+            f.step(&fv, dt, &mut log)
+                .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
+            let e = clock.elapsed().as_secs_f64();
+            say(&format!(
+                "ExecutionTime = {e:.2} s  ClockTime = {} s\n",
+                e.round() as u64
+            ));
+        }
         if write_now || last {
             fates_written.clone_from(&fate_totals);
             fates.clear();
             let td = TimeDir::begin(case, &name)?;
-            write_fields(&mut start_fields, &td, &name, &wopts)?;
+            match flow.as_ref() {
+                Some(f) => {
+                    f.write(&fv, &td, &name, &wopts)?;
+                    let nc = mesh.n_cells();
+                    for (field, dims, cells) in [
+                        (&alpha_name, [0.0; 7], &alpha_c),
+                        (
+                            &carrier.field("rho"),
+                            [1.0, -3.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                            &vec![carrier.rho; nc],
+                        ),
+                        (
+                            &carrier.field("mu"),
+                            [1.0, -1.0, -1.0, 0.0, 0.0, 0.0, 0.0],
+                            &vec![carrier.rho * carrier.nu; nc],
+                        ),
+                    ] {
+                        derived_scalar(&fv, field, dims, cells).write(
+                            &fv,
+                            &td.path(field)?,
+                            &name,
+                            &wopts,
+                        )?;
+                    }
+                    write_sources(&td, &name, &cloud_name, &sources, &wopts)?;
+                    write_cumulative_cont_err(&td, &name, f.cumulative_cont_err)?;
+                }
+                None => write_fields(&mut start_fields, &td, &name, &wopts)?,
+            }
             write_uniform_time(&td, &name, t, index, dt)?;
             parcels.particle_count = next_id;
             parcels.write(&td, &cloud_name, &name, &wopts)?;

@@ -121,12 +121,67 @@ impl Sources {
     }
 }
 
+/// The cloud's momentum source in the carrier's (kinematic) momentum equation, as v1912's DPMFoam
+/// builds it (`KinematicCloud::SU`, `cloudVolSUSu`, `(1/rhoc)*cloudSU`) in its order of operations.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CarrierSource {
+    /// cloudVolSUSu: the explicit force density per cell (N/m^3), which DPMFoam moves into the
+    /// face forces of the pressure equation.
+    pub su: Vec<Vector3<f64>>,
+    /// What `(1/rho_c) cloudSU` puts on the momentum matrix diagonal per cell (m^3/s, volume
+    /// integrated; the equation `UcEqn == (1/rho_c) cloudSU` subtracts it).
+    pub diag: Vec<f64>,
+    /// Carrier density (kg/m^3), dividing cloudVolSUSu in the face forces.
+    pub rho_c: f64,
+}
+
+impl Sources {
+    /// Fills `out` with the carrier source of these accumulators for scheme `scheme`, carrier
+    /// velocity `uc` before the solve (m/s), cell volumes `v` (m^3), step `dt` (s) and carrier
+    /// density `rho_c` (kg/m^3).
+    pub fn carrier_source(
+        &self,
+        scheme: SourceScheme,
+        uc: &[Vector3<f64>],
+        v: &[f64],
+        dt: f64,
+        rho_c: f64,
+        out: &mut CarrierSource,
+    ) {
+        out.rho_c = rho_c;
+        out.su.clear();
+        out.diag.clear();
+        let inv_rho = 1.0 / rho_c;
+        match scheme {
+            SourceScheme::Explicit => {
+                // fvMatrix source = -UTrans/dt; cloudVolSUSu = -source/V.
+                for (t, vol) in self.u_trans.iter().zip(v) {
+                    let source = -(t / dt);
+                    out.su.push(-source / *vol);
+                    out.diag.push(0.0);
+                }
+            }
+            SourceScheme::SemiImplicit => {
+                // UTrans/Vdt - fvm::Sp(UCoeff/Vdt, U) + UCoeff/Vdt U, Vdt = V dt.
+                for (((t, c), u), vol) in self.u_trans.iter().zip(&self.u_coeff).zip(uc).zip(v) {
+                    let vdt = vol * dt;
+                    let b = c / vdt;
+                    let source = -(t / vdt * *vol) - (u * b) * *vol;
+                    out.su.push(-source / *vol);
+                    out.diag.push(-(vol * b) * inv_rho);
+                }
+            }
+        }
+    }
+}
+
 /// The cell-based particle volume fraction: theta_c = sum over the cell's parcels of
 /// n pi d^3 / 6, over V_c. `cells`, `n` and `d` are per parcel; the sum runs in parcel order.
 pub fn theta(cells: &[usize], n: &[f64], d: &[f64], volumes: &[f64]) -> Vec<f64> {
     let mut t = vec![0.0; volumes.len()];
     for ((&c, &np), &dp) in cells.iter().zip(n).zip(d) {
-        t[c] += np * std::f64::consts::PI / 6.0 * dp * dp * dp;
+        // v1912: nParticle*volume, volume = pi/6 d^3.
+        t[c] += np * (std::f64::consts::PI / 6.0 * (dp * dp * dp));
     }
     for (x, v) in t.iter_mut().zip(volumes) {
         *x /= v;

@@ -2,8 +2,10 @@
 //! interpolation, averaging, MPPIC corrections, coupling, IO.
 
 pub mod averaging;
+pub mod coupled_output;
 pub mod coupling;
 pub mod distribution;
+pub mod evolve;
 pub mod forces;
 pub mod injection;
 pub mod interpolation;

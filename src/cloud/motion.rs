@@ -15,8 +15,11 @@ use rayon::prelude::*;
 use crate::foam::{FoamError, FoamResult};
 use crate::mesh::PolyMesh;
 
+use super::coupling::Sources;
+use super::evolve::{Contribution, ParcelForces};
+use super::forces::{DragInput, ForceModel};
 use super::parcels::Parcels;
-use super::settings::{CloudSettings, Force, Interaction, PatchInteraction};
+use super::settings::{CloudSettings, Force, Integration, Interaction, PatchInteraction};
 use super::track::{Bary, TrackStats, Tracker, rebound};
 
 /// OpenFOAM's `SMALL`.
@@ -228,6 +231,10 @@ pub struct MoveState {
     pub keep: bool,
     /// Position after the move (m).
     pub x: Vector3<f64>,
+    /// Diameter (m).
+    pub d: f64,
+    /// Particles in the parcel.
+    pub n_particle: f64,
 }
 
 /// Parcels moved per work item: results do not depend on how the items are spread over threads,
@@ -399,6 +406,8 @@ impl<'t, 'm> Motion<'t, 'm> {
             mass: p.parcel_mass(i),
             keep: true,
             x: p.x[i],
+            d: p.d[i],
+            n_particle: p.n_particle[i],
         }
     }
 
@@ -655,5 +664,475 @@ impl<'t, 'm> Motion<'t, 'm> {
             }
         }
         true
+    }
+}
+
+/// Where a parcel's momentum exchange goes, sub-step by sub-step.
+trait Sink {
+    /// Adds one sub-step's exchange (already multiplied by nParticle) in `cell`.
+    fn add(&mut self, cell: usize, u_trans: Vector3<f64>, u_coeff: f64);
+    /// The exchange accumulated so far in `cell` (for `cellValueSourceCorrection`).
+    fn u_trans(&self, cell: usize) -> Vector3<f64>;
+}
+
+/// Records contributions of one parcel into a block's list (parallel moves).
+struct Record<'a> {
+    parcel: u32,
+    pass: u8,
+    out: &'a mut Vec<Contribution>,
+}
+
+impl Sink for Record<'_> {
+    fn add(&mut self, cell: usize, u_trans: Vector3<f64>, u_coeff: f64) {
+        self.out.push(Contribution {
+            parcel: self.parcel,
+            pass: self.pass,
+            cell: cell as u32,
+            u_trans,
+            u_coeff,
+        });
+    }
+    fn u_trans(&self, _cell: usize) -> Vector3<f64> {
+        Vector3::zeros()
+    }
+}
+
+/// Adds straight into the cells (serial moves with `cellValueSourceCorrection`).
+struct Live<'a>(&'a mut Sources);
+
+impl Sink for Live<'_> {
+    fn add(&mut self, cell: usize, u_trans: Vector3<f64>, u_coeff: f64) {
+        self.0.u_trans[cell] += u_trans;
+        self.0.u_coeff[cell] += u_coeff;
+    }
+    fn u_trans(&self, cell: usize) -> Vector3<f64> {
+        self.0.u_trans[cell]
+    }
+}
+
+/// The integration coefficients of one parcel for one sub-step (v1912's `calcVelocity`, shortcut
+/// splitting): dU/dt = acp + ancp - bcp U.
+#[derive(Clone, Copy, Debug)]
+struct Coeffs {
+    /// Coupled part of A (m/s^2): (Sp Uc + Su_coupled) / massEff.
+    acp: Vector3<f64>,
+    /// Non-coupled part of A (m/s^2): Su_nonCoupled / massEff (a non-coupled Sp is ignored).
+    ancp: Vector3<f64>,
+    /// B (1/s): Sp / massEff.
+    bcp: f64,
+    /// Particle mass plus the added masses (kg).
+    mass_eff: f64,
+    /// The coupled forces' implicit coefficient Sp (kg/s).
+    sp: f64,
+}
+
+/// phi1(x) = (1 - e^-x)/x and phi2(x) = (x - 1 + e^-x)/x^2, accurate for small x too: the exact
+/// solution of dU/dt = A - bU over h is U + (A - bU) h phi1(bh), its displacement
+/// U h phi1(bh) + A h^2 phi2(bh).
+fn phi12(x: f64) -> (f64, f64) {
+    if x.abs() < 1e-4 {
+        (
+            1.0 - x / 2.0 + x * x / 6.0,
+            0.5 - x / 6.0 + x * x / 24.0,
+        )
+    } else {
+        let e = -(-x).exp_m1();
+        (e / x, (x - e) / (x * x))
+    }
+}
+
+impl Motion<'_, '_> {
+    /// v1912's `setCellValues`, `cellValueSourceCorrection` and force sums for a parcel of
+    /// velocity `u`, density `rho_p` and diameter `d` in tet `b`.
+    fn coeffs(
+        &self,
+        pf: &ParcelForces,
+        b: &super::track::Bary,
+        u: Vector3<f64>,
+        rho_p: f64,
+        d: f64,
+        sink: &dyn Sink,
+    ) -> Coeffs {
+        let c = pf.carrier;
+        let cell = b.cell;
+        let mut rhoc = c.rho.at(pf.tris, b);
+        if rhoc < pf.rho_min {
+            rhoc = pf.rho_min;
+        }
+        let mut uc = c.u.at(pf.tris, b);
+        let muc = c.mu.at(pf.tris, b);
+        if pf.cell_value_source_correction {
+            uc += sink.u_trans(cell) / (rhoc * pf.cell_volumes[cell]);
+        }
+        // v1912's order: mass = rho (pi/6 d^3), Re = rhoc |U - Uc| d / max(muc, ROOTVSMALL).
+        let mass = rho_p * (std::f64::consts::PI / 6.0 * (d * d * d));
+        let re = rhoc * (u - uc).norm() * d / muc.max(ROOTVSMALL);
+        let mut su_c = Vector3::zeros();
+        let mut sp = 0.0;
+        let mut su_nc = Vector3::zeros();
+        let mut mass_eff = mass;
+        let du_dt = || {
+            c.du_dt
+                .as_ref()
+                .map_or_else(Vector3::zeros, |f| f.at(pf.tris, b))
+        };
+        for f in pf.forces {
+            match f {
+                ForceModel::Gravity => su_nc += mass * pf.g * (1.0 - rhoc / rho_p),
+                ForceModel::Drag(drag) => {
+                    sp += drag.sp(&DragInput {
+                        mass,
+                        d,
+                        rho_p,
+                        re,
+                        mu_c: muc,
+                        alpha_c: c.alpha_c.get(cell).copied().unwrap_or(1.0),
+                    })
+                }
+                ForceModel::PressureGradient { .. } => su_c += mass * rhoc / rho_p * du_dt(),
+                ForceModel::VirtualMass { cvm, .. } => {
+                    su_c += mass * rhoc / rho_p * du_dt() * *cvm;
+                    mass_eff += mass * rhoc / rho_p * *cvm;
+                }
+            }
+        }
+        Coeffs {
+            acp: (uc * sp + su_c) / mass_eff,
+            ancp: su_nc / mass_eff,
+            bcp: sp / mass_eff,
+            mass_eff,
+            sp,
+        }
+    }
+
+    /// v1912's `calc` for a sub-step of `h` (s): new velocity and the exchange with the cell.
+    fn calc_v1912(&self, pf: &ParcelForces, s: &mut MoveState, h: f64, sink: &mut dyn Sink) {
+        let k = self.coeffs(pf, &s.bary, s.u, s.rho, s.d, sink);
+        let dt_eff = match pf.integration {
+            Integration::Euler => h / (1.0 + k.bcp * h),
+            Integration::Analytical => {
+                if (k.bcp * h).abs() > SMALL {
+                    (1.0 - (-k.bcp * h).exp()) / k.bcp
+                } else {
+                    h
+                }
+            }
+        };
+        let du = ((k.acp + k.ancp) - s.u * k.bcp) * dt_eff;
+        let du_c = du - k.ancp * h;
+        s.u = self.constrain_direction(s.u + du);
+        if pf.coupled {
+            let du_trans = self.constrain_direction(-(du_c * k.mass_eff));
+            let spu = h * k.sp;
+            sink.add(s.bary.cell, du_trans * s.n_particle, s.n_particle * spu);
+        }
+    }
+
+    /// v1912's `KinematicParcel::move` with the forces (see [`Motion::move_all_forced`]).
+    fn move_v1912_forced(
+        &self,
+        pf: &ParcelForces,
+        s: &mut MoveState,
+        dt: f64,
+        fates: &mut Fates,
+        stats: &mut TrackStats,
+        sink: &mut dyn Sink,
+    ) -> bool {
+        let mut guard = 0usize;
+        while s.bary.step_fraction < 1.0 {
+            guard += 1;
+            if guard > 100_000 {
+                break;
+            }
+            let disp = dt * s.u;
+            let l = self.cell_length[s.bary.cell];
+            let dev = self.deviation(&s.bary);
+            let f = (1.0 - s.bary.step_fraction)
+                .min(self.max_co)
+                .min(self.max_co * l / (SMALL * l).max(disp.norm()));
+            let sf0 = s.bary.step_fraction;
+            if s.active {
+                self.tracker
+                    .track_to_face_stats(&mut s.bary, f * disp - dev, f, stats);
+            } else {
+                s.bary.step_fraction += f;
+            }
+            let h = (s.bary.step_fraction - sf0) * dt;
+            if h > ROOTVSMALL {
+                // Carrier values at the new position, in the tet reached, before any face change.
+                self.calc_v1912(pf, s, h, sink);
+            }
+            s.age += h;
+            if !self.hit_face(s, fates) {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The default mode with forces: each sub-step integrates dU/dt = A - bU exactly with the
+    /// coefficients at the sub-step's start (carrier values where the parcel is), moving the parcel
+    /// along the matching exact trajectory; the exchange is v1912's -massEff (dU - dU_nonCoupled)
+    /// and h Sp, in the cell the sub-step started in.
+    fn move_accurate_forced(
+        &self,
+        pf: &ParcelForces,
+        s: &mut MoveState,
+        dt: f64,
+        fates: &mut Fates,
+        stats: &mut TrackStats,
+        sink: &mut dyn Sink,
+    ) -> bool {
+        let mut t = 0.0;
+        let mut guard = 0usize;
+        while dt - t > 1e-12 * dt && guard < 100_000 {
+            guard += 1;
+            let mut h = dt - t;
+            let u = self.constrain_direction(s.u);
+            let cell = s.bary.cell;
+            let k = self.coeffs(pf, &s.bary, u, s.rho, s.d, sink);
+            let a = self.constrain_direction(k.acp + k.ancp);
+            let b = k.bcp;
+            if !s.active {
+                // A stuck parcel keeps its place; v1912 still integrates its velocity.
+                let (p1, _) = phi12(b * h);
+                let du = (a - u * b) * (h * p1);
+                s.u = u + du;
+                self.exchange(pf, s, cell, du, k, h, sink);
+                s.age += h;
+                break;
+            }
+            let l = self.cell_length[cell];
+            let chord_of = |h: f64| {
+                let (p1, p2) = phi12(b * h);
+                u * (h * p1) + a * (h * h * p2)
+            };
+            for _ in 0..3 {
+                let ls = chord_of(h).norm();
+                if ls <= self.max_co * l {
+                    break;
+                }
+                h *= self.max_co * l / ls;
+            }
+            let chord = chord_of(h) - self.deviation(&s.bary);
+            let r = self.tracker.track(&mut s.bary, chord, h / dt, stats);
+            let done = if r == 0.0 { h } else { (1.0 - r) * h };
+            t += done;
+            s.age += done;
+            let (p1, _) = phi12(b * done);
+            let du = (a - u * b) * (done * p1);
+            s.u = u + du;
+            self.exchange(pf, s, cell, du, k, done, sink);
+            if r > 0.0 && !self.hit_face(s, fates) {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Adds the exchange of a default-mode sub-step of `h` (s) with velocity change `du`.
+    #[allow(clippy::too_many_arguments)]
+    fn exchange(
+        &self,
+        pf: &ParcelForces,
+        s: &MoveState,
+        cell: usize,
+        du: Vector3<f64>,
+        k: Coeffs,
+        h: f64,
+        sink: &mut dyn Sink,
+    ) {
+        if pf.coupled {
+            let du_c = du - self.constrain_direction(k.ancp) * h;
+            let du_trans = self.constrain_direction(-(du_c * k.mass_eff));
+            sink.add(cell, du_trans * s.n_particle, s.n_particle * (h * k.sp));
+        }
+    }
+
+    fn move_state_forced(
+        &self,
+        pf: &ParcelForces,
+        s: &mut MoveState,
+        dt: f64,
+        fates: &mut Fates,
+        stats: &mut TrackStats,
+        sink: &mut dyn Sink,
+    ) {
+        s.keep = match self.mode {
+            Mode::V1912 => self.move_v1912_forced(pf, s, dt, fates, stats, sink),
+            Mode::Accurate => self.move_accurate_forced(pf, s, dt, fates, stats, sink),
+        };
+        s.x = self.tracker.position(&s.bary);
+    }
+
+    /// Moves all parcels through a step of `dt` (s) with the forces of `pf`, as
+    /// [`Motion::move_all`] does without them (same injection handling, same parallel blocks), and
+    /// records each sub-step's momentum exchange in `blocks` (one list per block of parcels, in
+    /// the order the sub-steps happened) when the cloud is coupled.
+    #[allow(clippy::too_many_arguments)]
+    pub fn move_all_forced(
+        &self,
+        p: &mut Parcels,
+        dt: f64,
+        n_old: usize,
+        since_inj: &[f64],
+        pf: &ParcelForces,
+        keep: &mut Vec<bool>,
+        fates: &mut Fates,
+        stats: &mut TrackStats,
+        scratch: &mut MoveScratch,
+        blocks: &mut Vec<Vec<Contribution>>,
+    ) {
+        let n = p.len();
+        scratch.states.clear();
+        scratch.states.extend((0..n).map(|i| Self::state(p, i)));
+        let n_chunks = n.div_ceil(CHUNK);
+        let n_patches = fates.n_escape.len();
+        scratch
+            .fates
+            .resize_with(n_chunks, || Fates::new(n_patches));
+        scratch.fates.iter_mut().for_each(Fates::clear);
+        scratch.stats.clear();
+        scratch.stats.resize(n_chunks, TrackStats::default());
+        blocks.resize_with(n_chunks, Vec::new);
+        blocks.truncate(n_chunks);
+        blocks.iter_mut().for_each(Vec::clear);
+        let work = |(c, (((states, f), st), out)): (
+            usize,
+            (
+                ((&mut [MoveState], &mut Fates), &mut TrackStats),
+                &mut Vec<Contribution>,
+            ),
+        )| {
+            for (k, s) in states.iter_mut().enumerate() {
+                let i = c * CHUNK + k;
+                let mut track_time = dt;
+                if i >= n_old {
+                    let tt = since_inj[i - n_old];
+                    if self.mode == Mode::V1912 {
+                        s.bary.step_fraction = (dt - tt) / dt;
+                        let mut sink = Record {
+                            parcel: i as u32,
+                            pass: 0,
+                            out: &mut *out,
+                        };
+                        self.move_state_forced(pf, s, tt, f, st, &mut sink);
+                        if !s.keep {
+                            continue;
+                        }
+                        s.bary.step_fraction = 0.0;
+                    } else {
+                        track_time = tt;
+                    }
+                }
+                let mut sink = Record {
+                    parcel: i as u32,
+                    pass: 1,
+                    out: &mut *out,
+                };
+                self.move_state_forced(pf, s, track_time, f, st, &mut sink);
+            }
+        };
+        scratch
+            .states
+            .par_chunks_mut(CHUNK)
+            .zip(scratch.fates.par_iter_mut())
+            .zip(scratch.stats.par_iter_mut())
+            .zip(blocks.par_iter_mut())
+            .enumerate()
+            .for_each(work);
+        if !pf.coupled {
+            blocks.iter_mut().for_each(Vec::clear);
+        }
+        self.finish_moves(p, keep, fates, stats, scratch);
+    }
+
+    /// As [`Motion::move_all_forced`], one parcel after the other, adding the exchange straight
+    /// into `sources` so that `cellValueSourceCorrection` sees the exchange of the parcels moved
+    /// before (v1912: injection moves in injection order, then every parcel in `order`, storage
+    /// order if `None`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn move_all_serial(
+        &self,
+        p: &mut Parcels,
+        dt: f64,
+        n_old: usize,
+        since_inj: &[f64],
+        order: Option<&[usize]>,
+        pf: &ParcelForces,
+        sources: &mut Sources,
+        keep: &mut Vec<bool>,
+        fates: &mut Fates,
+        stats: &mut TrackStats,
+        scratch: &mut MoveScratch,
+    ) {
+        let n = p.len();
+        scratch.states.clear();
+        scratch.states.extend((0..n).map(|i| Self::state(p, i)));
+        let mut sink = Live(sources);
+        let mut track_time = vec![dt; n];
+        for i in n_old..n {
+            let tt = since_inj[i - n_old];
+            let s = &mut scratch.states[i];
+            if self.mode == Mode::V1912 {
+                s.bary.step_fraction = (dt - tt) / dt;
+                self.move_state_forced(pf, s, tt, fates, stats, &mut sink);
+                s.bary.step_fraction = 0.0;
+            } else {
+                track_time[i] = tt;
+            }
+        }
+        let mut one = |i: usize| {
+            let s = &mut scratch.states[i];
+            if s.keep {
+                self.move_state_forced(pf, s, track_time[i], fates, stats, &mut sink);
+            }
+        };
+        match order {
+            Some(o) => o.iter().for_each(|&i| one(i)),
+            None => (0..n).for_each(one),
+        }
+        scratch.fates.clear();
+        scratch.stats.clear();
+        self.finish_moves(p, keep, &mut Fates::new(0), &mut TrackStats::default(), scratch);
+    }
+
+    /// Stores the moved states back and adds the blocks' fates and counters.
+    fn finish_moves(
+        &self,
+        p: &mut Parcels,
+        keep: &mut Vec<bool>,
+        fates: &mut Fates,
+        stats: &mut TrackStats,
+        scratch: &mut MoveScratch,
+    ) {
+        keep.clear();
+        keep.extend(scratch.states.iter().map(|s| s.keep));
+        for (i, s) in scratch.states.iter().enumerate() {
+            self.store(p, i, s);
+        }
+        for (f, st) in scratch.fates.iter().zip(&scratch.stats) {
+            fates.add(f);
+            stats.tri_steps += st.tri_steps;
+            stats.recoveries += st.recoveries;
+            stats.abandoned += st.abandoned;
+        }
+    }
+
+    /// An error naming the first parcel (by `origId`, with its position and cell) whose velocity
+    /// or position is not finite: the step has become non-physical.
+    pub fn check_finite(&self, p: &Parcels) -> FoamResult<()> {
+        for i in 0..p.len() {
+            let (u, x) = (p.u[i], p.x[i]);
+            if !(u.iter().all(|v| v.is_finite()) && x.iter().all(|v| v.is_finite())) {
+                return Err(FoamError::msg(format!(
+                    "parcel {} (origId {}, cell {}, position ({} {} {})) has velocity ({} {} {}): \
+                     the cloud step is not physical (time step too large for the drag, or a \
+                     diverging carrier); stopped, the time directories written so far are complete",
+                    i, p.orig_id[i], p.cell[i], x.x, x.y, x.z, u.x, u.y, u.z
+                )));
+            }
+        }
+        Ok(())
     }
 }

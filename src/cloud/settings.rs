@@ -312,8 +312,7 @@ impl CloudSettings {
         let mut forces = Vec::new();
         if let Some(pf) = sub.opt_dict("particleForces")? {
             // Every v1912 force is read and checked (coefficients, `alphac`) by the forces module;
-            // those the parcel integration does not apply yet are refused here, where the entry's
-            // position is known, rather than silently ignored.
+            // the v1912 forces coarsefoam does not have are refused at their entry.
             for e in &pf.entries {
                 let k = e.key.as_str();
                 if FORCES_V1912_UNREAD.contains(&k) {
@@ -327,17 +326,6 @@ impl CloudSettings {
                 }
             }
             forces = super::forces::read_particle_forces(pf)?;
-            for (e, f) in pf.entries.iter().zip(&forces) {
-                if *f != Force::Gravity {
-                    return Err(err(
-                        &e.pos,
-                        format!(
-                            "particle force '{}' is read but the parcel integration does not apply it yet; available: gravity",
-                            e.key.as_str()
-                        ),
-                    ));
-                }
-            }
         }
 
         let mut injectors = Vec::new();

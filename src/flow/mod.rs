@@ -89,6 +89,11 @@ pub struct Flow {
     pub momentum_source: Option<crate::fv::options::CellSource>,
     /// The time of the current fields (s); `step` advances it.
     pub time: f64,
+    /// The cloud's momentum source for the next step (DPMFoam form only), set from outside.
+    pub cloud_source: Option<crate::cloud::coupling::CarrierSource>,
+    /// True once alpha_c and its old value were set from outside for the coming step
+    /// ([`Flow::set_alpha_c`]); `step` then keeps them.
+    alpha_set: bool,
 }
 
 fn g6(x: f64) -> String {
@@ -268,7 +273,32 @@ impl Flow {
             },
             momentum_source: None,
             time: 0.0,
+            cloud_source: None,
+            alpha_set: false,
         })
+    }
+
+    /// Sets the continuous-phase volume fraction for the coming step (DPMFoam computes it from the
+    /// cloud after `evolve`): the current value becomes the old one (the `ddt(alphac)` terms), the
+    /// patches take the adjacent cell values (theta's extrapolated patches; constraint patches keep
+    /// their own evaluation).
+    pub fn set_alpha_c(&mut self, mesh: &FvMesh, alpha_c: &[f64]) {
+        self.alpha_old.clone_from(&self.alpha.internal);
+        self.alpha.internal.copy_from_slice(alpha_c);
+        for (pi, p) in mesh.patches.iter().enumerate() {
+            for (i, c) in p.face_cells.iter().enumerate() {
+                if let Some(v) = self.alpha.patches[pi].value.get_mut(i) {
+                    *v = alpha_c[*c as usize];
+                }
+            }
+        }
+        self.alpha.correct_boundary_conditions(mesh);
+        self.alpha_set = true;
+    }
+
+    /// The velocity of the previous time level (m/s): after a step, the value before it.
+    pub fn u_old(&self) -> &VolField<V3> {
+        &self.u_old
     }
 
     /// The Courant numbers (mean, max) of the current flux for time step `dt`.
@@ -317,7 +347,10 @@ impl Flow {
         }
         self.phi_old.internal.clone_from(&self.phi.internal);
         self.phi_old.patches.clone_from(&self.phi.patches);
-        self.alpha_old.clone_from(&self.alpha.internal);
+        if !self.alpha_set {
+            self.alpha_old.clone_from(&self.alpha.internal);
+        }
+        self.alpha_set = false;
         let n_outer = self.controls.n_outer;
         for outer in 1..=n_outer {
             let final_outer = outer == n_outer;
@@ -608,6 +641,12 @@ impl Flow {
             })
             .collect();
         m.add_explicit_rhs(mesh, &fvc::div_tensor(mesh, &t, &tb));
+        // `UcEqn == (1/rhoc) cloudSU`: only the implicit drag diagonal is left in cloudSU.
+        if let Some(cs) = &self.cloud_source {
+            for (d, c) in m.diag.iter_mut().zip(&cs.diag) {
+                *d -= c;
+            }
+        }
         Ok(m)
     }
 
@@ -650,15 +689,27 @@ impl Flow {
                 r_au_f.patches[pi][i] = r_au[*c as usize];
             }
         }
-        // The face forces: gravity only while no cloud acts (no alpha_cf on it in v1912).
+        // The face forces: (rAUc cloudVolSUSu / rhoc)_f . S_f + rAUcf (g . S_f) (no alpha_cf on
+        // gravity in v1912).
         let mut phic_forces = SurfaceField::zeros(mesh, "phicForces", self.phi.dims.clone(), true);
+        let cloud_f = self
+            .cloud_source
+            .as_ref()
+            .map(|cs| cloud_face_forces(mesh, cs, &r_au));
         for f in 0..mesh.n_internal {
-            phic_forces.internal[f] = r_au_f.internal[f] * self.g.dot(&mesh.sf[f]);
+            let gf = r_au_f.internal[f] * self.g.dot(&mesh.sf[f]);
+            phic_forces.internal[f] = match &cloud_f {
+                Some((fi, _)) => fi[f] + gf,
+                None => gf,
+            };
         }
         for (pi, p) in mesh.patches.iter().enumerate() {
             for i in 0..p.size {
-                phic_forces.patches[pi][i] =
-                    r_au_f.patches[pi][i] * self.g.dot(&mesh.sf[p.start + i]);
+                let gf = r_au_f.patches[pi][i] * self.g.dot(&mesh.sf[p.start + i]);
+                phic_forces.patches[pi][i] = match &cloud_f {
+                    Some((_, fb)) => fb[pi][i] + gf,
+                    None => gf,
+                };
             }
         }
         if self.controls.momentum_predictor {
@@ -869,6 +920,51 @@ impl Flow {
         self.options.write_state(td, name, opts)?;
         Ok(())
     }
+}
+
+/// `(rAUc cloudVolSUSu / rhoc)_f . S_f`, linear on internal faces; on the patches the cell value
+/// (cloudVolSUSu is zeroGradient, rAUc extrapolated), reflected half-way on symmetry patches
+/// (their constraint evaluation) and interpolated across cyclic ones.
+fn cloud_face_forces(
+    mesh: &FvMesh,
+    cs: &crate::cloud::coupling::CarrierSource,
+    r_au: &[f64],
+) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let cell: Vec<V3> = cs
+        .su
+        .iter()
+        .zip(r_au)
+        .map(|(s, r)| s * *r / cs.rho_c)
+        .collect();
+    let fi = (0..mesh.n_internal)
+        .map(|f| {
+            let w = mesh.weights[f];
+            let v = cell[mesh.owner[f] as usize] * w + cell[mesh.neighbour[f] as usize] * (1.0 - w);
+            v.dot(&mesh.sf[f])
+        })
+        .collect();
+    let fb = mesh
+        .patches
+        .iter()
+        .map(|p| {
+            let coupled = fvc::coupled_face_values(p, &cell);
+            (0..p.size)
+                .map(|i| {
+                    let c = cell[p.face_cells[i] as usize];
+                    let v = match (&coupled, p.kind.as_str()) {
+                        (Some(cv), _) => cv[i],
+                        (None, "symmetry" | "symmetryPlane") => {
+                            let n = p.nf[i];
+                            (c + (c - n * (2.0 * n.dot(&c)))) / 2.0
+                        }
+                        _ => c,
+                    };
+                    v.dot(&mesh.sf[p.start + i])
+                })
+                .collect()
+        })
+        .collect();
+    (fi, fb)
 }
 
 /// `constant/g` (m/s^2); zero when the file is absent.
