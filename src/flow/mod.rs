@@ -282,8 +282,17 @@ impl Flow {
     /// cloud after `evolve`): the current value becomes the old one (the `ddt(alphac)` terms), the
     /// patches take the adjacent cell values (theta's extrapolated patches; constraint patches keep
     /// their own evaluation).
+    ///
+    /// Before the run's first step the old value is the new one: v1912 keeps a field's old time
+    /// only once something has asked for it, so in the first step after a (re)start `ddt(alphac)`
+    /// finds no stored old value and takes the current one (MPPICFoam's first step has zero
+    /// `ddt(alphac)`, its continuity errors are ~1e-18).
     pub fn set_alpha_c(&mut self, mesh: &FvMesh, alpha_c: &[f64]) {
-        self.alpha_old.clone_from(&self.alpha.internal);
+        if self.step_index == 0 {
+            self.alpha_old.copy_from_slice(alpha_c);
+        } else {
+            self.alpha_old.clone_from(&self.alpha.internal);
+        }
         self.alpha.internal.copy_from_slice(alpha_c);
         for (pi, p) in mesh.patches.iter().enumerate() {
             for (i, c) in p.face_cells.iter().enumerate() {
