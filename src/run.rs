@@ -6,16 +6,16 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector3;
 
 use crate::case::{Control, TimeDir, list_times, time_name};
-use crate::cloud::injection::{InjectorState, Located, NewParcel, PatchTriangles, split_face};
-use crate::cloud::motion::{Fates, Mode, Motion, MoveScratch};
-use crate::cloud::parcels::{Parcel, Parcels, SortScratch};
-use crate::cloud::random::Rand48;
 use crate::cloud::coupled_output::{derived_scalar, write_cumulative_cont_err, write_sources};
 use crate::cloud::coupling::{CarrierSource, SourceTerms, Sources};
 use crate::cloud::evolve::{
     CarrierField, CarrierState, EvolveInput, EvolveScratch, ParcelForces, evolve,
 };
+use crate::cloud::injection::{InjectorState, Located, NewParcel, PatchTriangles, split_face};
 use crate::cloud::interpolation::{TetTris, VolPointInterpolation};
+use crate::cloud::motion::{Fates, Mode, Motion, MoveScratch};
+use crate::cloud::parcels::{Parcel, Parcels, SortScratch};
+use crate::cloud::random::Rand48;
 use crate::cloud::settings::{CloudSettings, Force, Interpolation};
 use crate::cloud::track::{TrackStats, Tracker};
 use crate::foam::write::{Format, WriteOptions, write_file};
@@ -185,19 +185,20 @@ fn fill_carrier(
 ) -> FoamResult<()> {
     let nc = fv.n_cells;
     let none = || FoamError::msg("cellPoint interpolation without point weights");
-    let set_scalar = |f: &mut CarrierField<f64>, scheme: Interpolation, value: f64| -> FoamResult<()> {
-        let cells = vec![value; nc];
-        let patches: Vec<Vec<f64>> = fv.patches.iter().map(|p| vec![value; p.size]).collect();
-        let pr: Vec<&[f64]> = patches.iter().map(|v| v.as_slice()).collect();
-        match (scheme, vpi) {
-            (Interpolation::CellPoint, Some(v)) => f.set(scheme, v, &cells, &pr),
-            (Interpolation::CellPoint, None) => Err(none()),
-            _ => {
-                *f = CarrierField::uniform(value, nc);
-                Ok(())
+    let set_scalar =
+        |f: &mut CarrierField<f64>, scheme: Interpolation, value: f64| -> FoamResult<()> {
+            let cells = vec![value; nc];
+            let patches: Vec<Vec<f64>> = fv.patches.iter().map(|p| vec![value; p.size]).collect();
+            let pr: Vec<&[f64]> = patches.iter().map(|v| v.as_slice()).collect();
+            match (scheme, vpi) {
+                (Interpolation::CellPoint, Some(v)) => f.set(scheme, v, &cells, &pr),
+                (Interpolation::CellPoint, None) => Err(none()),
+                _ => {
+                    *f = CarrierField::uniform(value, nc);
+                    Ok(())
+                }
             }
-        }
-    };
+        };
     if cs.rho.cells.len() != nc {
         set_scalar(&mut cs.rho, schemes[0], rho)?;
         set_scalar(&mut cs.mu, schemes[2], rho * flow.nu)?;
@@ -263,7 +264,9 @@ fn check_force_fields(
                 Some(a) => ("alphac", a, alpha_name),
                 None => continue,
             },
-            Force::PressureGradient { u } | Force::VirtualMass { u, .. } => ("U", u.as_str(), u_name),
+            Force::PressureGradient { u } | Force::VirtualMass { u, .. } => {
+                ("U", u.as_str(), u_name)
+            }
             Force::Gravity => continue,
         };
         if name == want {
@@ -275,7 +278,14 @@ fn check_force_fields(
             .entries
             .iter()
             .filter_map(|e| e.as_dict())
-            .find_map(|d| d.get(key).filter(|e| e.stream().ok().and_then(|s| s.first().and_then(|i| i.as_word())) == Some(name)))
+            .find_map(|d| {
+                d.get(key).filter(|e| {
+                    e.stream()
+                        .ok()
+                        .and_then(|s| s.first().and_then(|i| i.as_word()))
+                        == Some(name)
+                })
+            })
             .map_or_else(|| forces.pos.clone(), |e| e.pos.clone());
         return Err(FoamError::at(
             &pos,
@@ -555,6 +565,8 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     // with the carrier's values at the parcels.
     let forced = flow.is_some() || settings.forces.iter().any(|f| *f != Force::Gravity);
     let coupled = flow.is_some() && settings.coupled;
+    let is_mppic =
+        control.application.as_deref() == Some("MPPICFoam") || settings.averaging_method.is_some();
     let tris = TetTris::new(&mesh, tracker.base_points());
     let needs_du_dt = settings.forces.iter().any(|f| {
         matches!(
@@ -580,16 +592,22 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         None
     };
     let vpi = match schemes {
-        Some((a, b, c, d)) if [Some(a), Some(b), Some(c), d].contains(&Some(Interpolation::CellPoint)) => {
+        Some((a, b, c, d))
+            if [Some(a), Some(b), Some(c), d].contains(&Some(Interpolation::CellPoint)) =>
+        {
             Some(VolPointInterpolation::new(&mesh, &geom)?)
         }
         _ => None,
     };
     let source_terms = if coupled {
         Some(SourceTerms::read(
-            foam::read_file(&case.join("constant").join(format!("{cloud_name}Properties")))?
-                .body
-                .dict("solution")?,
+            foam::read_file(
+                &case
+                    .join("constant")
+                    .join(format!("{cloud_name}Properties")),
+            )?
+            .body
+            .dict("solution")?,
         )?)
     } else {
         None
@@ -598,7 +616,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         (Some(_), Some(a)) => 1.0 - a,
         (Some(_), None) => {
             return Err(FoamError::file(
-                &case.join("constant").join(format!("{cloud_name}Properties")),
+                &case
+                    .join("constant")
+                    .join(format!("{cloud_name}Properties")),
                 "constantProperties.alphaMax is required when the carrier is solved with the cloud \
                  (MPPICFoam: alpha_c = max(1 - theta, 1 - alphaMax))",
             ));
@@ -700,6 +720,8 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 g,
                 carrier: &carrier_state,
                 coupled,
+                coupled_forces: settings.coupled
+                    || !(opts.mode == Mode::V1912 && is_mppic && index > first_index + 1),
                 cell_value_source_correction: settings.cell_value_source_correction,
                 rho_min: settings.rho_min,
                 tris: &tris,

@@ -162,8 +162,23 @@ impl Scene {
     ) -> FoamResult<Scene> {
         let u_name = carrier.field("U");
         let coupled = cloud.is_some_and(|c| c.active && c.coupled);
+        // A force other than gravity reads the carrier; in the DPMFoam form the carrier moves with
+        // the cloud's volume fraction even one-way, so it is solved.
+        let reads_carrier = carrier.phase.is_some()
+            && cloud.is_some_and(|c| {
+                c.active
+                    && c.forces
+                        .iter()
+                        .any(|f| *f != crate::cloud::settings::Force::Gravity)
+            });
         let carrier_mode = if coupled {
             CarrierMode::Solve("the cloud is two-way coupled".into())
+        } else if reads_carrier {
+            CarrierMode::Solve(
+                "the particle forces read the carrier, which the cloud's volume fraction moves \
+                 (one-way: no momentum source)"
+                    .into(),
+            )
         } else {
             match fluid_at_rest(case, start_dir, &u_name)? {
                 Ok(()) => match fluid_driven(case, start_dir)? {

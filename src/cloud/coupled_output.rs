@@ -57,9 +57,10 @@ fn write_internal<T: FieldValue>(
     opts: &WriteOptions,
 ) -> FoamResult<()> {
     let mut f = FoamFile::new(class, object, Some(time_name));
-    f.body
-        .entries
-        .push(entry("dimensions", vec![Item::Dims(Dims::Numeric(dims.to_vec()))]));
+    f.body.entries.push(entry(
+        "dimensions",
+        vec![Item::Dims(Dims::Numeric(dims.to_vec()))],
+    ));
     f.body.entries.push(entry("value", field_items(values)));
     write_file(&td.path(object)?, &f, opts)?;
     Ok(())
@@ -104,7 +105,9 @@ pub fn write_cumulative_cont_err(td: &TimeDir, time_name: &str, value: f64) -> F
         "dimensions",
         vec![Item::Dims(Dims::Numeric(vec![0.0; 7]))],
     ));
-    f.body.entries.push(entry("value", vec![Item::Scalar(value)]));
+    f.body
+        .entries
+        .push(entry("value", vec![Item::Scalar(value)]));
     let ascii = WriteOptions {
         format: foam::write::Format::Ascii,
         precision: 17,

@@ -110,6 +110,10 @@ pub struct ParcelForces<'a> {
     pub carrier: &'a CarrierState,
     /// `solution.coupled`: exchange momentum with the carrier.
     pub coupled: bool,
+    /// The coupled forces (drag, pressure gradient, virtual mass) act. v1912's MPPIC cloud switches
+    /// them to `solution.coupled` after its first step's motion, so a one-way MPPIC cloud has no
+    /// drag from its second step on; `--compat v1912` reproduces that.
+    pub coupled_forces: bool,
     /// `solution.cellValueSourceCorrection`.
     pub cell_value_source_correction: bool,
     /// `constantProperties.rhoMin` (kg/m^3): the interpolated carrier density is clipped to it.

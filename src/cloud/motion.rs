@@ -667,6 +667,16 @@ impl<'t, 'm> Motion<'t, 'm> {
     }
 }
 
+/// One parallel work item of [`Motion::move_all_forced`]: block index, its states, fates, counters
+/// and contributions.
+type ForcedItem<'a> = (
+    usize,
+    (
+        ((&'a mut [MoveState], &'a mut Fates), &'a mut TrackStats),
+        &'a mut Vec<Contribution>,
+    ),
+);
+
 /// Where a parcel's momentum exchange goes, sub-step by sub-step.
 trait Sink {
     /// Adds one sub-step's exchange (already multiplied by nParticle) in `cell`.
@@ -731,10 +741,7 @@ struct Coeffs {
 /// U h phi1(bh) + A h^2 phi2(bh).
 fn phi12(x: f64) -> (f64, f64) {
     if x.abs() < 1e-4 {
-        (
-            1.0 - x / 2.0 + x * x / 6.0,
-            0.5 - x / 6.0 + x * x / 24.0,
-        )
+        (1.0 - x / 2.0 + x * x / 6.0, 0.5 - x / 6.0 + x * x / 24.0)
     } else {
         let e = -(-x).exp_m1();
         (e / x, (x - e) / (x * x))
@@ -777,6 +784,13 @@ impl Motion<'_, '_> {
                 .map_or_else(Vector3::zeros, |f| f.at(pf.tris, b))
         };
         for f in pf.forces {
+            if !pf.coupled_forces && f.coupled() {
+                // The added mass still counts (v1912's massEff sums every force's massAdd).
+                if let ForceModel::VirtualMass { cvm, .. } = f {
+                    mass_eff += mass * rhoc / rho_p * *cvm;
+                }
+                continue;
+            }
             match f {
                 ForceModel::Gravity => su_nc += mass * pf.g * (1.0 - rhoc / rho_p),
                 ForceModel::Drag(drag) => {
@@ -997,13 +1011,7 @@ impl Motion<'_, '_> {
         blocks.resize_with(n_chunks, Vec::new);
         blocks.truncate(n_chunks);
         blocks.iter_mut().for_each(Vec::clear);
-        let work = |(c, (((states, f), st), out)): (
-            usize,
-            (
-                ((&mut [MoveState], &mut Fates), &mut TrackStats),
-                &mut Vec<Contribution>,
-            ),
-        )| {
+        let work = |(c, (((states, f), st), out)): ForcedItem| {
             for (k, s) in states.iter_mut().enumerate() {
                 let i = c * CHUNK + k;
                 let mut track_time = dt;
@@ -1094,7 +1102,13 @@ impl Motion<'_, '_> {
         }
         scratch.fates.clear();
         scratch.stats.clear();
-        self.finish_moves(p, keep, &mut Fates::new(0), &mut TrackStats::default(), scratch);
+        self.finish_moves(
+            p,
+            keep,
+            &mut Fates::new(0),
+            &mut TrackStats::default(),
+            scratch,
+        );
     }
 
     /// Stores the moved states back and adds the blocks' fates and counters.

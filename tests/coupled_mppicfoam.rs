@@ -1,0 +1,210 @@
+//! The two-way coupled MPPICFoam loop against Debian's MPPICFoam v1912 on its own column tutorial
+//! (copied at test time from the openfoam-examples package), with the MPPIC correction models off
+//! (packing, damping and isotropy `none`; those passes belong to the packing work), gravity on,
+//! every linear solver at tolerance 1e-12 relTol 0, `writePrecision 17` and one time directory per
+//! step. The tutorial's `linearUpwindV` convection scheme is replaced by `linearUpwind grad(U.air)`
+//! in both copies (coarsefoam has no linearUpwindV yet). coarsefoam runs in `--compat v1912`.
+//!
+//! Needs OpenFOAM (fails if it is missing). The 100-step runs take ~1 min in the test profile:
+//! they are `#[ignore]`d; run them with `cargo test --test coupled_mppicfoam -- --include-ignored`.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use coarsefoam::compare::{compare_cloud, compare_field};
+
+/// Prepares the column tutorial in `dir` with `seds` (file, sed -E expression) applied, a mesh,
+/// and `steps` steps of 2e-4 s written every step.
+fn column(dir: &Path, steps: usize, seds: &[(&str, &str)]) {
+    let src = common::tutorials().join("lagrangian/MPPICFoam/column");
+    common::copy_tree(&src, dir);
+    let end = format!("{}", 2e-4 * steps as f64);
+    let mut edits: Vec<(&str, String)> = vec![
+        (
+            "constant/kinematicCloudProperties",
+            r"s|//gravity;|gravity;|; s/^( *)(packing|damping|isotropy)Model .*/\1\2Model none;/"
+                .into(),
+        ),
+        (
+            "system/fvSolution",
+            r"s/^([[:space:]]*)tolerance[[:space:]]+[^;]+;/\1tolerance 1e-12;/; s/^([[:space:]]*)relTol[[:space:]]+[^;]+;/\1relTol 0;/".into(),
+        ),
+        (
+            "system/controlDict",
+            format!(
+                "s/^endTime .*/endTime {end};/; s/^writeControl .*/writeControl timeStep;/; \
+                 s/^writeInterval .*/writeInterval 1;/; s/^writePrecision .*/writePrecision 17;/"
+            ),
+        ),
+        (
+            "system/fvSchemes",
+            "s/Gauss linearUpwindV unlimited/Gauss linearUpwind grad(U.air)/".into(),
+        ),
+    ];
+    for (f, e) in seds {
+        edits.push((f, e.to_string()));
+    }
+    let mut script = String::from("find . -name '*.gz' -exec gunzip {} \\; && ");
+    for (f, e) in &edits {
+        script.push_str(&format!("sed -E -i '{e}' {f} && "));
+    }
+    script.push_str("blockMesh > log.blockMesh 2>&1");
+    common::foam_run_ok(dir, &script);
+}
+
+/// MPPICFoam and coarsefoam on two copies of the prepared column; returns (openfoam, coarsefoam)
+/// case directories and the two logs.
+fn run_both(name: &str, steps: usize, seds: &[(&str, &str)]) -> (PathBuf, PathBuf, String, String) {
+    let base = common::scratch(name);
+    let of = base.join("openfoam");
+    let cf = base.join("coarsefoam");
+    column(&of, steps, seds);
+    common::copy_tree(&of, &cf);
+    common::foam_run_ok(&of, "MPPICFoam > log.MPPICFoam 2>&1");
+    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
+        .args(["run", "--compat", "v1912"])
+        .arg(&cf)
+        .output()
+        .expect("coarsefoam runs");
+    let log_cf = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "coarsefoam failed: {}\n{}",
+        String::from_utf8_lossy(&out.stderr),
+        &log_cf[log_cf.len().saturating_sub(2000)..]
+    );
+    let log_of = std::fs::read_to_string(of.join("log.MPPICFoam")).expect("MPPICFoam log");
+    (of, cf, log_of, log_cf)
+}
+
+/// The number after `key` on every line that has it (for vectors: the component `comp`).
+fn logged(log: &str, key: &str, comp: usize) -> Vec<f64> {
+    log.lines()
+        .filter(|l| l.trim_start().starts_with(key))
+        .filter_map(|l| {
+            let v = l
+                .split('=')
+                .nth(1)?
+                .trim()
+                .trim_matches(|c| c == '(' || c == ')');
+            v.split_whitespace().nth(comp)?.parse().ok()
+        })
+        .collect()
+}
+
+/// Fields within `tol` of MPPICFoam's relative to their largest value, with an absolute floor
+/// `floor` (a field that is round-off in both codes, as U.air after the first step: 1e-13 to 1e-12
+/// m/s in MPPICFoam, 0 or 1e-13 in coarsefoam).
+fn check_fields(of: &Path, cf: &Path, time: &str, tol: f64, floor: f64) {
+    for name in ["U.air", "p", "alpha.air"] {
+        let d = compare_field(of, cf, time, name).expect("fields compare");
+        let abs = d.max_internal_rel.max(d.max_boundary_rel) * d.scale;
+        assert!(
+            abs <= tol * d.scale || abs <= floor,
+            "{time} {name}: relative difference {} / {} (scale {})",
+            d.max_internal_rel,
+            d.max_boundary_rel,
+            d.scale
+        );
+    }
+    let c = compare_cloud(of, cf, "kinematicCloud", time).expect("clouds compare");
+    assert_eq!((c.n_a, c.n_b, c.matched), (c.n_a, c.n_a, c.n_a), "{time}");
+    assert!(c.max_dx_rel <= tol, "{time}: positions {}", c.max_dx_rel);
+    assert!(c.max_du_rel <= tol, "{time}: velocities {}", c.max_du_rel);
+}
+
+/// Mass equal to all printed digits, z momentum within 1e-14 (its last digit differs by an ulp in
+/// about half of the steps: the carrier's sums differ in their last bits).
+fn check_log(log_of: &str, log_cf: &str, steps: usize) {
+    let (m_of, m_cf) = (
+        logged(log_of, "Current mass in system", 0),
+        logged(log_cf, "Current mass in system", 0),
+    );
+    assert_eq!(m_of.len(), steps);
+    assert_eq!(m_of, m_cf);
+    let (p_of, p_cf) = (
+        logged(log_of, "Linear momentum ", 2),
+        logged(log_cf, "Linear momentum ", 2),
+    );
+    assert_eq!(p_of.len(), steps);
+    for (k, (a, b)) in p_of.iter().zip(&p_cf).enumerate() {
+        assert!(
+            (a - b).abs() <= 1e-14 * a.abs(),
+            "step {}: {a} vs {b}",
+            k + 1
+        );
+    }
+    for key in ["Min cell volume fraction", "Max cell volume fraction"] {
+        assert_eq!(logged(log_of, key, 0), logged(log_cf, key, 0), "{key}");
+    }
+}
+
+#[test]
+fn column_one_step_equals_mppicfoam() {
+    let (of, cf, log_of, log_cf) = run_both("coupled_column_1", 1, &[]);
+    check_fields(&of, &cf, "0.0002", 1e-9, 1e-11);
+    check_log(&log_of, &log_cf, 1);
+    // What MPPICFoam writes for the coupled carrier.
+    for f in [
+        "alpha.air",
+        "rho.air",
+        "mu.air",
+        "kinematicCloud:UTrans",
+        "kinematicCloud:UCoeff",
+        "phi.air",
+        "uniform/cumulativeContErr",
+    ] {
+        assert!(cf.join("0.0002").join(f).is_file(), "{f} not written");
+    }
+}
+
+#[test]
+#[ignore = "100 coupled steps in both codes (~1 min): cargo test --test coupled_mppicfoam -- --include-ignored"]
+fn column_hundred_steps_equals_mppicfoam() {
+    let (of, cf, log_of, log_cf) = run_both("coupled_column_100", 100, &[]);
+    for t in ["0.0002", "0.002", "0.01", "0.02"] {
+        check_fields(&of, &cf, t, 1e-6, 1e-11);
+    }
+    check_log(&log_of, &log_cf, 100);
+}
+
+/// `coupled false`: the carrier is still solved with alpha_c (it moves only through alpha_c).
+#[test]
+fn column_one_way_equals_mppicfoam() {
+    let (of, cf, log_of, log_cf) = run_both(
+        "coupled_column_oneway",
+        5,
+        &[(
+            "constant/kinematicCloudProperties",
+            "s/^( *)coupled .*/\\1coupled false;/",
+        )],
+    );
+    for t in ["0.0002", "0.001"] {
+        check_fields(&of, &cf, t, 1e-9, 1e-11);
+    }
+    check_log(&log_of, &log_cf, 5);
+}
+
+/// The other drag correlations on a short run.
+#[test]
+fn column_drag_variants_equal_mppicfoam() {
+    for (k, drag) in [
+        "sphereDrag;",
+        "WenYuDrag { alphac alpha.air; }",
+        "PlessisMasliyahDrag { alphac alpha.air; }",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let expr = format!("/ErgunWenYuDrag/,/}}/c\\        {drag}");
+        let (of, cf, log_of, log_cf) = run_both(
+            &format!("coupled_column_drag{k}"),
+            5,
+            &[("constant/kinematicCloudProperties", &expr)],
+        );
+        check_fields(&of, &cf, "0.001", 1e-9, 1e-11);
+        check_log(&log_of, &log_cf, 5);
+    }
+}
