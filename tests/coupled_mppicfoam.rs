@@ -208,3 +208,31 @@ fn column_drag_variants_equal_mppicfoam() {
         check_log(&log_of, &log_cf, 5);
     }
 }
+
+/// A drag model naming a volume-fraction field the case does not have: an error at its line.
+#[test]
+fn drag_alphac_field_missing_is_an_error_at_its_line() {
+    let dir = common::scratch("coupled_column_bad_alphac").join("case");
+    column(
+        &dir,
+        1,
+        &[(
+            "constant/kinematicCloudProperties",
+            "s/alphac alpha.air;/alphac alpha.water;/",
+        )],
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
+        .args(["run", "--compat", "v1912"])
+        .arg(&dir)
+        .output()
+        .expect("coarsefoam runs");
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("kinematicCloudProperties:")
+            && e.contains("alphac alpha.water")
+            && e.contains("alpha.air"),
+        "{e}"
+    );
+    assert!(!dir.join("0.0002").exists());
+}

@@ -151,6 +151,23 @@ pub struct EvolveScratch {
     pub moves: MoveScratch,
 }
 
+/// An error naming the first parcel (storage index, `origId`, cell and position) whose velocity or
+/// position is not finite: the step has become non-physical.
+pub fn check_finite(p: &Parcels) -> FoamResult<()> {
+    for i in 0..p.len() {
+        let (u, x) = (p.u[i], p.x[i]);
+        if !(u.iter().all(|v| v.is_finite()) && x.iter().all(|v| v.is_finite())) {
+            return Err(crate::foam::FoamError::msg(format!(
+                "parcel {i} (origId {}, cell {}, position ({} {} {})) has velocity ({} {} {}): the \
+                 cloud step is not physical (time step too large for the forces, or a diverging \
+                 carrier); stopped, the time directories written so far are complete",
+                p.orig_id[i], p.cell[i], x.x, x.y, x.z, u.x, u.y, u.z
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Adds the recorded contributions to `sources`: injection moves first, then the step's moves,
 /// each in the parcel order `order` (storage indices; `None`: storage order). Within a parcel its
 /// sub-steps are added in the order they happened.
@@ -281,7 +298,7 @@ pub fn evolve(
             gather(scratch, parcels.len(), input.order, sources);
         }
     }
-    motion.check_finite(parcels)?;
+    check_finite(parcels)?;
     if keep.iter().any(|k| !k) {
         parcels.retain(keep);
     }
@@ -299,13 +316,8 @@ pub fn evolve(
             scratch: &mut scratch.moves,
         };
         hook(&mut ci)?;
-        let CorrectionInput {
-            motion,
-            parcels,
-            keep,
-            ..
-        } = ci;
-        motion.check_finite(parcels)?;
+        let CorrectionInput { parcels, keep, .. } = ci;
+        check_finite(parcels)?;
         if keep.len() == parcels.len() && keep.iter().any(|k| !k) {
             parcels.retain(keep);
         }
@@ -319,6 +331,36 @@ pub fn evolve(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_nan_velocity_is_an_error_naming_the_parcel() {
+        let mut p = Parcels::default();
+        for (id, u) in [
+            (7, V3::new(0.0, 0.0, -1.0)),
+            (9, V3::new(f64::NAN, 0.0, 0.0)),
+        ] {
+            p.push(super::super::parcels::Parcel {
+                x: V3::new(0.5, 0.5, 0.5),
+                coords: [0.25; 4],
+                cell: 3,
+                tet_face: 0,
+                tet_pt: 1,
+                u,
+                d: 1e-3,
+                rho: 2500.0,
+                n_particle: 1.0,
+                type_id: -1,
+                orig_id: id,
+            });
+        }
+        let e = check_finite(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("parcel 1 (origId 9, cell 3") && e.contains("NaN"),
+            "{e}"
+        );
+        p.u[1] = V3::zeros();
+        assert!(check_finite(&p).is_ok());
+    }
 
     #[test]
     fn gather_adds_injection_moves_first_then_in_the_given_order() {

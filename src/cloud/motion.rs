@@ -1132,21 +1132,4 @@ impl Motion<'_, '_> {
             stats.abandoned += st.abandoned;
         }
     }
-
-    /// An error naming the first parcel (by `origId`, with its position and cell) whose velocity
-    /// or position is not finite: the step has become non-physical.
-    pub fn check_finite(&self, p: &Parcels) -> FoamResult<()> {
-        for i in 0..p.len() {
-            let (u, x) = (p.u[i], p.x[i]);
-            if !(u.iter().all(|v| v.is_finite()) && x.iter().all(|v| v.is_finite())) {
-                return Err(FoamError::msg(format!(
-                    "parcel {} (origId {}, cell {}, position ({} {} {})) has velocity ({} {} {}): \
-                     the cloud step is not physical (time step too large for the drag, or a \
-                     diverging carrier); stopped, the time directories written so far are complete",
-                    i, p.orig_id[i], p.cell[i], x.x, x.y, x.z, u.x, u.y, u.z
-                )));
-            }
-        }
-        Ok(())
-    }
 }

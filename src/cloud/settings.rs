@@ -619,15 +619,13 @@ mod tests {
     }
 
     #[test]
-    fn forces_not_applied_yet_are_refused_at_their_line() {
-        let e = with_forces("gravity;\nsphereDrag;")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("cloudProperties:5:1:"), "{e}");
-        assert!(
-            e.contains("'sphereDrag'") && e.contains("does not apply it yet"),
-            "{e}"
-        );
+    fn every_v1912_force_is_accepted() {
+        let s = with_forces(
+            "gravity;\nsphereDrag;\nWenYuDrag { alphac alpha.air; }\npressureGradient { U U.air; }",
+        )
+        .unwrap();
+        assert_eq!(s.forces.len(), 4);
+        assert_eq!(s.forces[0], Force::Gravity);
     }
 
     #[test]
