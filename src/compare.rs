@@ -185,6 +185,8 @@ impl Values {
 
 /// Components of one value of a field class.
 fn class_width(class: &str) -> Option<usize> {
+    // `volVectorField::Internal` (v1912's UTrans, UCoeff): the values under `value`, no patches.
+    let class = class.strip_suffix("::Internal").unwrap_or(class);
     let base = class
         .strip_prefix("vol")
         .or_else(|| class.strip_prefix("surface"))
@@ -260,7 +262,12 @@ pub fn compare_field(a: &Path, b: &Path, time: &str, name: &str) -> FoamResult<F
         )
     })?;
     let read_parts = |f: &foam::FoamFile| -> FoamResult<(Values, Vec<(String, Values)>)> {
-        let internal = read_values(f.body.require("internalField")?, width, "internalField")?;
+        let key = if f.body.contains("internalField") {
+            "internalField"
+        } else {
+            "value"
+        };
+        let internal = read_values(f.body.require(key)?, width, key)?;
         let mut patches = Vec::new();
         if let Some(bf) = f.body.opt_dict("boundaryField")? {
             for e in &bf.entries {

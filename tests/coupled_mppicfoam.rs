@@ -5,8 +5,8 @@
 //! step. The tutorial's `linearUpwindV` convection scheme is replaced by `linearUpwind grad(U.air)`
 //! in both copies (coarsefoam has no linearUpwindV yet). coarsefoam runs in `--compat v1912`.
 //!
-//! Needs OpenFOAM (fails if it is missing). The 100-step runs take ~1 min in the test profile:
-//! they are `#[ignore]`d; run them with `cargo test --test coupled_mppicfoam -- --include-ignored`.
+//! Needs OpenFOAM (fails if it is missing). The whole file takes ~15-20 s (MPPICFoam's 100 steps
+//! take ~4 s).
 
 mod common;
 
@@ -161,7 +161,6 @@ fn column_one_step_equals_mppicfoam() {
 }
 
 #[test]
-#[ignore = "100 coupled steps in both codes (~1 min): cargo test --test coupled_mppicfoam -- --include-ignored"]
 fn column_hundred_steps_equals_mppicfoam() {
     let (of, cf, log_of, log_cf) = run_both("coupled_column_100", 100, &[]);
     for t in ["0.0002", "0.002", "0.01", "0.02"] {
