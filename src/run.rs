@@ -223,7 +223,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     };
     let g = read_g(case)?;
     let tracker = Tracker::new(&mesh, &geom);
-    let motion = Motion::new(
+    let mut motion = Motion::new(
         &tracker,
         &geom.cell_volumes,
         &settings,
@@ -276,10 +276,11 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mut rng = Rand48::new(0);
     // v1912 finds the cell of the point as given, then (on a 2-D mesh) moves it onto the centre
     // plane before placing the parcel.
+    let reduced = motion.reduced;
     let locate = |x: [f64; 3]| -> Option<Located> {
         let p = Vector3::new(x[0], x[1], x[2]);
         let mut b = tracker.locate(p, None)?;
-        let pc = motion.constrain_to_centre(p);
+        let pc = reduced.map_or(p, |r| r.constrain_to_centre(p));
         if pc != p {
             b = tracker.locate(pc, Some(b.cell))?;
         }
@@ -359,6 +360,44 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         rng = r;
     }
     let mut start_fields = read_start_fields(&start_dir)?;
+    // The MPPIC correction passes (damping, packing, isotropy) and what they need: the averaging
+    // mesh, the carrier mesh and the (frozen, uniform) carrier density.
+    let mut mppic = if settings.mppic.is_none() {
+        None
+    } else {
+        let kind = settings
+            .averaging_method
+            .as_deref()
+            .and_then(crate::cloud::averaging::AveragingKind::from_name)
+            .ok_or_else(|| {
+                FoamError::msg(
+                    "an MPPIC cloud needs solution.averagingMethod (basic, dual, moment)",
+                )
+            })?;
+        let am =
+            crate::cloud::averaging::AveragingMesh::new(kind, &mesh, &geom, tracker.base_points())?;
+        let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
+        let rho_c = crate::field::VolField::uniform(
+            &fv,
+            &carrier.field("rho"),
+            foam::Dims::Numeric(vec![1.0, -3.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            carrier.rho,
+            fv.patches
+                .iter()
+                .map(|_| crate::field::Bc::Calculated)
+                .collect(),
+        );
+        let passes = crate::cloud::packing::CorrectionPasses::new(
+            &settings.mppic,
+            &am,
+            &fv,
+            &parcels,
+            case,
+            &cloud_name,
+            g,
+        )?;
+        Some((am, fv, rho_c, passes))
+    };
     let dt = control.delta_t;
     let mut write_index: i64 = 0;
     let mut summary = RunSummary::default();
@@ -439,6 +478,26 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         summary.parcel_steps += parcels.len() as u64;
         if keep.iter().any(|k| !k) {
             parcels.retain(&keep);
+        }
+        if let Some((am, fv, rho_c, passes)) = mppic.as_mut() {
+            let t_pass = std::time::Instant::now();
+            let perf = passes.correction_passes(
+                &mut parcels,
+                &mut motion,
+                am,
+                fv,
+                dt,
+                rho_c,
+                &mut rng,
+                &mut keep,
+                &mut fates,
+                &mut stats,
+                &mut move_scratch,
+            )?;
+            summary.move_seconds += t_pass.elapsed().as_secs_f64();
+            if let Some(perf) = perf {
+                log.push_str(&format!("{perf}\n"));
+            }
         }
         // Write control (Time::operator++ in v1912).
         let write_now = control.write_now(index, t, start, dt, &mut write_index);

@@ -11,6 +11,7 @@ pub mod motion;
 pub mod mppic;
 pub mod mppic_models;
 pub mod output;
+pub mod packing;
 pub mod parcels;
 pub mod random;
 pub mod settings;

@@ -1,6 +1,7 @@
 //! The MPPIC sub-models of v1912 that act on the parcels after the linear track: the cloud
-//! averages (`updateAverages`), packing (`explicit`; `implicit` is read but not applied yet), damping
-//! (`relaxation`) and isotropy (`stochastic`), with their dictionaries.
+//! averages (`updateAverages`), packing (`explicit`; `implicit` is in `packing.rs`), damping
+//! (`relaxation`) and isotropy (`stochastic`), with their dictionaries. `packing.rs` runs them as
+//! v1912's correction passes.
 //!
 //! Dictionaries, in `subModels` of `constant/<cloud>Properties`:
 //!
@@ -110,34 +111,6 @@ impl MppicSettings {
     /// True if no model is active (the correction passes are skipped).
     pub fn is_none(&self) -> bool {
         self.packing.is_none() && self.damping.is_none() && self.isotropy.is_none()
-    }
-
-    /// Refuses active models until the run loop applies the correction passes (the models are
-    /// computed here, but `run.rs` does not call them yet, and a silently ignored model would give
-    /// wrong results); the implicit packing model is not computed yet at all.
-    pub fn check_applied(&self, sub: &Dict) -> FoamResult<()> {
-        let refuse = |key: &str, what: &str| -> FoamResult<()> {
-            Err(FoamError::at(
-                &sub.require(key)?.pos,
-                format!(
-                    "{key} {what} is a v1912 model that coarsefoam does not apply yet; available: none"
-                ),
-            ))
-        };
-        if let Some(p) = &self.packing {
-            let w = match p {
-                PackingModel::Explicit { .. } => "explicit",
-                PackingModel::Implicit { .. } => "implicit",
-            };
-            return refuse("packingModel", w);
-        }
-        if self.damping.is_some() {
-            return refuse("dampingModel", "relaxation");
-        }
-        if self.isotropy.is_some() {
-            return refuse("isotropyModel", "stochastic");
-        }
-        Ok(())
     }
 
     /// Reads the three selections from `sub` (the cloud's `subModels`); `fv_solution_solvers` is the
@@ -468,7 +441,9 @@ pub fn relaxation_damping_correction(
 }
 
 /// Stochastic isotropy (`calculate`): changes the parcels' velocities in place. `avg` must be
-/// up to date; draws from the cloud's `rnd` stream in parcel order.
+/// up to date; visits the parcels (and draws from the cloud's `rnd` stream) in `order`, a
+/// permutation of the parcel indices (v1912's list order for parity; `0..n` otherwise).
+#[allow(clippy::too_many_arguments)]
 pub fn stochastic_isotropy(
     am: &AveragingMesh,
     avg: &Averages,
@@ -477,9 +452,11 @@ pub fn stochastic_isotropy(
     dt: f64,
     rnd: &mut Rand48,
     gauss: &mut GaussSampler,
+    order: &[usize],
 ) {
     let one_by_sqrt_three = (1.0f64 / 3.0).sqrt();
     let n = p.x.len();
+    debug_assert_eq!(order.len(), n);
     let bary: Vec<Bary> = (0..n).map(|i| parcel_bary(p, i)).collect();
     let mut expo = one_by_tau_average(am, avg, ts);
     for f in expo.fields_mut() {
@@ -489,7 +466,8 @@ pub fn stochastic_isotropy(
     }
     expo.average(am);
 
-    for (i, b) in bary.iter().enumerate() {
+    for &i in order {
+        let b = &bary[i];
         let x = expo.interpolate(am, b);
         if x < rnd.sample01() {
             // GCC evaluates a constructor's arguments right to left: z is drawn first.
@@ -505,18 +483,21 @@ pub fn stochastic_isotropy(
 
     let mass = |p: &Parcels, i: usize| p.n_particle[i] * (p.rho[i] * particle_volume(p.d[i]));
     let mut u_tilde = Average::<Vector3<f64>>::new(am);
-    for (i, b) in bary.iter().enumerate() {
+    for &i in order {
+        let b = &bary[i];
         u_tilde.add(am, b, p.u[i] * mass(p, i));
     }
     u_tilde.average_by(am, &avg.mass);
     let mut u_tilde_sqr = Average::<f64>::new(am);
-    for (i, b) in bary.iter().enumerate() {
+    for &i in order {
+        let b = &bary[i];
         let ut = u_tilde.interpolate(am, b);
         u_tilde_sqr.add(am, b, mass(p, i) * (p.u[i] - ut).norm_squared());
     }
     u_tilde_sqr.average_by(am, &avg.mass);
 
-    for (i, b) in bary.iter().enumerate() {
+    for &i in order {
+        let b = &bary[i];
         let ub = avg.u.interpolate(am, b);
         let u_rms = avg.u_sqr.interpolate(am, b).max(0.0).sqrt();
         let ut = u_tilde.interpolate(am, b);
@@ -600,10 +581,6 @@ mod tests {
                    { type isotropic; alphaPacked 0.6; e 0.9; } }";
         let s = MppicSettings::from_dict(&sub(iso), "kinematicCloud", None).expect("iso");
         assert!(matches!(s.isotropy, Some(IsotropyModel::Stochastic { .. })));
-        // Until the run loop applies them, an active model is refused where it is selected.
-        let e = s.check_applied(&sub(iso)).expect_err("not applied yet");
-        assert!(e.to_string().contains("isotropyModel stochastic"), "{e}");
-        assert!(MppicSettings::default().check_applied(&sub("")).is_ok());
     }
 
     #[test]
@@ -759,7 +736,8 @@ mod tests {
             let mut gs = GaussSampler::default();
             let before = p.u.clone();
             // A huge time step: every parcel is resampled (x = exp(-dt/tau) ~ 0 where f > 0).
-            stochastic_isotropy(&am, &avg, &ts, &mut p, 1e6, &mut rnd, &mut gs);
+            let order: Vec<usize> = (0..p.len()).collect();
+            stochastic_isotropy(&am, &avg, &ts, &mut p, 1e6, &mut rnd, &mut gs, &order);
             assert_ne!(rnd.state(), Rand48::new(0).state(), "{kind:?} drew");
             if kind == AveragingKind::Basic {
                 // Per cell (basic: interpolation is the cell value), the correction restores the

@@ -415,8 +415,6 @@ impl CloudSettings {
         }
 
         let mppic = super::mppic_models::MppicSettings::read(sub, name, case)?;
-        // Remove once run.rs calls the correction passes (mppic_models, Motion::move_corrected).
-        mppic.check_applied(sub)?;
         Ok(CloudSettings {
             name: name.to_string(),
             active,

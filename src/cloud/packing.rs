@@ -1,0 +1,539 @@
+//! The MPPIC correction passes of v1912's `MPPICCloud::motion`, after the linear track: damping,
+//! packing (`explicit`, or `implicit` with its volume-fraction equation) and isotropy.
+//!
+//! One step, in v1912's order (forces off in every correction pass):
+//!
+//! 1. damping (if any): update the averages, compute each parcel's `UCorrect`, move every parcel by
+//!    it (`Motion::move_corrected`, v1912's `tpCorrectTrack`);
+//! 2. packing (if any): the same with the packing model's correction;
+//! 3. isotropy (if any): update the averages, redistribute the velocities (no move).
+//!
+//! The implicit packing model solves, on the carrier mesh, for the particle volume fraction
+//! `alpha` (field `<cloud>:alpha`, zero-gradient patches):
+//!
+//! ```text
+//! ddt(alpha) - ddt(alpha*) - laplacian(Gamma_f, alpha) [+ div(phiG, alpha)] = 0
+//! alpha* = max(theta, alphaMin), rho = max(rho average, rhoMin), tau' = d tau / d alpha (alpha*, rho)
+//! Gamma_f = (dt tau' / rho)_f,  phiG = dt (g . S_f) (1 - rho_c / rho)_f   (applyGravity)
+//! ```
+//!
+//! with the case's `ddt(<cloud>:alpha)` (Euler), `laplacian(tauPrimeByRhoAf,<cloud>:alpha)` and
+//! `div(phiGByA,<cloud>:alpha)` schemes of `system/fvSchemes` and the `<cloud>:alpha` solver of
+//! `system/fvSolution`. The face flux of the solved equation over `alpha_f` is the correction flux
+//! (limited by the mean particle flux if `applyLimiting`); its reconstruction is the cell correction
+//! velocity, and a parcel's correction blends the normal component linearly from the cell value at
+//! the cell centre to the face-flux velocity on its tet's face.
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use nalgebra::Vector3;
+
+use crate::case::schemes::{DdtScheme, FvSchemes, Interp, LaplacianScheme};
+use crate::case::solution::FvSolution;
+use crate::field::{Bc, FvMesh, SurfaceField, VolField};
+use crate::foam::{Dims, FoamError, FoamResult};
+use crate::fv::{fvc, fvm};
+use crate::linalg::{SolverControls, SolverPerformance};
+
+use super::averaging::AveragingMesh;
+use super::motion::{Fates, Mode, Motion, MoveScratch};
+use super::mppic::StressModel;
+use super::mppic_models::{
+    Averages, DampingModel, GaussSampler, IsotropyModel, MppicSettings, PackingModel,
+    explicit_correction, one_by_tau_average, relaxation_damping_correction, stochastic_isotropy,
+    stress_average,
+};
+use super::parcels::Parcels;
+use super::random::Rand48;
+use super::track::TrackStats;
+
+/// The cell-based particle volume fraction v1912's packing model starts from (`theta`): per cell,
+/// the sum of n (pi/6) d^3 over its parcels (in parcel order), divided by the cell volume.
+pub fn theta(p: &Parcels, cell_volumes: &[f64]) -> Vec<f64> {
+    let mut t = vec![0.0; cell_volumes.len()];
+    for i in 0..p.len() {
+        let d = p.d[i];
+        t[p.cell[i]] += p.n_particle[i] * (PI / 6.0 * (d * d * d));
+    }
+    for (x, v) in t.iter_mut().zip(cell_volumes) {
+        *x /= v;
+    }
+    t
+}
+
+/// Dimensionless dimensions set.
+fn dimless() -> Dims {
+    Dims::Numeric(vec![0.0; 7])
+}
+
+/// A scalar cell field with zero-gradient patches (the implicit model's fields; coupled patches
+/// are coupled by the operators themselves).
+fn zero_gradient_field(fv: &FvMesh, name: &str, cells: Vec<f64>) -> VolField<f64> {
+    let mut f = VolField::uniform(
+        fv,
+        name,
+        dimless(),
+        0.0,
+        fv.patches.iter().map(|_| Bc::ZeroGradient).collect(),
+    );
+    f.internal = cells;
+    f.correct_boundary_conditions(fv);
+    f
+}
+
+/// What the implicit packing model computed in one step (kept for tests and diagnostics).
+#[derive(Clone, Debug)]
+pub struct ImplicitFields {
+    /// The solved volume fraction `<cloud>:alpha`, cell values.
+    pub alpha: Vec<f64>,
+    /// The correction flux `<cloud>:phiCorrect` (m^3/s): internal faces and patches.
+    pub phi_correct: SurfaceField,
+    /// The gravity flux `phiGByA` (m^3/s), zero without `applyGravity`.
+    pub phi_g: SurfaceField,
+    /// The reconstructed correction velocity `<cloud>:uCorrect` (m/s), per cell.
+    pub u_correct: Vec<Vector3<f64>>,
+}
+
+/// The implicit packing model's settings resolved against the case, and its state between steps.
+#[derive(Clone, Debug)]
+pub struct ImplicitPacking {
+    stress: StressModel,
+    alpha_min: f64,
+    rho_min: f64,
+    apply_limiting: bool,
+    apply_gravity: bool,
+    /// Gravity (m/s^2), used by `applyGravity` whether or not the gravity force is on.
+    g: Vector3<f64>,
+    /// `<cloud>:alpha`.
+    name: String,
+    controls: SolverControls,
+    div_scheme: Interp,
+    laplacian_scheme: LaplacianScheme,
+    /// The old-time value of `<cloud>:alpha`: v1912 keeps the previous step's solution (at the
+    /// first step, theta at start-up). It cancels in exact arithmetic; it is kept so that the source
+    /// is summed as v1912 sums it.
+    alpha_old: Vec<f64>,
+}
+
+impl ImplicitPacking {
+    /// Resolves the model for cloud `cloud` of `case` on `fv`: schemes from `system/fvSchemes`,
+    /// solver controls from `system/fvSolution` (entry `<cloud>:alpha`), `theta0` the start-up
+    /// volume fraction ([`theta`] of the parcels read at the start).
+    pub fn new(
+        model: &PackingModel,
+        case: &Path,
+        cloud: &str,
+        fv: &FvMesh,
+        g: Vector3<f64>,
+        theta0: Vec<f64>,
+    ) -> FoamResult<ImplicitPacking> {
+        let PackingModel::Implicit {
+            stress,
+            alpha_min,
+            rho_min,
+            apply_limiting,
+            apply_gravity,
+        } = model
+        else {
+            return Err(FoamError::msg(
+                "ImplicitPacking::new needs packingModel implicit",
+            ));
+        };
+        let name = format!("{cloud}:alpha");
+        let schemes = FvSchemes::read(case)?;
+        let mut solution = FvSolution::read(case)?;
+        let areas: Vec<[f64; 3]> = fv.sf[..fv.n_internal]
+            .iter()
+            .map(|s| [s.x, s.y, s.z])
+            .collect();
+        solution.set_face_weights(std::sync::Arc::from(crate::linalg::face_area_pair_weights(
+            &areas,
+        )));
+        let controls = solution.solver(&name)?;
+        let ddt_key = format!("ddt({name})");
+        if schemes.ddt(&ddt_key)? != DdtScheme::Euler {
+            let (_, pos) = schemes.lookup("ddtSchemes", &ddt_key)?;
+            return Err(FoamError::at(
+                &pos,
+                format!(
+                    "'{ddt_key}': the implicit packing model is implemented with the Euler ddt \
+                     scheme only; accepted: Euler"
+                ),
+            ));
+        }
+        // v1912 interpolates two computed fields with the interpolation scheme of their names.
+        for key in [
+            format!("interpolate(((deltaT*{cloud}:tauPrime)|{cloud}:rho))"),
+            format!("interpolate((1-(rho|{cloud}:rho)))"),
+        ] {
+            if schemes.interpolation(&key)? != Interp::Linear {
+                return Err(FoamError::msg(format!(
+                    "'{key}': the implicit packing model needs linear interpolation"
+                )));
+            }
+        }
+        let div_scheme = schemes.div(&format!("div(phiGByA,{name})"))?;
+        let laplacian_scheme = schemes.laplacian(&format!("laplacian(tauPrimeByRhoAf,{name})"))?;
+        if theta0.len() != fv.n_cells {
+            return Err(FoamError::msg(format!(
+                "implicit packing: {} start volume fractions for {} cells",
+                theta0.len(),
+                fv.n_cells
+            )));
+        }
+        Ok(ImplicitPacking {
+            stress: stress.clone(),
+            alpha_min: *alpha_min,
+            rho_min: *rho_min,
+            apply_limiting: *apply_limiting,
+            apply_gravity: *apply_gravity,
+            g,
+            name,
+            controls,
+            div_scheme,
+            laplacian_scheme,
+            alpha_old: theta0,
+        })
+    }
+
+    /// v1912's `cacheFields(true)`: solves the volume-fraction equation from `theta` (this step's
+    /// cell volume fraction) and the averages `avg`, with carrier density `rho_c` (kg/m^3) and
+    /// time step `dt` (s). Returns the fields and the solver's performance.
+    pub fn solve(
+        &mut self,
+        fv: &FvMesh,
+        theta: &[f64],
+        avg: &Averages,
+        rho_c: &VolField<f64>,
+        dt: f64,
+    ) -> FoamResult<(ImplicitFields, SolverPerformance)> {
+        let nc = fv.n_cells;
+        let alpha_star: Vec<f64> = theta.iter().map(|t| t.max(self.alpha_min)).collect();
+        let mut alpha = zero_gradient_field(fv, &self.name, alpha_star.clone());
+        let rho_cells: Vec<f64> = avg
+            .rho
+            .cell_values()
+            .iter()
+            .map(|r| r.max(self.rho_min))
+            .collect();
+        let rho = zero_gradient_field(fv, "rho", rho_cells);
+        let u_sqr = avg.u_sqr.cell_values();
+        let mut tau_prime = Vec::with_capacity(nc);
+        for c in 0..nc {
+            let d = self
+                .stress
+                .d_tau_d_alpha(alpha_star[c], rho.internal[c], u_sqr[c])
+                .ok_or_else(|| {
+                    FoamError::msg(
+                        "the implicit packing model needs a stress model with d tau / d alpha",
+                    )
+                })?;
+            tau_prime.push(d);
+        }
+        let tau_prime = zero_gradient_field(fv, "tauPrime", tau_prime);
+
+        // Gamma = (dt tau' / rho)_f; the patch values of the computed cell field are those of its
+        // zero-gradient operands.
+        let mut gamma_cells = zero_gradient_field(fv, "gamma", vec![0.0; nc]);
+        for c in 0..nc {
+            gamma_cells.internal[c] = dt * tau_prime.internal[c] / rho.internal[c];
+        }
+        for (pi, pf) in gamma_cells.patches.iter_mut().enumerate() {
+            for (i, v) in pf.value.iter_mut().enumerate() {
+                *v = dt * tau_prime.patches[pi].value[i] / rho.patches[pi].value[i];
+            }
+        }
+        let gamma = fvc::interpolate_scalar(fv, &gamma_cells, "tauPrimeByRhoAf");
+
+        // phiG = dt (g . S_f) (1 - rho_c/rho)_f.
+        let mut phi_g = SurfaceField::zeros(fv, "phiGByA", dimless(), true);
+        if self.apply_gravity {
+            let mut buoy = zero_gradient_field(fv, "buoyancy", vec![0.0; nc]);
+            for c in 0..nc {
+                buoy.internal[c] = 1.0 - rho_c.internal[c] / rho.internal[c];
+            }
+            for (pi, pf) in buoy.patches.iter_mut().enumerate() {
+                for (i, v) in pf.value.iter_mut().enumerate() {
+                    *v = 1.0 - rho_c.patches[pi].value[i] / rho.patches[pi].value[i];
+                }
+            }
+            let bf = fvc::interpolate_scalar(fv, &buoy, "buoyancy");
+            let g = self.g;
+            let gs = |s: &Vector3<f64>| g.x * s.x + g.y * s.y + g.z * s.z;
+            for f in 0..fv.n_internal {
+                phi_g.internal[f] = dt * gs(&fv.sf[f]) * bf.internal[f];
+            }
+            for (pi, p) in fv.patches.iter().enumerate() {
+                for i in 0..phi_g.patches[pi].len() {
+                    phi_g.patches[pi][i] = dt * gs(&fv.sf[p.start + i]) * bf.patches[pi][i];
+                }
+            }
+        }
+
+        // ddt(alpha) - ddt(alpha*) - laplacian(Gamma, alpha) [+ div(phiG, alpha)].
+        let mut m = fvm::ddt_euler(fv, &self.alpha_old, dt);
+        let rdt = 1.0 / dt;
+        // fvc::ddt(alpha*) moved to the source: V rdt (alpha* - alpha_old).
+        for (((s, v), a), o) in m
+            .source
+            .iter_mut()
+            .zip(&fv.v)
+            .zip(&alpha_star)
+            .zip(&self.alpha_old)
+        {
+            *s += v * (rdt * (a - o));
+        }
+        let lap = fvm::laplacian(fv, fvm::Gamma::Faces(&gamma), &alpha, self.laplacian_scheme)?;
+        m.add_scaled(&lap, -1.0);
+        if self.apply_gravity {
+            let div = fvm::div(fv, &phi_g, &alpha, self.div_scheme)?;
+            m.add_scaled(&div, 1.0);
+        }
+        let perf = m
+            .solve(fv, &mut alpha, &self.controls)?
+            .into_iter()
+            .next()
+            .ok_or_else(|| FoamError::msg(format!("no solve for {}", self.name)))?;
+        self.alpha_old.clone_from(&alpha.internal);
+
+        // phiCorrect = flux / alpha_f.
+        let (mut fi, mut fb) = m.flux(fv, &alpha);
+        let alpha_f = fvc::interpolate_scalar(fv, &alpha, "alphaf");
+        for (x, a) in fi.iter_mut().zip(&alpha_f.internal) {
+            *x /= a;
+        }
+        for (pf, pa) in fb.iter_mut().zip(&alpha_f.patches) {
+            for (x, a) in pf.iter_mut().zip(pa) {
+                *x /= a;
+            }
+        }
+        if self.apply_limiting {
+            // The mean particle flux, with zero velocity on every patch (v1912's fixed-value
+            // cloud velocity field).
+            let ub = avg.u.cell_values();
+            let sub = self.apply_gravity;
+            if sub {
+                for (x, g) in fi.iter_mut().zip(&phi_g.internal) {
+                    *x -= g;
+                }
+                for (pf, pg) in fb.iter_mut().zip(&phi_g.patches) {
+                    for (x, g) in pf.iter_mut().zip(pg) {
+                        *x -= g;
+                    }
+                }
+            }
+            for (f, corr) in fi.iter_mut().enumerate() {
+                let (o, n) = (fv.owner[f] as usize, fv.neighbour[f] as usize);
+                let w = fv.weights[f];
+                let uf = ub[o] * w + ub[n] * (1.0 - w);
+                let phi_u = uf.dot(&fv.sf[f]);
+                if phi_u * *corr < 0.0 {
+                    // A correction against the mean flux is kept whole.
+                } else if *corr > 0.0 {
+                    *corr = (*corr - phi_u).max(0.0);
+                } else {
+                    *corr = (*corr - phi_u).min(0.0);
+                }
+            }
+            if sub {
+                for (x, g) in fi.iter_mut().zip(&phi_g.internal) {
+                    *x += g;
+                }
+                for (pf, pg) in fb.iter_mut().zip(&phi_g.patches) {
+                    for (x, g) in pf.iter_mut().zip(pg) {
+                        *x += g;
+                    }
+                }
+            }
+        }
+        let u_correct = fvc::reconstruct(fv, &fi, &fb);
+        let mut phi_correct = SurfaceField::zeros(fv, "phiCorrect", dimless(), true);
+        phi_correct.internal = fi;
+        phi_correct.patches = fb;
+        Ok((
+            ImplicitFields {
+                alpha: alpha.internal,
+                phi_correct,
+                phi_g,
+                u_correct,
+            },
+            perf,
+        ))
+    }
+}
+
+/// The implicit model's correction (m/s) of a parcel in `cell`, in the tet of face `tet_face`,
+/// with barycentric cell-centre weight `y0`: the cell's correction velocity, its normal component
+/// blended linearly towards the face-flux velocity `phi_f/|S_f|` as the parcel nears the face.
+pub fn implicit_correction(
+    fv: &FvMesh,
+    fields: &ImplicitFields,
+    cell: usize,
+    tet_face: usize,
+    y0: f64,
+) -> Vector3<f64> {
+    let u = fields.u_correct[cell];
+    let s = fv.sf[tet_face];
+    let mag = s.norm();
+    let n = s / mag;
+    let phi = if tet_face < fv.n_internal {
+        fields.phi_correct.internal[tet_face]
+    } else {
+        fv.patches
+            .iter()
+            .enumerate()
+            .find(|(_, p)| tet_face >= p.start && tet_face < p.start + p.size)
+            .and_then(|(pi, p)| fields.phi_correct.patches[pi].get(tet_face - p.start))
+            .copied()
+            .unwrap_or(0.0)
+    };
+    u + n * (1.0 - y0) * (phi / mag - u.dot(&n))
+}
+
+/// The correction passes of one MPPIC cloud with their state between steps (the averages, the
+/// Gaussian sampler of stochastic isotropy, the implicit model's old volume fraction).
+#[derive(Clone, Debug)]
+pub struct CorrectionPasses {
+    settings: MppicSettings,
+    avg: Averages,
+    gauss: GaussSampler,
+    implicit: Option<ImplicitPacking>,
+    u_corr: Vec<Vector3<f64>>,
+    order: Vec<usize>,
+    /// The implicit model's fields of the last step (`None` before the first, or without it).
+    pub last_implicit: Option<ImplicitFields>,
+}
+
+impl CorrectionPasses {
+    /// Prepares the passes of `settings` for cloud `cloud` of `case`: `parcels` are those read at
+    /// the start (v1912 starts the implicit model's old volume fraction from them), `g` (m/s^2) the
+    /// case's gravity. Reads fvSchemes and fvSolution if the implicit packing model is selected.
+    pub fn new(
+        settings: &MppicSettings,
+        am: &AveragingMesh,
+        fv: &FvMesh,
+        parcels: &Parcels,
+        case: &Path,
+        cloud: &str,
+        g: Vector3<f64>,
+    ) -> FoamResult<CorrectionPasses> {
+        let implicit = match &settings.packing {
+            Some(m @ PackingModel::Implicit { .. }) => Some(ImplicitPacking::new(
+                m,
+                case,
+                cloud,
+                fv,
+                g,
+                theta(parcels, &fv.v),
+            )?),
+            _ => None,
+        };
+        Ok(CorrectionPasses {
+            settings: settings.clone(),
+            avg: Averages::new(am),
+            gauss: GaussSampler::default(),
+            implicit,
+            u_corr: Vec::new(),
+            order: Vec::new(),
+            last_implicit: None,
+        })
+    }
+
+    /// Removes the parcels a pass lost (escaped through a patch).
+    fn drop_lost(p: &mut Parcels, keep: &[bool]) {
+        if keep.iter().any(|k| !k) {
+            p.retain(keep);
+        }
+    }
+
+    /// v1912's `MPPICCloud::motion` after the linear track: damping, packing and isotropy, in that
+    /// order, on the parcels `p` moved by `motion` (its forces are off in the passes) over `dt`
+    /// (s). `fv` is the carrier mesh and `rho_c` the carrier density (kg/m^3; used by implicit
+    /// packing's gravity flux); stochastic isotropy draws from the cloud's stream `rnd`, in v1912's
+    /// parcel order (injection order, `origId`) in v1912 mode. `keep`, `fates`, `stats`,
+    /// `scratch` as in [`Motion::move_all`]; lost parcels are removed. Returns the performance of
+    /// the implicit model's solve, if any, for the log.
+    #[allow(clippy::too_many_arguments)]
+    pub fn correction_passes(
+        &mut self,
+        p: &mut Parcels,
+        motion: &mut Motion,
+        am: &AveragingMesh,
+        fv: &FvMesh,
+        dt: f64,
+        rho_c: &VolField<f64>,
+        rnd: &mut Rand48,
+        keep: &mut Vec<bool>,
+        fates: &mut Fates,
+        stats: &mut TrackStats,
+        scratch: &mut MoveScratch,
+    ) -> FoamResult<Option<SolverPerformance>> {
+        let mut perf = None;
+        if let Some(DampingModel::Relaxation { time_scale }) = &self.settings.damping {
+            self.avg.update(am, p);
+            let obt = one_by_tau_average(am, &self.avg, time_scale);
+            self.u_corr.clear();
+            for i in 0..p.len() {
+                let du = relaxation_damping_correction(am, &self.avg, &obt, p, i, dt);
+                self.u_corr.push(du);
+            }
+            motion.move_corrected(p, dt, &self.u_corr, keep, fates, stats, scratch);
+            Self::drop_lost(p, keep);
+        }
+        if let Some(model) = &self.settings.packing {
+            self.avg.update(am, p);
+            self.u_corr.clear();
+            match model {
+                PackingModel::Explicit { stress, limiting } => {
+                    let tau = stress_average(am, &self.avg, stress);
+                    for i in 0..p.len() {
+                        let du = explicit_correction(am, &self.avg, &tau, limiting, p, i, dt);
+                        self.u_corr.push(du);
+                    }
+                }
+                PackingModel::Implicit { .. } => {
+                    let Some(imp) = self.implicit.as_mut() else {
+                        return Err(FoamError::msg("implicit packing was not prepared"));
+                    };
+                    let th = theta(p, &fv.v);
+                    let (fields, sp) = imp.solve(fv, &th, &self.avg, rho_c, dt)?;
+                    perf = Some(sp);
+                    for i in 0..p.len() {
+                        let du = implicit_correction(
+                            fv,
+                            &fields,
+                            p.cell[i],
+                            p.tet_face[i],
+                            p.coords[i][0],
+                        );
+                        self.u_corr.push(du);
+                    }
+                    self.last_implicit = Some(fields);
+                }
+            }
+            motion.move_corrected(p, dt, &self.u_corr, keep, fates, stats, scratch);
+            Self::drop_lost(p, keep);
+        }
+        if let Some(IsotropyModel::Stochastic { time_scale }) = &self.settings.isotropy {
+            self.avg.update(am, p);
+            self.order.clear();
+            self.order.extend(0..p.len());
+            if motion.mode == Mode::V1912 {
+                // v1912's parcel list is in injection order in a serial run; the draws follow it.
+                self.order.sort_unstable_by_key(|&i| p.orig_id[i]);
+            }
+            stochastic_isotropy(
+                am,
+                &self.avg,
+                time_scale,
+                p,
+                dt,
+                rnd,
+                &mut self.gauss,
+                &self.order,
+            );
+        }
+        Ok(perf)
+    }
+}
