@@ -128,18 +128,6 @@ impl ImplicitPacking {
         g: Vector3<f64>,
         theta0: Vec<f64>,
     ) -> FoamResult<ImplicitPacking> {
-        let PackingModel::Implicit {
-            stress,
-            alpha_min,
-            rho_min,
-            apply_limiting,
-            apply_gravity,
-        } = model
-        else {
-            return Err(FoamError::msg(
-                "ImplicitPacking::new needs packingModel implicit",
-            ));
-        };
         let name = format!("{cloud}:alpha");
         let schemes = FvSchemes::read(case)?;
         let mut solution = FvSolution::read(case)?;
@@ -175,13 +163,41 @@ impl ImplicitPacking {
         }
         let div_scheme = schemes.div(&format!("div(phiGByA,{name})"))?;
         let laplacian_scheme = schemes.laplacian(&format!("laplacian(tauPrimeByRhoAf,{name})"))?;
-        if theta0.len() != fv.n_cells {
-            return Err(FoamError::msg(format!(
-                "implicit packing: {} start volume fractions for {} cells",
-                theta0.len(),
-                fv.n_cells
-            )));
-        }
+        Self::from_parts(
+            model,
+            name,
+            controls,
+            div_scheme,
+            laplacian_scheme,
+            g,
+            theta0,
+        )
+    }
+
+    /// The model from resolved parts: field name `name`, its solver `controls`, the convection
+    /// scheme of the gravity flux and the laplacian scheme, gravity `g` (m/s^2) and the start-up
+    /// volume fraction per cell.
+    pub fn from_parts(
+        model: &PackingModel,
+        name: String,
+        controls: SolverControls,
+        div_scheme: Interp,
+        laplacian_scheme: LaplacianScheme,
+        g: Vector3<f64>,
+        theta0: Vec<f64>,
+    ) -> FoamResult<ImplicitPacking> {
+        let PackingModel::Implicit {
+            stress,
+            alpha_min,
+            rho_min,
+            apply_limiting,
+            apply_gravity,
+        } = model
+        else {
+            return Err(FoamError::msg(
+                "ImplicitPacking needs packingModel implicit",
+            ));
+        };
         Ok(ImplicitPacking {
             stress: stress.clone(),
             alpha_min: *alpha_min,
@@ -209,6 +225,13 @@ impl ImplicitPacking {
         dt: f64,
     ) -> FoamResult<(ImplicitFields, SolverPerformance)> {
         let nc = fv.n_cells;
+        if theta.len() != nc || self.alpha_old.len() != nc {
+            return Err(FoamError::msg(format!(
+                "implicit packing: {} volume fractions ({} old) for {nc} cells",
+                theta.len(),
+                self.alpha_old.len()
+            )));
+        }
         let alpha_star: Vec<f64> = theta.iter().map(|t| t.max(self.alpha_min)).collect();
         let mut alpha = zero_gradient_field(fv, &self.name, alpha_star.clone());
         let rho_cells: Vec<f64> = avg
@@ -535,5 +558,236 @@ impl CorrectionPasses {
             );
         }
         Ok(perf)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::case::schemes::SnGrad;
+    use crate::cloud::averaging::AveragingKind;
+    use crate::cloud::parcels::Parcel;
+    use crate::cloud::track::Tracker;
+    use crate::linalg::{Smoother, SolverKind};
+    use crate::mesh::Geometry;
+    use crate::mesh::boxmesh::box_mesh;
+
+    const HC: StressModel = StressModel::HarrisCrighton {
+        alpha_packed: 0.6,
+        p_solid: 10.0,
+        beta: 2.0,
+        eps: 1e-2,
+    };
+
+    fn model(apply_gravity: bool, apply_limiting: bool) -> PackingModel {
+        PackingModel::Implicit {
+            stress: HC,
+            alpha_min: 1e-4,
+            rho_min: 1.0,
+            apply_limiting,
+            apply_gravity,
+        }
+    }
+
+    fn packing(m: &PackingModel, nc: usize) -> ImplicitPacking {
+        let controls = SolverControls::new(SolverKind::Smooth {
+            smoother: Smoother::SymGaussSeidel,
+            n_sweeps: 1,
+        })
+        .with_tolerance(1e-15, 0.0);
+        ImplicitPacking::from_parts(
+            m,
+            "kinematicCloud:alpha".into(),
+            controls,
+            Interp::Linear,
+            LaplacianScheme {
+                gamma: Interp::Linear,
+                sn_grad: SnGrad::Corrected,
+            },
+            Vector3::new(0.0, 0.0, -9.81),
+            vec![0.0; nc],
+        )
+        .expect("implicit model")
+    }
+
+    /// A column of `n` unit cells along z, and parcels at rest: `per_cell[c]` parcels of 1 mm in
+    /// cell `c`, 1e7 particles each, spread over the cell.
+    fn column(
+        n: usize,
+        per_cell: &[usize],
+    ) -> (
+        crate::mesh::PolyMesh,
+        Geometry,
+        impl Fn(&Tracker) -> Parcels,
+    ) {
+        let m = box_mesh([1, 1, n], [1.0, 1.0, n as f64]);
+        let g = Geometry::new(&m);
+        let counts = per_cell.to_vec();
+        let make = move |tr: &Tracker| {
+            let mut p = Parcels::default();
+            let mut id = 0;
+            for (c, &k) in counts.iter().enumerate() {
+                for j in 0..k {
+                    let f = (j as f64 + 0.5) / k as f64;
+                    let x = Vector3::new(0.2 + 0.6 * f, 0.7 - 0.4 * f, c as f64 + 0.1 + 0.8 * f);
+                    let b = tr.locate(x, None).expect("inside");
+                    p.push(Parcel {
+                        x,
+                        coords: b.coords,
+                        cell: b.cell,
+                        tet_face: b.tet_face,
+                        tet_pt: b.tet_pt,
+                        u: Vector3::zeros(),
+                        d: 1e-3,
+                        rho: 2500.0,
+                        n_particle: 1e7,
+                        type_id: -1,
+                        orig_id: id,
+                    });
+                    id += 1;
+                }
+            }
+            p
+        };
+        (m, g, make)
+    }
+
+    fn rho_c(fv: &FvMesh) -> VolField<f64> {
+        VolField::uniform(
+            fv,
+            "rho",
+            dimless(),
+            1.2,
+            fv.patches.iter().map(|_| Bc::Calculated).collect(),
+        )
+    }
+
+    #[test]
+    fn the_alpha_equation_conserves_volume() {
+        // Unequal cells: the stress flux moves volume from the dense cells to the dilute ones.
+        let (m, g, make) = column(5, &[60, 30, 10, 0, 5]);
+        let tr = Tracker::new(&m, &g);
+        let fv = FvMesh::new(&m, &g);
+        let am = AveragingMesh::new(AveragingKind::Dual, &m, &g, tr.base_points()).expect("am");
+        let p = make(&tr);
+        let mut avg = Averages::new(&am);
+        avg.update(&am, &p);
+        let th = theta(&p, &fv.v);
+        // 60 parcels of 1e7 particles of 1 mm in 1 m^3: alpha = 0.314.
+        assert!((th[0] - 60.0 * 1e7 * (PI / 6.0 * 1e-9)).abs() < 1e-15);
+        let dt = 0.01;
+        for gravity in [false, true] {
+            let mut imp = packing(&model(gravity, false), fv.n_cells);
+            let (f, perf) = imp.solve(&fv, &th, &avg, &rho_c(&fv), dt).expect("solve");
+            assert!(perf.converged, "{perf}");
+            let star: Vec<f64> = th.iter().map(|t| t.max(1e-4)).collect();
+            let before: f64 = star.iter().zip(&fv.v).map(|(a, v)| a * v).sum();
+            let after: f64 = f.alpha.iter().zip(&fv.v).map(|(a, v)| a * v).sum();
+            // Only the gravity flux crosses the walls: out through the bottom with the bottom
+            // cell's alpha (zero gradient), in through the top with the top cell's. The equation
+            // is V (alpha - alpha*)/dt + sum of face fluxes = 0.
+            let out: f64 = f.phi_g.patches[0]
+                .iter()
+                .enumerate()
+                .map(|(i, phi)| phi * f.alpha[fv.patches[0].face_cells[i] as usize])
+                .sum();
+            assert!(
+                (after - before + dt * out).abs() < 1e-13 * before,
+                "gravity {gravity}: {before} -> {after}, boundary outflow {out}"
+            );
+            assert_ne!(
+                f.alpha, star,
+                "gravity {gravity}: the equation moved volume"
+            );
+            // The correction flux times alpha_f is the equation's own face flux: cell by cell,
+            // V (alpha - alpha*)/dt plus its net outflow vanishes.
+            let mut res: Vec<f64> = (0..fv.n_cells)
+                .map(|c| fv.v[c] * (f.alpha[c] - star[c]) / dt)
+                .collect();
+            for face in 0..fv.n_internal {
+                let (o, n) = (fv.owner[face] as usize, fv.neighbour[face] as usize);
+                let w = fv.weights[face];
+                let flux = f.phi_correct.internal[face] * (w * f.alpha[o] + (1.0 - w) * f.alpha[n]);
+                res[o] += flux;
+                res[n] -= flux;
+            }
+            for (i, c) in fv.patches[0].face_cells.iter().enumerate() {
+                res[*c as usize] += f.phi_correct.patches[0][i] * f.alpha[*c as usize];
+            }
+            for (c, r) in res.iter().enumerate() {
+                assert!(r.abs() < 1e-12, "gravity {gravity}, cell {c}: residual {r}");
+            }
+            if !gravity {
+                assert_eq!(out, 0.0);
+                // The stress flux goes down the volume-fraction gradient: out of the densest cell.
+                assert!(f.alpha[0] < star[0] && f.alpha[1] > star[1] - 1e-3);
+                assert!(f.u_correct[0].z > 0.0, "{:?}", f.u_correct[0]);
+            }
+        }
+    }
+
+    #[test]
+    fn a_uniform_alpha_below_packing_needs_no_correction() {
+        let (m, g, make) = column(4, &[20, 20, 20, 20]);
+        let tr = Tracker::new(&m, &g);
+        let fv = FvMesh::new(&m, &g);
+        let am = AveragingMesh::new(AveragingKind::Basic, &m, &g, tr.base_points()).expect("am");
+        let p = make(&tr);
+        let mut avg = Averages::new(&am);
+        avg.update(&am, &p);
+        let th = theta(&p, &fv.v);
+        assert!(th.iter().all(|t| *t == th[0] && *t < 0.6), "{th:?}");
+        for limiting in [false, true] {
+            let mut imp = packing(&model(false, limiting), fv.n_cells);
+            let (f, _) = imp.solve(&fv, &th, &avg, &rho_c(&fv), 1e-3).expect("solve");
+            assert!(f.alpha.iter().all(|a| (a - th[0]).abs() < 1e-15 * th[0]));
+            assert!(f.phi_correct.internal.iter().all(|x| x.abs() < 1e-18));
+            for i in 0..p.len() {
+                let du = implicit_correction(&fv, &f, p.cell[i], p.tet_face[i], p.coords[i][0]);
+                assert!(du.norm() < 1e-15, "parcel {i}: {du}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_blend_reaches_the_face_flux_velocity_at_the_face() {
+        let m = box_mesh([1, 1, 2], [1.0, 1.0, 2.0]);
+        let g = Geometry::new(&m);
+        let fv = FvMesh::new(&m, &g);
+        let mut phi = SurfaceField::zeros(&fv, "phiCorrect", dimless(), true);
+        phi.internal[0] = 0.3;
+        for (i, v) in phi.patches[0].iter_mut().enumerate() {
+            *v = -0.1 * (i as f64 + 1.0);
+        }
+        let u_cell = Vector3::new(0.05, -0.02, 0.1);
+        let f = ImplicitFields {
+            alpha: vec![0.1; 2],
+            phi_correct: phi.clone(),
+            phi_g: SurfaceField::zeros(&fv, "phiGByA", dimless(), true),
+            u_correct: vec![u_cell; 2],
+        };
+        // Internal face 0 (between the two cells, area 1, normal +z) and every boundary face.
+        let faces = std::iter::once((0usize, 0.3))
+            .chain((0..fv.patches[0].size).map(|i| (fv.patches[0].start + i, phi.patches[0][i])));
+        for (face, phi_f) in faces {
+            let cell = if face < fv.n_internal {
+                0
+            } else {
+                fv.patches[0].face_cells[face - fv.patches[0].start] as usize
+            };
+            let n = fv.sf[face] / fv.mag_sf[face];
+            let at_face = implicit_correction(&fv, &f, cell, face, 0.0);
+            assert!(
+                (at_face.dot(&n) - phi_f / fv.mag_sf[face]).abs() < 1e-15,
+                "face {face}"
+            );
+            let tangential = |v: Vector3<f64>| v - n * v.dot(&n);
+            assert!((tangential(at_face) - tangential(u_cell)).norm() < 1e-15);
+            assert_eq!(implicit_correction(&fv, &f, cell, face, 1.0), u_cell);
+            // Halfway: the mean of the two normal components.
+            let half = implicit_correction(&fv, &f, cell, face, 0.5);
+            let mean = 0.5 * (u_cell.dot(&n) + phi_f / fv.mag_sf[face]);
+            assert!((half.dot(&n) - mean).abs() < 1e-15, "face {face}");
+        }
     }
 }
