@@ -219,7 +219,12 @@ impl Scene {
         } else {
             Ok(format!("particles up to {ratio:.3} cells across"))
         };
-        let packing = Err("dilute or one-way cloud: packingModel none".to_string());
+        // The MPPIC correction passes run whenever the case selects them (v1912 applies them in
+        // dilute clouds too).
+        let packing = match cloud.filter(|c| c.active).map(|c| &c.mppic) {
+            Some(m) if !m.is_none() => Ok(m.describe()),
+            _ => Err("packingModel, dampingModel and isotropyModel none".to_string()),
+        };
         if matches!(carrier_mode, CarrierMode::Frozen(_)) && cloud_state.is_err() {
             return Err(FoamError::msg(format!(
                 "{}: nothing to compute: the fluid is at rest and there is no active cloud",

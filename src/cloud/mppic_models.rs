@@ -113,6 +113,27 @@ impl MppicSettings {
         self.packing.is_none() && self.damping.is_none() && self.isotropy.is_none()
     }
 
+    /// The selections in words, for the scene's log line (`packingModel implicit, dampingModel
+    /// none, isotropyModel stochastic`).
+    pub fn describe(&self) -> String {
+        let packing = match &self.packing {
+            None => "none",
+            Some(PackingModel::Explicit { .. }) => "explicit",
+            Some(PackingModel::Implicit { .. }) => "implicit",
+        };
+        let damping = if self.damping.is_some() {
+            "relaxation"
+        } else {
+            "none"
+        };
+        let isotropy = if self.isotropy.is_some() {
+            "stochastic"
+        } else {
+            "none"
+        };
+        format!("packingModel {packing}, dampingModel {damping}, isotropyModel {isotropy}")
+    }
+
     /// Reads the three selections from `sub` (the cloud's `subModels`); `fv_solution_solvers` is the
     /// `solvers` dictionary of `system/fvSolution` (needed by the implicit packing model) and
     /// `cloud` the cloud's name (`kinematicCloud`).
