@@ -400,6 +400,8 @@ pub fn implicit_correction(
     let s = fv.sf[tet_face];
     let mag = s.norm();
     let n = s / mag;
+    // A face of an `empty` patch holds no flux value (v1912 indexes its zero-size patch field
+    // there; not checked against it); 0 only removes the out-of-plane part of the correction.
     let phi = if tet_face < fv.n_internal {
         fields.phi_correct.internal[tet_face]
     } else {
@@ -475,8 +477,9 @@ impl CorrectionPasses {
     /// (s). `fv` is the carrier mesh and `rho_c` the carrier density (kg/m^3; used by implicit
     /// packing's gravity flux); stochastic isotropy draws from the cloud's stream `rnd`, in v1912's
     /// parcel order (injection order, `origId`) in v1912 mode. `keep`, `fates`, `stats`,
-    /// `scratch` as in [`Motion::move_all`]; lost parcels are removed. Returns the performance of
-    /// the implicit model's solve, if any, for the log.
+    /// `scratch` as in [`Motion::move_all`]; lost parcels are removed, and `keep` is left all true
+    /// for the parcels that remain. Returns the performance of the implicit model's solve, if any,
+    /// for the log (v1912 prints it before the cloud summary).
     #[allow(clippy::too_many_arguments)]
     pub fn correction_passes(
         &mut self,
@@ -557,6 +560,9 @@ impl CorrectionPasses {
                 &self.order,
             );
         }
+        // Lost parcels are gone already: a caller that filters by `keep` afterwards keeps all.
+        keep.clear();
+        keep.resize(p.len(), true);
         Ok(perf)
     }
 }
