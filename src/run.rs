@@ -536,6 +536,44 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         rng = r;
     }
     let mut start_fields = read_start_fields(&start_dir)?;
+    // The MPPIC correction passes (damping, packing, isotropy) and what they need: the averaging
+    // mesh, the carrier mesh and the (frozen, uniform) carrier density.
+    let mut mppic = if settings.mppic.is_none() {
+        None
+    } else {
+        let kind = settings
+            .averaging_method
+            .as_deref()
+            .and_then(crate::cloud::averaging::AveragingKind::from_name)
+            .ok_or_else(|| {
+                FoamError::msg(
+                    "an MPPIC cloud needs solution.averagingMethod (basic, dual, moment)",
+                )
+            })?;
+        let am =
+            crate::cloud::averaging::AveragingMesh::new(kind, &mesh, &geom, tracker.base_points())?;
+        let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
+        let rho_c = crate::field::VolField::uniform(
+            &fv,
+            &carrier.field("rho"),
+            foam::Dims::Numeric(vec![1.0, -3.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            carrier.rho,
+            fv.patches
+                .iter()
+                .map(|_| crate::field::Bc::Calculated)
+                .collect(),
+        );
+        let passes = crate::cloud::packing::CorrectionPasses::new(
+            &settings.mppic,
+            &am,
+            &fv,
+            &parcels,
+            case,
+            &cloud_name,
+            g,
+        )?;
+        Some((am, fv, rho_c, passes))
+    };
     let dt = control.delta_t;
     let mut write_index: i64 = 0;
     let mut summary = RunSummary::default();
@@ -764,6 +802,28 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
         summary.move_seconds += t_move.elapsed().as_secs_f64();
         summary.parcel_steps += parcels.len() as u64;
+        // The MPPIC correction passes (forces off, so they add nothing to the exchange; v1912 runs
+        // them before scaling the sources, which is the same).
+        if let Some((am, fv, rho_c, passes)) = mppic.as_mut() {
+            let t_pass = std::time::Instant::now();
+            let perf = passes.correction_passes(
+                &mut parcels,
+                &mut motion,
+                am,
+                fv,
+                dt,
+                rho_c,
+                &mut rng,
+                &mut keep,
+                &mut fates,
+                &mut stats,
+                &mut move_scratch,
+            )?;
+            summary.move_seconds += t_pass.elapsed().as_secs_f64();
+            if let Some(perf) = perf {
+                log.push_str(&format!("{perf}\n"));
+            }
+        }
         // Write control (Time::operator++ in v1912).
         let write_now = control.write_now(index, t, start, dt, &mut write_index);
         let last = t >= control.end_time - 0.5 * dt;
