@@ -138,12 +138,12 @@ fn bad_cloud_input_is_refused_clearly() {
         "bad-force",
         "constant/kinematicCloudProperties",
         "gravity;",
-        "gravity;\n        sphereDrag;",
+        "gravity;\n        SaffmanMeiLiftForce;",
     );
     run_fails(
         &c,
         &[
-            "kinematicCloudProperties:57:9: particle force 'sphereDrag' is read but the parcel integration does not apply it yet",
+            "kinematicCloudProperties:57:9: particle force 'SaffmanMeiLiftForce' is a v1912 model that coarsefoam does not implement",
         ],
     );
 }
