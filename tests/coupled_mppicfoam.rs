@@ -235,3 +235,84 @@ fn drag_alphac_field_missing_is_an_error_at_its_line() {
     );
     assert!(!dir.join("0.0002").exists());
 }
+
+/// A cloud step that produces a NaN velocity stops the run naming the parcel and keeps the last
+/// complete time directory. The parcels are injected in step 2 with a density of 1e-320 kg/m^3:
+/// their mass underflows to zero and v1912's force sums divide 0 by 0.
+#[test]
+fn a_nan_parcel_velocity_stops_the_run_keeping_the_last_time() {
+    let dir = common::scratch("coupled_column_nan").join("case");
+    column(
+        &dir,
+        3,
+        &[(
+            "constant/kinematicCloudProperties",
+            "s/^( *)rho0 .*/\\1rho0 1e-320;/; s/^( *)SOI .*/\\1SOI 0.0003;/",
+        )],
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
+        .args(["run", "--compat", "v1912"])
+        .arg(&dir)
+        .output()
+        .expect("coarsefoam runs");
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("Time = 0.0004") && e.contains("origId 0") && e.contains("NaN"),
+        "{e}"
+    );
+    assert!(dir.join("0.0002/uniform/time").is_file());
+    assert!(dir.join("0.0002/p").is_file());
+    assert!(!dir.join("0.0004").exists());
+}
+
+/// The default mode's coupled run gives the same files on 1 and 2 threads (the exchange is gathered
+/// per cell in a fixed order), and stays close to v1912's run.
+#[test]
+fn default_mode_is_thread_independent_and_near_v1912() {
+    let base = common::scratch("coupled_column_threads");
+    let one = base.join("one");
+    column(&one, 20, &[]);
+    let two = base.join("two");
+    let compat = base.join("compat");
+    common::copy_tree(&one, &two);
+    common::copy_tree(&one, &compat);
+    for (dir, threads, mode) in [
+        (&one, "1", None),
+        (&two, "2", None),
+        (&compat, "2", Some("v1912")),
+    ] {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_coarsefoam"));
+        cmd.arg("run").env("RAYON_NUM_THREADS", threads);
+        if let Some(m) = mode {
+            cmd.args(["--compat", m]);
+        }
+        let out = cmd.arg(dir).output().expect("coarsefoam runs");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    for f in [
+        "U.air",
+        "p",
+        "alpha.air",
+        "kinematicCloud:UTrans",
+        "kinematicCloud:UCoeff",
+        "lagrangian/kinematicCloud/U",
+        "lagrangian/kinematicCloud/positions",
+    ] {
+        let a = std::fs::read(one.join("0.004").join(f)).expect("file");
+        let b = std::fs::read(two.join("0.004").join(f)).expect("file");
+        assert!(a == b, "{f} differs between 1 and 2 threads");
+    }
+    // The default mode integrates the drag exactly over each sub-step (v1912: implicit Euler) and
+    // moves the parcels injected in a step once (v1912 moves them in the injection and again for
+    // the whole step, so its parcels are one step ahead: half the velocity after step 1). After 20
+    // steps the parcels agree to that step's difference. (U.air is not compared: in this closed
+    // column it comes from ddt(alpha_c), i.e. from the steps where parcels cross faces.)
+    let c = compare_cloud(&compat, &one, "kinematicCloud", "0.004").expect("compare");
+    assert!(c.max_du_rel < 0.06, "velocities {}", c.max_du_rel);
+    assert!(c.max_dx_rel < 1e-4, "positions {}", c.max_dx_rel);
+}

@@ -740,8 +740,18 @@ struct Coeffs {
 /// solution of dU/dt = A - bU over h is U + (A - bU) h phi1(bh), its displacement
 /// U h phi1(bh) + A h^2 phi2(bh).
 fn phi12(x: f64) -> (f64, f64) {
-    if x.abs() < 1e-4 {
-        (1.0 - x / 2.0 + x * x / 6.0, 0.5 - x / 6.0 + x * x / 24.0)
+    if x.abs() < 1.0 {
+        // The closed forms cancel for small x: sum the series (-x)^k / (k+1)! and / (k+2)!; 20
+        // terms reach round-off below |x| = 1.
+        let (mut t1, mut t2) = (1.0, 0.5);
+        let (mut s1, mut s2) = (0.0, 0.0);
+        for k in 0..20 {
+            s1 += t1;
+            s2 += t2;
+            t1 *= -x / (k as f64 + 2.0);
+            t2 *= -x / (k as f64 + 3.0);
+        }
+        (s1, s2)
     } else {
         let e = -(-x).exp_m1();
         (e / x, (x - e) / (x * x))
@@ -1130,6 +1140,38 @@ impl Motion<'_, '_> {
             stats.tri_steps += st.tri_steps;
             stats.recoveries += st.recoveries;
             stats.abandoned += st.abandoned;
+        }
+    }
+}
+
+#[cfg(test)]
+mod forced_tests {
+    use super::phi12;
+
+    /// phi1, phi2 against accurate references (expm1; the alternating series of phi2 below 1),
+    /// on both sides of the switch to the short series.
+    #[test]
+    fn phi_functions_match_accurate_references() {
+        for x in [0.0, 1e-8, 1e-5, 0.99e-4, 1.01e-4, 1e-2, 0.5, 3.0, 40.0] {
+            let (p1, p2) = phi12(x);
+            let r1 = if x == 0.0 {
+                1.0
+            } else {
+                -(-x as f64).exp_m1() / x
+            };
+            let r2 = if x <= 1.0 {
+                // sum over k of (-x)^k / (k + 2)!
+                let (mut term, mut sum) = (0.5, 0.0);
+                for k in 0..40 {
+                    sum += term;
+                    term *= -x / (k as f64 + 3.0);
+                }
+                sum
+            } else {
+                (x - 1.0 + (-x as f64).exp()) / (x * x)
+            };
+            assert!((p1 / r1 - 1.0).abs() < 1e-13, "phi1({x}) {p1} vs {r1}");
+            assert!((p2 / r2 - 1.0).abs() < 1e-13, "phi2({x}) {p2} vs {r2}");
         }
     }
 }
