@@ -1154,11 +1154,7 @@ mod forced_tests {
     fn phi_functions_match_accurate_references() {
         for x in [0.0, 1e-8, 1e-5, 0.99e-4, 1.01e-4, 1e-2, 0.5, 3.0, 40.0] {
             let (p1, p2) = phi12(x);
-            let r1 = if x == 0.0 {
-                1.0
-            } else {
-                -(-x as f64).exp_m1() / x
-            };
+            let r1 = if x == 0.0 { 1.0 } else { -(-x).exp_m1() / x };
             let r2 = if x <= 1.0 {
                 // sum over k of (-x)^k / (k + 2)!
                 let (mut term, mut sum) = (0.5, 0.0);
@@ -1168,7 +1164,7 @@ mod forced_tests {
                 }
                 sum
             } else {
-                (x - 1.0 + (-x as f64).exp()) / (x * x)
+                (x - 1.0 + (-x).exp()) / (x * x)
             };
             assert!((p1 / r1 - 1.0).abs() < 1e-13, "phi1({x}) {p1} vs {r1}");
             assert!((p2 / r2 - 1.0).abs() < 1e-13, "phi2({x}) {p2} vs {r2}");
