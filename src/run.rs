@@ -171,7 +171,8 @@ fn cell_theta(p: &Parcels, order: Option<&[usize]>, volumes: &[f64], theta: &mut
 
 /// The carrier values the parcels read in this step (v1912 builds them when the step's tracking
 /// data is made: the fields of the previous step): rho, U and mu by `schemes`, alpha_c, and DUcDt
-/// = ddt(U) + U & grad(U) when `du_dt` names its scheme (its patch values are the adjacent cells').
+/// = ddt(U) + U & grad(U) when `du_dt` names its scheme (`v1912`: ddt(U) is zero, as v1912
+/// evaluates it).
 #[allow(clippy::too_many_arguments)]
 fn fill_carrier(
     cs: &mut CarrierState,
@@ -182,6 +183,7 @@ fn fill_carrier(
     du_dt: Option<Interpolation>,
     rho: f64,
     dt: f64,
+    v1912: bool,
 ) -> FoamResult<()> {
     let nc = fv.n_cells;
     let none = || FoamError::msg("cellPoint interpolation without point weights");
@@ -215,19 +217,44 @@ fn fill_carrier(
     }
     cs.alpha_c.clone_from(&flow.alpha.internal);
     if let Some(scheme) = du_dt {
-        let (g, _) = crate::fv::fvc::grad_vector(fv, u);
+        let (g, gb) = crate::fv::fvc::grad_vector(fv, u);
         let old = &flow.u_old().internal;
         let r = 1.0 / dt;
         let cells: Vec<Vector3<f64>> = (0..nc)
             .map(|c| {
                 let uc = u.internal[c];
-                (uc - old[c]) * r + g[c].transpose() * uc
+                let conv = g[c].transpose() * uc;
+                if v1912 {
+                    // v1912 evaluates ddt(Uc) after the time increment has moved Uc's old value
+                    // up to the current one: it is zero.
+                    Vector3::zeros() + conv
+                } else {
+                    (uc - old[c]) * r + conv
+                }
             })
             .collect();
-        let patches: Vec<Vec<Vector3<f64>>> = fv
+        // The expression's patch values: ddt of the patch values plus U_b & grad(U)_b.
+        let old_p = &flow.u_old().patches;
+        let patches: Vec<Vec<Vector3<f64>>> = u
             .patches
             .iter()
-            .map(|p| p.face_cells.iter().map(|c| cells[*c as usize]).collect())
+            .zip(&gb)
+            .zip(old_p)
+            .map(|((up, gp), op)| {
+                up.value
+                    .iter()
+                    .zip(gp)
+                    .zip(&op.value)
+                    .map(|((ub, gbf), ob)| {
+                        let conv = gbf.transpose() * ub;
+                        if v1912 {
+                            Vector3::zeros() + conv
+                        } else {
+                            (ub - ob) * r + conv
+                        }
+                    })
+                    .collect()
+            })
             .collect();
         let pr: Vec<&[Vector3<f64>]> = patches.iter().map(|v| v.as_slice()).collect();
         let f = cs.du_dt.get_or_insert_with(CarrierField::default);
@@ -712,6 +739,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                     ds,
                     carrier.rho,
                     dt,
+                    opts.mode == Mode::V1912,
                 )?;
             }
             let pf = ParcelForces {

@@ -316,3 +316,65 @@ fn default_mode_is_thread_independent_and_near_v1912() {
     assert!(c.max_du_rel < 0.06, "velocities {}", c.max_du_rel);
     assert!(c.max_dx_rel < 1e-4, "positions {}", c.max_dx_rel);
 }
+
+/// The other forces, integration and source schemes on a short run: cellValueSourceCorrection
+/// (the serial path), pressureGradient and virtualMass (DUcDt by cellPoint), nonSphereDrag, the
+/// analytical integration, and the explicit source scheme with relaxation 0.5.
+#[test]
+fn column_force_and_scheme_variants_equal_mppicfoam() {
+    let dudt = r"s/^( *)mu.air( +)cell;/\1mu.air\2cell;\n\1DUcDt cellPoint;/";
+    let variants = [
+        (
+            "cvsc",
+            r"s/^( *)cellValueSourceCorrection .*/\1cellValueSourceCorrection on;/".to_string(),
+        ),
+        (
+            "pgrad",
+            format!(r"s/^( *)gravity;/\1gravity;\n\1pressureGradient {{ U U.air; }}/; {dudt}"),
+        ),
+        (
+            "vmass",
+            format!(r"s/^( *)gravity;/\1gravity;\n\1virtualMass {{ U U.air; Cvm 0.5; }}/; {dudt}"),
+        ),
+        (
+            "nonsphere",
+            "s/ErgunWenYuDrag/nonSphereDrag/; s/alphac alpha.air;/phi 0.8;/".to_string(),
+        ),
+        (
+            "analytical",
+            r"s/^( *)U( +)Euler;/\1U\2analytical;/".to_string(),
+        ),
+        (
+            "explicit",
+            r"s/^( *)U( +)semiImplicit 1;/\1U\2explicit 0.5;/".to_string(),
+        ),
+    ];
+    for (name, expr) in &variants {
+        let (of, cf, log_of, log_cf) = run_both(
+            &format!("coupled_column_{name}"),
+            5,
+            &[("constant/kinematicCloudProperties", expr)],
+        );
+        let props = std::fs::read_to_string(cf.join("constant/kinematicCloudProperties"))
+            .expect("properties");
+        let marker = match *name {
+            "cvsc" => "cellValueSourceCorrection on;",
+            "pgrad" => "pressureGradient { U U.air; }",
+            "vmass" => "Cvm 0.5;",
+            "nonsphere" => "phi 0.8;",
+            "analytical" => "analytical;",
+            _ => "explicit 0.5;",
+        };
+        assert!(props.contains(marker), "{name}: the sed did not apply");
+        check_fields(&of, &cf, "0.001", 1e-9, 1e-11);
+        for f in ["kinematicCloud:UTrans", "kinematicCloud:UCoeff"] {
+            let d = compare_field(&of, &cf, "0.001", f).expect("compare");
+            assert!(
+                d.max_internal_rel <= 1e-9,
+                "{name} {f}: {}",
+                d.max_internal_rel
+            );
+        }
+        check_log(&log_of, &log_cf, 5);
+    }
+}
