@@ -132,7 +132,8 @@ fn u_correct_diff(a: &Path, b: &Path, time: &str) -> (f64, f64) {
 }
 
 /// Runs the variant for `steps` steps in both codes and checks parcels and logs to `tol`.
-fn crosscheck(v: &Variant, steps: u32, tol: f64) -> (PathBuf, PathBuf) {
+/// Returns both case directories and MPPICFoam's log.
+fn crosscheck(v: &Variant, steps: u32, tol: f64) -> (PathBuf, PathBuf, String) {
     let of = common::scratch(&format!("packing-{}-{steps}-of", v.name));
     let cf = common::scratch(&format!("packing-{}-{steps}-cf", v.name));
     prepare(&of, v, steps);
@@ -194,7 +195,7 @@ fn crosscheck(v: &Variant, steps: u32, tol: f64) -> (PathBuf, PathBuf) {
         println!("    log `{k}`: max difference {:.3e} of {scale:.3e}", worst);
         assert!(worst <= tol * scale, "{k}: {va:?} vs {vb:?}");
     }
-    (of, cf)
+    (of, cf, of_log)
 }
 
 const IMPLICIT: Variant = Variant {
@@ -205,11 +206,32 @@ const IMPLICIT: Variant = Variant {
 #[test]
 fn implicit_packing_equals_mppicfoam_after_1_and_100_steps() {
     crosscheck(&IMPLICIT, 1, 1e-9);
-    let (of, _) = crosscheck(&IMPLICIT, 100, 1e-6);
+    let (of, _, _) = crosscheck(&IMPLICIT, 100, 1e-6);
     // The check is not empty: the packing correction moved the parcels (about -2 mm/s at t = 0.02
     // in v1912's own output).
     let (_, scale) = u_correct_diff(&of, &of, "0.02");
     assert!(scale > 1e-3, "max |UCorrect| = {scale}");
+}
+
+#[test]
+fn implicit_packing_with_gravity_into_a_packed_bed_equals_mppicfoam() {
+    // With the gravity force the parcels fall onto the bottom wall and pack: by t = 0.1 s (500
+    // steps) the largest cell volume fraction is 0.614, above alphaPacked (0.6), where the stress
+    // is stiff. Round-off differences grow there (measured: 3e-14 in positions at 0.1 s, 1e-12 at
+    // 0.14 s, 1e-5 at 0.15 s as the bed settles), so the check stops at 0.1 s.
+    let v = Variant {
+        name: "bed",
+        cloud: |t| t.replace("//gravity;", "gravity;"),
+    };
+    let (_, _, log) = crosscheck(&v, 500, 1e-9);
+    let max = cloud_lines(&log)["Max cell volume fraction"]
+        .iter()
+        .map(|v| v[0])
+        .fold(0.0, f64::max);
+    assert!(
+        max > 0.6,
+        "the bed did not pack: max cell volume fraction {max}"
+    );
 }
 
 #[test]
@@ -225,7 +247,7 @@ fn explicit_packing_with_basic_averaging_and_gravity_equals_mppicfoam() {
         },
     };
     crosscheck(&v, 1, 1e-9);
-    let (of, _) = crosscheck(&v, 100, 1e-6);
+    let (of, _, _) = crosscheck(&v, 100, 1e-6);
     let (_, scale) = u_correct_diff(&of, &of, "0.02");
     assert!(scale > 1e-5, "max |UCorrect| = {scale}");
 }
@@ -253,7 +275,7 @@ fn stochastic_isotropy_equals_mppicfoam_draw_for_draw() {
             t.replace("//gravity;", "gravity;")
         },
     };
-    let (of, _) = crosscheck(&v, 20, 1e-6);
+    let (of, _, _) = crosscheck(&v, 20, 1e-6);
     // The resampling gave the parcels sideways velocities (none without isotropy).
     let p = Parcels::read(&of.join("0.004"), "kinematicCloud").expect("read");
     let side =
