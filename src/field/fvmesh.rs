@@ -81,6 +81,11 @@ pub struct FvMesh {
 }
 
 impl FvMesh {
+    /// The face areas (m^2) of patch `p`'s faces.
+    pub fn patch_mag_sf(&self, p: &FvPatch) -> &[f64] {
+        &self.mag_sf[p.start..p.start + p.size]
+    }
+
     /// Builds the finite-volume data of a mesh, coupling its cyclic patches; an error if a cyclic
     /// pair does not match (see [`super::cyclic::couple`]).
     pub fn try_new(mesh: &PolyMesh, geom: &Geometry) -> crate::foam::FoamResult<FvMesh> {

@@ -6,6 +6,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod cyclic;
+pub mod function1;
 pub mod fvmesh;
 pub mod patch;
 pub mod value;
@@ -16,6 +17,7 @@ use std::path::{Path, PathBuf};
 use crate::foam::write::WriteOptions;
 use write::{FieldText, PatchEntry, write_field};
 
+pub use function1::Function1;
 pub use fvmesh::{FvMesh, FvPatch};
 pub use patch::{Bc, PatchField};
 pub use value::FieldValue;
@@ -267,11 +269,15 @@ pub fn read_values<T: FieldValue>(d: &Dict, key: &str, n: usize) -> FoamResult<V
     }
 }
 
+/// Reads the condition of one patch; `time` (s) is the time of the field's directory, at which
+/// the time-dependent conditions are evaluated as OpenFOAM does when it constructs them.
 fn parse_bc<T: FieldValue>(
     d: &Dict,
+    mesh: &FvMesh,
     patch: &FvPatch,
     internal: &[T],
     field: &str,
+    time: f64,
 ) -> FoamResult<PatchField<T>> {
     let te = d.require("type")?;
     let ty = d.word("type")?;
@@ -338,6 +344,70 @@ fn parse_bc<T: FieldValue>(
             },
             value_or(d)?.unwrap_or_else(zeros),
         ),
+        "outletInlet" => (
+            Bc::OutletInlet {
+                outlet: read_values(d, "outletValue", n)?,
+                frac: vec![0.0; n],
+                phi: d.word_or("phi", "phi")?.to_string(),
+            },
+            value_or(d)?.unwrap_or_else(zeros),
+        ),
+        "uniformFixedValue" => (
+            Bc::UniformFixedValue(Function1::<T>::read(d, "uniformValue")?),
+            zeros(),
+        ),
+        "flowRateInletVelocity" if T::N == 3 => {
+            for k in ["massFlowRate", "extrapolateProfile"] {
+                if let Some(e) = d.get(k)
+                    && (k == "massFlowRate" || d.switch(k)?)
+                {
+                    return Err(FoamError::at(
+                        &e.pos,
+                        format!(
+                            "flowRateInletVelocity: '{k}' is not supported (give \
+                             volumetricFlowRate, a uniform profile)"
+                        ),
+                    ));
+                }
+            }
+            let f = Function1::<f64>::read(d, "volumetricFlowRate")?;
+            (
+                Bc::FlowRateInletVelocity(f),
+                value_or(d)?.unwrap_or_else(zeros),
+            )
+        }
+        "totalPressure" if T::N == 1 => {
+            // rho does not enter the kinematic form.
+            for (k, default) in [("psi", "none"), ("gamma", "1")] {
+                if let Some(e) = d.get(k) {
+                    let w = crate::foam::value::Entry::stream(e)?;
+                    let got = match w {
+                        [Item::Word(x)] => x.clone(),
+                        [x] => x.as_f64().map(|v| v.to_string()).unwrap_or_default(),
+                        _ => String::new(),
+                    };
+                    if got != default {
+                        return Err(FoamError::at(
+                            &e.pos,
+                            format!(
+                                "totalPressure: '{k} {got}' is not supported; coarsefoam has the \
+                                 incompressible form only (kinematic p, psi none, gamma 1)"
+                            ),
+                        ));
+                    }
+                }
+            }
+            let p0 = read_values(d, "p0", n)?;
+            let value = value_or(d)?.unwrap_or_else(|| p0.clone());
+            (
+                Bc::TotalPressure {
+                    p0,
+                    u: d.word_or("U", "U")?.to_string(),
+                    phi: d.word_or("phi", "phi")?.to_string(),
+                },
+                value,
+            )
+        }
         "pressureInletOutletVelocity" if T::N == 3 => {
             if let Some(e) = d.get("tangentialVelocity") {
                 return Err(FoamError::at(
@@ -365,12 +435,21 @@ fn parse_bc<T: FieldValue>(
         }
     };
     let mut pf = PatchField { bc, value };
+    // uniformFixedValue always takes its function's value; flowRateInletVelocity keeps a `value`
+    // the file gives until the first update (v1912's constructors).
+    if matches!(pf.bc, Bc::UniformFixedValue(_))
+        || (matches!(pf.bc, Bc::FlowRateInletVelocity(_)) && !d.contains("value"))
+    {
+        pf.update_time(patch, mesh.patch_mag_sf(patch), time)
+            .map_err(|e| FoamError::at(&te.pos, format!("field '{field}': {e}")))?;
+    }
     // OpenFOAM evaluates gradient-type and constraint conditions when it reads them; the others
     // keep the value the file gives.
     let keeps_value = matches!(
         pf.bc,
         Bc::ExtrapolatedCalculated
             | Bc::InletOutlet { .. }
+            | Bc::OutletInlet { .. }
             | Bc::PressureInletOutletVelocity { .. }
     );
     if !keeps_value || !d.contains("value") {
@@ -459,10 +538,16 @@ impl<T: FieldValue> VolField<T> {
         let internal = read_values::<T>(&f.body, "internalField", mesh.n_cells)?;
         let bf = f.body.dict("boundaryField")?;
         let matched = match_patches(bf, mesh, &name)?;
+        // Field files live in time directories named by their time.
+        let time = path
+            .parent()
+            .and_then(Path::file_name)
+            .and_then(|n| n.to_str()?.parse::<f64>().ok())
+            .unwrap_or(0.0);
         let mut patches = Vec::with_capacity(mesh.patches.len());
         for (p, d) in mesh.patches.iter().zip(matched) {
             let pf = match d {
-                Some(d) => parse_bc(d, p, &internal, &name)?,
+                Some(d) => parse_bc(d, mesh, p, &internal, &name, time)?,
                 None if p.is_empty_patch() => PatchField {
                     bc: Bc::Empty,
                     value: Vec::new(),
@@ -486,6 +571,16 @@ impl<T: FieldValue> VolField<T> {
         }
     }
 
+    /// Sets the time-dependent patch values for time `t` (s) (uniformFixedValue,
+    /// flowRateInletVelocity).
+    pub fn update_time(&mut self, mesh: &FvMesh, t: f64) -> FoamResult<()> {
+        for (pf, p) in self.patches.iter_mut().zip(&mesh.patches) {
+            pf.update_time(p, mesh.patch_mag_sf(p), t)
+                .map_err(|e| FoamError::msg(format!("field '{}': {e}", self.name)))?;
+        }
+        Ok(())
+    }
+
     /// Updates the flux-dependent patch conditions from the face flux `phi`.
     pub fn update_fluxes(&mut self, mesh: &FvMesh, phi: &SurfaceField) {
         for ((pf, p), f) in self.patches.iter_mut().zip(&mesh.patches).zip(&phi.patches) {
@@ -507,11 +602,22 @@ impl<T: FieldValue> VolField<T> {
         opts: &WriteOptions,
     ) -> FoamResult<PathBuf> {
         let class = format!("vol{}Field", capitalise(T::TYPE));
+        // The Function1 entries' text, owned here for the entries to borrow.
+        let texts: Vec<String> = self
+            .patches
+            .iter()
+            .map(|pf| match &pf.bc {
+                Bc::UniformFixedValue(f) => f.text(opts.precision),
+                Bc::FlowRateInletVelocity(f) => f.text(opts.precision),
+                _ => String::new(),
+            })
+            .collect();
         let patches = mesh
             .patches
             .iter()
             .zip(&self.patches)
-            .map(|(p, pf)| {
+            .zip(&texts)
+            .map(|((p, pf), text)| {
                 let entries = match &pf.bc {
                     Bc::FixedValue | Bc::Calculated | Bc::ExtrapolatedCalculated => {
                         vec![PatchEntry::Field("value", pf.value.as_slice())]
@@ -534,6 +640,36 @@ impl<T: FieldValue> VolField<T> {
                         if phi != "phi" {
                             v.push(PatchEntry::Word("phi", phi.as_str()));
                         }
+                        v.push(PatchEntry::Field("value", pf.value.as_slice()));
+                        v
+                    }
+                    Bc::OutletInlet { outlet, phi, .. } => {
+                        let mut v = Vec::new();
+                        if phi != "phi" {
+                            v.push(PatchEntry::Word("phi", phi.as_str()));
+                        }
+                        v.push(PatchEntry::Field("outletValue", outlet.as_slice()));
+                        v.push(PatchEntry::Field("value", pf.value.as_slice()));
+                        v
+                    }
+                    Bc::UniformFixedValue(f) => {
+                        function1_entries("uniformValue", text, f.bounds_word(), &pf.value)
+                    }
+                    Bc::FlowRateInletVelocity(f) => {
+                        function1_entries("volumetricFlowRate", text, f.bounds_word(), &pf.value)
+                    }
+                    Bc::TotalPressure { p0, u, phi } => {
+                        let mut v = Vec::new();
+                        if u != "U" {
+                            v.push(PatchEntry::Word("U", u.as_str()));
+                        }
+                        if phi != "phi" {
+                            v.push(PatchEntry::Word("phi", phi.as_str()));
+                        }
+                        v.push(PatchEntry::Word("rho", "none"));
+                        v.push(PatchEntry::Word("psi", "none"));
+                        v.push(PatchEntry::Word("gamma", "1"));
+                        v.push(PatchEntry::Field("p0", p0.as_slice()));
                         v.push(PatchEntry::Field("value", pf.value.as_slice()));
                         v
                     }
@@ -586,6 +722,41 @@ impl<T: FieldValue> VolField<T> {
                     }
                     put(&mut pd, "value", field_items(&pf.value));
                 }
+                Bc::OutletInlet { outlet, phi, .. } => {
+                    if phi != "phi" {
+                        put(&mut pd, "phi", vec![Item::Word(phi.clone())]);
+                    }
+                    put(&mut pd, "outletValue", field_items(outlet));
+                    put(&mut pd, "value", field_items(&pf.value));
+                }
+                Bc::UniformFixedValue(f) => {
+                    put(&mut pd, "uniformValue", f.to_items());
+                    if let Some(b) = f.bounds_word() {
+                        put(&mut pd, "outOfBounds", vec![Item::Word(b.into())]);
+                    }
+                    put(&mut pd, "value", field_items(&pf.value));
+                }
+                Bc::FlowRateInletVelocity(f) => {
+                    put(&mut pd, "volumetricFlowRate", f.to_items());
+                    if let Some(b) = f.bounds_word() {
+                        put(&mut pd, "outOfBounds", vec![Item::Word(b.into())]);
+                    }
+                    put(&mut pd, "value", field_items(&pf.value));
+                }
+                Bc::TotalPressure { p0, u, phi } => {
+                    if u != "U" {
+                        put(&mut pd, "U", vec![Item::Word(u.clone())]);
+                    }
+                    if phi != "phi" {
+                        put(&mut pd, "phi", vec![Item::Word(phi.clone())]);
+                    }
+                    for (k, w) in [("rho", "none"), ("psi", "none")] {
+                        put(&mut pd, k, vec![Item::Word(w.into())]);
+                    }
+                    put(&mut pd, "gamma", vec![Item::Label(1)]);
+                    put(&mut pd, "p0", field_items(p0));
+                    put(&mut pd, "value", field_items(&pf.value));
+                }
                 _ => {}
             }
             put_dict(&mut bf, &p.name, pd);
@@ -593,6 +764,34 @@ impl<T: FieldValue> VolField<T> {
         put_dict(b, "boundaryField", bf);
         f
     }
+}
+
+impl VolField<f64> {
+    /// Updates the `totalPressure` patches from the flux `phi` and the velocity's patch values.
+    pub fn update_total_pressure(
+        &mut self,
+        phi: &SurfaceField,
+        u: &VolField<nalgebra::Vector3<f64>>,
+    ) {
+        for ((pf, f), up) in self.patches.iter_mut().zip(&phi.patches).zip(&u.patches) {
+            pf.update_total_pressure(f, &up.value);
+        }
+    }
+}
+
+/// A Function1 keyword, its `outOfBounds` if not the default, and `value`.
+fn function1_entries<'a, T>(
+    key: &'static str,
+    text: &'a str,
+    bounds: Option<&'static str>,
+    value: &'a [T],
+) -> Vec<PatchEntry<'a, T>> {
+    let mut v = vec![PatchEntry::Word(key, text)];
+    if let Some(b) = bounds {
+        v.push(PatchEntry::Word("outOfBounds", b));
+    }
+    v.push(PatchEntry::Field("value", value));
+    v
 }
 
 fn capitalise(s: &str) -> String {
@@ -663,6 +862,88 @@ mod tests {
         let e = VolField::<f64>::read(&p, &m).unwrap_err().to_string();
         assert!(e.contains("fancyWall") && e.contains("zeroGradient"), "{e}");
         assert!(e.contains(":3:"), "position in the message: {e}");
+    }
+
+    #[test]
+    fn time_dependent_conditions_read_at_their_time_and_write_back() {
+        let m = mesh();
+        let dir = std::env::temp_dir().join(format!("cf-field-t-{}", std::process::id()));
+        let t_dir = dir.join("0.3");
+        std::fs::create_dir_all(&t_dir).unwrap();
+        let path = t_dir.join("U");
+        std::fs::write(
+            &path,
+            "dimensions [0 1 -1 0 0 0 0];\ninternalField uniform (0 0 0);\n\
+             boundaryField { walls { type uniformFixedValue; \
+             uniformValue table ((0 (0 0 0)) (0.2 (2 0 0)) (0.4 (4 0 0))); } }\n",
+        )
+        .unwrap();
+        let u = VolField::<Vector3<f64>>::read(&path, &m).unwrap();
+        // Evaluated at the directory's time, 0.3 s: halfway between the last two rows.
+        assert_eq!(u.patches[0].value[0], Vector3::new(3.0, 0.0, 0.0));
+        let opts = WriteOptions {
+            precision: 0,
+            ..Default::default()
+        };
+        let out = dir.join("0.5");
+        std::fs::create_dir_all(&out).unwrap();
+        u.write(&m, &out.join("U"), "0.5", &opts).unwrap();
+        let back = VolField::<Vector3<f64>>::read(&out.join("U"), &m).unwrap();
+        assert_eq!(back.patches[0].bc, u.patches[0].bc);
+        // Clamped beyond the table's end.
+        assert_eq!(back.patches[0].value[0], Vector3::new(4.0, 0.0, 0.0));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn total_pressure_and_flow_rate_updates() {
+        let m = mesh();
+        let p = parse(
+            "dimensions [0 2 -2 0 0 0 0];\ninternalField uniform 0;\n\
+             boundaryField { walls { type totalPressure; p0 uniform 2; } }\n",
+        );
+        let mut pf = VolField::<f64>::read(&p, &m).unwrap();
+        assert_eq!(pf.patches[0].value[0], 2.0, "p0 without a value");
+        let mut u = VolField::uniform(
+            &m,
+            "U",
+            Dims::Numeric(vec![0.0; 7]),
+            Vector3::new(1.0, 2.0, 0.0),
+            vec![Bc::FixedValue],
+        );
+        let mut phi = SurfaceField::zeros(&m, "phi", Dims::Numeric(vec![0.0; 7]), true);
+        phi.patches[0][0] = -1.0;
+        pf.update_total_pressure(&phi, &u);
+        // Inflow: p0 - |U|^2/2; outflow (phi >= 0): p0.
+        assert_eq!(pf.patches[0].value[0], 2.0 - 2.5);
+        assert_eq!(pf.patches[0].value[1], 2.0);
+        let q = parse(
+            "dimensions [0 1 -1 0 0 0 0];\ninternalField uniform (0 0 0);\n\
+             boundaryField { walls { type flowRateInletVelocity; volumetricFlowRate 5; } }\n",
+        );
+        u = VolField::<Vector3<f64>>::read(&q, &m).unwrap();
+        let area: f64 = m.patch_mag_sf(&m.patches[0]).iter().sum();
+        let flux: f64 = u.patches[0]
+            .value
+            .iter()
+            .zip(&m.sf[m.patches[0].start..])
+            .map(|(v, s)| v.dot(s))
+            .sum();
+        assert!(
+            (flux + 5.0).abs() < 1e-12,
+            "inflow of 5 m^3/s: {flux} (area {area})"
+        );
+        let e = parse(
+            "dimensions [0 1 -1 0 0 0 0];\ninternalField uniform (0 0 0);\n\
+             boundaryField { walls { type flowRateInletVelocity; massFlowRate 5; } }\n",
+        );
+        let e = VolField::<Vector3<f64>>::read(&e, &m)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("massFlowRate") && e.contains("volumetricFlowRate"),
+            "{e}"
+        );
     }
 
     #[test]

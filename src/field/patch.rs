@@ -5,6 +5,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::function1::Function1;
 use super::fvmesh::FvPatch;
 use super::value::FieldValue;
 use crate::foam::{FoamError, FoamResult};
@@ -25,6 +26,10 @@ pub const SUPPORTED: &[&str] = &[
     "cyclic",
     "inletOutlet",
     "pressureInletOutletVelocity",
+    "outletInlet",
+    "totalPressure",
+    "uniformFixedValue",
+    "flowRateInletVelocity",
 ];
 
 /// A patch condition type.
@@ -66,6 +71,34 @@ pub enum Bc<T> {
         /// The flux field's name (`phi` keyword).
         phi: String,
     },
+    /// `outletValue` where the flux leaves, zero gradient where it enters (the mirror of
+    /// inletOutlet: value fraction 1 on outflow faces).
+    OutletInlet {
+        /// Value on outflow faces.
+        outlet: Vec<T>,
+        /// Value fraction per face (1 outflow, 0 inflow), from the last flux update.
+        frac: Vec<f64>,
+        /// The flux field's name (`phi` keyword).
+        phi: String,
+    },
+    /// A fixed value given as a function of time (`uniformValue`, a `Function1`), set at the start
+    /// of each time step.
+    UniformFixedValue(Function1<T>),
+    /// Velocity of a given volumetric flow rate (m^3/s, a `Function1` of time) into the domain,
+    /// uniform over the patch along the inward normal: `-n Q / sum |S_f|` (scalar time functions
+    /// only; vector fields only).
+    FlowRateInletVelocity(Function1<f64>),
+    /// Kinematic total pressure (m^2/s^2): `p0 - 0.5 |U|^2` on inflow faces, `p0` on outflow faces,
+    /// from the velocity patch values and the flux of the last update (the incompressible form;
+    /// scalar fields only).
+    TotalPressure {
+        /// Total pressure per face.
+        p0: Vec<T>,
+        /// The velocity field's name (`U` keyword).
+        u: String,
+        /// The flux field's name (`phi` keyword).
+        phi: String,
+    },
     /// Velocity: zero gradient on outflow; on inflow the tangential part is zero and the normal
     /// part zero-gradient (a direction-mixed condition with fraction `neg(phi) (I - n n)`).
     PressureInletOutletVelocity {
@@ -94,26 +127,44 @@ impl<T: FieldValue> Bc<T> {
             Bc::Cyclic => "cyclic",
             Bc::InletOutlet { .. } => "inletOutlet",
             Bc::PressureInletOutletVelocity { .. } => "pressureInletOutletVelocity",
+            Bc::OutletInlet { .. } => "outletInlet",
+            Bc::UniformFixedValue(_) => "uniformFixedValue",
+            Bc::FlowRateInletVelocity(_) => "flowRateInletVelocity",
+            Bc::TotalPressure { .. } => "totalPressure",
         }
+    }
+
+    /// True for the conditions that are fixed values with their own rule for the value
+    /// (OpenFOAM's fixedValue-derived types; the coefficients are fixedValue's).
+    pub fn is_fixed(&self) -> bool {
+        matches!(
+            self,
+            Bc::FixedValue
+                | Bc::NoSlip
+                | Bc::UniformFixedValue(_)
+                | Bc::FlowRateInletVelocity(_)
+                | Bc::TotalPressure { .. }
+        )
     }
 
     /// True if the condition fixes the value (OpenFOAM's `fixesValue()`; true for the mixed types
     /// too, which is what zeroes ddtCorr on them and spares p a reference level).
     pub fn fixes_value(&self) -> bool {
-        matches!(
-            self,
-            Bc::FixedValue
-                | Bc::NoSlip
-                | Bc::InletOutlet { .. }
-                | Bc::PressureInletOutletVelocity { .. }
-        )
+        self.is_fixed()
+            || matches!(
+                self,
+                Bc::InletOutlet { .. }
+                    | Bc::OutletInlet { .. }
+                    | Bc::PressureInletOutletVelocity { .. }
+            )
     }
 
     /// True if a computed field may overwrite the patch values (OpenFOAM's `assignable()`): false
     /// for fixed values and slip; true for symmetry (a transform condition), inletOutlet and
-    /// pressureInletOutletVelocity (which override their mixed base).
+    /// pressureInletOutletVelocity (which override their mixed base); false for outletInlet
+    /// (a plain mixed condition) and the fixed-value types.
     pub fn assignable(&self) -> bool {
-        !matches!(self, Bc::FixedValue | Bc::NoSlip | Bc::Slip)
+        !(self.is_fixed() || matches!(self, Bc::Slip | Bc::OutletInlet { .. }))
     }
 
     fn is_transform(&self) -> bool {
@@ -160,6 +211,11 @@ impl<T: FieldValue> PatchField<T> {
                     *f = if *p >= 0.0 { 0.0 } else { 1.0 };
                 }
             }
+            Bc::OutletInlet { frac, .. } => {
+                for (f, p) in frac.iter_mut().zip(phi) {
+                    *f = if *p >= 0.0 { 1.0 } else { 0.0 };
+                }
+            }
             Bc::PressureInletOutletVelocity { frac, .. } => {
                 for ((f, p), n) in frac.iter_mut().zip(phi).zip(&patch.nf) {
                     let neg = if *p < 0.0 { 1.0 } else { 0.0 };
@@ -171,10 +227,48 @@ impl<T: FieldValue> PatchField<T> {
         }
     }
 
+    /// Sets the values of the time-dependent conditions for time `t` (s); `mag_sf` are the patch
+    /// faces' areas (m^2). OpenFOAM does this in `updateCoeffs` when the first matrix of the field
+    /// is built in a time step, before anything reads the patch values.
+    pub fn update_time(&mut self, patch: &FvPatch, mag_sf: &[f64], t: f64) -> FoamResult<()> {
+        match &self.bc {
+            Bc::UniformFixedValue(f) => {
+                let v = f.value(t).map_err(|e| {
+                    FoamError::msg(format!("patch '{}', uniformValue: {e}", patch.name))
+                })?;
+                self.value.iter_mut().for_each(|x| *x = v);
+            }
+            Bc::FlowRateInletVelocity(f) => {
+                let q = f.value(t).map_err(|e| {
+                    FoamError::msg(format!("patch '{}', volumetricFlowRate: {e}", patch.name))
+                })?;
+                let area: f64 = mag_sf.iter().sum();
+                let avg = -q / area;
+                for (x, n) in self.value.iter_mut().zip(&patch.nf) {
+                    // The normal as a field value: the condition exists for vectors only.
+                    let mut v = T::zero();
+                    for d in 0..T::N.min(3) {
+                        v.set_cmpt(d, n[d] * avg);
+                    }
+                    *x = v;
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
     /// Recomputes the face values from the cell values next to the patch (OpenFOAM's `evaluate`).
     pub fn evaluate(&mut self, patch: &FvPatch, internal: &[T]) {
         match &self.bc {
-            Bc::FixedValue | Bc::Calculated | Bc::Empty => {}
+            // Time- and flux-dependent fixed values are set by their own updates
+            // (`PatchField::update_time`, `VolField::update_total_pressure`).
+            Bc::FixedValue
+            | Bc::Calculated
+            | Bc::Empty
+            | Bc::UniformFixedValue(_)
+            | Bc::FlowRateInletVelocity(_)
+            | Bc::TotalPressure { .. } => {}
             Bc::NoSlip => self.value.iter_mut().for_each(|v| *v = T::zero()),
             Bc::ZeroGradient | Bc::ExtrapolatedCalculated => {
                 for (v, &c) in self.value.iter_mut().zip(&patch.face_cells) {
@@ -200,7 +294,11 @@ impl<T: FieldValue> PatchField<T> {
                     }
                 }
             }
-            Bc::InletOutlet { inlet, frac, .. } => {
+            Bc::InletOutlet { inlet: r, frac, .. }
+            | Bc::OutletInlet {
+                outlet: r, frac, ..
+            } => {
+                let inlet = r;
                 for (i, v) in self.value.iter_mut().enumerate() {
                     let c = internal[patch.face_cells[i] as usize];
                     *v = inlet[i] * frac[i] + c * (1.0 - frac[i]);
@@ -230,9 +328,10 @@ impl<T: FieldValue> PatchField<T> {
                     let n = patch.coupling.as_ref().map_or(0, |cp| cp.nbr_cells[i]);
                     (internal[n as usize] - c) * patch.delta_coeffs[i]
                 }
-                Bc::InletOutlet { inlet, frac, .. } => {
-                    (inlet[i] - c) * (frac[i] * patch.delta_coeffs[i])
-                }
+                Bc::InletOutlet { inlet: r, frac, .. }
+                | Bc::OutletInlet {
+                    outlet: r, frac, ..
+                } => (r[i] - c) * (frac[i] * patch.delta_coeffs[i]),
                 Bc::PressureInletOutletVelocity { frac, .. } => {
                     -(c.transform(&frac[i]) * patch.delta_coeffs[i])
                 }
@@ -256,7 +355,7 @@ impl<T: FieldValue> PatchField<T> {
         bou_c.clear();
         for i in 0..self.value.len() {
             let (a, b) = match &self.bc {
-                Bc::FixedValue | Bc::NoSlip => (T::zero(), self.value[i]),
+                bc if bc.is_fixed() => (T::zero(), self.value[i]),
                 Bc::ZeroGradient => (T::splat(1.0), T::zero()),
                 Bc::FixedGradient(g) | Bc::FixedFluxPressure(g) => {
                     (T::splat(1.0), g[i] * (1.0 / patch.delta_coeffs[i]))
@@ -270,9 +369,10 @@ impl<T: FieldValue> PatchField<T> {
                     let a = T::splat(1.0) - T::sym_diag(&patch.nf[i]);
                     (a, self.value[i] - a.cmpt_mul(c))
                 }
-                Bc::InletOutlet { inlet, frac, .. } => {
-                    (T::splat(1.0 - frac[i]), inlet[i] * frac[i])
-                }
+                Bc::InletOutlet { inlet: r, frac, .. }
+                | Bc::OutletInlet {
+                    outlet: r, frac, ..
+                } => (T::splat(1.0 - frac[i]), r[i] * frac[i]),
                 Bc::PressureInletOutletVelocity { frac, .. } => {
                     let c = internal[patch.face_cells[i] as usize];
                     let a = T::splat(1.0) - dm_diag::<T>(&frac[i]);
@@ -300,7 +400,7 @@ impl<T: FieldValue> PatchField<T> {
         for i in 0..self.value.len() {
             let dc = patch.delta_coeffs[i];
             let (a, b) = match &self.bc {
-                Bc::FixedValue | Bc::NoSlip => (T::splat(-dc), self.value[i] * dc),
+                bc if bc.is_fixed() => (T::splat(-dc), self.value[i] * dc),
                 Bc::ZeroGradient => (T::zero(), T::zero()),
                 Bc::FixedGradient(g) | Bc::FixedFluxPressure(g) => (T::zero(), g[i]),
                 Bc::Cyclic if patch.coupled() => (T::splat(-dc), T::splat(dc)),
@@ -311,9 +411,10 @@ impl<T: FieldValue> PatchField<T> {
                     let sn = (c.reflect(n) - c) * (0.5 * dc);
                     (a, sn - a.cmpt_mul(c))
                 }
-                Bc::InletOutlet { inlet, frac, .. } => {
-                    (T::splat(-frac[i] * dc), inlet[i] * (frac[i] * dc))
-                }
+                Bc::InletOutlet { inlet: r, frac, .. }
+                | Bc::OutletInlet {
+                    outlet: r, frac, ..
+                } => (T::splat(-frac[i] * dc), r[i] * (frac[i] * dc)),
                 Bc::PressureInletOutletVelocity { frac, .. } => {
                     let c = internal[patch.face_cells[i] as usize];
                     let a = dm_diag::<T>(&frac[i]) * (-dc);
@@ -326,6 +427,19 @@ impl<T: FieldValue> PatchField<T> {
             bou_c.push(b);
         }
         Ok(())
+    }
+}
+
+impl PatchField<f64> {
+    /// Updates a `totalPressure` patch from the flux `phi` and velocity `u` on its faces:
+    /// `p0 - 0.5 (1 - pos0(phi)) |U|^2` (kinematic pressure, m^2/s^2).
+    pub fn update_total_pressure(&mut self, phi: &[f64], u: &[Vector3<f64>]) {
+        if let Bc::TotalPressure { p0, .. } = &self.bc {
+            for (i, v) in self.value.iter_mut().enumerate() {
+                let inflow = if phi[i] >= 0.0 { 0.0 } else { 1.0 };
+                *v = p0[i] - 0.5 * inflow * u[i].norm_squared();
+            }
+        }
     }
 }
 

@@ -300,6 +300,10 @@ impl Flow {
             )));
         }
         self.time += dt;
+        // The time-dependent conditions take the new time's values before anything reads them
+        // (OpenFOAM's updateCoeffs as the first momentum matrix is built).
+        self.u.update_time(mesh, self.time)?;
+        self.p.update_time(mesh, self.time)?;
         // The new time level: the current fields become the old ones (and the old the old-old;
         // on the first step all three are the start fields, as OpenFOAM's lazily made copies).
         self.step_index += 1;
@@ -489,6 +493,7 @@ impl Flow {
             }
             constrain_pressure(mesh, &mut self.p, &self.u, &phi_hbya, &r_au_f);
             self.p.update_fluxes(mesh, &self.phi);
+            self.p.update_total_pressure(&self.phi, &self.u);
             for non_orth in 0..=n_non_orth {
                 let mut p_eqn = fvm::laplacian(
                     mesh,
@@ -727,6 +732,7 @@ impl Flow {
             }
             constrain_pressure(mesh, &mut self.p, &self.u, &phi_hbya, &r_au_f);
             self.p.update_fluxes(mesh, &self.phi);
+            self.p.update_total_pressure(&self.phi, &self.u);
             let mut gamma = r_au_f.clone();
             let mut a_phi = phi_hbya.clone();
             for f in 0..mesh.n_internal {
