@@ -423,6 +423,19 @@ fn parse_bc<T: FieldValue>(
                 value_or(d)?.unwrap_or_else(zeros),
             )
         }
+        other if patch::SUPPORTED.contains(&other) => {
+            // The type-specific conditions (velocity or pressure only).
+            let kind = if T::N == 1 { "vector" } else { "scalar" };
+            return Err(FoamError::at(
+                &te.pos,
+                format!(
+                    "field '{field}', patch '{}': condition '{other}' applies to {kind} fields \
+                     only, and this is a {} field",
+                    patch.name,
+                    T::TYPE
+                ),
+            ));
+        }
         other => {
             return Err(FoamError::at(
                 &te.pos,
@@ -944,6 +957,12 @@ mod tests {
             e.contains("massFlowRate") && e.contains("volumetricFlowRate"),
             "{e}"
         );
+        let q = parse(
+            "dimensions [0 1 -1 0 0 0 0];\ninternalField uniform 0;\n\
+             boundaryField { walls { type flowRateInletVelocity; volumetricFlowRate 5; } }\n",
+        );
+        let e = VolField::<f64>::read(&q, &m).unwrap_err().to_string();
+        assert!(e.contains("applies to vector fields only"), "{e}");
     }
 
     #[test]
