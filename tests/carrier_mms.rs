@@ -1,5 +1,5 @@
-//! Method of manufactured solutions for the carrier solver (pimpleFoam's laminar form; the DPMFoam
-//! form with a non-uniform alpha_c has not landed yet, so alpha_c = 1 here).
+//! Method of manufactured solutions for the carrier solver, in pimpleFoam's laminar form and in
+//! DPMFoam's form with a non-uniform, steady alpha_c.
 //!
 //! On the unit square, periodic in x and y (two cyclic pairs) and one cell thick in z (empty), the
 //! steady solution is a Taylor-Green cell carried by a uniform stream (a, b):
@@ -10,6 +10,14 @@
 //! mean, so the discrete mean momentum stays (a, b). Each mesh is run to t = 0.3 s, where the
 //! slowest transient (rate 2 nu k^2) has decayed by e^-24, and the cell errors of U and of p (both
 //! with their mean removed for p, whose level is the reference cell's) are measured in L2 and Linf.
+//!
+//! The DPMFoam form (`continuousPhase air`) solves `ddt(alpha U) + div(alphaPhi U) - U (ddt(alpha)
+//! + div(alphaPhi)) - div(alpha nu (grad U + grad U^T - 2/3 tr I)) = -grad p + S` with
+//! `div(alpha U) = 0`. Its solution is built so that alpha U is the stream above:
+//! `alpha = 0.8 + 0.1 sin(kx) + 0.05 cos(ky)`, `U = (a + sin(kx) cos(ky), b - cos(kx) sin(ky))/alpha`,
+//! the same p; alpha_c is prescribed in every cell (`Flow::alpha`), the run starts from the exact U
+//! (the mean of alpha U, which the equations conserve, is the start field's) and S comes from
+//! `scripts/mms-source-dpm.py` (sympy), which writes `carrier_mms_dpm/source.rs`.
 
 use std::f64::consts::PI;
 use std::path::Path;
@@ -34,6 +42,21 @@ fn exact_u(x: &Vector3<f64>) -> Vector3<f64> {
         (K * x.y).cos(),
     );
     Vector3::new(A + sx * cy, B - cx * sy, 0.0)
+}
+
+include!("carrier_mms_dpm/source.rs");
+
+fn alpha_c(x: &Vector3<f64>) -> f64 {
+    0.8 + 0.1 * (K * x.x).sin() + 0.05 * (K * x.y).cos()
+}
+
+/// The exact velocity of the form: pimpleFoam's, or DPMFoam's (the stream over alpha_c).
+fn exact(dpm: bool, x: &Vector3<f64>) -> Vector3<f64> {
+    if dpm {
+        exact_u(x) / alpha_c(x)
+    } else {
+        exact_u(x)
+    }
 }
 
 fn exact_p(x: &Vector3<f64>) -> f64 {
@@ -65,7 +88,7 @@ fn write(case: &Path, rel: &str, body: &str) {
     std::fs::create_dir_all(p.parent().expect("parent")).expect("mkdir");
     let object = rel.rsplit('/').next().expect("file name");
     let class = match object {
-        "U" => "volVectorField",
+        "U" | "U.air" => "volVectorField",
         "p" => "volScalarField",
         _ => "dictionary",
     };
@@ -74,8 +97,14 @@ fn write(case: &Path, rel: &str, body: &str) {
     std::fs::write(p, format!("{header}{body}")).expect("write");
 }
 
-/// Writes the case for an `n x n` mesh.
-fn make_case(case: &Path, n: usize, dt: f64, end: f64) {
+/// Writes the case for an `n x n` mesh, in DPMFoam's form (`U.air`, `continuousPhase air`) if
+/// `dpm`.
+fn make_case(case: &Path, n: usize, dt: f64, end: f64, dpm: bool) {
+    let (u_name, app) = if dpm {
+        ("U.air", "DPMFoam")
+    } else {
+        ("U", "pimpleFoam")
+    };
     let _ = std::fs::remove_dir_all(case);
     write(
         case,
@@ -95,33 +124,47 @@ fn make_case(case: &Path, n: usize, dt: f64, end: f64) {
         case,
         "system/controlDict",
         &format!(
-            "application pimpleFoam;\nstartFrom startTime;\nstartTime 0;\nstopAt endTime;\n\
+            "application {app};\nstartFrom startTime;\nstartTime 0;\nstopAt endTime;\n\
              endTime {end};\ndeltaT {dt};\nwriteControl timeStep;\nwriteInterval 100000;\n\
              writeFormat ascii;\nwritePrecision 16;\ntimeFormat general;\ntimePrecision 6;\n"
         ),
     );
+    let div = if dpm {
+        "div(alphaPhi.air,U.air) Gauss linear; \
+         div(((alpha.air*nuEff.air)*dev2(T(grad(U.air))))) Gauss linear;"
+    } else {
+        "div(phi,U) Gauss linear; div((nuEff*dev2(T(grad(U))))) Gauss linear;"
+    };
     write(
         case,
         "system/fvSchemes",
-        "ddtSchemes { default Euler; }\ngradSchemes { default Gauss linear; }\n\
-         divSchemes { default none; div(phi,U) Gauss linear; \
-         div((nuEff*dev2(T(grad(U))))) Gauss linear; }\n\
-         laplacianSchemes { default Gauss linear corrected; }\n\
-         interpolationSchemes { default linear; }\nsnGradSchemes { default corrected; }\n",
+        &format!(
+            "ddtSchemes {{ default Euler; }}\ngradSchemes {{ default Gauss linear; }}\n\
+             divSchemes {{ default none; {div} }}\n\
+             laplacianSchemes {{ default Gauss linear corrected; }}\n\
+             interpolationSchemes {{ default linear; }}\nsnGradSchemes {{ default corrected; }}\n"
+        ),
     );
     write(
         case,
         "system/fvSolution",
-        "solvers {\n p { solver PCG; preconditioner DIC; tolerance 1e-12; relTol 0; }\n\
-         pFinal { $p; }\n \"(U|UFinal)\" { solver smoothSolver; smoother symGaussSeidel; \
-         tolerance 1e-12; relTol 0; }\n}\n\
-         PIMPLE { momentumPredictor yes; nOuterCorrectors 1; nCorrectors 2; \
-         nNonOrthogonalCorrectors 0; pRefCell 0; pRefValue 0; }\n",
+        &format!(
+            "solvers {{\n p {{ solver PCG; preconditioner DIC; tolerance 1e-12; relTol 0; }}\n\
+             pFinal {{ $p; }}\n \"({u_name}|{u_name}Final)\" {{ solver smoothSolver; \
+             smoother symGaussSeidel; tolerance 1e-12; relTol 0; }}\n}}\n\
+             PIMPLE {{ momentumPredictor yes; nOuterCorrectors 1; nCorrectors 2; \
+             nNonOrthogonalCorrectors 0; pRefCell 0; pRefValue 0; }}\n"
+        ),
     );
+    let phase = if dpm {
+        "continuousPhase air;\nrho.air 1;\n"
+    } else {
+        ""
+    };
     write(
         case,
         "constant/transportProperties",
-        &format!("transportModel Newtonian;\nnu {NU};\n"),
+        &format!("{phase}transportModel Newtonian;\nnu {NU};\n"),
     );
     write(
         case,
@@ -131,7 +174,7 @@ fn make_case(case: &Path, n: usize, dt: f64, end: f64) {
     let bf = "boundaryField { \"(left|right|bottom|top)\" { type cyclic; } frontAndBack { type empty; } }\n";
     write(
         case,
-        "0/U",
+        &format!("0/{u_name}"),
         &format!("dimensions [0 1 -1 0 0 0 0];\ninternalField uniform ({A} {B} 0);\n{bf}"),
     );
     write(
@@ -142,11 +185,11 @@ fn make_case(case: &Path, n: usize, dt: f64, end: f64) {
 }
 
 /// (L2 of |U - U_exact|, Linf of it, L2 of p error, Linf of p error) on an `n x n` mesh.
-fn errors(base: &Path, n: usize) -> [f64; 4] {
+fn errors(base: &Path, n: usize, dpm: bool) -> [f64; 4] {
     let case = base.join(format!("n{n}"));
     // The same dt on every mesh: the steady state of the discrete equations is what is measured.
     let (dt, end) = (0.005, 0.3);
-    make_case(&case, n, dt, end);
+    make_case(&case, n, dt, end, dpm);
     let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
         .arg("mesh")
         .arg(&case)
@@ -163,7 +206,37 @@ fn errors(base: &Path, n: usize) -> [f64; 4] {
     let carrier = Carrier::read(&case).unwrap_or_else(|e| panic!("{e}"));
     let mut flow =
         Flow::read(&case, &case.join("0"), &mesh, &carrier).unwrap_or_else(|e| panic!("{e}"));
-    flow.momentum_source = Some(mesh.c.iter().map(source).collect());
+    if dpm {
+        assert_eq!(flow.form, coarsefoam::flow::Form::Dpm);
+        flow.momentum_source = Some(
+            mesh.c
+                .iter()
+                .map(|c| {
+                    let [sx, sy] = dpm_source(c.x, c.y);
+                    Vector3::new(sx, sy, 0.0)
+                })
+                .collect(),
+        );
+        // The prescribed alpha_c, steady: cells, and the faces of the patches (cyclic faces
+        // interpolate the cells; the empty ones have none).
+        for (a, c) in flow.alpha.internal.iter_mut().zip(&mesh.c) {
+            *a = alpha_c(c);
+        }
+        for (pf, p) in flow.alpha.patches.iter_mut().zip(&mesh.patches) {
+            for (i, a) in pf.value.iter_mut().enumerate() {
+                *a = alpha_c(&mesh.cf[p.start + i]);
+            }
+        }
+        // The mean of alpha U (the conserved momentum) is set by the start field: start from the
+        // exact velocity, whose alpha U has mean (a, b).
+        for (u, c) in flow.u.internal.iter_mut().zip(&mesh.c) {
+            *u = exact(true, c);
+        }
+        flow.u.correct_boundary_conditions(&mesh);
+        flow.phi = coarsefoam::fv::fvc::flux(&mesh, &flow.u, "phi.air");
+    } else {
+        flow.momentum_source = Some(mesh.c.iter().map(source).collect());
+    }
     let steps = (end / dt).round() as usize;
     for _ in 0..steps {
         flow.step(&mesh, dt, &mut |_| {})
@@ -176,7 +249,7 @@ fn errors(base: &Path, n: usize) -> [f64; 4] {
     let pe_mean = mean(&|c| exact_p(&mesh.c[c]));
     let (mut l2u, mut liu, mut l2p, mut lip) = (0.0, 0.0f64, 0.0, 0.0f64);
     for c in 0..mesh.n_cells {
-        let eu = (flow.u.internal[c] - exact_u(&mesh.c[c])).norm();
+        let eu = (flow.u.internal[c] - exact(dpm, &mesh.c[c])).norm();
         let ep = ((flow.p.internal[c] - p_mean) - (exact_p(&mesh.c[c]) - pe_mean)).abs();
         l2u += eu * eu * mesh.v[c];
         l2p += ep * ep * mesh.v[c];
@@ -188,13 +261,23 @@ fn errors(base: &Path, n: usize) -> [f64; 4] {
 
 #[test]
 fn manufactured_solution_converges_at_second_order() {
-    let base = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("carrier_mms");
+    orders("carrier_mms", false);
+}
+
+/// DPMFoam's form with the non-uniform alpha_c.
+#[test]
+fn manufactured_solution_with_non_uniform_alpha_converges_at_second_order() {
+    orders("carrier_mms_dpm", true);
+}
+
+fn orders(name: &str, dpm: bool) {
+    let base = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
     let ns = [8, 16, 32, 64];
-    let errs: Vec<[f64; 4]> = ns.iter().map(|&n| errors(&base, n)).collect();
+    let errs: Vec<[f64; 4]> = ns.iter().map(|&n| errors(&base, n, dpm)).collect();
     let names = ["U L2", "U Linf", "p L2", "p Linf"];
     for (n, e) in ns.iter().zip(&errs) {
         println!(
-            "mms n={n:3}: {}",
+            "{name} n={n:3}: {}",
             (0..4)
                 .map(|i| format!("{} {:.4e}", names[i], e[i]))
                 .collect::<Vec<_>>()
@@ -206,7 +289,7 @@ fn manufactured_solution_converges_at_second_order() {
             .map(|i| (errs[w - 1][i] / errs[w][i]).log2())
             .collect();
         println!(
-            "mms order {}->{}: {}",
+            "{name} order {}->{}: {}",
             ns[w - 1],
             ns[w],
             (0..4)

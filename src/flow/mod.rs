@@ -263,6 +263,13 @@ impl Flow {
             div_buf: Vec::new(),
             options: {
                 let mut o = crate::fv::options::FvOptions::read(case)?;
+                if form == Form::Dpm && !o.mean_velocity.is_empty() {
+                    // Its velocity correction after each U update is in the pimpleFoam loop only.
+                    return Err(FoamError::msg(
+                        "fvOptions: meanVelocityForce is supported for pimpleFoam cases only, \
+                         not for a DPMFoam/MPPICFoam carrier",
+                    ));
+                }
                 o.read_state(start_dir)?;
                 o
             },
@@ -613,6 +620,13 @@ impl Flow {
             })
             .collect();
         m.add_explicit_rhs(mesh, &fvc::div_tensor(mesh, &t, &tb));
+        // Sources beside the cloud's: the case's fvOptions (v1912's DPMFoam has none; coarsefoam
+        // applies them as pimpleFoam does) and the explicit per-cell source.
+        self.options
+            .subtract_from(mesh, &self.u.name, self.time, &self.u.internal, &mut m);
+        if let Some(s) = &self.momentum_source {
+            m.add_explicit_rhs(mesh, s);
+        }
         Ok(m)
     }
 
@@ -651,6 +665,11 @@ impl Flow {
                 w * r_au[mesh.owner[f] as usize] + (1.0 - w) * r_au[mesh.neighbour[f] as usize];
         }
         for (pi, p) in mesh.patches.iter().enumerate() {
+            // Cyclic faces interpolate the cells on both sides.
+            if let Some(v) = fvc::coupled_face_values(p, &r_au) {
+                r_au_f.patches[pi] = v;
+                continue;
+            }
             for (i, c) in p.face_cells.iter().enumerate() {
                 r_au_f.patches[pi][i] = r_au[*c as usize];
             }
