@@ -7,7 +7,7 @@ mod carrier_common;
 
 use std::path::Path;
 
-use carrier_common::{compare, edit, prepare, run_both, scratch};
+use carrier_common::{compare, compare_fields, edit, foam_run_ok, prepare, run_both, scratch};
 
 /// Runs both solvers on the channel with `pairs` applied to system/fvSchemes; returns the worst
 /// relative difference over U, p, phi and the written times.
@@ -23,6 +23,113 @@ fn channel_with_schemes(name: &str, pairs: &[(&str, &str)], expect: &str) -> f64
     }
     run_both(&a, &b, "pimpleFoam");
     compare(&a, &b, name, 5)
+}
+
+/// As [`channel_with_schemes`], and checks that the edit changes pimpleFoam's result by more than
+/// 1e-4 of the field maxima (against pimpleFoam on the unedited channel), so the test bites.
+fn biting_channel_with_schemes(name: &str, pairs: &[(&str, &str)], expect: &str) -> f64 {
+    let w = channel_with_schemes(name, pairs, expect);
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/skewed-channel");
+    let plain = scratch(&format!("{name}_unedited"));
+    prepare(&src, &plain, true);
+    foam_run_ok(&plain, "blockMesh");
+    foam_run_ok(&plain, "pimpleFoam");
+    let a = scratch_path(name).join("openfoam");
+    let bite = compare_fields(
+        &a,
+        &plain,
+        &format!("{name} vs unedited"),
+        &["U", "p", "phi"],
+    );
+    println!("{name}: worst {w:.3e}, change from the unedited channel {bite:.3e}");
+    assert!(
+        bite > 1e-4,
+        "{name}: the edit changes pimpleFoam's result by only {bite:.3e}"
+    );
+    w
+}
+
+/// The scratch directory `scratch(name)` made, without emptying it.
+fn scratch_path(name: &str) -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name)
+}
+
+/// gradSchemes default leastSquares: grad(p) (predictor, U update, p's non-orthogonal
+/// correction) and grad(U) (stress term, U's correction) by least squares.
+#[test]
+fn least_squares_gradient_equals_pimplefoam() {
+    let w = biting_channel_with_schemes(
+        "carrier_schemes_least_squares",
+        &[(
+            r"gradSchemes\s*\{\s*default\s+Gauss linear;",
+            "gradSchemes\n{\n    default         leastSquares;",
+        )],
+        "default         leastSquares;",
+    );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}
+
+/// gradSchemes default cellLimited Gauss linear 1.
+#[test]
+fn cell_limited_gradient_equals_pimplefoam() {
+    let w = biting_channel_with_schemes(
+        "carrier_schemes_cell_limited",
+        &[(
+            r"gradSchemes\s*\{\s*default\s+Gauss linear;",
+            "gradSchemes\n{\n    default         cellLimited Gauss linear 1;",
+        )],
+        "default         cellLimited Gauss linear 1;",
+    );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}
+
+/// linearUpwind grad(U) with grad(U) cellLimited leastSquares 0.5 (and the rest Gauss linear):
+/// the convection correction takes the limited least-squares gradient.
+#[test]
+fn linear_upwind_with_limited_least_squares_equals_pimplefoam() {
+    let w = biting_channel_with_schemes(
+        "carrier_schemes_lu_cell_limited_ls",
+        &[
+            (
+                r"div\(phi,U\)\s+Gauss linear;",
+                "div(phi,U)      Gauss linearUpwind grad(U);",
+            ),
+            (
+                r"gradSchemes\s*\{\s*default\s+Gauss linear;",
+                "gradSchemes\n{\n    default         Gauss linear;\n    grad(U)         cellLimited leastSquares 0.5;",
+            ),
+        ],
+        "grad(U)         cellLimited leastSquares 0.5;",
+    );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}
+
+/// div(phi,U) Gauss limitedLinearV 1: the ratio along the direction of steepest change of U.
+#[test]
+fn limited_linear_v_convection_equals_pimplefoam() {
+    let w = biting_channel_with_schemes(
+        "carrier_schemes_limited_linear_v",
+        &[(
+            r"div\(phi,U\)\s+Gauss linear;",
+            "div(phi,U)      Gauss limitedLinearV 1;",
+        )],
+        "Gauss limitedLinearV 1;",
+    );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}
+
+/// div(phi,U) Gauss linearUpwindV grad(U): the correction clipped to the linear one.
+#[test]
+fn linear_upwind_v_convection_equals_pimplefoam() {
+    let w = biting_channel_with_schemes(
+        "carrier_schemes_linear_upwind_v",
+        &[(
+            r"div\(phi,U\)\s+Gauss linear;",
+            "div(phi,U)      Gauss linearUpwindV grad(U);",
+        )],
+        "Gauss linearUpwindV grad(U);",
+    );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }
 
 /// ddt backward: three time levels, Euler-like first step (v1912's GREAT old-old step), and the

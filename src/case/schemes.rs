@@ -30,6 +30,12 @@ pub enum Interp {
     LinearUpwind,
     /// 3/4 linear + 1/4 linearUpwind (convection only).
     Lust,
+    /// limitedLinear with the gradient ratio taken along the direction of the steepest change of a
+    /// vector field (`limitedLinearV k`; convection of vectors only).
+    LimitedLinearV(f64),
+    /// linearUpwind with the correction clipped per face to the linear face value's direction
+    /// and size (`linearUpwindV`; convection of vectors only).
+    LinearUpwindV,
 }
 
 /// Surface-normal gradient schemes.
@@ -53,6 +59,9 @@ pub struct LaplacianScheme {
     pub gamma: Interp,
     /// The normal-gradient scheme.
     pub sn_grad: SnGrad,
+    /// The gradient scheme of the non-orthogonal correction (`grad(<field>)` in gradSchemes; set
+    /// by the solver, Gauss linear from [`FvSchemes::laplacian`]).
+    pub grad: GradScheme,
 }
 
 /// Gradient schemes.
@@ -60,6 +69,16 @@ pub struct LaplacianScheme {
 pub enum GradScheme {
     /// Gauss theorem with linear face values.
     GaussLinear,
+    /// Least squares over the face neighbours (weights `|S_f|/|d|^2` and the linear weights).
+    LeastSquares,
+    /// A base scheme (`Gauss linear` or `leastSquares`) whose face extrapolation is limited to the
+    /// neighbour values' range, widened by `1/k - 1` times it (`k` in [0, 1], 1 the strictest).
+    CellLimited {
+        /// leastSquares base (else Gauss linear).
+        least_squares: bool,
+        /// The limiter coefficient.
+        k: f64,
+    },
 }
 
 /// The fvSchemes dictionary.
@@ -154,17 +173,21 @@ impl FvSchemes {
             ["Gauss", "linear"] => Ok(Interp::Linear),
             ["Gauss", "upwind"] => Ok(Interp::Upwind),
             ["Gauss", "vanLeer"] => Ok(Interp::VanLeer),
-            ["Gauss", s @ ("linearUpwind" | "LUST"), g] => {
-                // The gradient named is looked up in gradSchemes; only Gauss linear exists.
+            ["Gauss", s @ ("linearUpwind" | "LUST" | "linearUpwindV"), g] => {
+                // The gradient named is looked up in gradSchemes.
                 self.grad(g)?;
-                Ok(if s == "LUST" {
-                    Interp::Lust
-                } else {
-                    Interp::LinearUpwind
+                Ok(match s {
+                    "LUST" => Interp::Lust,
+                    "linearUpwindV" => Interp::LinearUpwindV,
+                    _ => Interp::LinearUpwind,
                 })
             }
-            ["Gauss", "limitedLinear", k] => match k.parse::<f64>() {
-                Ok(k) if (0.0..=1.0).contains(&k) => Ok(Interp::LimitedLinear(k)),
+            ["Gauss", s @ ("limitedLinear" | "limitedLinearV"), k] => match k.parse::<f64>() {
+                Ok(k) if (0.0..=1.0).contains(&k) => Ok(if s == "limitedLinearV" {
+                    Interp::LimitedLinearV(k)
+                } else {
+                    Interp::LimitedLinear(k)
+                }),
                 _ => Err(FoamError::at(
                     &pos,
                     format!(
@@ -176,9 +199,25 @@ impl FvSchemes {
                 &pos,
                 key,
                 &w,
-                "Gauss linear, Gauss upwind, Gauss limitedLinear <k in [0,1]>, Gauss vanLeer, \
-                 Gauss linearUpwind <grad key>, Gauss LUST <grad key>",
+                "Gauss linear, Gauss upwind, Gauss limitedLinear <k in [0,1]>, Gauss \
+                 limitedLinearV <k in [0,1]>, Gauss vanLeer, Gauss linearUpwind <grad key>, \
+                 Gauss linearUpwindV <grad key>, Gauss LUST <grad key>",
             )),
+        }
+    }
+
+    /// The gradient scheme the convection scheme of `key` uses on field `field`: the one named
+    /// by linearUpwind/LUST, `grad(field)` for the vector-limited schemes, `grad(magSqr(field))`
+    /// for the magSqr-limited ones, Gauss linear (unused) for the others.
+    pub fn div_grad(&self, key: &str, field: &str) -> FoamResult<GradScheme> {
+        let (w, _) = self.lookup("divSchemes", key)?;
+        match self.div(key)? {
+            Interp::LinearUpwind | Interp::LinearUpwindV | Interp::Lust => self.grad(&w[2]),
+            Interp::LimitedLinearV(_) => self.grad(&format!("grad({field})")),
+            Interp::LimitedLinear(_) | Interp::VanLeer => {
+                self.grad(&format!("grad(magSqr({field}))"))
+            }
+            Interp::Linear | Interp::Upwind => Ok(GradScheme::GaussLinear),
         }
     }
 
@@ -216,15 +255,37 @@ impl FvSchemes {
         Ok(LaplacianScheme {
             gamma: Interp::Linear,
             sn_grad: sn,
+            grad: GradScheme::GaussLinear,
         })
     }
 
     /// The gradient scheme for `key` (e.g. `grad(p)`).
     pub fn grad(&self, key: &str) -> FoamResult<GradScheme> {
         let (w, pos) = self.lookup("gradSchemes", key)?;
-        match w.iter().map(String::as_str).collect::<Vec<_>>()[..] {
+        let words: Vec<&str> = w.iter().map(String::as_str).collect();
+        let base = |b: &[&str]| match b {
+            ["Gauss", "linear"] => Some(false),
+            ["leastSquares"] => Some(true),
+            _ => None,
+        };
+        let accepted = "Gauss linear, leastSquares, cellLimited Gauss linear <k>, cellLimited \
+                        leastSquares <k>";
+        match words[..] {
             ["Gauss", "linear"] => Ok(GradScheme::GaussLinear),
-            _ => Err(Self::unsupported(&pos, key, &w, "Gauss linear")),
+            ["leastSquares"] => Ok(GradScheme::LeastSquares),
+            ["cellLimited", ref rest @ .., k] if base(rest).is_some() => match k.parse::<f64>() {
+                Ok(k) if k > 0.0 && k <= 1.0 => Ok(GradScheme::CellLimited {
+                    least_squares: base(rest) == Some(true),
+                    k,
+                }),
+                _ => Err(FoamError::at(
+                    &pos,
+                    format!(
+                        "'{key}': cellLimited's coefficient must be a number in (0, 1], got '{k}'"
+                    ),
+                )),
+            },
+            _ => Err(Self::unsupported(&pos, key, &w, accepted)),
         }
     }
 

@@ -296,6 +296,7 @@ mod tests {
         let scheme = LaplacianScheme {
             gamma: Interp::Linear,
             sn_grad: SnGrad::Corrected,
+            grad: crate::case::schemes::GradScheme::GaussLinear,
         };
         let mat = fvm::laplacian(&fv, fvm::Gamma::Uniform(1.0), &x, scheme).unwrap();
         // A x - H = (M x - b)/V: the periodic second difference sum(x_n - x_c) * 0.5 / 0.5.

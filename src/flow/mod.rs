@@ -11,7 +11,7 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use crate::case::schemes::{DdtScheme, FvSchemes, Interp, LaplacianScheme};
+use crate::case::schemes::{DdtScheme, FvSchemes, GradScheme, Interp, LaplacianScheme};
 use crate::case::solution::FvSolution;
 use crate::case::{Control, TimeDir};
 use crate::field::{Bc, FvMesh, SurfaceField, VolField};
@@ -47,6 +47,12 @@ struct Schemes {
     lap_u: LaplacianScheme,
     lap_p: LaplacianScheme,
     sn_grad_p: crate::case::schemes::SnGrad,
+    /// `grad(p)`: the pressure gradient and p's non-orthogonal corrections.
+    grad_p: GradScheme,
+    /// `grad(U)`: the stress term's gradient and U's non-orthogonal corrections.
+    grad_u: GradScheme,
+    /// The gradient the convection scheme uses.
+    div_grad: GradScheme,
 }
 
 /// The carrier-phase state and its settings.
@@ -143,27 +149,35 @@ impl Flow {
         let schemes = match form {
             Form::Ico | Form::Pimple => {
                 let ddt_u = fs.ddt(&format!("ddt({u_name})"))?;
-                fs.grad("grad(p)")?;
-                let lap_u = if form == Form::Ico {
+                let grad_p = fs.grad("grad(p)")?;
+                let mut lap_u = if form == Form::Ico {
                     fs.laplacian(&format!("laplacian(nu,{u_name})"))?
                 } else {
-                    fs.grad(&format!("grad({u_name})"))?;
                     fs.div(&format!("div((nuEff*dev2(T(grad({u_name})))))"))?;
                     fs.laplacian(&format!("laplacian(nuEff,{u_name})"))?
                 };
+                // icoFoam asks for grad(U) only for a corrected laplacian's correction.
+                let grad_u = if form == Form::Pimple || corrected(lap_u) {
+                    fs.grad(&format!("grad({u_name})"))?
+                } else {
+                    GradScheme::GaussLinear
+                };
+                lap_u.grad = grad_u;
+                let mut lap_p = fs.laplacian(&format!("laplacian((1|A({u_name})),p)"))?;
+                lap_p.grad = grad_p;
                 fs.interpolation(&format!("interpolate((1|A({u_name})))"))?;
                 fs.interpolation("flux(HbyA)")?;
-                let div_u = fs.div(&format!("div({phi_name},{u_name})"))?;
-                if matches!(div_u, Interp::LimitedLinear(_) | Interp::VanLeer) {
-                    // The limiter's ratio uses the Gauss linear gradient of magSqr(U).
-                    fs.grad(&format!("grad(magSqr({u_name}))"))?;
-                }
+                let div_key = format!("div({phi_name},{u_name})");
+                let div_u = fs.div(&div_key)?;
                 Schemes {
                     ddt_u,
                     div_u,
                     lap_u,
-                    lap_p: fs.laplacian(&format!("laplacian((1|A({u_name})),p)"))?,
+                    lap_p,
                     sn_grad_p: crate::case::schemes::SnGrad::Corrected,
+                    grad_p,
+                    grad_u,
+                    div_grad: fs.div_grad(&div_key, &u_name)?,
                 }
             }
             Form::Dpm => {
@@ -182,17 +196,38 @@ impl Flow {
                         ));
                     }
                 }
-                fs.grad(&format!("grad({u_name})"))?;
+                let grad_u = fs.grad(&format!("grad({u_name})"))?;
                 fs.div(&format!(
                     "div((({alpha_name}*{nu_eff})*dev2(T(grad({u_name})))))"
                 ))?;
                 fs.interpolation(&format!("interpolate({alpha_name})"))?;
+                let mut lap_u =
+                    fs.laplacian(&format!("laplacian(({alpha_name}*{nu_eff}),{u_name})"))?;
+                lap_u.grad = grad_u;
+                let mut lap_p = fs.laplacian("laplacian((alphacf*Dp),p)")?;
+                let sn_grad_p = fs.sn_grad("snGrad(p)")?;
+                let uses_grad_p = corrected(lap_p)
+                    || matches!(
+                        sn_grad_p,
+                        crate::case::schemes::SnGrad::Corrected
+                            | crate::case::schemes::SnGrad::Limited(_)
+                    );
+                let grad_p = if uses_grad_p {
+                    fs.grad("grad(p)")?
+                } else {
+                    GradScheme::GaussLinear
+                };
+                lap_p.grad = grad_p;
+                let div_key = format!("div({},{u_name})", carrier.field("alphaPhi"));
                 Schemes {
                     ddt_u: DdtScheme::Euler,
-                    div_u: fs.div(&format!("div({},{u_name})", carrier.field("alphaPhi")))?,
-                    lap_u: fs.laplacian(&format!("laplacian(({alpha_name}*{nu_eff}),{u_name})"))?,
-                    lap_p: fs.laplacian("laplacian((alphacf*Dp),p)")?,
-                    sn_grad_p: fs.sn_grad("snGrad(p)")?,
+                    div_u: fs.div(&div_key)?,
+                    lap_u,
+                    lap_p,
+                    sn_grad_p,
+                    grad_p,
+                    grad_u,
+                    div_grad: fs.div_grad(&div_key, &u_name)?,
                 }
             }
         };
@@ -366,7 +401,13 @@ impl Flow {
                 self.backward_coeffs(dt),
             ),
         };
-        let c = fvm::div(mesh, &self.phi, &self.u, self.schemes.div_u)?;
+        let c = fvm::div_with(
+            mesh,
+            &self.phi,
+            &self.u,
+            self.schemes.div_u,
+            self.schemes.div_grad,
+        )?;
         m.add_scaled(&c, 1.0);
         let l = fvm::laplacian(
             mesh,
@@ -378,7 +419,7 @@ impl Flow {
         if self.form == Form::Pimple {
             // Laminar (Stokes) divDevReff: the explicit part -div(nuEff dev2(T(grad U))) moves to
             // the source as +V div(...).
-            let (g, gb) = fvc::grad_vector(mesh, &self.u);
+            let (g, gb) = crate::fv::grad::vector(mesh, &self.u, self.schemes.grad_u)?;
             let t: Vec<_> = g
                 .iter()
                 .map(|x| fvc::dev2(&x.transpose()) * self.nu)
@@ -428,7 +469,7 @@ impl Flow {
         self.options.constrain(mesh, &self.u.name, &u_eqn);
         if self.controls.momentum_predictor {
             let mut eq = u_eqn.clone();
-            let gp = fvc::grad(mesh, &self.p);
+            let gp = crate::fv::grad::scalar(mesh, &self.p, self.schemes.grad_p)?;
             let neg: Vec<V3> = gp.iter().map(|g| -g).collect();
             eq.add_explicit_rhs(mesh, &neg);
             let name = if pimple && final_outer {
@@ -544,7 +585,7 @@ impl Flow {
                     }
                 }
             }
-            let gp = fvc::grad(mesh, &self.p);
+            let gp = crate::fv::grad::scalar(mesh, &self.p, self.schemes.grad_p)?;
             for c in 0..mesh.n_cells {
                 self.u.internal[c] = hbya.internal[c] - gp[c] * r_au[c];
             }
@@ -585,7 +626,13 @@ impl Flow {
             m.source[c] = self.u_old.internal[c] * (r * self.alpha_old[c] * mesh.v[c]);
         }
         m.add_scaled(
-            &fvm::div(mesh, alpha_phi, &self.u, self.schemes.div_u)?,
+            &fvm::div_with(
+                mesh,
+                alpha_phi,
+                &self.u,
+                self.schemes.div_u,
+                self.schemes.div_grad,
+            )?,
             1.0,
         );
         let mut div_ap = Vec::new();
@@ -603,7 +650,7 @@ impl Flow {
             .for_each(|x| *x *= self.nu);
         let l = fvm::laplacian(mesh, fvm::Gamma::Faces(&gamma), &self.u, self.schemes.lap_u)?;
         m.add_scaled(&l, -1.0);
-        let (g, gb) = fvc::grad_vector(mesh, &self.u);
+        let (g, gb) = crate::fv::grad::vector(mesh, &self.u, self.schemes.grad_u)?;
         let t: Vec<_> = g
             .iter()
             .zip(&self.alpha.internal)
@@ -686,7 +733,8 @@ impl Flow {
             }
         }
         if self.controls.momentum_predictor {
-            let (si, sb) = fvc::sn_grad_mag_sf(mesh, &self.p, self.schemes.sn_grad_p);
+            let (si, sb) =
+                fvc::sn_grad_mag_sf(mesh, &self.p, self.schemes.sn_grad_p, self.schemes.grad_p)?;
             let fi: Vec<f64> = (0..mesh.n_internal)
                 .map(|f| phic_forces.internal[f] / r_au_f.internal[f] - si[f])
                 .collect();
@@ -894,6 +942,15 @@ impl Flow {
         self.options.write_state(td, name, opts)?;
         Ok(())
     }
+}
+
+/// True if the laplacian scheme has an explicit non-orthogonal correction (which takes the
+/// field's gradient scheme).
+fn corrected(s: LaplacianScheme) -> bool {
+    matches!(
+        s.sn_grad,
+        crate::case::schemes::SnGrad::Corrected | crate::case::schemes::SnGrad::Limited(_)
+    )
 }
 
 /// `constant/g` (m/s^2); zero when the file is absent.

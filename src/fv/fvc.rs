@@ -212,14 +212,20 @@ pub fn sn_grad_mag_sf(
     mesh: &FvMesh,
     p: &VolField<f64>,
     scheme: crate::case::schemes::SnGrad,
-) -> (Vec<f64>, Vec<Vec<f64>>) {
+    grad_scheme: crate::case::schemes::GradScheme,
+) -> crate::foam::FoamResult<(Vec<f64>, Vec<Vec<f64>>)> {
     use crate::case::schemes::SnGrad;
     let dc = match scheme {
         SnGrad::Orthogonal => &mesh.delta_coeffs,
         // Limited is a laplacian-only scheme (never from snGradSchemes); taken as corrected here.
         SnGrad::Corrected | SnGrad::Uncorrected | SnGrad::Limited(_) => &mesh.non_orth_delta_coeffs,
     };
-    let gp = matches!(scheme, SnGrad::Corrected | SnGrad::Limited(_)).then(|| grad(mesh, p));
+    // The correction's gradient is `grad(p)`'s scheme.
+    let gp = if matches!(scheme, SnGrad::Corrected | SnGrad::Limited(_)) {
+        Some(super::grad::scalar(mesh, p, grad_scheme)?)
+    } else {
+        None
+    };
     let fi = (0..mesh.n_internal)
         .map(|f| {
             let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
@@ -244,7 +250,7 @@ pub fn sn_grad_mag_sf(
                 .collect()
         })
         .collect();
-    (fi, fb)
+    Ok((fi, fb))
 }
 
 /// The cell vector whose face projections best fit a face field (`fvc::reconstruct`):
@@ -310,9 +316,20 @@ pub fn grad_vector(
     for (gc, v) in g.iter_mut().zip(&mesh.v) {
         *gc /= *v;
     }
+    let gb = grad_vector_boundary(mesh, u, &g);
+    (g, gb)
+}
+
+/// The patch values of a vector field's gradient from its cell values `g`: on each face the face
+/// cell's gradient with the normal part replaced by the patch's normal gradient (OpenFOAM's
+/// `gaussGrad::correctBoundaryConditions`); coupled patches interpolate the cells on both sides.
+pub fn grad_vector_boundary(
+    mesh: &FvMesh,
+    u: &VolField<Vector3<f64>>,
+    g: &[Matrix3<f64>],
+) -> Vec<Vec<Matrix3<f64>>> {
     let mut sn = Vec::new();
-    let gb = mesh
-        .patches
+    mesh.patches
         .iter()
         .zip(&u.patches)
         .map(|(p, pf)| {
@@ -341,8 +358,7 @@ pub fn grad_vector(
                 })
                 .collect()
         })
-        .collect();
-    (g, gb)
+        .collect()
 }
 
 /// `dev2(A) = A - (2/3) tr(A) I`.

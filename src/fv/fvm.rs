@@ -2,9 +2,8 @@
 
 use nalgebra::Vector3;
 
-use super::fvc;
 use super::matrix::FvMatrix;
-use crate::case::schemes::{Interp, LaplacianScheme, SnGrad};
+use crate::case::schemes::{GradScheme, Interp, LaplacianScheme, SnGrad};
 use crate::field::{FieldValue, FvMesh, SurfaceField, VolField};
 use crate::foam::{FoamError, FoamResult};
 
@@ -19,20 +18,35 @@ pub fn ddt_euler<T: FieldValue>(mesh: &FvMesh, old: &[T], dt: f64) -> FvMatrix<T
     m
 }
 
-/// `fvm::div(phi, psi)` with Gauss and the given face interpolation.
+/// `fvm::div(phi, psi)` with Gauss and the given face interpolation (gradients, where the scheme
+/// needs them, Gauss linear).
 pub fn div<T: FieldValue>(
     mesh: &FvMesh,
     phi: &SurfaceField,
     psi: &VolField<T>,
     scheme: Interp,
 ) -> FoamResult<FvMatrix<T>> {
+    div_with(mesh, phi, psi, scheme, GradScheme::GaussLinear)
+}
+
+/// `fvm::div(phi, psi)` with Gauss, the given face interpolation and the gradient scheme it uses
+/// (see [`crate::case::schemes::FvSchemes::div_grad`]).
+pub fn div_with<T: FieldValue>(
+    mesh: &FvMesh,
+    phi: &SurfaceField,
+    psi: &VolField<T>,
+    scheme: Interp,
+    grad_scheme: GradScheme,
+) -> FoamResult<FvMatrix<T>> {
     let mut m = FvMatrix::new(mesh);
     let mut lower = vec![0.0; mesh.n_internal];
-    let limited = super::interp_schemes::limited_weights(mesh, phi, psi, scheme);
+    let limited = super::interp_schemes::limited_weights(mesh, phi, psi, scheme, grad_scheme)?;
     for f in 0..mesh.n_internal {
         let w = match scheme {
-            Interp::LimitedLinear(_) | Interp::VanLeer => limited.as_ref().map_or(1.0, |l| l[f]),
-            Interp::LinearUpwind | Interp::Lust => {
+            Interp::LimitedLinear(_) | Interp::VanLeer | Interp::LimitedLinearV(_) => {
+                limited.as_ref().map_or(1.0, |l| l[f])
+            }
+            Interp::LinearUpwind | Interp::Lust | Interp::LinearUpwindV => {
                 let up = if phi.internal[f] >= 0.0 { 1.0 } else { 0.0 };
                 if scheme == Interp::Lust {
                     0.75 * mesh.weights[f] + 0.25 * up
@@ -86,7 +100,9 @@ pub fn div<T: FieldValue>(
     }
     // Corrected schemes (linearUpwind, LUST): fvm += surfaceIntegrate(phi corr), i.e. the source
     // loses V times it.
-    if let Some(c) = super::interp_schemes::explicit_correction(mesh, phi, psi, scheme) {
+    if let Some(c) =
+        super::interp_schemes::explicit_correction(mesh, phi, psi, scheme, grad_scheme)?
+    {
         for ((s, v), x) in m.source.iter_mut().zip(&mesh.v).zip(&c) {
             *s -= *x * *v;
         }
@@ -175,7 +191,7 @@ pub fn laplacian<T: FieldValue>(
             .collect();
         let mut g: Vec<Vector3<f64>> = Vec::new();
         for d in 0..T::N {
-            fvc::grad_component(mesh, psi, d, &mut g);
+            super::grad::component(mesh, psi, d, scheme.grad, &mut g)?;
             for f in 0..mesh.n_internal {
                 let w = mesh.weights[f];
                 let gf = g[mesh.owner[f] as usize] * w + g[mesh.neighbour[f] as usize] * (1.0 - w);
@@ -254,6 +270,7 @@ mod tests {
                 LaplacianScheme {
                     gamma: Interp::Linear,
                     sn_grad: sn,
+                    grad: crate::case::schemes::GradScheme::GaussLinear,
                 },
             )
             .unwrap();

@@ -4,9 +4,10 @@
 
 use nalgebra::Vector3;
 
-use super::fvc;
-use crate::case::schemes::Interp;
+use super::grad;
+use crate::case::schemes::{GradScheme, Interp};
 use crate::field::{Bc, FieldValue, FvMesh, PatchField, SurfaceField, VolField};
+use crate::foam::FoamResult;
 
 /// OpenFOAM's `SMALL`.
 const SMALL: f64 = 1e-15;
@@ -44,7 +45,27 @@ pub fn limiter(scheme: Interp, r: f64) -> Option<f64> {
             Some((two_by_k * r).clamp(0.0, 1.0))
         }
         Interp::VanLeer => Some((r + r.abs()) / (1.0 + r.abs())),
-        Interp::Linear | Interp::Upwind | Interp::LinearUpwind | Interp::Lust => None,
+        Interp::LimitedLinearV(k) => limiter(Interp::LimitedLinear(k), r),
+        Interp::Linear
+        | Interp::Upwind
+        | Interp::LinearUpwind
+        | Interp::Lust
+        | Interp::LinearUpwindV => None,
+    }
+}
+
+/// The vector form of the TVD ratio (`limitedLinearV`): the face difference `dV = psiN - psiP`
+/// projected on itself and on the upwind cell's gradient along `d`,
+/// `2 (dV · (d · G_upwind))/(dV · dV) - 1`, capped as [`tvd_r`].
+pub fn tvd_r_v(face_flux: f64, dv: &[f64], d_grad_p: &[f64], d_grad_n: &[f64]) -> f64 {
+    let gradf: f64 = dv.iter().map(|x| x * x).sum();
+    let dg = if face_flux > 0.0 { d_grad_p } else { d_grad_n };
+    let gradcf: f64 = dv.iter().zip(dg).map(|(a, b)| a * b).sum();
+    let sign = |x: f64| if x >= 0.0 { 1.0 } else { -1.0 };
+    if gradcf.abs() >= 1000.0 * gradf.abs() {
+        2.0 * 1000.0 * sign(gradcf) * sign(gradf) - 1.0
+    } else {
+        2.0 * (gradcf / gradf) - 1.0
     }
 }
 
@@ -55,8 +76,37 @@ pub fn limited_weights<T: FieldValue>(
     phi: &SurfaceField,
     psi: &VolField<T>,
     scheme: Interp,
-) -> Option<Vec<f64>> {
-    limiter(scheme, 0.0)?;
+    grad_scheme: GradScheme,
+) -> FoamResult<Option<Vec<f64>>> {
+    if limiter(scheme, 0.0).is_none() {
+        return Ok(None);
+    }
+    if let Interp::LimitedLinearV(_) = scheme {
+        // The gradient of psi itself (grad(U)), one column per component.
+        let mut grads: Vec<Vec<Vector3<f64>>> = Vec::with_capacity(T::N);
+        for k in 0..T::N {
+            let mut g = Vec::new();
+            grad::component(mesh, psi, k, grad_scheme, &mut g)?;
+            grads.push(g);
+        }
+        let (mut dv, mut dgp, mut dgn) = (vec![0.0; T::N], vec![0.0; T::N], vec![0.0; T::N]);
+        let w = (0..mesh.n_internal)
+            .map(|f| {
+                let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
+                let d = mesh.c[n] - mesh.c[o];
+                for k in 0..T::N {
+                    dv[k] = psi.internal[n].cmpt(k) - psi.internal[o].cmpt(k);
+                    dgp[k] = d.dot(&grads[k][o]);
+                    dgn[k] = d.dot(&grads[k][n]);
+                }
+                let r = tvd_r_v(phi.internal[f], &dv, &dgp, &dgn);
+                let l = limiter(scheme, r).unwrap_or(1.0);
+                let up = if phi.internal[f] >= 0.0 { 1.0 } else { 0.0 };
+                l * mesh.weights[f] + (1.0 - l) * up
+            })
+            .collect();
+        return Ok(Some(w));
+    }
     let mag_sqr = |v: &T| (0..T::N).map(|d| v.cmpt(d) * v.cmpt(d)).sum::<f64>();
     // magSqr(psi) as a field (patch values from psi's) and its Gauss linear gradient.
     let lphi = VolField::<f64> {
@@ -72,7 +122,7 @@ pub fn limited_weights<T: FieldValue>(
             })
             .collect(),
     };
-    let grad = fvc::grad(mesh, &lphi);
+    let grad = grad::scalar(mesh, &lphi, grad_scheme)?;
     let w = (0..mesh.n_internal)
         .map(|f| {
             let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
@@ -90,7 +140,7 @@ pub fn limited_weights<T: FieldValue>(
             l * mesh.weights[f] + (1.0 - l) * up
         })
         .collect();
-    Some(w)
+    Ok(Some(w))
 }
 
 /// The explicit part of a corrected convection scheme, `surfaceIntegrate(phi corr)` per unit
@@ -102,17 +152,18 @@ pub fn explicit_correction<T: FieldValue>(
     phi: &SurfaceField,
     psi: &VolField<T>,
     scheme: Interp,
-) -> Option<Vec<T>> {
+    grad_scheme: GradScheme,
+) -> FoamResult<Option<Vec<T>>> {
     let scale = match scheme {
-        Interp::LinearUpwind => None,
+        Interp::LinearUpwind | Interp::LinearUpwindV => None,
         Interp::Lust => Some(0.25),
-        _ => return None,
+        _ => return Ok(None),
     };
-    // Gauss linear gradient of each component (grad(U)'s column j is grad(U_j)).
+    // The gradient of each component with the scheme named (grad(U)'s column j is grad(U_j)).
     let mut grads: Vec<Vec<Vector3<f64>>> = Vec::with_capacity(T::N);
     for d in 0..T::N {
         let mut g = Vec::new();
-        fvc::grad_component(mesh, psi, d, &mut g);
+        grad::component(mesh, psi, d, grad_scheme, &mut g)?;
         grads.push(g);
     }
     let mut out = vec![T::zero(); mesh.n_cells];
@@ -128,6 +179,25 @@ pub fn explicit_correction<T: FieldValue>(
         if let Some(s) = scale {
             corr = corr * s;
         }
+        if scheme == Interp::LinearUpwindV {
+            // Clipped to the linear scheme's correction from the upwind value: no reversal, and
+            // no longer than its projection.
+            let w = mesh.weights[f];
+            let max_corr = if phi.internal[f] > 0.0 {
+                (psi.internal[n] - psi.internal[o]) * (1.0 - w)
+            } else {
+                (psi.internal[o] - psi.internal[n]) * w
+            };
+            let sf_corrs: f64 = (0..T::N).map(|k| corr.cmpt(k) * corr.cmpt(k)).sum();
+            let max_corrs: f64 = (0..T::N).map(|k| corr.cmpt(k) * max_corr.cmpt(k)).sum();
+            if sf_corrs > 0.0 {
+                if max_corrs < 0.0 {
+                    corr = T::zero();
+                } else if sf_corrs > max_corrs {
+                    corr = corr * (max_corrs / (sf_corrs + 1e-300));
+                }
+            }
+        }
         let x = corr * phi.internal[f];
         out[o] += x;
         out[n] -= x;
@@ -138,7 +208,7 @@ pub fn explicit_correction<T: FieldValue>(
             x.set_cmpt(k, x.cmpt(k) / *v);
         }
     }
-    Some(out)
+    Ok(Some(out))
 }
 
 #[cfg(test)]

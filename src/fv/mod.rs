@@ -8,6 +8,7 @@
 pub mod ddt;
 pub mod fvc;
 pub mod fvm;
+pub mod grad;
 pub mod interp_schemes;
 pub mod matrix;
 pub mod options;
