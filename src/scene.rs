@@ -162,8 +162,23 @@ impl Scene {
     ) -> FoamResult<Scene> {
         let u_name = carrier.field("U");
         let coupled = cloud.is_some_and(|c| c.active && c.coupled);
+        // A force other than gravity reads the carrier; in the DPMFoam form the carrier moves with
+        // the cloud's volume fraction even one-way, so it is solved.
+        let reads_carrier = carrier.phase.is_some()
+            && cloud.is_some_and(|c| {
+                c.active
+                    && c.forces
+                        .iter()
+                        .any(|f| *f != crate::cloud::settings::Force::Gravity)
+            });
         let carrier_mode = if coupled {
             CarrierMode::Solve("the cloud is two-way coupled".into())
+        } else if reads_carrier {
+            CarrierMode::Solve(
+                "the particle forces read the carrier, which the cloud's volume fraction moves \
+                 (one-way: no momentum source)"
+                    .into(),
+            )
         } else {
             match fluid_at_rest(case, start_dir, &u_name)? {
                 Ok(()) => match fluid_driven(case, start_dir)? {
@@ -219,7 +234,12 @@ impl Scene {
         } else {
             Ok(format!("particles up to {ratio:.3} cells across"))
         };
-        let packing = Err("dilute or one-way cloud: packingModel none".to_string());
+        // The MPPIC correction passes run whenever the case selects them (v1912 applies them in
+        // dilute clouds too).
+        let packing = match cloud.filter(|c| c.active).map(|c| &c.mppic) {
+            Some(m) if !m.is_none() => Ok(m.describe()),
+            _ => Err("packingModel, dampingModel and isotropyModel none".to_string()),
+        };
         if matches!(carrier_mode, CarrierMode::Frozen(_)) && cloud_state.is_err() {
             return Err(FoamError::msg(format!(
                 "{}: nothing to compute: the fluid is at rest and there is no active cloud",

@@ -2,8 +2,10 @@
 //! interpolation, averaging, MPPIC corrections, coupling, IO.
 
 pub mod averaging;
+pub mod coupled_output;
 pub mod coupling;
 pub mod distribution;
+pub mod evolve;
 pub mod forces;
 pub mod injection;
 pub mod interpolation;
@@ -11,6 +13,7 @@ pub mod motion;
 pub mod mppic;
 pub mod mppic_models;
 pub mod output;
+pub mod packing;
 pub mod parcels;
 pub mod random;
 pub mod settings;
