@@ -609,6 +609,7 @@ mod tests {
             LaplacianScheme {
                 gamma: Interp::Linear,
                 sn_grad: SnGrad::Corrected,
+                grad: crate::case::schemes::GradScheme::GaussLinear,
             },
             Vector3::new(0.0, 0.0, -9.81),
             vec![0.0; nc],
