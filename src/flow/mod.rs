@@ -11,7 +11,7 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use crate::case::schemes::{DdtScheme, FvSchemes, Interp, LaplacianScheme};
+use crate::case::schemes::{DdtScheme, FvSchemes, GradScheme, Interp, LaplacianScheme};
 use crate::case::solution::FvSolution;
 use crate::case::{Control, TimeDir};
 use crate::field::{Bc, FvMesh, SurfaceField, VolField};
@@ -47,6 +47,12 @@ struct Schemes {
     lap_u: LaplacianScheme,
     lap_p: LaplacianScheme,
     sn_grad_p: crate::case::schemes::SnGrad,
+    /// `grad(p)`: the pressure gradient and p's non-orthogonal corrections.
+    grad_p: GradScheme,
+    /// `grad(U)`: the stress term's gradient and U's non-orthogonal corrections.
+    grad_u: GradScheme,
+    /// The gradient the convection scheme uses.
+    div_grad: GradScheme,
 }
 
 /// The carrier-phase state and its settings.
@@ -148,27 +154,35 @@ impl Flow {
         let schemes = match form {
             Form::Ico | Form::Pimple => {
                 let ddt_u = fs.ddt(&format!("ddt({u_name})"))?;
-                fs.grad("grad(p)")?;
-                let lap_u = if form == Form::Ico {
+                let grad_p = fs.grad("grad(p)")?;
+                let mut lap_u = if form == Form::Ico {
                     fs.laplacian(&format!("laplacian(nu,{u_name})"))?
                 } else {
-                    fs.grad(&format!("grad({u_name})"))?;
                     fs.div(&format!("div((nuEff*dev2(T(grad({u_name})))))"))?;
                     fs.laplacian(&format!("laplacian(nuEff,{u_name})"))?
                 };
+                // icoFoam asks for grad(U) only for a corrected laplacian's correction.
+                let grad_u = if form == Form::Pimple || corrected(lap_u) {
+                    fs.grad(&format!("grad({u_name})"))?
+                } else {
+                    GradScheme::GaussLinear
+                };
+                lap_u.grad = grad_u;
+                let mut lap_p = fs.laplacian(&format!("laplacian((1|A({u_name})),p)"))?;
+                lap_p.grad = grad_p;
                 fs.interpolation(&format!("interpolate((1|A({u_name})))"))?;
                 fs.interpolation("flux(HbyA)")?;
-                let div_u = fs.div(&format!("div({phi_name},{u_name})"))?;
-                if matches!(div_u, Interp::LimitedLinear(_) | Interp::VanLeer) {
-                    // The limiter's ratio uses the Gauss linear gradient of magSqr(U).
-                    fs.grad(&format!("grad(magSqr({u_name}))"))?;
-                }
+                let div_key = format!("div({phi_name},{u_name})");
+                let div_u = fs.div(&div_key)?;
                 Schemes {
                     ddt_u,
                     div_u,
                     lap_u,
-                    lap_p: fs.laplacian(&format!("laplacian((1|A({u_name})),p)"))?,
+                    lap_p,
                     sn_grad_p: crate::case::schemes::SnGrad::Corrected,
+                    grad_p,
+                    grad_u,
+                    div_grad: fs.div_grad(&div_key, &u_name)?,
                 }
             }
             Form::Dpm => {
@@ -187,17 +201,38 @@ impl Flow {
                         ));
                     }
                 }
-                fs.grad(&format!("grad({u_name})"))?;
+                let grad_u = fs.grad(&format!("grad({u_name})"))?;
                 fs.div(&format!(
                     "div((({alpha_name}*{nu_eff})*dev2(T(grad({u_name})))))"
                 ))?;
                 fs.interpolation(&format!("interpolate({alpha_name})"))?;
+                let mut lap_u =
+                    fs.laplacian(&format!("laplacian(({alpha_name}*{nu_eff}),{u_name})"))?;
+                lap_u.grad = grad_u;
+                let mut lap_p = fs.laplacian("laplacian((alphacf*Dp),p)")?;
+                let sn_grad_p = fs.sn_grad("snGrad(p)")?;
+                let uses_grad_p = corrected(lap_p)
+                    || matches!(
+                        sn_grad_p,
+                        crate::case::schemes::SnGrad::Corrected
+                            | crate::case::schemes::SnGrad::Limited(_)
+                    );
+                let grad_p = if uses_grad_p {
+                    fs.grad("grad(p)")?
+                } else {
+                    GradScheme::GaussLinear
+                };
+                lap_p.grad = grad_p;
+                let div_key = format!("div({},{u_name})", carrier.field("alphaPhi"));
                 Schemes {
                     ddt_u: DdtScheme::Euler,
-                    div_u: fs.div(&format!("div({},{u_name})", carrier.field("alphaPhi")))?,
-                    lap_u: fs.laplacian(&format!("laplacian(({alpha_name}*{nu_eff}),{u_name})"))?,
-                    lap_p: fs.laplacian("laplacian((alphacf*Dp),p)")?,
-                    sn_grad_p: fs.sn_grad("snGrad(p)")?,
+                    div_u: fs.div(&div_key)?,
+                    lap_u,
+                    lap_p,
+                    sn_grad_p,
+                    grad_p,
+                    grad_u,
+                    div_grad: fs.div_grad(&div_key, &u_name)?,
                 }
             }
         };
@@ -268,6 +303,13 @@ impl Flow {
             div_buf: Vec::new(),
             options: {
                 let mut o = crate::fv::options::FvOptions::read(case)?;
+                if form == Form::Dpm && !o.mean_velocity.is_empty() {
+                    // Its velocity correction after each U update is in the pimpleFoam loop only.
+                    return Err(FoamError::msg(
+                        "fvOptions: meanVelocityForce is supported for pimpleFoam cases only, \
+                         not for a DPMFoam/MPPICFoam carrier",
+                    ));
+                }
                 o.read_state(start_dir)?;
                 o
             },
@@ -339,6 +381,10 @@ impl Flow {
             )));
         }
         self.time += dt;
+        // The time-dependent conditions take the new time's values before anything reads them
+        // (OpenFOAM's updateCoeffs as the first momentum matrix is built).
+        self.u.update_time(mesh, self.time)?;
+        self.p.update_time(mesh, self.time)?;
         // The new time level: the current fields become the old ones (and the old the old-old;
         // on the first step all three are the start fields, as OpenFOAM's lazily made copies).
         self.step_index += 1;
@@ -397,7 +443,13 @@ impl Flow {
                 self.backward_coeffs(dt),
             ),
         };
-        let c = fvm::div(mesh, &self.phi, &self.u, self.schemes.div_u)?;
+        let c = fvm::div_with(
+            mesh,
+            &self.phi,
+            &self.u,
+            self.schemes.div_u,
+            self.schemes.div_grad,
+        )?;
         m.add_scaled(&c, 1.0);
         let l = fvm::laplacian(
             mesh,
@@ -409,7 +461,7 @@ impl Flow {
         if self.form == Form::Pimple {
             // Laminar (Stokes) divDevReff: the explicit part -div(nuEff dev2(T(grad U))) moves to
             // the source as +V div(...).
-            let (g, gb) = fvc::grad_vector(mesh, &self.u);
+            let (g, gb) = crate::fv::grad::vector(mesh, &self.u, self.schemes.grad_u)?;
             let t: Vec<_> = g
                 .iter()
                 .map(|x| fvc::dev2(&x.transpose()) * self.nu)
@@ -459,7 +511,7 @@ impl Flow {
         self.options.constrain(mesh, &self.u.name, &u_eqn);
         if self.controls.momentum_predictor {
             let mut eq = u_eqn.clone();
-            let gp = fvc::grad(mesh, &self.p);
+            let gp = crate::fv::grad::scalar(mesh, &self.p, self.schemes.grad_p)?;
             let neg: Vec<V3> = gp.iter().map(|g| -g).collect();
             eq.add_explicit_rhs(mesh, &neg);
             let name = if pimple && final_outer {
@@ -531,6 +583,7 @@ impl Flow {
             }
             constrain_pressure(mesh, &mut self.p, &self.u, &phi_hbya, &r_au_f);
             self.p.update_fluxes(mesh, &self.phi);
+            self.p.update_total_pressure(&self.phi, &self.u);
             for non_orth in 0..=n_non_orth {
                 let mut p_eqn = fvm::laplacian(
                     mesh,
@@ -574,7 +627,7 @@ impl Flow {
                     }
                 }
             }
-            let gp = fvc::grad(mesh, &self.p);
+            let gp = crate::fv::grad::scalar(mesh, &self.p, self.schemes.grad_p)?;
             for c in 0..mesh.n_cells {
                 self.u.internal[c] = hbya.internal[c] - gp[c] * r_au[c];
             }
@@ -615,7 +668,13 @@ impl Flow {
             m.source[c] = self.u_old.internal[c] * (r * self.alpha_old[c] * mesh.v[c]);
         }
         m.add_scaled(
-            &fvm::div(mesh, alpha_phi, &self.u, self.schemes.div_u)?,
+            &fvm::div_with(
+                mesh,
+                alpha_phi,
+                &self.u,
+                self.schemes.div_u,
+                self.schemes.div_grad,
+            )?,
             1.0,
         );
         let mut div_ap = Vec::new();
@@ -633,7 +692,7 @@ impl Flow {
             .for_each(|x| *x *= self.nu);
         let l = fvm::laplacian(mesh, fvm::Gamma::Faces(&gamma), &self.u, self.schemes.lap_u)?;
         m.add_scaled(&l, -1.0);
-        let (g, gb) = fvc::grad_vector(mesh, &self.u);
+        let (g, gb) = crate::fv::grad::vector(mesh, &self.u, self.schemes.grad_u)?;
         let t: Vec<_> = g
             .iter()
             .zip(&self.alpha.internal)
@@ -655,6 +714,13 @@ impl Flow {
             for (d, c) in m.diag.iter_mut().zip(&cs.diag) {
                 *d -= c;
             }
+        }
+        // Sources beside the cloud's: the case's fvOptions (v1912's DPMFoam has none; coarsefoam
+        // applies them as pimpleFoam does) and the explicit per-cell source.
+        self.options
+            .subtract_from(mesh, &self.u.name, self.time, &self.u.internal, &mut m);
+        if let Some(s) = &self.momentum_source {
+            m.add_explicit_rhs(mesh, s);
         }
         Ok(m)
     }
@@ -694,6 +760,11 @@ impl Flow {
                 w * r_au[mesh.owner[f] as usize] + (1.0 - w) * r_au[mesh.neighbour[f] as usize];
         }
         for (pi, p) in mesh.patches.iter().enumerate() {
+            // Cyclic faces interpolate the cells on both sides.
+            if let Some(v) = fvc::coupled_face_values(p, &r_au) {
+                r_au_f.patches[pi] = v;
+                continue;
+            }
             for (i, c) in p.face_cells.iter().enumerate() {
                 r_au_f.patches[pi][i] = r_au[*c as usize];
             }
@@ -722,7 +793,8 @@ impl Flow {
             }
         }
         if self.controls.momentum_predictor {
-            let (si, sb) = fvc::sn_grad_mag_sf(mesh, &self.p, self.schemes.sn_grad_p);
+            let (si, sb) =
+                fvc::sn_grad_mag_sf(mesh, &self.p, self.schemes.sn_grad_p, self.schemes.grad_p)?;
             let fi: Vec<f64> = (0..mesh.n_internal)
                 .map(|f| phic_forces.internal[f] / r_au_f.internal[f] - si[f])
                 .collect();
@@ -787,6 +859,7 @@ impl Flow {
             }
             constrain_pressure(mesh, &mut self.p, &self.u, &phi_hbya, &r_au_f);
             self.p.update_fluxes(mesh, &self.phi);
+            self.p.update_total_pressure(&self.phi, &self.u);
             let mut gamma = r_au_f.clone();
             let mut a_phi = phi_hbya.clone();
             for f in 0..mesh.n_internal {
@@ -929,6 +1002,15 @@ impl Flow {
         self.options.write_state(td, name, opts)?;
         Ok(())
     }
+}
+
+/// True if the laplacian scheme has an explicit non-orthogonal correction (which takes the
+/// field's gradient scheme).
+fn corrected(s: LaplacianScheme) -> bool {
+    matches!(
+        s.sn_grad,
+        crate::case::schemes::SnGrad::Corrected | crate::case::schemes::SnGrad::Limited(_)
+    )
 }
 
 /// `(rAUc cloudVolSUSu / rhoc)_f . S_f`, linear on internal faces; on the patches the cell value
