@@ -46,6 +46,9 @@ pub struct LduAddressing {
     pub owner_start: Vec<u32>,
     /// `losort_start[c]..losort_start[c + 1]`: the positions in `losort` of faces whose upper cell is `c`.
     pub losort_start: Vec<u32>,
+    /// The lower cell of each face in `losort` order: the column of each below-diagonal entry when
+    /// the matrix is walked row by row.
+    pub(crate) losort_lower: Vec<u32>,
     /// Why the addressing cannot be used, if it cannot (checked by every solve).
     problem: Option<String>,
     /// GAMG's agglomeration, built on first use.
@@ -76,6 +79,7 @@ impl LduAddressing {
             losort[fill[u] as usize] = f as u32;
             fill[u] += 1;
         }
+        let losort_lower = losort.iter().map(|&f| lower[f as usize]).collect();
         LduAddressing {
             n_cells,
             lower,
@@ -83,6 +87,7 @@ impl LduAddressing {
             losort,
             owner_start,
             losort_start,
+            losort_lower,
             problem,
             gamg_cache: AgglomerationCache::default(),
         }

@@ -607,10 +607,17 @@ pub(crate) fn solve(
     loop {
         h.cycle(a, addr, ifs, x, b, &mut ax, &mut corr, &res);
         a.amul_v(addr, ifs, x, &mut ax);
-        for ((r, &bb), &aa) in res.iter_mut().zip(b).zip(&ax) {
-            *r = bb - aa;
-        }
-        perf.final_residual = sum_mag(&res) / nf;
+        // b - (A x), not the residual's b - D x - ...: OpenFOAM's GAMG subtracts the product.
+        let ax = &ax[..];
+        let rsum = super::par::for_rows_sum(&mut res, |r0, rb| {
+            let mut s = 0.0;
+            for ((r, &bb), &aa) in rb.iter_mut().zip(&b[r0..]).zip(&ax[r0..]) {
+                *r = bb - aa;
+                s += r.abs();
+            }
+            s
+        });
+        perf.final_residual = rsum / nf;
         perf.n_iterations += 1;
         if !perf.keep_iterating(ctl) {
             break;

@@ -13,6 +13,7 @@ mod addressing;
 mod controls;
 mod gamg;
 mod matrix;
+mod par;
 mod precond;
 mod smoother;
 mod solvers;

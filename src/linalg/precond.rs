@@ -60,8 +60,7 @@ impl Precon {
         match kind {
             Preconditioner::None => {}
             Preconditioner::Diagonal => p.rd = a.diag.iter().map(|&d| 1.0 / d).collect(),
-            Preconditioner::Dic => p.rd = dic_reciprocal_d(a, addr),
-            Preconditioner::Fdic => {
+            Preconditioner::Dic | Preconditioner::Fdic => {
                 p.rd = dic_reciprocal_d(a, addr);
                 p.rdu_upper = addr
                     .upper
@@ -146,19 +145,13 @@ impl Precon {
                     *wc = d * rc;
                 }
             }
-            Preconditioner::Dic | Preconditioner::Dilu => {
+            Preconditioner::Dilu => {
                 let rd = &self.rd[..];
                 for ((wc, &rc), &d) in w.iter_mut().zip(r).zip(rd) {
                     *wc = d * rc;
                 }
                 let (wp, rdp) = (w.as_mut_ptr(), rd.as_ptr());
-                if self.kind == Preconditioner::Dic {
-                    for ((&l, &u), &c) in la.iter().zip(ua).zip(&a.upper) {
-                        let (l, u) = (l as usize, u as usize);
-                        // SAFETY: `verify` accepted l < u < n == w.len() == rd.len().
-                        unsafe { *wp.add(u) -= *rdp.add(u) * c * *wp.add(l) };
-                    }
-                } else {
+                {
                     // Forward substitution in upper-cell order, as OpenFOAM's DILU (losort).
                     let lo = a.lower();
                     for &sf in &addr.losort {
@@ -179,18 +172,41 @@ impl Precon {
                     unsafe { *wp.add(l) -= *rdp.add(l) * c * *wp.add(u) };
                 }
             }
-            Preconditioner::Fdic => {
+            Preconditioner::Dic | Preconditioner::Fdic => {
+                // DIC's `rD[u] upper[f] w[l]` is evaluated as `(rD[u] upper[f]) w[l]`, so the
+                // products FDIC stores give DIC's bits too. The faces are walked by their lower
+                // cell (`owner_start`): in the forward sweep w[l] is final before its faces are
+                // reached, and in the backward sweep each cell gathers from cells already done,
+                // in the face order of the face loop, so no value or order changes.
                 for ((wc, &rc), &d) in w.iter_mut().zip(r).zip(&self.rd) {
                     *wc = d * rc;
                 }
-                let wp = w.as_mut_ptr();
-                for ((&l, &u), &c) in la.iter().zip(ua).zip(&self.rdu_upper) {
-                    // SAFETY: `verify` accepted l < u < n == w.len().
-                    unsafe { *wp.add(u as usize) -= c * *wp.add(l as usize) };
+                let os = &addr.owner_start;
+                let (ku, kl) = (&self.rdu_upper[..], &self.rdl_upper[..]);
+                if ku.len() != ua.len() {
+                    // A matrix without off-diagonal coefficients: D^-1 is all there is.
+                    return;
                 }
-                for ((&l, &u), &c) in la.iter().zip(ua).zip(&self.rdl_upper).rev() {
-                    // SAFETY: as above.
-                    unsafe { *wp.add(l as usize) -= c * *wp.add(u as usize) };
+                // SAFETY: `verify` accepted owner_start (non-decreasing, ending at n_faces, n + 1
+                // entries) and every upper address < n == w.len(); ku and kl have n_faces entries.
+                unsafe {
+                    for c in 0..n {
+                        let wc = *w.get_unchecked(c);
+                        for f in *os.get_unchecked(c) as usize..*os.get_unchecked(c + 1) as usize {
+                            *w.get_unchecked_mut(*ua.get_unchecked(f) as usize) -=
+                                *ku.get_unchecked(f) * wc;
+                        }
+                    }
+                    for c in (0..n).rev() {
+                        let mut wc = *w.get_unchecked(c);
+                        for f in
+                            (*os.get_unchecked(c) as usize..*os.get_unchecked(c + 1) as usize).rev()
+                        {
+                            wc -= *kl.get_unchecked(f)
+                                * *w.get_unchecked(*ua.get_unchecked(f) as usize);
+                        }
+                        *w.get_unchecked_mut(c) = wc;
+                    }
                 }
             }
         }

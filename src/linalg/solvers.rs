@@ -6,6 +6,7 @@ use super::addressing::LduAddressing;
 use super::controls::{Preconditioner, SolverControls, SolverKind, SolverPerformance};
 use super::gamg;
 use super::matrix::{Interface, LduMatrix, norm_factor, sum_mag, sum_prod, verify};
+use super::par;
 use super::precond::Precon;
 use super::smoother::Smooth;
 
@@ -194,9 +195,12 @@ pub(crate) fn pcg(
                 pa.copy_from_slice(&wa);
             } else {
                 let beta = wr / wr_old;
-                for (p, &w) in pa.iter_mut().zip(&wa) {
-                    *p = w + beta * *p;
-                }
+                let wa = &wa[..];
+                par::for_rows(&mut pa, |r0, pb| {
+                    for (p, &w) in pb.iter_mut().zip(&wa[r0..]) {
+                        *p = w + beta * *p;
+                    }
+                });
             }
             a.amul_v(addr, ifs, &pa, &mut wa);
             let wp = sum_prod(&wa, &pa);
@@ -204,13 +208,17 @@ pub(crate) fn pcg(
                 break;
             }
             let alpha = wr / wp;
-            // One pass: update, and sum |r| in cell order (the same sum as a separate gSumMag).
-            let mut rsum = 0.0;
-            for (((xc, r), &p), &w) in x.iter_mut().zip(ra.iter_mut()).zip(&pa).zip(&wa) {
-                *xc += alpha * p;
-                *r -= alpha * w;
-                rsum += r.abs();
-            }
+            // One pass: update, and sum |r| (the same blocks and order as a separate gSumMag).
+            let (pa, wa) = (&pa[..], &wa[..]);
+            let rsum = par::for_rows2_sum(x, &mut ra, |r0, xb, rb| {
+                let mut s = 0.0;
+                for (((xc, r), &p), &w) in xb.iter_mut().zip(rb).zip(&pa[r0..]).zip(&wa[r0..]) {
+                    *xc += alpha * p;
+                    *r -= alpha * w;
+                    s += r.abs();
+                }
+                s
+            });
             perf.final_residual = rsum / nf;
             perf.n_iterations += 1;
             if !perf.keep_iterating(ctl) {
@@ -407,8 +415,7 @@ pub(crate) fn smooth_solver(
     if ctl.min_iter > 0 || !perf.check_convergence(ctl.tolerance, ctl.rel_tol) {
         loop {
             sm.smooth(a, addr, ifs, x, b, sweeps);
-            a.residual_v(addr, ifs, x, b, &mut tmp);
-            perf.final_residual = sum_mag(&tmp) / nf;
+            perf.final_residual = a.residual_sum_mag_v(addr, ifs, x, b, &mut tmp) / nf;
             perf.n_iterations += sweeps;
             if !perf.keep_iterating(ctl) {
                 break;
