@@ -69,15 +69,19 @@ enum Command {
         quiet: bool,
     },
     /// Compare two cases at the given times: fields (`--fields`, relative to the field's largest value)
-    /// and the parcels (matched by origId) where the first case has a cloud.
+    /// and the parcels (matched by origId) where the first case has a cloud; with `--logs`, also the
+    /// cloud summaries the two runs logged at every step (parcels, mass, momentum, fates).
     Compare {
         /// The first case (the reference, e.g. MPPICFoam's run).
         a: PathBuf,
         /// The second case.
         b: PathBuf,
         /// Time directory names to compare.
-        #[arg(long, required = true, num_args = 1..)]
+        #[arg(long, num_args = 1.., required_unless_present = "logs")]
         times: Vec<String>,
+        /// The two runs' logs (first case's, second case's), compared step by step.
+        #[arg(long, num_args = 2, value_names = ["LOG_A", "LOG_B"])]
+        logs: Vec<PathBuf>,
         /// The cloud.
         #[arg(long, default_value = "kinematicCloud")]
         cloud: String,
@@ -98,6 +102,27 @@ enum Command {
         /// Skip the boundary patches.
         #[arg(long)]
         no_patches: bool,
+    },
+    /// Layer-averaged profile of a cell field along an axis (volume-weighted over slabs: one per cell
+    /// layer of a layered mesh, else `--bins` equal slabs), for one case or two side by side with
+    /// their L1 difference; for `alpha.*` fields also the bed height.
+    Profile {
+        /// The case.
+        a: PathBuf,
+        /// A second case on the same mesh, compared with the first.
+        b: Option<PathBuf>,
+        /// The time directory.
+        #[arg(long)]
+        time: String,
+        /// The scalar field (e.g. `alpha.air`, `p`).
+        #[arg(long)]
+        field: String,
+        /// The axis along which the profile runs.
+        #[arg(long, default_value = "z", value_parser = ["x", "y", "z"])]
+        axis: String,
+        /// Equal slabs instead of one per cell layer.
+        #[arg(long)]
+        bins: Option<usize>,
     },
 }
 
@@ -185,8 +210,41 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             cloud,
             fields,
             tol,
+            logs,
         } => {
             let mut worst: f64 = 0.0;
+            if let [la, lb] = logs.as_slice() {
+                let read = |p: &PathBuf| {
+                    std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))
+                };
+                let d = coarsefoam::compare::compare_logs(&read(la)?, &read(lb)?, &cloud);
+                println!(
+                    "cloud summaries: {} steps in {}, {} in {}",
+                    d.steps_a,
+                    la.display(),
+                    d.steps_b,
+                    lb.display()
+                );
+                println!(
+                    "{:<58} {:>6} {:>6} {:>12} {:>10}",
+                    "line", "steps", "equal", "max rel diff", "first diff"
+                );
+                for l in &d.lines {
+                    println!(
+                        "{:<58} {:>6} {:>6} {:>12.3e} {:>10}",
+                        l.label,
+                        l.lines,
+                        l.equal,
+                        l.max_rel,
+                        l.first_diff.map_or("-".to_string(), |s| s.to_string())
+                    );
+                }
+                for (step, line) in d.unmatched.iter().take(10) {
+                    println!("step {step}: only in one log: {}", line.trim());
+                }
+                worst = worst.max(d.worst());
+            }
+
             if !fields.is_empty() {
                 println!(
                     "{:<12} {:<10} {:>9} {:>12} {:>14} {:>14}",
@@ -212,7 +270,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 .iter()
                 .filter(|t| a.join(t.as_str()).join("lagrangian").join(&cloud).is_dir())
                 .collect::<Vec<_>>();
-            if fields.is_empty() || !clouds.is_empty() {
+            if (fields.is_empty() && !times.is_empty()) || !clouds.is_empty() {
                 println!(
                     "{:<12} {:>8} {:>8} {:>8} {:>12} {:>12}",
                     "time", "parcelsA", "parcelsB", "matched", "max|dx|/L", "max|dU|/Umax"
@@ -238,6 +296,56 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 && worst > tol
             {
                 return Err(format!("differences above {tol:e}").into());
+            }
+        }
+        Command::Profile {
+            a,
+            b,
+            time,
+            field,
+            axis,
+            bins,
+        } => {
+            let axis = match axis.as_str() {
+                "x" => 0,
+                "y" => 1,
+                _ => 2,
+            };
+            let pa = coarsefoam::post::profile(&a, &time, &field, axis, bins)?;
+            let pb = match &b {
+                Some(b) => Some(coarsefoam::post::profile(b, &time, &field, axis, bins)?),
+                None => None,
+            };
+            println!("# {field} at {time}, {} slabs", pa.values.len());
+            for (k, c) in pa.centres().iter().enumerate() {
+                match &pb {
+                    Some(pb) => {
+                        println!("{c:<14.6e} {:<14.6e} {:<14.6e}", pa.values[k], pb.values[k])
+                    }
+                    None => println!("{c:<14.6e} {:<14.6e}", pa.values[k]),
+                }
+            }
+            let ends = |p: &coarsefoam::post::Profile| {
+                p.values.first().copied().unwrap_or(f64::NAN)
+                    - p.values.last().copied().unwrap_or(f64::NAN)
+            };
+            println!("# first - last slab: {:.6e}", ends(&pa));
+            if let Some(pb) = &pb {
+                println!("# first - last slab (b): {:.6e}", ends(pb));
+                println!(
+                    "# L1 difference: {:.4e}",
+                    coarsefoam::post::l1_relative(&pa, pb)?
+                );
+            }
+            if field.starts_with("alpha.") {
+                let h = |p: &coarsefoam::post::Profile| {
+                    coarsefoam::post::bed_height(p)
+                        .map_or("none".to_string(), |h| format!("{h:.6e}"))
+                };
+                println!("# bed height: {}", h(&pa));
+                if let Some(pb) = &pb {
+                    println!("# bed height (b): {}", h(pb));
+                }
             }
         }
         Command::Vtk {
