@@ -82,6 +82,12 @@ pub struct Flow {
     /// Sum of the global continuity errors so far.
     pub cumulative_cont_err: f64,
     div_buf: Vec<f64>,
+    /// Solver controls by fvSolution name ("p", "pFinal", "U", ...), looked up once: fvSolution is
+    /// read once per run, and its regex keys cost more than a small solve on a small mesh.
+    solver_cache: Vec<(String, crate::linalg::SolverControls)>,
+    /// The momentum source without the explicit pressure gradient, kept while the predictor
+    /// solves (instead of a copy of the whole matrix).
+    source_buf: Vec<V3>,
     /// The case's fvOptions (sources in the momentum equation, `UEqn == fvOptions(U)`).
     pub options: crate::fv::options::FvOptions,
     /// An explicit momentum source per cell (m/s^2), added to the right-hand side of the momentum
@@ -261,6 +267,8 @@ impl Flow {
             p_ref,
             cumulative_cont_err: 0.0,
             div_buf: Vec::new(),
+            solver_cache: Vec::new(),
+            source_buf: Vec::new(),
             options: {
                 let mut o = crate::fv::options::FvOptions::read(case)?;
                 o.read_state(start_dir)?;
@@ -416,17 +424,21 @@ impl Flow {
         let p_prev = p_relax.map(|_| self.p.clone());
         self.options.constrain(mesh, &self.u.name, &u_eqn);
         if self.controls.momentum_predictor {
-            let mut eq = u_eqn.clone();
+            // solve(UEqn == -grad(p)) on UEqn itself, its source restored afterwards (exactly:
+            // the saved values come back), so no copy of the whole matrix is made.
+            self.source_buf.clone_from(&u_eqn.source);
             let gp = fvc::grad(mesh, &self.p);
             let neg: Vec<V3> = gp.iter().map(|g| -g).collect();
-            eq.add_explicit_rhs(mesh, &neg);
+            u_eqn.add_explicit_rhs(mesh, &neg);
             let name = if pimple && final_outer {
                 format!("{}Final", self.u.name)
             } else {
                 self.u.name.clone()
             };
-            let ctl = self.solution.solver(&name)?;
-            let perfs = eq.solve(mesh, &mut self.u, &ctl)?;
+            let ctl = cached_solver(&mut self.solver_cache, &self.solution, &name)?;
+            let perfs = u_eqn.solve(mesh, &mut self.u, ctl);
+            std::mem::swap(&mut u_eqn.source, &mut self.source_buf);
+            let perfs = perfs?;
             log_perfs(&perfs, log);
             self.correct_options(mesh, log);
         }
@@ -505,8 +517,8 @@ impl Flow {
                 }
                 let final_inner = corr == n_corr && non_orth == n_non_orth && final_outer;
                 let name = if final_inner { "pFinal" } else { "p" };
-                let ctl = self.solution.solver(name)?;
-                let perfs = p_eqn.solve(mesh, &mut self.p, &ctl)?;
+                let ctl = cached_solver(&mut self.solver_cache, &self.solution, name)?;
+                let perfs = p_eqn.solve(mesh, &mut self.p, ctl)?;
                 log_perfs(&perfs, log);
                 if non_orth == n_non_orth {
                     let (fi, fb) = p_eqn.flux(mesh, &self.p);
@@ -681,8 +693,8 @@ impl Flow {
             } else {
                 self.u.name.clone()
             };
-            let ctl = self.solution.solver(&name)?;
-            let perfs = eq.solve(mesh, &mut self.u, &ctl)?;
+            let ctl = cached_solver(&mut self.solver_cache, &self.solution, &name)?;
+            let perfs = eq.solve(mesh, &mut self.u, ctl)?;
             log_perfs(&perfs, log);
         }
         let n_corr = self.controls.n_corr;
@@ -752,10 +764,9 @@ impl Flow {
                     p_eqn.set_reference(cell, value);
                 }
                 let final_inner = corr == n_corr && non_orth == n_non_orth && final_outer;
-                let ctl = self
-                    .solution
-                    .solver(if final_inner { "pFinal" } else { "p" })?;
-                let perfs = p_eqn.solve(mesh, &mut self.p, &ctl)?;
+                let name = if final_inner { "pFinal" } else { "p" };
+                let ctl = cached_solver(&mut self.solver_cache, &self.solution, name)?;
+                let perfs = p_eqn.solve(mesh, &mut self.p, ctl)?;
                 log_perfs(&perfs, log);
                 if non_orth == n_non_orth {
                     let (fi, fb) = p_eqn.flux(mesh, &self.p);
@@ -869,6 +880,22 @@ impl Flow {
         self.options.write_state(td, name, opts)?;
         Ok(())
     }
+}
+
+/// The controls of fvSolution's `solvers` entry for `name`, read on first use and kept in `cache`.
+fn cached_solver<'a>(
+    cache: &'a mut Vec<(String, crate::linalg::SolverControls)>,
+    solution: &FvSolution,
+    name: &str,
+) -> FoamResult<&'a crate::linalg::SolverControls> {
+    let i = match cache.iter().position(|(n, _)| n == name) {
+        Some(i) => i,
+        None => {
+            cache.push((name.to_string(), solution.solver(name)?));
+            cache.len() - 1
+        }
+    };
+    Ok(&cache[i].1)
 }
 
 /// `constant/g` (m/s^2); zero when the file is absent.
