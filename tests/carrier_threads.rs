@@ -121,7 +121,7 @@ fn same_for_1_and_2_threads(name: &str, steps: usize, gamg: bool) -> usize {
 
 #[test]
 fn cavity_pcg_same_files_for_one_and_two_threads() {
-    assert!(N * N * N > 4 * 4096);
+    const { assert!(N * N * N > 4 * 4096) };
     let n = same_for_1_and_2_threads("carrier-threads-pcg", 4, false);
     println!("cavity {N}^3, PCG: {n} files identical");
 }
