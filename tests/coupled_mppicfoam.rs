@@ -2,11 +2,10 @@
 //! (copied at test time from the openfoam-examples package), with the MPPIC correction models off
 //! (packing, damping and isotropy `none`; those passes belong to the packing work), gravity on,
 //! every linear solver at tolerance 1e-12 relTol 0, `writePrecision 17` and one time directory per
-//! step. The tutorial's `linearUpwindV` convection scheme is replaced by `linearUpwind grad(U.air)`
-//! in both copies (coarsefoam has no linearUpwindV yet). coarsefoam runs in `--compat v1912`.
+//! step; the tutorial's schemes as they are. coarsefoam runs in `--compat v1912`.
 //!
-//! Needs OpenFOAM (fails if it is missing). The whole file takes ~15-20 s (MPPICFoam's 100 steps
-//! take ~4 s).
+//! Needs OpenFOAM (fails if it is missing). The whole file took 15 s on a lightly loaded machine and
+//! 91 s at a load of ~15 on 2 cores (the tests run MPPICFoam and coarsefoam side by side).
 
 mod common;
 
@@ -37,10 +36,6 @@ fn column(dir: &Path, steps: usize, seds: &[(&str, &str)]) {
                 "s/^endTime .*/endTime {end};/; s/^writeControl .*/writeControl timeStep;/; \
                  s/^writeInterval .*/writeInterval 1;/; s/^writePrecision .*/writePrecision 17;/"
             ),
-        ),
-        (
-            "system/fvSchemes",
-            "s/Gauss linearUpwindV unlimited/Gauss linearUpwind grad(U.air)/".into(),
         ),
     ];
     for (f, e) in seds {
