@@ -5,10 +5,12 @@
 //! in both copies; without forces the cloud puts nothing into the fluid either way). Linear solver
 //! tolerances are tight (1e-12, relTol 0) and both codes write 17 digits.
 //!
-//! Each variant runs 1 step and 100 steps (isotropy: 20) in both codes and compares parcel
-//! positions, velocities and `UCorrect` (matched by origId), and the cloud lines of the logs (mass,
-//! momentum, min/max cell volume fraction) at every step. Bad input: implicit packing without its
-//! `kinematicCloud:alpha` solver entry.
+//! Each variant runs 1 step and 100 steps (isotropy: 20; the packed bed: 500) in both codes and
+//! compares parcel positions, velocities and `UCorrect` (matched by origId), and the cloud lines of
+//! the logs (mass, momentum, min/max cell volume fraction) at every step. Two coupled variants keep
+//! the tutorial's drag and two-way coupling (the carrier solved; U.air, p and alpha.air compared
+//! too): isotropy off, and the tutorial's stochastic isotropy. Bad input: implicit packing without
+//! its `kinematicCloud:alpha` solver entry. The file takes 35-70 s in debug on a loaded machine.
 
 mod common;
 
@@ -249,6 +251,27 @@ fn column_tutorial_with_drag_and_implicit_packing_equals_mppicfoam() {
     };
     crosscheck(&v, 1, 1e-9);
     crosscheck(&v, 100, 1e-6);
+}
+
+#[test]
+fn column_tutorial_with_stochastic_isotropy_equals_mppicfoam_draw_for_draw() {
+    // The tutorial's own sub-models, stochastic isotropy included (only the solver tolerances and
+    // linearUpwindV differ from the packaged case): the same random draws in the same order.
+    let v = Variant {
+        name: "column-isotropy",
+        cloud: |t| set_key(&t, "isotropyModel", "stochastic"),
+        coupled: true,
+    };
+    let (of, _, _) = crosscheck(&v, 100, 1e-6);
+    let p = Parcels::read(&of.join("0.02"), "kinematicCloud").expect("read");
+    let side =
+        p.u.iter()
+            .map(|u| u.x.abs().max(u.y.abs()))
+            .fold(0.0, f64::max);
+    assert!(
+        side > 1e-6,
+        "no parcel was resampled: max sideways speed {side}"
+    );
 }
 
 #[test]
