@@ -67,8 +67,8 @@ fn edit(path: &Path, f: impl FnOnce(String) -> String) {
 struct Variant {
     name: &'static str,
     cloud: fn(String) -> String,
-    /// Keep the tutorial's drag and two-way coupling (the carrier is solved); its
-    /// `linearUpwindV` scheme (not in coarsefoam) becomes `linearUpwind grad(U.air)` in both.
+    /// Keep the tutorial's drag and two-way coupling (the carrier is solved, with the tutorial's
+    /// schemes).
     coupled: bool,
 }
 
@@ -87,14 +87,6 @@ fn prepare(dir: &Path, v: &Variant, steps: u32) {
         let t = set_key(&t, "isotropyModel", "none");
         (v.cloud)(t)
     });
-    if v.coupled {
-        edit(&dir.join("system/fvSchemes"), |t| {
-            t.replace(
-                "Gauss linearUpwindV unlimited",
-                "Gauss linearUpwind grad(U.air)",
-            )
-        });
-    }
     edit(&dir.join("system/fvSolution"), |t| {
         let t = set_key(&t, "tolerance", "1e-12");
         set_key(&t, "relTol", "0")
@@ -256,7 +248,7 @@ fn column_tutorial_with_drag_and_implicit_packing_equals_mppicfoam() {
 #[test]
 fn column_tutorial_with_stochastic_isotropy_equals_mppicfoam_draw_for_draw() {
     // The tutorial's own sub-models, stochastic isotropy included (only the solver tolerances and
-    // linearUpwindV differ from the packaged case): the same random draws in the same order.
+    // the write settings differ from the packaged case): the same random draws in the same order.
     let v = Variant {
         name: "column-isotropy",
         cloud: |t| set_key(&t, "isotropyModel", "stochastic"),
