@@ -118,3 +118,25 @@ fn skewed_channel_with_gravity_equals_dpmfoam_at_tight_tolerances() {
     assert!(spread > 1.0, "p spread {spread}");
     assert!(all < 1e-8, "worst relative difference {all:.3e}");
 }
+
+/// ddt backward on the DPMFoam form (`ddt(alpha.air,U.air)`, `ddt(alpha.air)`): three time
+/// levels of U with alpha_c = 1 (an inactive cloud), the backward ddtCorr in the flux; the first
+/// step is Euler-like (v1912's old-old step GREAT).
+#[test]
+fn skewed_channel_backward_equals_dpmfoam() {
+    let base = scratch("carrier_dpmfoam_backward");
+    let (a, b) = (base.join("openfoam"), base.join("coarsefoam"));
+    for c in [&a, &b] {
+        dpm_case(c);
+        edit(
+            &c.join("system/fvSchemes"),
+            &[(r"default\s+Euler;", "default         backward;")],
+        );
+        let text = std::fs::read_to_string(c.join("system/fvSchemes")).expect("fvSchemes");
+        assert!(text.contains("backward;"), "the edit did not apply");
+    }
+    run_both(&a, &b, "DPMFoam");
+    assert_eq!(written_times(&a), written_times(&b));
+    let all = compare_fields(&a, &b, "DPMFoam form, backward", &["U.air", "p", "phi.air"]);
+    assert!(all < 1e-8, "worst relative difference {all:.3e}");
+}

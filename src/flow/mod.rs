@@ -43,6 +43,8 @@ pub enum Form {
 #[derive(Clone, Debug)]
 struct Schemes {
     ddt_u: DdtScheme,
+    /// `ddt(alpha)` (DPMFoam form; Euler for the others, where alpha is 1).
+    ddt_alpha: DdtScheme,
     div_u: Interp,
     lap_u: LaplacianScheme,
     lap_p: LaplacianScheme,
@@ -79,6 +81,8 @@ pub struct Flow {
     /// Continuous-phase volume fraction (1 for icoFoam/pimpleFoam and without a cloud).
     pub alpha: VolField<f64>,
     alpha_old: Vec<f64>,
+    /// The level before `alpha_old` (used by `backward`).
+    alpha_old_old: Vec<f64>,
     /// Gravity (m/s^2); enters the DPMFoam form through the face-force flux.
     pub g: V3,
     solution: FvSolution,
@@ -176,6 +180,7 @@ impl Flow {
                 let div_u = fs.div(&div_key)?;
                 Schemes {
                     ddt_u,
+                    ddt_alpha: DdtScheme::Euler,
                     div_u,
                     lap_u,
                     lap_p,
@@ -186,21 +191,8 @@ impl Flow {
                 }
             }
             Form::Dpm => {
-                for key in [
-                    format!("ddt({alpha_name},{u_name})"),
-                    format!("ddt({alpha_name})"),
-                ] {
-                    if fs.ddt(&key)? != DdtScheme::Euler {
-                        let (_, pos) = fs.lookup("ddtSchemes", &key)?;
-                        return Err(FoamError::at(
-                            &pos,
-                            format!(
-                                "'{key}': only Euler is supported for the DPMFoam carrier \
-                                 (backward is supported for icoFoam and pimpleFoam)"
-                            ),
-                        ));
-                    }
-                }
+                let ddt_u = fs.ddt(&format!("ddt({alpha_name},{u_name})"))?;
+                let ddt_alpha = fs.ddt(&format!("ddt({alpha_name})"))?;
                 let grad_u = fs.grad(&format!("grad({u_name})"))?;
                 fs.div(&format!(
                     "div((({alpha_name}*{nu_eff})*dev2(T(grad({u_name})))))"
@@ -225,7 +217,8 @@ impl Flow {
                 lap_p.grad = grad_p;
                 let div_key = format!("div({},{u_name})", carrier.field("alphaPhi"));
                 Schemes {
-                    ddt_u: DdtScheme::Euler,
+                    ddt_u,
+                    ddt_alpha,
                     div_u: fs.div(&div_key)?,
                     lap_u,
                     lap_p,
@@ -293,6 +286,7 @@ impl Flow {
             phi,
             nu: carrier.nu,
             alpha_old: alpha.internal.clone(),
+            alpha_old_old: alpha.internal.clone(),
             alpha,
             g,
             solution,
@@ -330,6 +324,7 @@ impl Flow {
     /// finds no stored old value and takes the current one (MPPICFoam's first step has zero
     /// `ddt(alphac)`, its continuity errors are ~1e-18).
     pub fn set_alpha_c(&mut self, mesh: &FvMesh, alpha_c: &[f64]) {
+        self.rotate_alpha_old_old();
         if self.step_index == 0 {
             self.alpha_old.copy_from_slice(alpha_c);
         } else {
@@ -345,6 +340,32 @@ impl Flow {
         }
         self.alpha.correct_boundary_conditions(mesh);
         self.alpha_set = true;
+    }
+
+    /// For `backward` on alpha: the old value becomes the old-old one before the old one is
+    /// replaced (before the first step both are the start value; its weight is then zero).
+    fn rotate_alpha_old_old(&mut self) {
+        if self.schemes.ddt_alpha == DdtScheme::Backward
+            || self.schemes.ddt_u == DdtScheme::Backward
+        {
+            if self.step_index == 0 {
+                self.alpha_old_old.clone_from(&self.alpha.internal);
+            } else {
+                self.alpha_old_old.clone_from(&self.alpha_old);
+            }
+        }
+    }
+
+    /// `fvc::ddt(alpha)` in cell `c` (1/s) with the `ddt(alpha)` scheme and step `dt`.
+    fn ddt_alpha(&self, c: usize, dt: f64) -> f64 {
+        let (a, a0) = (self.alpha.internal[c], self.alpha_old[c]);
+        match self.schemes.ddt_alpha {
+            DdtScheme::Euler => (1.0 / dt) * (a - a0),
+            DdtScheme::Backward => {
+                let k = self.backward_coeffs(dt);
+                k.r_dt * (k.c * a - k.c0 * a0 + k.c00 * self.alpha_old_old[c])
+            }
+        }
     }
 
     /// The velocity of the previous time level (m/s): after a step, the value before it.
@@ -403,6 +424,7 @@ impl Flow {
         self.phi_old.internal.clone_from(&self.phi.internal);
         self.phi_old.patches.clone_from(&self.phi.patches);
         if !self.alpha_set {
+            self.rotate_alpha_old_old();
             self.alpha_old.clone_from(&self.alpha.internal);
         }
         self.alpha_set = false;
@@ -663,9 +685,23 @@ impl Flow {
     ) -> FoamResult<FvMatrix<V3>> {
         let r = 1.0 / dt;
         let mut m = FvMatrix::new(mesh);
-        for c in 0..mesh.n_cells {
-            m.diag[c] = r * self.alpha.internal[c] * mesh.v[c];
-            m.source[c] = self.u_old.internal[c] * (r * self.alpha_old[c] * mesh.v[c]);
+        match self.schemes.ddt_u {
+            DdtScheme::Euler => {
+                for c in 0..mesh.n_cells {
+                    m.diag[c] = r * self.alpha.internal[c] * mesh.v[c];
+                    m.source[c] = self.u_old.internal[c] * (r * self.alpha_old[c] * mesh.v[c]);
+                }
+            }
+            DdtScheme::Backward => {
+                // ddt(alpha, U) on three levels: c alpha U - c0 alpha0 U0 + c00 alpha00 U00.
+                let k = self.backward_coeffs(dt);
+                for c in 0..mesh.n_cells {
+                    m.diag[c] = (k.c * k.r_dt) * self.alpha.internal[c] * mesh.v[c];
+                    m.source[c] = (self.u_old.internal[c] * (k.c0 * self.alpha_old[c])
+                        - self.u_old_old.internal[c] * (k.c00 * self.alpha_old_old[c]))
+                        * (k.r_dt * mesh.v[c]);
+                }
+            }
         }
         m.add_scaled(
             &fvm::div_with(
@@ -680,7 +716,7 @@ impl Flow {
         let mut div_ap = Vec::new();
         fvc::div(mesh, alpha_phi, &mut div_ap);
         for c in 0..mesh.n_cells {
-            let dadt = r * (self.alpha.internal[c] - self.alpha_old[c]);
+            let dadt = self.ddt_alpha(c, dt);
             m.diag[c] -= mesh.v[c] * (dadt + div_ap[c]);
         }
         let mut gamma = alpha_f.clone();
@@ -819,7 +855,6 @@ impl Flow {
         }
         let n_corr = self.controls.n_corr;
         let n_non_orth = self.controls.n_non_orth;
-        let r = 1.0 / dt;
         for corr in 1..=n_corr {
             let h = u_eqn.h(mesh, &self.u.internal);
             let mut hbya = self.u.clone();
@@ -835,7 +870,17 @@ impl Flow {
                 }
             }
             let mut phi_hbya = fvc::flux(mesh, &hbya, "phiHbyA");
-            let ddt_corr = fvc::ddt_corr(mesh, &self.u_old, &self.phi_old, dt);
+            let ddt_corr = match self.schemes.ddt_u {
+                DdtScheme::Euler => fvc::ddt_corr(mesh, &self.u_old, &self.phi_old, dt),
+                DdtScheme::Backward => ddt::ddt_corr_backward(
+                    mesh,
+                    &self.u_old,
+                    &self.u_old_old,
+                    &self.phi_old,
+                    &self.phi_old_old,
+                    self.backward_coeffs(dt),
+                ),
+            };
             for f in 0..mesh.n_internal {
                 phi_hbya.internal[f] +=
                     alpha_f.internal[f] * r_au_f.internal[f] * ddt_corr.internal[f];
@@ -875,7 +920,7 @@ impl Flow {
             let mut rhs = Vec::new();
             fvc::div(mesh, &a_phi, &mut rhs);
             for c in 0..mesh.n_cells {
-                rhs[c] += r * (self.alpha.internal[c] - self.alpha_old[c]);
+                rhs[c] += self.ddt_alpha(c, dt);
             }
             for non_orth in 0..=n_non_orth {
                 let mut p_eqn =
@@ -949,7 +994,7 @@ impl Flow {
         }
         fvc::div(mesh, &ap, &mut self.div_buf);
         for c in 0..mesh.n_cells {
-            self.div_buf[c] += (self.alpha.internal[c] - self.alpha_old[c]) / dt;
+            self.div_buf[c] += self.ddt_alpha(c, dt);
         }
         self.log_continuity(mesh, dt, log);
     }
