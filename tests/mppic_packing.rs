@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use coarsefoam::cloud::parcels::Parcels;
-use coarsefoam::compare::compare_cloud;
+use coarsefoam::compare::{compare_cloud, compare_field};
 
 /// The column tutorial copied into `dir`, its positions file unpacked.
 fn copy_column(dir: &Path) {
@@ -65,19 +65,34 @@ fn edit(path: &Path, f: impl FnOnce(String) -> String) {
 struct Variant {
     name: &'static str,
     cloud: fn(String) -> String,
+    /// Keep the tutorial's drag and two-way coupling (the carrier is solved); its
+    /// `linearUpwindV` scheme (not in coarsefoam) becomes `linearUpwind grad(U.air)` in both.
+    coupled: bool,
 }
 
 /// Sets up the variant in `dir` for `steps` steps, written at the last one.
 fn prepare(dir: &Path, v: &Variant, steps: u32) {
     copy_column(dir);
     edit(&dir.join("constant/kinematicCloudProperties"), |t| {
-        let a = t.find("ErgunWenYuDrag").expect("drag entry");
-        let b = a + t[a..].find('}').expect("end of drag entry") + 1;
-        let t = format!("{}{}", &t[..a], &t[b..]);
-        let t = set_key(&t, "coupled", "false");
+        let t = if v.coupled {
+            t
+        } else {
+            let a = t.find("ErgunWenYuDrag").expect("drag entry");
+            let b = a + t[a..].find('}').expect("end of drag entry") + 1;
+            let t = format!("{}{}", &t[..a], &t[b..]);
+            set_key(&t, "coupled", "false")
+        };
         let t = set_key(&t, "isotropyModel", "none");
         (v.cloud)(t)
     });
+    if v.coupled {
+        edit(&dir.join("system/fvSchemes"), |t| {
+            t.replace(
+                "Gauss linearUpwindV unlimited",
+                "Gauss linearUpwind grad(U.air)",
+            )
+        });
+    }
     edit(&dir.join("system/fvSolution"), |t| {
         let t = set_key(&t, "tolerance", "1e-12");
         set_key(&t, "relTol", "0")
@@ -132,7 +147,8 @@ fn u_correct_diff(a: &Path, b: &Path, time: &str) -> (f64, f64) {
 }
 
 /// Runs the variant for `steps` steps in both codes and checks parcels and logs to `tol`.
-fn crosscheck(v: &Variant, steps: u32, tol: f64) -> (PathBuf, PathBuf) {
+/// Returns both case directories and MPPICFoam's log.
+fn crosscheck(v: &Variant, steps: u32, tol: f64) -> (PathBuf, PathBuf, String) {
     let of = common::scratch(&format!("packing-{}-{steps}-of", v.name));
     let cf = common::scratch(&format!("packing-{}-{steps}-cf", v.name));
     prepare(&of, v, steps);
@@ -170,6 +186,15 @@ fn crosscheck(v: &Variant, steps: u32, tol: f64) -> (PathBuf, PathBuf) {
     assert_eq!((d.n_a, d.n_b, d.matched), (2873, 2873, 2873), "{d:?}");
     assert!(d.max_dx_rel < tol && d.max_du_rel < tol, "{d:?}");
     assert!(duc < tol, "UCorrect differs by {duc:e}");
+    if v.coupled {
+        for name in ["U.air", "p", "alpha.air"] {
+            let f = compare_field(&of, &cf, &time, name).expect("fields compare");
+            let rel = f.max_internal_rel.max(f.max_boundary_rel);
+            println!("    {name}: max difference {rel:.3e} of {:.3e}", f.scale);
+            // U.air is round-off after the first step (3e-13 m/s in MPPICFoam): an absolute floor.
+            assert!(rel < tol || rel * f.scale < 1e-15, "{name}: {f:?}");
+        }
+    }
     // The logs' cloud lines, step by step.
     let (la, lb) = (cloud_lines(&of_log), cloud_lines(&cf_log));
     for (k, va) in &la {
@@ -194,22 +219,58 @@ fn crosscheck(v: &Variant, steps: u32, tol: f64) -> (PathBuf, PathBuf) {
         println!("    log `{k}`: max difference {:.3e} of {scale:.3e}", worst);
         assert!(worst <= tol * scale, "{k}: {va:?} vs {vb:?}");
     }
-    (of, cf)
+    (of, cf, of_log)
 }
 
 const IMPLICIT: Variant = Variant {
     name: "implicit",
     cloud: |t| t,
+    coupled: false,
 };
 
 #[test]
 fn implicit_packing_equals_mppicfoam_after_1_and_100_steps() {
     crosscheck(&IMPLICIT, 1, 1e-9);
-    let (of, _) = crosscheck(&IMPLICIT, 100, 1e-6);
+    let (of, _, _) = crosscheck(&IMPLICIT, 100, 1e-6);
     // The check is not empty: the packing correction moved the parcels (about -2 mm/s at t = 0.02
     // in v1912's own output).
     let (_, scale) = u_correct_diff(&of, &of, "0.02");
     assert!(scale > 1e-3, "max |UCorrect| = {scale}");
+}
+
+#[test]
+fn column_tutorial_with_drag_and_implicit_packing_equals_mppicfoam() {
+    // The tutorial itself (two-way coupled, ErgunWenYuDrag, dual averaging, implicit packing with
+    // gravity), isotropy off. Parcels, U.air, p and alpha.air after 1 and 100 steps.
+    let v = Variant {
+        name: "column",
+        cloud: |t| t,
+        coupled: true,
+    };
+    crosscheck(&v, 1, 1e-9);
+    crosscheck(&v, 100, 1e-6);
+}
+
+#[test]
+fn implicit_packing_with_gravity_into_a_packed_bed_equals_mppicfoam() {
+    // With the gravity force the parcels fall onto the bottom wall and pack: by t = 0.1 s (500
+    // steps) the largest cell volume fraction is 0.614, above alphaPacked (0.6), where the stress
+    // is stiff. Round-off differences grow there (measured: 3e-14 in positions at 0.1 s, 1e-12 at
+    // 0.14 s, 1e-5 at 0.15 s as the bed settles), so the check stops at 0.1 s.
+    let v = Variant {
+        name: "bed",
+        cloud: |t| t.replace("//gravity;", "gravity;"),
+        coupled: false,
+    };
+    let (_, _, log) = crosscheck(&v, 500, 1e-9);
+    let max = cloud_lines(&log)["Max cell volume fraction"]
+        .iter()
+        .map(|v| v[0])
+        .fold(0.0, f64::max);
+    assert!(
+        max > 0.6,
+        "the bed did not pack: max cell volume fraction {max}"
+    );
 }
 
 #[test]
@@ -223,9 +284,10 @@ fn explicit_packing_with_basic_averaging_and_gravity_equals_mppicfoam() {
             let t = set_key(&t, "packingModel", "explicit");
             t.replace("//gravity;", "gravity;")
         },
+        coupled: false,
     };
     crosscheck(&v, 1, 1e-9);
-    let (of, _) = crosscheck(&v, 100, 1e-6);
+    let (of, _, _) = crosscheck(&v, 100, 1e-6);
     let (_, scale) = u_correct_diff(&of, &of, "0.02");
     assert!(scale > 1e-5, "max |UCorrect| = {scale}");
 }
@@ -238,6 +300,7 @@ fn relaxation_damping_with_implicit_packing_equals_mppicfoam() {
             let t = set_key(&t, "dampingModel", "relaxation");
             t.replace("//gravity;", "gravity;")
         },
+        coupled: false,
     };
     crosscheck(&v, 100, 1e-6);
 }
@@ -252,8 +315,9 @@ fn stochastic_isotropy_equals_mppicfoam_draw_for_draw() {
             let t = t.replacen("isotropyModel none;", "isotropyModel stochastic;", 1);
             t.replace("//gravity;", "gravity;")
         },
+        coupled: false,
     };
-    let (of, _) = crosscheck(&v, 20, 1e-6);
+    let (of, _, _) = crosscheck(&v, 20, 1e-6);
     // The resampling gave the parcels sideways velocities (none without isotropy).
     let p = Parcels::read(&of.join("0.004"), "kinematicCloud").expect("read");
     let side =
