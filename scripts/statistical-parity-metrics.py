@@ -2,7 +2,7 @@
 """Figures of scripts/statistical-parity: compares one coarsefoam run with MPPICFoam's run of the same
 tutorial through layer-averaged profiles (`coarsefoam profile`) and prints table rows.
 
-Usage: statistical-parity-metrics.py COARSEFOAM CASE MODE OPENFOAM_DIR COARSEFOAM_DIR T_END WINDOW [--settled-bed]
+Usage: statistical-parity-metrics.py COARSEFOAM CASE MODE OPENFOAM_DIR COARSEFOAM_DIR T_END WINDOW [--settled-bed | --pressure]
 
 Figures (reference = MPPICFoam's run):
 * L1 of the carrier fraction profile alpha.<phase>: sum |a_cf - a_of| dz / sum |a_of| dz over the slabs
@@ -11,7 +11,7 @@ Figures (reference = MPPICFoam's run):
 * The same for the particle fraction 1 - alpha (stricter: no clear fluid above the bed in the norm).
 * Bed height (a verdict with --settled-bed, else information): upper bound of the highest slab whose particle fraction is at least half the largest
   (the rule of src/post.rs `bed_height`); bound one cell layer.
-* With --settled-bed (closed column): the pressure drop that the particles load on the fluid,
+* With --settled-bed (the column) or --pressure (information only): the pressure drop that the particles load on the fluid,
   dp = rho_c [(p_1 - p_N) - |g| (z_N - z_1)] between the centres of the lowest and highest layers (p is
   kinematic in DPMFoam; gravity enters the pressure equation as rAUcf (g . S_f) with no alpha factor, so
   a clear fluid at rest has dp/dz = g exactly and the hydrostatic part is removed by the |g| term), beside
@@ -150,6 +150,7 @@ def main():
         return
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
     settled = "--settled-bed" in sys.argv
+    pressure = settled or "--pressure" in sys.argv
     cf, case, mode, of_dir, cf_dir, t_end, window = args
     t_end, window = float(t_end), float(window)
     phase = read_word(os.path.join(of_dir, "constant", "transportProperties"), "continuousPhase")
@@ -165,7 +166,7 @@ def main():
     for who, d in (("of", of_dir), ("cf", cf_dir)):
         for t in win:
             prof[who, t, field] = profile(cf, d, t, field)
-            if settled:
+            if pressure:
                 prof[who, t, "p"] = profile(cf, d, t, "p")
     zs = prof["of", win[-1], field][0]
     b = bounds_of(zs)
@@ -200,7 +201,7 @@ def main():
             g(cell),
             abs(h_cf - h_of) <= cell * (1 + 1e-9) if settled else None,
         )
-        if settled:
+        if pressure:
             rho_c = float(read_word(os.path.join(of_dir, "constant", "transportProperties"), f"rho.{phase}").split()[-1])
             props = os.path.join(of_dir, "constant", "kinematicCloudProperties")
             rho_p = float(read_word(props, "rho0"))
@@ -212,7 +213,8 @@ def main():
             row(case, mode, f"dp bed [Pa] {label}", g(dp_cf), g(dp_of), g(dp_cf - dp_of), "", None)
             row(case, mode, f"W buoyant [Pa] {label}", g(w_cf), g(w_of), g(w_cf - w_of), "", None)
             r_cf, r_of = dp_cf / w_cf - 1, dp_of / w_of - 1
-            row(case, mode, f"dp/W - 1 {label}", g(r_cf), g(r_of), g(r_cf - r_of), "0.01", abs(r_cf) <= 0.01)
+            row(case, mode, f"dp/W - 1 {label}", g(r_cf), g(r_of), g(r_cf - r_of), "0.01",
+                abs(r_cf) <= 0.01 if settled else None)
 
 
 if __name__ == "__main__":
