@@ -269,6 +269,11 @@ impl<T: FieldValue> FvMatrix<T> {
 
     /// Solves for `psi` component by component (only the solved directions), then re-evaluates its
     /// patches. Returns the log of each component solve.
+    ///
+    /// The components are independent systems (same off-diagonal coefficients, their own diagonal
+    /// and source), so with several threads and a mesh of at least [`PAR_COMPONENTS_MIN`] cells
+    /// they are solved at the same time; each solve is the same sequence of operations either way,
+    /// so the results do not depend on the number of threads.
     pub fn solve(
         &self,
         mesh: &FvMesh,
@@ -276,17 +281,68 @@ impl<T: FieldValue> FvMatrix<T> {
         controls: &SolverControls,
     ) -> FoamResult<Vec<SolverPerformance>> {
         let n = mesh.n_cells;
-        let mut perfs = Vec::new();
-        let mut a = LduMatrix {
+        let comps: Vec<usize> = (0..T::N)
+            .filter(|&d| T::N != 3 || mesh.solution_d[d])
+            .collect();
+        let mut perfs = Vec::with_capacity(comps.len());
+        if comps.len() > 1 && n >= PAR_COMPONENTS_MIN && rayon::current_num_threads() > 1 {
+            use rayon::prelude::*;
+            let psi_in = &psi.internal;
+            let solved: Vec<FoamResult<(Vec<f64>, SolverPerformance)>> = comps
+                .par_iter()
+                .map(|&d| {
+                    let (mut a, mut b, mut ifs) = self.component_workspace(mesh);
+                    let mut x = vec![0.0; n];
+                    let perf = self.solve_component(
+                        mesh, psi_in, &psi.name, controls, d, &mut a, &mut b, &mut ifs, &mut x,
+                    )?;
+                    Ok((x, perf))
+                })
+                .collect();
+            for (&d, r) in comps.iter().zip(solved) {
+                let (x, perf) = r?;
+                for (v, xi) in psi.internal.iter_mut().zip(&x) {
+                    v.set_cmpt(d, *xi);
+                }
+                perfs.push(perf);
+            }
+        } else {
+            let (mut a, mut b, mut ifs) = self.component_workspace(mesh);
+            let mut x = vec![0.0; n];
+            for &d in &comps {
+                let perf = self.solve_component(
+                    mesh,
+                    &psi.internal,
+                    &psi.name,
+                    controls,
+                    d,
+                    &mut a,
+                    &mut b,
+                    &mut ifs,
+                    &mut x,
+                )?;
+                for (v, xi) in psi.internal.iter_mut().zip(&x) {
+                    v.set_cmpt(d, *xi);
+                }
+                perfs.push(perf);
+            }
+        }
+        psi.correct_boundary_conditions(mesh);
+        Ok(perfs)
+    }
+
+    /// The LDU matrix (off-diagonal coefficients; the diagonal is per component), the source and
+    /// the coupled-patch interfaces that [`Self::solve_component`] fills in.
+    fn component_workspace(&self, mesh: &FvMesh) -> (LduMatrix, Vec<f64>, Vec<linalg::Interface>) {
+        let n = mesh.n_cells;
+        let a = LduMatrix {
             diag: vec![0.0; n],
             upper: self.upper.clone(),
             lower: self.lower.clone(),
         };
-        let mut b = vec![0.0; n];
-        let mut x = vec![0.0; n];
         // Coupled patches become matrix interfaces: their boundary coefficients multiply the
         // neighbour cells inside the solver instead of entering the source.
-        let mut ifs: Vec<linalg::Interface> = mesh
+        let ifs: Vec<linalg::Interface> = mesh
             .patches
             .iter()
             .filter_map(|p| {
@@ -297,52 +353,64 @@ impl<T: FieldValue> FvMatrix<T> {
                 })
             })
             .collect();
-        for d in 0..T::N {
-            if T::N == 3 && !mesh.solution_d[d] {
+        (a, vec![0.0; n], ifs)
+    }
+
+    /// Solves component `d` into `x` (started from `psi`'s values), with the workspace of
+    /// [`Self::component_workspace`].
+    #[allow(clippy::too_many_arguments)]
+    fn solve_component(
+        &self,
+        mesh: &FvMesh,
+        psi: &[T],
+        psi_name: &str,
+        controls: &SolverControls,
+        d: usize,
+        a: &mut LduMatrix,
+        b: &mut [f64],
+        ifs: &mut [linalg::Interface],
+        x: &mut [f64],
+    ) -> FoamResult<SolverPerformance> {
+        a.diag.copy_from_slice(&self.diag);
+        for (p, ic) in mesh.patches.iter().zip(&self.internal_coeffs) {
+            for (c, k) in p.face_cells.iter().zip(ic) {
+                a.diag[*c as usize] += k.cmpt(d);
+            }
+        }
+        for (bi, s) in b.iter_mut().zip(&self.source) {
+            *bi = s.cmpt(d);
+        }
+        let mut k = 0;
+        for (p, bc) in mesh.patches.iter().zip(&self.boundary_coeffs) {
+            if p.coupled() {
+                for (o, s) in ifs[k].coeffs.iter_mut().zip(bc) {
+                    *o = s.cmpt(d);
+                }
+                k += 1;
                 continue;
             }
-            a.diag.copy_from_slice(&self.diag);
-            for (p, ic) in mesh.patches.iter().zip(&self.internal_coeffs) {
-                for (c, k) in p.face_cells.iter().zip(ic) {
-                    a.diag[*c as usize] += k.cmpt(d);
-                }
+            for (c, s) in p.face_cells.iter().zip(bc) {
+                b[*c as usize] += s.cmpt(d);
             }
-            for (bi, s) in b.iter_mut().zip(&self.source) {
-                *bi = s.cmpt(d);
-            }
-            let mut k = 0;
-            for (p, bc) in mesh.patches.iter().zip(&self.boundary_coeffs) {
-                if p.coupled() {
-                    for (o, s) in ifs[k].coeffs.iter_mut().zip(bc) {
-                        *o = s.cmpt(d);
-                    }
-                    k += 1;
-                    continue;
-                }
-                for (c, s) in p.face_cells.iter().zip(bc) {
-                    b[*c as usize] += s.cmpt(d);
-                }
-            }
-            for (xi, v) in x.iter_mut().zip(&psi.internal) {
-                *xi = v.cmpt(d);
-            }
-            let name = format!("{}{}", psi.name, T::CMPT_NAMES[d]);
-            let perf = linalg::solve(&a, &mesh.addr, &ifs, &mut x, &b, controls, &name)
-                .map_err(|e| FoamError::msg(format!("solving for {name}: {e}")))?;
-            if !perf.final_residual.is_finite() || x.iter().any(|v| !v.is_finite()) {
-                return Err(FoamError::msg(format!(
-                    "solving for {name}: the solution is not finite (diverged)"
-                )));
-            }
-            for (v, xi) in psi.internal.iter_mut().zip(&x) {
-                v.set_cmpt(d, *xi);
-            }
-            perfs.push(perf);
         }
-        psi.correct_boundary_conditions(mesh);
-        Ok(perfs)
+        for (xi, v) in x.iter_mut().zip(psi) {
+            *xi = v.cmpt(d);
+        }
+        let name = format!("{psi_name}{}", T::CMPT_NAMES[d]);
+        let perf = linalg::solve(a, &mesh.addr, ifs, x, b, controls, &name)
+            .map_err(|e| FoamError::msg(format!("solving for {name}: {e}")))?;
+        if !perf.final_residual.is_finite() || x.iter().any(|v| !v.is_finite()) {
+            return Err(FoamError::msg(format!(
+                "solving for {name}: the solution is not finite (diverged)"
+            )));
+        }
+        Ok(perf)
     }
 }
+
+/// Cells from which the components of a vector equation are solved at the same time when there
+/// are several threads (below it a solve is too short to be worth handing to another thread).
+pub const PAR_COMPONENTS_MIN: usize = 4096;
 
 impl FvMatrix<f64> {
     /// Fixes the level of a field with no fixed-value patch: `source[c] += diag[c] value`,
