@@ -864,6 +864,17 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 None
             };
             cell_theta(&parcels, order, &geom.cell_volumes, &mut theta);
+            if let Some(a_max) = settings.alpha_max {
+                // Before this step's fields exist: the last complete time directory stays the last.
+                crate::cloud::nonphysical::check_overpacked(
+                    &theta,
+                    a_max,
+                    &mesh.owner,
+                    &mesh.neighbour,
+                    &geom.cell_centres,
+                )
+                .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
+            }
             for (a, t) in alpha_c.iter_mut().zip(&theta) {
                 *a = (1.0 - t).max(alpha_min);
             }

@@ -12,6 +12,7 @@ pub mod interpolation;
 pub mod motion;
 pub mod mppic;
 pub mod mppic_models;
+pub mod nonphysical;
 pub mod output;
 pub mod packing;
 pub mod parcels;
