@@ -9,7 +9,8 @@ use crate::case::{Control, TimeDir, list_times, time_name};
 use crate::cloud::coupled_output::{derived_scalar, write_cumulative_cont_err, write_sources};
 use crate::cloud::coupling::{CarrierSource, SourceTerms, Sources};
 use crate::cloud::evolve::{
-    CarrierField, CarrierState, EvolveInput, EvolveScratch, ParcelForces, evolve,
+    CarrierField, CarrierState, CorrectionHook, CorrectionInput, EvolveInput, EvolveScratch,
+    ParcelForces, evolve,
 };
 use crate::cloud::injection::{InjectorState, Located, NewParcel, PatchTriangles, split_face};
 use crate::cloud::interpolation::{TetTris, VolPointInterpolation};
@@ -171,7 +172,8 @@ fn cell_theta(p: &Parcels, order: Option<&[usize]>, volumes: &[f64], theta: &mut
 
 /// The carrier values the parcels read in this step (v1912 builds them when the step's tracking
 /// data is made: the fields of the previous step): rho, U and mu by `schemes`, alpha_c, and DUcDt
-/// = ddt(U) + U & grad(U) when `du_dt` names its scheme (its patch values are the adjacent cells').
+/// = ddt(U) + U & grad(U) when `du_dt` names its scheme (`v1912`: ddt(U) is zero, as v1912
+/// evaluates it).
 #[allow(clippy::too_many_arguments)]
 fn fill_carrier(
     cs: &mut CarrierState,
@@ -182,6 +184,7 @@ fn fill_carrier(
     du_dt: Option<Interpolation>,
     rho: f64,
     dt: f64,
+    v1912: bool,
 ) -> FoamResult<()> {
     let nc = fv.n_cells;
     let none = || FoamError::msg("cellPoint interpolation without point weights");
@@ -215,19 +218,44 @@ fn fill_carrier(
     }
     cs.alpha_c.clone_from(&flow.alpha.internal);
     if let Some(scheme) = du_dt {
-        let (g, _) = crate::fv::fvc::grad_vector(fv, u);
+        let (g, gb) = crate::fv::fvc::grad_vector(fv, u);
         let old = &flow.u_old().internal;
         let r = 1.0 / dt;
         let cells: Vec<Vector3<f64>> = (0..nc)
             .map(|c| {
                 let uc = u.internal[c];
-                (uc - old[c]) * r + g[c].transpose() * uc
+                let conv = g[c].transpose() * uc;
+                if v1912 {
+                    // v1912 evaluates ddt(Uc) after the time increment has moved Uc's old value
+                    // up to the current one: it is zero.
+                    Vector3::zeros() + conv
+                } else {
+                    (uc - old[c]) * r + conv
+                }
             })
             .collect();
-        let patches: Vec<Vec<Vector3<f64>>> = fv
+        // The expression's patch values: ddt of the patch values plus U_b & grad(U)_b.
+        let old_p = &flow.u_old().patches;
+        let patches: Vec<Vec<Vector3<f64>>> = u
             .patches
             .iter()
-            .map(|p| p.face_cells.iter().map(|c| cells[*c as usize]).collect())
+            .zip(&gb)
+            .zip(old_p)
+            .map(|((up, gp), op)| {
+                up.value
+                    .iter()
+                    .zip(gp)
+                    .zip(&op.value)
+                    .map(|((ub, gbf), ob)| {
+                        let conv = gbf.transpose() * ub;
+                        if v1912 {
+                            Vector3::zeros() + conv
+                        } else {
+                            (ub - ob) * r + conv
+                        }
+                    })
+                    .collect()
+            })
             .collect();
         let pr: Vec<&[Vector3<f64>]> = patches.iter().map(|v| v.as_slice()).collect();
         let f = cs.du_dt.get_or_insert_with(CarrierField::default);
@@ -537,7 +565,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     }
     let mut start_fields = read_start_fields(&start_dir)?;
     // The MPPIC correction passes (damping, packing, isotropy) and what they need: the averaging
-    // mesh, the carrier mesh and the (frozen, uniform) carrier density.
+    // mesh and the carrier density (uniform, as DPMFoam's rhoc).
     let mut mppic = if settings.mppic.is_none() {
         None
     } else {
@@ -552,7 +580,6 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             })?;
         let am =
             crate::cloud::averaging::AveragingMesh::new(kind, &mesh, &geom, tracker.base_points())?;
-        let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
         let rho_c = crate::field::VolField::uniform(
             &fv,
             &carrier.field("rho"),
@@ -572,7 +599,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             &cloud_name,
             g,
         )?;
-        Some((am, fv, rho_c, passes))
+        Some((am, rho_c, passes))
     };
     let dt = control.delta_t;
     let mut write_index: i64 = 0;
@@ -750,6 +777,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                     ds,
                     carrier.rho,
                     dt,
+                    opts.mode == Mode::V1912,
                 )?;
             }
             let pf = ParcelForces {
@@ -771,6 +799,18 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 since_inj: &since_inj,
                 order: order_v1912.then_some(by_id.as_slice()),
             };
+            // The correction passes run inside the cloud step, right after the linear track.
+            let has_passes = mppic.is_some();
+            let mut pass_perf = None;
+            let mut hook = |ci: &mut CorrectionInput| -> FoamResult<()> {
+                if let Some((am, rho_c, passes)) = mppic.as_mut() {
+                    pass_perf = passes.correction_passes(
+                        ci.parcels, ci.motion, am, &fv, ci.dt, rho_c, &mut rng, ci.keep, ci.fates,
+                        ci.stats, ci.scratch,
+                    )?;
+                }
+                Ok(())
+            };
             evolve(
                 &mut motion,
                 &mut parcels,
@@ -778,13 +818,16 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 &pf,
                 source_terms.map_or(1.0, |s| s.relax),
                 &mut sources,
-                None,
+                has_passes.then_some(&mut hook as &mut CorrectionHook),
                 &mut keep,
                 &mut fates,
                 &mut stats,
                 &mut evolve_scratch,
             )
             .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
+            if let Some(perf) = pass_perf {
+                log.push_str(&format!("{perf}\n"));
+            }
         } else {
             motion.move_all(
                 &mut parcels,
@@ -799,31 +842,27 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             if keep.iter().any(|k| !k) {
                 parcels.retain(&keep);
             }
+            if let Some((am, rho_c, passes)) = mppic.as_mut() {
+                let perf = passes.correction_passes(
+                    &mut parcels,
+                    &mut motion,
+                    am,
+                    &fv,
+                    dt,
+                    rho_c,
+                    &mut rng,
+                    &mut keep,
+                    &mut fates,
+                    &mut stats,
+                    &mut move_scratch,
+                )?;
+                if let Some(perf) = perf {
+                    log.push_str(&format!("{perf}\n"));
+                }
+            }
         }
         summary.move_seconds += t_move.elapsed().as_secs_f64();
         summary.parcel_steps += parcels.len() as u64;
-        // The MPPIC correction passes (forces off, so they add nothing to the exchange; v1912 runs
-        // them before scaling the sources, which is the same).
-        if let Some((am, fv, rho_c, passes)) = mppic.as_mut() {
-            let t_pass = std::time::Instant::now();
-            let perf = passes.correction_passes(
-                &mut parcels,
-                &mut motion,
-                am,
-                fv,
-                dt,
-                rho_c,
-                &mut rng,
-                &mut keep,
-                &mut fates,
-                &mut stats,
-                &mut move_scratch,
-            )?;
-            summary.move_seconds += t_pass.elapsed().as_secs_f64();
-            if let Some(perf) = perf {
-                log.push_str(&format!("{perf}\n"));
-            }
-        }
         // Write control (Time::operator++ in v1912).
         let write_now = control.write_now(index, t, start, dt, &mut write_index);
         let last = t >= control.end_time - 0.5 * dt;

@@ -2,11 +2,10 @@
 //! (copied at test time from the openfoam-examples package), with the MPPIC correction models off
 //! (packing, damping and isotropy `none`; those passes belong to the packing work), gravity on,
 //! every linear solver at tolerance 1e-12 relTol 0, `writePrecision 17` and one time directory per
-//! step. The tutorial's `linearUpwindV` convection scheme is replaced by `linearUpwind grad(U.air)`
-//! in both copies (coarsefoam has no linearUpwindV yet). coarsefoam runs in `--compat v1912`.
+//! step; the tutorial's schemes as they are. coarsefoam runs in `--compat v1912`.
 //!
-//! Needs OpenFOAM (fails if it is missing). The whole file takes ~15-20 s (MPPICFoam's 100 steps
-//! take ~4 s).
+//! Needs OpenFOAM (fails if it is missing). The whole file took 15 s on a lightly loaded machine and
+//! 91 s at a load of ~15 on 2 cores (the tests run MPPICFoam and coarsefoam side by side).
 
 mod common;
 
@@ -37,10 +36,6 @@ fn column(dir: &Path, steps: usize, seds: &[(&str, &str)]) {
                 "s/^endTime .*/endTime {end};/; s/^writeControl .*/writeControl timeStep;/; \
                  s/^writeInterval .*/writeInterval 1;/; s/^writePrecision .*/writePrecision 17;/"
             ),
-        ),
-        (
-            "system/fvSchemes",
-            "s/Gauss linearUpwindV unlimited/Gauss linearUpwind grad(U.air)/".into(),
         ),
     ];
     for (f, e) in seds {
@@ -234,4 +229,147 @@ fn drag_alphac_field_missing_is_an_error_at_its_line() {
         "{e}"
     );
     assert!(!dir.join("0.0002").exists());
+}
+
+/// A cloud step that produces a NaN velocity stops the run naming the parcel and keeps the last
+/// complete time directory. The parcels are injected in step 2 with a density of 1e-320 kg/m^3:
+/// their mass underflows to zero and v1912's force sums divide 0 by 0.
+#[test]
+fn a_nan_parcel_velocity_stops_the_run_keeping_the_last_time() {
+    let dir = common::scratch("coupled_column_nan").join("case");
+    column(
+        &dir,
+        3,
+        &[(
+            "constant/kinematicCloudProperties",
+            "s/^( *)rho0 .*/\\1rho0 1e-320;/; s/^( *)SOI .*/\\1SOI 0.0003;/",
+        )],
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
+        .args(["run", "--compat", "v1912"])
+        .arg(&dir)
+        .output()
+        .expect("coarsefoam runs");
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("Time = 0.0004") && e.contains("origId 0") && e.contains("NaN"),
+        "{e}"
+    );
+    assert!(dir.join("0.0002/uniform/time").is_file());
+    assert!(dir.join("0.0002/p").is_file());
+    assert!(!dir.join("0.0004").exists());
+}
+
+/// The default mode's coupled run gives the same files on 1 and 2 threads (the exchange is gathered
+/// per cell in a fixed order), and stays close to v1912's run.
+#[test]
+fn default_mode_is_thread_independent_and_near_v1912() {
+    let base = common::scratch("coupled_column_threads");
+    let one = base.join("one");
+    column(&one, 20, &[]);
+    let two = base.join("two");
+    let compat = base.join("compat");
+    common::copy_tree(&one, &two);
+    common::copy_tree(&one, &compat);
+    for (dir, threads, mode) in [
+        (&one, "1", None),
+        (&two, "2", None),
+        (&compat, "2", Some("v1912")),
+    ] {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_coarsefoam"));
+        cmd.arg("run").env("RAYON_NUM_THREADS", threads);
+        if let Some(m) = mode {
+            cmd.args(["--compat", m]);
+        }
+        let out = cmd.arg(dir).output().expect("coarsefoam runs");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    for f in [
+        "U.air",
+        "p",
+        "alpha.air",
+        "kinematicCloud:UTrans",
+        "kinematicCloud:UCoeff",
+        "lagrangian/kinematicCloud/U",
+        "lagrangian/kinematicCloud/positions",
+    ] {
+        let a = std::fs::read(one.join("0.004").join(f)).expect("file");
+        let b = std::fs::read(two.join("0.004").join(f)).expect("file");
+        assert!(a == b, "{f} differs between 1 and 2 threads");
+    }
+    // The default mode integrates the drag exactly over each sub-step (v1912: implicit Euler) and
+    // moves the parcels injected in a step once (v1912 moves them in the injection and again for
+    // the whole step, so its parcels are one step ahead: half the velocity after step 1). After 20
+    // steps the parcels agree to that step's difference. (U.air is not compared: in this closed
+    // column it comes from ddt(alpha_c), i.e. from the steps where parcels cross faces.)
+    let c = compare_cloud(&compat, &one, "kinematicCloud", "0.004").expect("compare");
+    assert!(c.max_du_rel < 0.06, "velocities {}", c.max_du_rel);
+    assert!(c.max_dx_rel < 1e-4, "positions {}", c.max_dx_rel);
+}
+
+/// The other forces, integration and source schemes on a short run: cellValueSourceCorrection
+/// (the serial path), pressureGradient and virtualMass (DUcDt by cellPoint), nonSphereDrag, the
+/// analytical integration, and the explicit source scheme with relaxation 0.5.
+#[test]
+fn column_force_and_scheme_variants_equal_mppicfoam() {
+    let dudt = r"s/^( *)mu.air( +)cell;/\1mu.air\2cell;\n\1DUcDt cellPoint;/";
+    let variants = [
+        (
+            "cvsc",
+            r"s/^( *)cellValueSourceCorrection .*/\1cellValueSourceCorrection on;/".to_string(),
+        ),
+        (
+            "pgrad",
+            format!(r"s/^( *)gravity;/\1gravity;\n\1pressureGradient {{ U U.air; }}/; {dudt}"),
+        ),
+        (
+            "vmass",
+            format!(r"s/^( *)gravity;/\1gravity;\n\1virtualMass {{ U U.air; Cvm 0.5; }}/; {dudt}"),
+        ),
+        (
+            "nonsphere",
+            "s/ErgunWenYuDrag/nonSphereDrag/; s/alphac alpha.air;/phi 0.8;/".to_string(),
+        ),
+        (
+            "analytical",
+            r"s/^( *)U( +)Euler;/\1U\2analytical;/".to_string(),
+        ),
+        (
+            "explicit",
+            r"s/^( *)U( +)semiImplicit 1;/\1U\2explicit 0.5;/".to_string(),
+        ),
+    ];
+    for (name, expr) in &variants {
+        let (of, cf, log_of, log_cf) = run_both(
+            &format!("coupled_column_{name}"),
+            5,
+            &[("constant/kinematicCloudProperties", expr)],
+        );
+        let props = std::fs::read_to_string(cf.join("constant/kinematicCloudProperties"))
+            .expect("properties");
+        let marker = match *name {
+            "cvsc" => "cellValueSourceCorrection on;",
+            "pgrad" => "pressureGradient { U U.air; }",
+            "vmass" => "Cvm 0.5;",
+            "nonsphere" => "phi 0.8;",
+            "analytical" => "analytical;",
+            _ => "explicit 0.5;",
+        };
+        assert!(props.contains(marker), "{name}: the sed did not apply");
+        check_fields(&of, &cf, "0.001", 1e-9, 1e-11);
+        for f in ["kinematicCloud:UTrans", "kinematicCloud:UCoeff"] {
+            let d = compare_field(&of, &cf, "0.001", f).expect("compare");
+            assert!(
+                d.max_internal_rel <= 1e-9,
+                "{name} {f}: {}",
+                d.max_internal_rel
+            );
+        }
+        check_log(&log_of, &log_cf, 5);
+    }
 }
