@@ -412,6 +412,18 @@ fn parse_bc<T: FieldValue>(
                 value,
             )
         }
+        "interstitialInletVelocity" if T::N == 3 => {
+            let inlet = read_values(d, "inletVelocity", n)?;
+            let value = value_or(d)?.unwrap_or_else(|| inlet.clone());
+            (
+                Bc::InterstitialInletVelocity {
+                    inlet,
+                    alpha: d.word_or("alpha", "alpha")?.to_string(),
+                    phi: d.word_or("phi", "phi")?.to_string(),
+                },
+                value,
+            )
+        }
         "pressureInletOutletVelocity" if T::N == 3 => {
             if let Some(e) = d.get("tangentialVelocity") {
                 return Err(FoamError::at(
@@ -675,6 +687,16 @@ impl<T: FieldValue> VolField<T> {
                     Bc::FlowRateInletVelocity(f) => {
                         function1_entries("volumetricFlowRate", text, f.bounds_word(), &pf.value)
                     }
+                    // v1912 writes alpha (when not "alpha"), inletVelocity and value; not phi.
+                    Bc::InterstitialInletVelocity { inlet, alpha, .. } => {
+                        let mut v = Vec::new();
+                        if alpha != "alpha" {
+                            v.push(PatchEntry::Word("alpha", alpha.as_str()));
+                        }
+                        v.push(PatchEntry::Field("inletVelocity", inlet.as_slice()));
+                        v.push(PatchEntry::Field("value", pf.value.as_slice()));
+                        v
+                    }
                     Bc::TotalPressure { p0, u, phi } => {
                         let mut v = Vec::new();
                         if u != "U" {
@@ -760,6 +782,13 @@ impl<T: FieldValue> VolField<T> {
                     }
                     put(&mut pd, "value", field_items(&pf.value));
                 }
+                Bc::InterstitialInletVelocity { inlet, alpha, .. } => {
+                    if alpha != "alpha" {
+                        put(&mut pd, "alpha", vec![Item::Word(alpha.clone())]);
+                    }
+                    put(&mut pd, "inletVelocity", field_items(inlet));
+                    put(&mut pd, "value", field_items(&pf.value));
+                }
                 Bc::TotalPressure { p0, u, phi } => {
                     if u != "U" {
                         put(&mut pd, "U", vec![Item::Word(u.clone())]);
@@ -780,6 +809,17 @@ impl<T: FieldValue> VolField<T> {
         }
         put_dict(b, "boundaryField", bf);
         f
+    }
+}
+
+impl<T: FieldValue> VolField<T> {
+    /// Updates the `interstitialInletVelocity` patches from the carrier volume fraction's patch
+    /// values (OpenFOAM does it in `updateCoeffs`, when the step's first matrix of U is built, after
+    /// the cloud has moved and alpha has been set).
+    pub fn update_interstitial(&mut self, alpha: &VolField<f64>) {
+        for (pf, ap) in self.patches.iter_mut().zip(&alpha.patches) {
+            pf.update_interstitial(&ap.value);
+        }
     }
 }
 

@@ -30,6 +30,7 @@ pub const SUPPORTED: &[&str] = &[
     "totalPressure",
     "uniformFixedValue",
     "flowRateInletVelocity",
+    "interstitialInletVelocity",
 ];
 
 /// A patch condition type.
@@ -99,6 +100,17 @@ pub enum Bc<T> {
         /// The flux field's name (`phi` keyword).
         phi: String,
     },
+    /// Velocity through a packed or fluidised bed's inlet (MPPICFoam's Goldschmidt tutorial): the
+    /// superficial `inletVelocity` divided by the carrier volume fraction on the face,
+    /// `U_b = inletVelocity / alpha_b`, set when alpha changes (vector fields only).
+    InterstitialInletVelocity {
+        /// Superficial (volume-averaged) inlet velocity per face (m/s).
+        inlet: Vec<T>,
+        /// The volume-fraction field's name (`alpha` keyword).
+        alpha: String,
+        /// The flux field's name (`phi` keyword).
+        phi: String,
+    },
     /// Velocity: zero gradient on outflow; on inflow the tangential part is zero and the normal
     /// part zero-gradient (a direction-mixed condition with fraction `neg(phi) (I - n n)`).
     PressureInletOutletVelocity {
@@ -131,6 +143,7 @@ impl<T: FieldValue> Bc<T> {
             Bc::UniformFixedValue(_) => "uniformFixedValue",
             Bc::FlowRateInletVelocity(_) => "flowRateInletVelocity",
             Bc::TotalPressure { .. } => "totalPressure",
+            Bc::InterstitialInletVelocity { .. } => "interstitialInletVelocity",
         }
     }
 
@@ -144,6 +157,7 @@ impl<T: FieldValue> Bc<T> {
                 | Bc::UniformFixedValue(_)
                 | Bc::FlowRateInletVelocity(_)
                 | Bc::TotalPressure { .. }
+                | Bc::InterstitialInletVelocity { .. }
         )
     }
 
@@ -268,7 +282,8 @@ impl<T: FieldValue> PatchField<T> {
             | Bc::Empty
             | Bc::UniformFixedValue(_)
             | Bc::FlowRateInletVelocity(_)
-            | Bc::TotalPressure { .. } => {}
+            | Bc::TotalPressure { .. }
+            | Bc::InterstitialInletVelocity { .. } => {}
             Bc::NoSlip => self.value.iter_mut().for_each(|v| *v = T::zero()),
             Bc::ZeroGradient | Bc::ExtrapolatedCalculated => {
                 for (v, &c) in self.value.iter_mut().zip(&patch.face_cells) {
@@ -427,6 +442,21 @@ impl<T: FieldValue> PatchField<T> {
             bou_c.push(b);
         }
         Ok(())
+    }
+}
+
+impl<T: FieldValue> PatchField<T> {
+    /// Updates an `interstitialInletVelocity` patch from the carrier volume fraction on its faces:
+    /// `inletVelocity / alpha_b`.
+    pub fn update_interstitial(&mut self, alpha_b: &[f64]) {
+        if let Bc::InterstitialInletVelocity { inlet, .. } = &self.bc {
+            for ((v, u), a) in self.value.iter_mut().zip(inlet).zip(alpha_b) {
+                // Component by component, a division as OpenFOAM's vector / scalar.
+                for d in 0..T::N {
+                    v.set_cmpt(d, u.cmpt(d) / a);
+                }
+            }
+        }
     }
 }
 

@@ -347,6 +347,7 @@ impl Flow {
             }
         }
         self.alpha.correct_boundary_conditions(mesh);
+        self.u.update_interstitial(&self.alpha);
         self.alpha_set = true;
     }
 
