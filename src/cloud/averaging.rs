@@ -435,13 +435,30 @@ impl<T: FieldValue> Average<T> {
     /// Deposits `value` at the parcel `b` (in its tet).
     #[inline]
     pub fn add(&mut self, am: &AveragingMesh, b: &Bary, value: T) {
+        let tri = self.tri_of(am, b);
+        self.add_in(am, b, &tri, value);
+    }
+
+    /// The tet triangle `add`/`interpolate` read for parcel `b` (`[0; 3]` for `basic`, which
+    /// reads none): callers that deposit several values at one parcel look it up once.
+    #[inline]
+    pub fn tri_of(&self, am: &AveragingMesh, b: &Bary) -> [usize; 3] {
+        if self.kind == AveragingKind::Basic {
+            [0; 3]
+        } else {
+            am.tris.tri_of(b)
+        }
+    }
+
+    /// [`Average::add`] with the parcel's triangle `tri` from [`Average::tri_of`].
+    #[inline]
+    pub fn add_in(&mut self, am: &AveragingMesh, b: &Bary, tri: &[usize; 3], value: T) {
         let c = b.cell;
         match self.kind {
             AveragingKind::Basic => {
                 self.fields[0][c] += value / am.cell_volumes[c];
             }
             AveragingKind::Dual => {
-                let tri = am.tris.tri_of(b);
                 let y = &b.coords;
                 self.fields[0][c] += value * y[0] / (0.25 * am.cell_volumes[c]);
                 for k in 0..3 {
@@ -450,8 +467,7 @@ impl<T: FieldValue> Average<T> {
                 }
             }
             AveragingKind::Moment => {
-                let tri = am.tris.tri_of(b);
-                let delta = am.delta(b, &tri);
+                let delta = am.delta(b, tri);
                 let v = value / am.cell_volumes[c];
                 // v * delta / scale: OpenFOAM's Type * vector product.
                 let m = T::times_vector(v, &delta) / am.scale[c];
@@ -498,18 +514,23 @@ impl<T: FieldValue> Average<T> {
     /// The average at the parcel `b`.
     #[inline]
     pub fn interpolate(&self, am: &AveragingMesh, b: &Bary) -> T {
+        let tri = self.tri_of(am, b);
+        self.interpolate_in(am, b, &tri)
+    }
+
+    /// [`Average::interpolate`] with the parcel's triangle `tri` from [`Average::tri_of`].
+    #[inline]
+    pub fn interpolate_in(&self, am: &AveragingMesh, b: &Bary, tri: &[usize; 3]) -> T {
         let c = b.cell;
         match self.kind {
             AveragingKind::Basic => self.fields[0][c],
             AveragingKind::Dual => {
-                let tri = am.tris.tri_of(b);
                 let y = &b.coords;
                 let d = &self.fields[1];
                 self.fields[0][c] * y[0] + d[tri[0]] * y[1] + d[tri[1]] * y[2] + d[tri[2]] * y[3]
             }
             AveragingKind::Moment => {
-                let tri = am.tris.tri_of(b);
-                let delta = am.delta(b, &tri);
+                let delta = am.delta(b, tri);
                 let g = self.moment_rows(c);
                 self.fields[0][c] + T::grad_dot(&g, &(delta / am.scale[c]))
             }

@@ -310,6 +310,9 @@ impl Averages {
     pub fn update(&mut self, am: &AveragingMesh, p: &Parcels) {
         let n = p.x.len();
         let bary: Vec<Bary> = (0..n).map(|i| parcel_bary(p, i)).collect();
+        // Every average here is of the same kind (one averaging mesh): the parcel's triangle is
+        // looked up once for the twelve deposits and interpolations below.
+        let tris: Vec<[usize; 3]> = bary.iter().map(|b| self.volume.tri_of(am, b)).collect();
         self.volume.reset();
         self.radius.reset();
         self.rho.reset();
@@ -319,33 +322,35 @@ impl Averages {
         self.mass.reset();
         let mut weight = Average::<f64>::new(am);
 
-        for (i, b) in bary.iter().enumerate() {
+        for (i, (b, t)) in bary.iter().zip(&tris).enumerate() {
             let vol = particle_volume(p.d[i]);
             let m = p.n_particle[i] * (p.rho[i] * vol);
-            self.volume.add(am, b, p.n_particle[i] * vol);
-            self.rho.add(am, b, m * p.rho[i]);
-            self.u.add(am, b, p.u[i] * m);
-            self.mass.add(am, b, m);
+            self.volume.add_in(am, b, t, p.n_particle[i] * vol);
+            self.rho.add_in(am, b, t, m * p.rho[i]);
+            self.u.add_in(am, b, t, p.u[i] * m);
+            self.mass.add_in(am, b, t, m);
         }
         self.volume.average(am);
         self.mass.average(am);
         self.rho.average_by(am, &self.mass);
         self.u.average_by(am, &self.mass);
 
-        for (i, b) in bary.iter().enumerate() {
-            let ub = self.u.interpolate(am, b);
+        for (i, (b, t)) in bary.iter().zip(&tris).enumerate() {
+            let ub = self.u.interpolate_in(am, b, t);
             let m = p.n_particle[i] * (p.rho[i] * particle_volume(p.d[i]));
-            self.u_sqr.add(am, b, m * (p.u[i] - ub).norm_squared());
+            self.u_sqr
+                .add_in(am, b, t, m * (p.u[i] - ub).norm_squared());
         }
         self.u_sqr.average_by(am, &self.mass);
 
         // The radius starts as a copy of the volume fraction (v1912's assignment also refreshes
         // basic's gradient, which a copy already holds).
         self.radius = self.volume.clone();
-        for (i, b) in bary.iter().enumerate() {
-            weight.add(
+        for (i, (b, t)) in bary.iter().zip(&tris).enumerate() {
+            weight.add_in(
                 am,
                 b,
+                t,
                 p.n_particle[i] * particle_volume(p.d[i]).powf(2.0 / 3.0),
             );
         }
@@ -353,14 +358,14 @@ impl Averages {
         self.radius.average_by(am, &weight);
 
         weight.reset();
-        for (i, b) in bary.iter().enumerate() {
-            let a = self.volume.interpolate(am, b);
-            let r = self.radius.interpolate(am, b);
-            let ub = self.u.interpolate(am, b);
+        for (i, (b, t)) in bary.iter().zip(&tris).enumerate() {
+            let a = self.volume.interpolate_in(am, b, t);
+            let r = self.radius.interpolate_in(am, b, t);
+            let ub = self.u.interpolate_in(am, b, t);
             let s = 0.5 * p.d[i] + r;
             let f = 0.75 * a / (r * r * r) * (s * s) * (p.u[i] - ub).norm();
-            self.frequency.add(am, b, p.n_particle[i] * f * f);
-            weight.add(am, b, p.n_particle[i] * f);
+            self.frequency.add_in(am, b, t, p.n_particle[i] * f * f);
+            weight.add_in(am, b, t, p.n_particle[i] * f);
         }
         // v1912 divides by the frequency weight without finishing it first (no effect on one
         // processor: finishing only refreshes basic's gradient of the weight).

@@ -125,9 +125,12 @@ impl Tet {
     pub fn face_tri(&self, mesh: &PolyMesh, base_pts: &[usize]) -> [usize; 3] {
         let f = mesh.faces.get(self.face);
         let n = f.len();
-        let base = base_pts[self.face] % n;
-        let mut i = (self.tet_pt + base) % n;
-        let mut j = (i + 1) % n;
+        // The same labels as `% n` everywhere, without an integer division in the usual case
+        // (base and tet point already below n): this runs several times per parcel and sub-step.
+        let wrap = |k: usize| if k < n { k } else { k % n };
+        let base = wrap(base_pts[self.face]);
+        let mut i = wrap(self.tet_pt + base);
+        let mut j = if i + 1 < n { i + 1 } else { 0 };
         if mesh.owner[self.face] != self.cell {
             std::mem::swap(&mut i, &mut j);
         }
