@@ -409,6 +409,12 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             }
             let mut f = crate::flow::Flow::read(case, &case.join(&start_name), &fv, &carrier)?;
             f.time = start;
+            // A restart continues MPPICFoam's running continuity-error sum from the start time.
+            if let Some(e) =
+                crate::cloud::coupled_output::read_cumulative_cont_err(&case.join(&start_name))?
+            {
+                f.cumulative_cont_err = e;
+            }
             if f.form != crate::flow::Form::Dpm {
                 return Err(FoamError::msg(
                     "a cloud with a solved carrier needs the PIMPLE dictionary (MPPICFoam/DPMFoam form)",
@@ -718,6 +724,12 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let clock = std::time::Instant::now();
     // OpenFOAM's Time::run: continue while t < endTime - dt/2.
     while t < control.end_time - 0.5 * dt {
+        if let Some(f) = flow.as_ref() {
+            // MPPICFoam logs the Courant numbers of the start-of-step flux before "Time = ".
+            let next = time_name(t + dt, control.time_format, control.time_precision);
+            f.log_courant(&fv, dt, &mut |s: &str| say(s))
+                .map_err(|e| FoamError::msg(format!("Time = {next}: {e}")))?;
+        }
         t += dt;
         index += 1;
         // Inject, then move: injected parcels move for the part of the step after injection
@@ -922,7 +934,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 None => None,
             };
             let mut log = |s: &str| say(s);
-            f.step(&fv, dt, &mut log)
+            f.advance(&fv, dt, &mut log)
                 .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
             let e = clock.elapsed().as_secs_f64();
             say(&format!(

@@ -116,3 +116,41 @@ pub fn write_cumulative_cont_err(td: &TimeDir, time_name: &str, value: f64) -> F
     write_file(&td.path("uniform/cumulativeContErr")?, &f, &ascii)?;
     Ok(())
 }
+
+/// Reads `<time_dir>/uniform/cumulativeContErr` (the cumulative continuity error, dimensionless),
+/// `None` when the file is absent (a start from the initial conditions), as v1912 reads it when
+/// a run continues from a written time.
+pub fn read_cumulative_cont_err(time_dir: &std::path::Path) -> FoamResult<Option<f64>> {
+    let path = time_dir.join("uniform").join("cumulativeContErr");
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let f = foam::read_file(&path)?;
+    Ok(Some(f.body.scalar("value")?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cumulative_cont_err_reads_back_or_is_absent() {
+        let dir = std::env::temp_dir().join(format!("coarsefoam-ccerr-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!(read_cumulative_cont_err(&dir).ok(), Some(None));
+        std::fs::create_dir_all(dir.join("uniform")).ok();
+        let text = "FoamFile\n{\n    version 2.0;\n    format ascii;\n    class \
+                    uniformDimensionedScalarField;\n    location \"0.1/uniform\";\n    object \
+                    cumulativeContErr;\n}\ndimensions [0 0 0 0 0 0 0];\nvalue -1.2345678901234567e-19;\n";
+        std::fs::write(dir.join("uniform/cumulativeContErr"), text).ok();
+        let got = read_cumulative_cont_err(&dir).ok().flatten();
+        assert_eq!(got, Some(-1.2345678901234567e-19));
+        std::fs::write(
+            dir.join("uniform/cumulativeContErr"),
+            "dimensions [0 0 0 0 0 0 0];\n",
+        )
+        .ok();
+        assert!(read_cumulative_cont_err(&dir).is_err());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

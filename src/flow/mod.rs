@@ -394,8 +394,16 @@ impl Flow {
         (mean, 0.5 * max * dt)
     }
 
-    /// Advances one time step of length `dt`, logging as OpenFOAM does.
+    /// Advances one time step of length `dt`, logging as OpenFOAM does (the Courant numbers
+    /// first).
     pub fn step(&mut self, mesh: &FvMesh, dt: f64, log: &mut dyn FnMut(&str)) -> FoamResult<()> {
+        self.log_courant(mesh, dt, log)?;
+        self.advance(mesh, dt, log)
+    }
+
+    /// Logs the Courant numbers of the current flux for step `dt` and stops a diverging run; the
+    /// coupled loop calls it before its "Time = " line, as MPPICFoam does.
+    pub fn log_courant(&self, mesh: &FvMesh, dt: f64, log: &mut dyn FnMut(&str)) -> FoamResult<()> {
         let (mean, max) = self.courant(mesh, dt);
         log(&format!(
             "Courant Number mean: {} max: {}",
@@ -409,6 +417,12 @@ impl Flow {
                 g6(max)
             )));
         }
+        Ok(())
+    }
+
+    /// Advances one time step of length `dt` without the Courant line (the caller logged it with
+    /// `log_courant` while the flux was the one of the start of the step).
+    pub fn advance(&mut self, mesh: &FvMesh, dt: f64, log: &mut dyn FnMut(&str)) -> FoamResult<()> {
         self.time += dt;
         // The time-dependent conditions take the new time's values before anything reads them
         // (OpenFOAM's updateCoeffs as the first momentum matrix is built).
