@@ -6,6 +6,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod settings;
+pub mod turbulence;
 
 use std::path::Path;
 
@@ -132,6 +133,8 @@ impl Flow {
         mesh: &FvMesh,
         carrier: &Carrier,
     ) -> FoamResult<Flow> {
+        // Only laminar (Stokes) carriers are solved: refuse RAS/LES rather than run them laminar.
+        turbulence::read(case, carrier.phase.as_deref())?;
         let mut solution = FvSolution::read(case)?;
         // GAMG agglomerates by faceAreaPair weights, computed once per mesh as OpenFOAM does; the
         // shared weights also let the agglomeration be cached between solves.
