@@ -6,6 +6,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod settings;
+pub mod turbulence;
 
 use std::path::Path;
 
@@ -132,6 +133,8 @@ impl Flow {
         mesh: &FvMesh,
         carrier: &Carrier,
     ) -> FoamResult<Flow> {
+        // Only laminar (Stokes) carriers are solved: refuse RAS/LES rather than run them laminar.
+        turbulence::read(case, carrier.phase.as_deref())?;
         let mut solution = FvSolution::read(case)?;
         // GAMG agglomerates by faceAreaPair weights, computed once per mesh as OpenFOAM does; the
         // shared weights also let the agglomeration be cached between solves.
@@ -395,8 +398,16 @@ impl Flow {
         (mean, 0.5 * max * dt)
     }
 
-    /// Advances one time step of length `dt`, logging as OpenFOAM does.
+    /// Advances one time step of length `dt`, logging as OpenFOAM does (the Courant numbers
+    /// first).
     pub fn step(&mut self, mesh: &FvMesh, dt: f64, log: &mut dyn FnMut(&str)) -> FoamResult<()> {
+        self.log_courant(mesh, dt, log)?;
+        self.advance(mesh, dt, log)
+    }
+
+    /// Logs the Courant numbers of the current flux for step `dt` and stops a diverging run; the
+    /// coupled loop calls it before its "Time = " line, as MPPICFoam does.
+    pub fn log_courant(&self, mesh: &FvMesh, dt: f64, log: &mut dyn FnMut(&str)) -> FoamResult<()> {
         let (mean, max) = self.courant(mesh, dt);
         log(&format!(
             "Courant Number mean: {} max: {}",
@@ -410,6 +421,12 @@ impl Flow {
                 g6(max)
             )));
         }
+        Ok(())
+    }
+
+    /// Advances one time step of length `dt` without the Courant line (the caller logged it with
+    /// `log_courant` while the flux was the one of the start of the step).
+    pub fn advance(&mut self, mesh: &FvMesh, dt: f64, log: &mut dyn FnMut(&str)) -> FoamResult<()> {
         self.time += dt;
         // The time-dependent conditions take the new time's values before anything reads them
         // (OpenFOAM's updateCoeffs as the first momentum matrix is built).
