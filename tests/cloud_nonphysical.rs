@@ -6,7 +6,6 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
 /// The column tutorial on a 2 x 2 x 40 mesh with gravity on, no MPPIC models (nothing holds the
 /// falling parcels apart), alphaMax `alpha_max`, 0.06 s written every 0.01 s.
@@ -30,11 +29,7 @@ fn column(dir: &Path, alpha_max: &str) {
 fn overpacked_bed_stops_the_run_keeping_the_last_time() {
     let case = common::scratch("nonphysical_overpacked").join("case");
     column(&case, "0.5");
-    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
-        .arg("run")
-        .arg(&case)
-        .output()
-        .unwrap();
+    let out = common::coarsefoam(&["run"], &case);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "the run must stop:\n{err}");
     // The bottom layer (cells 0-3) packs first: step 202 (t = 0.0404) in release and debug builds.
@@ -67,11 +62,7 @@ fn a_bed_below_alphamax_runs_to_the_end() {
     // The same fall with alphaMax 0.9: only the bottom layer goes above 0.5 in 0.06 s; the run ends.
     let case = common::scratch("nonphysical_below").join("case");
     column(&case, "0.9");
-    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
-        .arg("run")
-        .arg(&case)
-        .output()
-        .unwrap();
+    let out = common::coarsefoam(&["run"], &case);
     assert!(
         out.status.success(),
         "{}",

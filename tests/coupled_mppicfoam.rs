@@ -58,18 +58,7 @@ fn run_both(name: &str, steps: usize, seds: &[(&str, &str)]) -> (PathBuf, PathBu
     column(&of, steps, seds);
     common::copy_tree(&of, &cf);
     common::foam_run_ok(&of, "MPPICFoam > log.MPPICFoam 2>&1");
-    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
-        .args(["run", "--compat", "v1912"])
-        .arg(&cf)
-        .output()
-        .expect("coarsefoam runs");
-    let log_cf = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(
-        out.status.success(),
-        "coarsefoam failed: {}\n{}",
-        String::from_utf8_lossy(&out.stderr),
-        &log_cf[log_cf.len().saturating_sub(2000)..]
-    );
+    let log_cf = common::coarsefoam_ok(&["run", "--compat", "v1912"], &cf);
     let log_of = std::fs::read_to_string(of.join("log.MPPICFoam")).expect("MPPICFoam log");
     (of, cf, log_of, log_cf)
 }
@@ -215,11 +204,7 @@ fn drag_alphac_field_missing_is_an_error_at_its_line() {
             "s/alphac alpha.air;/alphac alpha.water;/",
         )],
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
-        .args(["run", "--compat", "v1912"])
-        .arg(&dir)
-        .output()
-        .expect("coarsefoam runs");
+    let out = common::coarsefoam(&["run", "--compat", "v1912"], &dir);
     assert!(!out.status.success());
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -245,11 +230,7 @@ fn a_nan_parcel_velocity_stops_the_run_keeping_the_last_time() {
             "s/^( *)rho0 .*/\\1rho0 1e-320;/; s/^( *)SOI .*/\\1SOI 0.0003;/",
         )],
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
-        .args(["run", "--compat", "v1912"])
-        .arg(&dir)
-        .output()
-        .expect("coarsefoam runs");
+    let out = common::coarsefoam(&["run", "--compat", "v1912"], &dir);
     assert!(!out.status.success());
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(

@@ -6,7 +6,6 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
 use coarsefoam::compare::compare_field;
 use coarsefoam::foam;
@@ -85,17 +84,7 @@ fn coupled_restart_continues_as_mppicfoam_does() {
     column_two_steps(&of);
     common::copy_tree(&of, &cf);
     common::foam_run_ok(&of, "MPPICFoam > log.MPPICFoam 2>&1");
-    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
-        .args(["run", "--compat", "v1912"])
-        .arg(&cf)
-        .output()
-        .expect("coarsefoam runs");
-    let log_cf = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(
-        out.status.success(),
-        "coarsefoam failed: {}\n{log_cf}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let log_cf = common::coarsefoam_ok(&["run", "--compat", "v1912"], &cf);
     let log_of = std::fs::read_to_string(of.join("log.MPPICFoam")).expect("MPPICFoam log");
 
     // The continuity-error sum continues from the start time's value in both codes. Each step's

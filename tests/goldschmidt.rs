@@ -10,7 +10,6 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
 use coarsefoam::compare::{compare_cloud, compare_field};
 
@@ -25,23 +24,6 @@ fn prepare(dir: &Path, seds: &[(&str, &str)]) {
     common::foam_run_ok(dir, &script);
 }
 
-fn coarsefoam(case: &Path, args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
-        .arg("run")
-        .args(args)
-        .arg(case)
-        .output()
-        .expect("coarsefoam runs");
-    let log = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(
-        out.status.success(),
-        "coarsefoam failed: {}\n{}",
-        String::from_utf8_lossy(&out.stderr),
-        &log[log.len().saturating_sub(2000)..]
-    );
-    log
-}
-
 #[test]
 fn goldschmidt_runs_unchanged() {
     let dir = common::scratch("goldschmidt_unchanged");
@@ -50,7 +32,7 @@ fn goldschmidt_runs_unchanged() {
         &dir,
         &[("system/controlDict", "s/^endTime .*/endTime 0.0004;/")],
     );
-    let log = coarsefoam(&dir, &[]);
+    let log = common::coarsefoam_ok(&["run"], &dir);
     assert!(
         log.contains("Time = 0.0004"),
         "{}",
@@ -81,7 +63,7 @@ fn goldschmidt_three_steps_equal_mppicfoam() {
     prepare(&of, &seds);
     common::copy_tree(&of, &cf);
     common::foam_run_ok(&of, "MPPICFoam > log.MPPICFoam 2>&1");
-    coarsefoam(&cf, &["--compat", "v1912"]);
+    common::coarsefoam_ok(&["run", "--compat", "v1912"], &cf);
     let mut worst: f64 = 0.0;
     for t in ["0.0002", "0.0006"] {
         for f in ["U.air", "p", "alpha.air", "phi.air"] {

@@ -11,7 +11,6 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// The tutorial copied into `dir`, gunzipped, with `seds` (file, sed -E expression) applied and
 /// OpenFOAM's blockMesh run.
@@ -102,18 +101,7 @@ fn coarsefoam_runs_twenty_steps_with_the_mass_balanced() {
             "s/^endTime .*/endTime 0.002;/; s/^writeInterval .*/writeInterval 0.001;/",
         )],
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
-        .arg("run")
-        .arg(&case)
-        .output()
-        .unwrap();
-    let log = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "coarsefoam run failed:\n{}\n{}",
-        log,
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let log = common::coarsefoam_ok(&["run"], &case);
     let steps = balance(&log);
     assert_eq!(steps.len(), 20, "one cloud summary per step");
     for (s, &(inj, esc, m)) in steps.iter().enumerate() {

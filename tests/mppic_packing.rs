@@ -17,7 +17,6 @@ mod common;
 use std::collections::HashMap;
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use coarsefoam::cloud::parcels::Parcels;
 use coarsefoam::compare::{compare_cloud, compare_field};
@@ -154,17 +153,7 @@ fn crosscheck(v: &Variant, steps: u32, tol: f64) -> (PathBuf, PathBuf, String) {
     // of the 164 points of this mesh, and explicit packing's test of the sign of
     // (U - u_mean) . grad(alpha) turns on round-off where all parcels of a cell move alike.
     common::copy_tree(&of.join("constant/polyMesh"), &cf.join("constant/polyMesh"));
-    let out = Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
-        .args(["run", "--compat", "v1912"])
-        .arg(&cf)
-        .output()
-        .expect("coarsefoam runs");
-    let cf_log = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(
-        out.status.success(),
-        "coarsefoam run failed:\n{cf_log}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let cf_log = common::coarsefoam_ok(&["run", "--compat", "v1912"], &cf);
     let time = coarsefoam::case::time_name(
         f64::from(steps) / 5000.0,
         coarsefoam::case::TimeFormat::General,

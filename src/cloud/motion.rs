@@ -578,6 +578,28 @@ impl<'t, 'm> Motion<'t, 'm> {
         keep
     }
 
+    /// One sub-step of v1912's `KinematicParcel::move`: the fraction limited by maxCo of the cell,
+    /// tracked (or only counted for a stuck parcel); returns the sub-step's time (s).
+    #[inline]
+    fn v1912_substep(&self, s: &mut MoveState, dt: f64, stats: &mut TrackStats) -> f64 {
+        let disp = dt * s.u;
+        let l = self.cell_length[s.bary.cell];
+        // v1912 subtracts the deviation from the centre plane (zero in 3-D) from the tracked
+        // displacement, not from the one that limits the fraction.
+        let dev = self.deviation(&s.bary);
+        let f = (1.0 - s.bary.step_fraction)
+            .min(self.max_co)
+            .min(self.max_co * l / (SMALL * l).max(disp.norm()));
+        let sf0 = s.bary.step_fraction;
+        if s.active {
+            self.tracker
+                .track_to_face_stats(&mut s.bary, f * disp - dev, f, stats);
+        } else {
+            s.bary.step_fraction += f;
+        }
+        (s.bary.step_fraction - sf0) * dt
+    }
+
     /// v1912's `KinematicParcel::move` with `stepFraction` starting at `s.bary.step_fraction`.
     fn move_v1912(
         &self,
@@ -593,22 +615,7 @@ impl<'t, 'm> Motion<'t, 'm> {
             if guard > 100_000 {
                 break;
             }
-            let disp = dt * s.u;
-            let l = self.cell_length[s.bary.cell];
-            // v1912 subtracts the deviation from the centre plane (zero in 3-D) from the tracked
-            // displacement, not from the one that limits the fraction.
-            let dev = self.deviation(&s.bary);
-            let f = (1.0 - s.bary.step_fraction)
-                .min(self.max_co)
-                .min(self.max_co * l / (SMALL * l).max(disp.norm()));
-            let sf0 = s.bary.step_fraction;
-            if s.active {
-                self.tracker
-                    .track_to_face_stats(&mut s.bary, f * disp - dev, f, stats);
-            } else {
-                s.bary.step_fraction += f;
-            }
-            let h = (s.bary.step_fraction - sf0) * dt;
+            let h = self.v1912_substep(s, dt, stats);
             if h > ROOTVSMALL {
                 // Euler with no coupled force: dtEff = dt, U += a dt; then v1912's calc projects
                 // the new velocity on the solution directions.
@@ -868,20 +875,7 @@ impl Motion<'_, '_> {
             if guard > 100_000 {
                 break;
             }
-            let disp = dt * s.u;
-            let l = self.cell_length[s.bary.cell];
-            let dev = self.deviation(&s.bary);
-            let f = (1.0 - s.bary.step_fraction)
-                .min(self.max_co)
-                .min(self.max_co * l / (SMALL * l).max(disp.norm()));
-            let sf0 = s.bary.step_fraction;
-            if s.active {
-                self.tracker
-                    .track_to_face_stats(&mut s.bary, f * disp - dev, f, stats);
-            } else {
-                s.bary.step_fraction += f;
-            }
-            let h = (s.bary.step_fraction - sf0) * dt;
+            let h = self.v1912_substep(s, dt, stats);
             if h > ROOTVSMALL {
                 // Carrier values at the new position, in the tet reached, before any face change.
                 self.calc_v1912(pf, s, h, sink);

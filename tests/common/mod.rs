@@ -78,3 +78,28 @@ pub fn copy_tree(from: &Path, to: &Path) {
         }
     }
 }
+
+/// Runs `coarsefoam <args...> <case>` (the binary under test), whatever its exit status.
+pub fn coarsefoam(args: &[&str], case: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
+        .args(args)
+        .arg(case)
+        .output()
+        .expect("coarsefoam runs")
+}
+
+/// Runs `coarsefoam <args...> <case>`, asserts that it succeeded (showing its error and the end of
+/// its log otherwise) and returns its standard output.
+pub fn coarsefoam_ok(args: &[&str], case: &Path) -> String {
+    let out = coarsefoam(args, case);
+    let log = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "coarsefoam {} {} failed: {}\n{}",
+        args.join(" "),
+        case.display(),
+        String::from_utf8_lossy(&out.stderr),
+        &log[log.len().saturating_sub(3000)..]
+    );
+    log
+}
