@@ -280,6 +280,18 @@ impl W<'_> {
                     self.label(v.len() as i64);
                     self.item(it, level);
                 }
+                // An integral scalar first in a stream and followed by a list would read back as
+                // that list's count (`3 (a b c)`): write it so that it reads as a scalar (`3.0`).
+                (Item::Scalar(x), None)
+                    if i == 0 && matches!(items.get(1), Some(Item::List(_))) =>
+                {
+                    let at = self.s.len();
+                    self.num(*x);
+                    let text = &self.s[at..];
+                    if text.bytes().all(|b| b.is_ascii_digit() || b == b'-') {
+                        self.s.push_str(".0");
+                    }
+                }
                 // A list first in a stream is written without a count unless it must be counted.
                 _ => self.item(it, level),
             }
