@@ -17,8 +17,6 @@ use coarsefoam::compare::{compare_cloud, compare_field};
 /// Prepares the column tutorial in `dir` with `seds` (file, sed -E expression) applied, a mesh,
 /// and `steps` steps of 2e-4 s written every step.
 fn column(dir: &Path, steps: usize, seds: &[(&str, &str)]) {
-    let src = common::tutorials().join("lagrangian/MPPICFoam/column");
-    common::copy_tree(&src, dir);
     let end = format!("{}", 2e-4 * steps as f64);
     let mut edits: Vec<(&str, String)> = vec![
         (
@@ -41,12 +39,8 @@ fn column(dir: &Path, steps: usize, seds: &[(&str, &str)]) {
     for (f, e) in seds {
         edits.push((f, e.to_string()));
     }
-    let mut script = String::from("find . -name '*.gz' -exec gunzip {} \\; && ");
-    for (f, e) in &edits {
-        script.push_str(&format!("sed -E -i '{e}' {f} && "));
-    }
-    script.push_str("blockMesh > log.blockMesh 2>&1");
-    common::foam_run_ok(dir, &script);
+    let edits: Vec<(&str, &str)> = edits.iter().map(|(f, e)| (*f, e.as_str())).collect();
+    common::tutorial_case("lagrangian/MPPICFoam/column", dir, &edits);
 }
 
 /// MPPICFoam and coarsefoam on two copies of the prepared column; returns (openfoam, coarsefoam)

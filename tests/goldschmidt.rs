@@ -14,14 +14,7 @@ use std::path::Path;
 use coarsefoam::compare::{compare_cloud, compare_field};
 
 fn prepare(dir: &Path, seds: &[(&str, &str)]) {
-    let src = common::tutorials().join("lagrangian/MPPICFoam/Goldschmidt");
-    common::copy_tree(&src, dir);
-    let mut script = String::from("find . -name '*.gz' -exec gunzip {} \\; && ");
-    for (f, e) in seds {
-        script.push_str(&format!("sed -E -i '{e}' {f} && "));
-    }
-    script.push_str("blockMesh > log.blockMesh 2>&1");
-    common::foam_run_ok(dir, &script);
+    common::tutorial_case("lagrangian/MPPICFoam/Goldschmidt", dir, seds);
 }
 
 #[test]

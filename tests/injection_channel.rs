@@ -15,14 +15,7 @@ use std::path::{Path, PathBuf};
 /// The tutorial copied into `dir`, gunzipped, with `seds` (file, sed -E expression) applied and
 /// OpenFOAM's blockMesh run.
 fn channel(dir: &Path, seds: &[(&str, &str)]) {
-    let src = common::tutorials().join("lagrangian/MPPICFoam/injectionChannel");
-    common::copy_tree(&src, dir);
-    let mut script = String::from("find . -name '*.gz' -exec gunzip {} \\; && ");
-    for (f, e) in seds {
-        script.push_str(&format!("sed -E -i '{e}' {f} && "));
-    }
-    script.push_str("blockMesh > log.blockMesh 2>&1");
-    common::foam_run_ok(dir, &script);
+    common::tutorial_case("lagrangian/MPPICFoam/injectionChannel", dir, seds);
 }
 
 /// Every value logged after `key =` (the first number after the '=').

@@ -472,6 +472,22 @@ impl Flow {
 
     /// `backward`'s weights for this step: v1912 takes the old-old step as `GREAT` while the time
     /// index is below 2 (the first step of a run).
+    /// ESI's ddtCorr flux of U for the step's ddt scheme (Euler or backward), shared by the
+    /// pimpleFoam and DPMFoam pressure correctors.
+    fn ddt_corr(&self, mesh: &FvMesh, dt: f64) -> SurfaceField {
+        match self.schemes.ddt_u {
+            DdtScheme::Euler => fvc::ddt_corr(mesh, &self.u_old, &self.phi_old, dt),
+            DdtScheme::Backward => ddt::ddt_corr_backward(
+                mesh,
+                &self.u_old,
+                &self.u_old_old,
+                &self.phi_old,
+                &self.phi_old_old,
+                self.backward_coeffs(dt),
+            ),
+        }
+    }
+
     fn backward_coeffs(&self, dt: f64) -> ddt::BackwardCoeffs {
         let dt0 = if self.step_index < 2 {
             None
@@ -611,17 +627,7 @@ impl Flow {
                 }
             }
             let mut phi_hbya = fvc::flux(mesh, &hbya, "phiHbyA");
-            let ddt_corr = match self.schemes.ddt_u {
-                DdtScheme::Euler => fvc::ddt_corr(mesh, &self.u_old, &self.phi_old, dt),
-                DdtScheme::Backward => ddt::ddt_corr_backward(
-                    mesh,
-                    &self.u_old,
-                    &self.u_old_old,
-                    &self.phi_old,
-                    &self.phi_old_old,
-                    self.backward_coeffs(dt),
-                ),
-            };
+            let ddt_corr = self.ddt_corr(mesh, dt);
             for f in 0..mesh.n_internal {
                 phi_hbya.internal[f] += r_au_f.internal[f] * ddt_corr.internal[f];
             }
@@ -872,16 +878,19 @@ impl Flow {
                 })
                 .collect();
             let rhs = fvc::reconstruct(mesh, &fi, &fb);
-            let mut eq = u_eqn.clone();
-            eq.add_explicit_rhs(mesh, &rhs);
+            // As in the pimpleFoam predictor: solve on UcEqn itself with the reconstructed forces
+            // added to its source, then put the saved source back (no copy of the matrix).
+            self.source_buf.clone_from(&u_eqn.source);
+            u_eqn.add_explicit_rhs(mesh, &rhs);
             let name = if final_outer {
                 format!("{}Final", self.u.name)
             } else {
                 self.u.name.clone()
             };
             let ctl = cached_solver(&mut self.solver_cache, &self.solution, &name)?;
-            let perfs = eq.solve(mesh, &mut self.u, ctl)?;
-            log_perfs(&perfs, log);
+            let perfs = u_eqn.solve(mesh, &mut self.u, ctl);
+            std::mem::swap(&mut u_eqn.source, &mut self.source_buf);
+            log_perfs(&perfs?, log);
         }
         let n_corr = self.controls.n_corr;
         let n_non_orth = self.controls.n_non_orth;
@@ -900,17 +909,7 @@ impl Flow {
                 }
             }
             let mut phi_hbya = fvc::flux(mesh, &hbya, "phiHbyA");
-            let ddt_corr = match self.schemes.ddt_u {
-                DdtScheme::Euler => fvc::ddt_corr(mesh, &self.u_old, &self.phi_old, dt),
-                DdtScheme::Backward => ddt::ddt_corr_backward(
-                    mesh,
-                    &self.u_old,
-                    &self.u_old_old,
-                    &self.phi_old,
-                    &self.phi_old_old,
-                    self.backward_coeffs(dt),
-                ),
-            };
+            let ddt_corr = self.ddt_corr(mesh, dt);
             for f in 0..mesh.n_internal {
                 phi_hbya.internal[f] +=
                     alpha_f.internal[f] * r_au_f.internal[f] * ddt_corr.internal[f];

@@ -103,3 +103,16 @@ pub fn coarsefoam_ok(args: &[&str], case: &Path) -> String {
     );
     log
 }
+
+/// An openfoam-examples tutorial (`rel`, e.g. `lagrangian/MPPICFoam/Goldschmidt`) copied into `dir`,
+/// gunzipped, with `seds` (file relative to the case, `sed -E` expression) applied, then meshed by
+/// OpenFOAM's blockMesh.
+pub fn tutorial_case(rel: &str, dir: &Path, seds: &[(&str, &str)]) {
+    copy_tree(&tutorials().join(rel), dir);
+    let mut script = String::from("find . -name '*.gz' -exec gunzip {} \\; && ");
+    for (f, e) in seds {
+        script.push_str(&format!("sed -E -i '{e}' {f} && "));
+    }
+    script.push_str("blockMesh > log.blockMesh 2>&1");
+    foam_run_ok(dir, &script);
+}
