@@ -13,6 +13,9 @@ pub enum DdtScheme {
     Euler,
     /// Second-order implicit on three time levels.
     Backward,
+    /// ESI's Crank-Nicolson with off-centring coefficient `psi` in [0, 1] (`CrankNicolson 0.9`:
+    /// 1 is centred, 0 is Euler); it carries the previous step's time derivative (`ddt0(U)`).
+    CrankNicolson(f64),
 }
 
 /// Face interpolation schemes.
@@ -162,7 +165,23 @@ impl FvSchemes {
         match w.iter().map(String::as_str).collect::<Vec<_>>()[..] {
             ["Euler"] => Ok(DdtScheme::Euler),
             ["backward"] => Ok(DdtScheme::Backward),
-            _ => Err(Self::unsupported(&pos, key, &w, "Euler, backward")),
+            ["CrankNicolson", k] => match k.parse::<f64>() {
+                Ok(k) if (0.0..=1.0).contains(&k) => Ok(DdtScheme::CrankNicolson(k)),
+                _ => Err(FoamError::at(
+                    &pos,
+                    format!(
+                        "'{key}': CrankNicolson's off-centring coefficient must be a number in \
+                         [0, 1] (e.g. CrankNicolson 0.9), got '{k}' (a ramp Function1 dictionary \
+                         is not supported)"
+                    ),
+                )),
+            },
+            _ => Err(Self::unsupported(
+                &pos,
+                key,
+                &w,
+                "Euler, backward, CrankNicolson <psi in [0, 1]>",
+            )),
         }
     }
 

@@ -111,6 +111,99 @@ pub struct Flow {
     /// True once alpha_c and its old value were set from outside for the coming step
     /// ([`Flow::set_alpha_c`]); `step` then keeps them.
     alpha_set: bool,
+    /// Crank-Nicolson's stored time derivatives (`None` for Euler and backward).
+    cn: Option<CnState>,
+    /// OpenFOAM's time index of the start time (`index` of its uniform/time; 0 at a fresh start):
+    /// the three-level schemes count steps from it, over restarts.
+    start_index: i64,
+    /// The old level written beside the start fields (`U_0`, `phi_0`), which a three-level
+    /// scheme takes as the old-old level of the first step after a restart (as v1912 reads them).
+    restart_old: Option<(VolField<V3>, SurfaceField)>,
+}
+
+/// One Crank-Nicolson `ddt0` field and the index it counts from.
+#[derive(Clone, Debug)]
+struct Ddt0<F> {
+    field: F,
+    start: ddt::Ddt0Start,
+    /// This step's weights (set as the step begins).
+    k: ddt::CnCoeffs,
+}
+
+impl<F> Ddt0<F> {
+    /// A fresh field counts from `fresh` (the run's first step); a read one stays a restart.
+    fn at_start(fresh: ddt::Ddt0Start, mut d: Ddt0<F>) -> Ddt0<F> {
+        if d.start != ddt::Ddt0Start::Restart {
+            d.start = fresh;
+        }
+        d
+    }
+
+    /// Sets this step's weights for time index `index`.
+    fn begin_step(&mut self, psi: f64, dt: f64, dt0: f64, index: i64) {
+        self.k = ddt::CnCoeffs::new(psi, dt, dt0, index, self.start);
+    }
+}
+
+/// Crank-Nicolson's state: the previous step's time derivatives ESI keeps and writes with the
+/// case (`ddt0(U)` of fvm::ddt, `ddtCorrDdt0(U)`/`ddtCorrDdt0(phi)` of ddtCorr; in the DPMFoam
+/// form `ddt0(alpha.air,U.air)` and `ddt0(alpha.air)` of fvc::ddt(alphac)).
+#[derive(Clone, Debug)]
+struct CnState {
+    /// The off-centring coefficient of ddt(U) (or ddt(alpha,U)).
+    psi: f64,
+    ddt0_u: Ddt0<VolField<V3>>,
+    corr_u: Ddt0<VolField<V3>>,
+    corr_phi: Ddt0<SurfaceField>,
+    /// `ddt0(alpha)` when `ddt(alpha)` is Crank-Nicolson (DPMFoam form), with its coefficient.
+    alpha: Option<(f64, Ddt0<VolField<f64>>)>,
+}
+
+/// `calculated` on every patch but the constraint ones (empty, cyclic, symmetry), which keep their
+/// type: what OpenFOAM gives a field made from a value (the `ddt0` fields).
+fn calculated_bcs<T: crate::field::FieldValue>(mesh: &FvMesh) -> Vec<Bc<T>> {
+    mesh.patches
+        .iter()
+        .map(|p| match p.kind.as_str() {
+            _ if p.is_empty_patch() => Bc::Empty,
+            _ if p.coupled() => Bc::Cyclic,
+            "symmetry" => Bc::Symmetry,
+            "symmetryPlane" => Bc::SymmetryPlane,
+            _ => Bc::Calculated,
+        })
+        .collect()
+}
+
+/// A `ddt0` vol field named `name`: read from `start_dir` if there (a restart), else zero.
+fn ddt0_vol<T: crate::field::FieldValue>(
+    mesh: &FvMesh,
+    start_dir: &Path,
+    name: &str,
+    dims: &crate::foam::Dims,
+) -> FoamResult<Ddt0<VolField<T>>> {
+    let path = start_dir.join(name);
+    let (field, start) = if path.exists() || path.with_extension("gz").exists() {
+        (VolField::read(&path, mesh)?, ddt::Ddt0Start::Restart)
+    } else {
+        let mut dims = dims.clone();
+        per_second(&mut dims);
+        let f = VolField::uniform(mesh, name, dims, T::zero(), calculated_bcs(mesh));
+        (f, ddt::Ddt0Start::Fresh(0))
+    };
+    Ok(Ddt0 {
+        field,
+        start,
+        k: ddt::CnCoeffs::new(0.0, 1.0, 1.0, 0, start),
+    })
+}
+
+/// Divides a dimension set by time (the dimensions of a time derivative).
+fn per_second(dims: &mut crate::foam::Dims) {
+    if let crate::foam::Dims::Numeric(v) = dims
+        && v.len() > 2
+    {
+        v[2] -= 1.0;
+    }
 }
 
 fn g6(x: f64) -> String {
@@ -282,6 +375,98 @@ impl Flow {
         } else {
             None
         };
+        let (start_index, _) = read_time_index(start_dir)?;
+        let restart_old = if three_level(schemes.ddt_u) {
+            let up = start_dir.join(format!("{u_name}_0"));
+            let pp = start_dir.join(format!("{phi_name}_0"));
+            if (up.exists() || up.with_extension("gz").exists())
+                && (pp.exists() || pp.with_extension("gz").exists())
+            {
+                let mut u0 = VolField::<V3>::read(&up, mesh)?;
+                u0.name = u_name.clone();
+                let mut p0 = SurfaceField::read(&pp, mesh)?;
+                p0.name = phi_name.clone();
+                Some((u0, p0))
+            } else {
+                None
+            }
+        } else {
+            None
+        };
+        let cn = match schemes.ddt_u {
+            DdtScheme::CrankNicolson(psi) => {
+                let fresh = ddt::Ddt0Start::Fresh(start_index + 1);
+                let ddt0_name = if form == Form::Dpm {
+                    format!("ddt0({alpha_name},{u_name})")
+                } else {
+                    format!("ddt0({u_name})")
+                };
+                let alpha_cn = match schemes.ddt_alpha {
+                    DdtScheme::CrankNicolson(pa) if form == Form::Dpm => Some((
+                        pa,
+                        Ddt0::at_start(
+                            fresh,
+                            ddt0_vol::<f64>(
+                                mesh,
+                                start_dir,
+                                &format!("ddt0({alpha_name})"),
+                                &crate::foam::Dims::Numeric(vec![0.0; 7]),
+                            )?,
+                        ),
+                    )),
+                    _ => None,
+                };
+                let corr_phi_name = format!("ddtCorrDdt0({phi_name})");
+                let cp = start_dir.join(&corr_phi_name);
+                let corr_phi = if cp.exists() || cp.with_extension("gz").exists() {
+                    Ddt0 {
+                        field: SurfaceField::read(&cp, mesh)?,
+                        start: ddt::Ddt0Start::Restart,
+                        k: ddt::CnCoeffs::new(0.0, 1.0, 1.0, 0, ddt::Ddt0Start::Restart),
+                    }
+                } else {
+                    let mut dims = phi.dims.clone();
+                    per_second(&mut dims);
+                    Ddt0 {
+                        field: SurfaceField::zeros(mesh, &corr_phi_name, dims, true),
+                        start: fresh,
+                        k: ddt::CnCoeffs::new(0.0, 1.0, 1.0, 0, fresh),
+                    }
+                };
+                Some(CnState {
+                    psi,
+                    ddt0_u: Ddt0::at_start(fresh, ddt0_vol(mesh, start_dir, &ddt0_name, &u.dims)?),
+                    corr_u: Ddt0::at_start(
+                        fresh,
+                        ddt0_vol(mesh, start_dir, &format!("ddtCorrDdt0({u_name})"), &u.dims)?,
+                    ),
+                    corr_phi,
+                    alpha: alpha_cn,
+                })
+            }
+            _ => None,
+        };
+        if form == Form::Dpm {
+            // v1912 brings each ddt0 field up once per call of its operator, and DPMFoam calls
+            // fvc::ddt(alphac) in the momentum matrix, every pressure corrector and the
+            // continuity errors: not reproduced yet, so refused rather than run differently.
+            for key in [
+                format!("ddt({alpha_name},{u_name})"),
+                format!("ddt({alpha_name})"),
+            ] {
+                if let DdtScheme::CrankNicolson(_) = fs.ddt(&key)? {
+                    let (_, pos) = fs.lookup("ddtSchemes", &key)?;
+                    return Err(FoamError::at(
+                        &pos,
+                        format!(
+                            "'{key}': CrankNicolson is supported for pimpleFoam cases only so \
+                             far, not for a DPMFoam/MPPICFoam carrier (accepted here: Euler, \
+                             backward)"
+                        ),
+                    ));
+                }
+            }
+        }
         Ok(Flow {
             form,
             u_old: u.clone(),
@@ -322,6 +507,9 @@ impl Flow {
             time: 0.0,
             cloud_source: None,
             alpha_set: false,
+            cn,
+            start_index,
+            restart_old,
         })
     }
 
@@ -357,9 +545,7 @@ impl Flow {
     /// For `backward` on alpha: the old value becomes the old-old one before the old one is
     /// replaced (before the first step both are the start value; its weight is then zero).
     fn rotate_alpha_old_old(&mut self) {
-        if self.schemes.ddt_alpha == DdtScheme::Backward
-            || self.schemes.ddt_u == DdtScheme::Backward
-        {
+        if three_level(self.schemes.ddt_alpha) || three_level(self.schemes.ddt_u) {
             if self.step_index == 0 {
                 self.alpha_old_old.clone_from(&self.alpha.internal);
             } else {
@@ -377,6 +563,11 @@ impl Flow {
                 let k = self.backward_coeffs(dt);
                 k.r_dt * (k.c * a - k.c0 * a0 + k.c00 * self.alpha_old_old[c])
             }
+            DdtScheme::CrankNicolson(_) => match self.cn.as_ref().and_then(|s| s.alpha.as_ref()) {
+                Some((_, d)) => d.k.r_dt * (a - a0) - d.k.off_centre(d.field.internal[c]),
+                // Refused at start-up (Flow::read): CrankNicolson on alpha needs it on U too.
+                None => (1.0 / dt) * (a - a0),
+            },
         }
     }
 
@@ -435,12 +626,21 @@ impl Flow {
         // The new time level: the current fields become the old ones (and the old the old-old;
         // on the first step all three are the start fields, as OpenFOAM's lazily made copies).
         self.step_index += 1;
-        if self.schemes.ddt_u == DdtScheme::Backward {
+        if three_level(self.schemes.ddt_u) {
             std::mem::swap(&mut self.u_old_old, &mut self.u_old);
             std::mem::swap(&mut self.phi_old_old, &mut self.phi_old);
             if self.step_index == 1 {
-                self.u_old_old.clone_from(&self.u);
-                self.phi_old_old.clone_from(&self.phi);
+                // After a restart v1912 reads the old level written beside the start fields.
+                match self.restart_old.take() {
+                    Some((u0, phi0)) => {
+                        self.u_old_old = u0;
+                        self.phi_old_old = phi0;
+                    }
+                    None => {
+                        self.u_old_old.clone_from(&self.u);
+                        self.phi_old_old.clone_from(&self.phi);
+                    }
+                }
             }
         }
         self.u_old.internal.clone_from(&self.u.internal);
@@ -454,6 +654,7 @@ impl Flow {
             self.alpha_old.clone_from(&self.alpha.internal);
         }
         self.alpha_set = false;
+        self.begin_crank_nicolson(dt);
         let n_outer = self.controls.n_outer;
         for outer in 1..=n_outer {
             let final_outer = outer == n_outer;
@@ -485,11 +686,67 @@ impl Flow {
                 &self.phi_old_old,
                 self.backward_coeffs(dt),
             ),
+            DdtScheme::CrankNicolson(_) => match &self.cn {
+                Some(cn) => ddt::ddt_corr_crank_nicolson(
+                    mesh,
+                    &self.u_old,
+                    &self.phi_old,
+                    &cn.corr_u.field,
+                    &cn.corr_phi.field,
+                    cn.corr_u.k,
+                ),
+                None => fvc::ddt_corr(mesh, &self.u_old, &self.phi_old, dt),
+            },
+        }
+    }
+
+    /// OpenFOAM's time index of the current step (counting the steps of earlier runs).
+    fn time_index(&self) -> i64 {
+        self.start_index + self.step_index as i64
+    }
+
+    /// Crank-Nicolson: this step's weights. v1912 makes a `ddt0` field at its first use (its
+    /// time index then stays that of its creation or of the restart), so it is brought up again at
+    /// every later use, once per operator call: `ddt0(U)` once per momentum matrix,
+    /// `ddtCorrDdt0(U)`/`ddtCorrDdt0(phi)` once per ddtCorr (per pressure corrector).
+    fn begin_crank_nicolson(&mut self, dt: f64) {
+        let index = self.time_index();
+        // The previous step; at a restart with a fixed step, the step itself (v1912's deltaT0).
+        let dt0 = self.dt_prev.unwrap_or(dt);
+        let Some(cn) = self.cn.as_mut() else {
+            return;
+        };
+        let psi = cn.psi;
+        cn.ddt0_u.begin_step(psi, dt, dt0, index);
+        cn.corr_u.begin_step(psi, dt, dt0, index);
+        cn.corr_phi.begin_step(psi, dt, dt0, index);
+        // phi's old-old level is made (a copy of the old one) when ddtCorrDdt0(phi) is first
+        // brought up, in the step after its creation; U's is made in the first step by fvm::ddt.
+        if cn.corr_phi.start == ddt::Ddt0Start::Fresh(index - 1) {
+            self.phi_old_old.clone_from(&self.phi_old);
+        }
+    }
+
+    /// Brings `ddt0(U)` to the old time for a momentum matrix (if due this step).
+    fn crank_nicolson_ddt0(&mut self) {
+        if let Some(cn) = self.cn.as_mut() {
+            let k = cn.ddt0_u.k;
+            k.update_vol(&mut cn.ddt0_u.field, &self.u_old, &self.u_old_old);
+        }
+    }
+
+    /// Brings `ddtCorrDdt0(U)` and `ddtCorrDdt0(phi)` to the old time for a ddtCorr.
+    fn crank_nicolson_ddt_corr0(&mut self) {
+        if let Some(cn) = self.cn.as_mut() {
+            let k = cn.corr_u.k;
+            k.update_vol(&mut cn.corr_u.field, &self.u_old, &self.u_old_old);
+            let k = cn.corr_phi.k;
+            k.update_surface(&mut cn.corr_phi.field, &self.phi_old, &self.phi_old_old);
         }
     }
 
     fn backward_coeffs(&self, dt: f64) -> ddt::BackwardCoeffs {
-        let dt0 = if self.step_index < 2 {
+        let dt0 = if self.time_index() < 2 {
             None
         } else {
             self.dt_prev
@@ -506,6 +763,15 @@ impl Flow {
                 &self.u_old_old.internal,
                 self.backward_coeffs(dt),
             ),
+            DdtScheme::CrankNicolson(_) => match &self.cn {
+                Some(cn) => ddt::fvm_crank_nicolson(
+                    mesh,
+                    &self.u_old.internal,
+                    &cn.ddt0_u.field.internal,
+                    cn.ddt0_u.k,
+                ),
+                None => fvm::ddt_euler(mesh, &self.u_old.internal, dt),
+            },
         };
         let c = fvm::div_with(
             mesh,
@@ -560,6 +826,7 @@ impl Flow {
     ) -> FoamResult<()> {
         let pimple = self.controls.algorithm == Algorithm::Pimple;
         self.u.update_fluxes(mesh, &self.phi);
+        self.crank_nicolson_ddt0();
         let mut u_eqn = self.momentum_matrix(mesh, dt)?;
         if pimple && let Some(alpha) = self.solution.equation_relaxation(&self.u.name, final_outer)
         {
@@ -627,6 +894,7 @@ impl Flow {
                 }
             }
             let mut phi_hbya = fvc::flux(mesh, &hbya, "phiHbyA");
+            self.crank_nicolson_ddt_corr0();
             let ddt_corr = self.ddt_corr(mesh, dt);
             for f in 0..mesh.n_internal {
                 phi_hbya.internal[f] += r_au_f.internal[f] * ddt_corr.internal[f];
@@ -736,6 +1004,18 @@ impl Flow {
                     m.source[c] = (self.u_old.internal[c] * (k.c0 * self.alpha_old[c])
                         - self.u_old_old.internal[c] * (k.c00 * self.alpha_old_old[c]))
                         * (k.r_dt * mesh.v[c]);
+                }
+            }
+            DdtScheme::CrankNicolson(_) => {
+                // ddt(alpha, U): diagonal k/dt alpha V, source (k/dt alpha0 U0 + psi ddt0) V.
+                if let Some(cn) = &self.cn {
+                    let k = cn.ddt0_u.k;
+                    for c in 0..mesh.n_cells {
+                        m.diag[c] = (k.r_dt * self.alpha.internal[c]) * mesh.v[c];
+                        m.source[c] = (self.u_old.internal[c] * (k.r_dt * self.alpha_old[c])
+                            + k.off_centre(cn.ddt0_u.field.internal[c]))
+                            * mesh.v[c];
+                    }
                 }
             }
         }
@@ -909,6 +1189,7 @@ impl Flow {
                 }
             }
             let mut phi_hbya = fvc::flux(mesh, &hbya, "phiHbyA");
+            self.crank_nicolson_ddt_corr0();
             let ddt_corr = self.ddt_corr(mesh, dt);
             for f in 0..mesh.n_internal {
                 phi_hbya.internal[f] +=
@@ -1072,9 +1353,53 @@ impl Flow {
         self.p.write(mesh, &td.path(&self.p.name)?, name, opts)?;
         self.phi
             .write(mesh, &td.path(&self.phi.name)?, name, opts)?;
+        if let Some(cn) = &self.cn {
+            // The old levels, for a restart, as v1912 writes them once a field's old-old level
+            // exists: U's from the first step, phi's from the step after its first use.
+            let mut u0 = self.u_old.clone();
+            u0.name = format!("{}_0", self.u.name);
+            u0.write(mesh, &td.path(&u0.name)?, name, opts)?;
+            let phi0_from = match cn.corr_phi.start {
+                ddt::Ddt0Start::Fresh(s) => s + 2,
+                ddt::Ddt0Start::Restart => self.start_index + 2,
+            };
+            if self.time_index() >= phi0_from {
+                let mut phi0 = self.phi_old.clone();
+                phi0.name = format!("{}_0", self.phi.name);
+                phi0.write(mesh, &td.path(&phi0.name)?, name, opts)?;
+            }
+            for f in [&cn.ddt0_u.field, &cn.corr_u.field] {
+                f.write(mesh, &td.path(&f.name)?, name, opts)?;
+            }
+            let f = &cn.corr_phi.field;
+            f.write(mesh, &td.path(&f.name)?, name, opts)?;
+            if let Some((_, d)) = &cn.alpha {
+                d.field.write(mesh, &td.path(&d.field.name)?, name, opts)?;
+            }
+        }
         self.options.write_state(td, name, opts)?;
         Ok(())
     }
+}
+
+/// True for the ddt schemes that use two old time levels.
+fn three_level(s: DdtScheme) -> bool {
+    matches!(s, DdtScheme::Backward | DdtScheme::CrankNicolson(_))
+}
+
+/// `index` and `deltaT` (s) of a start directory's uniform/time; `(0, None)` without one.
+fn read_time_index(start_dir: &Path) -> FoamResult<(i64, Option<f64>)> {
+    let path = start_dir.join("uniform/time");
+    if !path.exists() {
+        return Ok((0, None));
+    }
+    let f = crate::foam::read_file(&path)?;
+    let index = f.body.label_or("index", 0)?.max(0);
+    let dt = match f.body.get("deltaT") {
+        Some(_) => Some(f.body.scalar("deltaT")?),
+        None => None,
+    };
+    Ok((index, dt))
 }
 
 /// True if the laplacian scheme has an explicit non-orthogonal correction (which takes the
