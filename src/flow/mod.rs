@@ -113,6 +113,9 @@ pub struct Flow {
     alpha_set: bool,
     /// Crank-Nicolson's stored time derivatives (`None` for Euler and backward).
     cn: Option<CnState>,
+    /// The turbulence model: the stress term's effective viscosity (pimpleFoam and DPMFoam
+    /// forms; icoFoam's laplacian(nu, U) has none).
+    pub turbulence: turbulence::Turbulence,
     /// OpenFOAM's time index of the start time (`index` of its uniform/time; 0 at a fresh start):
     /// the three-level schemes count steps from it, over restarts.
     start_index: i64,
@@ -227,7 +230,7 @@ impl Flow {
         carrier: &Carrier,
     ) -> FoamResult<Flow> {
         // Only laminar (Stokes) carriers are solved: refuse RAS/LES rather than run them laminar.
-        turbulence::read(case, carrier.phase.as_deref())?;
+        let turbulence = turbulence::read(case, carrier.phase.as_deref())?;
         let mut solution = FvSolution::read(case)?;
         // GAMG agglomerates by faceAreaPair weights, computed once per mesh as OpenFOAM does; the
         // shared weights also let the agglomeration be cached between solves.
@@ -510,6 +513,7 @@ impl Flow {
             cn,
             start_index,
             restart_old,
+            turbulence,
         })
     }
 
@@ -781,26 +785,38 @@ impl Flow {
             self.schemes.div_grad,
         )?;
         m.add_scaled(&c, 1.0);
-        let l = fvm::laplacian(
-            mesh,
-            fvm::Gamma::Uniform(self.nu),
-            &self.u,
-            self.schemes.lap_u,
-        )?;
+        // icoFoam: laplacian(nu, U); pimpleFoam: divDevReff with the turbulence model's nuEff.
+        let nu_eff = if self.form == Form::Pimple {
+            self.turbulence.nu_eff(self.nu)
+        } else {
+            turbulence::NuEff::Uniform(self.nu)
+        };
+        let l = match &nu_eff {
+            turbulence::NuEff::Uniform(nu) => {
+                fvm::laplacian(mesh, fvm::Gamma::Uniform(*nu), &self.u, self.schemes.lap_u)?
+            }
+            turbulence::NuEff::Field(f) => {
+                let gf = fvc::interpolate_scalar(mesh, f, "nuEff");
+                fvm::laplacian(mesh, fvm::Gamma::Faces(&gf), &self.u, self.schemes.lap_u)?
+            }
+        };
         m.add_scaled(&l, -1.0);
         if self.form == Form::Pimple {
-            // Laminar (Stokes) divDevReff: the explicit part -div(nuEff dev2(T(grad U))) moves to
-            // the source as +V div(...).
+            // divDevReff: the explicit part -div(nuEff dev2(T(grad U))) moves to the source as
+            // +V div(...).
             let (g, gb) = crate::fv::grad::vector(mesh, &self.u, self.schemes.grad_u)?;
             let t: Vec<_> = g
                 .iter()
-                .map(|x| fvc::dev2(&x.transpose()) * self.nu)
+                .enumerate()
+                .map(|(c, x)| fvc::dev2(&x.transpose()) * nu_eff.cell(c))
                 .collect();
             let tb: Vec<Vec<_>> = gb
                 .iter()
-                .map(|p| {
+                .enumerate()
+                .map(|(pi, p)| {
                     p.iter()
-                        .map(|x| fvc::dev2(&x.transpose()) * self.nu)
+                        .enumerate()
+                        .map(|(i, x)| fvc::dev2(&x.transpose()) * nu_eff.patch(pi, i))
                         .collect()
                 })
                 .collect();
@@ -1035,28 +1051,49 @@ impl Flow {
             let dadt = self.ddt_alpha(c, dt);
             m.diag[c] -= mesh.v[c] * (dadt + div_ap[c]);
         }
-        let mut gamma = alpha_f.clone();
-        gamma.internal.iter_mut().for_each(|x| *x *= self.nu);
-        gamma
-            .patches
-            .iter_mut()
-            .flatten()
-            .for_each(|x| *x *= self.nu);
+        // divDevRhoReff with alpha inside: laplacian(alpha nuEff, U) and
+        // div(alpha nuEff dev2(T(grad U))), nuEff from the turbulence model.
+        let nu_eff = self.turbulence.nu_eff(self.nu);
+        let gamma = match &nu_eff {
+            // A uniform nuEff scales alpha's face values (the same numbers as interpolating
+            // alpha nuEff up to rounding; kept in this order since the parity tests were made).
+            turbulence::NuEff::Uniform(nu) => {
+                let mut gamma = alpha_f.clone();
+                gamma.internal.iter_mut().for_each(|x| *x *= nu);
+                gamma.patches.iter_mut().flatten().for_each(|x| *x *= nu);
+                gamma
+            }
+            turbulence::NuEff::Field(f) => {
+                let mut an = f.clone();
+                for (x, a) in an.internal.iter_mut().zip(&self.alpha.internal) {
+                    *x *= a;
+                }
+                for (p, ap) in an.patches.iter_mut().zip(&self.alpha.patches) {
+                    for (x, a) in p.value.iter_mut().zip(&ap.value) {
+                        *x *= a;
+                    }
+                }
+                fvc::interpolate_scalar(mesh, &an, "alphaNuEff")
+            }
+        };
         let l = fvm::laplacian(mesh, fvm::Gamma::Faces(&gamma), &self.u, self.schemes.lap_u)?;
         m.add_scaled(&l, -1.0);
         let (g, gb) = crate::fv::grad::vector(mesh, &self.u, self.schemes.grad_u)?;
         let t: Vec<_> = g
             .iter()
             .zip(&self.alpha.internal)
-            .map(|(x, a)| fvc::dev2(&x.transpose()) * (a * self.nu))
+            .enumerate()
+            .map(|(c, (x, a))| fvc::dev2(&x.transpose()) * (a * nu_eff.cell(c)))
             .collect();
         let tb: Vec<Vec<_>> = gb
             .iter()
             .zip(&self.alpha.patches)
-            .map(|(p, ap)| {
+            .enumerate()
+            .map(|(pi, (p, ap))| {
                 p.iter()
                     .zip(&ap.value)
-                    .map(|(x, a)| fvc::dev2(&x.transpose()) * (a * self.nu))
+                    .enumerate()
+                    .map(|(i, (x, a))| fvc::dev2(&x.transpose()) * (a * nu_eff.patch(pi, i)))
                     .collect()
             })
             .collect();

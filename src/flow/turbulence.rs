@@ -1,27 +1,72 @@
 //! The carrier's turbulence model from `constant/turbulenceProperties` (or
 //! `turbulenceProperties.<phase>` for a DPMFoam/MPPICFoam carrier). Only `simulationType laminar`
-//! with the Stokes model (or no `laminar` dictionary) is accepted so far; the momentum matrices
-//! are to take their effective viscosity from [`Turbulence::nu_eff`] so RAS models can follow.
+//! with the Stokes model (or no `laminar` dictionary) is accepted from the file so far. The
+//! momentum matrices (pimpleFoam's and DPMFoam's) take their effective viscosity from
+//! [`Turbulence::nu_eff`], in the laplacian and in the explicit `dev2(T(grad U))` part of the
+//! stress, so a RAS model only has to supply its eddy viscosity nu_t
+//! ([`Turbulence::EddyViscosity`]).
 
 use std::path::Path;
 
+use crate::field::VolField;
 use crate::foam::{self, FoamError, FoamResult};
 
 /// The simulation types OpenFOAM v1912 knows, for the refusal message.
 const KNOWN: &str = "laminar (accepted), RAS, LES (not supported yet)";
 
 /// The carrier's turbulence model.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug)]
 pub enum Turbulence {
     /// Laminar flow, Stokes model: the effective viscosity is the molecular one.
     Laminar,
+    /// An eddy viscosity nu_t (m^2/s) per cell and patch face, set by the code that owns it: what
+    /// a RAS or LES model supplies; the stress takes `nu + nu_t`.
+    EddyViscosity(VolField<f64>),
+}
+
+/// The effective kinematic viscosity the stress term takes (m^2/s).
+#[derive(Clone, Debug)]
+pub enum NuEff {
+    /// The same everywhere (laminar): the matrices use it as a constant, as OpenFOAM's
+    /// uniform-field arithmetic gives the same numbers.
+    Uniform(f64),
+    /// Per cell and patch face (`nu + nu_t`).
+    Field(VolField<f64>),
+}
+
+impl NuEff {
+    /// The value in cell `c` (m^2/s).
+    pub fn cell(&self, c: usize) -> f64 {
+        match self {
+            NuEff::Uniform(nu) => *nu,
+            NuEff::Field(f) => f.internal[c],
+        }
+    }
+
+    /// The value on face `i` of patch `p` (m^2/s).
+    pub fn patch(&self, p: usize, i: usize) -> f64 {
+        match self {
+            NuEff::Uniform(nu) => *nu,
+            NuEff::Field(f) => f.patches[p].value[i],
+        }
+    }
 }
 
 impl Turbulence {
-    /// The effective kinematic viscosity (m^2/s) in a cell for molecular viscosity `nu` (m^2/s).
-    pub fn nu_eff(&self, nu: f64) -> f64 {
+    /// The effective kinematic viscosity for molecular viscosity `nu` (m^2/s): `nu` when laminar,
+    /// `nu + nu_t` on cells and patch faces otherwise.
+    pub fn nu_eff(&self, nu: f64) -> NuEff {
         match self {
-            Turbulence::Laminar => nu,
+            Turbulence::Laminar => NuEff::Uniform(nu),
+            Turbulence::EddyViscosity(nut) => {
+                let mut f = nut.clone();
+                f.name = "nuEff".into();
+                f.internal.iter_mut().for_each(|x| *x += nu);
+                for p in &mut f.patches {
+                    p.value.iter_mut().for_each(|x| *x += nu);
+                }
+                NuEff::Field(f)
+            }
         }
     }
 }
@@ -76,15 +121,15 @@ mod tests {
     #[test]
     fn laminar_accepted_others_refused() {
         let d = case("none", "", "");
-        assert_eq!(read(&d, None).ok(), Some(Turbulence::Laminar));
+        assert!(matches!(read(&d, None), Ok(Turbulence::Laminar)));
         let d = case("lam", "turbulenceProperties", "simulationType laminar;\n");
-        assert_eq!(read(&d, None).ok(), Some(Turbulence::Laminar));
+        assert!(matches!(read(&d, None), Ok(Turbulence::Laminar)));
         let d = case(
             "stokes",
             "turbulenceProperties.air",
             "simulationType laminar;\nlaminar { model Stokes; }\n",
         );
-        assert_eq!(read(&d, Some("air")).ok(), Some(Turbulence::Laminar));
+        assert!(matches!(read(&d, Some("air")), Ok(Turbulence::Laminar)));
         let d = case("ras", "turbulenceProperties", "simulationType RAS;\n");
         let e = read(&d, None)
             .err()
@@ -100,6 +145,6 @@ mod tests {
             "simulationType laminar;\nlaminar { model Maxwell; }\n",
         );
         assert!(read(&d, None).is_err());
-        assert_eq!(Turbulence::Laminar.nu_eff(1.5e-5), 1.5e-5);
+        assert!(matches!(Turbulence::Laminar.nu_eff(1.5e-5), NuEff::Uniform(x) if x == 1.5e-5));
     }
 }
