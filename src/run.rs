@@ -335,6 +335,8 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
     };
     let control = Control::read(case)?;
+    // OpenFOAM prints its log numbers at writePrecision (IOstream::defaultPrecision).
+    crate::linalg::set_log_precision(control.write_precision);
     let start = control.start_time(case)?;
     let start_name = list_times(case)?
         .into_iter()
@@ -949,7 +951,8 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
             let e = clock.elapsed().as_secs_f64();
             say(&format!(
-                "ExecutionTime = {e:.2} s  ClockTime = {} s\n",
+                "ExecutionTime = {} s  ClockTime = {} s\n",
+                crate::flow::execution_time(e),
                 e.round() as u64
             ));
         }

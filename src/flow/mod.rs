@@ -209,9 +209,10 @@ fn per_second(dims: &mut crate::foam::Dims) {
     }
 }
 
+/// A number for the log, at OpenFOAM's log precision (controlDict's writePrecision).
 fn g6(x: f64) -> String {
     let mut s = String::new();
-    fmt_scalar(x, 6, &mut s);
+    fmt_scalar(x, crate::linalg::log_precision(), &mut s);
     s
 }
 
@@ -662,7 +663,8 @@ impl Flow {
         let n_outer = self.controls.n_outer;
         for outer in 1..=n_outer {
             let final_outer = outer == n_outer;
-            if n_outer > 1 {
+            // v1912's pimpleFoam and DPMFoam print it with one outer iteration too.
+            if n_outer > 1 || self.form != Form::Ico {
                 log(&format!("PIMPLE: iteration {outer}"));
             }
             if self.form == Form::Dpm {
@@ -1612,6 +1614,13 @@ fn fit_to_write(control: &Control, dt: f64, elapsed: f64, write_index: i64) -> f
     }
 }
 
+/// The ExecutionTime of a log line for `seconds`: at OpenFOAM's CPU-clock resolution (0.01 s), then
+/// at the log precision, as v1912 prints its tick count (`0.42`, or `0.41999999999999998` at
+/// writePrecision 17).
+pub fn execution_time(seconds: f64) -> String {
+    g6((seconds * 100.0).round() / 100.0)
+}
+
 /// Writes `uniform/time` into a time directory: (dir, name, time, index, deltaT).
 pub type WriteTime = dyn Fn(&TimeDir, &str, f64, u64, f64) -> FoamResult<()>;
 
@@ -1638,6 +1647,8 @@ pub fn run(
     write_time: &WriteTime,
 ) -> FoamResult<FlowSummary> {
     use crate::case::time_name;
+    // OpenFOAM prints its log numbers at writePrecision.
+    crate::linalg::set_log_precision(control.write_precision);
     let mut flow = Flow::read(case, &case.join(start_name), mesh, carrier)?;
     flow.time = start;
     let wopts = control.write_options();
@@ -1647,8 +1658,8 @@ pub fn run(
     let mut write_index: i64 = 0;
     let mut summary = FlowSummary::default();
     let mut written_names: Vec<String> = Vec::new();
-    if flow.form != Form::Ico {
-        // pimpleFoam and DPMFoam print the Courant number once before the loop.
+    if flow.form == Form::Pimple {
+        // pimpleFoam prints the Courant number once before the loop (DPMFoam does not).
         let (mean, max) = flow.courant(mesh, dt);
         say(&format!(
             "Courant Number mean: {} max: {}",
@@ -1680,6 +1691,12 @@ pub fn run(
     say("\nStarting time loop\n");
     let clock = std::time::Instant::now();
     while t < control.end_time - 0.5 * dt {
+        // pimpleFoam and DPMFoam print the Courant number of the previous step's length before
+        // the step is adjusted and "Time = " (icoFoam after it, in the step).
+        if flow.form != Form::Ico {
+            flow.log_courant(mesh, dt, say)
+                .map_err(|e| FoamError::msg(format!("after t = {t}: {e}")))?;
+        }
         if adjust {
             let (_, co) = flow.courant(mesh, dt);
             let max_fact = control.max_co / (co + SMALL);
@@ -1696,8 +1713,12 @@ pub fn run(
         index += 1;
         let name = time_name(t, control.time_format, control.time_precision);
         say(&format!("Time = {name}\n"));
-        flow.step(mesh, dt, say)
-            .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
+        let stepped = if flow.form == Form::Ico {
+            flow.step(mesh, dt, say)
+        } else {
+            flow.advance(mesh, dt, say)
+        };
+        stepped.map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
         let write_now = control.write_now(index, t, start, dt, &mut write_index);
         let last = t >= control.end_time - 0.5 * dt;
         if write_now || last {
@@ -1715,7 +1736,8 @@ pub fn run(
         // loop started (with several threads CPU time would overstate the cost).
         let e = clock.elapsed().as_secs_f64();
         say(&format!(
-            "ExecutionTime = {e:.2} s  ClockTime = {} s\n",
+            "ExecutionTime = {} s  ClockTime = {} s\n",
+            execution_time(e),
             e.round() as u64
         ));
     }

@@ -387,8 +387,8 @@ impl fmt::Display for SolverPerformance {
             write!(
                 f,
                 ", Initial residual = {}, Final residual = {}, No Iterations {}",
-                fmt_g(self.initial_residual),
-                fmt_g(self.final_residual),
+                fmt_log(self.initial_residual),
+                fmt_log(self.final_residual),
                 self.n_iterations
             )
         }
@@ -398,6 +398,30 @@ impl fmt::Display for SolverPerformance {
 /// A number as C++'s default `ostream` writes it (`%g` with 6 significant digits): `1`, `0.0123457`,
 /// `7.55e-07`, `1.23457e+06`.
 pub fn fmt_g(v: f64) -> String {
+    fmt_g_prec(v, 6)
+}
+
+/// The significant digits of the numbers in log lines: OpenFOAM's `IOstream::defaultPrecision`,
+/// which controlDict's `writePrecision` sets for the whole process (6 until a run sets it).
+static LOG_PRECISION: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(6);
+
+/// Sets the significant digits of log numbers (a run sets its controlDict's `writePrecision`).
+pub fn set_log_precision(p: usize) {
+    LOG_PRECISION.store(p.max(1), std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The significant digits of log numbers (see [`set_log_precision`]).
+pub fn log_precision() -> usize {
+    LOG_PRECISION.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// A number for a log line as OpenFOAM's `Info` prints it: `%g` at the log precision.
+pub fn fmt_log(v: f64) -> String {
+    fmt_g_prec(v, log_precision())
+}
+
+/// A number as C++'s `ostream` writes it at precision `p` (`%.<p>g`; 0 counts as 1).
+pub fn fmt_g_prec(v: f64, p: usize) -> String {
     if v.is_nan() {
         return "nan".into();
     }
@@ -411,12 +435,13 @@ pub fn fmt_g(v: f64) -> String {
             "0".into()
         };
     }
-    // Round to 6 significant digits first: the exponent that decides the style is the rounded one.
-    let sci = format!("{v:.5e}");
+    let p = p.max(1);
+    // Round to p significant digits first: the exponent that decides the style is the rounded one.
+    let sci = format!("{v:.*e}", p - 1);
     let (mant, exp) = sci.split_once('e').unwrap_or((&sci, "0"));
     let exp: i32 = exp.parse().unwrap_or(0);
-    if (-4..6).contains(&exp) {
-        let decimals = (5 - exp).max(0) as usize;
+    if (-4..p as i32).contains(&exp) {
+        let decimals = (p as i32 - 1 - exp).max(0) as usize;
         trim_zeros(&format!("{v:.decimals$}"))
     } else {
         let sign = if exp < 0 { '-' } else { '+' };
@@ -437,6 +462,8 @@ mod tests {
     use super::*;
 
     #[test]
+    // The 17-digit literals are pimpleFoam's printed text, kept as printed.
+    #[allow(clippy::excessive_precision)]
     fn g_format_as_cpp() {
         assert_eq!(fmt_g(1.0), "1");
         assert_eq!(fmt_g(7.55e-7), "7.55e-07");
@@ -448,6 +475,20 @@ mod tests {
         assert_eq!(fmt_g(2.5e-123), "2.5e-123");
         assert_eq!(fmt_g(0.0), "0");
         assert_eq!(fmt_g(-0.5), "-0.5");
+        // writePrecision 17 and 16, as pimpleFoam printed these numbers.
+        assert_eq!(
+            fmt_g_prec(0.0023014591890552884, 17),
+            "0.0023014591890552884"
+        );
+        assert_eq!(
+            fmt_g_prec(7.4105581662958914e-08, 17),
+            "7.4105581662958914e-08"
+        );
+        assert_eq!(fmt_g_prec(0.11971384943837945, 17), "0.11971384943837945");
+        assert_eq!(fmt_g_prec(0.8166216052109736, 16), "0.8166216052109736");
+        assert_eq!(fmt_g_prec(0.42, 17), "0.41999999999999998");
+        assert_eq!(fmt_g_prec(1.0, 17), "1");
+        assert_eq!(fmt_g_prec(123456.0, 3), "1.23e+05");
     }
 
     #[test]

@@ -21,7 +21,8 @@ mod solvers;
 pub use addressing::LduAddressing;
 pub use controls::{
     Agglomerator, GamgControls, GamgPreconditionerControls, Preconditioner, Smoother,
-    SolverControls, SolverKind, SolverPerformance, fmt_g,
+    SolverControls, SolverKind, SolverPerformance, fmt_g, fmt_g_prec, fmt_log, log_precision,
+    set_log_precision,
 };
 pub use gamg::face_area_pair_weights;
 pub use matrix::{Interface, LduMatrix, SMALL, VSMALL, norm_factor, sum_mag, sum_prod, verify};
