@@ -3,6 +3,7 @@
 
 pub mod case;
 pub mod cloud;
+pub mod coarse;
 pub mod compare;
 pub mod field;
 pub mod flow;
