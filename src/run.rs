@@ -326,6 +326,55 @@ fn check_force_fields(
     Ok(())
 }
 
+/// CoarseMP-PIC's smoother of theta, where the scene found particles as large as cells and the
+/// carrier is solved; none in `--compat v1912` (MPPICFoam has no smoothing: it clips alpha_c at
+/// 1 - alphaMax). Says what it decided.
+fn coarse_smoother(
+    scene: &Scene,
+    settings: &CloudSettings,
+    parcels: &Parcels,
+    fv: &crate::field::FvMesh,
+    carrier_solved: bool,
+    opts: &RunOptions,
+    say: &dyn Fn(&str),
+) -> FoamResult<Option<crate::coarse::DiffusionSmoother>> {
+    if scene.coarse_graining.is_err() || !carrier_solved {
+        return Ok(None);
+    }
+    if opts.mode == Mode::V1912 {
+        say("Coarse graining: off in --compat v1912 (MPPICFoam clips alpha_c at 1 - alphaMax)");
+        return Ok(None);
+    }
+    let d_max = settings
+        .injectors
+        .iter()
+        .map(|i| i.size.max_value())
+        .chain(parcels.d.iter().copied())
+        .fold(0.0, f64::max);
+    let b = settings.coarse.bandwidth_for(d_max);
+    let steps = settings.coarse.steps;
+    say(&format!(
+        "Coarse graining: diffusion of theta, bandwidth {b} m ({:.3} d_max), {steps} pseudo-time steps",
+        b / d_max
+    ));
+    crate::coarse::DiffusionSmoother::new(fv, b, steps)
+        .map(Some)
+        .map_err(|e| FoamError::msg(format!("{}Properties: coarseGraining: {e}", settings.name)))
+}
+
+/// Smooths theta in place if there is a smoother.
+fn smooth_theta(
+    smoother: Option<&mut crate::coarse::DiffusionSmoother>,
+    theta: &mut [f64],
+) -> FoamResult<()> {
+    match smoother {
+        Some(s) => s
+            .smooth(theta)
+            .map_err(|e| FoamError::msg(format!("coarse graining: {e}"))),
+        None => Ok(()),
+    }
+}
+
 /// Runs a case. Prints the scene and a per-write log line unless quiet.
 pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     // Log lines; a closed pipe (`| head`) must not abort the run.
@@ -713,9 +762,12 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mut theta = vec![0.0; mesh.n_cells()];
     let mut alpha_c = vec![1.0; mesh.n_cells()];
     let mut carrier_src = CarrierSource::default();
+    let mut smoother =
+        coarse_smoother(&scene, &settings, &parcels, &fv, flow.is_some(), opts, &say)?;
     if let Some(f) = flow.as_mut() {
         // createFields: alpha_c from the start cloud; it is the old value of the first step.
         cell_theta(&parcels, None, &geom.cell_volumes, &mut theta);
+        smooth_theta(smoother.as_mut(), &mut theta)?;
         for (a, t) in alpha_c.iter_mut().zip(&theta) {
             *a = (1.0 - t).max(alpha_min);
         }
@@ -915,6 +967,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 None
             };
             cell_theta(&parcels, order, &geom.cell_volumes, &mut theta);
+            smooth_theta(smoother.as_mut(), &mut theta)?;
             if let Some(a_max) = settings.alpha_max {
                 // Before this step's fields exist: the last complete time directory stays the last.
                 crate::cloud::nonphysical::check_overpacked(

@@ -6,6 +6,7 @@ use std::fmt;
 use std::path::Path;
 
 use crate::cloud::settings::CloudSettings;
+use crate::coarse::Method;
 use crate::foam::{self, FoamError, FoamResult, Item};
 
 /// The carrier phase as `constant/transportProperties` describes it.
@@ -221,8 +222,17 @@ impl Scene {
         } else {
             f64::INFINITY
         };
+        let method = cloud.map_or(Method::Auto, |c| c.coarse.method);
         let coarse_graining = if cloud_state.is_err() || d_max == 0.0 {
             Err("no particles".to_string())
+        } else if method == Method::None {
+            Err(format!(
+                "coarseGraining.method none (d_max/dx_min = {ratio:.3})"
+            ))
+        } else if method == Method::Diffusion {
+            Ok(format!(
+                "coarseGraining.method diffusion; particles up to {ratio:.3} cells across"
+            ))
         } else if !coupled {
             Err(format!(
                 "one-way cloud: particle volume fractions do not act on the fluid (d_max/dx_min = {ratio:.3})"

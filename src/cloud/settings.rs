@@ -181,6 +181,8 @@ pub struct CloudSettings {
     pub interaction: PatchInteraction,
     /// The MPPIC packing, damping and isotropy models.
     pub mppic: super::mppic_models::MppicSettings,
+    /// CoarseMP-PIC's smoothing of the particle volume fraction (`coarseGraining`, optional).
+    pub coarse: crate::coarse::CoarseGrainingSettings,
 }
 
 fn err(pos: &Pos, msg: impl Into<String>) -> FoamError {
@@ -403,7 +405,9 @@ impl CloudSettings {
         }
 
         let mppic = super::mppic_models::MppicSettings::read(sub, name, case)?;
+        let coarse = crate::coarse::CoarseGrainingSettings::read(d)?;
         Ok(CloudSettings {
+            coarse,
             name: name.to_string(),
             active,
             coupled,

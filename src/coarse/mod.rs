@@ -11,3 +11,171 @@
 mod diffusion;
 
 pub use diffusion::{DiffusionSmoother, SmoothingError};
+
+use crate::foam::{Dict, FoamError, FoamResult};
+
+/// Whether to coarse-grain, from the cloud dictionary's optional `coarseGraining` entry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Method {
+    /// No `method`: smooth where the scene finds particles as large as the smallest cell.
+    #[default]
+    Auto,
+    /// `method none;`: never smooth.
+    None,
+    /// `method diffusion;`: always smooth.
+    Diffusion,
+}
+
+/// The `coarseGraining` dictionary of `constant/<cloud>Properties`. MPPICFoam ignores the entry, so
+/// a case keeps running in both codes. Keywords (all optional; SediFoam's names):
+///
+/// | keyword | default | meaning |
+/// |---|---|---|
+/// | `method` | automatic | `none` or `diffusion`; without it, smoothing runs when d_max >= the smallest cell size |
+/// | `diffusionBandWidth` | 3 d_max | kernel bandwidth b (m): the smoothed field is the PCM field convolved with exp(-r^2/b^2) |
+/// | `diffusionSteps` | 6 | backward-Euler pseudo-time steps to T = b^2/4 |
+///
+/// ```text
+/// coarseGraining
+/// {
+///     method              diffusion;
+///     diffusionBandWidth  0.042;
+///     diffusionSteps      6;
+/// }
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct CoarseGrainingSettings {
+    /// `method`.
+    pub method: Method,
+    /// `diffusionBandWidth` (m), if given.
+    pub bandwidth: Option<f64>,
+    /// `diffusionSteps`.
+    pub steps: usize,
+}
+
+impl Default for CoarseGrainingSettings {
+    fn default() -> Self {
+        CoarseGrainingSettings {
+            method: Method::Auto,
+            bandwidth: None,
+            steps: DEFAULT_STEPS,
+        }
+    }
+}
+
+/// Pseudo-time steps when `diffusionSteps` is not given: within about 20 % of the Gaussian kernel's
+/// peak for b >= 4 dx (reference/coarse-graining.md).
+pub const DEFAULT_STEPS: usize = 6;
+
+/// The bandwidth, in largest particle diameters, when `diffusionBandWidth` is not given: at b = 3 d a
+/// 14 mm bead in 10 mm cells sees alpha_c ~ 0.995 (reference/coarse-graining.md).
+pub const DEFAULT_BANDWIDTH_DIAMETERS: f64 = 3.0;
+
+impl CoarseGrainingSettings {
+    /// Reads the optional `coarseGraining` sub-dictionary of the cloud dictionary `cloud`.
+    pub fn read(cloud: &Dict) -> FoamResult<Self> {
+        let Some(d) = cloud.opt_dict("coarseGraining")? else {
+            return Ok(Self::default());
+        };
+        let at = |key: &str| d.get(key).map_or_else(|| d.pos.clone(), |e| e.pos.clone());
+        let method = match d.get("method") {
+            None => Method::Auto,
+            Some(_) => match d.word("method")? {
+                "none" => Method::None,
+                "diffusion" => Method::Diffusion,
+                w => {
+                    return Err(FoamError::at(
+                        &at("method"),
+                        format!("coarseGraining.method '{w}': accepted: none diffusion"),
+                    ));
+                }
+            },
+        };
+        let bandwidth = match d.get("diffusionBandWidth") {
+            None => None,
+            Some(_) => {
+                let b = d.scalar("diffusionBandWidth")?;
+                if !(b.is_finite() && b > 0.0) {
+                    return Err(FoamError::at(
+                        &at("diffusionBandWidth"),
+                        format!(
+                            "coarseGraining.diffusionBandWidth {b}: a length above 0 (m) is accepted"
+                        ),
+                    ));
+                }
+                Some(b)
+            }
+        };
+        let steps = d.label_or("diffusionSteps", DEFAULT_STEPS as i64)?;
+        if steps < 1 {
+            return Err(FoamError::at(
+                &at("diffusionSteps"),
+                format!("coarseGraining.diffusionSteps {steps}: 1 or more is accepted"),
+            ));
+        }
+        Ok(CoarseGrainingSettings {
+            method,
+            bandwidth,
+            steps: steps as usize,
+        })
+    }
+
+    /// The bandwidth to use (m) for particles up to `d_max` (m) across.
+    pub fn bandwidth_for(&self, d_max: f64) -> f64 {
+        self.bandwidth
+            .unwrap_or(DEFAULT_BANDWIDTH_DIAMETERS * d_max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(text: &str) -> FoamResult<CoarseGrainingSettings> {
+        let f =
+            crate::foam::parse_str(text, Some(std::path::Path::new("kinematicCloudProperties")))?;
+        CoarseGrainingSettings::read(&f.body)
+    }
+
+    #[test]
+    fn absent_is_automatic_with_defaults() {
+        let s = read("solution { active true; }").unwrap();
+        assert_eq!(s, CoarseGrainingSettings::default());
+        assert_eq!(s.bandwidth_for(0.014), 3.0 * 0.014);
+    }
+
+    #[test]
+    fn reads_the_keywords() {
+        let s =
+            read("coarseGraining { method diffusion; diffusionBandWidth 0.05; diffusionSteps 3; }")
+                .unwrap();
+        assert_eq!(s.method, Method::Diffusion);
+        assert_eq!(s.bandwidth_for(0.014), 0.05);
+        assert_eq!(s.steps, 3);
+        assert_eq!(
+            read("coarseGraining { method none; }").unwrap().method,
+            Method::None
+        );
+    }
+
+    #[test]
+    fn bad_values_name_the_keyword_and_line() {
+        for (text, key) in [
+            (
+                "coarseGraining\n{\n    method gauss;\n}",
+                "accepted: none diffusion",
+            ),
+            (
+                "coarseGraining\n{\n    diffusionBandWidth -1;\n}",
+                "diffusionBandWidth",
+            ),
+            (
+                "coarseGraining\n{\n    diffusionSteps 0;\n}",
+                "diffusionSteps",
+            ),
+        ] {
+            let e = read(text).unwrap_err().to_string();
+            assert!(e.contains(key) && e.contains(":3:"), "{e}");
+        }
+    }
+}
