@@ -5,7 +5,7 @@ use nalgebra::Vector3;
 use super::matrix::FvMatrix;
 use crate::case::schemes::{GradScheme, Interp, LaplacianScheme, SnGrad};
 use crate::field::{FieldValue, FvMesh, SurfaceField, VolField};
-use crate::foam::{FoamError, FoamResult};
+use crate::foam::FoamResult;
 
 /// `fvm::ddt(psi)`, Euler: `V (psi - psi_old)/dt`.
 pub fn ddt_euler<T: FieldValue>(mesh: &FvMesh, old: &[T], dt: f64) -> FvMatrix<T> {
@@ -44,7 +44,7 @@ pub fn div_with<T: FieldValue>(
     for f in 0..mesh.n_internal {
         let w = match scheme {
             Interp::LimitedLinear(_) | Interp::VanLeer | Interp::LimitedLinearV(_) => {
-                limited.as_ref().map_or(1.0, |l| l[f])
+                limited.as_ref().map_or(1.0, |l| l.internal[f])
             }
             Interp::LinearUpwind | Interp::Lust | Interp::LinearUpwindV => {
                 let up = if phi.internal[f] >= 0.0 { 1.0 } else { 0.0 };
@@ -75,15 +75,13 @@ pub fn div_with<T: FieldValue>(
             // neighbour cell's value.
             for i in 0..p.size {
                 let pf = phi.patches[pi][i];
+                let up = f64::from(u8::from(pf >= 0.0));
                 let w = match scheme {
                     Interp::Linear => cp.weights[i],
-                    Interp::Upwind => f64::from(u8::from(pf >= 0.0)),
-                    _ => {
-                        return Err(FoamError::msg(format!(
-                            "patch '{}': convection scheme {scheme:?} is not supported on coupled \
-                             (cyclic) patches yet; use Gauss linear or Gauss upwind",
-                            p.name
-                        )));
+                    Interp::Upwind | Interp::LinearUpwind | Interp::LinearUpwindV => up,
+                    Interp::Lust => 0.75 * cp.weights[i] + 0.25 * up,
+                    Interp::LimitedLinear(_) | Interp::VanLeer | Interp::LimitedLinearV(_) => {
+                        limited.as_ref().map_or(cp.weights[i], |l| l.patches[pi][i])
                     }
                 };
                 m.internal_coeffs[pi][i] = T::splat(w * pf);
@@ -158,13 +156,8 @@ pub fn laplacian<T: FieldValue>(
             for i in 0..p.size {
                 let dc = match scheme.sn_grad {
                     SnGrad::Orthogonal => p.delta_coeffs[i],
-                    SnGrad::Corrected | SnGrad::Uncorrected => cp.non_orth_delta_coeffs[i],
-                    SnGrad::Limited(_) => {
-                        return Err(FoamError::msg(format!(
-                            "patch '{}': the limited laplacian scheme is not supported on coupled \
-                             (cyclic) patches yet; use corrected, uncorrected or orthogonal",
-                            p.name
-                        )));
+                    SnGrad::Corrected | SnGrad::Uncorrected | SnGrad::Limited(_) => {
+                        cp.non_orth_delta_coeffs[i]
                     }
                 };
                 let g = gamma.patch(pi, i) * mesh.mag_sf[p.start + i] * dc;
@@ -201,10 +194,7 @@ pub fn laplacian<T: FieldValue>(
                 let Some(cp) = &p.coupling else { continue };
                 for (i, c) in p.face_cells.iter().enumerate() {
                     let gf = cp.interpolate(*c, i, &g);
-                    let v = gamma.patch(pi, i)
-                        * mesh.mag_sf[p.start + i]
-                        * cp.non_orth_corr[i].dot(&gf);
-                    corr_b[pi][i].set_cmpt(d, v);
+                    corr_b[pi][i].set_cmpt(d, cp.non_orth_corr[i].dot(&gf));
                 }
             }
         }
@@ -217,6 +207,25 @@ pub fn laplacian<T: FieldValue>(
                 let sn = (psi.internal[n] - psi.internal[o]) * dc[f];
                 let l = (psi_lim * sn.mag() / ((1.0 - psi_lim) * corr[f].mag() + SMALL)).min(1.0);
                 corr[f] = corr[f] * l;
+            }
+            // Coupled faces the same way, between the cells on the two sides.
+            for (pi, p) in mesh.patches.iter().enumerate() {
+                let Some(cp) = &p.coupling else { continue };
+                for (i, c) in p.face_cells.iter().enumerate() {
+                    let nb = cp.nbr_cells[i] as usize;
+                    let sn = (psi.internal[nb] - psi.internal[*c as usize])
+                        * cp.non_orth_delta_coeffs[i];
+                    let x = &mut corr_b[pi][i];
+                    let l = (psi_lim * sn.mag() / ((1.0 - psi_lim) * x.mag() + SMALL)).min(1.0);
+                    *x = *x * l;
+                }
+            }
+        }
+        for (pi, p) in mesh.patches.iter().enumerate() {
+            if p.coupling.is_some() {
+                for (i, x) in corr_b[pi].iter_mut().enumerate() {
+                    *x = *x * (gamma.patch(pi, i) * mesh.mag_sf[p.start + i]);
+                }
             }
         }
         for f in 0..mesh.n_internal {

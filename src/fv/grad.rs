@@ -8,7 +8,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::fvc;
 use crate::case::schemes::GradScheme;
 use crate::field::{FieldValue, FvMesh, VolField};
-use crate::foam::{FoamError, FoamResult};
+use crate::foam::FoamResult;
 
 type V3 = Vector3<f64>;
 
@@ -28,16 +28,10 @@ impl LeastSquares {
     /// face centre along the face normal) weighted by `|S_f|/|d|^2` times the other side's linear
     /// weight (the owner's by `1 - w`, the neighbour's by `w`; patch faces by 1), through the
     /// inverse of the cell's sum of the weighted `d d` (v1912's weighting, checked against
-    /// pimpleFoam); directions the mesh does not solve (2-D) are taken out of the inverse. An
-    /// error on coupled (cyclic) patches, which are not supported yet.
+    /// pimpleFoam); directions the mesh does not solve (2-D) are taken out of the inverse. Across
+    /// a coupled (cyclic) face the neighbour is the cell on the other side (the delta to it moved
+    /// across the pair), weighted by `1 - w` of this side, as an internal face's owner.
     pub fn new(mesh: &FvMesh) -> FoamResult<LeastSquares> {
-        if let Some(p) = mesh.patches.iter().find(|p| p.coupled()) {
-            return Err(FoamError::msg(format!(
-                "patch '{}': the leastSquares gradient is not supported on coupled (cyclic) \
-                 patches yet; use Gauss linear",
-                p.name
-            )));
-        }
         let mut dd = vec![Matrix3::<f64>::zeros(); mesh.n_cells];
         for f in 0..mesh.n_internal {
             let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
@@ -53,6 +47,9 @@ impl LeastSquares {
             .map(|p| {
                 (0..p.size)
                     .map(|i| {
+                        if let Some(cp) = &p.coupling {
+                            return cp.delta[i];
+                        }
                         // The patch-normal part of face centre minus cell centre (fvPatch::delta).
                         let n = p.nf[i];
                         let c = mesh.c[p.face_cells[i] as usize];
@@ -63,8 +60,11 @@ impl LeastSquares {
             .collect();
         for (p, ds) in mesh.patches.iter().zip(&deltas) {
             for (i, (c, d)) in p.face_cells.iter().zip(ds).enumerate() {
-                dd[*c as usize] +=
-                    d * d.transpose() * (mesh.mag_sf[p.start + i] / d.norm_squared());
+                let m = match &p.coupling {
+                    Some(cp) => (1.0 - cp.weights[i]) * mesh.mag_sf[p.start + i] / d.norm_squared(),
+                    None => mesh.mag_sf[p.start + i] / d.norm_squared(),
+                };
+                dd[*c as usize] += d * d.transpose() * m;
             }
         }
         let inv: Vec<Matrix3<f64>> = dd
@@ -104,8 +104,18 @@ impl LeastSquares {
                     .iter()
                     .zip(ds)
                     .enumerate()
-                    .map(|(i, (c, d))| {
-                        inv[*c as usize] * d * (mesh.mag_sf[p.start + i] * (1.0 / d.norm_squared()))
+                    .map(|(i, (c, d))| match &p.coupling {
+                        Some(cp) => {
+                            inv[*c as usize]
+                                * d
+                                * ((1.0 - cp.weights[i]) * mesh.mag_sf[p.start + i]
+                                    / d.norm_squared())
+                        }
+                        None => {
+                            inv[*c as usize]
+                                * d
+                                * (mesh.mag_sf[p.start + i] * (1.0 / d.norm_squared()))
+                        }
                     })
                     .collect()
             })
@@ -132,7 +142,12 @@ impl LeastSquares {
         for ((p, pf), ls) in mesh.patches.iter().zip(&vf.patches).zip(&self.patch) {
             for (i, c) in p.face_cells.iter().enumerate() {
                 let c = *c as usize;
-                out[c] += ls[i] * (pf.value[i].cmpt(d) - vf.internal[c].cmpt(d));
+                // Across a coupled face, the neighbour cell's value (patchNeighbourField).
+                let v = match &p.coupling {
+                    Some(cp) => vf.internal[cp.nbr_cells[i] as usize].cmpt(d),
+                    None => pf.value[i].cmpt(d),
+                };
+                out[c] += ls[i] * (v - vf.internal[c].cmpt(d));
             }
         }
     }

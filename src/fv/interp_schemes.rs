@@ -69,15 +69,33 @@ pub fn tvd_r_v(face_flux: f64, dv: &[f64], d_grad_p: &[f64], d_grad_n: &[f64]) -
     }
 }
 
-/// The internal-face weights of a limited scheme for convecting `psi` by `phi`, or `None` for a
-/// scheme whose weights are not limited (linear, upwind).
+/// The face weights of a limited scheme: internal faces, and per patch the coupled (cyclic)
+/// faces' weights (empty for the other patches, whose values come from their conditions).
+#[derive(Clone, Debug)]
+pub struct LimitedWeights {
+    /// Weight of the owner's value per internal face.
+    pub internal: Vec<f64>,
+    /// Weight of this side's cell per coupled patch face (empty on other patches).
+    pub patches: Vec<Vec<f64>>,
+}
+
+/// The limiter weight `l w + (1 - l) pos0(phi)` of a face.
+fn blend(l: f64, w: f64, flux: f64) -> f64 {
+    let up = if flux >= 0.0 { 1.0 } else { 0.0 };
+    l * w + (1.0 - l) * up
+}
+
+/// The weights of a limited scheme for convecting `psi` by `phi`, or `None` for a scheme whose
+/// weights are not limited (linear, upwind). A coupled face is limited as an internal face
+/// between its cell and the cell on the other side (OpenFOAM's patchNeighbourField values and
+/// gradients, the delta across the pair).
 pub fn limited_weights<T: FieldValue>(
     mesh: &FvMesh,
     phi: &SurfaceField,
     psi: &VolField<T>,
     scheme: Interp,
     grad_scheme: GradScheme,
-) -> FoamResult<Option<Vec<f64>>> {
+) -> FoamResult<Option<LimitedWeights>> {
     if limiter(scheme, 0.0).is_none() {
         return Ok(None);
     }
@@ -90,22 +108,47 @@ pub fn limited_weights<T: FieldValue>(
             grads.push(g);
         }
         let (mut dv, mut dgp, mut dgn) = (vec![0.0; T::N], vec![0.0; T::N], vec![0.0; T::N]);
-        let w = (0..mesh.n_internal)
+        let mut face = |o: usize, n: usize, d: Vector3<f64>, flux: f64, w: f64| {
+            for k in 0..T::N {
+                dv[k] = psi.internal[n].cmpt(k) - psi.internal[o].cmpt(k);
+                dgp[k] = d.dot(&grads[k][o]);
+                dgn[k] = d.dot(&grads[k][n]);
+            }
+            let r = tvd_r_v(flux, &dv, &dgp, &dgn);
+            blend(limiter(scheme, r).unwrap_or(1.0), w, flux)
+        };
+        let internal = (0..mesh.n_internal)
             .map(|f| {
                 let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
-                let d = mesh.c[n] - mesh.c[o];
-                for k in 0..T::N {
-                    dv[k] = psi.internal[n].cmpt(k) - psi.internal[o].cmpt(k);
-                    dgp[k] = d.dot(&grads[k][o]);
-                    dgn[k] = d.dot(&grads[k][n]);
-                }
-                let r = tvd_r_v(phi.internal[f], &dv, &dgp, &dgn);
-                let l = limiter(scheme, r).unwrap_or(1.0);
-                let up = if phi.internal[f] >= 0.0 { 1.0 } else { 0.0 };
-                l * mesh.weights[f] + (1.0 - l) * up
+                face(
+                    o,
+                    n,
+                    mesh.c[n] - mesh.c[o],
+                    phi.internal[f],
+                    mesh.weights[f],
+                )
             })
             .collect();
-        return Ok(Some(w));
+        let patches = mesh
+            .patches
+            .iter()
+            .enumerate()
+            .map(|(pi, p)| match &p.coupling {
+                Some(cp) => (0..p.size)
+                    .map(|i| {
+                        face(
+                            p.face_cells[i] as usize,
+                            cp.nbr_cells[i] as usize,
+                            cp.delta[i],
+                            phi.patches[pi][i],
+                            cp.weights[i],
+                        )
+                    })
+                    .collect(),
+                None => Vec::new(),
+            })
+            .collect();
+        return Ok(Some(LimitedWeights { internal, patches }));
     }
     let mag_sqr = |v: &T| (0..T::N).map(|d| v.cmpt(d) * v.cmpt(d)).sum::<f64>();
     // magSqr(psi) as a field (patch values from psi's) and its Gauss linear gradient.
@@ -123,30 +166,57 @@ pub fn limited_weights<T: FieldValue>(
             .collect(),
     };
     let grad = grad::scalar(mesh, &lphi, grad_scheme)?;
-    let w = (0..mesh.n_internal)
+    let face = |o: usize, n: usize, d: Vector3<f64>, flux: f64, w: f64| {
+        let r = tvd_r(
+            flux,
+            lphi.internal[o],
+            lphi.internal[n],
+            &grad[o],
+            &grad[n],
+            &d,
+        );
+        blend(limiter(scheme, r).unwrap_or(1.0), w, flux)
+    };
+    let internal = (0..mesh.n_internal)
         .map(|f| {
             let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
-            let d = mesh.c[n] - mesh.c[o];
-            let r = tvd_r(
+            face(
+                o,
+                n,
+                mesh.c[n] - mesh.c[o],
                 phi.internal[f],
-                lphi.internal[o],
-                lphi.internal[n],
-                &grad[o],
-                &grad[n],
-                &d,
-            );
-            let l = limiter(scheme, r).unwrap_or(1.0);
-            let up = if phi.internal[f] >= 0.0 { 1.0 } else { 0.0 };
-            l * mesh.weights[f] + (1.0 - l) * up
+                mesh.weights[f],
+            )
         })
         .collect();
-    Ok(Some(w))
+    let patches = mesh
+        .patches
+        .iter()
+        .enumerate()
+        .map(|(pi, p)| match &p.coupling {
+            Some(cp) => (0..p.size)
+                .map(|i| {
+                    face(
+                        p.face_cells[i] as usize,
+                        cp.nbr_cells[i] as usize,
+                        cp.delta[i],
+                        phi.patches[pi][i],
+                        cp.weights[i],
+                    )
+                })
+                .collect(),
+            None => Vec::new(),
+        })
+        .collect();
+    Ok(Some(LimitedWeights { internal, patches }))
 }
 
 /// The explicit part of a corrected convection scheme, `surfaceIntegrate(phi corr)` per unit
 /// volume, where `corr` is linearUpwind's `(C_f - C_upwind) · grad(psi)_upwind` (the upwind cell
-/// on `phi > 0`, strictly), times 1/4 for LUST; `None` for uncorrected schemes. Patch faces carry
-/// no correction (no coupled patches yet).
+/// on `phi > 0`, strictly), times 1/4 for LUST; `None` for uncorrected schemes. Coupled (cyclic)
+/// patch faces carry it too, into their own cell (the upwind cell across the pair is the
+/// neighbour cell, with the face centre taken relative to it moved across); the other patch faces
+/// carry none.
 pub fn explicit_correction<T: FieldValue>(
     mesh: &FvMesh,
     phi: &SurfaceField,
@@ -166,14 +236,12 @@ pub fn explicit_correction<T: FieldValue>(
         grad::component(mesh, psi, d, grad_scheme, &mut g)?;
         grads.push(g);
     }
-    let mut out = vec![T::zero(); mesh.n_cells];
-    for f in 0..mesh.n_internal {
-        let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
-        let c = if phi.internal[f] > 0.0 { o } else { n };
-        let d = mesh.cf[f] - mesh.c[c];
+    // The correction of one face: `d` from the upwind cell centre to the face centre, `g` the
+    // upwind cell's gradients, `max_corr` the linear scheme's correction (linearUpwindV's clip).
+    let corr_of = |d: Vector3<f64>, up: usize, max_corr: T| {
         let mut corr = T::zero();
         for (k, g) in grads.iter().enumerate() {
-            let gc = &g[c];
+            let gc = &g[up];
             corr.set_cmpt(k, d.x * gc.x + d.y * gc.y + d.z * gc.z);
         }
         if let Some(s) = scale {
@@ -182,12 +250,6 @@ pub fn explicit_correction<T: FieldValue>(
         if scheme == Interp::LinearUpwindV {
             // Clipped to the linear scheme's correction from the upwind value: no reversal, and
             // no longer than its projection.
-            let w = mesh.weights[f];
-            let max_corr = if phi.internal[f] > 0.0 {
-                (psi.internal[n] - psi.internal[o]) * (1.0 - w)
-            } else {
-                (psi.internal[o] - psi.internal[n]) * w
-            };
             let sf_corrs: f64 = (0..T::N).map(|k| corr.cmpt(k) * corr.cmpt(k)).sum();
             let max_corrs: f64 = (0..T::N).map(|k| corr.cmpt(k) * max_corr.cmpt(k)).sum();
             if sf_corrs > 0.0 {
@@ -198,9 +260,51 @@ pub fn explicit_correction<T: FieldValue>(
                 }
             }
         }
+        corr
+    };
+    let mut out = vec![T::zero(); mesh.n_cells];
+    for f in 0..mesh.n_internal {
+        let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
+        let w = mesh.weights[f];
+        let corr = if phi.internal[f] > 0.0 {
+            corr_of(
+                mesh.cf[f] - mesh.c[o],
+                o,
+                (psi.internal[n] - psi.internal[o]) * (1.0 - w),
+            )
+        } else {
+            corr_of(
+                mesh.cf[f] - mesh.c[n],
+                n,
+                (psi.internal[o] - psi.internal[n]) * w,
+            )
+        };
         let x = corr * phi.internal[f];
         out[o] += x;
         out[n] -= x;
+    }
+    for (pi, p) in mesh.patches.iter().enumerate() {
+        let Some(cp) = &p.coupling else {
+            continue;
+        };
+        for i in 0..p.size {
+            let (c, nb) = (p.face_cells[i] as usize, cp.nbr_cells[i] as usize);
+            let (flux, w, cf) = (phi.patches[pi][i], cp.weights[i], mesh.cf[p.start + i]);
+            let corr = if flux > 0.0 {
+                corr_of(
+                    cf - mesh.c[c],
+                    c,
+                    (psi.internal[nb] - psi.internal[c]) * (1.0 - w),
+                )
+            } else {
+                corr_of(
+                    cf - cp.delta[i] - mesh.c[c],
+                    nb,
+                    (psi.internal[c] - psi.internal[nb]) * w,
+                )
+            };
+            out[c] += corr * flux;
+        }
     }
     // Divided per component, as OpenFOAM's `/= V` does (not times 1/V).
     for (x, v) in out.iter_mut().zip(&mesh.v) {
