@@ -450,26 +450,19 @@ impl Flow {
             }
             _ => None,
         };
-        if form == Form::Dpm {
-            // v1912 brings each ddt0 field up once per call of its operator, and DPMFoam calls
-            // fvc::ddt(alphac) in the momentum matrix, every pressure corrector and the
-            // continuity errors: not reproduced yet, so refused rather than run differently.
-            for key in [
-                format!("ddt({alpha_name},{u_name})"),
-                format!("ddt({alpha_name})"),
-            ] {
-                if let DdtScheme::CrankNicolson(_) = fs.ddt(&key)? {
-                    let (_, pos) = fs.lookup("ddtSchemes", &key)?;
-                    return Err(FoamError::at(
-                        &pos,
-                        format!(
-                            "'{key}': CrankNicolson is supported for pimpleFoam cases only so \
-                             far, not for a DPMFoam/MPPICFoam carrier (accepted here: Euler, \
-                             backward)"
-                        ),
-                    ));
-                }
-            }
+        if form == Form::Dpm
+            && matches!(schemes.ddt_alpha, DdtScheme::CrankNicolson(_))
+            && !matches!(schemes.ddt_u, DdtScheme::CrankNicolson(_))
+        {
+            let key = format!("ddt({alpha_name})");
+            let (_, pos) = fs.lookup("ddtSchemes", &key)?;
+            return Err(FoamError::at(
+                &pos,
+                format!(
+                    "'{key}': CrankNicolson is supported only with ddt({alpha_name},{u_name}) \
+                     CrankNicolson too (accepted for '{key}' here: Euler, backward)"
+                ),
+            ));
         }
         Ok(Flow {
             form,
@@ -574,6 +567,16 @@ impl Flow {
                 None => (1.0 / dt) * (a - a0),
             },
         }
+    }
+
+    /// `fvc::ddt(alpha)` in every cell (1/s) for one use of the operator: Crank-Nicolson brings
+    /// `ddt0(alpha)` up first, at each use, as v1912 does.
+    fn ddt_alpha_call(&mut self, mesh: &FvMesh, dt: f64) -> Vec<f64> {
+        if let Some((_, d)) = self.cn.as_mut().and_then(|s| s.alpha.as_mut()) {
+            let k = d.k;
+            k.update_cells(&mut d.field, mesh, &self.alpha_old, &self.alpha_old_old);
+        }
+        (0..mesh.n_cells).map(|c| self.ddt_alpha(c, dt)).collect()
     }
 
     /// The velocity of the previous time level (m/s): after a step, the value before it.
@@ -726,6 +729,9 @@ impl Flow {
         cn.ddt0_u.begin_step(psi, dt, dt0, index);
         cn.corr_u.begin_step(psi, dt, dt0, index);
         cn.corr_phi.begin_step(psi, dt, dt0, index);
+        if let Some((pa, d)) = cn.alpha.as_mut() {
+            d.begin_step(*pa, dt, dt0, index);
+        }
         // phi's old-old level is made (a copy of the old one) when ddtCorrDdt0(phi) is first
         // brought up, in the step after its creation; U's is made in the first step by fvm::ddt.
         if cn.corr_phi.start == ddt::Ddt0Start::Fresh(index - 1) {
@@ -738,6 +744,19 @@ impl Flow {
         if let Some(cn) = self.cn.as_mut() {
             let k = cn.ddt0_u.k;
             k.update_vol(&mut cn.ddt0_u.field, &self.u_old, &self.u_old_old);
+        }
+    }
+
+    /// Brings `ddt0(alpha,U)` to the old time for DPMFoam's momentum matrix (if due this step).
+    fn crank_nicolson_ddt0_dpm(&mut self, mesh: &FvMesh) {
+        if let Some(cn) = self.cn.as_mut() {
+            let k = cn.ddt0_u.k;
+            k.update_vol_weighted(
+                mesh,
+                &mut cn.ddt0_u.field,
+                (&self.u_old, &self.alpha_old),
+                (&self.u_old_old, &self.alpha_old_old),
+            );
         }
     }
 
@@ -1004,6 +1023,7 @@ impl Flow {
         dt: f64,
         alpha_f: &SurfaceField,
         alpha_phi: &SurfaceField,
+        dadt: &[f64],
     ) -> FoamResult<FvMatrix<V3>> {
         let r = 1.0 / dt;
         let mut m = FvMatrix::new(mesh);
@@ -1050,8 +1070,7 @@ impl Flow {
         let mut div_ap = Vec::new();
         fvc::div(mesh, alpha_phi, &mut div_ap);
         for c in 0..mesh.n_cells {
-            let dadt = self.ddt_alpha(c, dt);
-            m.diag[c] -= mesh.v[c] * (dadt + div_ap[c]);
+            m.diag[c] -= mesh.v[c] * (dadt[c] + div_ap[c]);
         }
         // divDevRhoReff with alpha inside: laplacian(alpha nuEff, U) and
         // div(alpha nuEff dev2(T(grad U))), nuEff from the turbulence model.
@@ -1136,7 +1155,10 @@ impl Flow {
             }
         }
         self.u.update_fluxes(mesh, &self.phi);
-        let mut u_eqn = self.momentum_matrix_dpm(mesh, dt, &alpha_f, &alpha_phi)?;
+        // UcEqn's operators in v1912's order: fvm::ddt(alphac, Uc), then fvc::ddt(alphac).
+        self.crank_nicolson_ddt0_dpm(mesh);
+        let dadt = self.ddt_alpha_call(mesh, dt);
+        let mut u_eqn = self.momentum_matrix_dpm(mesh, dt, &alpha_f, &alpha_phi, &dadt)?;
         if let Some(alpha) = self.solution.equation_relaxation(&self.u.name, final_outer) {
             u_eqn.relax(mesh, &self.u.internal, alpha);
         }
@@ -1266,12 +1288,12 @@ impl Flow {
                     a_phi.patches[pi][i] *= alpha_f.patches[pi][i];
                 }
             }
-            let mut rhs = Vec::new();
-            fvc::div(mesh, &a_phi, &mut rhs);
-            for c in 0..mesh.n_cells {
-                rhs[c] += self.ddt_alpha(c, dt);
-            }
+            let mut div_a_phi = Vec::new();
+            fvc::div(mesh, &a_phi, &mut div_a_phi);
             for non_orth in 0..=n_non_orth {
+                // fvc::ddt(alphac) is called for each pressure equation built.
+                let dadt = self.ddt_alpha_call(mesh, dt);
+                let rhs: Vec<f64> = div_a_phi.iter().zip(&dadt).map(|(d, a)| d + a).collect();
                 let mut p_eqn =
                     fvm::laplacian(mesh, fvm::Gamma::Faces(&gamma), &self.p, self.schemes.lap_p)?;
                 p_eqn.add_explicit_rhs(mesh, &rhs);
@@ -1341,8 +1363,9 @@ impl Flow {
             }
         }
         fvc::div(mesh, &ap, &mut self.div_buf);
+        let dadt = self.ddt_alpha_call(mesh, dt);
         for c in 0..mesh.n_cells {
-            self.div_buf[c] += self.ddt_alpha(c, dt);
+            self.div_buf[c] += dadt[c];
         }
         self.log_continuity(mesh, dt, log);
     }
