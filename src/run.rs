@@ -354,7 +354,12 @@ fn coarse_smoother(
     let b = settings.coarse.bandwidth_for(d_max);
     let steps = settings.coarse.steps;
     say(&format!(
-        "Coarse graining: diffusion of theta, bandwidth {b} m ({:.3} d_max), {steps} pseudo-time steps",
+        "Coarse graining: diffusion of theta{}, bandwidth {b} m ({:.3} d_max), {steps} pseudo-time steps",
+        if settings.coarse.smooth_sources {
+            " and the momentum source"
+        } else {
+            ""
+        },
         b / d_max
     ));
     crate::coarse::DiffusionSmoother::new(fv, b, steps)
@@ -373,6 +378,32 @@ fn smooth_theta(
             .map_err(|e| FoamError::msg(format!("coarse graining: {e}"))),
         None => Ok(()),
     }
+}
+
+/// Smooths the cloud's momentum source (per unit volume: UTrans/V, UCoeff/V) if there is a
+/// smoother; the totals are kept to the smoother's tolerance.
+fn smooth_sources(
+    smoother: Option<&mut crate::coarse::DiffusionSmoother>,
+    sources: &mut Sources,
+    volumes: &[f64],
+) -> FoamResult<()> {
+    let Some(s) = smoother else { return Ok(()) };
+    let fail = |e: crate::coarse::SmoothingError| FoamError::msg(format!("coarse graining: {e}"));
+    for (u, v) in sources.u_trans.iter_mut().zip(volumes) {
+        *u /= *v;
+    }
+    s.smooth_vector(&mut sources.u_trans).map_err(fail)?;
+    for (u, v) in sources.u_trans.iter_mut().zip(volumes) {
+        *u *= *v;
+    }
+    for (c, v) in sources.u_coeff.iter_mut().zip(volumes) {
+        *c /= *v;
+    }
+    s.smooth(&mut sources.u_coeff).map_err(fail)?;
+    for (c, v) in sources.u_coeff.iter_mut().zip(volumes) {
+        *c *= *v;
+    }
+    Ok(())
 }
 
 /// Runs a case. Prints the scene and a per-write log line unless quiet.
@@ -983,6 +1014,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 *a = (1.0 - t).max(alpha_min);
             }
             f.set_alpha_c(&fv, &alpha_c);
+            if settings.coarse.smooth_sources {
+                smooth_sources(smoother.as_mut(), &mut sources, &fv.v)?;
+            }
             f.cloud_source = match source_terms {
                 Some(st) => {
                     sources.carrier_source(

@@ -67,7 +67,7 @@ fn smoothing_spreads_the_bead_and_lets_it_accelerate() {
         "{log}"
     );
     assert!(
-        log.contains("Coarse graining: diffusion of theta, bandwidth 0.042 m (3.000 d_max), 6"),
+        log.contains("Coarse graining: diffusion of theta and the momentum source, bandwidth 0.042 m (3.000 d_max), 6"),
         "{log}"
     );
     let a = alpha(&dir);
@@ -113,4 +113,47 @@ fn without_smoothing_the_clip_brakes_the_bead() {
         let uz = bead_uz(&dir);
         assert!(uz > -0.4, "{name}: U_z {uz}: the bead must be braked");
     }
+}
+
+#[test]
+fn smoothed_momentum_source_keeps_its_total() {
+    // One step: the bead sees still water in both runs, so it gives the fluid the same momentum; with
+    // smoothSources on, that momentum is spread over the kernel instead of one cell.
+    let mut utrans = Vec::new();
+    for (name, switch) in [
+        ("coarse_graining_src_on", "on"),
+        ("coarse_graining_src_off", "off"),
+    ] {
+        let dir = common::scratch(name);
+        case(&dir, None);
+        let p = dir.join("constant/kinematicCloudProperties");
+        let s = std::fs::read_to_string(&p).unwrap().replace(
+            "diffusionSteps  6;",
+            &format!("diffusionSteps  6;\n    smoothSources {switch};"),
+        );
+        std::fs::write(&p, s).unwrap();
+        let c = dir.join("system/controlDict");
+        let s = std::fs::read_to_string(&c)
+            .unwrap()
+            .replace("endTime         0.01;", "endTime         0.001;")
+            .replace("writeInterval   0.01;", "writeInterval   0.001;");
+        std::fs::write(&c, s).unwrap();
+        common::coarsefoam_ok(&["run"], &dir);
+        let f = coarsefoam::foam::read_file(&dir.join("0.001/kinematicCloud:UTrans")).unwrap();
+        let v = coarsefoam::field::read_values::<nalgebra::Vector3<f64>>(&f.body, "value", 2000)
+            .unwrap();
+        utrans.push(v);
+    }
+    let total =
+        |v: &[nalgebra::Vector3<f64>]| v.iter().fold(nalgebra::Vector3::zeros(), |a, b| a + b);
+    let peak = |v: &[nalgebra::Vector3<f64>]| v.iter().map(|u| u.z.abs()).fold(0.0, f64::max);
+    let (on, off) = (total(&utrans[0]), total(&utrans[1]));
+    assert!(off.z.abs() > 0.0);
+    assert!((on - off).norm() < 1e-9 * off.norm(), "total {on} vs {off}");
+    assert!(
+        peak(&utrans[1]) > 20.0 * peak(&utrans[0]),
+        "peak {} vs {}",
+        peak(&utrans[0]),
+        peak(&utrans[1])
+    );
 }

@@ -34,6 +34,7 @@ pub enum Method {
 /// | `method` | automatic | `none` or `diffusion`; without it, smoothing runs when d_max >= the smallest cell size |
 /// | `diffusionBandWidth` | 3 d_max | kernel bandwidth b (m): the smoothed field is the PCM field convolved with exp(-r^2/b^2) |
 /// | `diffusionSteps` | 6 | backward-Euler pseudo-time steps to T = b^2/4 |
+/// | `smoothSources` | true | smooth the cloud's momentum source (UTrans, UCoeff per unit volume) too |
 ///
 /// ```text
 /// coarseGraining
@@ -41,6 +42,7 @@ pub enum Method {
 ///     method              diffusion;
 ///     diffusionBandWidth  0.042;
 ///     diffusionSteps      6;
+///     smoothSources       true;
 /// }
 /// ```
 #[derive(Clone, Debug, PartialEq)]
@@ -51,6 +53,9 @@ pub struct CoarseGrainingSettings {
     pub bandwidth: Option<f64>,
     /// `diffusionSteps`.
     pub steps: usize,
+    /// `smoothSources`: the momentum source is spread as the volume is (Sun & Xiao smooth it too), so a
+    /// particle larger than a cell does not push the fluid of one cell alone.
+    pub smooth_sources: bool,
 }
 
 impl Default for CoarseGrainingSettings {
@@ -59,6 +64,7 @@ impl Default for CoarseGrainingSettings {
             method: Method::Auto,
             bandwidth: None,
             steps: DEFAULT_STEPS,
+            smooth_sources: true,
         }
     }
 }
@@ -117,6 +123,7 @@ impl CoarseGrainingSettings {
             method,
             bandwidth,
             steps: steps as usize,
+            smooth_sources: d.switch_or("smoothSources", true)?,
         })
     }
 
@@ -152,6 +159,12 @@ mod tests {
         assert_eq!(s.method, Method::Diffusion);
         assert_eq!(s.bandwidth_for(0.014), 0.05);
         assert_eq!(s.steps, 3);
+        assert!(s.smooth_sources);
+        assert!(
+            !read("coarseGraining { smoothSources off; }")
+                .unwrap()
+                .smooth_sources
+        );
         assert_eq!(
             read("coarseGraining { method none; }").unwrap().method,
             Method::None
