@@ -67,6 +67,10 @@ enum Command {
         /// Print only errors.
         #[arg(long)]
         quiet: bool,
+        /// Seed of the cloud's random stream (injection, stochastic isotropy); 0 is v1912's serial
+        /// stream, other values give independent samples.
+        #[arg(long, default_value_t = 0)]
+        seed: u32,
     },
     /// Compare two cases at the given times: fields (`--fields`, relative to the field's largest value)
     /// and the parcels (matched by origId) where the first case has a cloud; with `--logs`, also the
@@ -190,6 +194,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             compat,
             cloud,
             quiet,
+            seed,
         } => {
             let opts = coarsefoam::run::RunOptions {
                 mode: if compat.is_some() {
@@ -199,6 +204,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 },
                 cloud: Some(cloud),
                 quiet,
+                seed,
                 ..Default::default()
             };
             coarsefoam::run::run(&case, &opts)?;

@@ -36,6 +36,9 @@ pub struct RunOptions {
     /// Re-sort the parcels by cell every this many steps (and before every write); 0 or 1: every
     /// step.
     pub sort_every: u64,
+    /// Seed of the cloud's random stream (injection and stochastic isotropy; `--seed N`). 0, the
+    /// default, is the stream v1912 gives a serial run; another seed draws an independent sample.
+    pub seed: u32,
 }
 
 /// What a run did.
@@ -483,7 +486,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         .max()
         .map_or(0, |m| m + 1)
         .max(parcels.particle_count);
-    let mut rng = Rand48::new(0);
+    let mut rng = Rand48::new(opts.seed);
     // v1912 finds the cell of the point as given, then (on a 2-D mesh) moves it onto the centre
     // plane before placing the parcel.
     let reduced = motion.reduced;
@@ -552,9 +555,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let wopts = control.write_options();
     let patch_names: Vec<String> = mesh.patches.iter().map(|p| p.name.clone()).collect();
     // A restart continues the injectors and fate counters from the start time's OutputProperties,
-    // as v1912 does. v1912 restarts the cloud's random stream at its seed (0); the default mode
-    // continues the stream (and the injectors' delayed volumes) from coarsefoam's own state file,
-    // so that a run of 2T equals T plus a restart for T.
+    // as v1912 does. v1912 restarts the cloud's random stream at its seed (0; here `--seed`); the
+    // default mode continues the stream (and the injectors' delayed volumes) from coarsefoam's own
+    // state file, so that a run of 2T equals T plus a restart for T.
     crate::cloud::output::read_output_properties(
         &start_dir,
         &cloud_name,
