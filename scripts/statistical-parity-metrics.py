@@ -3,6 +3,12 @@
 tutorial through layer-averaged profiles (`coarsefoam profile`) and prints table rows.
 
 Usage: statistical-parity-metrics.py COARSEFOAM CASE MODE OPENFOAM_DIR COARSEFOAM_DIR T_END WINDOW [--settled-bed | --pressure]
+       statistical-parity-metrics.py --spread COARSEFOAM CASE MODE OPENFOAM_DIR T_END WINDOW DIR1 DIR2 ... [--pressure]
+
+--spread: the same figures for several coarsefoam samples (one per seed, DIR1 DIR2 ...) of one mode:
+their mean, sample standard deviation (n - 1) and range, and the noise floor of the L1 figure, the mean
+over sample pairs (i, j) of the L1 of sample j against sample i. An L1 against MPPICFoam near that floor
+means MPPICFoam's run is as close as another coarsefoam sample is.
 
 Figures (reference = MPPICFoam's run):
 * L1 of the carrier fraction profile alpha.<phase>: sum |a_cf - a_of| dz / sum |a_of| dz over the slabs
@@ -113,6 +119,13 @@ def self_test():
     assert bed_height([0.4, 0.7, 0.85, 1.0], b) == 2.0  # 0.3 >= 0.6/2 counts, 0.15 does not
     assert abs(l1_rel([1.0, 0.5], [0.5, 0.5], [1.0, 1.0]) - 0.5 / 1.5) < 1e-15
     assert mean([[1.0, 2.0], [3.0, 4.0]]) == [2.0, 3.0]
+    # 1, 2, 3, 6: mean 3, squares 4 + 1 + 0 + 9 = 14 over 3.
+    m, sd, lo, hi = spread([1.0, 2.0, 3.0, 6.0])
+    assert m == 3.0 and abs(sd - math.sqrt(14.0 / 3.0)) < 1e-15 and (lo, hi) == (1.0, 6.0), (m, sd)
+    assert math.isnan(spread([2.0])[1])
+    # Pairs (0,1): 0.5/1.5; (0,2): 0; (1,2): |1-0.5| over 0.5 + 0.5 = 0.5.
+    ps = [[1.0, 0.5], [0.5, 0.5], [1.0, 0.5]]
+    assert abs(pair_l1(ps, [1.0, 1.0]) - (0.5 / 1.5 + 0.0 + 0.5) / 3) < 1e-15
     print("self-test passed")
 
 
@@ -144,9 +157,100 @@ def g(x):
     return f"{x:.5g}"
 
 
+def spread(xs):
+    """(mean, sample standard deviation with n - 1, min, max) of a list (std NaN for one value)."""
+    n = len(xs)
+    m = sum(xs) / n
+    sd = math.sqrt(sum((x - m) ** 2 for x in xs) / (n - 1)) if n > 1 else float("nan")
+    return m, sd, min(xs), max(xs)
+
+
+def pair_l1(profiles, dz):
+    """Mean over ordered pairs i < j of the L1 of profile j against profile i (NaN for one)."""
+    ls = [l1_rel(profiles[i], profiles[j], dz) for i in range(len(profiles)) for j in range(i + 1, len(profiles))]
+    return sum(ls) / len(ls) if ls else float("nan")
+
+
+def phase_of(of_dir):
+    return read_word(os.path.join(of_dir, "constant", "transportProperties"), "continuousPhase")
+
+
+def load(cf, of_dir, cf_dirs, t_end, window, pressure):
+    """Profiles of MPPICFoam's run and of each coarsefoam run over the window: (prof, win, last, zs, b, dz)."""
+    field = f"alpha.{phase_of(of_dir)}"
+    last = times_in(of_dir, t_end - 1e-9, t_end)
+    if not last:
+        raise SystemExit(f"{of_dir}: no time {t_end}")
+    win = times_in(of_dir, t_end - window, t_end)
+    prof = {}
+    for who, d in [("of", of_dir)] + [(k, d) for k, d in enumerate(cf_dirs)]:
+        missing = [t for t in win if not os.path.isdir(os.path.join(d, t))]
+        if missing:
+            raise SystemExit(f"{d}: times {missing} missing")
+        for t in win:
+            prof[who, t, field] = profile(cf, d, t, field)
+            if pressure:
+                prof[who, t, "p"] = profile(cf, d, t, "p")
+    zs = prof["of", win[-1], field][0]
+    b = bounds_of(zs)
+    dz = [q - p for p, q in zip(b, b[1:])]
+    return prof, field, win, last[-1], zs, b, dz
+
+
+def physics(of_dir):
+    """(rho_c, rho_p, |g|) of the case."""
+    phase = phase_of(of_dir)
+    rho_c = float(read_word(os.path.join(of_dir, "constant", "transportProperties"), f"rho.{phase}").split()[-1])
+    rho_p = float(read_word(os.path.join(of_dir, "constant", "kinematicCloudProperties"), "rho0"))
+    gv = read_word(os.path.join(of_dir, "constant", "g"), "value")
+    return rho_c, rho_p, math.sqrt(sum(float(x) ** 2 for x in gv.strip("()").split()))
+
+
+def main_spread(argv):
+    pressure = "--pressure" in argv or "--settled-bed" in argv
+    args = [a for a in argv if not a.startswith("--")]
+    cf, case, mode, of_dir, t_end, window = args[:6]
+    dirs = args[6:]
+    prof, field, win, t_last, zs, b, dz = load(cf, of_dir, dirs, float(t_end), float(window), pressure)
+    if pressure:
+        rho_c, rho_p, gmag = physics(of_dir)
+    avg = f"avg {len(win)} times {win[0]}-{win[-1]}"
+    n = len(dirs)
+    print(f"{case:<12} {mode:<8} {n} samples ({' '.join(os.path.basename(d) for d in dirs)}): mean / sd / min - max")
+    for label, ts in ((f"t={t_last}", [t_last]), (avg, win)):
+        a_of = mean([prof["of", t, field][1] for t in ts])
+        a_cf = [mean([prof[k, t, field][1] for t in ts]) for k in range(n)]
+        figs = {
+            f"L1 {field} vs MPPICFoam": [l1_rel(a_of, a, dz) for a in a_cf],
+            "bed height [m]": [bed_height(a, b) for a in a_cf],
+        }
+        if pressure:
+            p_cf = [mean([prof[k, t, "p"][1] for t in ts]) for k in range(n)]
+            r = []
+            for a, p in zip(a_cf, p_cf):
+                dp, w = dp_and_weight(p, a, zs, dz, rho_c, rho_p, gmag)
+                r.append(dp / w - 1)
+            figs["dp/W - 1"] = r
+        for name, xs in figs.items():
+            m, sd, lo, hi = spread(xs)
+            print(f"{case:<12} {mode:<8} {name + ' ' + label:<44} {m:>10.4g} {sd:>10.3g} {lo:>10.4g} - {hi:<10.4g}")
+        print(f"{case:<12} {mode:<8} {'L1 noise floor (sample pairs) ' + label:<44} {pair_l1(a_cf, dz):>10.4g}")
+    if pressure:
+        for label, ts in ((f"t={t_last}", [t_last]), (avg, win)):
+            a_of = mean([prof["of", t, field][1] for t in ts])
+            p_of = mean([prof["of", t, "p"][1] for t in ts])
+            dp, w = dp_and_weight(p_of, a_of, zs, dz, rho_c, rho_p, gmag)
+            print(f"{case:<12} {'MPPICFoam':<8} {'dp/W - 1 ' + label:<44} {dp / w - 1:>10.4g}")
+    a_of = mean([prof["of", t, field][1] for t in win])
+    print(f"{case:<12} {'MPPICFoam':<8} {'bed height [m] ' + avg:<44} {bed_height(a_of, b):>10.4g}")
+
+
 def main():
     if "--self-test" in sys.argv:
         self_test()
+        return
+    if "--spread" in sys.argv:
+        main_spread([a for a in sys.argv[1:] if a != "--spread"])
         return
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
     settled = "--settled-bed" in sys.argv

@@ -1,5 +1,6 @@
 //! The arithmetic of `scripts/statistical-parity` (profile L1, bed height, pressure drop against the
-//! buoyant weight) on hand-computed cases: runs the metrics helper's self-test.
+//! buoyant weight, the spread over seeds and the L1 noise floor between samples) on hand-computed
+//! cases: runs the metrics helper's self-test.
 
 use std::process::Command;
 
