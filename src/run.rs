@@ -36,6 +36,9 @@ pub struct RunOptions {
     /// Re-sort the parcels by cell every this many steps (and before every write); 0 or 1: every
     /// step.
     pub sort_every: u64,
+    /// Seed of the cloud's random stream (injection and stochastic isotropy; `--seed N`). 0, the
+    /// default, is the stream v1912 gives a serial run; another seed draws an independent sample.
+    pub seed: u32,
 }
 
 /// What a run did.
@@ -354,7 +357,12 @@ fn coarse_smoother(
     let b = settings.coarse.bandwidth_for(d_max);
     let steps = settings.coarse.steps;
     say(&format!(
-        "Coarse graining: diffusion of theta, bandwidth {b} m ({:.3} d_max), {steps} pseudo-time steps",
+        "Coarse graining: diffusion of theta{}, bandwidth {b} m ({:.3} d_max), {steps} pseudo-time steps",
+        if settings.coarse.smooth_sources {
+            " and the momentum source"
+        } else {
+            ""
+        },
         b / d_max
     ));
     crate::coarse::DiffusionSmoother::new(fv, b, steps)
@@ -373,6 +381,32 @@ fn smooth_theta(
             .map_err(|e| FoamError::msg(format!("coarse graining: {e}"))),
         None => Ok(()),
     }
+}
+
+/// Smooths the cloud's momentum source (per unit volume: UTrans/V, UCoeff/V) if there is a
+/// smoother; the totals are kept to the smoother's tolerance.
+fn smooth_sources(
+    smoother: Option<&mut crate::coarse::DiffusionSmoother>,
+    sources: &mut Sources,
+    volumes: &[f64],
+) -> FoamResult<()> {
+    let Some(s) = smoother else { return Ok(()) };
+    let fail = |e: crate::coarse::SmoothingError| FoamError::msg(format!("coarse graining: {e}"));
+    for (u, v) in sources.u_trans.iter_mut().zip(volumes) {
+        *u /= *v;
+    }
+    s.smooth_vector(&mut sources.u_trans).map_err(fail)?;
+    for (u, v) in sources.u_trans.iter_mut().zip(volumes) {
+        *u *= *v;
+    }
+    for (c, v) in sources.u_coeff.iter_mut().zip(volumes) {
+        *c /= *v;
+    }
+    s.smooth(&mut sources.u_coeff).map_err(fail)?;
+    for (c, v) in sources.u_coeff.iter_mut().zip(volumes) {
+        *c *= *v;
+    }
+    Ok(())
 }
 
 /// Runs a case. Prints the scene and a per-write log line unless quiet.
@@ -534,7 +568,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         .max()
         .map_or(0, |m| m + 1)
         .max(parcels.particle_count);
-    let mut rng = Rand48::new(0);
+    let mut rng = Rand48::new(opts.seed);
     // v1912 finds the cell of the point as given, then (on a 2-D mesh) moves it onto the centre
     // plane before placing the parcel.
     let reduced = motion.reduced;
@@ -603,9 +637,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let wopts = control.write_options();
     let patch_names: Vec<String> = mesh.patches.iter().map(|p| p.name.clone()).collect();
     // A restart continues the injectors and fate counters from the start time's OutputProperties,
-    // as v1912 does. v1912 restarts the cloud's random stream at its seed (0); the default mode
-    // continues the stream (and the injectors' delayed volumes) from coarsefoam's own state file,
-    // so that a run of 2T equals T plus a restart for T.
+    // as v1912 does. v1912 restarts the cloud's random stream at its seed (0; here `--seed`); the
+    // default mode continues the stream (and the injectors' delayed volumes) from coarsefoam's own
+    // state file, so that a run of 2T equals T plus a restart for T.
     crate::cloud::output::read_output_properties(
         &start_dir,
         &cloud_name,
@@ -985,6 +1019,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 *a = (1.0 - t).max(alpha_min);
             }
             f.set_alpha_c(&fv, &alpha_c);
+            if settings.coarse.smooth_sources {
+                smooth_sources(smoother.as_mut(), &mut sources, &fv.v)?;
+            }
             f.cloud_source = match source_terms {
                 Some(st) => {
                     sources.carrier_source(
