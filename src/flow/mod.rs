@@ -771,10 +771,12 @@ impl Flow {
     }
 
     fn backward_coeffs(&self, dt: f64) -> ddt::BackwardCoeffs {
+        // After a restart (time index 2 or more, no step taken in this run yet) the previous
+        // step is v1912's deltaT0, the step itself with a fixed step.
         let dt0 = if self.time_index() < 2 {
             None
         } else {
-            self.dt_prev
+            Some(self.dt_prev.unwrap_or(dt))
         };
         ddt::BackwardCoeffs::new(dt, dt0)
     }
@@ -1415,6 +1417,16 @@ impl Flow {
         self.p.write(mesh, &td.path(&self.p.name)?, name, opts)?;
         self.phi
             .write(mesh, &td.path(&self.phi.name)?, name, opts)?;
+        if self.schemes.ddt_u == DdtScheme::Backward {
+            // The old levels, for a restart: backward uses both fields' old-old levels from the
+            // first step, and v1912 writes U_0 and phi_0 from then on.
+            let mut u0 = self.u_old.clone();
+            u0.name = format!("{}_0", self.u.name);
+            u0.write(mesh, &td.path(&u0.name)?, name, opts)?;
+            let mut phi0 = self.phi_old.clone();
+            phi0.name = format!("{}_0", self.phi.name);
+            phi0.write(mesh, &td.path(&phi0.name)?, name, opts)?;
+        }
         if let Some(cn) = &self.cn {
             // The old levels, for a restart, as v1912 writes them once a field's old-old level
             // exists: U's from the first step, phi's from the step after its first use.
