@@ -55,6 +55,13 @@ fn backward_restart_equals_pimplefoam() {
     foam_run_ok(&ra, "pimpleFoam");
     run_coarsefoam(&rb, "run");
     let wr = compare(&ra, &rb, "backward restart", 5);
+    // The time index continues over the restart in both codes (50 steps of 0.01 s at 0.5).
+    for c in [&ra, &rb] {
+        let text = std::fs::read_to_string(c.join("0.5/uniform/time")).expect("uniform/time");
+        let re = regex::Regex::new(r"\n\s*index\s+(\d+);").expect("regex");
+        let index = re.captures(&text).map(|m| m[1].to_string());
+        assert_eq!(index.as_deref(), Some("50"), "{}", c.display());
+    }
     // pimpleFoam restarted without the old levels differs from its proper restart.
     let bare = base.join("openfoam_restart_bare");
     restart_copy(&a, &bare);

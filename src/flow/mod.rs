@@ -1689,7 +1689,10 @@ pub fn run(
     let wopts = control.write_options();
     let mut dt = control.delta_t;
     let mut t = start;
-    let mut index: u64 = 0;
+    // A restart continues v1912's time index (uniform/time): writeControl timeStep counts it,
+    // and the three-level schemes and the next restart read it back.
+    let first_index = flow.start_index.max(0) as u64;
+    let mut index = first_index;
     let mut write_index: i64 = 0;
     let mut summary = FlowSummary::default();
     let mut written_names: Vec<String> = Vec::new();
@@ -1776,7 +1779,7 @@ pub fn run(
             e.round() as u64
         ));
     }
-    summary.steps = index;
+    summary.steps = index - first_index;
     say("End\n");
     Ok(summary)
 }
