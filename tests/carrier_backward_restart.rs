@@ -56,9 +56,9 @@ fn backward_restart_equals_pimplefoam() {
     run_coarsefoam(&rb, "run");
     let wr = compare(&ra, &rb, "backward restart", 5);
     // The time index continues over the restart in both codes (50 steps of 0.01 s at 0.5).
+    let re = regex::Regex::new(r"\n\s*index\s+(\d+);").expect("regex");
     for c in [&ra, &rb] {
         let text = std::fs::read_to_string(c.join("0.5/uniform/time")).expect("uniform/time");
-        let re = regex::Regex::new(r"\n\s*index\s+(\d+);").expect("regex");
         let index = re.captures(&text).map(|m| m[1].to_string());
         assert_eq!(index.as_deref(), Some("50"), "{}", c.display());
     }
