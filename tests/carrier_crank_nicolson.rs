@@ -319,3 +319,35 @@ fn crank_nicolson_coupled_column_equals_mppicfoam() {
     );
     assert!(worst < 1e-9, "worst relative difference {worst:.3e}");
 }
+
+/// Three PIMPLE outer iterations: v1912 brings ddt0(U) up at each of the three momentum matrices
+/// of a step and the ddtCorr fields at each of the six pressure correctors, not once per step.
+#[test]
+fn crank_nicolson_with_outer_iterations_equals_pimplefoam() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/skewed-channel");
+    let base = scratch("carrier_crank_nicolson_outer");
+    let (a, b) = (base.join("openfoam"), base.join("coarsefoam"));
+    for c in [&a, &b] {
+        prepare(&src, c, true);
+        edit(&c.join("system/fvSchemes"), &[CN]);
+        edit(
+            &c.join("system/fvSolution"),
+            &[(r"nOuterCorrectors\s+1;", "nOuterCorrectors 3;")],
+        );
+        let text = std::fs::read_to_string(c.join("system/fvSolution")).expect("fvSolution");
+        assert!(
+            text.contains("nOuterCorrectors 3;"),
+            "the edit did not apply"
+        );
+    }
+    run_both(&a, &b, "pimpleFoam");
+    let w = compare(&a, &b, "CrankNicolson 0.9, 3 outer", 5);
+    let w0 = compare_fields(
+        &a,
+        &b,
+        "CrankNicolson 0.9, 3 outer, ddt0",
+        &["ddt0(U)", "ddtCorrDdt0(U)", "ddtCorrDdt0(phi)"],
+    );
+    println!("CrankNicolson 0.9 with 3 outer iterations: worst {w:.3e} (ddt0 fields {w0:.3e})");
+    assert!(w < 1e-8 && w0 < 1e-8, "worst {w:.3e}, ddt0 fields {w0:.3e}");
+}
