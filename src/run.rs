@@ -355,19 +355,24 @@ fn coarse_smoother(
         .chain(parcels.d.iter().copied())
         .fold(0.0, f64::max);
     let b = settings.coarse.bandwidth_for(d_max);
-    let steps = settings.coarse.steps;
+    let s = crate::coarse::DiffusionSmoother::automatic(
+        fv,
+        b,
+        settings.coarse.steps,
+        crate::coarse::DEFAULT_STEPS,
+    )
+    .map_err(|e| FoamError::msg(format!("{}Properties: coarseGraining: {e}", settings.name)))?;
     say(&format!(
-        "Coarse graining: diffusion of theta{}, bandwidth {b} m ({:.3} d_max), {steps} pseudo-time steps",
+        "Coarse graining: diffusion of theta{}, bandwidth {b} m ({:.3} d_max), {}",
         if settings.coarse.smooth_sources {
             " and the momentum source"
         } else {
             ""
         },
-        b / d_max
+        b / d_max,
+        s.describe()
     ));
-    crate::coarse::DiffusionSmoother::new(fv, b, steps)
-        .map(Some)
-        .map_err(|e| FoamError::msg(format!("{}Properties: coarseGraining: {e}", settings.name)))
+    Ok(Some(s))
 }
 
 /// Smooths theta in place if there is a smoother.

@@ -37,8 +37,8 @@ fn case(dir: &Path, method: Option<&str>) {
     if let Some(m) = method {
         edit("constant/kinematicCloudProperties", &|s| {
             s.replace(
-                "diffusionSteps  6;",
-                &format!("diffusionSteps  6;\n    method {m};"),
+                "diffusionBandWidth 0.042;",
+                &format!("diffusionBandWidth 0.042;\n    method {m};"),
             )
         });
     }
@@ -67,7 +67,7 @@ fn smoothing_spreads_the_bead_and_lets_it_accelerate() {
         "{log}"
     );
     assert!(
-        log.contains("Coarse graining: diffusion of theta and the momentum source, bandwidth 0.042 m (3.000 d_max), 6"),
+        log.contains("Coarse graining: diffusion of theta and the momentum source, bandwidth 0.042 m (3.000 d_max), 53 explicit pseudo-time sub-steps"),
         "{log}"
     );
     let a = alpha(&dir);
@@ -128,8 +128,8 @@ fn smoothed_momentum_source_keeps_its_total() {
         case(&dir, None);
         let p = dir.join("constant/kinematicCloudProperties");
         let s = std::fs::read_to_string(&p).unwrap().replace(
-            "diffusionSteps  6;",
-            &format!("diffusionSteps  6;\n    smoothSources {switch};"),
+            "diffusionBandWidth 0.042;",
+            &format!("diffusionBandWidth 0.042;\n    smoothSources {switch};"),
         );
         std::fs::write(&p, s).unwrap();
         let c = dir.join("system/controlDict");

@@ -1,16 +1,22 @@
-//! The diffusion smoother: N implicit (backward Euler) pseudo-time steps of d(phi)/d(tau) =
-//! laplacian(phi) to tau = b^2/4, with zero flux through every non-coupled boundary and cyclic patches
-//! coupled.
+//! The diffusion smoother: d(phi)/d(tau) = laplacian(phi) integrated to tau = T = b^2/4 with zero
+//! flux through every non-coupled boundary and cyclic patches coupled, in one of two ways:
 //!
-//! Discretisation: the orthogonal part of the Gauss linear Laplacian (OpenFOAM's `uncorrected` form,
-//! coefficient |Sf| / max(n.d, 0.05|d|) per face). Its off-diagonals are all negative, so each step's
-//! matrix (V/dtau + L) is an M-matrix: the smoothed field stays non-negative and below the maximum of
-//! the field it started from, on any mesh. On a non-orthogonal mesh the kernel is therefore not exactly
-//! the heat kernel; positivity matters more here than the last per cent of kernel shape.
+//! * implicit: N backward-Euler steps (Sun & Xiao's and SediFoam's scheme, `diffusionSteps N`), each one
+//!   PCG (DIC) solve to a normalised residual of 1e-13; few steps give a kernel more peaked than the
+//!   Gaussian (reference/coarse-graining.md's table);
+//! * explicit: M forward-Euler sub-steps, each one face loop, with dtau small enough that every cell
+//!   keeps at least half of its own value (dtau <= V / (2 sum k)): a convex combination of neighbours,
+//!   so bounded and without odd-even oscillation. Many small steps approach the continuous Gaussian (the
+//!   paper's analytic kernel) and conserve sum(phi V) to round-off. Chosen when `diffusionSteps` is not
+//!   given and M <= [`EXPLICIT_MAX_SUBSTEPS`]: on a uniform mesh M = 3 b^2 / dx^2, about 50 for
+//!   b = 4.2 dx, some 20 times cheaper than 6 implicit solves.
 //!
-//! The matrix depends only on the mesh, b and N: it is built once and reused for every step and every
-//! field. Each step is one PCG (DIC) solve to a normalised residual of 1e-13, so sum(phi V) is kept to
-//! about that relative accuracy (the column sums of L are zero).
+//! Both use the orthogonal part of the Gauss linear Laplacian (OpenFOAM's `uncorrected` form,
+//! coefficient k = |Sf| / max(n.d, 0.05|d|) per face): its off-diagonals are all negative, so the smoothed
+//! field stays non-negative and within the extremes it started from on any mesh. On a non-orthogonal
+//! mesh the kernel is therefore not exactly the heat kernel; positivity matters more here than the last
+//! per cent of kernel shape. Everything that depends only on the mesh, b and the scheme is built once.
+//! On a uniform grid, away from walls, both give a kernel of variance 2T per direction exactly.
 
 use nalgebra::Vector3;
 
@@ -38,33 +44,88 @@ pub enum SmoothingError {
     Solve(#[from] LinalgError),
 }
 
-/// Normalised residual each pseudo-time step is solved to.
+/// Normalised residual each implicit pseudo-time step is solved to.
 const TOLERANCE: f64 = 1e-13;
 
-/// Diffusion smoothing of cell fields on one mesh, with the matrix built once.
+/// The most explicit sub-steps [`DiffusionSmoother::automatic`] accepts before it takes the implicit
+/// scheme (one sub-step costs one face loop; 6 implicit steps cost about 6 x 15 PCG iterations of
+/// about 4 face loops each).
+pub const EXPLICIT_MAX_SUBSTEPS: usize = 200;
+
+/// How the pseudo time is integrated.
+#[derive(Clone, Debug)]
+enum Scheme {
+    /// N backward-Euler steps.
+    Implicit {
+        steps: usize,
+        /// V / dtau per cell (m).
+        v_over_dtau: Vec<f64>,
+        matrix: LduMatrix,
+        interfaces: Vec<Interface>,
+        addr: crate::linalg::LduAddressing,
+        controls: SolverControls,
+        rhs: Vec<f64>,
+    },
+    /// M forward-Euler sub-steps.
+    Explicit {
+        substeps: usize,
+        /// dtau / V per cell (1/m).
+        dtau_over_v: Vec<f64>,
+        /// Owner, neighbour and coefficient k of each internal face.
+        owner: Vec<u32>,
+        neighbour: Vec<u32>,
+        k: Vec<f64>,
+        /// The cyclic faces: cell, cell across, k.
+        coupled: Vec<(u32, u32, f64)>,
+        delta: Vec<f64>,
+    },
+}
+
+/// Diffusion smoothing of cell fields on one mesh.
 #[derive(Clone, Debug)]
 pub struct DiffusionSmoother {
     /// The kernel bandwidth b (m).
     bandwidth: f64,
-    /// Pseudo-time steps N.
-    steps: usize,
-    /// V / dtau per cell (m / 1: volume over pseudo-time step, m^3 / m^2).
-    v_over_dtau: Vec<f64>,
-    matrix: LduMatrix,
-    interfaces: Vec<Interface>,
-    addr: crate::linalg::LduAddressing,
-    controls: SolverControls,
-    rhs: Vec<f64>,
+    n_cells: usize,
+    scheme: Scheme,
+}
+
+/// The face coefficients k = |Sf| / max(n.d, 0.05|d|) of the internal faces and of the cyclic patches'
+/// faces (cell, cell across, k).
+fn coefficients(mesh: &FvMesh) -> (Vec<f64>, Vec<(u32, u32, f64)>) {
+    let k = (0..mesh.n_internal)
+        .map(|f| mesh.mag_sf[f] * mesh.non_orth_delta_coeffs[f])
+        .collect();
+    let mut coupled = Vec::new();
+    for p in &mesh.patches {
+        let Some(c) = &p.coupling else { continue };
+        for ((&cell, &nbr), (a, d)) in p
+            .face_cells
+            .iter()
+            .zip(&c.nbr_cells)
+            .zip(mesh.patch_mag_sf(p).iter().zip(&c.non_orth_delta_coeffs))
+        {
+            coupled.push((cell, nbr, a * d));
+        }
+    }
+    (k, coupled)
+}
+
+fn check_bandwidth(bandwidth: f64) -> Result<(), SmoothingError> {
+    if bandwidth.is_finite() && bandwidth > 0.0 {
+        Ok(())
+    } else {
+        Err(SmoothingError::Setting(format!(
+            "smoothing bandwidth {bandwidth}: a length above 0 (m) is accepted"
+        )))
+    }
 }
 
 impl DiffusionSmoother {
-    /// The smoother of bandwidth `bandwidth` (m, > 0) in `steps` (>= 1) pseudo-time steps on `mesh`.
+    /// The implicit smoother of bandwidth `bandwidth` (m, > 0) in `steps` (>= 1) backward-Euler
+    /// pseudo-time steps on `mesh`.
     pub fn new(mesh: &FvMesh, bandwidth: f64, steps: usize) -> Result<Self, SmoothingError> {
-        if !(bandwidth.is_finite() && bandwidth > 0.0) {
-            return Err(SmoothingError::Setting(format!(
-                "smoothing bandwidth {bandwidth}: a length above 0 (m) is accepted"
-            )));
-        }
+        check_bandwidth(bandwidth)?;
         if steps == 0 {
             return Err(SmoothingError::Setting(
                 "smoothing steps 0: 1 or more pseudo-time steps are accepted".into(),
@@ -72,14 +133,13 @@ impl DiffusionSmoother {
         }
         let dtau = bandwidth * bandwidth / 4.0 / steps as f64;
         let v_over_dtau: Vec<f64> = mesh.v.iter().map(|v| v / dtau).collect();
+        let (k, coupled) = coefficients(mesh);
         let mut diag = v_over_dtau.clone();
-        let mut upper = Vec::with_capacity(mesh.n_internal);
-        for f in 0..mesh.n_internal {
-            let coeff = mesh.mag_sf[f] * mesh.non_orth_delta_coeffs[f];
-            diag[mesh.owner[f] as usize] += coeff;
-            diag[mesh.neighbour[f] as usize] += coeff;
-            upper.push(-coeff);
+        for (f, &kf) in k.iter().enumerate() {
+            diag[mesh.owner[f] as usize] += kf;
+            diag[mesh.neighbour[f] as usize] += kf;
         }
+        let upper = k.iter().map(|kf| -kf).collect();
         let mut interfaces = Vec::new();
         for p in &mesh.patches {
             let Some(c) = &p.coupling else { continue };
@@ -89,14 +149,14 @@ impl DiffusionSmoother {
                 .zip(&c.non_orth_delta_coeffs)
                 .map(|(a, d)| a * d)
                 .collect();
-            for (&cell, k) in p.face_cells.iter().zip(&coeffs) {
-                diag[cell as usize] += k;
-            }
             interfaces.push(Interface {
                 face_cells: p.face_cells.clone(),
                 nbr_cells: c.nbr_cells.clone(),
                 coeffs,
             });
+        }
+        for &(cell, _, kf) in &coupled {
+            diag[cell as usize] += kf;
         }
         let controls = SolverControls::new(SolverKind::Pcg {
             precond: Preconditioner::Dic,
@@ -104,18 +164,87 @@ impl DiffusionSmoother {
         .with_tolerance(TOLERANCE, 0.0);
         Ok(DiffusionSmoother {
             bandwidth,
-            steps,
-            rhs: vec![0.0; mesh.n_cells],
-            v_over_dtau,
-            matrix: LduMatrix {
-                diag,
-                upper,
-                lower: None,
+            n_cells: mesh.n_cells,
+            scheme: Scheme::Implicit {
+                steps,
+                rhs: vec![0.0; mesh.n_cells],
+                v_over_dtau,
+                matrix: LduMatrix {
+                    diag,
+                    upper,
+                    lower: None,
+                },
+                interfaces,
+                addr: mesh.addr.clone(),
+                controls,
             },
-            interfaces,
-            addr: mesh.addr.clone(),
-            controls,
         })
+    }
+
+    /// The explicit smoother of bandwidth `bandwidth` (m, > 0) on `mesh`: the fewest equal forward-Euler
+    /// sub-steps with dtau <= V / (2 sum k) in every cell.
+    pub fn new_explicit(mesh: &FvMesh, bandwidth: f64) -> Result<Self, SmoothingError> {
+        check_bandwidth(bandwidth)?;
+        let substeps = Self::explicit_substeps(mesh, bandwidth);
+        let dtau = bandwidth * bandwidth / 4.0 / substeps as f64;
+        let (k, coupled) = coefficients(mesh);
+        Ok(DiffusionSmoother {
+            bandwidth,
+            n_cells: mesh.n_cells,
+            scheme: Scheme::Explicit {
+                substeps,
+                dtau_over_v: mesh.v.iter().map(|v| dtau / v).collect(),
+                owner: mesh.owner.clone(),
+                neighbour: mesh.neighbour.clone(),
+                k,
+                coupled,
+                delta: vec![0.0; mesh.n_cells],
+            },
+        })
+    }
+
+    /// The explicit sub-steps bandwidth `bandwidth` (m) needs on `mesh`.
+    pub fn explicit_substeps(mesh: &FvMesh, bandwidth: f64) -> usize {
+        let (k, coupled) = coefficients(mesh);
+        let mut sum_k = vec![0.0; mesh.n_cells];
+        for (f, &kf) in k.iter().enumerate() {
+            sum_k[mesh.owner[f] as usize] += kf;
+            sum_k[mesh.neighbour[f] as usize] += kf;
+        }
+        for &(cell, _, kf) in &coupled {
+            sum_k[cell as usize] += kf;
+        }
+        let dtau_max = mesh
+            .v
+            .iter()
+            .zip(&sum_k)
+            .filter(|(_, s)| **s > 0.0)
+            .map(|(v, s)| v / (2.0 * s))
+            .fold(f64::INFINITY, f64::min);
+        let t = bandwidth * bandwidth / 4.0;
+        if dtau_max.is_finite() {
+            ((t / dtau_max).ceil() as usize).max(1)
+        } else {
+            1
+        }
+    }
+
+    /// `steps` implicit steps if given; otherwise explicit if it needs at most
+    /// [`EXPLICIT_MAX_SUBSTEPS`] sub-steps, else `default_steps` implicit steps.
+    pub fn automatic(
+        mesh: &FvMesh,
+        bandwidth: f64,
+        steps: Option<usize>,
+        default_steps: usize,
+    ) -> Result<Self, SmoothingError> {
+        check_bandwidth(bandwidth)?;
+        match steps {
+            Some(n) => Self::new(mesh, bandwidth, n),
+            None if Self::explicit_substeps(mesh, bandwidth) <= EXPLICIT_MAX_SUBSTEPS => {
+                Self::new_explicit(mesh, bandwidth)
+            }
+            None => Self::new(mesh, bandwidth, default_steps),
+        }
     }
 
     /// The kernel bandwidth b (m).
@@ -123,9 +252,14 @@ impl DiffusionSmoother {
         self.bandwidth
     }
 
-    /// The number of pseudo-time steps.
-    pub fn steps(&self) -> usize {
-        self.steps
+    /// What the smoother does, for the log: "6 implicit steps" or "52 explicit sub-steps".
+    pub fn describe(&self) -> String {
+        match &self.scheme {
+            Scheme::Implicit { steps, .. } => format!("{steps} implicit pseudo-time steps"),
+            Scheme::Explicit { substeps, .. } => {
+                format!("{substeps} explicit pseudo-time sub-steps")
+            }
+        }
     }
 
     /// The pseudo time T = b^2/4 (m^2) the field is diffused to; the kernel's variance per direction
@@ -136,28 +270,56 @@ impl DiffusionSmoother {
 
     /// Smooths a cell field in place (any quantity per unit volume, e.g. a volume fraction).
     pub fn smooth(&mut self, phi: &mut [f64]) -> Result<(), SmoothingError> {
-        if phi.len() != self.v_over_dtau.len() {
+        if phi.len() != self.n_cells {
             return Err(SmoothingError::Size {
                 got: phi.len(),
-                cells: self.v_over_dtau.len(),
+                cells: self.n_cells,
             });
         }
         if phi.iter().all(|&x| x == 0.0) {
             return Ok(());
         }
-        for _ in 0..self.steps {
-            for ((r, &x), &k) in self.rhs.iter_mut().zip(phi.iter()).zip(&self.v_over_dtau) {
-                *r = k * x;
+        match &mut self.scheme {
+            Scheme::Implicit {
+                steps,
+                v_over_dtau,
+                matrix,
+                interfaces,
+                addr,
+                controls,
+                rhs,
+            } => {
+                for _ in 0..*steps {
+                    for ((r, &x), &k) in rhs.iter_mut().zip(phi.iter()).zip(v_over_dtau.iter()) {
+                        *r = k * x;
+                    }
+                    solve(matrix, addr, interfaces, phi, rhs, controls, "smooth")?;
+                }
             }
-            solve(
-                &self.matrix,
-                &self.addr,
-                &self.interfaces,
-                phi,
-                &self.rhs,
-                &self.controls,
-                "smooth",
-            )?;
+            Scheme::Explicit {
+                substeps,
+                dtau_over_v,
+                owner,
+                neighbour,
+                k,
+                coupled,
+                delta,
+            } => {
+                for _ in 0..*substeps {
+                    delta.fill(0.0);
+                    for ((&o, &n), &kf) in owner.iter().zip(neighbour.iter()).zip(k.iter()) {
+                        let flux = kf * (phi[n as usize] - phi[o as usize]);
+                        delta[o as usize] += flux;
+                        delta[n as usize] -= flux;
+                    }
+                    for &(c, nbr, kf) in coupled.iter() {
+                        delta[c as usize] += kf * (phi[nbr as usize] - phi[c as usize]);
+                    }
+                    for ((p, d), s) in phi.iter_mut().zip(delta.iter()).zip(dtau_over_v.iter()) {
+                        *p += d * s;
+                    }
+                }
+            }
         }
         Ok(())
     }
@@ -355,6 +517,72 @@ mod tests {
         );
         // Every smoothed velocity lies between the two deposited ones.
         assert!(u.iter().all(|&x| (-0.4 - 1e-12..=2.0 + 1e-12).contains(&x)));
+    }
+
+    #[test]
+    fn explicit_variance_is_2t_and_total_is_kept_to_round_off() {
+        let n = 201;
+        for (dx, b) in [(0.01, 0.04), (0.002, 0.013)] {
+            let mesh = fv([n, 1, 1], [n as f64 * dx, dx, dx]);
+            let mut phi = vec![0.0; n];
+            phi[n / 2] = 1.0;
+            let mut s = DiffusionSmoother::new_explicit(&mesh, b).unwrap();
+            s.smooth(&mut phi).unwrap();
+            let x0 = mesh.c[n / 2].x;
+            let m0: f64 = phi.iter().sum();
+            let m2: f64 = phi
+                .iter()
+                .zip(&mesh.c)
+                .map(|(p, c)| p * (c.x - x0).powi(2))
+                .sum();
+            assert!((m0 - 1.0).abs() < 1e-12, "total {m0}");
+            assert!(
+                (m2 / m0 / (b * b / 2.0) - 1.0).abs() < 1e-9,
+                "dx {dx}, b {b}: variance {}, 2T {}",
+                m2 / m0,
+                b * b / 2.0
+            );
+        }
+    }
+
+    #[test]
+    fn explicit_approaches_the_gaussian_and_is_bounded() {
+        // Continuum Gaussian column of reference/coarse-graining.md's table.
+        for (b, want) in [(2.8, 0.0079), (4.2, 0.0024)] {
+            let n = 21;
+            let dx = 0.01;
+            let mesh = fv([n; 3], [n as f64 * dx; 3]);
+            let centre = (n / 2) + n * ((n / 2) + n * (n / 2));
+            let mut phi = vec![0.0; mesh.n_cells];
+            phi[centre] = 1.0;
+            let mut s = DiffusionSmoother::new_explicit(&mesh, b * dx).unwrap();
+            // 3 b^2 / dx^2 sub-steps on a uniform 3-D grid (sum k = 6 dx, V = dx^3).
+            assert_eq!(
+                s.describe(),
+                format!("{} explicit pseudo-time sub-steps", (3.0 * b * b).ceil())
+            );
+            s.smooth(&mut phi).unwrap();
+            assert!(
+                (phi[centre] / want - 1.0).abs() < 0.1,
+                "b/dx {b}: own cell {} vs Gaussian {want}",
+                phi[centre]
+            );
+            assert!(phi.iter().all(|&x| (0.0..=1.0).contains(&x)));
+            let total: f64 = phi.iter().sum();
+            assert!((total - 1.0).abs() < 1e-12, "total {total}");
+        }
+    }
+
+    #[test]
+    fn automatic_takes_explicit_when_cheap_and_implicit_when_steps_are_given() {
+        let mesh = fv([10, 10, 10], [0.1; 3]);
+        let s = DiffusionSmoother::automatic(&mesh, 0.042, None, 6).unwrap();
+        assert_eq!(s.describe(), "53 explicit pseudo-time sub-steps");
+        let s = DiffusionSmoother::automatic(&mesh, 0.042, Some(4), 6).unwrap();
+        assert_eq!(s.describe(), "4 implicit pseudo-time steps");
+        // b = 10 dx needs 300 sub-steps: implicit.
+        let s = DiffusionSmoother::automatic(&mesh, 0.1, None, 6).unwrap();
+        assert_eq!(s.describe(), "6 implicit pseudo-time steps");
     }
 
     #[test]

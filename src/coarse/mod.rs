@@ -33,7 +33,7 @@ pub enum Method {
 /// |---|---|---|
 /// | `method` | automatic | `none` or `diffusion`; without it, smoothing runs when d_max >= the smallest cell size |
 /// | `diffusionBandWidth` | 3 d_max | kernel bandwidth b (m): the smoothed field is the PCM field convolved with exp(-r^2/b^2) |
-/// | `diffusionSteps` | 6 | backward-Euler pseudo-time steps to T = b^2/4 |
+/// | `diffusionSteps` | automatic | N backward-Euler pseudo-time steps to T = b^2/4 (SediFoam's scheme); without it, explicit sub-steps where they are cheap (see [`DiffusionSmoother`]), else 6 implicit steps |
 /// | `smoothSources` | true | smooth the cloud's momentum source (UTrans, UCoeff per unit volume) too |
 ///
 /// ```text
@@ -41,7 +41,6 @@ pub enum Method {
 /// {
 ///     method              diffusion;
 ///     diffusionBandWidth  0.042;
-///     diffusionSteps      6;
 ///     smoothSources       true;
 /// }
 /// ```
@@ -51,8 +50,8 @@ pub struct CoarseGrainingSettings {
     pub method: Method,
     /// `diffusionBandWidth` (m), if given.
     pub bandwidth: Option<f64>,
-    /// `diffusionSteps`.
-    pub steps: usize,
+    /// `diffusionSteps`, if given.
+    pub steps: Option<usize>,
     /// `smoothSources`: the momentum source is spread as the volume is (Sun & Xiao smooth it too), so a
     /// particle larger than a cell does not push the fluid of one cell alone.
     pub smooth_sources: bool,
@@ -63,14 +62,14 @@ impl Default for CoarseGrainingSettings {
         CoarseGrainingSettings {
             method: Method::Auto,
             bandwidth: None,
-            steps: DEFAULT_STEPS,
+            steps: None,
             smooth_sources: true,
         }
     }
 }
 
-/// Pseudo-time steps when `diffusionSteps` is not given: within about 20 % of the Gaussian kernel's
-/// peak for b >= 4 dx (reference/coarse-graining.md).
+/// Implicit pseudo-time steps when `diffusionSteps` is not given and explicit sub-steps would be too
+/// many: within about 20 % of the Gaussian kernel's peak for b >= 4 dx (reference/coarse-graining.md).
 pub const DEFAULT_STEPS: usize = 6;
 
 /// The bandwidth, in largest particle diameters, when `diffusionBandWidth` is not given: at b = 3 d a
@@ -112,17 +111,23 @@ impl CoarseGrainingSettings {
                 Some(b)
             }
         };
-        let steps = d.label_or("diffusionSteps", DEFAULT_STEPS as i64)?;
-        if steps < 1 {
-            return Err(FoamError::at(
-                &at("diffusionSteps"),
-                format!("coarseGraining.diffusionSteps {steps}: 1 or more is accepted"),
-            ));
-        }
+        let steps = match d.get("diffusionSteps") {
+            None => None,
+            Some(_) => {
+                let n = d.label("diffusionSteps")?;
+                if n < 1 {
+                    return Err(FoamError::at(
+                        &at("diffusionSteps"),
+                        format!("coarseGraining.diffusionSteps {n}: 1 or more is accepted"),
+                    ));
+                }
+                Some(n as usize)
+            }
+        };
         Ok(CoarseGrainingSettings {
             method,
             bandwidth,
-            steps: steps as usize,
+            steps,
             smooth_sources: d.switch_or("smoothSources", true)?,
         })
     }
@@ -158,7 +163,7 @@ mod tests {
                 .unwrap();
         assert_eq!(s.method, Method::Diffusion);
         assert_eq!(s.bandwidth_for(0.014), 0.05);
-        assert_eq!(s.steps, 3);
+        assert_eq!(s.steps, Some(3));
         assert!(s.smooth_sources);
         assert!(
             !read("coarseGraining { smoothSources off; }")
