@@ -52,20 +52,24 @@ const TOLERANCE: f64 = 1e-13;
 /// about 4 face loops each).
 pub const EXPLICIT_MAX_SUBSTEPS: usize = 200;
 
+/// The implicit scheme's matrix and scratch.
+#[derive(Clone, Debug)]
+struct Implicit {
+    steps: usize,
+    /// V / dtau per cell (m).
+    v_over_dtau: Vec<f64>,
+    matrix: LduMatrix,
+    interfaces: Vec<Interface>,
+    addr: crate::linalg::LduAddressing,
+    controls: SolverControls,
+    rhs: Vec<f64>,
+}
+
 /// How the pseudo time is integrated.
 #[derive(Clone, Debug)]
 enum Scheme {
     /// N backward-Euler steps.
-    Implicit {
-        steps: usize,
-        /// V / dtau per cell (m).
-        v_over_dtau: Vec<f64>,
-        matrix: LduMatrix,
-        interfaces: Vec<Interface>,
-        addr: crate::linalg::LduAddressing,
-        controls: SolverControls,
-        rhs: Vec<f64>,
-    },
+    Implicit(Box<Implicit>),
     /// M forward-Euler sub-steps.
     Explicit {
         substeps: usize,
@@ -165,7 +169,7 @@ impl DiffusionSmoother {
         Ok(DiffusionSmoother {
             bandwidth,
             n_cells: mesh.n_cells,
-            scheme: Scheme::Implicit {
+            scheme: Scheme::Implicit(Box::new(Implicit {
                 steps,
                 rhs: vec![0.0; mesh.n_cells],
                 v_over_dtau,
@@ -177,7 +181,7 @@ impl DiffusionSmoother {
                 interfaces,
                 addr: mesh.addr.clone(),
                 controls,
-            },
+            })),
         })
     }
 
@@ -255,7 +259,7 @@ impl DiffusionSmoother {
     /// What the smoother does, for the log: "6 implicit steps" or "52 explicit sub-steps".
     pub fn describe(&self) -> String {
         match &self.scheme {
-            Scheme::Implicit { steps, .. } => format!("{steps} implicit pseudo-time steps"),
+            Scheme::Implicit(i) => format!("{} implicit pseudo-time steps", i.steps),
             Scheme::Explicit { substeps, .. } => {
                 format!("{substeps} explicit pseudo-time sub-steps")
             }
@@ -280,20 +284,21 @@ impl DiffusionSmoother {
             return Ok(());
         }
         match &mut self.scheme {
-            Scheme::Implicit {
-                steps,
-                v_over_dtau,
-                matrix,
-                interfaces,
-                addr,
-                controls,
-                rhs,
-            } => {
-                for _ in 0..*steps {
-                    for ((r, &x), &k) in rhs.iter_mut().zip(phi.iter()).zip(v_over_dtau.iter()) {
+            Scheme::Implicit(i) => {
+                let i = &mut **i;
+                for _ in 0..i.steps {
+                    for ((r, &x), &k) in i.rhs.iter_mut().zip(phi.iter()).zip(&i.v_over_dtau) {
                         *r = k * x;
                     }
-                    solve(matrix, addr, interfaces, phi, rhs, controls, "smooth")?;
+                    solve(
+                        &i.matrix,
+                        &i.addr,
+                        &i.interfaces,
+                        phi,
+                        &i.rhs,
+                        &i.controls,
+                        "smooth",
+                    )?;
                 }
             }
             Scheme::Explicit {
