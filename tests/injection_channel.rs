@@ -2,6 +2,12 @@
 //! * coarsefoam runs the tutorial's own settings (patch injection, WenYuDrag, relaxation damping,
 //!   stochastic isotropy, linearUpwindV) for 20 steps with injected - escaped mass equal to the
 //!   mass in the system to round-off at every step;
+//! * no flow crosses the tutorial's symmetry planes (frontAndBack): OpenFOAM's flux there is zero
+//!   by construction; coarsefoam's HbyA once took the cell value on symmetry patches, so air left
+//!   through them, more than through the outlet by t = 0.02, and the run diverged at t = 0.0256;
+//! * with the cloud inactive and a velocity through the symmetry planes (w != 0 in every cell),
+//!   coarsefoam's carrier equals DPMFoam's to round-off (this also covers the gradient's face
+//!   value on symmetry patches, which was 4e-6 off before);
 //! * MPPICFoam's failure is still the one the notes explain: its continuity error explodes at
 //!   step 2, and with the cloud inactive and one pressure corrector its velocity after step 1
 //!   differs from DPMFoam's (same carrier equations, same p and phi to every digit) in the y
@@ -11,6 +17,8 @@
 mod common;
 
 use std::path::{Path, PathBuf};
+
+use coarsefoam::foam::{self, Item};
 
 /// The tutorial copied into `dir`, gunzipped, with `seds` (file, sed -E expression) applied and
 /// OpenFOAM's blockMesh run.
@@ -49,6 +57,40 @@ fn internal_vectors(path: &Path) -> Vec<[f64; 3]> {
             [v[0], v[1], v[2]]
         })
         .collect()
+}
+
+/// The values of face field `path` (a `surfaceScalarField`) on patch `patch`: every face value
+/// (a uniform value repeated `n` times).
+fn patch_values(path: &Path, patch: &str, n: usize) -> Vec<f64> {
+    let f = foam::read_file(path).unwrap_or_else(|e| panic!("{e}"));
+    let d = f
+        .body
+        .dict("boundaryField")
+        .and_then(|b| b.dict(patch))
+        .unwrap_or_else(|e| panic!("{e}"));
+    match d.stream("value").unwrap_or_else(|e| panic!("{e}")) {
+        [Item::Word(w), v] if w == "uniform" => {
+            let x = match v {
+                Item::Scalar(x) => *x,
+                Item::Label(i) => *i as f64,
+                other => panic!("{}: {patch}: uniform {other:?}", path.display()),
+            };
+            vec![x; n]
+        }
+        [Item::Word(_), .., Item::List(l)] => l.to_scalars().expect("scalars"),
+        other => panic!("{}: {patch}: value {other:?}", path.display()),
+    }
+}
+
+/// The largest |flux| through `frontAndBack` (the symmetry planes) of `phi.air` in time directory
+/// `t` of `case`, relative to the largest |flux| through a face of `lowerInlet` (a fixed inflow).
+fn symmetry_flux(case: &Path, t: &str) -> f64 {
+    let phi = case.join(t).join("phi.air");
+    let sym = patch_values(&phi, "frontAndBack", 9776);
+    let inlet = patch_values(&phi, "lowerInlet", 14);
+    let max = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert!(max(&inlet) > 1e-5, "{t}: inlet flux {inlet:?}");
+    max(&sym) / max(&inlet)
 }
 
 /// Per cloud summary of `log`: (mass injected by all injectors, mass escaped through the patches,
@@ -115,6 +157,106 @@ fn coarsefoam_runs_twenty_steps_with_the_mass_balanced() {
     }
     let times = coarsefoam::case::list_times(&case).unwrap();
     assert_eq!(times.len(), 3, "0, 0.001 and 0.002: {times:?}");
+    // No air through the symmetry planes (before the HbyA fix: 4e-3 of an inlet face's flux at
+    // 0.001, growing until the run diverged at 0.0256).
+    for t in ["0.001", "0.002"] {
+        let r = symmetry_flux(&case, t);
+        assert!(
+            r < 1e-12,
+            "t = {t}: flux through frontAndBack {r:e} of an inlet face's"
+        );
+    }
+}
+
+/// The worst difference of a field's internal values (`U.air`, `p`, `phi.air`) between the cases
+/// `a` and `b` at time `t`, relative to the largest value in `a`.
+fn worst(a: &Path, b: &Path, t: &str, name: &str) -> f64 {
+    let numbers = |case: &Path| -> Vec<f64> {
+        let path = case.join(t).join(name);
+        let f = foam::read_file(&path).unwrap_or_else(|e| panic!("{e}"));
+        match f
+            .body
+            .stream("internalField")
+            .unwrap_or_else(|e| panic!("{e}"))
+        {
+            [Item::Word(_), .., Item::List(l)] => {
+                l.to_scalars().or_else(|| l.to_tuples(3)).expect("numbers")
+            }
+            other => panic!("{}: {other:?}", path.display()),
+        }
+    };
+    let (x, y) = (numbers(a), numbers(b));
+    assert_eq!(x.len(), y.len(), "{t}/{name}");
+    let max = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let d = x
+        .iter()
+        .zip(&y)
+        .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()));
+    d / max
+}
+
+#[test]
+fn carrier_with_flow_across_the_symmetry_planes_equals_dpmfoam() {
+    // The cloud inactive; U.air = (0, 0, sin(0.37 c)) in cell c, so every cell (all touch
+    // frontAndBack: the channel is two cells thick) pushes against a symmetry plane; every
+    // solver to 1e-13, relTol 0; three steps.
+    let tight = "s/tolerance +1e-0[56];/tolerance 1e-13;/; s/relTol +0\\.[0-9]+;/relTol 0;/";
+    let seds = [
+        (
+            "system/controlDict",
+            "s/^endTime .*/endTime 0.0003;/; s/^writeInterval .*/writeInterval 0.0001;/; \
+             s/^writePrecision .*/writePrecision 17;/; s/^application .*/application DPMFoam;/",
+        ),
+        ("system/fvSolution", tight),
+        (
+            "constant/kinematicCloudProperties",
+            "s/^( *)active +true;/\\1active false;/; \
+             s/^( *)packingModel none;/\\1packingModel none;\\n\\1collisionModel none;/; \
+             s/^( *)alphaMax +0.9;/\\1alphaMax 0.9;\\n\\1youngsModulus 1e8;\\n\\1poissonsRatio 0.35;/",
+        ),
+    ];
+    let base = common::scratch("injection_channel_symmetry");
+    let d = base.join("dpm");
+    channel(&d, &seds);
+    let u0 = d.join("0/U.air");
+    let text = std::fs::read_to_string(&u0).unwrap();
+    let cells: String = (0..9776)
+        .map(|c| format!("(0 0 {:.17e})\n", (0.37 * c as f64).sin()))
+        .collect();
+    let text = text
+        .replace("format      binary;", "format      ascii;")
+        .replace(
+            "internalField   uniform (0 0 0);",
+            &format!("internalField   nonuniform List<vector> 9776\n(\n{cells});"),
+        );
+    assert!(
+        text.contains("nonuniform"),
+        "0/U.air: no internalField to replace"
+    );
+    std::fs::write(&u0, text).unwrap();
+    let c = base.join("coarsefoam");
+    common::copy_tree(&d, &c);
+    common::foam_run_ok(&d, "DPMFoam");
+    common::coarsefoam_ok(&["run"], &c);
+    for t in ["0.0001", "0.0002", "0.0003"] {
+        // Round-off in both codes (DPMFoam's: 4e-18 of an inlet face's flux).
+        let r = symmetry_flux(&d, t);
+        assert!(r < 1e-12, "DPMFoam at {t}: {r:e}");
+        let r = symmetry_flux(&c, t);
+        println!("t = {t}: frontAndBack flux / inlet face flux: coarsefoam {r:.3e}");
+        assert!(
+            r < 1e-12,
+            "t = {t}: flux through frontAndBack {r:e} of an inlet face's"
+        );
+        for f in ["U.air", "p", "phi.air"] {
+            // Measured 4.2e-12 at most (p at 0.0002; U and phi 3e-13). Before the fixes: 4e-6
+            // with HbyA's patch values fixed alone, the gradient's symmetry face value still the
+            // cell's.
+            let w = worst(&d, &c, t, f);
+            println!("t = {t}: {f} {w:.3e}");
+            assert!(w < 1e-10, "t = {t}: {f} differs from DPMFoam's by {w:e}");
+        }
+    }
 }
 
 /// MPPICFoam v1912 and DPMFoam on copies of `dir`'s prepared case; returns their case dirs.

@@ -40,7 +40,8 @@ pub struct VolField<T> {
 }
 
 /// A face field of scalars (fluxes): internal faces and one value array per patch (empty on `empty`
-/// patches). Patch conditions are `calculated` (`empty` on empty patches, `cyclic` on cyclic ones).
+/// patches). Patch conditions are `calculated` (`empty`, `cyclic`, `symmetry`, `symmetryPlane` on
+/// those patches).
 #[derive(Clone, Debug)]
 pub struct SurfaceField {
     /// Object name (`phi`).
@@ -108,13 +109,7 @@ impl SurfaceField {
             .iter()
             .zip(&self.patches)
             .map(|(p, v)| {
-                let ty = if p.is_empty_patch() {
-                    "empty"
-                } else if p.coupled() {
-                    "cyclic"
-                } else {
-                    "calculated"
-                };
+                let ty = surface_patch_type(p);
                 (
                     p.name.as_str(),
                     ty,
@@ -146,18 +141,33 @@ impl SurfaceField {
         let mut bf = Dict::default();
         for (p, v) in mesh.patches.iter().zip(&self.patches) {
             let mut pd = Dict::default();
-            if p.is_empty_patch() {
-                put(&mut pd, "type", vec![Item::Word("empty".into())]);
-            } else if p.coupled() {
-                put(&mut pd, "type", vec![Item::Word("cyclic".into())]);
-            } else {
-                put(&mut pd, "type", vec![Item::Word("calculated".into())]);
-            }
+            put(
+                &mut pd,
+                "type",
+                vec![Item::Word(surface_patch_type(p).into())],
+            );
             put(&mut pd, "value", field_items(v));
             put_dict(&mut bf, &p.name, pd);
         }
         put_dict(b, "boundaryField", bf);
         f
+    }
+}
+
+/// The condition a face field is written with on patch `p`: the constraint type on constraint
+/// patches (OpenFOAM refuses to read `calculated` there: "inconsistent patch and patchField
+/// types"), `calculated` elsewhere.
+fn surface_patch_type(p: &FvPatch) -> &'static str {
+    if p.is_empty_patch() {
+        "empty"
+    } else if p.coupled() {
+        "cyclic"
+    } else if p.kind == "symmetry" {
+        "symmetry"
+    } else if p.kind == "symmetryPlane" {
+        "symmetryPlane"
+    } else {
+        "calculated"
     }
 }
 

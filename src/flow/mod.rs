@@ -604,13 +604,7 @@ impl Flow {
             for (x, (h, r)) in hbya.internal.iter_mut().zip(h.iter().zip(&r_au)) {
                 *x = h * *r;
             }
-            for (pi, p) in mesh.patches.iter().enumerate() {
-                if self.u.patches[pi].bc.assignable() {
-                    for (i, c) in p.face_cells.iter().enumerate() {
-                        hbya.patches[pi].value[i] = hbya.internal[*c as usize];
-                    }
-                }
-            }
+            constrain_hbya(mesh, &self.u, &mut hbya);
             let mut r_au_f = SurfaceField::zeros(mesh, "rAUf", self.p.dims.clone(), false);
             for f in 0..mesh.n_internal {
                 let w = mesh.weights[f];
@@ -901,13 +895,7 @@ impl Flow {
             for (x, (h, ra)) in hbya.internal.iter_mut().zip(h.iter().zip(&r_au)) {
                 *x = h * *ra;
             }
-            for (pi, p) in mesh.patches.iter().enumerate() {
-                if self.u.patches[pi].bc.assignable() {
-                    for (i, c) in p.face_cells.iter().enumerate() {
-                        hbya.patches[pi].value[i] = hbya.internal[*c as usize];
-                    }
-                }
-            }
+            constrain_hbya(mesh, &self.u, &mut hbya);
             let mut phi_hbya = fvc::flux(mesh, &hbya, "phiHbyA");
             let ddt_corr = self.ddt_corr(mesh, dt);
             for f in 0..mesh.n_internal {
@@ -1084,6 +1072,28 @@ fn corrected(s: LaplacianScheme) -> bool {
         s.sn_grad,
         crate::case::schemes::SnGrad::Corrected | crate::case::schemes::SnGrad::Limited(_)
     )
+}
+
+/// HbyA's patch values, as OpenFOAM's `rAU*UEqn.H()` then `constrainHbyA` make them: U's own
+/// values where U is not assignable (fixed values, slip), elsewhere the cell value, through the
+/// patch's constraint on symmetry patches. `H()` evaluates its constraint patches, so on a
+/// symmetry patch HbyA has no normal component and `flux(HbyA)` is zero there; taking the cell
+/// value instead lets flow leave through symmetry planes (injectionChannel's frontAndBack: by
+/// t = 0.02 more air left through them than through the outlet, and the run diverged).
+fn constrain_hbya(mesh: &FvMesh, u: &VolField<V3>, hbya: &mut VolField<V3>) {
+    for (pi, p) in mesh.patches.iter().enumerate() {
+        let bc = &u.patches[pi].bc;
+        if !bc.assignable() {
+            continue;
+        }
+        if matches!(bc, Bc::Symmetry | Bc::SymmetryPlane) {
+            hbya.patches[pi].evaluate(p, &hbya.internal);
+        } else {
+            for (i, c) in p.face_cells.iter().enumerate() {
+                hbya.patches[pi].value[i] = hbya.internal[*c as usize];
+            }
+        }
+    }
 }
 
 /// `(rAUc cloudVolSUSu / rhoc)_f . S_f`, linear on internal faces; on the patches the cell value

@@ -347,12 +347,22 @@ pub fn grad_vector_boundary(
                     .collect();
             }
             pf.sn_grad(p, &u.internal, &mut sn);
+            // OpenFOAM's gradient field takes the patch's constraint type on symmetry patches,
+            // so its face value there is the cell gradient reflected half-way, (G + R G R)/2 with
+            // R = I - 2 n n, before the normal part is corrected: the tangential derivatives of
+            // the normal velocity vanish on the plane.
+            let symmetry = matches!(p.kind.as_str(), "symmetry" | "symmetryPlane");
             p.face_cells
                 .iter()
                 .enumerate()
                 .map(|(i, c)| {
-                    let gi = g[*c as usize];
                     let n = p.nf[i];
+                    let gi = if symmetry {
+                        let r = Matrix3::identity() - n * n.transpose() * 2.0;
+                        (g[*c as usize] + r * g[*c as usize] * r.transpose()) * 0.5
+                    } else {
+                        g[*c as usize]
+                    };
                     let ng = gi.transpose() * n;
                     gi + n * (sn[i] - ng).transpose()
                 })
