@@ -333,3 +333,98 @@ fn mppicfoam_velocity_is_wrong_in_odd_cells_only() {
     assert_eq!(wrong_odd, 672);
     assert!(max_dy > 1e5, "{max_dy}");
 }
+
+/// The numbers of a lagrangian field file (one scalar per parcel; a uniform `N{x}` list too).
+fn parcel_scalars(path: &Path) -> Vec<f64> {
+    let f = foam::read_file(path).unwrap_or_else(|e| panic!("{e}"));
+    f.items
+        .iter()
+        .find_map(|i| match i {
+            Item::List(l) => l.to_scalars(),
+            _ => None,
+        })
+        .unwrap_or_else(|| panic!("{}: no list", path.display()))
+}
+
+/// (injected, escaped) mass (kg) from a time's `kinematicCloudOutputProperties` (17 digits).
+fn injected_escaped(case: &Path, t: &str) -> (f64, f64) {
+    let path = case
+        .join(t)
+        .join("uniform/lagrangian/kinematicCloud/kinematicCloudOutputProperties");
+    let f = foam::read_file(&path).unwrap_or_else(|e| panic!("{e}"));
+    let models = f
+        .body
+        .dict("injectionModel")
+        .unwrap_or_else(|e| panic!("{e}"));
+    let injected = models
+        .entries
+        .iter()
+        .map(|e| match &e.value {
+            foam::Value::Dict(d) => d.scalar("massInjected").unwrap_or_else(|e| panic!("{e}")),
+            _ => panic!("{}: injectionModel entry {:?}", path.display(), e.key),
+        })
+        .sum();
+    let escaped = f
+        .body
+        .dict("patchInteractionModel")
+        .and_then(|d| d.scalar("escapedMass"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    (injected, escaped)
+}
+
+/// The tutorial unchanged but for its write precision (17 digits, so that the masses can be summed
+/// from the files) to its end time, 0.1 s (1000 steps; before the symmetry fix it diverged at
+/// 0.0256): injected - escaped mass equal to the mass of the parcels in the system within 1e-13
+/// relative at every written time (measured 1.8e-15 at most over the 100
+/// written times). About 2 min of CPU in release:
+/// `cargo test --release --test injection_channel -- --ignored`.
+#[test]
+#[ignore]
+fn tutorial_runs_to_its_end_with_the_mass_balanced_to_round_off() {
+    let case = common::scratch("injection_channel_full").join("case");
+    channel(
+        &case,
+        &[(
+            "system/controlDict",
+            "s/^writePrecision .*/writePrecision 17;/",
+        )],
+    );
+    let log = common::coarsefoam_ok(&["run"], &case);
+    let co = log
+        .lines()
+        .filter(|l| l.starts_with("Courant Number mean"))
+        .count();
+    assert_eq!(co, 1000, "one Courant line per step");
+    let times = coarsefoam::case::list_times(&case).unwrap();
+    assert_eq!(times.last().unwrap().1, "0.1");
+    assert_eq!(times.len(), 101);
+    for (_, t) in times.iter().skip(1) {
+        let dir = case.join(t).join("lagrangian/kinematicCloud");
+        let d = parcel_scalars(&dir.join("d"));
+        let n = parcel_scalars(&dir.join("nParticle"));
+        let rho = parcel_scalars(&dir.join("rho"));
+        assert!(d.len() == n.len() && d.len() == rho.len(), "{t}");
+        // Compensated (Neumaier) sum: a plain one over 8e4 parcels loses 2e-14 by itself.
+        let (mut in_system, mut carry) = (0.0f64, 0.0f64);
+        for i in 0..d.len() {
+            let m = n[i] * rho[i] * std::f64::consts::PI / 6.0 * d[i].powi(3);
+            let t = in_system + m;
+            carry += if in_system.abs() >= m.abs() {
+                (in_system - t) + m
+            } else {
+                (m - t) + in_system
+            };
+            in_system = t;
+        }
+        in_system += carry;
+        let (injected, escaped) = injected_escaped(&case, t);
+        let rel = (injected - escaped - in_system) / in_system;
+        println!(
+            "{t}: injected {injected:e} escaped {escaped:e} in system {in_system:e} ({rel:.2e})"
+        );
+        assert!(
+            rel.abs() < 1e-13,
+            "{t}: {injected} - {escaped} != {in_system}"
+        );
+    }
+}
