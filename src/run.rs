@@ -36,6 +36,9 @@ pub struct RunOptions {
     /// Re-sort the parcels by cell every this many steps (and before every write); 0 or 1: every
     /// step.
     pub sort_every: u64,
+    /// Seed of the cloud's random stream (injection and stochastic isotropy; `--seed N`). 0, the
+    /// default, is the stream v1912 gives a serial run; another seed draws an independent sample.
+    pub seed: u32,
 }
 
 /// What a run did.
@@ -326,6 +329,91 @@ fn check_force_fields(
     Ok(())
 }
 
+/// CoarseMP-PIC's smoother of theta, where the scene found particles as large as cells and the
+/// carrier is solved; none in `--compat v1912` (MPPICFoam has no smoothing: it clips alpha_c at
+/// 1 - alphaMax). Says what it decided.
+fn coarse_smoother(
+    scene: &Scene,
+    settings: &CloudSettings,
+    parcels: &Parcels,
+    fv: &crate::field::FvMesh,
+    carrier_solved: bool,
+    opts: &RunOptions,
+    say: &dyn Fn(&str),
+) -> FoamResult<Option<crate::coarse::DiffusionSmoother>> {
+    if scene.coarse_graining.is_err() || !carrier_solved {
+        return Ok(None);
+    }
+    if opts.mode == Mode::V1912 {
+        say("Coarse graining: off in --compat v1912 (MPPICFoam clips alpha_c at 1 - alphaMax)");
+        return Ok(None);
+    }
+    let d_max = settings
+        .injectors
+        .iter()
+        .map(|i| i.size.max_value())
+        .chain(parcels.d.iter().copied())
+        .fold(0.0, f64::max);
+    let b = settings.coarse.bandwidth_for(d_max);
+    let s = crate::coarse::DiffusionSmoother::automatic(
+        fv,
+        b,
+        settings.coarse.steps,
+        crate::coarse::DEFAULT_STEPS,
+    )
+    .map_err(|e| FoamError::msg(format!("{}Properties: coarseGraining: {e}", settings.name)))?;
+    say(&format!(
+        "Coarse graining: diffusion of theta{}, bandwidth {b} m ({:.3} d_max), {}",
+        if settings.coarse.smooth_sources {
+            " and the momentum source"
+        } else {
+            ""
+        },
+        b / d_max,
+        s.describe()
+    ));
+    Ok(Some(s))
+}
+
+/// Smooths theta in place if there is a smoother.
+fn smooth_theta(
+    smoother: Option<&mut crate::coarse::DiffusionSmoother>,
+    theta: &mut [f64],
+) -> FoamResult<()> {
+    match smoother {
+        Some(s) => s
+            .smooth(theta)
+            .map_err(|e| FoamError::msg(format!("coarse graining: {e}"))),
+        None => Ok(()),
+    }
+}
+
+/// Smooths the cloud's momentum source (per unit volume: UTrans/V, UCoeff/V) if there is a
+/// smoother; the totals are kept to the smoother's tolerance.
+fn smooth_sources(
+    smoother: Option<&mut crate::coarse::DiffusionSmoother>,
+    sources: &mut Sources,
+    volumes: &[f64],
+) -> FoamResult<()> {
+    let Some(s) = smoother else { return Ok(()) };
+    let fail = |e: crate::coarse::SmoothingError| FoamError::msg(format!("coarse graining: {e}"));
+    for (u, v) in sources.u_trans.iter_mut().zip(volumes) {
+        *u /= *v;
+    }
+    s.smooth_vector(&mut sources.u_trans).map_err(fail)?;
+    for (u, v) in sources.u_trans.iter_mut().zip(volumes) {
+        *u *= *v;
+    }
+    for (c, v) in sources.u_coeff.iter_mut().zip(volumes) {
+        *c /= *v;
+    }
+    s.smooth(&mut sources.u_coeff).map_err(fail)?;
+    for (c, v) in sources.u_coeff.iter_mut().zip(volumes) {
+        *c *= *v;
+    }
+    Ok(())
+}
+
 /// Runs a case. Prints the scene and a per-write log line unless quiet.
 pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     // Log lines; a closed pipe (`| head`) must not abort the run.
@@ -335,6 +423,8 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
     };
     let control = Control::read(case)?;
+    // OpenFOAM prints its log numbers at writePrecision (IOstream::defaultPrecision).
+    crate::linalg::set_log_precision(control.write_precision);
     let start = control.start_time(case)?;
     let start_name = list_times(case)?
         .into_iter()
@@ -483,7 +573,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         .max()
         .map_or(0, |m| m + 1)
         .max(parcels.particle_count);
-    let mut rng = Rand48::new(0);
+    let mut rng = Rand48::new(opts.seed);
     // v1912 finds the cell of the point as given, then (on a 2-D mesh) moves it onto the centre
     // plane before placing the parcel.
     let reduced = motion.reduced;
@@ -552,9 +642,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let wopts = control.write_options();
     let patch_names: Vec<String> = mesh.patches.iter().map(|p| p.name.clone()).collect();
     // A restart continues the injectors and fate counters from the start time's OutputProperties,
-    // as v1912 does. v1912 restarts the cloud's random stream at its seed (0); the default mode
-    // continues the stream (and the injectors' delayed volumes) from coarsefoam's own state file,
-    // so that a run of 2T equals T plus a restart for T.
+    // as v1912 does. v1912 restarts the cloud's random stream at its seed (0; here `--seed`); the
+    // default mode continues the stream (and the injectors' delayed volumes) from coarsefoam's own
+    // state file, so that a run of 2T equals T plus a restart for T.
     crate::cloud::output::read_output_properties(
         &start_dir,
         &cloud_name,
@@ -713,9 +803,12 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mut theta = vec![0.0; mesh.n_cells()];
     let mut alpha_c = vec![1.0; mesh.n_cells()];
     let mut carrier_src = CarrierSource::default();
+    let mut smoother =
+        coarse_smoother(&scene, &settings, &parcels, &fv, flow.is_some(), opts, &say)?;
     if let Some(f) = flow.as_mut() {
         // createFields: alpha_c from the start cloud; it is the old value of the first step.
         cell_theta(&parcels, None, &geom.cell_volumes, &mut theta);
+        smooth_theta(smoother.as_mut(), &mut theta)?;
         for (a, t) in alpha_c.iter_mut().zip(&theta) {
             *a = (1.0 - t).max(alpha_min);
         }
@@ -915,6 +1008,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 None
             };
             cell_theta(&parcels, order, &geom.cell_volumes, &mut theta);
+            smooth_theta(smoother.as_mut(), &mut theta)?;
             if let Some(a_max) = settings.alpha_max {
                 // Before this step's fields exist: the last complete time directory stays the last.
                 crate::cloud::nonphysical::check_overpacked(
@@ -930,6 +1024,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 *a = (1.0 - t).max(alpha_min);
             }
             f.set_alpha_c(&fv, &alpha_c);
+            if settings.coarse.smooth_sources {
+                smooth_sources(smoother.as_mut(), &mut sources, &fv.v)?;
+            }
             f.cloud_source = match source_terms {
                 Some(st) => {
                     sources.carrier_source(
@@ -949,7 +1046,8 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
             let e = clock.elapsed().as_secs_f64();
             say(&format!(
-                "ExecutionTime = {e:.2} s  ClockTime = {} s\n",
+                "ExecutionTime = {} s  ClockTime = {} s\n",
+                crate::flow::execution_time(e),
                 e.round() as u64
             ));
         }

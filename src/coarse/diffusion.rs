@@ -1,0 +1,614 @@
+//! The diffusion smoother: d(phi)/d(tau) = laplacian(phi) integrated to tau = T = b^2/4 with zero
+//! flux through every non-coupled boundary and cyclic patches coupled, in one of two ways:
+//!
+//! * implicit: N backward-Euler steps (Sun & Xiao's and SediFoam's scheme, `diffusionSteps N`), each one
+//!   PCG (DIC) solve to a normalised residual of 1e-13; few steps give a kernel more peaked than the
+//!   Gaussian (reference/coarse-graining.md's table);
+//! * explicit: M forward-Euler sub-steps, each one face loop, with dtau small enough that every cell
+//!   keeps at least half of its own value (dtau <= V / (2 sum k)): a convex combination of neighbours,
+//!   so bounded and without odd-even oscillation. Many small steps approach the continuous Gaussian (the
+//!   paper's analytic kernel) and conserve sum(phi V) to round-off. Chosen when `diffusionSteps` is not
+//!   given and M <= [`EXPLICIT_MAX_SUBSTEPS`]: on a uniform mesh M = 3 b^2 / dx^2, about 50 for
+//!   b = 4.2 dx, some 20 times cheaper than 6 implicit solves.
+//!
+//! Both use the orthogonal part of the Gauss linear Laplacian (OpenFOAM's `uncorrected` form,
+//! coefficient k = |Sf| / max(n.d, 0.05|d|) per face): its off-diagonals are all negative, so the smoothed
+//! field stays non-negative and within the extremes it started from on any mesh. On a non-orthogonal
+//! mesh the kernel is therefore not exactly the heat kernel; positivity matters more here than the last
+//! per cent of kernel shape. Everything that depends only on the mesh, b and the scheme is built once.
+//! On a uniform grid, away from walls, both give a kernel of variance 2T per direction exactly.
+
+use nalgebra::Vector3;
+
+use crate::field::FvMesh;
+use crate::linalg::{
+    Interface, LduMatrix, LinalgError, Preconditioner, SolverControls, SolverKind, solve,
+};
+
+/// Why smoothing could not be set up or run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SmoothingError {
+    /// A setting is out of range (the message says which and what is accepted).
+    #[error("{0}")]
+    Setting(String),
+    /// A field does not have one value per cell.
+    #[error("smoothing: the field has {got} values, the mesh {cells} cells")]
+    Size {
+        /// Values given.
+        got: usize,
+        /// Cells of the mesh.
+        cells: usize,
+    },
+    /// The linear solver failed (it should not on this SPD matrix).
+    #[error("smoothing: {0}")]
+    Solve(#[from] LinalgError),
+}
+
+/// Normalised residual each implicit pseudo-time step is solved to.
+const TOLERANCE: f64 = 1e-13;
+
+/// The most explicit sub-steps [`DiffusionSmoother::automatic`] accepts before it takes the implicit
+/// scheme (one sub-step costs one face loop; 6 implicit steps cost about 6 x 15 PCG iterations of
+/// about 4 face loops each).
+pub const EXPLICIT_MAX_SUBSTEPS: usize = 200;
+
+/// The implicit scheme's matrix and scratch.
+#[derive(Clone, Debug)]
+struct Implicit {
+    steps: usize,
+    /// V / dtau per cell (m).
+    v_over_dtau: Vec<f64>,
+    matrix: LduMatrix,
+    interfaces: Vec<Interface>,
+    addr: crate::linalg::LduAddressing,
+    controls: SolverControls,
+    rhs: Vec<f64>,
+}
+
+/// How the pseudo time is integrated.
+#[derive(Clone, Debug)]
+enum Scheme {
+    /// N backward-Euler steps.
+    Implicit(Box<Implicit>),
+    /// M forward-Euler sub-steps.
+    Explicit {
+        substeps: usize,
+        /// dtau / V per cell (1/m).
+        dtau_over_v: Vec<f64>,
+        /// Owner, neighbour and coefficient k of each internal face.
+        owner: Vec<u32>,
+        neighbour: Vec<u32>,
+        k: Vec<f64>,
+        /// The cyclic faces: cell, cell across, k.
+        coupled: Vec<(u32, u32, f64)>,
+        delta: Vec<f64>,
+    },
+}
+
+/// Diffusion smoothing of cell fields on one mesh.
+#[derive(Clone, Debug)]
+pub struct DiffusionSmoother {
+    /// The kernel bandwidth b (m).
+    bandwidth: f64,
+    n_cells: usize,
+    scheme: Scheme,
+}
+
+/// The face coefficients k = |Sf| / max(n.d, 0.05|d|) of the internal faces and of the cyclic patches'
+/// faces (cell, cell across, k).
+fn coefficients(mesh: &FvMesh) -> (Vec<f64>, Vec<(u32, u32, f64)>) {
+    let k = (0..mesh.n_internal)
+        .map(|f| mesh.mag_sf[f] * mesh.non_orth_delta_coeffs[f])
+        .collect();
+    let mut coupled = Vec::new();
+    for p in &mesh.patches {
+        let Some(c) = &p.coupling else { continue };
+        for ((&cell, &nbr), (a, d)) in p
+            .face_cells
+            .iter()
+            .zip(&c.nbr_cells)
+            .zip(mesh.patch_mag_sf(p).iter().zip(&c.non_orth_delta_coeffs))
+        {
+            coupled.push((cell, nbr, a * d));
+        }
+    }
+    (k, coupled)
+}
+
+fn check_bandwidth(bandwidth: f64) -> Result<(), SmoothingError> {
+    if bandwidth.is_finite() && bandwidth > 0.0 {
+        Ok(())
+    } else {
+        Err(SmoothingError::Setting(format!(
+            "smoothing bandwidth {bandwidth}: a length above 0 (m) is accepted"
+        )))
+    }
+}
+
+impl DiffusionSmoother {
+    /// The implicit smoother of bandwidth `bandwidth` (m, > 0) in `steps` (>= 1) backward-Euler
+    /// pseudo-time steps on `mesh`.
+    pub fn new(mesh: &FvMesh, bandwidth: f64, steps: usize) -> Result<Self, SmoothingError> {
+        check_bandwidth(bandwidth)?;
+        if steps == 0 {
+            return Err(SmoothingError::Setting(
+                "smoothing steps 0: 1 or more pseudo-time steps are accepted".into(),
+            ));
+        }
+        let dtau = bandwidth * bandwidth / 4.0 / steps as f64;
+        let v_over_dtau: Vec<f64> = mesh.v.iter().map(|v| v / dtau).collect();
+        let (k, coupled) = coefficients(mesh);
+        let mut diag = v_over_dtau.clone();
+        for (f, &kf) in k.iter().enumerate() {
+            diag[mesh.owner[f] as usize] += kf;
+            diag[mesh.neighbour[f] as usize] += kf;
+        }
+        let upper = k.iter().map(|kf| -kf).collect();
+        let mut interfaces = Vec::new();
+        for p in &mesh.patches {
+            let Some(c) = &p.coupling else { continue };
+            let coeffs: Vec<f64> = mesh
+                .patch_mag_sf(p)
+                .iter()
+                .zip(&c.non_orth_delta_coeffs)
+                .map(|(a, d)| a * d)
+                .collect();
+            interfaces.push(Interface {
+                face_cells: p.face_cells.clone(),
+                nbr_cells: c.nbr_cells.clone(),
+                coeffs,
+            });
+        }
+        for &(cell, _, kf) in &coupled {
+            diag[cell as usize] += kf;
+        }
+        let controls = SolverControls::new(SolverKind::Pcg {
+            precond: Preconditioner::Dic,
+        })
+        .with_tolerance(TOLERANCE, 0.0);
+        Ok(DiffusionSmoother {
+            bandwidth,
+            n_cells: mesh.n_cells,
+            scheme: Scheme::Implicit(Box::new(Implicit {
+                steps,
+                rhs: vec![0.0; mesh.n_cells],
+                v_over_dtau,
+                matrix: LduMatrix {
+                    diag,
+                    upper,
+                    lower: None,
+                },
+                interfaces,
+                addr: mesh.addr.clone(),
+                controls,
+            })),
+        })
+    }
+
+    /// The explicit smoother of bandwidth `bandwidth` (m, > 0) on `mesh`: the fewest equal forward-Euler
+    /// sub-steps with dtau <= V / (2 sum k) in every cell.
+    pub fn new_explicit(mesh: &FvMesh, bandwidth: f64) -> Result<Self, SmoothingError> {
+        check_bandwidth(bandwidth)?;
+        let substeps = Self::explicit_substeps(mesh, bandwidth);
+        let dtau = bandwidth * bandwidth / 4.0 / substeps as f64;
+        let (k, coupled) = coefficients(mesh);
+        Ok(DiffusionSmoother {
+            bandwidth,
+            n_cells: mesh.n_cells,
+            scheme: Scheme::Explicit {
+                substeps,
+                dtau_over_v: mesh.v.iter().map(|v| dtau / v).collect(),
+                owner: mesh.owner.clone(),
+                neighbour: mesh.neighbour.clone(),
+                k,
+                coupled,
+                delta: vec![0.0; mesh.n_cells],
+            },
+        })
+    }
+
+    /// The explicit sub-steps bandwidth `bandwidth` (m) needs on `mesh`.
+    pub fn explicit_substeps(mesh: &FvMesh, bandwidth: f64) -> usize {
+        let (k, coupled) = coefficients(mesh);
+        let mut sum_k = vec![0.0; mesh.n_cells];
+        for (f, &kf) in k.iter().enumerate() {
+            sum_k[mesh.owner[f] as usize] += kf;
+            sum_k[mesh.neighbour[f] as usize] += kf;
+        }
+        for &(cell, _, kf) in &coupled {
+            sum_k[cell as usize] += kf;
+        }
+        let dtau_max = mesh
+            .v
+            .iter()
+            .zip(&sum_k)
+            .filter(|(_, s)| **s > 0.0)
+            .map(|(v, s)| v / (2.0 * s))
+            .fold(f64::INFINITY, f64::min);
+        let t = bandwidth * bandwidth / 4.0;
+        if dtau_max.is_finite() {
+            ((t / dtau_max).ceil() as usize).max(1)
+        } else {
+            1
+        }
+    }
+
+    /// `steps` implicit steps if given; otherwise explicit if it needs at most
+    /// [`EXPLICIT_MAX_SUBSTEPS`] sub-steps, else `default_steps` implicit steps.
+    pub fn automatic(
+        mesh: &FvMesh,
+        bandwidth: f64,
+        steps: Option<usize>,
+        default_steps: usize,
+    ) -> Result<Self, SmoothingError> {
+        check_bandwidth(bandwidth)?;
+        match steps {
+            Some(n) => Self::new(mesh, bandwidth, n),
+            None if Self::explicit_substeps(mesh, bandwidth) <= EXPLICIT_MAX_SUBSTEPS => {
+                Self::new_explicit(mesh, bandwidth)
+            }
+            None => Self::new(mesh, bandwidth, default_steps),
+        }
+    }
+
+    /// The kernel bandwidth b (m).
+    pub fn bandwidth(&self) -> f64 {
+        self.bandwidth
+    }
+
+    /// What the smoother does, for the log: "6 implicit steps" or "52 explicit sub-steps".
+    pub fn describe(&self) -> String {
+        match &self.scheme {
+            Scheme::Implicit(i) => format!("{} implicit pseudo-time steps", i.steps),
+            Scheme::Explicit { substeps, .. } => {
+                format!("{substeps} explicit pseudo-time sub-steps")
+            }
+        }
+    }
+
+    /// The pseudo time T = b^2/4 (m^2) the field is diffused to; the kernel's variance per direction
+    /// is 2T.
+    pub fn pseudo_time(&self) -> f64 {
+        self.bandwidth * self.bandwidth / 4.0
+    }
+
+    /// Smooths a cell field in place (any quantity per unit volume, e.g. a volume fraction).
+    pub fn smooth(&mut self, phi: &mut [f64]) -> Result<(), SmoothingError> {
+        if phi.len() != self.n_cells {
+            return Err(SmoothingError::Size {
+                got: phi.len(),
+                cells: self.n_cells,
+            });
+        }
+        if phi.iter().all(|&x| x == 0.0) {
+            return Ok(());
+        }
+        match &mut self.scheme {
+            Scheme::Implicit(i) => {
+                let i = &mut **i;
+                for _ in 0..i.steps {
+                    for ((r, &x), &k) in i.rhs.iter_mut().zip(phi.iter()).zip(&i.v_over_dtau) {
+                        *r = k * x;
+                    }
+                    solve(
+                        &i.matrix,
+                        &i.addr,
+                        &i.interfaces,
+                        phi,
+                        &i.rhs,
+                        &i.controls,
+                        "smooth",
+                    )?;
+                }
+            }
+            Scheme::Explicit {
+                substeps,
+                dtau_over_v,
+                owner,
+                neighbour,
+                k,
+                coupled,
+                delta,
+            } => {
+                for _ in 0..*substeps {
+                    delta.fill(0.0);
+                    for ((&o, &n), &kf) in owner.iter().zip(neighbour.iter()).zip(k.iter()) {
+                        let flux = kf * (phi[n as usize] - phi[o as usize]);
+                        delta[o as usize] += flux;
+                        delta[n as usize] -= flux;
+                    }
+                    for &(c, nbr, kf) in coupled.iter() {
+                        delta[c as usize] += kf * (phi[nbr as usize] - phi[c as usize]);
+                    }
+                    for ((p, d), s) in phi.iter_mut().zip(delta.iter()).zip(dtau_over_v.iter()) {
+                        *p += d * s;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Smooths a vector cell field in place, component by component.
+    pub fn smooth_vector(&mut self, u: &mut [Vector3<f64>]) -> Result<(), SmoothingError> {
+        let mut comp = vec![0.0; u.len()];
+        for d in 0..3 {
+            for (c, v) in comp.iter_mut().zip(u.iter()) {
+                *c = v[d];
+            }
+            self.smooth(&mut comp)?;
+            for (v, c) in u.iter_mut().zip(&comp) {
+                v[d] = *c;
+            }
+        }
+        Ok(())
+    }
+
+    /// Smooths `values` as a weighted average: (w values) and w are smoothed and divided, so that the
+    /// smoothed sum of w values is conserved (e.g. the particle velocity weighted by alpha_d). Where
+    /// the smoothed weight is 0 the value is left as it was. `weights` is left unchanged.
+    pub fn smooth_weighted(
+        &mut self,
+        values: &mut [f64],
+        weights: &[f64],
+    ) -> Result<(), SmoothingError> {
+        if weights.len() != values.len() {
+            return Err(SmoothingError::Size {
+                got: weights.len(),
+                cells: values.len(),
+            });
+        }
+        let mut wv: Vec<f64> = values.iter().zip(weights).map(|(v, w)| v * w).collect();
+        let mut w = weights.to_vec();
+        self.smooth(&mut wv)?;
+        self.smooth(&mut w)?;
+        for ((v, &a), &b) in values.iter_mut().zip(&wv).zip(&w) {
+            if b > 0.0 {
+                *v = a / b;
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Geometry;
+    use crate::mesh::boxmesh::box_mesh;
+
+    fn fv(n: [usize; 3], l: [f64; 3]) -> FvMesh {
+        let m = box_mesh(n, l);
+        let g = Geometry::new(&m);
+        FvMesh::new(&m, &g)
+    }
+
+    fn total(mesh: &FvMesh, phi: &[f64]) -> f64 {
+        phi.iter().zip(&mesh.v).map(|(p, v)| p * v).sum()
+    }
+
+    /// Fraction of a single deposit left in its own cell after smoothing, on a uniform 3-D grid large
+    /// enough that the walls do not matter.
+    fn own_cell_fraction(b_over_dx: f64, steps: usize) -> f64 {
+        let n = 21;
+        let dx = 0.01;
+        let mesh = fv([n; 3], [n as f64 * dx; 3]);
+        let centre = (n / 2) + n * ((n / 2) + n * (n / 2));
+        let mut phi = vec![0.0; mesh.n_cells];
+        phi[centre] = 1.0;
+        let mut s = DiffusionSmoother::new(&mesh, b_over_dx * dx, steps).unwrap();
+        s.smooth(&mut phi).unwrap();
+        phi[centre]
+    }
+
+    #[test]
+    fn own_cell_fraction_matches_the_reference_table() {
+        // reference/coarse-graining.md, "Fraction of a single deposit left in its own cell", given to
+        // 2-3 significant digits there.
+        for (b, n, want) in [
+            (1.4, 1, 0.286),
+            (1.4, 6, 0.138),
+            (2.8, 1, 0.099),
+            (2.8, 6, 0.0145),
+            (4.2, 3, 0.0067),
+        ] {
+            let got = own_cell_fraction(b, n);
+            assert!(
+                (got - want).abs() <= 0.006 * want + 5e-5,
+                "b/dx {b}, N {n}: {got} vs table {want}"
+            );
+        }
+    }
+
+    #[test]
+    fn variance_per_direction_is_2t_for_any_step_count() {
+        // 1-D row of 201 cells, deposit in the middle: the discrete kernel's second moment about the
+        // deposit is 2T = b^2/2 exactly (backward Euler of the 3-point Laplacian), for any N and dx.
+        let n = 201;
+        for (dx, b, steps) in [(0.01, 0.04, 1), (0.01, 0.04, 7), (0.002, 0.01, 3)] {
+            let mesh = fv([n, 1, 1], [n as f64 * dx, dx, dx]);
+            let mut phi = vec![0.0; n];
+            phi[n / 2] = 1.0;
+            let mut s = DiffusionSmoother::new(&mesh, b, steps).unwrap();
+            s.smooth(&mut phi).unwrap();
+            let x0 = mesh.c[n / 2].x;
+            let m0: f64 = phi.iter().sum();
+            let m2: f64 = phi
+                .iter()
+                .zip(&mesh.c)
+                .map(|(p, c)| p * (c.x - x0).powi(2))
+                .sum();
+            let var = m2 / m0;
+            assert!(
+                (var / (b * b / 2.0) - 1.0).abs() < 1e-9,
+                "dx {dx}, b {b}, N {steps}: variance {var}, 2T {}",
+                b * b / 2.0
+            );
+        }
+    }
+
+    #[test]
+    fn conserves_the_total_next_to_walls() {
+        // A deposit in a corner cell: the zero-flux walls keep sum(phi V) to the solver's tolerance.
+        let mesh = fv([8, 6, 5], [0.08, 0.06, 0.05]);
+        let mut phi = vec![0.0; mesh.n_cells];
+        phi[0] = 1.44;
+        phi[7] = 0.3;
+        let before = total(&mesh, &phi);
+        let mut s = DiffusionSmoother::new(&mesh, 0.042, 6).unwrap();
+        s.smooth(&mut phi).unwrap();
+        let after = total(&mesh, &phi);
+        assert!(
+            ((after - before) / before).abs() < 1e-11,
+            "{before} -> {after}"
+        );
+        // The 1.44 of a 14 mm bead in a 10 mm cell is spread below 1.
+        let max = phi.iter().cloned().fold(0.0, f64::max);
+        assert!(max < 0.1, "max {max}");
+        assert!(phi.iter().all(|&x| x >= 0.0));
+    }
+
+    #[test]
+    fn a_uniform_field_stays_uniform_walls_are_mirrors() {
+        let mesh = fv([7, 5, 4], [0.07, 0.05, 0.04]);
+        let mut phi = vec![0.37; mesh.n_cells];
+        let mut s = DiffusionSmoother::new(&mesh, 0.03, 4).unwrap();
+        s.smooth(&mut phi).unwrap();
+        for (c, &x) in phi.iter().enumerate() {
+            assert!((x - 0.37).abs() < 1e-12, "cell {c}: {x}");
+        }
+    }
+
+    #[test]
+    fn bounded_by_the_initial_extremes() {
+        let mesh = fv([9, 9, 3], [0.09, 0.09, 0.03]);
+        let mut phi: Vec<f64> = (0..mesh.n_cells)
+            .map(|c| ((c * 7919) % 13) as f64 / 12.0)
+            .collect();
+        let (lo, hi) = (0.0, 1.0);
+        let mut s = DiffusionSmoother::new(&mesh, 0.02, 3).unwrap();
+        s.smooth(&mut phi).unwrap();
+        assert!(phi.iter().all(|&x| x >= lo - 1e-14 && x <= hi + 1e-14));
+    }
+
+    #[test]
+    fn weighted_smoothing_conserves_the_weighted_sum() {
+        let mesh = fv([6, 6, 6], [0.06; 3]);
+        let mut w = vec![0.0; mesh.n_cells];
+        let mut u = vec![0.0; mesh.n_cells];
+        w[43] = 1.2;
+        u[43] = -0.4;
+        w[100] = 0.5;
+        u[100] = 2.0;
+        let wu_before: f64 = w
+            .iter()
+            .zip(&u)
+            .zip(&mesh.v)
+            .map(|((a, b), v)| a * b * v)
+            .sum();
+        let mut s = DiffusionSmoother::new(&mesh, 0.03, 6).unwrap();
+        s.smooth_weighted(&mut u, &w).unwrap();
+        let mut ws = w.clone();
+        s.smooth(&mut ws).unwrap();
+        let wu_after: f64 = ws
+            .iter()
+            .zip(&u)
+            .zip(&mesh.v)
+            .map(|((a, b), v)| a * b * v)
+            .sum();
+        assert!(
+            (wu_after - wu_before).abs() < 1e-12,
+            "{wu_before} -> {wu_after}"
+        );
+        // Every smoothed velocity lies between the two deposited ones.
+        assert!(u.iter().all(|&x| (-0.4 - 1e-12..=2.0 + 1e-12).contains(&x)));
+    }
+
+    #[test]
+    fn explicit_variance_is_2t_and_total_is_kept_to_round_off() {
+        let n = 201;
+        for (dx, b) in [(0.01, 0.04), (0.002, 0.013)] {
+            let mesh = fv([n, 1, 1], [n as f64 * dx, dx, dx]);
+            let mut phi = vec![0.0; n];
+            phi[n / 2] = 1.0;
+            let mut s = DiffusionSmoother::new_explicit(&mesh, b).unwrap();
+            s.smooth(&mut phi).unwrap();
+            let x0 = mesh.c[n / 2].x;
+            let m0: f64 = phi.iter().sum();
+            let m2: f64 = phi
+                .iter()
+                .zip(&mesh.c)
+                .map(|(p, c)| p * (c.x - x0).powi(2))
+                .sum();
+            assert!((m0 - 1.0).abs() < 1e-12, "total {m0}");
+            assert!(
+                (m2 / m0 / (b * b / 2.0) - 1.0).abs() < 1e-9,
+                "dx {dx}, b {b}: variance {}, 2T {}",
+                m2 / m0,
+                b * b / 2.0
+            );
+        }
+    }
+
+    #[test]
+    fn explicit_approaches_the_gaussian_and_is_bounded() {
+        // Continuum Gaussian column of reference/coarse-graining.md's table.
+        for (b, want) in [(2.8, 0.0079), (4.2, 0.0024)] {
+            let n = 21;
+            let dx = 0.01;
+            let mesh = fv([n; 3], [n as f64 * dx; 3]);
+            let centre = (n / 2) + n * ((n / 2) + n * (n / 2));
+            let mut phi = vec![0.0; mesh.n_cells];
+            phi[centre] = 1.0;
+            let mut s = DiffusionSmoother::new_explicit(&mesh, b * dx).unwrap();
+            // 3 b^2 / dx^2 sub-steps on a uniform 3-D grid (sum k = 6 dx, V = dx^3).
+            assert_eq!(
+                s.describe(),
+                format!("{} explicit pseudo-time sub-steps", (3.0 * b * b).ceil())
+            );
+            s.smooth(&mut phi).unwrap();
+            assert!(
+                (phi[centre] / want - 1.0).abs() < 0.1,
+                "b/dx {b}: own cell {} vs Gaussian {want}",
+                phi[centre]
+            );
+            assert!(phi.iter().all(|&x| (0.0..=1.0).contains(&x)));
+            let total: f64 = phi.iter().sum();
+            assert!((total - 1.0).abs() < 1e-12, "total {total}");
+        }
+    }
+
+    #[test]
+    fn automatic_takes_explicit_when_cheap_and_implicit_when_steps_are_given() {
+        let mesh = fv([10, 10, 10], [0.1; 3]);
+        let s = DiffusionSmoother::automatic(&mesh, 0.042, None, 6).unwrap();
+        assert_eq!(s.describe(), "53 explicit pseudo-time sub-steps");
+        let s = DiffusionSmoother::automatic(&mesh, 0.042, Some(4), 6).unwrap();
+        assert_eq!(s.describe(), "4 implicit pseudo-time steps");
+        // b = 10 dx needs 300 sub-steps: implicit.
+        let s = DiffusionSmoother::automatic(&mesh, 0.1, None, 6).unwrap();
+        assert_eq!(s.describe(), "6 implicit pseudo-time steps");
+    }
+
+    #[test]
+    fn bad_settings_are_refused() {
+        let mesh = fv([2, 2, 2], [1.0; 3]);
+        assert!(matches!(
+            DiffusionSmoother::new(&mesh, 0.0, 3),
+            Err(SmoothingError::Setting(_))
+        ));
+        assert!(matches!(
+            DiffusionSmoother::new(&mesh, f64::NAN, 3),
+            Err(SmoothingError::Setting(_))
+        ));
+        assert!(matches!(
+            DiffusionSmoother::new(&mesh, 0.1, 0),
+            Err(SmoothingError::Setting(_))
+        ));
+        let mut s = DiffusionSmoother::new(&mesh, 0.1, 1).unwrap();
+        assert!(matches!(
+            s.smooth(&mut [0.0; 3]),
+            Err(SmoothingError::Size { got: 3, cells: 8 })
+        ));
+    }
+}
