@@ -32,9 +32,10 @@ fn overpacked_bed_stops_the_run_keeping_the_last_time() {
     let out = common::coarsefoam(&["run"], &case);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "the run must stop:\n{err}");
-    // The bottom layer (cells 0-3) packs first: step 202 (t = 0.0404) in release and debug builds.
+    // The bottom layer (cells 0-3) packs first: step 204 (t = 0.0408) in release and debug builds
+    // (step 202 before the symmetry-plane HbyA fix of session 4: the column's sides are symmetry).
     for w in [
-        "Time = 0.0404",
+        "Time = 0.0408",
         "cell 3 (centre (0.0046 0.0046 0.00374",
         "above alphaMax 0.5",
         "face-connected region of 4 cells",

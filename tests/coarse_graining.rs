@@ -157,3 +157,88 @@ fn smoothed_momentum_source_keeps_its_total() {
         peak(&utrans[1])
     );
 }
+
+/// The single sphere in unbounded still water with the drag law the case uses (Wen & Yu at
+/// alpha_c = 1: Schiller-Naumann C_D, 0.44 above Re = 1000), gravity with buoyancy: U_z(t) from
+/// U_z(0) = -0.4 m/s by RK4.
+fn single_sphere_uz(t_end: f64) -> f64 {
+    let (g, rc, rp, d, nu) = (9.81, 1000.0, 2600.0, 0.014, 1e-6);
+    let acc = |u: f64| {
+        let re = u.abs() * d / nu;
+        let cd = if re < 1000.0 {
+            24.0 / re * (1.0 + 0.15 * re.powf(0.687))
+        } else {
+            0.44
+        };
+        -g * (1.0 - rc / rp) - 0.75 * rc / rp * cd * u.abs() * u / d
+    };
+    let h = 1e-5;
+    let mut u = -0.4;
+    for _ in 0..(t_end / h).round() as usize {
+        let k1 = acc(u);
+        let k2 = acc(u + h / 2.0 * k1);
+        let k3 = acc(u + h / 2.0 * k2);
+        let k4 = acc(u + h * k3);
+        u += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+    u
+}
+
+#[test]
+fn smoothed_bead_follows_the_single_sphere() {
+    // A 0.2 x 0.2 x 0.4 m tank of 10 mm cells, the bead dropped from 0.355 m: after 0.3 s (0.2 m
+    // fallen, 0.1 m from the floor) its velocity is the single sphere's to a few per cent (the
+    // walls and the fluid it sets moving slow it a little); MPPICFoam's clip (method none) leaves it
+    // at a fraction of it.
+    let want = single_sphere_uz(0.3);
+    let mut got = Vec::new();
+    for (name, method) in [
+        ("coarse_graining_tank", None),
+        ("coarse_graining_tank_none", Some("none")),
+    ] {
+        let dir = common::scratch(name);
+        common::copy_tree(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/settling-bead"),
+            &dir,
+        );
+        let edit = |rel: &str, f: &dyn Fn(String) -> String| {
+            let p = dir.join(rel);
+            let s = std::fs::read_to_string(&p).unwrap();
+            std::fs::write(&p, f(s)).unwrap();
+        };
+        edit("system/blockMeshDict", &|s| {
+            s.replace("0.3", "0.2")
+                .replace("0.5)", "0.4)")
+                .replace("(30 30 50)", "(20 20 40)")
+        });
+        edit("constant/kinematicCloudPositions", &|s| {
+            s.replace("(0.155 0.155 0.455)", "(0.105 0.105 0.355)")
+        });
+        edit("system/controlDict", &|s| {
+            s.replace("endTime         0.6;", "endTime         0.3;")
+                .replace("writeInterval   0.05;", "writeInterval   0.3;")
+        });
+        if let Some(m) = method {
+            edit("constant/kinematicCloudProperties", &|s| {
+                s.replace(
+                    "diffusionBandWidth 0.042;",
+                    &format!("diffusionBandWidth 0.042;\n    method {m};"),
+                )
+            });
+        }
+        common::coarsefoam_ok(&["mesh"], &dir);
+        common::coarsefoam_ok(&["run"], &dir);
+        let p = Parcels::read(&dir.join("0.3"), "kinematicCloud").unwrap();
+        got.push(p.u[0].z);
+    }
+    assert!(
+        (got[0] / want - 1.0).abs() < 0.03,
+        "smoothed bead U_z {} vs single sphere {want}",
+        got[0]
+    );
+    assert!(
+        got[1].abs() < 0.5 * want.abs(),
+        "clipped bead U_z {} vs single sphere {want}",
+        got[1]
+    );
+}
