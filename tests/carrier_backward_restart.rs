@@ -10,21 +10,9 @@ mod carrier_common;
 use std::path::Path;
 
 use carrier_common::{
-    compare, compare_fields, copy_tree, edit, foam_run_ok, prepare, run_both, run_coarsefoam,
+    compare, compare_fields, edit, foam_run_ok, prepare, restart_copy, run_both, run_coarsefoam,
     scratch,
 };
-
-/// Copies a finished run `from` to `to` without the times after 0.2, set to start from there.
-fn restart_copy(from: &Path, to: &Path) {
-    copy_tree(from, to);
-    for t in ["0.3", "0.4", "0.5"] {
-        std::fs::remove_dir_all(to.join(t)).expect("remove a later time");
-    }
-    edit(
-        &to.join("system/controlDict"),
-        &[(r"startFrom\s+startTime;", "startFrom       latestTime;")],
-    );
-}
 
 #[test]
 fn backward_restart_equals_pimplefoam() {

@@ -12,23 +12,11 @@ mod carrier_common;
 use std::path::Path;
 
 use carrier_common::{
-    compare, compare_fields, copy_tree, edit, foam_run_ok, prepare, run_both, run_coarsefoam,
-    scratch,
+    compare, compare_fields, copy_tree, dpm_case, edit, foam_run_ok, prepare, restart_copy,
+    run_both, run_coarsefoam, scratch,
 };
 
 const CN: (&str, &str) = (r"default\s+Euler;", "default         CrankNicolson 0.9;");
-
-/// Copies a finished run `from` to `to` without the times after 0.2, set to start from there.
-fn restart_copy(from: &Path, to: &Path) {
-    copy_tree(from, to);
-    for t in ["0.3", "0.4", "0.5"] {
-        std::fs::remove_dir_all(to.join(t)).expect("remove a later time");
-    }
-    edit(
-        &to.join("system/controlDict"),
-        &[(r"startFrom\s+startTime;", "startFrom       latestTime;")],
-    );
-}
 
 #[test]
 fn crank_nicolson_equals_pimplefoam_with_restart() {
@@ -123,80 +111,6 @@ fn crank_nicolson_equals_pimplefoam_with_restart() {
     );
 }
 
-/// The skewed channel rewritten in DPMFoam's form (as `tests/carrier_dpmfoam.rs` builds it: `U.air`,
-/// `continuousPhase air`, gravity across the duct, fixedFluxPressure walls, an inactive cloud).
-fn dpm_channel(dst: &Path) {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/skewed-channel");
-    prepare(&src, dst, true);
-    std::fs::rename(dst.join("0/U"), dst.join("0/U.air")).expect("rename U");
-    edit(
-        &dst.join("0/U.air"),
-        &[(r"object\s+U;", "object      U.air;")],
-    );
-    edit(
-        &dst.join("0/p"),
-        &[(
-            r"walls\s*\{\s*type\s+zeroGradient;\s*\}",
-            "walls\n    {\n        type            fixedFluxPressure;\n        value           uniform 0;\n    }",
-        )],
-    );
-    edit(
-        &dst.join("constant/transportProperties"),
-        &[(
-            r"transportModel\s+Newtonian;",
-            "continuousPhase air;\nrho.air         1.2;\ntransportModel  Newtonian;",
-        )],
-    );
-    let head = "FoamFile\n{\n    version     2.0;\n    format      ascii;\n";
-    let file = |class: &str, object: &str, body: &str| {
-        format!("{head}    class       {class};\n    object      {object};\n}}\n\n{body}\n")
-    };
-    let c = dst.join("constant");
-    let g = file(
-        "uniformDimensionedVectorField",
-        "g",
-        "dimensions      [0 1 -2 0 0 0 0];\nvalue           (0 -9.81 0);",
-    );
-    std::fs::write(c.join("g"), g).expect("g");
-    let t = file(
-        "dictionary",
-        "turbulenceProperties.air",
-        "simulationType laminar;",
-    );
-    std::fs::write(c.join("turbulenceProperties.air"), t).expect("turbulenceProperties.air");
-    let cloud = file(
-        "dictionary",
-        "kinematicCloudProperties",
-        "solution\n{\n    active false;\n    coupled false;\n    transient yes;\n    \
-         cellValueSourceCorrection off;\n    maxCo 0.3;\n    interpolationSchemes\n    {\n        \
-         rho.air cell;\n        U.air cellPoint;\n        mu.air cell;\n        alpha.air cell;\n    }\n    \
-         averagingMethod basic;\n    integrationSchemes { U Euler; }\n    \
-         sourceTerms { schemes { U semiImplicit 1; } }\n}\n\
-         constantProperties { rho0 2600; alphaMax 0.99; }\n\
-         subModels\n{\n    particleForces { gravity; }\n    injectionModels { }\n    \
-         dispersionModel none;\n    patchInteractionModel standardWallInteraction;\n    \
-         standardWallInteractionCoeffs { type rebound; }\n    heatTransferModel none;\n    \
-         surfaceFilmModel none;\n    packingModel none;\n    dampingModel none;\n    \
-         isotropyModel none;\n    stochasticCollisionModel none;\n    collisionModel none;\n}\n\
-         cloudFunctions { }",
-    );
-    std::fs::write(c.join("kinematicCloudProperties"), cloud).expect("cloud properties");
-    edit(
-        &dst.join("system/fvSchemes"),
-        &[
-            (r"div\(phi,U\)", "div(alphaPhi.air,U.air)"),
-            (
-                r"div\(\(nuEff\*dev2\(T\(grad\(U\)\)\)\)\)",
-                "div(((alpha.air*nuEff.air)*dev2(T(grad(U.air)))))",
-            ),
-        ],
-    );
-    edit(
-        &dst.join("system/fvSolution"),
-        &[(r#""\(U\|UFinal\)""#, r#""(U.air|U.airFinal)""#)],
-    );
-}
-
 /// DPMFoam's form (ddt(alpha.air,U.air), ddt(alpha.air) and ddtCorr all CrankNicolson 0.9) with
 /// the cloud inactive, against DPMFoam: alpha_c is 1, so this checks the alpha-weighted matrix
 /// and ddtCorr, not a changing alpha (the coupled column below does that).
@@ -209,7 +123,7 @@ fn crank_nicolson_dpmfoam_form_equals_dpmfoam() {
         base.join("euler"),
     );
     for c in [&a, &b, &euler] {
-        dpm_channel(c);
+        dpm_case(c);
     }
     for c in [&a, &b] {
         edit(&c.join("system/fvSchemes"), &[CN]);

@@ -383,6 +383,18 @@ mod tests {
         FvMesh::new(&m, &g)
     }
 
+    /// Total of `phi` and its second moment in x about cell `centre`, divided by the total.
+    fn moments_x(mesh: &FvMesh, phi: &[f64], centre: usize) -> (f64, f64) {
+        let x0 = mesh.c[centre].x;
+        let m0: f64 = phi.iter().sum();
+        let m2: f64 = phi
+            .iter()
+            .zip(&mesh.c)
+            .map(|(p, c)| p * (c.x - x0).powi(2))
+            .sum();
+        (m0, m2 / m0)
+    }
+
     fn total(mesh: &FvMesh, phi: &[f64]) -> f64 {
         phi.iter().zip(&mesh.v).map(|(p, v)| p * v).sum()
     }
@@ -431,14 +443,7 @@ mod tests {
             phi[n / 2] = 1.0;
             let mut s = DiffusionSmoother::new(&mesh, b, steps).unwrap();
             s.smooth(&mut phi).unwrap();
-            let x0 = mesh.c[n / 2].x;
-            let m0: f64 = phi.iter().sum();
-            let m2: f64 = phi
-                .iter()
-                .zip(&mesh.c)
-                .map(|(p, c)| p * (c.x - x0).powi(2))
-                .sum();
-            let var = m2 / m0;
+            let (_, var) = moments_x(&mesh, &phi, n / 2);
             assert!(
                 (var / (b * b / 2.0) - 1.0).abs() < 1e-9,
                 "dx {dx}, b {b}, N {steps}: variance {var}, 2T {}",
@@ -533,18 +538,11 @@ mod tests {
             phi[n / 2] = 1.0;
             let mut s = DiffusionSmoother::new_explicit(&mesh, b).unwrap();
             s.smooth(&mut phi).unwrap();
-            let x0 = mesh.c[n / 2].x;
-            let m0: f64 = phi.iter().sum();
-            let m2: f64 = phi
-                .iter()
-                .zip(&mesh.c)
-                .map(|(p, c)| p * (c.x - x0).powi(2))
-                .sum();
+            let (m0, var) = moments_x(&mesh, &phi, n / 2);
             assert!((m0 - 1.0).abs() < 1e-12, "total {m0}");
             assert!(
-                (m2 / m0 / (b * b / 2.0) - 1.0).abs() < 1e-9,
-                "dx {dx}, b {b}: variance {}, 2T {}",
-                m2 / m0,
+                (var / (b * b / 2.0) - 1.0).abs() < 1e-9,
+                "dx {dx}, b {b}: variance {var}, 2T {}",
                 b * b / 2.0
             );
         }

@@ -148,3 +148,105 @@ pub fn compare_fields(a: &Path, b: &Path, label: &str, fields: &[&str]) -> f64 {
     }
     all
 }
+
+pub const HEADER: &str = "FoamFile\n{\n    version     2.0;\n    format      ascii;\n";
+
+/// An OpenFOAM file of `class` and `object` with `body`.
+pub fn foam_file(class: &str, object: &str, body: &str) -> String {
+    format!("{HEADER}    class       {class};\n    object      {object};\n}}\n\n{body}\n")
+}
+
+/// The skewed channel as a DPMFoam case in `dst`.
+pub fn dpm_case(dst: &Path) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases");
+    prepare(&root.join("skewed-channel"), dst, true);
+    std::fs::rename(dst.join("0/U"), dst.join("0/U.air")).expect("rename U");
+    edit(
+        &dst.join("0/U.air"),
+        &[(r"object\s+U;", "object      U.air;")],
+    );
+    edit(
+        &dst.join("0/p"),
+        &[(
+            r"walls\s*\{\s*type\s+zeroGradient;\s*\}",
+            "walls\n    {\n        type            fixedFluxPressure;\n        value           uniform 0;\n    }",
+        )],
+    );
+    edit(
+        &dst.join("constant/transportProperties"),
+        &[(
+            r"transportModel\s+Newtonian;",
+            "continuousPhase air;\nrho.air         1.2;\ntransportModel  Newtonian;",
+        )],
+    );
+    let c = dst.join("constant");
+    std::fs::write(
+        c.join("g"),
+        foam_file(
+            "uniformDimensionedVectorField",
+            "g",
+            "dimensions      [0 1 -2 0 0 0 0];\nvalue           (0 -9.81 0);",
+        ),
+    )
+    .expect("g");
+    std::fs::write(
+        c.join("turbulenceProperties.air"),
+        foam_file(
+            "dictionary",
+            "turbulenceProperties.air",
+            "simulationType laminar;",
+        ),
+    )
+    .expect("turbulenceProperties.air");
+    // An inactive cloud: DPMFoam needs the file; coarsefoam then solves the carrier alone.
+    std::fs::write(
+        c.join("kinematicCloudProperties"),
+        foam_file(
+            "dictionary",
+            "kinematicCloudProperties",
+            "solution\n{\n    active false;\n    coupled false;\n    transient yes;\n    \
+             cellValueSourceCorrection off;\n    maxCo 0.3;\n    interpolationSchemes\n    {\n        \
+             rho.air cell;\n        U.air cellPoint;\n        mu.air cell;\n        alpha.air cell;\n    }\n    \
+             averagingMethod basic;\n    integrationSchemes { U Euler; }\n    \
+             sourceTerms { schemes { U semiImplicit 1; } }\n}\n\
+             constantProperties { rho0 2600; alphaMax 0.99; }\n\
+             subModels\n{\n    particleForces { gravity; }\n    injectionModels { }\n    \
+             dispersionModel none;\n    patchInteractionModel standardWallInteraction;\n    \
+             standardWallInteractionCoeffs { type rebound; }\n    heatTransferModel none;\n    \
+             surfaceFilmModel none;\n    packingModel none;\n    dampingModel none;\n    \
+             isotropyModel none;\n    stochasticCollisionModel none;\n    collisionModel none;\n}\n\
+             cloudFunctions { }",
+        ),
+    )
+    .expect("kinematicCloudProperties");
+    edit(
+        &dst.join("system/fvSchemes"),
+        &[
+            (r"div\(phi,U\)", "div(alphaPhi.air,U.air)"),
+            (
+                r"div\(\(nuEff\*dev2\(T\(grad\(U\)\)\)\)\)",
+                "div(((alpha.air*nuEff.air)*dev2(T(grad(U.air)))))",
+            ),
+        ],
+    );
+    edit(
+        &dst.join("system/fvSolution"),
+        &[(r#""\(U\|UFinal\)""#, r#""(U.air|U.airFinal)""#)],
+    );
+    edit(
+        &dst.join("system/controlDict"),
+        &[(r"application\s+pimpleFoam;", "application     DPMFoam;")],
+    );
+}
+
+/// Copies a finished run `from` to `to` without the times after 0.2, set to start from there.
+pub fn restart_copy(from: &Path, to: &Path) {
+    copy_tree(from, to);
+    for t in ["0.3", "0.4", "0.5"] {
+        std::fs::remove_dir_all(to.join(t)).expect("remove a later time");
+    }
+    edit(
+        &to.join("system/controlDict"),
+        &[(r"startFrom\s+startTime;", "startFrom       latestTime;")],
+    );
+}
