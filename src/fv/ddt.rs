@@ -92,42 +92,7 @@ pub fn ddt_corr_backward(
         let coeff = 1.0 - ((phi - fluxu).abs() / (phi.abs() + SMALL)).min(1.0);
         coeff * k.r_dt * ((k.c0 * phi - k.c00 * phi00) - fluxuc)
     };
-    let internal = (0..phi_old.internal.len())
-        .map(|f| {
-            corr(
-                phi_old.internal[f],
-                fu.internal[f],
-                phi_old_old.internal[f],
-                fuc.internal[f],
-            )
-        })
-        .collect();
-    let patches = (0..phi_old.patches.len())
-        .map(|pi| {
-            let p = &phi_old.patches[pi];
-            if u_old.patches[pi].bc.fixes_value() {
-                vec![0.0; p.len()]
-            } else {
-                (0..p.len())
-                    .map(|i| {
-                        corr(
-                            p[i],
-                            fu.patches[pi][i],
-                            phi_old_old.patches[pi][i],
-                            fuc.patches[pi][i],
-                        )
-                    })
-                    .collect()
-            }
-        })
-        .collect();
-    SurfaceField {
-        name: format!("ddtCorr({},{})", u_old.name, phi_old.name),
-        dims: phi_old.dims.clone(),
-        oriented: true,
-        internal,
-        patches,
-    }
+    ddt_corr_faces(u_old, phi_old, [&fu, phi_old_old, &fuc], corr)
 }
 
 /// The Crank-Nicolson weights of one step for one `ddt0` field.
@@ -349,13 +314,25 @@ pub fn ddt_corr_crank_nicolson(
         let coeff = 1.0 - ((phi - fluxu).abs() / (phi.abs() + SMALL)).min(1.0);
         coeff * ((k.r_dt * phi + k.off_centre(dphi)) - fluxw)
     };
+    ddt_corr_faces(u_old, phi_old, [&fu, ddt0_phi, &fw], corr)
+}
+
+/// ddtCorr's face field `corr(phi_old, a, b, c)` per face of `phi_old` and the three face fields
+/// `abc`, zero on the patches where `u_old` fixes the value.
+fn ddt_corr_faces(
+    u_old: &VolField<Vector3<f64>>,
+    phi_old: &SurfaceField,
+    abc: [&SurfaceField; 3],
+    corr: impl Fn(f64, f64, f64, f64) -> f64,
+) -> SurfaceField {
+    let [a, b, c] = abc;
     let internal = (0..phi_old.internal.len())
         .map(|f| {
             corr(
                 phi_old.internal[f],
-                fu.internal[f],
-                ddt0_phi.internal[f],
-                fw.internal[f],
+                a.internal[f],
+                b.internal[f],
+                c.internal[f],
             )
         })
         .collect();
@@ -366,14 +343,7 @@ pub fn ddt_corr_crank_nicolson(
                 vec![0.0; p.len()]
             } else {
                 (0..p.len())
-                    .map(|i| {
-                        corr(
-                            p[i],
-                            fu.patches[pi][i],
-                            ddt0_phi.patches[pi][i],
-                            fw.patches[pi][i],
-                        )
-                    })
+                    .map(|i| corr(p[i], a.patches[pi][i], b.patches[pi][i], c.patches[pi][i]))
                     .collect()
             }
         })
