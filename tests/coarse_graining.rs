@@ -11,8 +11,16 @@ use std::path::Path;
 
 use coarsefoam::cloud::parcels::Parcels;
 
-/// The settling-bead case shrunk to a 0.1 x 0.1 x 0.2 m tank (10 x 10 x 20 cells), 10 steps.
-fn case(dir: &Path, method: Option<&str>) {
+/// A tank for the settling-bead case: width and height (m), 10 mm cells, the bead dropped 45 mm below
+/// the lid on the axis, run to `end` (s) and written then.
+struct Tank {
+    width: f64,
+    height: f64,
+    end: &'static str,
+}
+
+/// The settling-bead case in `tank` (`method`: the coarseGraining method, if not automatic), meshed.
+fn tank_case(dir: &Path, tank: &Tank, method: Option<&str>) {
     common::copy_tree(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/settling-bead"),
         dir,
@@ -22,17 +30,29 @@ fn case(dir: &Path, method: Option<&str>) {
         let s = std::fs::read_to_string(&p).unwrap();
         std::fs::write(&p, f(s)).unwrap();
     };
+    let (w, h) = (tank.width, tank.height);
+    let cells = |l: f64| (l / 0.01).round() as usize;
     edit("system/blockMeshDict", &|s| {
-        s.replace("0.3", "0.1")
-            .replace("0.5)", "0.2)")
-            .replace("(30 30 50)", "(10 10 20)")
+        s.replace("0.3", &w.to_string())
+            .replace("0.5)", &format!("{h})"))
+            .replace(
+                "(30 30 50)",
+                &format!("({} {} {})", cells(w), cells(w), cells(h)),
+            )
     });
     edit("constant/kinematicCloudPositions", &|s| {
-        s.replace("(0.155 0.155 0.455)", "(0.055 0.055 0.155)")
+        let c = w / 2.0 + 0.005;
+        s.replace("(0.155 0.155 0.455)", &format!("({c} {c} {})", h - 0.045))
     });
     edit("system/controlDict", &|s| {
-        s.replace("endTime         0.6;", "endTime         0.01;")
-            .replace("writeInterval   0.05;", "writeInterval   0.01;")
+        s.replace(
+            "endTime         0.6;",
+            &format!("endTime         {};", tank.end),
+        )
+        .replace(
+            "writeInterval   0.05;",
+            &format!("writeInterval   {};", tank.end),
+        )
     });
     if let Some(m) = method {
         edit("constant/kinematicCloudProperties", &|s| {
@@ -43,6 +63,17 @@ fn case(dir: &Path, method: Option<&str>) {
         });
     }
     common::coarsefoam_ok(&["mesh"], dir);
+}
+
+/// The small tank: 0.1 x 0.1 x 0.2 m (10 x 10 x 20 cells), 10 steps.
+const SMALL: Tank = Tank {
+    width: 0.1,
+    height: 0.2,
+    end: "0.01",
+};
+
+fn case(dir: &Path, method: Option<&str>) {
+    tank_case(dir, &SMALL, method);
 }
 
 /// alpha.water at t = 0.01.
@@ -197,36 +228,12 @@ fn smoothed_bead_follows_the_single_sphere() {
         ("coarse_graining_tank_none", Some("none")),
     ] {
         let dir = common::scratch(name);
-        common::copy_tree(
-            &Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/settling-bead"),
-            &dir,
-        );
-        let edit = |rel: &str, f: &dyn Fn(String) -> String| {
-            let p = dir.join(rel);
-            let s = std::fs::read_to_string(&p).unwrap();
-            std::fs::write(&p, f(s)).unwrap();
+        let tank = Tank {
+            width: 0.2,
+            height: 0.4,
+            end: "0.3",
         };
-        edit("system/blockMeshDict", &|s| {
-            s.replace("0.3", "0.2")
-                .replace("0.5)", "0.4)")
-                .replace("(30 30 50)", "(20 20 40)")
-        });
-        edit("constant/kinematicCloudPositions", &|s| {
-            s.replace("(0.155 0.155 0.455)", "(0.105 0.105 0.355)")
-        });
-        edit("system/controlDict", &|s| {
-            s.replace("endTime         0.6;", "endTime         0.3;")
-                .replace("writeInterval   0.05;", "writeInterval   0.3;")
-        });
-        if let Some(m) = method {
-            edit("constant/kinematicCloudProperties", &|s| {
-                s.replace(
-                    "diffusionBandWidth 0.042;",
-                    &format!("diffusionBandWidth 0.042;\n    method {m};"),
-                )
-            });
-        }
-        common::coarsefoam_ok(&["mesh"], &dir);
+        tank_case(&dir, &tank, method);
         common::coarsefoam_ok(&["run"], &dir);
         let p = Parcels::read(&dir.join("0.3"), "kinematicCloud").unwrap();
         got.push(p.u[0].z);
