@@ -417,6 +417,13 @@ impl<T: FieldValue> Average<T> {
         self.grad.fill(T::grad_zero());
     }
 
+    /// Makes this average a copy of `other` (same method and mesh), reusing its storage.
+    pub fn copy_from(&mut self, other: &Average<T>) {
+        self.kind = other.kind;
+        self.fields.clone_from(&other.fields);
+        self.grad.clone_from(&other.grad);
+    }
+
     /// The value arrays (see [`Average`]'s fields).
     pub fn fields(&self) -> &[Vec<T>] {
         &self.fields
@@ -451,7 +458,7 @@ impl<T: FieldValue> Average<T> {
     }
 
     /// [`Average::add`] with the parcel's triangle `tri` from [`Average::tri_of`].
-    #[inline]
+    #[inline(always)]
     pub fn add_in(&mut self, am: &AveragingMesh, b: &Bary, tri: &[usize; 3], value: T) {
         let c = b.cell;
         match self.kind {
@@ -519,7 +526,7 @@ impl<T: FieldValue> Average<T> {
     }
 
     /// [`Average::interpolate`] with the parcel's triangle `tri` from [`Average::tri_of`].
-    #[inline]
+    #[inline(always)]
     pub fn interpolate_in(&self, am: &AveragingMesh, b: &Bary, tri: &[usize; 3]) -> T {
         let c = b.cell;
         match self.kind {

@@ -290,6 +290,7 @@ pub struct Averages {
     pub frequency: Average<f64>,
     /// Particle mass per unit volume (kg/m^3).
     pub mass: Average<f64>,
+    scratch: UpdateScratch,
 }
 
 impl Averages {
@@ -303,16 +304,26 @@ impl Averages {
             radius: Average::new(am),
             frequency: Average::new(am),
             mass: Average::new(am),
+            scratch: UpdateScratch::default(),
         }
     }
 
     /// `updateAverages`: recomputes every average from the parcels, in v1912's order.
     pub fn update(&mut self, am: &AveragingMesh, p: &Parcels) {
         let n = p.x.len();
-        let bary: Vec<Bary> = (0..n).map(|i| parcel_bary(p, i)).collect();
+        let sc = &mut self.scratch;
+        sc.bary.clear();
+        sc.bary.extend((0..n).map(|i| parcel_bary(p, i)));
         // Every average here is of the same kind (one averaging mesh): the parcel's triangle is
-        // looked up once for the twelve deposits and interpolations below.
-        let tris: Vec<[usize; 3]> = bary.iter().map(|b| self.volume.tri_of(am, b)).collect();
+        // looked up once for the deposits and interpolations below (and by the passes that read
+        // these averages before the parcels move again, see `Averages::parcel_tets`).
+        sc.tris.clear();
+        sc.tris.extend(sc.bary.iter().map(|b| self.volume.tri_of(am, b)));
+        // Per-parcel values in v1912's order of operations, computed once for the loops below.
+        sc.vol.clear();
+        sc.vol.extend(p.d.iter().map(|&d| particle_volume(d)));
+        sc.mass.clear();
+        sc.mass.extend((0..n).map(|i| p.n_particle[i] * (p.rho[i] * sc.vol[i])));
         self.volume.reset();
         self.radius.reset();
         self.rho.reset();
@@ -320,45 +331,39 @@ impl Averages {
         self.u_sqr.reset();
         self.frequency.reset();
         self.mass.reset();
-        let mut weight = Average::<f64>::new(am);
+        let weight = sc.weight.get_or_insert_with(|| Average::<f64>::new(am));
+        weight.reset();
 
-        for (i, (b, t)) in bary.iter().zip(&tris).enumerate() {
-            let vol = particle_volume(p.d[i]);
-            let m = p.n_particle[i] * (p.rho[i] * vol);
+        // The radius weight reads nothing averaged: it is deposited in the first sweep (each
+        // average still receives its deposits in parcel order, so the sums are the same).
+        for (i, (b, t)) in sc.bary.iter().zip(&sc.tris).enumerate() {
+            let (vol, m) = (sc.vol[i], sc.mass[i]);
             self.volume.add_in(am, b, t, p.n_particle[i] * vol);
             self.rho.add_in(am, b, t, m * p.rho[i]);
             self.u.add_in(am, b, t, p.u[i] * m);
             self.mass.add_in(am, b, t, m);
+            weight.add_in(am, b, t, p.n_particle[i] * vol.powf(2.0 / 3.0));
         }
         self.volume.average(am);
         self.mass.average(am);
         self.rho.average_by(am, &self.mass);
         self.u.average_by(am, &self.mass);
 
-        for (i, (b, t)) in bary.iter().zip(&tris).enumerate() {
+        for (i, (b, t)) in sc.bary.iter().zip(&sc.tris).enumerate() {
             let ub = self.u.interpolate_in(am, b, t);
-            let m = p.n_particle[i] * (p.rho[i] * particle_volume(p.d[i]));
             self.u_sqr
-                .add_in(am, b, t, m * (p.u[i] - ub).norm_squared());
+                .add_in(am, b, t, sc.mass[i] * (p.u[i] - ub).norm_squared());
         }
         self.u_sqr.average_by(am, &self.mass);
 
         // The radius starts as a copy of the volume fraction (v1912's assignment also refreshes
         // basic's gradient, which a copy already holds).
-        self.radius = self.volume.clone();
-        for (i, (b, t)) in bary.iter().zip(&tris).enumerate() {
-            weight.add_in(
-                am,
-                b,
-                t,
-                p.n_particle[i] * particle_volume(p.d[i]).powf(2.0 / 3.0),
-            );
-        }
+        self.radius.copy_from(&self.volume);
         weight.average(am);
-        self.radius.average_by(am, &weight);
+        self.radius.average_by(am, weight);
 
         weight.reset();
-        for (i, (b, t)) in bary.iter().zip(&tris).enumerate() {
+        for (i, (b, t)) in sc.bary.iter().zip(&sc.tris).enumerate() {
             let a = self.volume.interpolate_in(am, b, t);
             let r = self.radius.interpolate_in(am, b, t);
             let ub = self.u.interpolate_in(am, b, t);
@@ -369,8 +374,32 @@ impl Averages {
         }
         // v1912 divides by the frequency weight without finishing it first (no effect on one
         // processor: finishing only refreshes basic's gradient of the weight).
-        self.frequency.average_by(am, &weight);
+        self.frequency.average_by(am, weight);
+        sc.n_parcels = n;
     }
+
+    /// The parcels' tracking states and tet triangles of the last [`Averages::update`], for
+    /// passes that read the averages at the same parcels (unchanged positions) and would
+    /// otherwise look the triangles up again; `None` if `n` is not the number of parcels then.
+    pub fn parcel_tets(&self, n: usize) -> Option<(&[Bary], &[[usize; 3]])> {
+        let sc = &self.scratch;
+        (sc.n_parcels == n && sc.bary.len() == n).then_some((&sc.bary[..], &sc.tris[..]))
+    }
+}
+
+/// What [`Averages::update`] keeps between calls: its per-parcel arrays and the weight average,
+/// so that a step allocates nothing.
+#[derive(Clone, Debug, Default)]
+struct UpdateScratch {
+    bary: Vec<Bary>,
+    tris: Vec<[usize; 3]>,
+    /// Particle volume per parcel (m^3).
+    vol: Vec<f64>,
+    /// Parcel mass (kg).
+    mass: Vec<f64>,
+    weight: Option<Average<f64>>,
+    /// Parcels at the last update.
+    n_parcels: usize,
 }
 
 /// An average whose every stored value is `f` of the matching values of the inputs (v1912's
@@ -483,7 +512,18 @@ pub fn stochastic_isotropy(
     let one_by_sqrt_three = (1.0f64 / 3.0).sqrt();
     let n = p.x.len();
     debug_assert_eq!(order.len(), n);
-    let bary: Vec<Bary> = (0..n).map(|i| parcel_bary(p, i)).collect();
+    // The parcels have not moved since `avg` was updated (the usual case): its tet triangles are
+    // reused; otherwise they are looked up here.
+    let own: (Vec<Bary>, Vec<[usize; 3]>);
+    let (bary, tris) = match avg.parcel_tets(n) {
+        Some(bt) => bt,
+        None => {
+            let b: Vec<Bary> = (0..n).map(|i| parcel_bary(p, i)).collect();
+            let t = b.iter().map(|b| avg.volume.tri_of(am, b)).collect();
+            own = (b, t);
+            (&own.0[..], &own.1[..])
+        }
+    };
     let mut expo = one_by_tau_average(am, avg, ts);
     for f in expo.fields_mut() {
         for v in f.iter_mut() {
@@ -493,16 +533,16 @@ pub fn stochastic_isotropy(
     expo.average(am);
 
     for &i in order {
-        let b = &bary[i];
-        let x = expo.interpolate(am, b);
+        let (b, t) = (&bary[i], &tris[i]);
+        let x = expo.interpolate_in(am, b, t);
         if x < rnd.sample01() {
             // GCC evaluates a constructor's arguments right to left: z is drawn first.
             let rz = gauss.sample(rnd);
             let ry = gauss.sample(rnd);
             let rx = gauss.sample(rnd);
             let r = Vector3::new(rx, ry, rz);
-            let ub = avg.u.interpolate(am, b);
-            let u_rms = avg.u_sqr.interpolate(am, b).max(0.0).sqrt();
+            let ub = avg.u.interpolate_in(am, b, t);
+            let u_rms = avg.u_sqr.interpolate_in(am, b, t).max(0.0).sqrt();
             p.u[i] = ub + r * u_rms * one_by_sqrt_three;
         }
     }
@@ -510,24 +550,23 @@ pub fn stochastic_isotropy(
     let mass = |p: &Parcels, i: usize| p.n_particle[i] * (p.rho[i] * particle_volume(p.d[i]));
     let mut u_tilde = Average::<Vector3<f64>>::new(am);
     for &i in order {
-        let b = &bary[i];
-        u_tilde.add(am, b, p.u[i] * mass(p, i));
+        u_tilde.add_in(am, &bary[i], &tris[i], p.u[i] * mass(p, i));
     }
     u_tilde.average_by(am, &avg.mass);
     let mut u_tilde_sqr = Average::<f64>::new(am);
     for &i in order {
-        let b = &bary[i];
-        let ut = u_tilde.interpolate(am, b);
-        u_tilde_sqr.add(am, b, mass(p, i) * (p.u[i] - ut).norm_squared());
+        let (b, t) = (&bary[i], &tris[i]);
+        let ut = u_tilde.interpolate_in(am, b, t);
+        u_tilde_sqr.add_in(am, b, t, mass(p, i) * (p.u[i] - ut).norm_squared());
     }
     u_tilde_sqr.average_by(am, &avg.mass);
 
     for &i in order {
-        let b = &bary[i];
-        let ub = avg.u.interpolate(am, b);
-        let u_rms = avg.u_sqr.interpolate(am, b).max(0.0).sqrt();
-        let ut = u_tilde.interpolate(am, b);
-        let ut_rms = u_tilde_sqr.interpolate(am, b).max(0.0).sqrt();
+        let (b, t) = (&bary[i], &tris[i]);
+        let ub = avg.u.interpolate_in(am, b, t);
+        let u_rms = avg.u_sqr.interpolate_in(am, b, t).max(0.0).sqrt();
+        let ut = u_tilde.interpolate_in(am, b, t);
+        let ut_rms = u_tilde_sqr.interpolate_in(am, b, t).max(0.0).sqrt();
         p.u[i] = ub + (p.u[i] - ut) * u_rms / ut_rms.max(SMALL);
     }
 }

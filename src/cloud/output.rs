@@ -231,6 +231,9 @@ pub fn read_state_file(
 pub struct InfoScratch {
     theta: Vec<f64>,
     count: Vec<u32>,
+    /// Per patch, its first matching `localInteraction` entry: matched once per run, since
+    /// matching compiles the entry's regular expression.
+    entry_of: Option<Vec<Option<usize>>>,
 }
 
 /// `cloud_info`'s inputs that do not change during a run.
@@ -334,10 +337,16 @@ pub fn cloud_info(
         PatchInteraction::Local(entries) => {
             // One block per entry (named as written, a pattern included), summed over the patches
             // whose first matching entry it is.
+            let entry_of = scratch.entry_of.get_or_insert_with(|| {
+                ctx.patch_names
+                    .iter()
+                    .map(|pn| ctx.interaction.entry_for(pn))
+                    .collect()
+            });
             for (k, (name, _)) in entries.iter().enumerate() {
                 let mut sums = (0, 0.0, 0, 0.0);
-                for (pi, pn) in ctx.patch_names.iter().enumerate() {
-                    if ctx.interaction.entry_for(pn) == Some(k) {
+                for (pi, e) in entry_of.iter().enumerate() {
+                    if *e == Some(k) {
                         sums.0 += fates.n_escape[pi];
                         sums.1 += fates.mass_escape[pi];
                         sums.2 += fates.n_stick[pi];
