@@ -460,30 +460,33 @@ impl<T: FieldValue> Average<T> {
     /// [`Average::add`] with the parcel's triangle `tri` from [`Average::tri_of`].
     #[inline(always)]
     pub fn add_in(&mut self, am: &AveragingMesh, b: &Bary, tri: &[usize; 3], value: T) {
-        let c = b.cell;
-        match self.kind {
-            AveragingKind::Basic => {
-                self.fields[0][c] += value / am.cell_volumes[c];
-            }
-            AveragingKind::Dual => {
-                let y = &b.coords;
-                self.fields[0][c] += value * y[0] / (0.25 * am.cell_volumes[c]);
-                for k in 0..3 {
-                    let p = tri[k];
-                    self.fields[1][p] += value * y[k + 1] / (0.25 * am.dual_volumes[p]);
-                }
-            }
-            AveragingKind::Moment => {
-                let delta = am.delta(b, tri);
-                let v = value / am.cell_volumes[c];
-                // v * delta / scale: OpenFOAM's Type * vector product.
-                let m = T::times_vector(v, &delta) / am.scale[c];
-                let dv = T::tensor_dot_grad(&am.transform[c], &m);
-                self.fields[0][c] += v;
-                for i in 0..3 {
-                    self.fields[i + 1][c] += v + T::grad_row(&dv, i);
-                }
-            }
+        self.deposit(am).add(b, tri, value);
+    }
+
+    /// A view for a run of deposits (the arrays taken out of the average once, not at every
+    /// deposit): [`Deposit::add`] is [`Average::add_in`].
+    #[inline(always)]
+    pub fn deposit<'a, 'm>(&'a mut self, am: &'a AveragingMesh<'m>) -> Deposit<'a, 'm, T> {
+        let mut it = self.fields.iter_mut();
+        let mut next = || it.next().map_or(&mut [][..], |v| &mut v[..]);
+        let f = [next(), next(), next(), next()];
+        Deposit {
+            am,
+            kind: self.kind,
+            cell_volumes: &am.cell_volumes,
+            dual_volumes: &am.dual_volumes,
+            f,
+        }
+    }
+
+    /// A view for a run of interpolations: [`Values::at`] is [`Average::interpolate_in`].
+    #[inline(always)]
+    pub fn values<'a, 'm>(&'a self, am: &'a AveragingMesh<'m>) -> Values<'a, 'm, T> {
+        let f = |k: usize| self.fields.get(k).map_or(&[][..], |v| &v[..]);
+        Values {
+            am,
+            kind: self.kind,
+            f: [f(0), f(1), f(2), f(3)],
         }
     }
 
@@ -528,20 +531,7 @@ impl<T: FieldValue> Average<T> {
     /// [`Average::interpolate`] with the parcel's triangle `tri` from [`Average::tri_of`].
     #[inline(always)]
     pub fn interpolate_in(&self, am: &AveragingMesh, b: &Bary, tri: &[usize; 3]) -> T {
-        let c = b.cell;
-        match self.kind {
-            AveragingKind::Basic => self.fields[0][c],
-            AveragingKind::Dual => {
-                let y = &b.coords;
-                let d = &self.fields[1];
-                self.fields[0][c] * y[0] + d[tri[0]] * y[1] + d[tri[1]] * y[2] + d[tri[2]] * y[3]
-            }
-            AveragingKind::Moment => {
-                let delta = am.delta(b, tri);
-                let g = self.moment_rows(c);
-                self.fields[0][c] + T::grad_dot(&g, &(delta / am.scale[c]))
-            }
-        }
+        self.values(am).at(b, tri)
     }
 
     /// The gradient of the average at the parcel `b` (value units per m).
@@ -601,6 +591,80 @@ impl<T: FieldValue> Average<T> {
         }
         for (gc, &v) in g.iter_mut().zip(&am.cell_volumes) {
             *gc /= v;
+        }
+    }
+}
+
+/// An [`Average`]'s arrays borrowed for a run of deposits ([`Average::deposit`]).
+pub struct Deposit<'a, 'm, T: FieldValue> {
+    am: &'a AveragingMesh<'m>,
+    kind: AveragingKind,
+    cell_volumes: &'a [f64],
+    dual_volumes: &'a [f64],
+    /// The average's value arrays (unused ones empty).
+    f: [&'a mut [T]; 4],
+}
+
+impl<T: FieldValue> Deposit<'_, '_, T> {
+    /// Deposits `value` at the parcel `b` with its tet triangle `tri` ([`Average::add_in`]).
+    #[inline(always)]
+    pub fn add(&mut self, b: &Bary, tri: &[usize; 3], value: T) {
+        let c = b.cell;
+        match self.kind {
+            AveragingKind::Basic => {
+                self.f[0][c] += value / self.cell_volumes[c];
+            }
+            AveragingKind::Dual => {
+                let y = &b.coords;
+                self.f[0][c] += value * y[0] / (0.25 * self.cell_volumes[c]);
+                for k in 0..3 {
+                    let p = tri[k];
+                    self.f[1][p] += value * y[k + 1] / (0.25 * self.dual_volumes[p]);
+                }
+            }
+            AveragingKind::Moment => {
+                let am = self.am;
+                let delta = am.delta(b, tri);
+                let v = value / self.cell_volumes[c];
+                // v * delta / scale: OpenFOAM's Type * vector product.
+                let m = T::times_vector(v, &delta) / am.scale[c];
+                let dv = T::tensor_dot_grad(&am.transform[c], &m);
+                self.f[0][c] += v;
+                for i in 0..3 {
+                    self.f[i + 1][c] += v + T::grad_row(&dv, i);
+                }
+            }
+        }
+    }
+}
+
+/// An [`Average`]'s arrays borrowed for a run of interpolations ([`Average::values`]).
+pub struct Values<'a, 'm, T: FieldValue> {
+    am: &'a AveragingMesh<'m>,
+    kind: AveragingKind,
+    /// The average's value arrays (unused ones empty).
+    f: [&'a [T]; 4],
+}
+
+impl<T: FieldValue> Values<'_, '_, T> {
+    /// The average at the parcel `b` with its tet triangle `tri` ([`Average::interpolate_in`]).
+    #[inline(always)]
+    pub fn at(&self, b: &Bary, tri: &[usize; 3]) -> T {
+        let c = b.cell;
+        match self.kind {
+            AveragingKind::Basic => self.f[0][c],
+            AveragingKind::Dual => {
+                let y = &b.coords;
+                let d = self.f[1];
+                self.f[0][c] * y[0] + d[tri[0]] * y[1] + d[tri[1]] * y[2] + d[tri[2]] * y[3]
+            }
+            AveragingKind::Moment => {
+                let am = self.am;
+                let delta = am.delta(b, tri);
+                let d = self.f[0][c];
+                let g = T::grad_rows(self.f[1][c] - d, self.f[2][c] - d, self.f[3][c] - d);
+                d + T::grad_dot(&g, &(delta / am.scale[c]))
+            }
         }
     }
 }

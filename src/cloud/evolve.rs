@@ -67,6 +67,29 @@ impl<T: super::interpolation::FieldValue> CarrierField<T> {
         }
     }
 
+    /// [`CarrierField::at`] with the parcel's tet triangle `tri` (`TetTris::tri_of`) looked up
+    /// by the caller, once for several fields.
+    #[inline]
+    pub fn at_tri(&self, b: &super::track::Bary, tri: &[usize; 3]) -> T {
+        match self.scheme {
+            Some(Interpolation::CellPoint) => {
+                let y = &b.coords;
+                let pts = &self.points;
+                self.cells[b.cell] * y[0]
+                    + pts[tri[0]] * y[1]
+                    + pts[tri[1]] * y[2]
+                    + pts[tri[2]] * y[3]
+            }
+            _ => self.cells[b.cell],
+        }
+    }
+
+    /// True if reading this field needs the parcel's tet triangle (`cellPoint`).
+    #[inline]
+    pub fn needs_tri(&self) -> bool {
+        self.scheme == Some(Interpolation::CellPoint)
+    }
+
     /// The value at a parcel in tet `b`.
     #[inline]
     pub fn at(&self, tris: &TetTris, b: &super::track::Bary) -> T {

@@ -750,19 +750,51 @@ fn phi12(x: f64) -> (f64, f64) {
     if x.abs() < 1.0 {
         // The closed forms cancel for small x: sum the series (-x)^k / (k+1)! and / (k+2)!; 20
         // terms reach round-off below |x| = 1.
-        let (mut t1, mut t2) = (1.0, 0.5);
-        let (mut s1, mut s2) = (0.0, 0.0);
-        for k in 0..20 {
-            s1 += t1;
-            s2 += t2;
-            t1 *= -x / (k as f64 + 2.0);
-            t2 *= -x / (k as f64 + 3.0);
-        }
-        (s1, s2)
+        phi12_series(x)
     } else {
         let e = -(-x).exp_m1();
         (e / x, (x - e) / (x * x))
     }
+}
+
+/// The two series of [`phi12`], lane by lane in one SSE2 register (x86_64): the same IEEE
+/// operations as the scalar loop below, so the same bits, with half the divisions issued.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn phi12_series(x: f64) -> (f64, f64) {
+    use std::arch::x86_64::{
+        _mm_add_pd, _mm_div_pd, _mm_mul_pd, _mm_set_pd, _mm_set1_pd, _mm_setzero_pd, _mm_storeu_pd,
+    };
+    // SAFETY: SSE2 is part of the x86_64 baseline; the intrinsics only compute on registers and
+    // the store writes two f64 into a local array of two.
+    unsafe {
+        let mx = _mm_set1_pd(-x);
+        // Lane 0: phi1's series (t1, k + 2); lane 1: phi2's (t2, k + 3).
+        let mut t = _mm_set_pd(0.5, 1.0);
+        let mut s = _mm_setzero_pd();
+        for k in 0..20 {
+            s = _mm_add_pd(s, t);
+            let kf = k as f64;
+            t = _mm_mul_pd(t, _mm_div_pd(mx, _mm_set_pd(kf + 3.0, kf + 2.0)));
+        }
+        let mut out = [0.0; 2];
+        _mm_storeu_pd(out.as_mut_ptr(), s);
+        (out[0], out[1])
+    }
+}
+
+/// The two series of [`phi12`], term by term.
+#[cfg(not(target_arch = "x86_64"))]
+fn phi12_series(x: f64) -> (f64, f64) {
+    let (mut t1, mut t2) = (1.0, 0.5);
+    let (mut s1, mut s2) = (0.0, 0.0);
+    for k in 0..20 {
+        s1 += t1;
+        s2 += t2;
+        t1 *= -x / (k as f64 + 2.0);
+        t2 *= -x / (k as f64 + 3.0);
+    }
+    (s1, s2)
 }
 
 impl Motion<'_, '_> {
@@ -779,12 +811,18 @@ impl Motion<'_, '_> {
     ) -> Coeffs {
         let c = pf.carrier;
         let cell = b.cell;
-        let mut rhoc = c.rho.at(pf.tris, b);
+        // The tet triangle is looked up once for every cellPoint field read here.
+        let needs_tri = c.rho.needs_tri()
+            || c.u.needs_tri()
+            || c.mu.needs_tri()
+            || c.du_dt.as_ref().is_some_and(|f| f.needs_tri());
+        let tri = if needs_tri { pf.tris.tri_of(b) } else { [0; 3] };
+        let mut rhoc = c.rho.at_tri(b, &tri);
         if rhoc < pf.rho_min {
             rhoc = pf.rho_min;
         }
-        let mut uc = c.u.at(pf.tris, b);
-        let muc = c.mu.at(pf.tris, b);
+        let mut uc = c.u.at_tri(b, &tri);
+        let muc = c.mu.at_tri(b, &tri);
         if pf.cell_value_source_correction {
             uc += sink.u_trans(cell) / (rhoc * pf.cell_volumes[cell]);
         }
@@ -798,7 +836,7 @@ impl Motion<'_, '_> {
         let du_dt = || {
             c.du_dt
                 .as_ref()
-                .map_or_else(Vector3::zeros, |f| f.at(pf.tris, b))
+                .map_or_else(Vector3::zeros, |f| f.at_tri(b, &tri))
         };
         for f in pf.forces {
             if !pf.coupled_forces && f.coupled() {
@@ -921,23 +959,26 @@ impl Motion<'_, '_> {
                 break;
             }
             let l = self.cell_length[cell];
-            let chord_of = |h: f64| {
-                let (p1, p2) = phi12(b * h);
-                u * (h * p1) + a * (h * h * p2)
-            };
+            let chord_of = |h: f64, (p1, p2): (f64, f64)| u * (h * p1) + a * (h * h * p2);
+            // phi12 of the sub-step is computed once per trial length and reused for the chord
+            // and, when the whole sub-step is done, for the velocity (same arguments, same bits).
+            let mut ph = phi12(b * h);
+            let mut chord = chord_of(h, ph);
             for _ in 0..3 {
-                let ls = chord_of(h).norm();
+                let ls = chord.norm();
                 if ls <= self.max_co * l {
                     break;
                 }
                 h *= self.max_co * l / ls;
+                ph = phi12(b * h);
+                chord = chord_of(h, ph);
             }
-            let chord = chord_of(h) - self.deviation(&s.bary);
+            let chord = chord - self.deviation(&s.bary);
             let r = self.tracker.track(&mut s.bary, chord, h / dt, stats);
             let done = if r == 0.0 { h } else { (1.0 - r) * h };
             t += done;
             s.age += done;
-            let (p1, _) = phi12(b * done);
+            let p1 = if done == h { ph.0 } else { phi12(b * done).0 };
             let du = (a - u * b) * (done * p1);
             s.u = u + du;
             self.exchange(pf, s, cell, du, k, done, sink);
@@ -1141,6 +1182,27 @@ impl Motion<'_, '_> {
 #[cfg(test)]
 mod forced_tests {
     use super::phi12;
+
+    /// The series (SSE2 lanes on x86_64) gives the bits of the plain scalar loop.
+    #[test]
+    fn phi_series_is_the_scalar_loop() {
+        for x in [0.0, 1e-12, -3e-7, 2.5e-4, 0.01, -0.3, 0.731, 0.999_999] {
+            let (mut t1, mut t2) = (1.0, 0.5);
+            let (mut s1, mut s2) = (0.0_f64, 0.0_f64);
+            for k in 0..20 {
+                s1 += t1;
+                s2 += t2;
+                t1 *= -x / (k as f64 + 2.0);
+                t2 *= -x / (k as f64 + 3.0);
+            }
+            let (p1, p2) = super::phi12_series(x);
+            assert_eq!(
+                (p1.to_bits(), p2.to_bits()),
+                (s1.to_bits(), s2.to_bits()),
+                "x = {x}"
+            );
+        }
+    }
 
     /// phi1, phi2 against accurate references (expm1; the alternating series of phi2 below 1),
     /// on both sides of the switch to the short series.

@@ -318,63 +318,104 @@ impl Averages {
         // looked up once for the deposits and interpolations below (and by the passes that read
         // these averages before the parcels move again, see `Averages::parcel_tets`).
         sc.tris.clear();
-        sc.tris.extend(sc.bary.iter().map(|b| self.volume.tri_of(am, b)));
+        sc.tris
+            .extend(sc.bary.iter().map(|b| self.volume.tri_of(am, b)));
         // Per-parcel values in v1912's order of operations, computed once for the loops below.
         sc.vol.clear();
         sc.vol.extend(p.d.iter().map(|&d| particle_volume(d)));
         sc.mass.clear();
-        sc.mass.extend((0..n).map(|i| p.n_particle[i] * (p.rho[i] * sc.vol[i])));
-        self.volume.reset();
-        self.radius.reset();
-        self.rho.reset();
-        self.u.reset();
-        self.u_sqr.reset();
-        self.frequency.reset();
-        self.mass.reset();
+        sc.mass
+            .extend((0..n).map(|i| p.n_particle[i] * (p.rho[i] * sc.vol[i])));
+        // vol^(2/3) per parcel: a pure function of the diameter, so kept from the last update
+        // where the parcel at the same index has the same diameter (bit for bit).
+        sc.w23_d.resize(n, f64::NAN);
+        sc.w23.resize(n, 0.0);
+        for (i, &v) in sc.vol.iter().enumerate() {
+            if sc.w23_d[i].to_bits() != p.d[i].to_bits() {
+                sc.w23_d[i] = p.d[i];
+                sc.w23[i] = v.powf(2.0 / 3.0);
+            }
+        }
         let weight = sc.weight.get_or_insert_with(|| Average::<f64>::new(am));
-        weight.reset();
+        let Averages {
+            volume,
+            rho,
+            u,
+            u_sqr,
+            radius,
+            frequency,
+            mass,
+            ..
+        } = self;
+        let (bary, tris) = (&sc.bary[..], &sc.tris[..]);
+        let (vol, pm, w23) = (&sc.vol[..], &sc.mass[..], &sc.w23[..]);
 
-        // The radius weight reads nothing averaged: it is deposited in the first sweep (each
-        // average still receives its deposits in parcel order, so the sums are the same).
-        for (i, (b, t)) in sc.bary.iter().zip(&sc.tris).enumerate() {
-            let (vol, m) = (sc.vol[i], sc.mass[i]);
-            self.volume.add_in(am, b, t, p.n_particle[i] * vol);
-            self.rho.add_in(am, b, t, m * p.rho[i]);
-            self.u.add_in(am, b, t, p.u[i] * m);
-            self.mass.add_in(am, b, t, m);
-            weight.add_in(am, b, t, p.n_particle[i] * vol.powf(2.0 / 3.0));
-        }
-        self.volume.average(am);
-        self.mass.average(am);
-        self.rho.average_by(am, &self.mass);
-        self.u.average_by(am, &self.mass);
+        // Each average receives its deposits in parcel order, whichever thread makes them, so the
+        // sums are the same for any thread count. The radius weight reads nothing averaged: it is
+        // deposited in the first sweep.
+        rayon::join(
+            || {
+                volume.reset();
+                rho.reset();
+                mass.reset();
+                weight.reset();
+                let (mut dv, mut dr) = (volume.deposit(am), rho.deposit(am));
+                let (mut dm, mut dw) = (mass.deposit(am), weight.deposit(am));
+                for (i, (b, t)) in bary.iter().zip(tris).enumerate() {
+                    dv.add(b, t, p.n_particle[i] * vol[i]);
+                    dr.add(b, t, pm[i] * p.rho[i]);
+                    dm.add(b, t, pm[i]);
+                    dw.add(b, t, p.n_particle[i] * w23[i]);
+                }
+                volume.average(am);
+                mass.average(am);
+                rho.average_by(am, mass);
+                // The radius starts as a copy of the volume fraction (v1912's assignment also
+                // refreshes basic's gradient, which a copy already holds).
+                radius.copy_from(volume);
+                weight.average(am);
+                radius.average_by(am, weight);
+            },
+            || {
+                u.reset();
+                let mut du = u.deposit(am);
+                for (i, (b, t)) in bary.iter().zip(tris).enumerate() {
+                    du.add(b, t, p.u[i] * pm[i]);
+                }
+            },
+        );
+        u.average_by(am, mass);
 
-        for (i, (b, t)) in sc.bary.iter().zip(&sc.tris).enumerate() {
-            let ub = self.u.interpolate_in(am, b, t);
-            self.u_sqr
-                .add_in(am, b, t, sc.mass[i] * (p.u[i] - ub).norm_squared());
-        }
-        self.u_sqr.average_by(am, &self.mass);
-
-        // The radius starts as a copy of the volume fraction (v1912's assignment also refreshes
-        // basic's gradient, which a copy already holds).
-        self.radius.copy_from(&self.volume);
-        weight.average(am);
-        self.radius.average_by(am, weight);
-
-        weight.reset();
-        for (i, (b, t)) in sc.bary.iter().zip(&sc.tris).enumerate() {
-            let a = self.volume.interpolate_in(am, b, t);
-            let r = self.radius.interpolate_in(am, b, t);
-            let ub = self.u.interpolate_in(am, b, t);
-            let s = 0.5 * p.d[i] + r;
-            let f = 0.75 * a / (r * r * r) * (s * s) * (p.u[i] - ub).norm();
-            self.frequency.add_in(am, b, t, p.n_particle[i] * f * f);
-            weight.add_in(am, b, t, p.n_particle[i] * f);
-        }
-        // v1912 divides by the frequency weight without finishing it first (no effect on one
-        // processor: finishing only refreshes basic's gradient of the weight).
-        self.frequency.average_by(am, weight);
+        let (u, mass, volume, radius) = (&*u, &*mass, &*volume, &*radius);
+        rayon::join(
+            || {
+                u_sqr.reset();
+                let (vu, mut du2) = (u.values(am), u_sqr.deposit(am));
+                for (i, (b, t)) in bary.iter().zip(tris).enumerate() {
+                    let ub = vu.at(b, t);
+                    du2.add(b, t, pm[i] * (p.u[i] - ub).norm_squared());
+                }
+                u_sqr.average_by(am, mass);
+            },
+            || {
+                frequency.reset();
+                weight.reset();
+                let (va, vr, vu) = (volume.values(am), radius.values(am), u.values(am));
+                let (mut df, mut dw) = (frequency.deposit(am), weight.deposit(am));
+                for (i, (b, t)) in bary.iter().zip(tris).enumerate() {
+                    let a = va.at(b, t);
+                    let r = vr.at(b, t);
+                    let ub = vu.at(b, t);
+                    let s = 0.5 * p.d[i] + r;
+                    let f = 0.75 * a / (r * r * r) * (s * s) * (p.u[i] - ub).norm();
+                    df.add(b, t, p.n_particle[i] * f * f);
+                    dw.add(b, t, p.n_particle[i] * f);
+                }
+                // v1912 divides by the frequency weight without finishing it first (no effect on
+                // one processor: finishing only refreshes basic's gradient of the weight).
+                frequency.average_by(am, weight);
+            },
+        );
         sc.n_parcels = n;
     }
 
@@ -398,6 +439,10 @@ struct UpdateScratch {
     /// Parcel mass (kg).
     mass: Vec<f64>,
     weight: Option<Average<f64>>,
+    /// The diameter (m) `w23` was computed from, per parcel index.
+    w23_d: Vec<f64>,
+    /// Particle volume to the power 2/3 (m^2).
+    w23: Vec<f64>,
     /// Parcels at the last update.
     n_parcels: usize,
 }
@@ -532,41 +577,45 @@ pub fn stochastic_isotropy(
     }
     expo.average(am);
 
+    let (vx, vu, vu2) = (expo.values(am), avg.u.values(am), avg.u_sqr.values(am));
     for &i in order {
         let (b, t) = (&bary[i], &tris[i]);
-        let x = expo.interpolate_in(am, b, t);
+        let x = vx.at(b, t);
         if x < rnd.sample01() {
             // GCC evaluates a constructor's arguments right to left: z is drawn first.
             let rz = gauss.sample(rnd);
             let ry = gauss.sample(rnd);
             let rx = gauss.sample(rnd);
             let r = Vector3::new(rx, ry, rz);
-            let ub = avg.u.interpolate_in(am, b, t);
-            let u_rms = avg.u_sqr.interpolate_in(am, b, t).max(0.0).sqrt();
+            let ub = vu.at(b, t);
+            let u_rms = vu2.at(b, t).max(0.0).sqrt();
             p.u[i] = ub + r * u_rms * one_by_sqrt_three;
         }
     }
 
     let mass = |p: &Parcels, i: usize| p.n_particle[i] * (p.rho[i] * particle_volume(p.d[i]));
     let mut u_tilde = Average::<Vector3<f64>>::new(am);
+    let mut dut = u_tilde.deposit(am);
     for &i in order {
-        u_tilde.add_in(am, &bary[i], &tris[i], p.u[i] * mass(p, i));
+        dut.add(&bary[i], &tris[i], p.u[i] * mass(p, i));
     }
     u_tilde.average_by(am, &avg.mass);
     let mut u_tilde_sqr = Average::<f64>::new(am);
+    let (vut, mut dut2) = (u_tilde.values(am), u_tilde_sqr.deposit(am));
     for &i in order {
         let (b, t) = (&bary[i], &tris[i]);
-        let ut = u_tilde.interpolate_in(am, b, t);
-        u_tilde_sqr.add_in(am, b, t, mass(p, i) * (p.u[i] - ut).norm_squared());
+        let ut = vut.at(b, t);
+        dut2.add(b, t, mass(p, i) * (p.u[i] - ut).norm_squared());
     }
     u_tilde_sqr.average_by(am, &avg.mass);
 
+    let (vut, vut2) = (u_tilde.values(am), u_tilde_sqr.values(am));
     for &i in order {
         let (b, t) = (&bary[i], &tris[i]);
-        let ub = avg.u.interpolate_in(am, b, t);
-        let u_rms = avg.u_sqr.interpolate_in(am, b, t).max(0.0).sqrt();
-        let ut = u_tilde.interpolate_in(am, b, t);
-        let ut_rms = u_tilde_sqr.interpolate_in(am, b, t).max(0.0).sqrt();
+        let ub = vu.at(b, t);
+        let u_rms = vu2.at(b, t).max(0.0).sqrt();
+        let ut = vut.at(b, t);
+        let ut_rms = vut2.at(b, t).max(0.0).sqrt();
         p.u[i] = ub + (p.u[i] - ut) * u_rms / ut_rms.max(SMALL);
     }
 }
