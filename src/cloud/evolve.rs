@@ -200,6 +200,15 @@ pub fn gather(
     order: Option<&[usize]>,
     sources: &mut Sources,
 ) {
+    // Storage order with no injection moves (the default mode records none): the blocks already
+    // hold the sub-steps parcel after parcel, in order, so they are added as they stand.
+    if order.is_none() && scratch.blocks.iter().flatten().all(|c| c.pass == 1) {
+        for c in scratch.blocks.iter().flatten() {
+            sources.u_trans[c.cell as usize] += c.u_trans;
+            sources.u_coeff[c.cell as usize] += c.u_coeff;
+        }
+        return;
+    }
     scratch.flat.clear();
     for b in &scratch.blocks {
         scratch.flat.extend_from_slice(b);

@@ -247,6 +247,9 @@ pub struct MoveScratch {
     states: Vec<MoveState>,
     fates: Vec<Fates>,
     stats: Vec<TrackStats>,
+    /// `move_corrected`: velocities (m/s) and ages (s) before the pass.
+    u_old: Vec<Vector3<f64>>,
+    age_old: Vec<f64>,
 }
 
 /// What the motion needs besides the parcels: the tracker, the per-patch interactions and the
@@ -545,8 +548,11 @@ impl<'t, 'm> Motion<'t, 'm> {
         stats: &mut TrackStats,
         scratch: &mut MoveScratch,
     ) {
-        let u_old = p.u.clone();
-        let age_old = p.age.clone();
+        // The old velocities and ages are kept in the scratch (no allocation per pass).
+        let mut u_old = std::mem::take(&mut scratch.u_old);
+        let mut age_old = std::mem::take(&mut scratch.age_old);
+        u_old.clone_from(&p.u);
+        age_old.clone_from(&p.age);
         p.u.copy_from_slice(u_correct);
         let gravity = self.gravity.take();
         self.move_all(p, dt, p.len(), &[], keep, fates, stats, scratch);
@@ -556,6 +562,8 @@ impl<'t, 'm> Motion<'t, 'm> {
             p.u[i] = u_old[i] + u_correct[i] * s.bary.step_fraction;
             p.age[i] = age_old[i];
         }
+        scratch.u_old = u_old;
+        scratch.age_old = age_old;
         p.u_correct.copy_from_slice(u_correct);
     }
 

@@ -22,6 +22,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use nalgebra::Vector3;
+use rayon::prelude::*;
 
 use crate::foam::{self, Dict, FoamError, FoamResult};
 
@@ -610,14 +611,15 @@ pub fn stochastic_isotropy(
     u_tilde_sqr.average_by(am, &avg.mass);
 
     let (vut, vut2) = (u_tilde.values(am), u_tilde_sqr.values(am));
-    for &i in order {
+    // Each parcel's new velocity reads only the averages and itself: parallel, any order.
+    p.u.par_iter_mut().enumerate().for_each(|(i, u)| {
         let (b, t) = (&bary[i], &tris[i]);
         let ub = vu.at(b, t);
         let u_rms = vu2.at(b, t).max(0.0).sqrt();
         let ut = vut.at(b, t);
         let ut_rms = vut2.at(b, t).max(0.0).sqrt();
-        p.u[i] = ub + (p.u[i] - ut) * u_rms / ut_rms.max(SMALL);
-    }
+        *u = ub + (*u - ut) * u_rms / ut_rms.max(SMALL);
+    });
 }
 
 #[cfg(test)]
