@@ -162,9 +162,64 @@ pub struct Fates {
     pub system_escape: u64,
     /// Mass of those hits (kg).
     pub system_escape_mass: f64,
+    /// When set, the counts go here as events (in the order they happen) instead of into the
+    /// counters: a parallel work item's events are replayed into its block's counters in order
+    /// ([`Fates::replay`]), so the sums do not depend on how the blocks are split.
+    log: Option<Vec<FateEvent>>,
+}
+
+/// One counted fate (see [`Fates::replay`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum FateEvent {
+    /// A hit of a patch that is neither a wall nor a constraint, of the parcel mass (kg).
+    System(f64),
+    /// Stuck on the patch, with the mass (kg).
+    Stick(usize, f64),
+    /// Escaped through the patch, with the mass (kg).
+    Escape(usize, f64),
 }
 
 impl Fates {
+    /// Counters that record their events only (see [`Fates::replay`]).
+    fn logging() -> Fates {
+        Fates {
+            log: Some(Vec::new()),
+            ..Fates::default()
+        }
+    }
+
+    /// Counts one event (into the log, if logging).
+    #[inline]
+    fn count(&mut self, e: FateEvent) {
+        if let Some(log) = &mut self.log {
+            log.push(e);
+            return;
+        }
+        match e {
+            FateEvent::System(m) => {
+                self.system_escape += 1;
+                self.system_escape_mass += m;
+            }
+            FateEvent::Stick(p, m) => {
+                self.n_stick[p] += 1;
+                self.mass_stick[p] += m;
+            }
+            FateEvent::Escape(p, m) => {
+                if let Some(n) = self.n_escape.get_mut(p) {
+                    *n += 1;
+                    self.mass_escape[p] += m;
+                }
+            }
+        }
+    }
+
+    /// Counts the events `other` logged, in their order.
+    fn replay(&mut self, other: &Fates) {
+        for &e in other.log.iter().flatten() {
+            self.count(e);
+        }
+    }
+
     /// Zero counters for `n` patches.
     pub fn new(n: usize) -> Fates {
         Fates {
@@ -174,6 +229,7 @@ impl Fates {
             mass_stick: vec![0.0; n],
             system_escape: 0,
             system_escape_mass: 0.0,
+            log: None,
         }
     }
 
@@ -208,6 +264,9 @@ impl Fates {
         self.mass_stick.iter_mut().for_each(|v| *v = 0.0);
         self.system_escape = 0;
         self.system_escape_mass = 0.0;
+        if let Some(log) = &mut self.log {
+            log.clear();
+        }
     }
 }
 
@@ -237,9 +296,14 @@ pub struct MoveState {
     pub n_particle: f64,
 }
 
-/// Parcels moved per work item: results do not depend on how the items are spread over threads,
-/// since fates are summed per item and the items' sums added in item order.
+/// Parcels per fate block: the fates of a block's parcels are summed in parcel order, and the
+/// blocks' sums added in block order, so results do not depend on how the work is spread over
+/// threads (this size is part of the summation order: changing it changes escaped-mass bits).
 const CHUNK: usize = 1024;
+
+/// Parcels moved per parallel work item (a divisor of [`CHUNK`]): items log their fates, which
+/// are replayed into their block's counters in order.
+const ITEM: usize = 256;
 
 /// Scratch space of [`Motion::move_all`], reused across steps.
 #[derive(Default)]
@@ -247,6 +311,8 @@ pub struct MoveScratch {
     states: Vec<MoveState>,
     fates: Vec<Fates>,
     stats: Vec<TrackStats>,
+    /// Counters of one fate block while the items' logs are replayed.
+    block: Fates,
     /// `move_corrected`: velocities (m/s) and ages (s) before the pass.
     u_old: Vec<Vector3<f64>>,
     age_old: Vec<f64>,
@@ -357,8 +423,7 @@ impl<'t, 'm> Motion<'t, 'm> {
         let mesh = self.tracker.mesh();
         let kind = mesh.patches.get(patch).map_or("patch", |p| p.kind.as_str());
         if kind != "wall" && !is_constraint(kind) {
-            fates.system_escape += 1;
-            fates.system_escape_mass += mass;
+            fates.count(FateEvent::System(mass));
         }
         match self
             .interaction
@@ -368,23 +433,18 @@ impl<'t, 'm> Motion<'t, 'm> {
         {
             Interaction::Rebound { e, mu } => (true, true, rebound(u, normal, e, mu)),
             Interaction::Stick => {
-                fates.n_stick[patch] += 1;
-                fates.mass_stick[patch] += mass;
+                fates.count(FateEvent::Stick(patch, mass));
                 (true, false, Vector3::zeros())
             }
             Interaction::Escape => {
-                fates.n_escape[patch] += 1;
-                fates.mass_escape[patch] += mass;
+                fates.count(FateEvent::Escape(patch, mass));
                 (false, false, Vector3::zeros())
             }
             Interaction::None => match kind {
                 "symmetry" | "symmetryPlane" => (true, true, u - 2.0 * u.dot(&normal) * normal),
                 "wall" => (true, true, u),
                 _ => {
-                    if let Some(n) = fates.n_escape.get_mut(patch) {
-                        *n += 1;
-                        fates.mass_escape[patch] += mass;
-                    }
+                    fates.count(FateEvent::Escape(patch, mass));
                     (false, false, u)
                 }
             },
@@ -482,18 +542,12 @@ impl<'t, 'm> Motion<'t, 'm> {
         let n = p.len();
         scratch.states.clear();
         scratch.states.extend((0..n).map(|i| Self::state(p, i)));
-        let n_chunks = n.div_ceil(CHUNK);
-        let n_patches = fates.n_escape.len();
-        scratch
-            .fates
-            .resize_with(n_chunks, || Fates::new(n_patches));
-        scratch.fates.iter_mut().for_each(Fates::clear);
-        scratch.stats.clear();
-        scratch.stats.resize(n_chunks, TrackStats::default());
+        let n_items = n.div_ceil(ITEM);
+        Self::prepare_items(scratch, n_items);
         let work =
             |(c, ((states, f), st)): (usize, ((&mut [MoveState], &mut Fates), &mut TrackStats))| {
                 for (k, s) in states.iter_mut().enumerate() {
-                    let i = c * CHUNK + k;
+                    let i = c * ITEM + k;
                     let mut track_time = dt;
                     if i >= n_old {
                         let tt = since_inj[i - n_old];
@@ -513,22 +567,21 @@ impl<'t, 'm> Motion<'t, 'm> {
             };
         scratch
             .states
-            .par_chunks_mut(CHUNK)
+            .par_chunks_mut(ITEM)
             .zip(scratch.fates.par_iter_mut())
             .zip(scratch.stats.par_iter_mut())
             .enumerate()
             .for_each(work);
-        keep.clear();
-        keep.extend(scratch.states.iter().map(|s| s.keep));
-        for (i, s) in scratch.states.iter().enumerate() {
-            self.store(p, i, s);
-        }
-        for (f, st) in scratch.fates.iter().zip(&scratch.stats) {
-            fates.add(f);
-            stats.tri_steps += st.tri_steps;
-            stats.recoveries += st.recoveries;
-            stats.abandoned += st.abandoned;
-        }
+        self.finish_moves(p, keep, fates, stats, scratch);
+    }
+
+    /// One logging fate recorder and one counter set per work item.
+    fn prepare_items(scratch: &mut MoveScratch, n_items: usize) {
+        scratch.fates.truncate(n_items);
+        scratch.fates.iter_mut().for_each(Fates::clear);
+        scratch.fates.resize_with(n_items, Fates::logging);
+        scratch.stats.clear();
+        scratch.stats.resize(n_items, TrackStats::default());
     }
 
     /// An MPPIC correction pass (v1912's `tpCorrectTrack`): every parcel moves for `dt` (s) with
@@ -1053,20 +1106,14 @@ impl Motion<'_, '_> {
         let n = p.len();
         scratch.states.clear();
         scratch.states.extend((0..n).map(|i| Self::state(p, i)));
-        let n_chunks = n.div_ceil(CHUNK);
-        let n_patches = fates.n_escape.len();
-        scratch
-            .fates
-            .resize_with(n_chunks, || Fates::new(n_patches));
-        scratch.fates.iter_mut().for_each(Fates::clear);
-        scratch.stats.clear();
-        scratch.stats.resize(n_chunks, TrackStats::default());
-        blocks.resize_with(n_chunks, Vec::new);
-        blocks.truncate(n_chunks);
+        let n_items = n.div_ceil(ITEM);
+        Self::prepare_items(scratch, n_items);
+        blocks.resize_with(n_items, Vec::new);
+        blocks.truncate(n_items);
         blocks.iter_mut().for_each(Vec::clear);
         let work = |(c, (((states, f), st), out)): ForcedItem| {
             for (k, s) in states.iter_mut().enumerate() {
-                let i = c * CHUNK + k;
+                let i = c * ITEM + k;
                 let mut track_time = dt;
                 if i >= n_old {
                     let tt = since_inj[i - n_old];
@@ -1096,7 +1143,7 @@ impl Motion<'_, '_> {
         };
         scratch
             .states
-            .par_chunks_mut(CHUNK)
+            .par_chunks_mut(ITEM)
             .zip(scratch.fates.par_iter_mut())
             .zip(scratch.stats.par_iter_mut())
             .zip(blocks.par_iter_mut())
@@ -1178,8 +1225,20 @@ impl Motion<'_, '_> {
         for (i, s) in scratch.states.iter().enumerate() {
             self.store(p, i, s);
         }
-        for (f, st) in scratch.fates.iter().zip(&scratch.stats) {
-            fates.add(f);
+        // Each fate block's items replayed in order, then the blocks added in order: the same
+        // sums as one sequential pass per block.
+        let n_patches = fates.n_escape.len();
+        if scratch.block.n_escape.len() != n_patches {
+            scratch.block = Fates::new(n_patches);
+        }
+        for items in scratch.fates.chunks(CHUNK / ITEM) {
+            scratch.block.clear();
+            for f in items {
+                scratch.block.replay(f);
+            }
+            fates.add(&scratch.block);
+        }
+        for st in &scratch.stats {
             stats.tri_steps += st.tri_steps;
             stats.recoveries += st.recoveries;
             stats.abandoned += st.abandoned;
@@ -1190,6 +1249,33 @@ impl Motion<'_, '_> {
 #[cfg(test)]
 mod forced_tests {
     use super::phi12;
+    use super::{FateEvent, Fates};
+
+    /// Work items' logged fates replayed into a block give the sequential sums, where summing
+    /// each item first would not: 1 + 1e-16 + 1e-16 is 1 one at a time, 1 + 2.2e-16 in pairs.
+    #[test]
+    fn replayed_fate_logs_sum_in_sequence() {
+        let events = [
+            FateEvent::Escape(1, 1.0),
+            FateEvent::Escape(1, 1e-16),
+            FateEvent::Escape(1, 1e-16),
+            FateEvent::Stick(0, 2.0),
+            FateEvent::System(3.0),
+        ];
+        let mut seq = Fates::new(2);
+        events.iter().for_each(|&e| seq.count(e));
+        let (mut a, mut b) = (Fates::logging(), Fates::logging());
+        a.count(events[0]);
+        events[1..].iter().for_each(|&e| b.count(e));
+        let mut block = Fates::new(2);
+        block.replay(&a);
+        block.replay(&b);
+        assert_eq!(block, seq);
+        assert_eq!(seq.mass_escape[1], 1.0);
+        assert_eq!((seq.n_escape[1], seq.n_stick[0], seq.system_escape), (3, 1, 1));
+        // Summed item by item instead, the bits differ: the reason for the logs.
+        assert_ne!(1.0 + (1e-16 + 1e-16), seq.mass_escape[1]);
+    }
 
     /// The series (SSE2 lanes on x86_64) gives the bits of the plain scalar loop.
     #[test]
