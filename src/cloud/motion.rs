@@ -1272,7 +1272,10 @@ mod forced_tests {
         block.replay(&b);
         assert_eq!(block, seq);
         assert_eq!(seq.mass_escape[1], 1.0);
-        assert_eq!((seq.n_escape[1], seq.n_stick[0], seq.system_escape), (3, 1, 1));
+        assert_eq!(
+            (seq.n_escape[1], seq.n_stick[0], seq.system_escape),
+            (3, 1, 1)
+        );
         // Summed item by item instead, the bits differ: the reason for the logs.
         assert_ne!(1.0 + (1e-16 + 1e-16), seq.mass_escape[1]);
     }
