@@ -771,10 +771,12 @@ impl Flow {
     }
 
     fn backward_coeffs(&self, dt: f64) -> ddt::BackwardCoeffs {
+        // After a restart (time index 2 or more, no step taken in this run yet) the previous
+        // step is v1912's deltaT0, the step itself with a fixed step.
         let dt0 = if self.time_index() < 2 {
             None
         } else {
-            self.dt_prev
+            Some(self.dt_prev.unwrap_or(dt))
         };
         ddt::BackwardCoeffs::new(dt, dt0)
     }
@@ -908,13 +910,7 @@ impl Flow {
             for (x, (h, r)) in hbya.internal.iter_mut().zip(h.iter().zip(&r_au)) {
                 *x = h * *r;
             }
-            for (pi, p) in mesh.patches.iter().enumerate() {
-                if self.u.patches[pi].bc.assignable() {
-                    for (i, c) in p.face_cells.iter().enumerate() {
-                        hbya.patches[pi].value[i] = hbya.internal[*c as usize];
-                    }
-                }
-            }
+            constrain_hbya(mesh, &self.u, &mut hbya);
             let mut r_au_f = SurfaceField::zeros(mesh, "rAUf", self.p.dims.clone(), false);
             for f in 0..mesh.n_internal {
                 let w = mesh.weights[f];
@@ -1242,13 +1238,7 @@ impl Flow {
             for (x, (h, ra)) in hbya.internal.iter_mut().zip(h.iter().zip(&r_au)) {
                 *x = h * *ra;
             }
-            for (pi, p) in mesh.patches.iter().enumerate() {
-                if self.u.patches[pi].bc.assignable() {
-                    for (i, c) in p.face_cells.iter().enumerate() {
-                        hbya.patches[pi].value[i] = hbya.internal[*c as usize];
-                    }
-                }
-            }
+            constrain_hbya(mesh, &self.u, &mut hbya);
             let mut phi_hbya = fvc::flux(mesh, &hbya, "phiHbyA");
             self.crank_nicolson_ddt_corr0();
             let ddt_corr = self.ddt_corr(mesh, dt);
@@ -1415,6 +1405,16 @@ impl Flow {
         self.p.write(mesh, &td.path(&self.p.name)?, name, opts)?;
         self.phi
             .write(mesh, &td.path(&self.phi.name)?, name, opts)?;
+        if self.schemes.ddt_u == DdtScheme::Backward {
+            // The old levels, for a restart: backward uses both fields' old-old levels from the
+            // first step, and v1912 writes U_0 and phi_0 from then on.
+            let mut u0 = self.u_old.clone();
+            u0.name = format!("{}_0", self.u.name);
+            u0.write(mesh, &td.path(&u0.name)?, name, opts)?;
+            let mut phi0 = self.phi_old.clone();
+            phi0.name = format!("{}_0", self.phi.name);
+            phi0.write(mesh, &td.path(&phi0.name)?, name, opts)?;
+        }
         if let Some(cn) = &self.cn {
             // The old levels, for a restart, as v1912 writes them once a field's old-old level
             // exists: U's from the first step, phi's from the step after its first use.
@@ -1471,6 +1471,28 @@ fn corrected(s: LaplacianScheme) -> bool {
         s.sn_grad,
         crate::case::schemes::SnGrad::Corrected | crate::case::schemes::SnGrad::Limited(_)
     )
+}
+
+/// HbyA's patch values, as OpenFOAM's `rAU*UEqn.H()` then `constrainHbyA` make them: U's own
+/// values where U is not assignable (fixed values, slip), elsewhere the cell value, through the
+/// patch's constraint on symmetry patches. `H()` evaluates its constraint patches, so on a
+/// symmetry patch HbyA has no normal component and `flux(HbyA)` is zero there; taking the cell
+/// value instead lets flow leave through symmetry planes (injectionChannel's frontAndBack: by
+/// t = 0.02 more air left through them than through the outlet, and the run diverged).
+fn constrain_hbya(mesh: &FvMesh, u: &VolField<V3>, hbya: &mut VolField<V3>) {
+    for (pi, p) in mesh.patches.iter().enumerate() {
+        let bc = &u.patches[pi].bc;
+        if !bc.assignable() {
+            continue;
+        }
+        if matches!(bc, Bc::Symmetry | Bc::SymmetryPlane) {
+            hbya.patches[pi].evaluate(p, &hbya.internal);
+        } else {
+            for (i, c) in p.face_cells.iter().enumerate() {
+                hbya.patches[pi].value[i] = hbya.internal[*c as usize];
+            }
+        }
+    }
 }
 
 /// `(rAUc cloudVolSUSu / rhoc)_f . S_f`, linear on internal faces; on the patches the cell value
@@ -1677,7 +1699,10 @@ pub fn run(
     let wopts = control.write_options();
     let mut dt = control.delta_t;
     let mut t = start;
-    let mut index: u64 = 0;
+    // A restart continues v1912's time index (uniform/time): writeControl timeStep counts it,
+    // and the three-level schemes and the next restart read it back.
+    let first_index = flow.start_index.max(0) as u64;
+    let mut index = first_index;
     let mut write_index: i64 = 0;
     let mut summary = FlowSummary::default();
     let mut written_names: Vec<String> = Vec::new();
@@ -1764,7 +1789,7 @@ pub fn run(
             e.round() as u64
         ));
     }
-    summary.steps = index;
+    summary.steps = index - first_index;
     say("End\n");
     Ok(summary)
 }
