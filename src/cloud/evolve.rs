@@ -67,6 +67,29 @@ impl<T: super::interpolation::FieldValue> CarrierField<T> {
         }
     }
 
+    /// [`CarrierField::at`] with the parcel's tet triangle `tri` (`TetTris::tri_of`) looked up
+    /// by the caller, once for several fields.
+    #[inline]
+    pub fn at_tri(&self, b: &super::track::Bary, tri: &[usize; 3]) -> T {
+        match self.scheme {
+            Some(Interpolation::CellPoint) => {
+                let y = &b.coords;
+                let pts = &self.points;
+                self.cells[b.cell] * y[0]
+                    + pts[tri[0]] * y[1]
+                    + pts[tri[1]] * y[2]
+                    + pts[tri[2]] * y[3]
+            }
+            _ => self.cells[b.cell],
+        }
+    }
+
+    /// True if reading this field needs the parcel's tet triangle (`cellPoint`).
+    #[inline]
+    pub fn needs_tri(&self) -> bool {
+        self.scheme == Some(Interpolation::CellPoint)
+    }
+
     /// The value at a parcel in tet `b`.
     #[inline]
     pub fn at(&self, tris: &TetTris, b: &super::track::Bary) -> T {
@@ -177,6 +200,15 @@ pub fn gather(
     order: Option<&[usize]>,
     sources: &mut Sources,
 ) {
+    // Storage order with no injection moves (the default mode records none): the blocks already
+    // hold the sub-steps parcel after parcel, in order, so they are added as they stand.
+    if order.is_none() && scratch.blocks.iter().flatten().all(|c| c.pass == 1) {
+        for c in scratch.blocks.iter().flatten() {
+            sources.u_trans[c.cell as usize] += c.u_trans;
+            sources.u_coeff[c.cell as usize] += c.u_coeff;
+        }
+        return;
+    }
     scratch.flat.clear();
     for b in &scratch.blocks {
         scratch.flat.extend_from_slice(b);

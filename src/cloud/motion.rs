@@ -162,9 +162,64 @@ pub struct Fates {
     pub system_escape: u64,
     /// Mass of those hits (kg).
     pub system_escape_mass: f64,
+    /// When set, the counts go here as events (in the order they happen) instead of into the
+    /// counters: a parallel work item's events are replayed into its block's counters in order
+    /// ([`Fates::replay`]), so the sums do not depend on how the blocks are split.
+    log: Option<Vec<FateEvent>>,
+}
+
+/// One counted fate (see [`Fates::replay`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum FateEvent {
+    /// A hit of a patch that is neither a wall nor a constraint, of the parcel mass (kg).
+    System(f64),
+    /// Stuck on the patch, with the mass (kg).
+    Stick(usize, f64),
+    /// Escaped through the patch, with the mass (kg).
+    Escape(usize, f64),
 }
 
 impl Fates {
+    /// Counters that record their events only (see [`Fates::replay`]).
+    fn logging() -> Fates {
+        Fates {
+            log: Some(Vec::new()),
+            ..Fates::default()
+        }
+    }
+
+    /// Counts one event (into the log, if logging).
+    #[inline]
+    fn count(&mut self, e: FateEvent) {
+        if let Some(log) = &mut self.log {
+            log.push(e);
+            return;
+        }
+        match e {
+            FateEvent::System(m) => {
+                self.system_escape += 1;
+                self.system_escape_mass += m;
+            }
+            FateEvent::Stick(p, m) => {
+                self.n_stick[p] += 1;
+                self.mass_stick[p] += m;
+            }
+            FateEvent::Escape(p, m) => {
+                if let Some(n) = self.n_escape.get_mut(p) {
+                    *n += 1;
+                    self.mass_escape[p] += m;
+                }
+            }
+        }
+    }
+
+    /// Counts the events `other` logged, in their order.
+    fn replay(&mut self, other: &Fates) {
+        for &e in other.log.iter().flatten() {
+            self.count(e);
+        }
+    }
+
     /// Zero counters for `n` patches.
     pub fn new(n: usize) -> Fates {
         Fates {
@@ -174,6 +229,7 @@ impl Fates {
             mass_stick: vec![0.0; n],
             system_escape: 0,
             system_escape_mass: 0.0,
+            log: None,
         }
     }
 
@@ -208,6 +264,9 @@ impl Fates {
         self.mass_stick.iter_mut().for_each(|v| *v = 0.0);
         self.system_escape = 0;
         self.system_escape_mass = 0.0;
+        if let Some(log) = &mut self.log {
+            log.clear();
+        }
     }
 }
 
@@ -237,9 +296,14 @@ pub struct MoveState {
     pub n_particle: f64,
 }
 
-/// Parcels moved per work item: results do not depend on how the items are spread over threads,
-/// since fates are summed per item and the items' sums added in item order.
+/// Parcels per fate block: the fates of a block's parcels are summed in parcel order, and the
+/// blocks' sums added in block order, so results do not depend on how the work is spread over
+/// threads (this size is part of the summation order: changing it changes escaped-mass bits).
 const CHUNK: usize = 1024;
+
+/// Parcels moved per parallel work item (a divisor of [`CHUNK`]): items log their fates, which
+/// are replayed into their block's counters in order.
+const ITEM: usize = 256;
 
 /// Scratch space of [`Motion::move_all`], reused across steps.
 #[derive(Default)]
@@ -247,6 +311,11 @@ pub struct MoveScratch {
     states: Vec<MoveState>,
     fates: Vec<Fates>,
     stats: Vec<TrackStats>,
+    /// Counters of one fate block while the items' logs are replayed.
+    block: Fates,
+    /// `move_corrected`: velocities (m/s) and ages (s) before the pass.
+    u_old: Vec<Vector3<f64>>,
+    age_old: Vec<f64>,
 }
 
 /// What the motion needs besides the parcels: the tracker, the per-patch interactions and the
@@ -354,8 +423,7 @@ impl<'t, 'm> Motion<'t, 'm> {
         let mesh = self.tracker.mesh();
         let kind = mesh.patches.get(patch).map_or("patch", |p| p.kind.as_str());
         if kind != "wall" && !is_constraint(kind) {
-            fates.system_escape += 1;
-            fates.system_escape_mass += mass;
+            fates.count(FateEvent::System(mass));
         }
         match self
             .interaction
@@ -365,23 +433,18 @@ impl<'t, 'm> Motion<'t, 'm> {
         {
             Interaction::Rebound { e, mu } => (true, true, rebound(u, normal, e, mu)),
             Interaction::Stick => {
-                fates.n_stick[patch] += 1;
-                fates.mass_stick[patch] += mass;
+                fates.count(FateEvent::Stick(patch, mass));
                 (true, false, Vector3::zeros())
             }
             Interaction::Escape => {
-                fates.n_escape[patch] += 1;
-                fates.mass_escape[patch] += mass;
+                fates.count(FateEvent::Escape(patch, mass));
                 (false, false, Vector3::zeros())
             }
             Interaction::None => match kind {
                 "symmetry" | "symmetryPlane" => (true, true, u - 2.0 * u.dot(&normal) * normal),
                 "wall" => (true, true, u),
                 _ => {
-                    if let Some(n) = fates.n_escape.get_mut(patch) {
-                        *n += 1;
-                        fates.mass_escape[patch] += mass;
-                    }
+                    fates.count(FateEvent::Escape(patch, mass));
                     (false, false, u)
                 }
             },
@@ -479,18 +542,12 @@ impl<'t, 'm> Motion<'t, 'm> {
         let n = p.len();
         scratch.states.clear();
         scratch.states.extend((0..n).map(|i| Self::state(p, i)));
-        let n_chunks = n.div_ceil(CHUNK);
-        let n_patches = fates.n_escape.len();
-        scratch
-            .fates
-            .resize_with(n_chunks, || Fates::new(n_patches));
-        scratch.fates.iter_mut().for_each(Fates::clear);
-        scratch.stats.clear();
-        scratch.stats.resize(n_chunks, TrackStats::default());
+        let n_items = n.div_ceil(ITEM);
+        Self::prepare_items(scratch, n_items);
         let work =
             |(c, ((states, f), st)): (usize, ((&mut [MoveState], &mut Fates), &mut TrackStats))| {
                 for (k, s) in states.iter_mut().enumerate() {
-                    let i = c * CHUNK + k;
+                    let i = c * ITEM + k;
                     let mut track_time = dt;
                     if i >= n_old {
                         let tt = since_inj[i - n_old];
@@ -510,22 +567,21 @@ impl<'t, 'm> Motion<'t, 'm> {
             };
         scratch
             .states
-            .par_chunks_mut(CHUNK)
+            .par_chunks_mut(ITEM)
             .zip(scratch.fates.par_iter_mut())
             .zip(scratch.stats.par_iter_mut())
             .enumerate()
             .for_each(work);
-        keep.clear();
-        keep.extend(scratch.states.iter().map(|s| s.keep));
-        for (i, s) in scratch.states.iter().enumerate() {
-            self.store(p, i, s);
-        }
-        for (f, st) in scratch.fates.iter().zip(&scratch.stats) {
-            fates.add(f);
-            stats.tri_steps += st.tri_steps;
-            stats.recoveries += st.recoveries;
-            stats.abandoned += st.abandoned;
-        }
+        self.finish_moves(p, keep, fates, stats, scratch);
+    }
+
+    /// One logging fate recorder and one counter set per work item.
+    fn prepare_items(scratch: &mut MoveScratch, n_items: usize) {
+        scratch.fates.truncate(n_items);
+        scratch.fates.iter_mut().for_each(Fates::clear);
+        scratch.fates.resize_with(n_items, Fates::logging);
+        scratch.stats.clear();
+        scratch.stats.resize(n_items, TrackStats::default());
     }
 
     /// An MPPIC correction pass (v1912's `tpCorrectTrack`): every parcel moves for `dt` (s) with
@@ -545,8 +601,11 @@ impl<'t, 'm> Motion<'t, 'm> {
         stats: &mut TrackStats,
         scratch: &mut MoveScratch,
     ) {
-        let u_old = p.u.clone();
-        let age_old = p.age.clone();
+        // The old velocities and ages are kept in the scratch (no allocation per pass).
+        let mut u_old = std::mem::take(&mut scratch.u_old);
+        let mut age_old = std::mem::take(&mut scratch.age_old);
+        u_old.clone_from(&p.u);
+        age_old.clone_from(&p.age);
         p.u.copy_from_slice(u_correct);
         let gravity = self.gravity.take();
         self.move_all(p, dt, p.len(), &[], keep, fates, stats, scratch);
@@ -556,6 +615,8 @@ impl<'t, 'm> Motion<'t, 'm> {
             p.u[i] = u_old[i] + u_correct[i] * s.bary.step_fraction;
             p.age[i] = age_old[i];
         }
+        scratch.u_old = u_old;
+        scratch.age_old = age_old;
         p.u_correct.copy_from_slice(u_correct);
     }
 
@@ -750,19 +811,51 @@ fn phi12(x: f64) -> (f64, f64) {
     if x.abs() < 1.0 {
         // The closed forms cancel for small x: sum the series (-x)^k / (k+1)! and / (k+2)!; 20
         // terms reach round-off below |x| = 1.
-        let (mut t1, mut t2) = (1.0, 0.5);
-        let (mut s1, mut s2) = (0.0, 0.0);
-        for k in 0..20 {
-            s1 += t1;
-            s2 += t2;
-            t1 *= -x / (k as f64 + 2.0);
-            t2 *= -x / (k as f64 + 3.0);
-        }
-        (s1, s2)
+        phi12_series(x)
     } else {
         let e = -(-x).exp_m1();
         (e / x, (x - e) / (x * x))
     }
+}
+
+/// The two series of [`phi12`], lane by lane in one SSE2 register (x86_64): the same IEEE
+/// operations as the scalar loop below, so the same bits, with half the divisions issued.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn phi12_series(x: f64) -> (f64, f64) {
+    use std::arch::x86_64::{
+        _mm_add_pd, _mm_div_pd, _mm_mul_pd, _mm_set_pd, _mm_set1_pd, _mm_setzero_pd, _mm_storeu_pd,
+    };
+    // SAFETY: SSE2 is part of the x86_64 baseline; the intrinsics only compute on registers and
+    // the store writes two f64 into a local array of two.
+    unsafe {
+        let mx = _mm_set1_pd(-x);
+        // Lane 0: phi1's series (t1, k + 2); lane 1: phi2's (t2, k + 3).
+        let mut t = _mm_set_pd(0.5, 1.0);
+        let mut s = _mm_setzero_pd();
+        for k in 0..20 {
+            s = _mm_add_pd(s, t);
+            let kf = k as f64;
+            t = _mm_mul_pd(t, _mm_div_pd(mx, _mm_set_pd(kf + 3.0, kf + 2.0)));
+        }
+        let mut out = [0.0; 2];
+        _mm_storeu_pd(out.as_mut_ptr(), s);
+        (out[0], out[1])
+    }
+}
+
+/// The two series of [`phi12`], term by term.
+#[cfg(not(target_arch = "x86_64"))]
+fn phi12_series(x: f64) -> (f64, f64) {
+    let (mut t1, mut t2) = (1.0, 0.5);
+    let (mut s1, mut s2) = (0.0, 0.0);
+    for k in 0..20 {
+        s1 += t1;
+        s2 += t2;
+        t1 *= -x / (k as f64 + 2.0);
+        t2 *= -x / (k as f64 + 3.0);
+    }
+    (s1, s2)
 }
 
 impl Motion<'_, '_> {
@@ -779,12 +872,18 @@ impl Motion<'_, '_> {
     ) -> Coeffs {
         let c = pf.carrier;
         let cell = b.cell;
-        let mut rhoc = c.rho.at(pf.tris, b);
+        // The tet triangle is looked up once for every cellPoint field read here.
+        let needs_tri = c.rho.needs_tri()
+            || c.u.needs_tri()
+            || c.mu.needs_tri()
+            || c.du_dt.as_ref().is_some_and(|f| f.needs_tri());
+        let tri = if needs_tri { pf.tris.tri_of(b) } else { [0; 3] };
+        let mut rhoc = c.rho.at_tri(b, &tri);
         if rhoc < pf.rho_min {
             rhoc = pf.rho_min;
         }
-        let mut uc = c.u.at(pf.tris, b);
-        let muc = c.mu.at(pf.tris, b);
+        let mut uc = c.u.at_tri(b, &tri);
+        let muc = c.mu.at_tri(b, &tri);
         if pf.cell_value_source_correction {
             uc += sink.u_trans(cell) / (rhoc * pf.cell_volumes[cell]);
         }
@@ -798,7 +897,7 @@ impl Motion<'_, '_> {
         let du_dt = || {
             c.du_dt
                 .as_ref()
-                .map_or_else(Vector3::zeros, |f| f.at(pf.tris, b))
+                .map_or_else(Vector3::zeros, |f| f.at_tri(b, &tri))
         };
         for f in pf.forces {
             if !pf.coupled_forces && f.coupled() {
@@ -921,23 +1020,26 @@ impl Motion<'_, '_> {
                 break;
             }
             let l = self.cell_length[cell];
-            let chord_of = |h: f64| {
-                let (p1, p2) = phi12(b * h);
-                u * (h * p1) + a * (h * h * p2)
-            };
+            let chord_of = |h: f64, (p1, p2): (f64, f64)| u * (h * p1) + a * (h * h * p2);
+            // phi12 of the sub-step is computed once per trial length and reused for the chord
+            // and, when the whole sub-step is done, for the velocity (same arguments, same bits).
+            let mut ph = phi12(b * h);
+            let mut chord = chord_of(h, ph);
             for _ in 0..3 {
-                let ls = chord_of(h).norm();
+                let ls = chord.norm();
                 if ls <= self.max_co * l {
                     break;
                 }
                 h *= self.max_co * l / ls;
+                ph = phi12(b * h);
+                chord = chord_of(h, ph);
             }
-            let chord = chord_of(h) - self.deviation(&s.bary);
+            let chord = chord - self.deviation(&s.bary);
             let r = self.tracker.track(&mut s.bary, chord, h / dt, stats);
             let done = if r == 0.0 { h } else { (1.0 - r) * h };
             t += done;
             s.age += done;
-            let (p1, _) = phi12(b * done);
+            let p1 = if done == h { ph.0 } else { phi12(b * done).0 };
             let du = (a - u * b) * (done * p1);
             s.u = u + du;
             self.exchange(pf, s, cell, du, k, done, sink);
@@ -1004,20 +1106,14 @@ impl Motion<'_, '_> {
         let n = p.len();
         scratch.states.clear();
         scratch.states.extend((0..n).map(|i| Self::state(p, i)));
-        let n_chunks = n.div_ceil(CHUNK);
-        let n_patches = fates.n_escape.len();
-        scratch
-            .fates
-            .resize_with(n_chunks, || Fates::new(n_patches));
-        scratch.fates.iter_mut().for_each(Fates::clear);
-        scratch.stats.clear();
-        scratch.stats.resize(n_chunks, TrackStats::default());
-        blocks.resize_with(n_chunks, Vec::new);
-        blocks.truncate(n_chunks);
+        let n_items = n.div_ceil(ITEM);
+        Self::prepare_items(scratch, n_items);
+        blocks.resize_with(n_items, Vec::new);
+        blocks.truncate(n_items);
         blocks.iter_mut().for_each(Vec::clear);
         let work = |(c, (((states, f), st), out)): ForcedItem| {
             for (k, s) in states.iter_mut().enumerate() {
-                let i = c * CHUNK + k;
+                let i = c * ITEM + k;
                 let mut track_time = dt;
                 if i >= n_old {
                     let tt = since_inj[i - n_old];
@@ -1047,7 +1143,7 @@ impl Motion<'_, '_> {
         };
         scratch
             .states
-            .par_chunks_mut(CHUNK)
+            .par_chunks_mut(ITEM)
             .zip(scratch.fates.par_iter_mut())
             .zip(scratch.stats.par_iter_mut())
             .zip(blocks.par_iter_mut())
@@ -1129,8 +1225,20 @@ impl Motion<'_, '_> {
         for (i, s) in scratch.states.iter().enumerate() {
             self.store(p, i, s);
         }
-        for (f, st) in scratch.fates.iter().zip(&scratch.stats) {
-            fates.add(f);
+        // Each fate block's items replayed in order, then the blocks added in order: the same
+        // sums as one sequential pass per block.
+        let n_patches = fates.n_escape.len();
+        if scratch.block.n_escape.len() != n_patches {
+            scratch.block = Fates::new(n_patches);
+        }
+        for items in scratch.fates.chunks(CHUNK / ITEM) {
+            scratch.block.clear();
+            for f in items {
+                scratch.block.replay(f);
+            }
+            fates.add(&scratch.block);
+        }
+        for st in &scratch.stats {
             stats.tri_steps += st.tri_steps;
             stats.recoveries += st.recoveries;
             stats.abandoned += st.abandoned;
@@ -1141,6 +1249,57 @@ impl Motion<'_, '_> {
 #[cfg(test)]
 mod forced_tests {
     use super::phi12;
+    use super::{FateEvent, Fates};
+
+    /// Work items' logged fates replayed into a block give the sequential sums, where summing
+    /// each item first would not: 1 + 1e-16 + 1e-16 is 1 one at a time, 1 + 2.2e-16 in pairs.
+    #[test]
+    fn replayed_fate_logs_sum_in_sequence() {
+        let events = [
+            FateEvent::Escape(1, 1.0),
+            FateEvent::Escape(1, 1e-16),
+            FateEvent::Escape(1, 1e-16),
+            FateEvent::Stick(0, 2.0),
+            FateEvent::System(3.0),
+        ];
+        let mut seq = Fates::new(2);
+        events.iter().for_each(|&e| seq.count(e));
+        let (mut a, mut b) = (Fates::logging(), Fates::logging());
+        a.count(events[0]);
+        events[1..].iter().for_each(|&e| b.count(e));
+        let mut block = Fates::new(2);
+        block.replay(&a);
+        block.replay(&b);
+        assert_eq!(block, seq);
+        assert_eq!(seq.mass_escape[1], 1.0);
+        assert_eq!(
+            (seq.n_escape[1], seq.n_stick[0], seq.system_escape),
+            (3, 1, 1)
+        );
+        // Summed item by item instead, the bits differ: the reason for the logs.
+        assert_ne!(1.0 + (1e-16 + 1e-16), seq.mass_escape[1]);
+    }
+
+    /// The series (SSE2 lanes on x86_64) gives the bits of the plain scalar loop.
+    #[test]
+    fn phi_series_is_the_scalar_loop() {
+        for x in [0.0, 1e-12, -3e-7, 2.5e-4, 0.01, -0.3, 0.731, 0.999_999] {
+            let (mut t1, mut t2) = (1.0, 0.5);
+            let (mut s1, mut s2) = (0.0_f64, 0.0_f64);
+            for k in 0..20 {
+                s1 += t1;
+                s2 += t2;
+                t1 *= -x / (k as f64 + 2.0);
+                t2 *= -x / (k as f64 + 3.0);
+            }
+            let (p1, p2) = super::phi12_series(x);
+            assert_eq!(
+                (p1.to_bits(), p2.to_bits()),
+                (s1.to_bits(), s2.to_bits()),
+                "x = {x}"
+            );
+        }
+    }
 
     /// phi1, phi2 against accurate references (expm1; the alternating series of phi2 below 1),
     /// on both sides of the switch to the short series.
