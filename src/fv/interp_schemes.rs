@@ -108,7 +108,7 @@ pub fn limited_weights<T: FieldValue>(
             grads.push(g);
         }
         let (mut dv, mut dgp, mut dgn) = (vec![0.0; T::N], vec![0.0; T::N], vec![0.0; T::N]);
-        let mut face = |o: usize, n: usize, d: Vector3<f64>, flux: f64, w: f64| {
+        let face = |o: usize, n: usize, d: Vector3<f64>, flux: f64, w: f64| {
             for k in 0..T::N {
                 dv[k] = psi.internal[n].cmpt(k) - psi.internal[o].cmpt(k);
                 dgp[k] = d.dot(&grads[k][o]);
@@ -117,38 +117,7 @@ pub fn limited_weights<T: FieldValue>(
             let r = tvd_r_v(flux, &dv, &dgp, &dgn);
             blend(limiter(scheme, r).unwrap_or(1.0), w, flux)
         };
-        let internal = (0..mesh.n_internal)
-            .map(|f| {
-                let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
-                face(
-                    o,
-                    n,
-                    mesh.c[n] - mesh.c[o],
-                    phi.internal[f],
-                    mesh.weights[f],
-                )
-            })
-            .collect();
-        let patches = mesh
-            .patches
-            .iter()
-            .enumerate()
-            .map(|(pi, p)| match &p.coupling {
-                Some(cp) => (0..p.size)
-                    .map(|i| {
-                        face(
-                            p.face_cells[i] as usize,
-                            cp.nbr_cells[i] as usize,
-                            cp.delta[i],
-                            phi.patches[pi][i],
-                            cp.weights[i],
-                        )
-                    })
-                    .collect(),
-                None => Vec::new(),
-            })
-            .collect();
-        return Ok(Some(LimitedWeights { internal, patches }));
+        return Ok(Some(limited_faces(mesh, phi, face)));
     }
     let mag_sqr = |v: &T| (0..T::N).map(|d| v.cmpt(d) * v.cmpt(d)).sum::<f64>();
     // magSqr(psi) as a field (patch values from psi's) and its Gauss linear gradient.
@@ -177,6 +146,17 @@ pub fn limited_weights<T: FieldValue>(
         );
         blend(limiter(scheme, r).unwrap_or(1.0), w, flux)
     };
+    Ok(Some(limited_faces(mesh, phi, face)))
+}
+
+/// The limited weights of every internal face and every cyclic patch face (other patches: none) from
+/// `face(owner cell, neighbour cell, d, flux, linear weight)`, d from the owner's centre to the
+/// neighbour's (across a cyclic pair: to the neighbour moved across).
+fn limited_faces(
+    mesh: &FvMesh,
+    phi: &SurfaceField,
+    mut face: impl FnMut(usize, usize, Vector3<f64>, f64, f64) -> f64,
+) -> LimitedWeights {
     let internal = (0..mesh.n_internal)
         .map(|f| {
             let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
@@ -208,7 +188,7 @@ pub fn limited_weights<T: FieldValue>(
             None => Vec::new(),
         })
         .collect();
-    Ok(Some(LimitedWeights { internal, patches }))
+    LimitedWeights { internal, patches }
 }
 
 /// The explicit part of a corrected convection scheme, `surfaceIntegrate(phi corr)` per unit
