@@ -1008,7 +1008,16 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 None
             };
             cell_theta(&parcels, order, &geom.cell_volumes, &mut theta);
-            smooth_theta(smoother.as_mut(), &mut theta)?;
+            if smoother.is_some() {
+                smooth_theta(smoother.as_mut(), &mut theta)?;
+                // The cloud summary above gives the PCM (unsmoothed) extreme, as MPPICFoam does; this
+                // is what the fluid sees.
+                let max = theta.iter().copied().fold(0.0, f64::max);
+                say(&format!(
+                    "Coarse graining: max cell volume fraction after smoothing = {}",
+                    crate::linalg::fmt_log(max)
+                ));
+            }
             if let Some(a_max) = settings.alpha_max {
                 // Before this step's fields exist: the last complete time directory stays the last.
                 crate::cloud::nonphysical::check_overpacked(

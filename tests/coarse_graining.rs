@@ -111,6 +111,22 @@ fn smoothing_spreads_the_bead_and_lets_it_accelerate() {
     );
     let min = a.iter().cloned().fold(1.0, f64::min);
     assert!(min > 0.97, "min alpha.water {min}");
+    // The log's last smoothed maximum is the written field's 1 - min alpha (not the PCM 1.44 of
+    // the cloud summary).
+    let logged: f64 = log
+        .lines()
+        .filter_map(|l| {
+            l.strip_prefix("Coarse graining: max cell volume fraction after smoothing = ")
+        })
+        .last()
+        .expect("the smoothed maximum is logged")
+        .parse()
+        .unwrap();
+    assert!(
+        (logged - (1.0 - min)).abs() < 1e-10,
+        "logged {logged}, 1 - min alpha {}",
+        1.0 - min
+    );
     let uz = bead_uz(&dir);
     assert!(uz < -0.42, "U_z {uz}: the bead must speed up from 0.4 m/s");
 }
