@@ -118,7 +118,7 @@ fn smoothing_spreads_the_bead_and_lets_it_accelerate() {
         .filter_map(|l| {
             l.strip_prefix("Coarse graining: max cell volume fraction after smoothing = ")
         })
-        .last()
+        .next_back()
         .expect("the smoothed maximum is logged")
         .parse()
         .unwrap();
