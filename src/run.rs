@@ -375,6 +375,13 @@ fn coarse_smoother(
     Ok(Some(s))
 }
 
+/// The parcel indices in origId order (v1912's list order) into `by_id`.
+fn sort_by_orig_id(by_id: &mut Vec<usize>, parcels: &Parcels) {
+    by_id.clear();
+    by_id.extend(0..parcels.len());
+    by_id.sort_unstable_by_key(|&i| parcels.orig_id[i]);
+}
+
 /// Smooths theta in place if there is a smoother.
 fn smooth_theta(
     smoother: Option<&mut crate::coarse::DiffusionSmoother>,
@@ -864,9 +871,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         since_inj.extend(new.iter().map(|np| t - np.time_inj));
         let t_move = std::time::Instant::now();
         let order_v1912 = if opts.mode == Mode::V1912 {
-            by_id.clear();
-            by_id.extend(0..parcels.len());
-            by_id.sort_unstable_by_key(|&i| parcels.orig_id[i]);
+            sort_by_orig_id(&mut by_id, &parcels);
             true
         } else {
             false
@@ -978,15 +983,13 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
         fate_totals.clone_from(&fates_written);
         fate_totals.add(&fates);
+        // v1912 sums the log's totals and theta over the parcels in origId order: sorted once here,
+        // after this step's moves and the sort by cell.
+        if opts.mode == Mode::V1912 && (!opts.quiet || flow.is_some()) {
+            sort_by_orig_id(&mut by_id, &parcels);
+        }
         if !opts.quiet {
-            let order = if opts.mode == Mode::V1912 {
-                by_id.clear();
-                by_id.extend(0..parcels.len());
-                by_id.sort_unstable_by_key(|&i| parcels.orig_id[i]);
-                Some(by_id.as_slice())
-            } else {
-                None
-            };
+            let order = (opts.mode == Mode::V1912).then_some(by_id.as_slice());
             log.push_str(&crate::cloud::output::cloud_info(
                 &info_ctx,
                 &parcels,
@@ -999,14 +1002,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
         if let Some(f) = flow.as_mut() {
             // DPMFoam after evolve: alpha_c from the cloud, the cloud's source split, PIMPLE.
-            let order = if opts.mode == Mode::V1912 {
-                by_id.clear();
-                by_id.extend(0..parcels.len());
-                by_id.sort_unstable_by_key(|&i| parcels.orig_id[i]);
-                Some(by_id.as_slice())
-            } else {
-                None
-            };
+            let order = (opts.mode == Mode::V1912).then_some(by_id.as_slice());
             cell_theta(&parcels, order, &geom.cell_volumes, &mut theta);
             if smoother.is_some() {
                 smooth_theta(smoother.as_mut(), &mut theta)?;

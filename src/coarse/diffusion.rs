@@ -383,6 +383,20 @@ mod tests {
         FvMesh::new(&m, &g)
     }
 
+    /// A unit deposit in the middle of a 1-D row of 201 cells of size `dx`, smoothed by the smoother
+    /// `make` builds: its total and its second moment in x about the deposit, divided by the total.
+    fn row_deposit_moments(
+        dx: f64,
+        make: &dyn Fn(&FvMesh) -> Result<DiffusionSmoother, SmoothingError>,
+    ) -> (f64, f64) {
+        let n = 201;
+        let mesh = fv([n, 1, 1], [n as f64 * dx, dx, dx]);
+        let mut phi = vec![0.0; n];
+        phi[n / 2] = 1.0;
+        make(&mesh).unwrap().smooth(&mut phi).unwrap();
+        moments_x(&mesh, &phi, n / 2)
+    }
+
     /// Total of `phi` and its second moment in x about cell `centre`, divided by the total.
     fn moments_x(mesh: &FvMesh, phi: &[f64], centre: usize) -> (f64, f64) {
         let x0 = mesh.c[centre].x;
@@ -436,14 +450,8 @@ mod tests {
     fn variance_per_direction_is_2t_for_any_step_count() {
         // 1-D row of 201 cells, deposit in the middle: the discrete kernel's second moment about the
         // deposit is 2T = b^2/2 exactly (backward Euler of the 3-point Laplacian), for any N and dx.
-        let n = 201;
         for (dx, b, steps) in [(0.01, 0.04, 1), (0.01, 0.04, 7), (0.002, 0.01, 3)] {
-            let mesh = fv([n, 1, 1], [n as f64 * dx, dx, dx]);
-            let mut phi = vec![0.0; n];
-            phi[n / 2] = 1.0;
-            let mut s = DiffusionSmoother::new(&mesh, b, steps).unwrap();
-            s.smooth(&mut phi).unwrap();
-            let (_, var) = moments_x(&mesh, &phi, n / 2);
+            let (_, var) = row_deposit_moments(dx, &|m| DiffusionSmoother::new(m, b, steps));
             assert!(
                 (var / (b * b / 2.0) - 1.0).abs() < 1e-9,
                 "dx {dx}, b {b}, N {steps}: variance {var}, 2T {}",
@@ -531,14 +539,8 @@ mod tests {
 
     #[test]
     fn explicit_variance_is_2t_and_total_is_kept_to_round_off() {
-        let n = 201;
         for (dx, b) in [(0.01, 0.04), (0.002, 0.013)] {
-            let mesh = fv([n, 1, 1], [n as f64 * dx, dx, dx]);
-            let mut phi = vec![0.0; n];
-            phi[n / 2] = 1.0;
-            let mut s = DiffusionSmoother::new_explicit(&mesh, b).unwrap();
-            s.smooth(&mut phi).unwrap();
-            let (m0, var) = moments_x(&mesh, &phi, n / 2);
+            let (m0, var) = row_deposit_moments(dx, &|m| DiffusionSmoother::new_explicit(m, b));
             assert!((m0 - 1.0).abs() < 1e-12, "total {m0}");
             assert!(
                 (var / (b * b / 2.0) - 1.0).abs() < 1e-9,
