@@ -104,6 +104,19 @@ impl SurfaceField {
         location: &str,
         opts: &WriteOptions,
     ) -> FoamResult<PathBuf> {
+        self.write_typed(mesh, path, location, opts, &[])
+    }
+
+    /// [`VolField::write`] with the patches `typed` gives (per mesh patch; missing or `None`:
+    /// the condition's own) written as that type and entries, then `value`.
+    pub fn write_typed(
+        &self,
+        mesh: &FvMesh,
+        path: &Path,
+        location: &str,
+        opts: &WriteOptions,
+        typed: &[Option<TypedPatch>],
+    ) -> FoamResult<PathBuf> {
         let patches = mesh
             .patches
             .iter()
@@ -126,7 +139,12 @@ impl SurfaceField {
             internal: &self.internal,
             patches,
         };
-        write_field(path, &text, &|| self.to_file(mesh, location), opts)
+        let generic = || {
+            let mut f = self.to_file(mesh, location);
+            retype(&mut f, mesh, typed);
+            f
+        };
+        write_field(path, &text, &generic, opts)
     }
 
     /// The field as an OpenFOAM file for time directory `location`.
@@ -571,6 +589,18 @@ impl<T: FieldValue> VolField<T> {
 
     /// Reads a field file.
     pub fn read(path: &Path, mesh: &FvMesh) -> FoamResult<Self> {
+        Ok(Self::read_aliased(path, mesh, &[])?.0)
+    }
+
+    /// Reads a field file in which the condition types `aliases` names (pairs of a type and the
+    /// supported type it is read as, e.g. `kqRWallFunction` read as `zeroGradient`) are accepted;
+    /// returns, per mesh patch, the aliased type's name and its dictionary where one was read, so
+    /// that the code owning the field (a turbulence model) can act as that condition does.
+    pub fn read_aliased(
+        path: &Path,
+        mesh: &FvMesh,
+        aliases: &[(&str, &str)],
+    ) -> FoamResult<(Self, Vec<Option<Aliased>>)> {
         let f = foam::read_file(path)?;
         let name = object_name(&f, path);
         let dims = read_dims(&f.body)?;
@@ -584,23 +614,45 @@ impl<T: FieldValue> VolField<T> {
             .and_then(|n| n.to_str()?.parse::<f64>().ok())
             .unwrap_or(0.0);
         let mut patches = Vec::with_capacity(mesh.patches.len());
-        for (p, d) in mesh.patches.iter().zip(matched) {
-            let pf = match d {
-                Some(d) => parse_bc(d, mesh, p, &internal, &name, time)?,
-                None if p.is_empty_patch() => PatchField {
+        let mut aliased = vec![None; mesh.patches.len()];
+        for (pi, (p, d)) in mesh.patches.iter().zip(matched).enumerate() {
+            let alias = d.and_then(|d| {
+                let ty = d.word("type").ok()?;
+                aliases
+                    .iter()
+                    .find(|(a, _)| *a == ty)
+                    .map(|(a, b)| (d, *a, *b))
+            });
+            let pf = match (d, alias) {
+                (Some(_), Some((d, a, base))) => {
+                    let mut dd = d.clone();
+                    if let Some(e) = dd.get_exact_mut("type") {
+                        e.value = Value::Stream(vec![Item::Word(base.to_string())]);
+                    }
+                    aliased[pi] = Some(Aliased {
+                        type_name: a.to_string(),
+                        dict: d.clone(),
+                    });
+                    parse_bc(&dd, mesh, p, &internal, &name, time)?
+                }
+                (Some(d), None) => parse_bc(d, mesh, p, &internal, &name, time)?,
+                (None, _) if p.is_empty_patch() => PatchField {
                     bc: Bc::Empty,
                     value: Vec::new(),
                 },
-                None => return Err(missing_patch(&bf.pos, &p.name, &name)),
+                (None, _) => return Err(missing_patch(&bf.pos, &p.name, &name)),
             };
             patches.push(pf);
         }
-        Ok(VolField {
-            name,
-            dims,
-            internal,
-            patches,
-        })
+        Ok((
+            VolField {
+                name,
+                dims,
+                internal,
+                patches,
+            },
+            aliased,
+        ))
     }
 
     /// Re-evaluates every patch from the cell values (OpenFOAM's `correctBoundaryConditions`).
@@ -640,6 +692,19 @@ impl<T: FieldValue> VolField<T> {
         location: &str,
         opts: &WriteOptions,
     ) -> FoamResult<PathBuf> {
+        self.write_typed(mesh, path, location, opts, &[])
+    }
+
+    /// [`VolField::write`] with the patches `typed` gives (per mesh patch; missing or `None`:
+    /// the condition's own) written as that type and entries, then `value`.
+    pub fn write_typed(
+        &self,
+        mesh: &FvMesh,
+        path: &Path,
+        location: &str,
+        opts: &WriteOptions,
+        typed: &[Option<TypedPatch>],
+    ) -> FoamResult<PathBuf> {
         let class = format!("vol{}Field", capitalise(T::TYPE));
         // The Function1 entries' text, owned here for the entries to borrow.
         let texts: Vec<String> = self
@@ -656,7 +721,18 @@ impl<T: FieldValue> VolField<T> {
             .iter()
             .zip(&self.patches)
             .zip(&texts)
-            .map(|((p, pf), text)| {
+            .enumerate()
+            .map(|(pi, ((p, pf), text))| {
+                if let Some(Some(t)) = typed.get(pi) {
+                    let mut v: Vec<PatchEntry<T>> = t
+                        .before
+                        .iter()
+                        .map(|(k, w)| PatchEntry::Before(k, w.as_str()))
+                        .collect();
+                    v.extend(t.words.iter().map(|(k, w)| PatchEntry::Word(k, w.as_str())));
+                    v.push(PatchEntry::Field("value", pf.value.as_slice()));
+                    return (p.name.as_str(), t.type_name, v);
+                }
                 let entries = match &pf.bc {
                     Bc::FixedValue | Bc::Calculated | Bc::ExtrapolatedCalculated => {
                         vec![PatchEntry::Field("value", pf.value.as_slice())]
@@ -736,7 +812,12 @@ impl<T: FieldValue> VolField<T> {
             internal: &self.internal,
             patches,
         };
-        write_field(path, &text, &|| self.to_file(mesh, location), opts)
+        let generic = || {
+            let mut f = self.to_file(mesh, location);
+            retype(&mut f, mesh, typed);
+            f
+        };
+        write_field(path, &text, &generic, opts)
     }
 
     /// The field as an OpenFOAM file for time directory `location`.
@@ -843,6 +924,60 @@ impl VolField<f64> {
         for ((pf, f), up) in self.patches.iter_mut().zip(&phi.patches).zip(&u.patches) {
             pf.update_total_pressure(f, &up.value);
         }
+    }
+}
+
+/// A patch condition read under another type's name ([`VolField::read_aliased`]).
+#[derive(Clone, Debug)]
+pub struct Aliased {
+    /// The type name in the file.
+    pub type_name: String,
+    /// The patch's dictionary as read.
+    pub dict: Dict,
+}
+
+/// How [`VolField::write_typed`] writes one patch: entries before `type` (v1912 writes some
+/// there), the type, word entries, then `value`.
+#[derive(Clone, Debug)]
+pub struct TypedPatch {
+    /// The type name written.
+    pub type_name: &'static str,
+    /// Keyword and text written before `type`.
+    pub before: Vec<(&'static str, String)>,
+    /// Keyword and text written after `type`, before `value`.
+    pub words: Vec<(&'static str, String)>,
+}
+
+/// The generic (binary) file's patches rewritten as `typed` says.
+fn retype(f: &mut FoamFile, mesh: &FvMesh, typed: &[Option<TypedPatch>]) {
+    let Some(bf) = f
+        .body
+        .get_exact_mut("boundaryField")
+        .and_then(|e| match &mut e.value {
+            Value::Dict(d) => Some(d),
+            Value::Stream(_) => None,
+        })
+    else {
+        return;
+    };
+    for (p, t) in mesh.patches.iter().zip(typed) {
+        let Some(t) = t else { continue };
+        let Some(Value::Dict(pd)) = bf.get_exact_mut(&p.name).map(|e| &mut e.value) else {
+            continue;
+        };
+        let value = pd.get_exact("value").cloned();
+        let mut nd = Dict::new(pd.pos.clone());
+        for (k, w) in &t.before {
+            put(&mut nd, k, vec![Item::Word(w.clone())]);
+        }
+        put(&mut nd, "type", vec![Item::Word(t.type_name.into())]);
+        for (k, w) in &t.words {
+            put(&mut nd, k, vec![Item::Word(w.clone())]);
+        }
+        if let Some(v) = value {
+            nd.set_entry(v);
+        }
+        *pd = nd;
     }
 }
 

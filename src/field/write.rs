@@ -101,6 +101,9 @@ pub enum PatchEntry<'a, T> {
     Field(&'static str, &'a [T]),
     /// A keyword and a word (`phi phi.air;`).
     Word(&'static str, &'a str),
+    /// A keyword and a word written before `type` (v1912's `lowReCorrection` of
+    /// epsilonWallFunction).
+    Before(&'static str, &'a str),
 }
 
 /// Everything the layout needs of one field file.
@@ -157,6 +160,13 @@ pub fn write_field<T: FieldValue>(
         s.push_str("    ");
         s.push_str(name);
         s.push_str("\n    {\n");
+        for e in entries {
+            if let PatchEntry::Before(k, w) = e {
+                push_key(k, 8, &mut s);
+                s.push_str(w);
+                s.push_str(";\n");
+            }
+        }
         push_key("type", 8, &mut s);
         s.push_str(ty);
         s.push_str(";\n");
@@ -170,6 +180,7 @@ pub fn write_field<T: FieldValue>(
                     push_key(k, 8, &mut s);
                     s.push_str(w);
                 }
+                PatchEntry::Before(..) => continue,
             }
             s.push_str(";\n");
         }

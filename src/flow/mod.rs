@@ -230,8 +230,9 @@ impl Flow {
         mesh: &FvMesh,
         carrier: &Carrier,
     ) -> FoamResult<Flow> {
-        // Only laminar (Stokes) carriers are solved: refuse RAS/LES rather than run them laminar.
-        let turbulence = turbulence::read(case, carrier.phase.as_deref())?;
+        // Laminar (Stokes) or a RAS model; LES and the phase-weighted RAS form are refused.
+        let turbulence =
+            turbulence::read(case, start_dir, mesh, carrier.phase.as_deref(), carrier.nu)?;
         let mut solution = FvSolution::read(case)?;
         // GAMG agglomerates by faceAreaPair weights, computed once per mesh as OpenFOAM does; the
         // shared weights also let the agglomeration be cached between solves.
@@ -265,14 +266,16 @@ impl Flow {
             Form::Ico | Form::Pimple => {
                 let ddt_u = fs.ddt(&format!("ddt({u_name})"))?;
                 let grad_p = fs.grad("grad(p)")?;
-                let mut lap_u = if form == Form::Ico {
+                // pisoFoam (PISO with a turbulence model) takes divDevReff as pimpleFoam does.
+                let dev_reff = form == Form::Pimple || turbulence.is_modelled();
+                let mut lap_u = if !dev_reff {
                     fs.laplacian(&format!("laplacian(nu,{u_name})"))?
                 } else {
                     fs.div(&format!("div((nuEff*dev2(T(grad({u_name})))))"))?;
                     fs.laplacian(&format!("laplacian(nuEff,{u_name})"))?
                 };
                 // icoFoam asks for grad(U) only for a corrected laplacian's correction.
-                let grad_u = if form == Form::Pimple || corrected(lap_u) {
+                let grad_u = if dev_reff || corrected(lap_u) {
                     fs.grad(&format!("grad({u_name})"))?
                 } else {
                     GradScheme::GaussLinear
@@ -676,6 +679,18 @@ impl Flow {
                 self.outer_iteration(mesh, dt, final_outer, log)?;
             }
         }
+        // pimpleFoam corrects the model in the final outer iteration (turbOnFinalIterOnly),
+        // pisoFoam after the PISO loop: both after the last pressure corrector.
+        let mean = turbulence::MeanFlow {
+            mesh,
+            u: &self.u,
+            phi: &self.phi,
+            nu: self.nu,
+            dt,
+            solution: &self.solution,
+            final_iter: self.controls.algorithm == Algorithm::Pimple,
+        };
+        self.turbulence.correct(&mean, log)?;
         self.dt_prev = Some(dt);
         Ok(())
     }
@@ -808,8 +823,10 @@ impl Flow {
             self.schemes.div_grad,
         )?;
         m.add_scaled(&c, 1.0);
-        // icoFoam: laplacian(nu, U); pimpleFoam: divDevReff with the turbulence model's nuEff.
-        let nu_eff = if self.form == Form::Pimple {
+        // icoFoam: laplacian(nu, U); pimpleFoam and pisoFoam: divDevReff with the turbulence
+        // model's nuEff.
+        let dev_reff = self.form == Form::Pimple || self.turbulence.is_modelled();
+        let nu_eff = if dev_reff {
             self.turbulence.nu_eff(self.nu)
         } else {
             turbulence::NuEff::Uniform(self.nu)
@@ -824,7 +841,7 @@ impl Flow {
             }
         };
         m.add_scaled(&l, -1.0);
-        if self.form == Form::Pimple {
+        if dev_reff {
             // divDevReff: the explicit part -div(nuEff dev2(T(grad U))) moves to the source as
             // +V div(...).
             let (g, gb) = crate::fv::grad::vector(mesh, &self.u, self.schemes.grad_u)?;
@@ -1440,6 +1457,7 @@ impl Flow {
             }
         }
         self.options.write_state(td, name, opts)?;
+        self.turbulence.write(mesh, td, name, opts)?;
         Ok(())
     }
 }
@@ -1695,6 +1713,9 @@ pub fn run(
     // OpenFOAM prints its log numbers at writePrecision.
     crate::linalg::set_log_precision(control.write_precision);
     let mut flow = Flow::read(case, &case.join(start_name), mesh, carrier)?;
+    for l in flow.turbulence.banner() {
+        say(l);
+    }
     flow.time = start;
     let wopts = control.write_options();
     let mut dt = control.delta_t;

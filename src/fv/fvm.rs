@@ -108,6 +108,22 @@ pub fn div_with<T: FieldValue>(
     Ok(m)
 }
 
+/// `fvm::Sp(sp, psi)` added to `m`: an implicit source, `diag += V sp` (sp per cell, 1/s).
+pub fn add_sp(m: &mut FvMatrix<f64>, mesh: &FvMesh, sp: &[f64]) {
+    for ((d, v), s) in m.diag.iter_mut().zip(&mesh.v).zip(sp) {
+        *d += v * s;
+    }
+}
+
+/// `fvm::SuSp(susp, psi)` added to `m`: implicit where `susp` is positive (`diag += V susp`),
+/// explicit where negative (`source -= V susp psi`), so the diagonal never weakens.
+pub fn add_su_sp(m: &mut FvMatrix<f64>, mesh: &FvMesh, susp: &[f64], psi: &[f64]) {
+    for c in 0..mesh.n_cells {
+        m.diag[c] += mesh.v[c] * susp[c].max(0.0);
+        m.source[c] -= mesh.v[c] * susp[c].min(0.0) * psi[c];
+    }
+}
+
 /// A diffusivity: one number, or face values.
 #[derive(Clone, Copy, Debug)]
 pub enum Gamma<'a> {

@@ -1,5 +1,5 @@
 //! TVD-limited convection weights (OpenFOAM's `limitedLinear k` and `vanLeer` with the NVD/TVD `r`
-//! of the scalar `magSqr` of the field): face weight `l w_linear + (1 - l) pos0(phi)` with the
+//! of the field for a scalar, of its `magSqr` otherwise): face weight `l w_linear + (1 - l) pos0(phi)` with the
 //! limiter `l` of each internal face.
 
 use nalgebra::Vector3;
@@ -119,10 +119,21 @@ pub fn limited_weights<T: FieldValue>(
         };
         return Ok(Some(limited_faces(mesh, phi, face)));
     }
-    let mag_sqr = |v: &T| (0..T::N).map(|d| v.cmpt(d) * v.cmpt(d)).sum::<f64>();
-    // magSqr(psi) as a field (patch values from psi's) and its Gauss linear gradient.
+    // v1912's limit function magSqr: the field itself for a scalar, |psi|^2 otherwise.
+    let mag_sqr = |v: &T| {
+        if T::N == 1 {
+            v.cmpt(0)
+        } else {
+            (0..T::N).map(|d| v.cmpt(d) * v.cmpt(d)).sum::<f64>()
+        }
+    };
+    // magSqr(psi) as a field (patch values from psi's) and its gradient.
     let lphi = VolField::<f64> {
-        name: format!("magSqr({})", psi.name),
+        name: if T::N == 1 {
+            psi.name.clone()
+        } else {
+            format!("magSqr({})", psi.name)
+        },
         dims: psi.dims.clone(),
         internal: psi.internal.iter().map(mag_sqr).collect(),
         patches: psi

@@ -413,6 +413,45 @@ impl<T: FieldValue> FvMatrix<T> {
 pub const PAR_COMPONENTS_MIN: usize = 4096;
 
 impl FvMatrix<f64> {
+    /// Fixes the value of `psi` in `cells` to `values` (OpenFOAM's `fvMatrix::setValues`): each
+    /// such row becomes `diag x = diag value`, its coefficients to other cells and to its patch
+    /// faces are removed, and the unconstrained neighbours take the fixed values into their
+    /// sources. `psi` takes the values too (the solver's starting point).
+    pub fn set_values(&mut self, mesh: &FvMesh, cells: &[usize], values: &[f64], psi: &mut [f64]) {
+        let mut fixed = vec![false; mesh.n_cells];
+        for (&c, &v) in cells.iter().zip(values) {
+            fixed[c] = true;
+            psi[c] = v;
+            self.source[c] = v * self.diag[c];
+        }
+        let mut lower = self.lower.take();
+        for f in 0..mesh.n_internal {
+            let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
+            if !fixed[o] && !fixed[n] {
+                continue;
+            }
+            let lo = lower.as_ref().map_or(self.upper[f], |l| l[f]);
+            if fixed[o] && !fixed[n] {
+                self.source[n] -= lo * psi[o];
+            } else if fixed[n] && !fixed[o] {
+                self.source[o] -= self.upper[f] * psi[n];
+            }
+            self.upper[f] = 0.0;
+            if let Some(l) = lower.as_mut() {
+                l[f] = 0.0;
+            }
+        }
+        self.lower = lower;
+        for (pi, p) in mesh.patches.iter().enumerate() {
+            for (i, c) in p.face_cells.iter().enumerate() {
+                if fixed[*c as usize] && i < self.internal_coeffs[pi].len() {
+                    self.internal_coeffs[pi][i] = 0.0;
+                    self.boundary_coeffs[pi][i] = 0.0;
+                }
+            }
+        }
+    }
+
     /// Fixes the level of a field with no fixed-value patch: `source[c] += diag[c] value`,
     /// `diag[c] *= 2` (OpenFOAM's `setReference`).
     pub fn set_reference(&mut self, cell: usize, value: f64) {

@@ -1,0 +1,476 @@
+//! v1912's incompressible `kEpsilon` (Launder and Spalding's standard model), as pimpleFoam and
+//! pisoFoam correct it after the pressure correctors.
+//!
+//! | coefficient | default | in |
+//! |---|---|---|
+//! | `Cmu` | 0.09 | nut = Cmu k^2/epsilon |
+//! | `C1` | 1.44 | epsilon production |
+//! | `C2` | 1.92 | epsilon destruction |
+//! | `C3` | 0 | epsilon's compression term |
+//! | `sigmak` | 1.0 | k diffusivity nut/sigmak + nu |
+//! | `sigmaEps` | 1.3 | epsilon diffusivity nut/sigmaEps + nu |
+//!
+//! Fields: `k` (m^2/s^2), `epsilon` (m^2/s^3), `nut` (m^2/s), all read from the start time.
+//! One correction, in v1912's order: G = nut (grad U && dev(twoSymm(grad U))); the
+//! epsilonWallFunction patches set the wall cells' epsilon and G; then
+//!
+//! ```text
+//! ddt(eps) + div(phi, eps) - laplacian(nut/sigmaEps + nu, eps)
+//!     == C1 (G/nut) Cmu k - SuSp((2/3 C1 - C3) div(phi), eps) - Sp(C2 eps/k, eps)
+//! ```
+//!
+//! (v1912 writes the production as `C1 GbyNu Cmu k`, which is `C1 G eps/k` with nut = Cmu k^2/eps,
+//! and takes the unmodified G/nut there), the wall cells fixed by `setValues`, solved and bounded;
+//!
+//! ```text
+//! ddt(k) + div(phi, k) - laplacian(nut/sigmak + nu, k) == G - SuSp(2/3 div(phi), k) - Sp(eps/k, k)
+//! ```
+//!
+//! solved and bounded; then nut = Cmu k^2/epsilon, with the wall functions on the walls.
+
+use std::path::Path;
+
+use nalgebra::Matrix3;
+
+use super::settings::RasSettings;
+use super::wall_functions::{self, EpsilonPatch, Role};
+use super::{MeanFlow, bound::bound};
+use crate::case::TimeDir;
+use crate::case::schemes::{DdtScheme, FvSchemes, GradScheme, Interp, LaplacianScheme};
+use crate::field::{Bc, FvMesh, TypedPatch, VolField};
+use crate::foam::write::WriteOptions;
+use crate::foam::{FoamError, FoamResult};
+use crate::fv::{FvMatrix, fvc, fvm};
+use crate::linalg::SolverControls;
+
+/// The schemes the model uses, resolved at start-up.
+#[derive(Clone, Debug)]
+struct Schemes {
+    div_k: (Interp, GradScheme),
+    div_eps: (Interp, GradScheme),
+    lap_k: LaplacianScheme,
+    lap_eps: LaplacianScheme,
+    grad_u: GradScheme,
+}
+
+/// The kEpsilon model's state.
+#[derive(Clone, Debug)]
+pub struct KEpsilon {
+    cmu: f64,
+    c1: f64,
+    c2: f64,
+    c3: f64,
+    sigmak: f64,
+    sigma_eps: f64,
+    /// `turbulence on/off`.
+    solve: bool,
+    k_min: f64,
+    epsilon_min: f64,
+    /// Turbulent kinetic energy (m^2/s^2).
+    pub k: VolField<f64>,
+    /// Its dissipation rate (m^2/s^3).
+    pub epsilon: VolField<f64>,
+    /// Eddy viscosity (m^2/s).
+    pub nut: VolField<f64>,
+    k_roles: Vec<Option<Role>>,
+    eps_roles: Vec<Option<Role>>,
+    nut_roles: Vec<Option<Role>>,
+    /// Near-wall distance per wall-patch face (m).
+    y: Vec<Vec<f64>>,
+    schemes: Schemes,
+    solvers: Vec<(String, SolverControls)>,
+    /// The start-up log lines.
+    pub banner: Vec<String>,
+}
+
+/// Reads a model field from `dir`, with the wall functions `accepted` for it.
+fn read_field(
+    dir: &Path,
+    name: &str,
+    what: &str,
+    mesh: &FvMesh,
+    accepted: &[&str],
+) -> FoamResult<(VolField<f64>, Vec<Option<Role>>)> {
+    let path = dir.join(name);
+    if !path.exists() && !path.with_extension("gz").exists() {
+        return Err(FoamError::file(
+            &path,
+            format!("kEpsilon needs the field file '{name}' ({what}) in the start time directory"),
+        ));
+    }
+    let (f, aliased) = VolField::read_aliased(&path, mesh, wall_functions::ALIASES)?;
+    let roles = wall_functions::roles(mesh, name, &aliased, accepted)?;
+    Ok((f, roles))
+}
+
+impl KEpsilon {
+    /// Reads k, epsilon and nut from `start_dir` and the schemes; bounds k and epsilon and
+    /// computes nut (v1912's constructor and `validate`).
+    pub fn read(
+        case: &Path,
+        start_dir: &Path,
+        mesh: &FvMesh,
+        s: RasSettings,
+        fs: &FvSchemes,
+        nu: f64,
+    ) -> FoamResult<KEpsilon> {
+        let (k, k_roles) = read_field(
+            start_dir,
+            "k",
+            "turbulent kinetic energy",
+            mesh,
+            &["kqRWallFunction"],
+        )?;
+        let (mut epsilon, eps_roles) = read_field(
+            start_dir,
+            "epsilon",
+            "its dissipation rate",
+            mesh,
+            &["epsilonWallFunction"],
+        )?;
+        let (nut, nut_roles) = read_field(
+            start_dir,
+            "nut",
+            "the eddy viscosity",
+            mesh,
+            &["nutkWallFunction"],
+        )?;
+        for (pi, r) in eps_roles.iter().enumerate() {
+            if r.is_some() {
+                // v1912: an epsilonWallFunction starts from its cells' values.
+                if !matches!(nut_roles[pi], Some(Role::Nutk(_))) {
+                    return Err(FoamError::file(
+                        &start_dir.join("nut"),
+                        format!(
+                            "patch '{}': epsilonWallFunction needs a nut wall function \
+                             (nutkWallFunction) on the same patch",
+                            mesh.patches[pi].name
+                        ),
+                    ));
+                }
+                let p = &mesh.patches[pi];
+                for (i, c) in p.face_cells.iter().enumerate() {
+                    epsilon.patches[pi].value[i] = epsilon.internal[*c as usize];
+                }
+            }
+        }
+        for key in ["ddt(k)", "ddt(epsilon)"] {
+            let d = fs.ddt(key)?;
+            if d != DdtScheme::Euler {
+                let (_, pos) = fs.lookup("ddtSchemes", key)?;
+                return Err(FoamError::at(
+                    &pos,
+                    format!("'{key}': kEpsilon is solved with Euler only so far (accepted: Euler)"),
+                ));
+            }
+        }
+        let lap = |key: &str, field: &str| -> FoamResult<LaplacianScheme> {
+            let mut l = fs.laplacian(key)?;
+            l.grad = fs.grad(&format!("grad({field})"))?;
+            Ok(l)
+        };
+        let div = |field: &str| -> FoamResult<(Interp, GradScheme)> {
+            let key = format!("div(phi,{field})");
+            let interp = fs.div(&key)?;
+            // A scalar's limited schemes take the gradient of the field itself.
+            let grad = match interp {
+                Interp::LimitedLinear(_) | Interp::VanLeer => fs.grad(&format!("grad({field})"))?,
+                _ => fs.div_grad(&key, field)?,
+            };
+            Ok((interp, grad))
+        };
+        let schemes = Schemes {
+            div_k: div("k")?,
+            div_eps: div("epsilon")?,
+            lap_k: lap("laplacian(DkEff,k)", "k")?,
+            lap_eps: lap("laplacian(DepsilonEff,epsilon)", "epsilon")?,
+            grad_u: fs.grad("grad(U)")?,
+        };
+        let poly = crate::mesh::read_polymesh(&case.join("constant/polyMesh"))?;
+        let y = wall_functions::near_wall_distance(mesh, &poly);
+        let mut m = KEpsilon {
+            cmu: s.coeff("Cmu"),
+            c1: s.coeff("C1"),
+            c2: s.coeff("C2"),
+            c3: s.coeff("C3"),
+            sigmak: s.coeff("sigmak"),
+            sigma_eps: s.coeff("sigmaEps"),
+            solve: s.turbulence,
+            k_min: s.k_min,
+            epsilon_min: s.epsilon_min,
+            k,
+            epsilon,
+            nut,
+            k_roles,
+            eps_roles,
+            nut_roles,
+            y,
+            schemes,
+            solvers: Vec::new(),
+            banner: s.banner,
+        };
+        if let Some(l) = bound(mesh, &mut m.k, m.k_min) {
+            m.banner.push(l);
+        }
+        if let Some(l) = bound(mesh, &mut m.epsilon, m.epsilon_min) {
+            m.banner.push(l);
+        }
+        m.correct_nut(mesh, nu);
+        Ok(m)
+    }
+
+    /// nut = Cmu k^2/epsilon on cells and patches, the wall functions on their walls.
+    fn correct_nut(&mut self, mesh: &FvMesh, nu: f64) {
+        let cmu = self.cmu;
+        let f = |k: f64, e: f64| cmu * (k * k) / e;
+        for (n, (k, e)) in self
+            .nut
+            .internal
+            .iter_mut()
+            .zip(self.k.internal.iter().zip(&self.epsilon.internal))
+        {
+            *n = f(*k, *e);
+        }
+        for pi in 0..mesh.patches.len() {
+            let (kp, ep) = (&self.k.patches[pi].value, &self.epsilon.patches[pi].value);
+            for (n, (k, e)) in self.nut.patches[pi].value.iter_mut().zip(kp.iter().zip(ep)) {
+                *n = f(*k, *e);
+            }
+        }
+        self.nut.correct_boundary_conditions(mesh);
+        for (pi, r) in self.nut_roles.iter().enumerate() {
+            if let Some(Role::Nutk(w)) = r {
+                let p = &mesh.patches[pi];
+                self.nut.patches[pi].value =
+                    wall_functions::nutk(w, &self.y[pi], &self.k.internal, &p.face_cells, nu);
+            }
+        }
+    }
+
+    /// The solver controls of `name` (`<name>Final` in the final iteration).
+    fn controls(&mut self, flow: &MeanFlow, name: &str) -> FoamResult<SolverControls> {
+        let key = if flow.final_iter {
+            format!("{name}Final")
+        } else {
+            name.to_string()
+        };
+        if let Some((_, c)) = self.solvers.iter().find(|(n, _)| *n == key) {
+            return Ok(c.clone());
+        }
+        let c = flow.solution.solver(&key)?;
+        self.solvers.push((key, c.clone()));
+        Ok(c)
+    }
+
+    /// One correction of k and epsilon for the current mean flow, then nut.
+    pub fn correct(&mut self, flow: &MeanFlow, log: &mut dyn FnMut(&str)) -> FoamResult<()> {
+        if !self.solve {
+            return Ok(());
+        }
+        let mesh = flow.mesh;
+        let n = mesh.n_cells;
+        let mut div_u = Vec::new();
+        fvc::div(mesh, flow.phi, &mut div_u);
+        let (grad_u, _) = crate::fv::grad::vector(mesh, flow.u, self.schemes.grad_u)?;
+        let g_by_nu: Vec<f64> = grad_u.iter().map(double_dot_dev_two_symm).collect();
+        let mut g: Vec<f64> = (0..n).map(|c| self.nut.internal[c] * g_by_nu[c]).collect();
+
+        // epsilonWallFunction: the wall cells' epsilon and G, the patches' values.
+        let mut patches = Vec::new();
+        let mut sn = Vec::new();
+        for (pi, r) in self.eps_roles.iter().enumerate() {
+            let (Some(Role::Epsilon { low_re }), Some(Role::Nutk(nw))) = (r, &self.nut_roles[pi])
+            else {
+                continue;
+            };
+            let p = &mesh.patches[pi];
+            flow.u.patches[pi].sn_grad(p, &flow.u.internal, &mut sn);
+            patches.push(EpsilonPatch {
+                patch: pi,
+                low_re: *low_re,
+                nut: *nw,
+                nut_w: &self.nut.patches[pi].value,
+                mag_grad_u: sn.iter().map(|v| v.norm()).collect(),
+            });
+        }
+        let wall = wall_functions::epsilon_wall(mesh, &patches, &self.y, &self.k.internal, flow.nu);
+        let mut slot = vec![usize::MAX; n];
+        for (i, &c) in wall.cells.iter().enumerate() {
+            slot[c] = i;
+            g[c] = wall.g[i];
+            self.epsilon.internal[c] = wall.epsilon[i];
+        }
+        for (pi, r) in self.eps_roles.iter().enumerate() {
+            if r.is_some() {
+                let p = &mesh.patches[pi];
+                for (i, c) in p.face_cells.iter().enumerate() {
+                    self.epsilon.patches[pi].value[i] = wall.epsilon[slot[*c as usize]];
+                }
+            }
+        }
+
+        // The epsilon equation.
+        let eps_old = self.epsilon.internal.clone();
+        let d_eps = self.diffusivity(self.sigma_eps, flow.nu, "DepsilonEff");
+        let gamma = fvc::interpolate_scalar(mesh, &d_eps, "DepsilonEff");
+        let mut m = self.transport(
+            flow,
+            &self.epsilon,
+            &eps_old,
+            self.schemes.div_eps,
+            &gamma,
+            self.schemes.lap_eps,
+        )?;
+        let (k, eps) = (&self.k.internal, &self.epsilon.internal);
+        let su: Vec<f64> = (0..n)
+            .map(|c| self.c1 * g_by_nu[c] * self.cmu * k[c])
+            .collect();
+        m.add_explicit_rhs(mesh, &su);
+        let coef = (2.0 / 3.0) * self.c1 - self.c3;
+        let susp: Vec<f64> = div_u.iter().map(|d| coef * d).collect();
+        fvm::add_su_sp(&mut m, mesh, &susp, eps);
+        let sp: Vec<f64> = (0..n).map(|c| self.c2 * eps[c] / k[c]).collect();
+        fvm::add_sp(&mut m, mesh, &sp);
+        if let Some(a) = flow
+            .solution
+            .equation_relaxation(&self.epsilon.name, flow.final_iter)
+        {
+            m.relax(mesh, &self.epsilon.internal, a);
+        }
+        let values: Vec<f64> = wall
+            .cells
+            .iter()
+            .map(|&c| self.epsilon.internal[c])
+            .collect();
+        m.set_values(mesh, &wall.cells, &values, &mut self.epsilon.internal);
+        let ctl = self.controls(flow, "epsilon")?;
+        for p in m.solve(mesh, &mut self.epsilon, &ctl)? {
+            log(&p.to_string());
+        }
+        if let Some(l) = bound(mesh, &mut self.epsilon, self.epsilon_min) {
+            log(&l);
+        }
+
+        // The k equation.
+        let k_old = self.k.internal.clone();
+        let d_k = self.diffusivity(self.sigmak, flow.nu, "DkEff");
+        let gamma = fvc::interpolate_scalar(mesh, &d_k, "DkEff");
+        let mut m = self.transport(
+            flow,
+            &self.k,
+            &k_old,
+            self.schemes.div_k,
+            &gamma,
+            self.schemes.lap_k,
+        )?;
+        m.add_explicit_rhs(mesh, &g);
+        let (k, eps) = (&self.k.internal, &self.epsilon.internal);
+        let susp: Vec<f64> = div_u.iter().map(|d| (2.0 / 3.0) * d).collect();
+        fvm::add_su_sp(&mut m, mesh, &susp, k);
+        let sp: Vec<f64> = (0..n).map(|c| eps[c] / k[c]).collect();
+        fvm::add_sp(&mut m, mesh, &sp);
+        if let Some(a) = flow
+            .solution
+            .equation_relaxation(&self.k.name, flow.final_iter)
+        {
+            m.relax(mesh, &self.k.internal, a);
+        }
+        let ctl = self.controls(flow, "k")?;
+        for p in m.solve(mesh, &mut self.k, &ctl)? {
+            log(&p.to_string());
+        }
+        if let Some(l) = bound(mesh, &mut self.k, self.k_min) {
+            log(&l);
+        }
+        self.correct_nut(mesh, flow.nu);
+        Ok(())
+    }
+
+    /// `nut/sigma + nu` on cells and patches.
+    fn diffusivity(&self, sigma: f64, nu: f64, name: &str) -> VolField<f64> {
+        let mut d = self.nut.clone();
+        d.name = name.into();
+        d.internal.iter_mut().for_each(|x| *x = *x / sigma + nu);
+        for p in &mut d.patches {
+            p.value.iter_mut().for_each(|x| *x = *x / sigma + nu);
+            // Only the values matter: the diffusivity is interpolated, never solved for.
+            if !matches!(p.bc, Bc::Empty | Bc::Cyclic) {
+                p.bc = Bc::Calculated;
+            }
+        }
+        d
+    }
+
+    /// `ddt(psi) + div(phi, psi) - laplacian(gamma, psi)` (Euler).
+    fn transport(
+        &self,
+        flow: &MeanFlow,
+        psi: &VolField<f64>,
+        old: &[f64],
+        div: (Interp, GradScheme),
+        gamma: &crate::field::SurfaceField,
+        lap: LaplacianScheme,
+    ) -> FoamResult<FvMatrix<f64>> {
+        let mesh = flow.mesh;
+        let mut m = fvm::ddt_euler(mesh, old, flow.dt);
+        m.add_scaled(&fvm::div_with(mesh, flow.phi, psi, div.0, div.1)?, 1.0);
+        m.add_scaled(
+            &fvm::laplacian(mesh, fvm::Gamma::Faces(gamma), psi, lap)?,
+            -1.0,
+        );
+        Ok(m)
+    }
+
+    /// Writes k, epsilon and nut with their wall functions' types.
+    pub fn write(
+        &self,
+        mesh: &FvMesh,
+        td: &TimeDir,
+        name: &str,
+        opts: &WriteOptions,
+    ) -> FoamResult<()> {
+        for (f, roles) in [
+            (&self.k, &self.k_roles),
+            (&self.epsilon, &self.eps_roles),
+            (&self.nut, &self.nut_roles),
+        ] {
+            let typed: Vec<Option<TypedPatch>> = roles
+                .iter()
+                .map(|r| r.as_ref().map(|r| r.typed(opts.precision)))
+                .collect();
+            f.write_typed(mesh, &td.path(&f.name)?, name, opts, &typed)?;
+        }
+        Ok(())
+    }
+}
+
+/// `A && dev(twoSymm(A))` for a velocity gradient A (1/s^2): the production per unit eddy
+/// viscosity.
+fn double_dot_dev_two_symm(a: &Matrix3<f64>) -> f64 {
+    let s = a + a.transpose();
+    let tr = s.trace() / 3.0;
+    let mut d = s;
+    for i in 0..3 {
+        d[(i, i)] -= tr;
+    }
+    let mut sum = 0.0;
+    for i in 0..3 {
+        for j in 0..3 {
+            sum += a[(i, j)] * d[(i, j)];
+        }
+    }
+    sum
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn production_of_simple_shear() {
+        // U = (S y, 0, 0): grad U has (y, x) = S; G/nut = S^2.
+        let mut a = Matrix3::zeros();
+        a[(1, 0)] = 3.0;
+        assert!((double_dot_dev_two_symm(&a) - 9.0).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,192 @@
+//! The carrier's turbulence model from `constant/turbulenceProperties` (or
+//! `turbulenceProperties.<phase>` for a DPMFoam/MPPICFoam carrier), as OpenFOAM v1912 solves it:
+//! laminar (Stokes) or a RAS model ([`settings`] reads the file; [`k_epsilon`] is the model,
+//! [`wall_functions`] its wall conditions, [`bound`] v1912's lower bound). The momentum matrices
+//! (pimpleFoam's, pisoFoam's and DPMFoam's) take their effective viscosity from
+//! [`Turbulence::nu_eff`], in the laplacian and in the explicit `dev2(T(grad U))` part of the
+//! stress; the model is corrected after the pressure correctors ([`Turbulence::correct`]), as
+//! pimpleFoam (on the final outer iteration) and pisoFoam do.
+
+pub mod bound;
+pub mod k_epsilon;
+pub mod settings;
+pub mod wall_functions;
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+
+use crate::case::TimeDir;
+use crate::case::schemes::FvSchemes;
+use crate::case::solution::FvSolution;
+use crate::field::{FvMesh, SurfaceField, VolField};
+use crate::foam::FoamResult;
+use crate::foam::write::{WriteOptions, fmt_scalar};
+
+/// The carrier's turbulence model.
+#[derive(Clone, Debug)]
+pub enum Turbulence {
+    /// Laminar flow, Stokes model: the effective viscosity is the molecular one.
+    Laminar,
+    /// An eddy viscosity nu_t (m^2/s) per cell and patch face, set by the code that owns it (tests
+    /// and coupling code); the stress takes `nu + nu_t`.
+    EddyViscosity(VolField<f64>),
+    /// v1912's kEpsilon.
+    KEpsilon(Box<k_epsilon::KEpsilon>),
+}
+
+/// The effective kinematic viscosity the stress term takes (m^2/s).
+#[derive(Clone, Debug)]
+pub enum NuEff {
+    /// The same everywhere (laminar): the matrices use it as a constant, as OpenFOAM's
+    /// uniform-field arithmetic gives the same numbers.
+    Uniform(f64),
+    /// Per cell and patch face (`nu + nu_t`).
+    Field(VolField<f64>),
+}
+
+impl NuEff {
+    /// The value in cell `c` (m^2/s).
+    pub fn cell(&self, c: usize) -> f64 {
+        match self {
+            NuEff::Uniform(nu) => *nu,
+            NuEff::Field(f) => f.internal[c],
+        }
+    }
+
+    /// The value on face `i` of patch `p` (m^2/s).
+    pub fn patch(&self, p: usize, i: usize) -> f64 {
+        match self {
+            NuEff::Uniform(nu) => *nu,
+            NuEff::Field(f) => f.patches[p].value[i],
+        }
+    }
+}
+
+/// What a model's correction reads of the mean flow.
+pub struct MeanFlow<'a> {
+    /// The mesh.
+    pub mesh: &'a FvMesh,
+    /// Velocity (m/s), after the pressure correctors.
+    pub u: &'a VolField<Vector3<f64>>,
+    /// Volumetric face flux (m^3/s).
+    pub phi: &'a SurfaceField,
+    /// Molecular kinematic viscosity (m^2/s).
+    pub nu: f64,
+    /// The step (s).
+    pub dt: f64,
+    /// fvSolution (solver controls, relaxation).
+    pub solution: &'a FvSolution,
+    /// True in PIMPLE's final outer iteration (the `<field>Final` solver controls).
+    pub final_iter: bool,
+}
+
+impl Turbulence {
+    /// The effective kinematic viscosity for molecular viscosity `nu` (m^2/s): `nu` when laminar,
+    /// `nu + nu_t` on cells and patch faces otherwise.
+    pub fn nu_eff(&self, nu: f64) -> NuEff {
+        let nut = match self {
+            Turbulence::Laminar => return NuEff::Uniform(nu),
+            Turbulence::EddyViscosity(nut) => nut,
+            Turbulence::KEpsilon(m) => &m.nut,
+        };
+        let mut f = nut.clone();
+        f.name = "nuEff".into();
+        f.internal.iter_mut().for_each(|x| *x += nu);
+        for p in &mut f.patches {
+            p.value.iter_mut().for_each(|x| *x += nu);
+        }
+        NuEff::Field(f)
+    }
+
+    /// True for a model that solves equations of its own (RAS).
+    pub fn is_modelled(&self) -> bool {
+        matches!(self, Turbulence::KEpsilon(_))
+    }
+
+    /// The start-up log lines (model selection, coefficients, initial bounding).
+    pub fn banner(&self) -> &[String] {
+        match self {
+            Turbulence::KEpsilon(m) => &m.banner,
+            _ => &[],
+        }
+    }
+
+    /// Solves the model's equations for the current mean flow and updates nu_t, logging as v1912
+    /// does.
+    pub fn correct(&mut self, flow: &MeanFlow, log: &mut dyn FnMut(&str)) -> FoamResult<()> {
+        match self {
+            Turbulence::KEpsilon(m) => m.correct(flow, log),
+            _ => Ok(()),
+        }
+    }
+
+    /// Writes the model's fields (k, epsilon, nut) into a time directory being written.
+    pub fn write(
+        &self,
+        mesh: &FvMesh,
+        td: &TimeDir,
+        name: &str,
+        opts: &WriteOptions,
+    ) -> FoamResult<()> {
+        match self {
+            Turbulence::KEpsilon(m) => m.write(mesh, td, name, opts),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Reads the turbulence model of the case (`phase`: the continuous phase's name, whose
+/// `turbulenceProperties.<phase>` comes first; `start_dir`: the start time's directory, with the
+/// model's fields). No file at all means laminar.
+pub fn read(
+    case: &Path,
+    start_dir: &Path,
+    mesh: &FvMesh,
+    phase: Option<&str>,
+    nu: f64,
+) -> FoamResult<Turbulence> {
+    match settings::read(case, phase)? {
+        settings::Simulation::Laminar => Ok(Turbulence::Laminar),
+        settings::Simulation::Ras(s) => {
+            if let Some(p) = phase {
+                return Err(crate::foam::FoamError::file(
+                    &s.path,
+                    format!(
+                        "simulationType RAS for the continuous phase '{p}': the phase-weighted \
+                         (DPMFoam/MPPICFoam) form of the RAS models is not supported yet; \
+                         accepted there: laminar"
+                    ),
+                ));
+            }
+            let fs = FvSchemes::read(case)?;
+            match s.model {
+                settings::RasModel::KEpsilon => Ok(Turbulence::KEpsilon(Box::new(
+                    k_epsilon::KEpsilon::read(case, start_dir, mesh, s, &fs, nu)?,
+                ))),
+            }
+        }
+    }
+}
+
+/// A number for the log, at OpenFOAM's log precision.
+fn g6(x: f64) -> String {
+    num(x, crate::linalg::log_precision())
+}
+
+/// A number at `precision` significant digits, as OpenFOAM writes it.
+fn num(x: f64, precision: usize) -> String {
+    let mut s = String::new();
+    fmt_scalar(x, precision, &mut s);
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn laminar_nu_eff_is_uniform() {
+        assert!(matches!(Turbulence::Laminar.nu_eff(1.5e-5), NuEff::Uniform(x) if x == 1.5e-5));
+    }
+}

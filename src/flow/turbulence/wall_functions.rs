@@ -1,0 +1,400 @@
+//! Wall functions as OpenFOAM v1912 applies them to a RAS model's fields, and the near-wall
+//! distance they use.
+//!
+//! | condition | field | what it does |
+//! |---|---|---|
+//! | `nutkWallFunction` | nut | `nu (y+ kappa / ln(E y+) - 1)` on the wall when `y+ > y+_lam`, else 0, with `y+ = Cmu^1/4 y sqrt(k_c) / nu` |
+//! | `kqRWallFunction` | k | zero gradient (written with its `value`) |
+//! | `epsilonWallFunction` | epsilon | fixes epsilon in the wall cells and the production G there (below) |
+//!
+//! `nutkWallFunction` keywords: `Cmu` (0.09), `kappa` (0.41), `E` (9.8); `epsilonWallFunction`:
+//! `lowReCorrection` (false). A wall function on a patch whose mesh type is not `wall` is refused
+//! (v1912 aborts).
+//!
+//! epsilonWallFunction, as v1912 does it: every wall face adds to its cell, weighted by one over
+//! the number of epsilonWallFunction faces of that cell (the corner weights),
+//! `epsilon_c += w Cmu^3/4 k_c^1.5 / (kappa y)` and
+//! `G_c += w (nut_w + nu) |dU/dn|_w Cmu^1/4 sqrt(k_c) / (kappa y)` (Cmu and kappa of the nut wall
+//! function; with `lowReCorrection` and `y+ < y+_lam`, `w 2 k_c nu / y^2` and 0). The wall cells'
+//! epsilon and G are replaced by these sums before the epsilon equation is built, the patch takes
+//! the cells' values, and the epsilon matrix is constrained to them (`fvMatrix::setValues`).
+
+use nalgebra::Vector3;
+
+use crate::field::{Aliased, FvMesh, TypedPatch};
+use crate::foam::{FoamError, FoamResult};
+use crate::mesh::PolyMesh;
+
+type V3 = Vector3<f64>;
+
+/// The wall-function conditions and the supported type each is read as.
+pub const ALIASES: &[(&str, &str)] = &[
+    ("nutkWallFunction", "fixedValue"),
+    ("kqRWallFunction", "zeroGradient"),
+    ("epsilonWallFunction", "fixedValue"),
+];
+
+/// The nut wall function's coefficients on one patch.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NutWall {
+    /// `Cmu`.
+    pub cmu: f64,
+    /// `kappa`, von Karman's constant.
+    pub kappa: f64,
+    /// `E`, the log law's roughness parameter.
+    pub e: f64,
+    /// The y+ where the viscous and log laws meet, from kappa and E.
+    pub y_plus_lam: f64,
+}
+
+impl NutWall {
+    /// From the patch's dictionary (v1912's defaults 0.09, 0.41, 9.8).
+    fn read(a: &Aliased) -> FoamResult<NutWall> {
+        let cmu = a.dict.scalar_or("Cmu", 0.09)?;
+        let kappa = a.dict.scalar_or("kappa", 0.41)?;
+        let e = a.dict.scalar_or("E", 9.8)?;
+        Ok(NutWall {
+            cmu,
+            kappa,
+            e,
+            y_plus_lam: y_plus_lam(kappa, e),
+        })
+    }
+
+    /// The entries v1912 writes for it (after `type`).
+    fn entries(&self, precision: usize) -> Vec<(&'static str, String)> {
+        vec![
+            ("Cmu", super::num(self.cmu, precision)),
+            ("kappa", super::num(self.kappa, precision)),
+            ("E", super::num(self.e, precision)),
+        ]
+    }
+}
+
+/// v1912's `yPlusLam`: ten fixed-point iterations of `y+ = ln(E y+)/kappa` from 11.
+pub fn y_plus_lam(kappa: f64, e: f64) -> f64 {
+    let mut y = 11.0;
+    for _ in 0..10 {
+        y = (e * y).max(1.0).ln() / kappa;
+    }
+    y
+}
+
+/// The wall functions of one field, per mesh patch.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Role {
+    /// `nutkWallFunction`.
+    Nutk(NutWall),
+    /// `kqRWallFunction`.
+    KqR,
+    /// `epsilonWallFunction`, with `lowReCorrection`.
+    Epsilon {
+        /// Use the viscous-sublayer values below y+_lam.
+        low_re: bool,
+    },
+}
+
+impl Role {
+    /// How the patch is written.
+    pub fn typed(&self, precision: usize) -> TypedPatch {
+        match self {
+            Role::Nutk(n) => TypedPatch {
+                type_name: "nutkWallFunction",
+                before: Vec::new(),
+                words: n.entries(precision),
+            },
+            Role::KqR => TypedPatch {
+                type_name: "kqRWallFunction",
+                before: Vec::new(),
+                words: Vec::new(),
+            },
+            Role::Epsilon { low_re } => TypedPatch {
+                type_name: "epsilonWallFunction",
+                before: vec![("lowReCorrection", if *low_re { "1" } else { "0" }.into())],
+                words: Vec::new(),
+            },
+        }
+    }
+}
+
+/// The roles of a field's patches from what [`crate::field::VolField::read_aliased`] returned;
+/// an error for a wall function on a patch that is not a wall, or on the wrong field.
+pub fn roles(
+    mesh: &FvMesh,
+    field: &str,
+    aliased: &[Option<Aliased>],
+    accepted: &[&str],
+) -> FoamResult<Vec<Option<Role>>> {
+    let mut out = Vec::with_capacity(aliased.len());
+    for (p, a) in mesh.patches.iter().zip(aliased) {
+        let Some(a) = a else {
+            out.push(None);
+            continue;
+        };
+        let pos = a
+            .dict
+            .get("type")
+            .map(|e| e.pos.clone())
+            .unwrap_or_default();
+        if !accepted.contains(&a.type_name.as_str()) {
+            return Err(FoamError::at(
+                &pos,
+                format!(
+                    "field '{field}', patch '{}': '{}' does not apply to {field}; accepted wall \
+                     functions here: {}",
+                    p.name,
+                    a.type_name,
+                    accepted.join(", ")
+                ),
+            ));
+        }
+        if p.kind != "wall" {
+            return Err(FoamError::at(
+                &pos,
+                format!(
+                    "field '{field}', patch '{}': '{}' needs a wall patch, and the mesh patch is of \
+                     type '{}' (set its type to wall in constant/polyMesh/boundary, or use another \
+                     condition)",
+                    p.name, a.type_name, p.kind
+                ),
+            ));
+        }
+        out.push(Some(match a.type_name.as_str() {
+            "nutkWallFunction" => Role::Nutk(NutWall::read(a)?),
+            "kqRWallFunction" => Role::KqR,
+            _ => Role::Epsilon {
+                low_re: a.dict.switch_or("lowReCorrection", false)?,
+            },
+        }));
+    }
+    Ok(out)
+}
+
+/// The distance (m) from each wall-patch face's cell centre to the nearest of the wall faces
+/// that share a point with it (v1912's `nearWallDist`, `y` of the wall functions); empty for
+/// patches that are not walls.
+pub fn near_wall_distance(mesh: &FvMesh, poly: &PolyMesh) -> Vec<Vec<f64>> {
+    mesh.patches
+        .iter()
+        .map(|p| {
+            if p.kind != "wall" {
+                return Vec::new();
+            }
+            let faces: Vec<&[usize]> = (0..p.size).map(|i| poly.faces.get(p.start + i)).collect();
+            // Patch faces around each point of the patch.
+            let mut point_faces: std::collections::HashMap<usize, Vec<usize>> =
+                std::collections::HashMap::new();
+            for (i, f) in faces.iter().enumerate() {
+                for &pt in *f {
+                    point_faces.entry(pt).or_default().push(i);
+                }
+            }
+            (0..p.size)
+                .map(|i| {
+                    let c = mesh.c[p.face_cells[i] as usize];
+                    let mut best = f64::INFINITY;
+                    let mut seen: Vec<usize> = Vec::new();
+                    for &pt in faces[i] {
+                        for &j in point_faces.get(&pt).map_or(&[][..], |v| v.as_slice()) {
+                            if seen.contains(&j) {
+                                continue;
+                            }
+                            seen.push(j);
+                            let d =
+                                face_distance(&c, faces[j], &poly.points, &mesh.cf[p.start + j]);
+                            best = best.min(d);
+                        }
+                    }
+                    best
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The distance from `p` to a face: to its triangles (each edge and the face centre), as v1912's
+/// `face::nearestPoint`.
+fn face_distance(p: &V3, face: &[usize], points: &[V3], centre: &V3) -> f64 {
+    if face.len() == 3 {
+        return triangle_distance(p, &points[face[0]], &points[face[1]], &points[face[2]]);
+    }
+    let n = face.len();
+    (0..n)
+        .map(|i| triangle_distance(p, &points[face[i]], &points[face[(i + 1) % n]], centre))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The distance from `p` to the triangle (a, b, c) (the closest point by Voronoi regions).
+fn triangle_distance(p: &V3, a: &V3, b: &V3, c: &V3) -> f64 {
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = ab.dot(&ap);
+    let d2 = ac.dot(&ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.norm();
+    }
+    let bp = p - b;
+    let d3 = ab.dot(&bp);
+    let d4 = ac.dot(&bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.norm();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (p - (a + ab * v)).norm();
+    }
+    let cp = p - c;
+    let d5 = ab.dot(&cp);
+    let d6 = ac.dot(&cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.norm();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (p - (a + ac * w)).norm();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (p - (b + (c - b) * w)).norm();
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let v = vb * denom;
+    let w = vc * denom;
+    (p - (a + ab * v + ac * w)).norm()
+}
+
+/// nut on a nutkWallFunction patch: from the face cells' k and the molecular nu.
+pub fn nutk(n: &NutWall, y: &[f64], k_cells: &[f64], face_cells: &[u32], nu: f64) -> Vec<f64> {
+    let cmu25 = n.cmu.powf(0.25);
+    face_cells
+        .iter()
+        .zip(y)
+        .map(|(c, y)| {
+            let y_plus = cmu25 * y * k_cells[*c as usize].sqrt() / nu;
+            if n.y_plus_lam < y_plus {
+                nu * (y_plus * n.kappa / (n.e * y_plus).ln() - 1.0)
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// What epsilonWallFunction computes for the wall cells of all its patches together.
+pub struct EpsilonWall {
+    /// The cells, each once, in the order of their first wall face.
+    pub cells: Vec<usize>,
+    /// epsilon per cell of `cells`.
+    pub epsilon: Vec<f64>,
+    /// G per cell of `cells`.
+    pub g: Vec<f64>,
+}
+
+/// One epsilonWallFunction patch's inputs.
+pub struct EpsilonPatch<'a> {
+    /// Patch index.
+    pub patch: usize,
+    /// lowReCorrection.
+    pub low_re: bool,
+    /// The nut wall function of the same patch.
+    pub nut: NutWall,
+    /// nut's patch values.
+    pub nut_w: &'a [f64],
+    /// |dU/dn| on the faces (1/s).
+    pub mag_grad_u: Vec<f64>,
+}
+
+/// The wall cells' epsilon and G (v1912's `calculateTurbulenceFields`).
+pub fn epsilon_wall(
+    mesh: &FvMesh,
+    patches: &[EpsilonPatch],
+    y: &[Vec<f64>],
+    k: &[f64],
+    nu: f64,
+) -> EpsilonWall {
+    let mut count = vec![0u32; mesh.n_cells];
+    for ep in patches {
+        for c in &mesh.patches[ep.patch].face_cells {
+            count[*c as usize] += 1;
+        }
+    }
+    let mut slot = vec![usize::MAX; mesh.n_cells];
+    let mut out = EpsilonWall {
+        cells: Vec::new(),
+        epsilon: Vec::new(),
+        g: Vec::new(),
+    };
+    for ep in patches {
+        let p = &mesh.patches[ep.patch];
+        let cmu25 = ep.nut.cmu.powf(0.25);
+        let cmu75 = ep.nut.cmu.powf(0.75);
+        let kappa = ep.nut.kappa;
+        for (i, &c) in p.face_cells.iter().enumerate() {
+            let c = c as usize;
+            let yi = y[ep.patch][i];
+            let kc = k[c];
+            let w = 1.0 / f64::from(count[c]);
+            let y_plus = cmu25 * yi * kc.sqrt() / nu;
+            let (mut e, mut g) = (
+                w * cmu75 * kc.powf(1.5) / (kappa * yi),
+                w * (ep.nut_w[i] + nu) * ep.mag_grad_u[i] * cmu25 * kc.sqrt() / (kappa * yi),
+            );
+            if ep.low_re && y_plus < ep.nut.y_plus_lam {
+                e = w * 2.0 * kc * nu / (yi * yi);
+                g = 0.0;
+            }
+            if slot[c] == usize::MAX {
+                slot[c] = out.cells.len();
+                out.cells.push(c);
+                out.epsilon.push(0.0);
+                out.g.push(0.0);
+            }
+            out.epsilon[slot[c]] += e;
+            out.g[slot[c]] += g;
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn y_plus_lam_is_v1912s() {
+        // v1912's value for kappa 0.41, E 9.8 (11.53 to four digits, the usual quote).
+        let y = y_plus_lam(0.41, 9.8);
+        assert!((y - 11.53).abs() < 5e-3, "{y}");
+        assert!(((9.8f64 * y).ln() / 0.41 - y).abs() < 1e-3);
+    }
+
+    #[test]
+    fn triangle_distance_regions() {
+        let (a, b, c) = (V3::zeros(), V3::new(1.0, 0.0, 0.0), V3::new(0.0, 1.0, 0.0));
+        let d = |p: V3| triangle_distance(&p, &a, &b, &c);
+        assert!((d(V3::new(0.2, 0.2, 0.5)) - 0.5).abs() < 1e-15);
+        assert!((d(V3::new(-1.0, -1.0, 0.0)) - 2f64.sqrt()).abs() < 1e-15);
+        assert!((d(V3::new(0.5, -2.0, 0.0)) - 2.0).abs() < 1e-15);
+        assert!((d(V3::new(1.0, 1.0, 0.0)) - 0.5f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn nutk_is_zero_in_the_viscous_layer_and_log_law_above() {
+        let n = NutWall {
+            cmu: 0.09,
+            kappa: 0.41,
+            e: 9.8,
+            y_plus_lam: y_plus_lam(0.41, 9.8),
+        };
+        // y+ = 0.09^0.25 * y * sqrt(k) / nu
+        let nu = 1e-5;
+        let v = nutk(&n, &[1e-4, 1e-2], &[1.0], &[0, 0], nu);
+        assert_eq!(v[0], 0.0);
+        let yp = 0.09f64.powf(0.25) * 1e-2 / nu;
+        assert!((v[1] - nu * (yp * 0.41 / (9.8 * yp).ln() - 1.0)).abs() < 1e-18);
+    }
+}
