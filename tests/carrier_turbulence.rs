@@ -90,6 +90,71 @@ fn entries(path: &Path) -> Vec<String> {
         .collect()
 }
 
+/// pitzDaily with kOmegaSST: the test writes 0/omega from 0/epsilon (inlet omega =
+/// epsilon/(Cmu k), omegaWallFunction on the walls), `div(phi,omega)` and `wallDist` (meshWave)
+/// in fvSchemes and omega in fvSolution's solver patterns.
+#[test]
+fn pitzdaily_komegasst_equals_pimplefoam() {
+    let base = scratch("carrier_turbulence_pitzdaily_sst");
+    let [a, b] = two_copies(
+        "incompressible/pimpleFoam/RAS/pitzDaily",
+        &base,
+        "1e-05",
+        "0.0005",
+        10,
+    );
+    let object = regex::Regex::new(r"object\s+epsilon;").expect("re");
+    for c in [&a, &b] {
+        edit(
+            &c.join("constant/turbulenceProperties"),
+            &[(r"RASModel\s+kEpsilon;", "RASModel        kOmegaSST;")],
+        );
+        edit(
+            &c.join("system/fvSchemes"),
+            &[
+                (
+                    r"div\(phi,epsilon\)\s+Gauss upwind;",
+                    "div(phi,epsilon) Gauss upwind;\n    div(phi,omega) Gauss upwind;",
+                ),
+                (
+                    r"\nsnGradSchemes",
+                    "\nwallDist\n{\n    method meshWave;\n}\n\nsnGradSchemes",
+                ),
+            ],
+        );
+        edit(
+            &c.join("system/fvSolution"),
+            &[(r"\(U\|k\|epsilon\)", "(U|k|epsilon|omega)")],
+        );
+        let eps = std::fs::read_to_string(c.join("0/epsilon")).expect("epsilon");
+        let omega = object
+            .replace(&eps, "object      omega;")
+            .replace("[0 2 -3 0 0 0 0]", "[0 0 -1 0 0 0 0]")
+            .replace("epsilonWallFunction", "omegaWallFunction")
+            .replace("14.855", "440.15");
+        std::fs::write(c.join("0/omega"), omega).expect("omega");
+    }
+    let text = std::fs::read_to_string(b.join("system/fvSolution")).expect("fvSolution");
+    assert!(text.contains("(U|k|epsilon|omega)Final"));
+    run(&a, &b, "pimpleFoam");
+    assert_eq!(written_times(&a).len(), 5);
+    assert_eq!(written_times(&a), written_times(&b));
+    let w = compare_fields(
+        &a,
+        &b,
+        "pitzDaily kOmegaSST",
+        &["U", "p", "phi", "k", "omega", "nut"],
+    );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+    for f in ["k", "omega", "nut"] {
+        let (x, y) = (
+            entries(&a.join("0.0005").join(f)),
+            entries(&b.join("0.0005").join(f)),
+        );
+        assert_eq!(x, y, "0.0005/{f}: boundaryField entries");
+    }
+}
+
 #[test]
 fn piso_cavity_kepsilon_equals_pisofoam() {
     let base = scratch("carrier_turbulence_cavity");

@@ -230,9 +230,6 @@ impl Flow {
         mesh: &FvMesh,
         carrier: &Carrier,
     ) -> FoamResult<Flow> {
-        // Laminar (Stokes) or a RAS model; LES and the phase-weighted RAS form are refused.
-        let turbulence =
-            turbulence::read(case, start_dir, mesh, carrier.phase.as_deref(), carrier.nu)?;
         let mut solution = FvSolution::read(case)?;
         // GAMG agglomerates by faceAreaPair weights, computed once per mesh as OpenFOAM does; the
         // shared weights also let the agglomeration be cached between solves.
@@ -253,6 +250,15 @@ impl Flow {
         let phi_name = carrier.field("phi");
         let u = VolField::<V3>::read(&start_dir.join(&u_name), mesh)?;
         let p = VolField::<f64>::read(&start_dir.join("p"), mesh)?;
+        // Laminar (Stokes) or a RAS model; LES and the phase-weighted RAS form are refused.
+        let turbulence = turbulence::read(
+            case,
+            start_dir,
+            mesh,
+            carrier.phase.as_deref(),
+            carrier.nu,
+            &u,
+        )?;
         let phi_path = start_dir.join(&phi_name);
         let phi = if phi_path.exists() || phi_path.with_extension("gz").exists() {
             SurfaceField::read(&phi_path, mesh)?

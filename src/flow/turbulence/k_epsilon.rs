@@ -83,8 +83,9 @@ pub struct KEpsilon {
     pub banner: Vec<String>,
 }
 
-/// Reads a model field from `dir`, with the wall functions `accepted` for it.
-fn read_field(
+/// Reads a field of `model` from `dir`, with the wall functions `accepted` for it.
+pub(super) fn read_field(
+    model: &str,
     dir: &Path,
     name: &str,
     what: &str,
@@ -95,7 +96,7 @@ fn read_field(
     if !path.exists() && !path.with_extension("gz").exists() {
         return Err(FoamError::file(
             &path,
-            format!("kEpsilon needs the field file '{name}' ({what}) in the start time directory"),
+            format!("{model} needs the field file '{name}' ({what}) in the start time directory"),
         ));
     }
     let (f, aliased) = VolField::read_aliased(&path, mesh, wall_functions::ALIASES)?;
@@ -115,6 +116,7 @@ impl KEpsilon {
         nu: f64,
     ) -> FoamResult<KEpsilon> {
         let (k, k_roles) = read_field(
+            "kEpsilon",
             start_dir,
             "k",
             "turbulent kinetic energy",
@@ -122,6 +124,7 @@ impl KEpsilon {
             &["kqRWallFunction"],
         )?;
         let (mut epsilon, eps_roles) = read_field(
+            "kEpsilon",
             start_dir,
             "epsilon",
             "its dissipation rate",
@@ -129,6 +132,7 @@ impl KEpsilon {
             &["epsilonWallFunction"],
         )?;
         let (nut, nut_roles) = read_field(
+            "kEpsilon",
             start_dir,
             "nut",
             "the eddy viscosity",
@@ -247,21 +251,6 @@ impl KEpsilon {
         }
     }
 
-    /// The solver controls of `name` (`<name>Final` in the final iteration).
-    fn controls(&mut self, flow: &MeanFlow, name: &str) -> FoamResult<SolverControls> {
-        let key = if flow.final_iter {
-            format!("{name}Final")
-        } else {
-            name.to_string()
-        };
-        if let Some((_, c)) = self.solvers.iter().find(|(n, _)| *n == key) {
-            return Ok(c.clone());
-        }
-        let c = flow.solution.solver(&key)?;
-        self.solvers.push((key, c.clone()));
-        Ok(c)
-    }
-
     /// One correction of k and epsilon for the current mean flow, then nut.
     pub fn correct(&mut self, flow: &MeanFlow, log: &mut dyn FnMut(&str)) -> FoamResult<()> {
         if !self.solve {
@@ -313,7 +302,7 @@ impl KEpsilon {
         let eps_old = self.epsilon.internal.clone();
         let d_eps = self.diffusivity(self.sigma_eps, flow.nu, "DepsilonEff");
         let gamma = fvc::interpolate_scalar(mesh, &d_eps, "DepsilonEff");
-        let mut m = self.transport(
+        let mut m = transport(
             flow,
             &self.epsilon,
             &eps_old,
@@ -343,7 +332,7 @@ impl KEpsilon {
             .map(|&c| self.epsilon.internal[c])
             .collect();
         m.set_values(mesh, &wall.cells, &values, &mut self.epsilon.internal);
-        let ctl = self.controls(flow, "epsilon")?;
+        let ctl = solver_controls(&mut self.solvers, flow, "epsilon")?;
         for p in m.solve(mesh, &mut self.epsilon, &ctl)? {
             log(&p.to_string());
         }
@@ -355,7 +344,7 @@ impl KEpsilon {
         let k_old = self.k.internal.clone();
         let d_k = self.diffusivity(self.sigmak, flow.nu, "DkEff");
         let gamma = fvc::interpolate_scalar(mesh, &d_k, "DkEff");
-        let mut m = self.transport(
+        let mut m = transport(
             flow,
             &self.k,
             &k_old,
@@ -375,7 +364,7 @@ impl KEpsilon {
         {
             m.relax(mesh, &self.k.internal, a);
         }
-        let ctl = self.controls(flow, "k")?;
+        let ctl = solver_controls(&mut self.solvers, flow, "k")?;
         for p in m.solve(mesh, &mut self.k, &ctl)? {
             log(&p.to_string());
         }
@@ -401,26 +390,6 @@ impl KEpsilon {
         d
     }
 
-    /// `ddt(psi) + div(phi, psi) - laplacian(gamma, psi)` (Euler).
-    fn transport(
-        &self,
-        flow: &MeanFlow,
-        psi: &VolField<f64>,
-        old: &[f64],
-        div: (Interp, GradScheme),
-        gamma: &crate::field::SurfaceField,
-        lap: LaplacianScheme,
-    ) -> FoamResult<FvMatrix<f64>> {
-        let mesh = flow.mesh;
-        let mut m = fvm::ddt_euler(mesh, old, flow.dt);
-        m.add_scaled(&fvm::div_with(mesh, flow.phi, psi, div.0, div.1)?, 1.0);
-        m.add_scaled(
-            &fvm::laplacian(mesh, fvm::Gamma::Faces(gamma), psi, lap)?,
-            -1.0,
-        );
-        Ok(m)
-    }
-
     /// Writes k, epsilon and nut with their wall functions' types.
     pub fn write(
         &self,
@@ -444,9 +413,47 @@ impl KEpsilon {
     }
 }
 
+/// The solver controls of `name` (`<name>Final` in the final iteration), kept in `cache`.
+pub(super) fn solver_controls(
+    cache: &mut Vec<(String, SolverControls)>,
+    flow: &MeanFlow,
+    name: &str,
+) -> FoamResult<SolverControls> {
+    let key = if flow.final_iter {
+        format!("{name}Final")
+    } else {
+        name.to_string()
+    };
+    if let Some((_, c)) = cache.iter().find(|(n, _)| *n == key) {
+        return Ok(c.clone());
+    }
+    let c = flow.solution.solver(&key)?;
+    cache.push((key, c.clone()));
+    Ok(c)
+}
+
+/// `ddt(psi) + div(phi, psi) - laplacian(gamma, psi)` (Euler, `old` the old cell values).
+pub(super) fn transport(
+    flow: &MeanFlow,
+    psi: &VolField<f64>,
+    old: &[f64],
+    div: (Interp, GradScheme),
+    gamma: &crate::field::SurfaceField,
+    lap: LaplacianScheme,
+) -> FoamResult<FvMatrix<f64>> {
+    let mesh = flow.mesh;
+    let mut m = fvm::ddt_euler(mesh, old, flow.dt);
+    m.add_scaled(&fvm::div_with(mesh, flow.phi, psi, div.0, div.1)?, 1.0);
+    m.add_scaled(
+        &fvm::laplacian(mesh, fvm::Gamma::Faces(gamma), psi, lap)?,
+        -1.0,
+    );
+    Ok(m)
+}
+
 /// `A && dev(twoSymm(A))` for a velocity gradient A (1/s^2): the production per unit eddy
 /// viscosity.
-fn double_dot_dev_two_symm(a: &Matrix3<f64>) -> f64 {
+pub(super) fn double_dot_dev_two_symm(a: &Matrix3<f64>) -> f64 {
     let s = a + a.transpose();
     let tr = s.trace() / 3.0;
     let mut d = s;

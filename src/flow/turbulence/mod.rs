@@ -1,6 +1,6 @@
 //! The carrier's turbulence model from `constant/turbulenceProperties` (or
 //! `turbulenceProperties.<phase>` for a DPMFoam/MPPICFoam carrier), as OpenFOAM v1912 solves it:
-//! laminar (Stokes) or a RAS model ([`settings`] reads the file; [`k_epsilon`] is the model,
+//! laminar (Stokes) or a RAS model ([`settings`] reads the file; [`k_epsilon`] and [`k_omega_sst`] are the models,
 //! [`wall_functions`] its wall conditions, [`bound`] v1912's lower bound). The momentum matrices
 //! (pimpleFoam's, pisoFoam's and DPMFoam's) take their effective viscosity from
 //! [`Turbulence::nu_eff`], in the laplacian and in the explicit `dev2(T(grad U))` part of the
@@ -9,7 +9,9 @@
 
 pub mod bound;
 pub mod k_epsilon;
+pub mod k_omega_sst;
 pub mod settings;
+pub mod wall_distance;
 pub mod wall_functions;
 
 use std::path::Path;
@@ -33,6 +35,8 @@ pub enum Turbulence {
     EddyViscosity(VolField<f64>),
     /// v1912's kEpsilon.
     KEpsilon(Box<k_epsilon::KEpsilon>),
+    /// v1912's kOmegaSST.
+    KOmegaSst(Box<k_omega_sst::KOmegaSst>),
 }
 
 /// The effective kinematic viscosity the stress term takes (m^2/s).
@@ -89,6 +93,7 @@ impl Turbulence {
             Turbulence::Laminar => return NuEff::Uniform(nu),
             Turbulence::EddyViscosity(nut) => nut,
             Turbulence::KEpsilon(m) => &m.nut,
+            Turbulence::KOmegaSst(m) => &m.nut,
         };
         let mut f = nut.clone();
         f.name = "nuEff".into();
@@ -101,13 +106,14 @@ impl Turbulence {
 
     /// True for a model that solves equations of its own (RAS).
     pub fn is_modelled(&self) -> bool {
-        matches!(self, Turbulence::KEpsilon(_))
+        matches!(self, Turbulence::KEpsilon(_) | Turbulence::KOmegaSst(_))
     }
 
     /// The start-up log lines (model selection, coefficients, initial bounding).
     pub fn banner(&self) -> &[String] {
         match self {
             Turbulence::KEpsilon(m) => &m.banner,
+            Turbulence::KOmegaSst(m) => &m.banner,
             _ => &[],
         }
     }
@@ -117,6 +123,7 @@ impl Turbulence {
     pub fn correct(&mut self, flow: &MeanFlow, log: &mut dyn FnMut(&str)) -> FoamResult<()> {
         match self {
             Turbulence::KEpsilon(m) => m.correct(flow, log),
+            Turbulence::KOmegaSst(m) => m.correct(flow, log),
             _ => Ok(()),
         }
     }
@@ -131,6 +138,7 @@ impl Turbulence {
     ) -> FoamResult<()> {
         match self {
             Turbulence::KEpsilon(m) => m.write(mesh, td, name, opts),
+            Turbulence::KOmegaSst(m) => m.write(mesh, td, name, opts),
             _ => Ok(()),
         }
     }
@@ -138,13 +146,14 @@ impl Turbulence {
 
 /// Reads the turbulence model of the case (`phase`: the continuous phase's name, whose
 /// `turbulenceProperties.<phase>` comes first; `start_dir`: the start time's directory, with the
-/// model's fields). No file at all means laminar.
+/// model's fields; `u`: the start velocity). No file at all means laminar.
 pub fn read(
     case: &Path,
     start_dir: &Path,
     mesh: &FvMesh,
     phase: Option<&str>,
     nu: f64,
+    u: &VolField<Vector3<f64>>,
 ) -> FoamResult<Turbulence> {
     match settings::read(case, phase)? {
         settings::Simulation::Laminar => Ok(Turbulence::Laminar),
@@ -163,6 +172,9 @@ pub fn read(
             match s.model {
                 settings::RasModel::KEpsilon => Ok(Turbulence::KEpsilon(Box::new(
                     k_epsilon::KEpsilon::read(case, start_dir, mesh, s, &fs, nu)?,
+                ))),
+                settings::RasModel::KOmegaSst => Ok(Turbulence::KOmegaSst(Box::new(
+                    k_omega_sst::KOmegaSst::read(case, start_dir, mesh, s, &fs, nu, u)?,
                 ))),
             }
         }

@@ -52,13 +52,24 @@ const V1912_RAS: &[&str] = &[
 ];
 
 /// The RAS models coarsefoam solves.
-pub const ACCEPTED_RAS: &[&str] = &["kEpsilon"];
+pub const ACCEPTED_RAS: &[&str] = &["kEpsilon", "kOmegaSST"];
 
 /// A RAS model coarsefoam solves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RasModel {
     /// The standard k-epsilon model (Launder and Spalding), v1912's `kEpsilon`.
     KEpsilon,
+    /// Menter's k-omega SST, v1912's `kOmegaSST`.
+    KOmegaSst,
+}
+
+/// A coefficient's default as v1912 adds it to the dictionary.
+#[derive(Clone, Copy, Debug)]
+enum Coef {
+    /// A number.
+    Num(f64),
+    /// A switch (`F3`, `decayControl`), printed `false`/`true`.
+    Switch(bool),
 }
 
 impl RasModel {
@@ -66,19 +77,39 @@ impl RasModel {
     pub fn name(self) -> &'static str {
         match self {
             RasModel::KEpsilon => "kEpsilon",
+            RasModel::KOmegaSst => "kOmegaSST",
         }
     }
 
     /// The coefficients in the order v1912 looks them up, with its defaults.
-    fn defaults(self) -> &'static [(&'static str, f64)] {
+    fn defaults(self) -> &'static [(&'static str, Coef)] {
+        use Coef::{Num, Switch};
         match self {
             RasModel::KEpsilon => &[
-                ("Cmu", 0.09),
-                ("C1", 1.44),
-                ("C2", 1.92),
-                ("C3", 0.0),
-                ("sigmak", 1.0),
-                ("sigmaEps", 1.3),
+                ("Cmu", Num(0.09)),
+                ("C1", Num(1.44)),
+                ("C2", Num(1.92)),
+                ("C3", Num(0.0)),
+                ("sigmak", Num(1.0)),
+                ("sigmaEps", Num(1.3)),
+            ],
+            RasModel::KOmegaSst => &[
+                ("alphaK1", Num(0.85)),
+                ("alphaK2", Num(1.0)),
+                ("alphaOmega1", Num(0.5)),
+                ("alphaOmega2", Num(0.856)),
+                ("gamma1", Num(5.0 / 9.0)),
+                ("gamma2", Num(0.44)),
+                ("beta1", Num(0.075)),
+                ("beta2", Num(0.0828)),
+                ("betaStar", Num(0.09)),
+                ("a1", Num(0.31)),
+                ("b1", Num(1.0)),
+                ("c1", Num(10.0)),
+                ("F3", Switch(false)),
+                ("decayControl", Switch(false)),
+                ("kInf", Num(0.0)),
+                ("omegaInf", Num(0.0)),
             ],
         }
     }
@@ -188,6 +219,7 @@ fn read_ras(body: &Dict, path: &Path) -> FoamResult<RasSettings> {
     let name = name.as_word().unwrap_or_default();
     let model = match name {
         "kEpsilon" => RasModel::KEpsilon,
+        "kOmegaSST" => RasModel::KOmegaSst,
         other => {
             let known = if V1912_RAS.contains(&other) {
                 "a v1912 model coarsefoam does not solve yet"
@@ -213,16 +245,27 @@ fn read_ras(body: &Dict, path: &Path) -> FoamResult<RasSettings> {
     let mut coeffs = Vec::new();
     let mut printed = coeff_dict.clone();
     for (k, default) in model.defaults() {
-        let v = if coeff_dict.contains(k) {
-            coeff_dict.scalar(k)?
-        } else {
+        let (v, item) = match default {
+            Coef::Num(x) => (coeff_dict.scalar_or(k, *x)?, Item::Scalar(*x)),
+            Coef::Switch(b) => {
+                let v = coeff_dict.switch_or(k, *b)?;
+                if v {
+                    let p = coeff_dict.get(k).map(|e| e.pos.clone()).unwrap_or_default();
+                    return Err(FoamError::at(
+                        &p,
+                        format!("{k} on: not supported yet (accepted: {k} off)"),
+                    ));
+                }
+                (0.0, Item::Word(b.to_string()))
+            }
+        };
+        if !coeff_dict.contains(k) {
             printed.entries.push(Entry {
                 key: foam::Key::Word((*k).to_string()),
-                value: Value::Stream(vec![Item::Scalar(*default)]),
+                value: Value::Stream(vec![item]),
                 pos: coeff_dict.pos.clone(),
             });
-            *default
-        };
+        }
         coeffs.push((*k, v));
     }
     if let Some((_, cmu)) = coeffs.iter().find(|(k, _)| *k == "Cmu")
@@ -249,6 +292,9 @@ fn read_ras(body: &Dict, path: &Path) -> FoamResult<RasSettings> {
         "Selecting turbulence model type RAS".to_string(),
         format!("Selecting RAS turbulence model {}", model.name()),
     ];
+    if model == RasModel::KOmegaSst {
+        banner.push("Selecting patchDistMethod meshWave".into());
+    }
     if print_coeffs {
         let mut s = String::new();
         push_dict(dict_name, &printed, 0, &mut s);
@@ -267,7 +313,7 @@ fn read_ras(body: &Dict, path: &Path) -> FoamResult<RasSettings> {
 }
 
 /// A dictionary as v1912's `Info << name << dict` prints it: the name, then the entries between
-/// braces, keywords padded to 16 columns, numbers at 6 significant digits.
+/// braces, keywords padded to 16 columns, numbers at the log precision (writePrecision).
 pub fn push_dict(name: &str, d: &Dict, indent: usize, out: &mut String) {
     let pad = " ".repeat(indent);
     out.push_str(&format!("{pad}{name}\n{pad}{{\n"));
@@ -298,14 +344,14 @@ fn item_text(it: &Item) -> String {
         Item::Label(i) => i.to_string(),
         Item::Scalar(x) => {
             let mut s = String::new();
-            fmt_scalar(*x, 6, &mut s);
+            fmt_scalar(*x, crate::linalg::log_precision(), &mut s);
             s
         }
         other => other
             .as_f64()
             .map(|x| {
                 let mut s = String::new();
-                fmt_scalar(x, 6, &mut s);
+                fmt_scalar(x, crate::linalg::log_precision(), &mut s);
                 s
             })
             .unwrap_or_else(|| format!("{other:?}")),

@@ -32,6 +32,7 @@ pub const ALIASES: &[(&str, &str)] = &[
     ("nutkWallFunction", "fixedValue"),
     ("kqRWallFunction", "zeroGradient"),
     ("epsilonWallFunction", "fixedValue"),
+    ("omegaWallFunction", "fixedValue"),
 ];
 
 /// The nut wall function's coefficients on one patch.
@@ -92,6 +93,14 @@ pub enum Role {
         /// Use the viscous-sublayer values below y+_lam.
         low_re: bool,
     },
+    /// `omegaWallFunction`.
+    Omega {
+        /// `blended` (default true): omega = sqrt(omega_vis^2 + omega_log^2), else switched at
+        /// y+_lam.
+        blended: bool,
+        /// `beta1` (0.075) of the viscous value 6 nu/(beta1 y^2).
+        beta1: f64,
+    },
 }
 
 impl Role {
@@ -106,6 +115,14 @@ impl Role {
             Role::KqR => TypedPatch {
                 type_name: "kqRWallFunction",
                 before: Vec::new(),
+                words: Vec::new(),
+            },
+            Role::Omega { blended, beta1 } => TypedPatch {
+                type_name: "omegaWallFunction",
+                before: vec![
+                    ("blended", if *blended { "1" } else { "0" }.into()),
+                    ("beta1", super::num(*beta1, precision)),
+                ],
                 words: Vec::new(),
             },
             Role::Epsilon { low_re } => TypedPatch {
@@ -162,6 +179,10 @@ pub fn roles(
         out.push(Some(match a.type_name.as_str() {
             "nutkWallFunction" => Role::Nutk(NutWall::read(a)?),
             "kqRWallFunction" => Role::KqR,
+            "omegaWallFunction" => Role::Omega {
+                blended: a.dict.switch_or("blended", true)?,
+                beta1: a.dict.scalar_or("beta1", 0.075)?,
+            },
             _ => Role::Epsilon {
                 low_re: a.dict.switch_or("lowReCorrection", false)?,
             },
@@ -180,41 +201,57 @@ pub fn near_wall_distance(mesh: &FvMesh, poly: &PolyMesh) -> Vec<Vec<f64>> {
             if p.kind != "wall" {
                 return Vec::new();
             }
-            let faces: Vec<&[usize]> = (0..p.size).map(|i| poly.faces.get(p.start + i)).collect();
-            // Patch faces around each point of the patch.
-            let mut point_faces: std::collections::HashMap<usize, Vec<usize>> =
-                std::collections::HashMap::new();
-            for (i, f) in faces.iter().enumerate() {
-                for &pt in *f {
-                    point_faces.entry(pt).or_default().push(i);
-                }
-            }
+            let nbrs = point_neighbour_faces(poly, p.start, p.size);
             (0..p.size)
                 .map(|i| {
                     let c = mesh.c[p.face_cells[i] as usize];
-                    let mut best = f64::INFINITY;
-                    let mut seen: Vec<usize> = Vec::new();
-                    for &pt in faces[i] {
-                        for &j in point_faces.get(&pt).map_or(&[][..], |v| v.as_slice()) {
-                            if seen.contains(&j) {
-                                continue;
-                            }
-                            seen.push(j);
-                            let d =
-                                face_distance(&c, faces[j], &poly.points, &mesh.cf[p.start + j]);
-                            best = best.min(d);
-                        }
-                    }
-                    best
+                    nbrs[i]
+                        .iter()
+                        .map(|&j| {
+                            face_distance(
+                                &c,
+                                poly.faces.get(p.start + j),
+                                &poly.points,
+                                &mesh.cf[p.start + j],
+                            )
+                        })
+                        .fold(f64::INFINITY, f64::min)
                 })
                 .collect()
         })
         .collect()
 }
 
+/// For each face of the patch of `size` faces from `start`, the patch faces (local numbers) that
+/// share a point with it, itself included.
+pub fn point_neighbour_faces(poly: &PolyMesh, start: usize, size: usize) -> Vec<Vec<usize>> {
+    let faces: Vec<&[usize]> = (0..size).map(|i| poly.faces.get(start + i)).collect();
+    let mut point_faces: std::collections::HashMap<usize, Vec<usize>> =
+        std::collections::HashMap::new();
+    for (i, f) in faces.iter().enumerate() {
+        for &pt in *f {
+            point_faces.entry(pt).or_default().push(i);
+        }
+    }
+    faces
+        .iter()
+        .map(|f| {
+            let mut seen: Vec<usize> = Vec::new();
+            for pt in *f {
+                for &j in point_faces.get(pt).map_or(&[][..], |v| v.as_slice()) {
+                    if !seen.contains(&j) {
+                        seen.push(j);
+                    }
+                }
+            }
+            seen
+        })
+        .collect()
+}
+
 /// The distance from `p` to a face: to its triangles (each edge and the face centre), as v1912's
 /// `face::nearestPoint`.
-fn face_distance(p: &V3, face: &[usize], points: &[V3], centre: &V3) -> f64 {
+pub fn face_distance(p: &V3, face: &[usize], points: &[V3], centre: &V3) -> f64 {
     if face.len() == 3 {
         return triangle_distance(p, &points[face[0]], &points[face[1]], &points[face[2]]);
     }
@@ -354,6 +391,83 @@ pub fn epsilon_wall(
                 out.g.push(0.0);
             }
             out.epsilon[slot[c]] += e;
+            out.g[slot[c]] += g;
+        }
+    }
+    out
+}
+
+/// One omegaWallFunction patch's inputs.
+pub struct OmegaPatch<'a> {
+    /// Patch index.
+    pub patch: usize,
+    /// `blended`.
+    pub blended: bool,
+    /// `beta1`.
+    pub beta1: f64,
+    /// The nut wall function of the same patch.
+    pub nut: NutWall,
+    /// nut's patch values.
+    pub nut_w: &'a [f64],
+    /// |dU/dn| on the faces (1/s).
+    pub mag_grad_u: Vec<f64>,
+}
+
+/// The wall cells' omega and G (v1912's omegaWallFunction `calculate`, corner-weighted as
+/// epsilonWallFunction): `omega_vis = 6 nu/(beta1 y^2)`, `omega_log = sqrt(k)/(Cmu^1/4 kappa y)`,
+/// blended as `sqrt(vis^2 + log^2)` or switched at y+_lam (then G only in the log region).
+pub fn omega_wall(
+    mesh: &FvMesh,
+    patches: &[OmegaPatch],
+    y: &[Vec<f64>],
+    k: &[f64],
+    nu: f64,
+) -> EpsilonWall {
+    let mut count = vec![0u32; mesh.n_cells];
+    for op in patches {
+        for c in &mesh.patches[op.patch].face_cells {
+            count[*c as usize] += 1;
+        }
+    }
+    let mut slot = vec![usize::MAX; mesh.n_cells];
+    let mut out = EpsilonWall {
+        cells: Vec::new(),
+        epsilon: Vec::new(),
+        g: Vec::new(),
+    };
+    for op in patches {
+        let p = &mesh.patches[op.patch];
+        let cmu25 = op.nut.cmu.powf(0.25);
+        let kappa = op.nut.kappa;
+        for (i, &c) in p.face_cells.iter().enumerate() {
+            let c = c as usize;
+            let yi = y[op.patch][i];
+            let kc = k[c];
+            let w = 1.0 / f64::from(count[c]);
+            let y_plus = cmu25 * yi * kc.sqrt() / nu;
+            let omega_vis = 6.0 * nu / (op.beta1 * (yi * yi));
+            let omega_log = kc.sqrt() / (cmu25 * kappa * yi);
+            let mut include_g = true;
+            let o = if op.blended {
+                w * (omega_vis * omega_vis + omega_log * omega_log).sqrt()
+            } else if op.nut.y_plus_lam < y_plus {
+                w * omega_log
+            } else {
+                include_g = false;
+                w * omega_vis
+            };
+            let g = if include_g {
+                w * (op.nut_w[i] + nu) * op.mag_grad_u[i] * cmu25 * kc.sqrt() / (kappa * yi)
+            } else {
+                0.0
+            };
+            if slot[c] == usize::MAX {
+                slot[c] = out.cells.len();
+                out.cells.push(c);
+                out.epsilon.push(0.0);
+                out.g.push(0.0);
+            }
+            out.epsilon[slot[c]] += o;
             out.g[slot[c]] += g;
         }
     }

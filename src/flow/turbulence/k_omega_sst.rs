@@ -1,0 +1,621 @@
+//! v1912's incompressible `kOmegaSST` (Menter, Kuntz and Langtry 2003, as v1912's
+//! `kOmegaSSTBase` writes it), corrected after the pressure correctors.
+//!
+//! | coefficient | default | coefficient | default |
+//! |---|---|---|---|
+//! | `alphaK1` | 0.85 | `alphaK2` | 1.0 |
+//! | `alphaOmega1` | 0.5 | `alphaOmega2` | 0.856 |
+//! | `gamma1` | 5/9 | `gamma2` | 0.44 |
+//! | `beta1` | 0.075 | `beta2` | 0.0828 |
+//! | `betaStar` | 0.09 | `a1` | 0.31 |
+//! | `b1` | 1.0 | `c1` | 10.0 |
+//!
+//! `F3` and `decayControl` must be off (refused otherwise). Fields: `k` (m^2/s^2), `omega`
+//! (1/s), `nut` (m^2/s). Needs `wallDist { method meshWave; }` in fvSchemes, as v1912 does.
+//!
+//! One correction: S2 = 2 |symm(grad U)|^2, G = nut (grad U && dev(twoSymm(grad U))); the
+//! omegaWallFunction patches set the wall cells' omega and G; CDkOmega = 2 alphaOmega2
+//! (grad k . grad omega)/omega; the blending F1 and F2 from k, omega, the wall distance y and
+//! CDkOmega (on cells and patch faces); then
+//!
+//! ```text
+//! ddt(omega) + div(phi, omega) - laplacian(alphaOmega(F1) nut + nu, omega)
+//!   == gamma min(G/nut, c1/a1 betaStar omega max(a1 omega, b1 F2 sqrt(S2)))
+//!      - SuSp(2/3 gamma div(phi), omega) - Sp(beta omega, omega)
+//!      - SuSp((F1 - 1) CDkOmega/omega, omega)
+//! ddt(k) + div(phi, k) - laplacian(alphaK(F1) nut + nu, k)
+//!   == min(G, c1 betaStar k omega) - SuSp(2/3 div(phi), k) - Sp(betaStar omega, k)
+//! ```
+//!
+//! (gamma, beta, alphaK, alphaOmega blended by F1), each bounded after its solve; then
+//! nut = a1 k / max(a1 omega, b1 F2 sqrt(S2)) with the new k and omega, the wall functions on the
+//! walls.
+
+use std::path::Path;
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::k_epsilon::{double_dot_dev_two_symm, read_field, solver_controls, transport};
+use super::settings::RasSettings;
+use super::wall_distance::{WallDistance, mesh_wave};
+use super::wall_functions::{self, OmegaPatch, Role};
+use super::{MeanFlow, bound::bound};
+use crate::case::TimeDir;
+use crate::case::schemes::{DdtScheme, FvSchemes, GradScheme, Interp, LaplacianScheme};
+use crate::field::{Bc, FvMesh, TypedPatch, VolField};
+use crate::foam::write::WriteOptions;
+use crate::foam::{FoamError, FoamResult};
+use crate::fv::{fvc, fvm};
+use crate::linalg::SolverControls;
+
+type V3 = Vector3<f64>;
+
+/// The schemes the model uses, resolved at start-up.
+#[derive(Clone, Debug)]
+struct Schemes {
+    div_k: (Interp, GradScheme),
+    div_omega: (Interp, GradScheme),
+    lap_k: LaplacianScheme,
+    lap_omega: LaplacianScheme,
+    grad_u: GradScheme,
+    grad_k: GradScheme,
+    grad_omega: GradScheme,
+}
+
+/// The coefficients.
+#[derive(Clone, Copy, Debug)]
+struct Coeffs {
+    alpha_k1: f64,
+    alpha_k2: f64,
+    alpha_omega1: f64,
+    alpha_omega2: f64,
+    gamma1: f64,
+    gamma2: f64,
+    beta1: f64,
+    beta2: f64,
+    beta_star: f64,
+    a1: f64,
+    b1: f64,
+    c1: f64,
+}
+
+/// The kOmegaSST model's state.
+#[derive(Clone, Debug)]
+pub struct KOmegaSst {
+    c: Coeffs,
+    solve: bool,
+    k_min: f64,
+    omega_min: f64,
+    /// Turbulent kinetic energy (m^2/s^2).
+    pub k: VolField<f64>,
+    /// Specific dissipation rate (1/s).
+    pub omega: VolField<f64>,
+    /// Eddy viscosity (m^2/s).
+    pub nut: VolField<f64>,
+    k_roles: Vec<Option<Role>>,
+    omega_roles: Vec<Option<Role>>,
+    nut_roles: Vec<Option<Role>>,
+    /// Near-wall distance of the wall functions, per wall-patch face (m).
+    y_wall: Vec<Vec<f64>>,
+    /// meshWave wall distance (m).
+    y: WallDistance,
+    schemes: Schemes,
+    solvers: Vec<(String, SolverControls)>,
+    /// The start-up log lines.
+    pub banner: Vec<String>,
+}
+
+/// A scalar on cells and patch faces (empty on `empty` patches).
+struct Vol {
+    c: Vec<f64>,
+    b: Vec<Vec<f64>>,
+}
+
+impl KOmegaSst {
+    /// Reads k, omega and nut from `start_dir`, the schemes and the wall distance; bounds k and
+    /// omega and computes nut (v1912's constructor and `validate`).
+    pub fn read(
+        case: &Path,
+        start_dir: &Path,
+        mesh: &FvMesh,
+        s: RasSettings,
+        fs: &FvSchemes,
+        nu: f64,
+        u: &VolField<V3>,
+    ) -> FoamResult<KOmegaSst> {
+        let model = "kOmegaSST";
+        let (k, k_roles) = read_field(
+            model,
+            start_dir,
+            "k",
+            "turbulent kinetic energy",
+            mesh,
+            &["kqRWallFunction"],
+        )?;
+        let (mut omega, omega_roles) = read_field(
+            model,
+            start_dir,
+            "omega",
+            "specific dissipation rate",
+            mesh,
+            &["omegaWallFunction"],
+        )?;
+        let (nut, nut_roles) = read_field(
+            model,
+            start_dir,
+            "nut",
+            "the eddy viscosity",
+            mesh,
+            &["nutkWallFunction"],
+        )?;
+        for (pi, r) in omega_roles.iter().enumerate() {
+            if r.is_some() {
+                if !matches!(nut_roles[pi], Some(Role::Nutk(_))) {
+                    return Err(FoamError::file(
+                        &start_dir.join("nut"),
+                        format!(
+                            "patch '{}': omegaWallFunction needs a nut wall function \
+                             (nutkWallFunction) on the same patch",
+                            mesh.patches[pi].name
+                        ),
+                    ));
+                }
+                let p = &mesh.patches[pi];
+                for (i, c) in p.face_cells.iter().enumerate() {
+                    omega.patches[pi].value[i] = omega.internal[*c as usize];
+                }
+            }
+        }
+        for key in ["ddt(k)", "ddt(omega)"] {
+            if fs.ddt(key)? != DdtScheme::Euler {
+                let (_, pos) = fs.lookup("ddtSchemes", key)?;
+                return Err(FoamError::at(
+                    &pos,
+                    format!(
+                        "'{key}': kOmegaSST is solved with Euler only so far (accepted: Euler)"
+                    ),
+                ));
+            }
+        }
+        let (method, pos) = fs.lookup("wallDist", "method")?;
+        if method.first().map(String::as_str) != Some("meshWave") {
+            return Err(FoamError::at(
+                &pos,
+                format!("wallDist method '{}': accepted: meshWave", method.join(" ")),
+            ));
+        }
+        let lap = |key: &str, field: &str| -> FoamResult<LaplacianScheme> {
+            let mut l = fs.laplacian(key)?;
+            l.grad = fs.grad(&format!("grad({field})"))?;
+            Ok(l)
+        };
+        let div = |field: &str| -> FoamResult<(Interp, GradScheme)> {
+            let key = format!("div(phi,{field})");
+            let interp = fs.div(&key)?;
+            let grad = match interp {
+                Interp::LimitedLinear(_) | Interp::VanLeer => fs.grad(&format!("grad({field})"))?,
+                _ => fs.div_grad(&key, field)?,
+            };
+            Ok((interp, grad))
+        };
+        let schemes = Schemes {
+            div_k: div("k")?,
+            div_omega: div("omega")?,
+            lap_k: lap("laplacian(DkEff,k)", "k")?,
+            lap_omega: lap("laplacian(DomegaEff,omega)", "omega")?,
+            grad_u: fs.grad("grad(U)")?,
+            grad_k: fs.grad("grad(k)")?,
+            grad_omega: fs.grad("grad(omega)")?,
+        };
+        let poly = crate::mesh::read_polymesh(&case.join("constant/polyMesh"))?;
+        let y_wall = wall_functions::near_wall_distance(mesh, &poly);
+        let y = mesh_wave(mesh, &poly);
+        let c = Coeffs {
+            alpha_k1: s.coeff("alphaK1"),
+            alpha_k2: s.coeff("alphaK2"),
+            alpha_omega1: s.coeff("alphaOmega1"),
+            alpha_omega2: s.coeff("alphaOmega2"),
+            gamma1: s.coeff("gamma1"),
+            gamma2: s.coeff("gamma2"),
+            beta1: s.coeff("beta1"),
+            beta2: s.coeff("beta2"),
+            beta_star: s.coeff("betaStar"),
+            a1: s.coeff("a1"),
+            b1: s.coeff("b1"),
+            c1: s.coeff("c1"),
+        };
+        let mut m = KOmegaSst {
+            c,
+            solve: s.turbulence,
+            k_min: s.k_min,
+            omega_min: s.omega_min,
+            k,
+            omega,
+            nut,
+            k_roles,
+            omega_roles,
+            nut_roles,
+            y_wall,
+            y,
+            schemes,
+            solvers: Vec::new(),
+            banner: s.banner,
+        };
+        if let Some(l) = bound(mesh, &mut m.k, m.k_min) {
+            m.banner.push(l);
+        }
+        if let Some(l) = bound(mesh, &mut m.omega, m.omega_min) {
+            m.banner.push(l);
+        }
+        let (g, gb) = crate::fv::grad::vector(mesh, u, m.schemes.grad_u)?;
+        let s2 = s2_of(mesh, &g, &gb);
+        m.correct_nut(mesh, nu, &s2);
+        Ok(m)
+    }
+
+    /// F2 on cells and patches from the current k and omega.
+    fn f2(&self, mesh: &FvMesh, nu: f64) -> Vol {
+        let bs = self.c.beta_star;
+        let f = |k: f64, om: f64, y: f64| {
+            let arg2 = ((2.0 / bs) * k.sqrt() / (om * y))
+                .max(500.0 * nu / ((y * y) * om))
+                .min(100.0);
+            (arg2 * arg2).tanh()
+        };
+        self.per_face(
+            mesh,
+            &|c| f(self.k.internal[c], self.omega.internal[c], self.y.cells[c]),
+            &|pi, i| {
+                f(
+                    self.k.patches[pi].value[i],
+                    self.omega.patches[pi].value[i],
+                    self.y.patches[pi][i],
+                )
+            },
+        )
+    }
+
+    /// A quantity evaluated on every cell and every non-empty patch face.
+    fn per_face(
+        &self,
+        mesh: &FvMesh,
+        cell: &dyn Fn(usize) -> f64,
+        face: &dyn Fn(usize, usize) -> f64,
+    ) -> Vol {
+        Vol {
+            c: (0..mesh.n_cells).map(cell).collect(),
+            b: mesh
+                .patches
+                .iter()
+                .enumerate()
+                .map(|(pi, p)| {
+                    if p.is_empty_patch() {
+                        Vec::new()
+                    } else {
+                        (0..p.size).map(|i| face(pi, i)).collect()
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    /// nut = a1 k / max(a1 omega, b1 F2 sqrt(S2)) on cells and patches, the wall functions on
+    /// their walls.
+    fn correct_nut(&mut self, mesh: &FvMesh, nu: f64, s2: &Vol) {
+        let f23 = self.f2(mesh, nu);
+        let (a1, b1) = (self.c.a1, self.c.b1);
+        let f = |k: f64, om: f64, f2: f64, s2: f64| a1 * k / (a1 * om).max(b1 * f2 * s2.sqrt());
+        for c in 0..mesh.n_cells {
+            self.nut.internal[c] = f(
+                self.k.internal[c],
+                self.omega.internal[c],
+                f23.c[c],
+                s2.c[c],
+            );
+        }
+        for (pi, p) in mesh.patches.iter().enumerate() {
+            if p.is_empty_patch() {
+                continue;
+            }
+            for i in 0..p.size {
+                self.nut.patches[pi].value[i] = f(
+                    self.k.patches[pi].value[i],
+                    self.omega.patches[pi].value[i],
+                    f23.b[pi][i],
+                    s2.b[pi][i],
+                );
+            }
+        }
+        self.nut.correct_boundary_conditions(mesh);
+        for (pi, r) in self.nut_roles.iter().enumerate() {
+            if let Some(Role::Nutk(w)) = r {
+                let p = &mesh.patches[pi];
+                self.nut.patches[pi].value =
+                    wall_functions::nutk(w, &self.y_wall[pi], &self.k.internal, &p.face_cells, nu);
+            }
+        }
+    }
+
+    /// One correction of omega and k for the current mean flow, then nut.
+    pub fn correct(&mut self, flow: &MeanFlow, log: &mut dyn FnMut(&str)) -> FoamResult<()> {
+        if !self.solve {
+            return Ok(());
+        }
+        let mesh = flow.mesh;
+        let n = mesh.n_cells;
+        let nu = flow.nu;
+        let c = self.c;
+        let mut div_u = Vec::new();
+        fvc::div(mesh, flow.phi, &mut div_u);
+        let (grad_u, grad_ub) = crate::fv::grad::vector(mesh, flow.u, self.schemes.grad_u)?;
+        let s2 = s2_of(mesh, &grad_u, &grad_ub);
+        let g_by_nu0: Vec<f64> = grad_u.iter().map(double_dot_dev_two_symm).collect();
+        let mut g: Vec<f64> = (0..n).map(|i| self.nut.internal[i] * g_by_nu0[i]).collect();
+
+        // omegaWallFunction: the wall cells' omega and G, the patches' values.
+        let mut patches = Vec::new();
+        let mut sn = Vec::new();
+        for (pi, r) in self.omega_roles.iter().enumerate() {
+            let (Some(Role::Omega { blended, beta1 }), Some(Role::Nutk(nw))) =
+                (r, &self.nut_roles[pi])
+            else {
+                continue;
+            };
+            let p = &mesh.patches[pi];
+            flow.u.patches[pi].sn_grad(p, &flow.u.internal, &mut sn);
+            patches.push(OmegaPatch {
+                patch: pi,
+                blended: *blended,
+                beta1: *beta1,
+                nut: *nw,
+                nut_w: &self.nut.patches[pi].value,
+                mag_grad_u: sn.iter().map(|v| v.norm()).collect(),
+            });
+        }
+        let wall = wall_functions::omega_wall(mesh, &patches, &self.y_wall, &self.k.internal, nu);
+        let mut slot = vec![usize::MAX; n];
+        for (i, &cell) in wall.cells.iter().enumerate() {
+            slot[cell] = i;
+            g[cell] = wall.g[i];
+            self.omega.internal[cell] = wall.epsilon[i];
+        }
+        for (pi, r) in self.omega_roles.iter().enumerate() {
+            if r.is_some() {
+                let p = &mesh.patches[pi];
+                for (i, cell) in p.face_cells.iter().enumerate() {
+                    self.omega.patches[pi].value[i] = wall.epsilon[slot[*cell as usize]];
+                }
+            }
+        }
+
+        // CDkOmega, F1, F2.
+        let gk = grad_with_patches(mesh, &self.k, self.schemes.grad_k)?;
+        let go = grad_with_patches(mesh, &self.omega, self.schemes.grad_omega)?;
+        let cd = |gk: &V3, go: &V3, om: f64| (2.0 * c.alpha_omega2) * gk.dot(go) / om;
+        let cdko = self.per_face(
+            mesh,
+            &|i| cd(&gk.0[i], &go.0[i], self.omega.internal[i]),
+            &|pi, i| cd(&gk.1[pi][i], &go.1[pi][i], self.omega.patches[pi].value[i]),
+        );
+        let f1f = |k: f64, om: f64, y: f64, cd: f64| {
+            let cd_plus = cd.max(1.0e-10);
+            let arg1 = ((1.0 / c.beta_star) * k.sqrt() / (om * y))
+                .max(500.0 * nu / ((y * y) * om))
+                .min((4.0 * c.alpha_omega2) * k / (cd_plus * (y * y)))
+                .min(10.0);
+            let a2 = arg1 * arg1;
+            (a2 * a2).tanh()
+        };
+        let f1 = self.per_face(
+            mesh,
+            &|i| {
+                f1f(
+                    self.k.internal[i],
+                    self.omega.internal[i],
+                    self.y.cells[i],
+                    cdko.c[i],
+                )
+            },
+            &|pi, i| {
+                f1f(
+                    self.k.patches[pi].value[i],
+                    self.omega.patches[pi].value[i],
+                    self.y.patches[pi][i],
+                    cdko.b[pi][i],
+                )
+            },
+        );
+        let f23 = self.f2(mesh, nu);
+        let blend = |f: f64, a: f64, b: f64| f * (a - b) + b;
+
+        // The omega equation.
+        let omega_old = self.omega.internal.clone();
+        let d_omega = self.diffusivity(&f1, c.alpha_omega1, c.alpha_omega2, nu, "DomegaEff");
+        let gamma_f = fvc::interpolate_scalar(mesh, &d_omega, "DomegaEff");
+        let mut m = transport(
+            flow,
+            &self.omega,
+            &omega_old,
+            self.schemes.div_omega,
+            &gamma_f,
+            self.schemes.lap_omega,
+        )?;
+        let om = &self.omega.internal;
+        let gamma: Vec<f64> = f1.c.iter().map(|f| blend(*f, c.gamma1, c.gamma2)).collect();
+        let beta: Vec<f64> = f1.c.iter().map(|f| blend(*f, c.beta1, c.beta2)).collect();
+        let su: Vec<f64> = (0..n)
+            .map(|i| {
+                let lim = (c.c1 / c.a1)
+                    * c.beta_star
+                    * om[i]
+                    * (c.a1 * om[i]).max(c.b1 * f23.c[i] * s2.c[i].sqrt());
+                gamma[i] * g_by_nu0[i].min(lim)
+            })
+            .collect();
+        m.add_explicit_rhs(mesh, &su);
+        let susp: Vec<f64> = (0..n).map(|i| (2.0 / 3.0) * gamma[i] * div_u[i]).collect();
+        fvm::add_su_sp(&mut m, mesh, &susp, om);
+        let sp: Vec<f64> = (0..n).map(|i| beta[i] * om[i]).collect();
+        fvm::add_sp(&mut m, mesh, &sp);
+        let susp: Vec<f64> = (0..n)
+            .map(|i| (f1.c[i] - 1.0) * cdko.c[i] / om[i])
+            .collect();
+        fvm::add_su_sp(&mut m, mesh, &susp, om);
+        if let Some(a) = flow
+            .solution
+            .equation_relaxation(&self.omega.name, flow.final_iter)
+        {
+            m.relax(mesh, &self.omega.internal, a);
+        }
+        let values: Vec<f64> = wall.cells.iter().map(|&i| self.omega.internal[i]).collect();
+        m.set_values(mesh, &wall.cells, &values, &mut self.omega.internal);
+        let ctl = solver_controls(&mut self.solvers, flow, "omega")?;
+        for p in m.solve(mesh, &mut self.omega, &ctl)? {
+            log(&p.to_string());
+        }
+        if let Some(l) = bound(mesh, &mut self.omega, self.omega_min) {
+            log(&l);
+        }
+
+        // The k equation.
+        let k_old = self.k.internal.clone();
+        let d_k = self.diffusivity(&f1, c.alpha_k1, c.alpha_k2, nu, "DkEff");
+        let gamma_f = fvc::interpolate_scalar(mesh, &d_k, "DkEff");
+        let mut m = transport(
+            flow,
+            &self.k,
+            &k_old,
+            self.schemes.div_k,
+            &gamma_f,
+            self.schemes.lap_k,
+        )?;
+        let (k, om) = (&self.k.internal, &self.omega.internal);
+        let pk: Vec<f64> = (0..n)
+            .map(|i| g[i].min((c.c1 * c.beta_star) * k[i] * om[i]))
+            .collect();
+        m.add_explicit_rhs(mesh, &pk);
+        let susp: Vec<f64> = div_u.iter().map(|d| (2.0 / 3.0) * d).collect();
+        fvm::add_su_sp(&mut m, mesh, &susp, k);
+        let sp: Vec<f64> = om.iter().map(|o| c.beta_star * o).collect();
+        fvm::add_sp(&mut m, mesh, &sp);
+        if let Some(a) = flow
+            .solution
+            .equation_relaxation(&self.k.name, flow.final_iter)
+        {
+            m.relax(mesh, &self.k.internal, a);
+        }
+        let ctl = solver_controls(&mut self.solvers, flow, "k")?;
+        for p in m.solve(mesh, &mut self.k, &ctl)? {
+            log(&p.to_string());
+        }
+        if let Some(l) = bound(mesh, &mut self.k, self.k_min) {
+            log(&l);
+        }
+        self.correct_nut(mesh, nu, &s2);
+        Ok(())
+    }
+
+    /// `(F1 (a - b) + b) nut + nu` on cells and patches.
+    fn diffusivity(&self, f1: &Vol, a: f64, b: f64, nu: f64, name: &str) -> VolField<f64> {
+        let mut d = self.nut.clone();
+        d.name = name.into();
+        for (x, f) in d.internal.iter_mut().zip(&f1.c) {
+            *x = (f * (a - b) + b) * *x + nu;
+        }
+        for (p, fb) in d.patches.iter_mut().zip(&f1.b) {
+            for (x, f) in p.value.iter_mut().zip(fb) {
+                *x = (f * (a - b) + b) * *x + nu;
+            }
+            if !matches!(p.bc, Bc::Empty | Bc::Cyclic) {
+                p.bc = Bc::Calculated;
+            }
+        }
+        d
+    }
+
+    /// Writes k, omega and nut with their wall functions' types.
+    pub fn write(
+        &self,
+        mesh: &FvMesh,
+        td: &TimeDir,
+        name: &str,
+        opts: &WriteOptions,
+    ) -> FoamResult<()> {
+        for (f, roles) in [
+            (&self.k, &self.k_roles),
+            (&self.omega, &self.omega_roles),
+            (&self.nut, &self.nut_roles),
+        ] {
+            let typed: Vec<Option<TypedPatch>> = roles
+                .iter()
+                .map(|r| r.as_ref().map(|r| r.typed(opts.precision)))
+                .collect();
+            f.write_typed(mesh, &td.path(&f.name)?, name, opts, &typed)?;
+        }
+        Ok(())
+    }
+}
+
+/// `2 |symm(A)|^2` of the velocity gradient on cells and patch faces (1/s^2).
+fn s2_of(mesh: &FvMesh, g: &[Matrix3<f64>], gb: &[Vec<Matrix3<f64>>]) -> Vol {
+    let f = |a: &Matrix3<f64>| {
+        let mut sum = 0.0;
+        for i in 0..3 {
+            for j in 0..3 {
+                let s = 0.5 * (a[(i, j)] + a[(j, i)]);
+                sum += s * s;
+            }
+        }
+        2.0 * sum
+    };
+    Vol {
+        c: g.iter().map(f).collect(),
+        b: mesh
+            .patches
+            .iter()
+            .zip(gb)
+            .map(|(p, v)| {
+                if p.is_empty_patch() {
+                    Vec::new()
+                } else {
+                    v.iter().map(f).collect()
+                }
+            })
+            .collect(),
+    }
+}
+
+/// `fvc::grad(psi)` on cells and patch faces: on a patch the face cell's gradient with its normal
+/// part replaced by the patch's normal gradient (v1912's gaussGrad boundary correction; coupled
+/// patches interpolate the two sides).
+#[allow(clippy::type_complexity)]
+fn grad_with_patches(
+    mesh: &FvMesh,
+    psi: &VolField<f64>,
+    scheme: GradScheme,
+) -> FoamResult<(Vec<V3>, Vec<Vec<V3>>)> {
+    let g = crate::fv::grad::scalar(mesh, psi, scheme)?;
+    let mut sn = Vec::new();
+    let gb = mesh
+        .patches
+        .iter()
+        .enumerate()
+        .map(|(pi, p)| {
+            if p.is_empty_patch() {
+                return Vec::new();
+            }
+            if let Some(v) = fvc::coupled_face_values(p, &g) {
+                return v;
+            }
+            psi.patches[pi].sn_grad(p, &psi.internal, &mut sn);
+            (0..p.size)
+                .map(|i| {
+                    let gc = g[p.face_cells[i] as usize];
+                    let nf = p.nf[i];
+                    gc + nf * (sn[i] - nf.dot(&gc))
+                })
+                .collect()
+        })
+        .collect();
+    Ok((g, gb))
+}
