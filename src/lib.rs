@@ -5,6 +5,7 @@ pub mod case;
 pub mod cloud;
 pub mod coarse;
 pub mod compare;
+pub mod compat;
 pub mod field;
 pub mod flow;
 pub mod foam;

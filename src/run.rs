@@ -14,11 +14,13 @@ use crate::cloud::evolve::{
 };
 use crate::cloud::injection::{InjectorState, Located, NewParcel, PatchTriangles, split_face};
 use crate::cloud::interpolation::{TetTris, VolPointInterpolation};
-use crate::cloud::motion::{Fates, Mode, Motion, MoveScratch};
+use crate::cloud::motion::{Fates, Motion, MoveScratch};
 use crate::cloud::parcels::{Parcel, Parcels, SortScratch};
 use crate::cloud::random::Rand48;
+use crate::cloud::settings::InjectorKind;
 use crate::cloud::settings::{CloudSettings, Force, Interpolation};
 use crate::cloud::track::{TrackStats, Tracker};
+use crate::compat::{Mode, Quirks};
 use crate::foam::write::{Format, WriteOptions, write_file};
 use crate::foam::{self, FoamError, FoamResult, Item, Value};
 use crate::mesh::{Geometry, read_polymesh};
@@ -187,7 +189,7 @@ fn fill_carrier(
     du_dt: Option<Interpolation>,
     rho: f64,
     dt: f64,
-    v1912: bool,
+    quirks: &Quirks,
 ) -> FoamResult<()> {
     let nc = fv.n_cells;
     let none = || FoamError::msg("cellPoint interpolation without point weights");
@@ -228,7 +230,7 @@ fn fill_carrier(
             .map(|c| {
                 let uc = u.internal[c];
                 let conv = g[c].transpose() * uc;
-                if v1912 {
+                if quirks.du_dt_without_ddt {
                     // v1912 evaluates ddt(Uc) after the time increment has moved Uc's old value
                     // up to the current one: it is zero.
                     Vector3::zeros() + conv
@@ -251,7 +253,7 @@ fn fill_carrier(
                     .zip(&op.value)
                     .map(|((ub, gbf), ob)| {
                         let conv = gbf.transpose() * ub;
-                        if v1912 {
+                        if quirks.du_dt_without_ddt {
                             Vector3::zeros() + conv
                         } else {
                             (ub - ob) * r + conv
@@ -335,7 +337,6 @@ fn check_force_fields(
 fn coarse_smoother(
     scene: &Scene,
     settings: &CloudSettings,
-    parcels: &Parcels,
     fv: &crate::field::FvMesh,
     carrier_solved: bool,
     opts: &RunOptions,
@@ -344,16 +345,11 @@ fn coarse_smoother(
     if scene.coarse_graining.is_err() || !carrier_solved {
         return Ok(None);
     }
-    if opts.mode == Mode::V1912 {
+    if opts.mode.quirks().no_coarse_graining {
         say("Coarse graining: off in --compat v1912 (MPPICFoam clips alpha_c at 1 - alphaMax)");
         return Ok(None);
     }
-    let d_max = settings
-        .injectors
-        .iter()
-        .map(|i| i.size.max_value())
-        .chain(parcels.d.iter().copied())
-        .fold(0.0, f64::max);
+    let d_max = scene.d_max;
     let b = settings.coarse.bandwidth_for(d_max);
     let s = crate::coarse::DiffusionSmoother::automatic(
         fv,
@@ -429,6 +425,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             let _ = writeln!(std::io::stdout(), "{s}");
         }
     };
+    let quirks = opts.mode.quirks();
     let control = Control::read(case)?;
     // OpenFOAM prints its log numbers at writePrecision (IOstream::defaultPrecision).
     crate::linalg::set_log_precision(control.write_precision);
@@ -461,13 +458,24 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     } else {
         None
     };
+    // Parcels: from the start time's lagrangian files, else empty.
+    let start_dir = case.join(&start_name);
+    let mut parcels = Parcels::read(&start_dir, &cloud_name)?;
+    let start_d_max = parcels.d.iter().copied().fold(0.0, f64::max);
     let min_cell = geom
         .cell_volumes
         .iter()
         .copied()
         .fold(f64::INFINITY, f64::min)
         .cbrt();
-    let scene = Scene::decide(case, &start_name, &carrier, settings.as_ref(), min_cell)?;
+    let scene = Scene::decide(
+        case,
+        &start_name,
+        &carrier,
+        settings.as_ref(),
+        min_cell,
+        start_d_max,
+    )?;
     say(&format!("{scene}"));
     if matches!(scene.carrier, CarrierMode::Solve(_)) && settings.as_ref().is_none_or(|c| !c.active)
     {
@@ -506,6 +514,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             }
             let mut f = crate::flow::Flow::read(case, &case.join(&start_name), &fv, &carrier)?;
             f.time = start;
+            f.first_ddt_alpha_zero = quirks.first_ddt_alpha_zero;
             // A restart continues MPPICFoam's running continuity-error sum from the start time.
             if let Some(e) =
                 crate::cloud::coupled_output::read_cumulative_cont_err(&case.join(&start_name))?
@@ -539,9 +548,6 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         opts.mode,
     )?;
 
-    // Parcels: from the start time's lagrangian files, else empty.
-    let start_dir = case.join(&start_name);
-    let mut parcels = Parcels::read(&start_dir, &cloud_name)?;
     // A state read from a file must name a tet of this mesh before the tracker may use it.
     let n_cells = tracker.mesh().n_cells();
     for i in 0..parcels.len() {
@@ -660,7 +666,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         &patch_names,
         &settings.interaction,
     )?;
-    if opts.mode == Mode::Accurate
+    if !quirks.restart_reseeds
         && let Some(r) =
             crate::cloud::output::read_state_file(&start_dir, &cloud_name, &mut injectors)?
     {
@@ -810,8 +816,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mut theta = vec![0.0; mesh.n_cells()];
     let mut alpha_c = vec![1.0; mesh.n_cells()];
     let mut carrier_src = CarrierSource::default();
-    let mut smoother =
-        coarse_smoother(&scene, &settings, &parcels, &fv, flow.is_some(), opts, &say)?;
+    let mut smoother = coarse_smoother(&scene, &settings, &fv, flow.is_some(), opts, &say)?;
     if let Some(f) = flow.as_mut() {
         // createFields: alpha_c from the start cloud; it is the old value of the first step.
         cell_theta(&parcels, None, &geom.cell_volumes, &mut theta);
@@ -821,6 +826,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
         f.set_alpha_c(&fv, &alpha_c);
     }
+    // Indices of the parcels of a manual injection at the start instant (the first step only).
+    let mut start_bed: Vec<usize> = Vec::new();
+    let t_start = t;
     let clock = std::time::Instant::now();
     // OpenFOAM's Time::run: continue while t < endTime - dt/2.
     while t < control.end_time - 0.5 * dt {
@@ -839,9 +847,19 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         let mut log = format!(
             "Time = {name}\n\nEvolving {cloud_name}\n\nSolving {n_dims}-D cloud {cloud_name}\n"
         );
+        let first_step = index == first_index + 1;
+        start_bed.clear();
         for inj in &mut injectors {
             let before = new.len();
             inj.inject(t, settings.rho0, &mut rng, &locate, &mut new);
+            if first_step
+                && matches!(inj.settings.kind, InjectorKind::Manual { .. })
+                && inj.settings.soi <= t_start
+            {
+                // A manual injection at (or before) the start time is the start bed (the column's).
+                let n_old = parcels.len();
+                start_bed.extend((before..new.len()).map(|k| n_old + k));
+            }
             if new.len() > before {
                 log.push_str(&format!(
                     "\nCloud: {cloud_name} injector: {}\n    Added {} new parcels\n\n",
@@ -869,8 +887,22 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
         since_inj.clear();
         since_inj.extend(new.iter().map(|np| t - np.time_inj));
+        if let Some(f) = flow.as_mut()
+            && !start_bed.is_empty()
+            && !quirks.first_ddt_alpha_zero
+        {
+            // The default mode's first ddt(alpha_c) sees the parcels' motion, not the start bed
+            // appearing: alpha_c's old value includes the bed where it is injected.
+            start_bed.splice(0..0, 0..n_old);
+            cell_theta(&parcels, Some(&start_bed), &geom.cell_volumes, &mut theta);
+            smooth_theta(smoother.as_mut(), &mut theta)?;
+            for (a, t) in alpha_c.iter_mut().zip(&theta) {
+                *a = (1.0 - t).max(alpha_min);
+            }
+            f.set_alpha_c(&fv, &alpha_c);
+        }
         let t_move = std::time::Instant::now();
-        let order_v1912 = if opts.mode == Mode::V1912 {
+        let order_v1912 = if quirks.orig_id_order {
             sort_by_orig_id(&mut by_id, &parcels);
             true
         } else {
@@ -887,7 +919,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                     ds,
                     carrier.rho,
                     dt,
-                    opts.mode == Mode::V1912,
+                    &quirks,
                 )?;
             }
             let pf = ParcelForces {
@@ -897,7 +929,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 carrier: &carrier_state,
                 coupled,
                 coupled_forces: settings.coupled
-                    || !(opts.mode == Mode::V1912 && is_mppic && index > first_index + 1),
+                    || !(quirks.one_way_mppic_loses_drag && is_mppic && index > first_index + 1),
                 cell_value_source_correction: settings.cell_value_source_correction,
                 rho_min: settings.rho_min,
                 tris: &tris,
@@ -985,11 +1017,11 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         fate_totals.add(&fates);
         // v1912 sums the log's totals and theta over the parcels in origId order: sorted once here,
         // after this step's moves and the sort by cell.
-        if opts.mode == Mode::V1912 && (!opts.quiet || flow.is_some()) {
+        if quirks.orig_id_order && (!opts.quiet || flow.is_some()) {
             sort_by_orig_id(&mut by_id, &parcels);
         }
         if !opts.quiet {
-            let order = (opts.mode == Mode::V1912).then_some(by_id.as_slice());
+            let order = quirks.orig_id_order.then_some(by_id.as_slice());
             log.push_str(&crate::cloud::output::cloud_info(
                 &info_ctx,
                 &parcels,
@@ -1002,7 +1034,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
         if let Some(f) = flow.as_mut() {
             // DPMFoam after evolve: alpha_c from the cloud, the cloud's source split, PIMPLE.
-            let order = (opts.mode == Mode::V1912).then_some(by_id.as_slice());
+            let order = quirks.orig_id_order.then_some(by_id.as_slice());
             cell_theta(&parcels, order, &geom.cell_volumes, &mut theta);
             if smoother.is_some() {
                 smooth_theta(smoother.as_mut(), &mut theta)?;

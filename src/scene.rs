@@ -5,43 +5,10 @@
 use std::fmt;
 use std::path::Path;
 
+pub use crate::case::Carrier;
 use crate::cloud::settings::CloudSettings;
 use crate::coarse::Method;
 use crate::foam::{self, FoamError, FoamResult, Item};
-
-/// The carrier phase as `constant/transportProperties` describes it.
-#[derive(Clone, Debug)]
-pub struct Carrier {
-    /// `continuousPhase` (e.g. `air`); `None` for icoFoam-style cases.
-    pub phase: Option<String>,
-    /// Density (kg/m^3).
-    pub rho: f64,
-    /// Kinematic viscosity (m^2/s).
-    pub nu: f64,
-}
-
-impl Carrier {
-    /// Reads `constant/transportProperties`.
-    pub fn read(case: &Path) -> FoamResult<Carrier> {
-        let f = foam::read_file(&case.join("constant/transportProperties"))?;
-        let d = &f.body;
-        let phase = d.word("continuousPhase").ok().map(str::to_string);
-        let rho = match &phase {
-            Some(p) => d.scalar(&format!("rho.{p}"))?,
-            None => d.scalar_or("rho", 1.0)?,
-        };
-        let nu = d.scalar("nu")?;
-        Ok(Carrier { phase, rho, nu })
-    }
-
-    /// A field name with the phase suffix (`U` -> `U.air`).
-    pub fn field(&self, base: &str) -> String {
-        match &self.phase {
-            Some(p) => format!("{base}.{p}"),
-            None => base.to_string(),
-        }
-    }
-}
 
 /// What to do with the carrier phase.
 #[derive(Clone, Debug, PartialEq)]
@@ -63,6 +30,9 @@ pub struct Scene {
     pub coarse_graining: Result<String, String>,
     /// The packing model: needed or not.
     pub packing: Result<String, String>,
+    /// The largest particle diameter of the run (m): the injectors' largest and the start
+    /// parcels'; 0 without particles. Coarse graining's bandwidth scales with it.
+    pub d_max: f64,
 }
 
 /// True if a `U` field file says the fluid starts at rest and no boundary moves it.
@@ -153,13 +123,16 @@ fn fluid_driven(case: &Path, start: &str) -> FoamResult<Option<String>> {
 }
 
 impl Scene {
-    /// Decides what the case needs. `min_cell_size` is the cube root of the smallest cell volume (m).
+    /// Decides what the case needs. `min_cell_size` is the cube root of the smallest cell volume
+    /// (m), `start_d_max` the largest diameter of the parcels in the start time's files (m; 0 if
+    /// none).
     pub fn decide(
         case: &Path,
         start_dir: &str,
         carrier: &Carrier,
         cloud: Option<&CloudSettings>,
         min_cell_size: f64,
+        start_d_max: f64,
     ) -> FoamResult<Scene> {
         let u_name = carrier.field("U");
         let coupled = cloud.is_some_and(|c| c.active && c.coupled);
@@ -214,7 +187,7 @@ impl Scene {
                 c.injectors
                     .iter()
                     .map(|i| i.size.max_value())
-                    .fold(0.0, f64::max)
+                    .fold(start_d_max, f64::max)
             })
             .unwrap_or(0.0);
         let ratio = if min_cell_size > 0.0 {
@@ -261,6 +234,7 @@ impl Scene {
             cloud: cloud_state,
             coarse_graining,
             packing,
+            d_max,
         })
     }
 }

@@ -4,6 +4,8 @@ pub mod control;
 pub mod schemes;
 pub mod solution;
 pub mod time;
+pub mod transport;
 
 pub use control::{Control, StartFrom, WriteControl};
 pub use time::{TimeDir, TimeFormat, list_times, time_name};
+pub use transport::Carrier;

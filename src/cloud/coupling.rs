@@ -9,6 +9,7 @@
 use nalgebra::Vector3;
 
 use crate::foam::{Dict, FoamError, FoamResult};
+pub use crate::fv::source::CarrierSource;
 
 /// How the cloud's momentum source enters the carrier's momentum equation
 /// (`solution.sourceTerms.schemes.U <scheme> <relax>`).
@@ -119,20 +120,6 @@ impl Sources {
             ),
         }
     }
-}
-
-/// The cloud's momentum source in the carrier's (kinematic) momentum equation, as v1912's DPMFoam
-/// builds it (`KinematicCloud::SU`, `cloudVolSUSu`, `(1/rhoc)*cloudSU`) in its order of operations.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct CarrierSource {
-    /// cloudVolSUSu: the explicit force density per cell (N/m^3), which DPMFoam moves into the
-    /// face forces of the pressure equation.
-    pub su: Vec<Vector3<f64>>,
-    /// What `(1/rho_c) cloudSU` puts on the momentum matrix diagonal per cell (m^3/s, volume
-    /// integrated; the equation `UcEqn == (1/rho_c) cloudSU` subtracts it).
-    pub diag: Vec<f64>,
-    /// Carrier density (kg/m^3), dividing cloudVolSUSu in the face forces.
-    pub rho_c: f64,
 }
 
 impl Sources {

@@ -37,7 +37,6 @@ use crate::mesh::geometry::{Geometry, ROOTVSMALL, SMALL, VSMALL};
 use crate::mesh::polymesh::PolyMesh;
 use crate::mesh::tets::Tet;
 
-use super::settings::Interpolation;
 use super::track::Bary;
 
 /// A field value that can be interpolated and averaged: `f64` or `Vector3<f64>`, with its gradient
@@ -741,6 +740,15 @@ pub const SCHEME_NAMES: &[&str] = &[
     "cellPointWallModified",
     "pointMVC",
 ];
+
+/// How a carrier field is interpolated to a parcel (`interpolationSchemes`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interpolation {
+    /// The value of the parcel's cell.
+    Cell,
+    /// Linear in the parcel's tet from the cell-centre and point values.
+    CellPoint,
+}
 
 /// `solution.interpolationSchemes` of a cloud: the scheme of every carrier field, typed once.
 #[derive(Clone, Debug, Default)]

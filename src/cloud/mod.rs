@@ -2,6 +2,7 @@
 //! interpolation, averaging, MPPIC corrections, coupling, IO.
 
 pub mod averaging;
+pub mod carrier;
 pub mod coupled_output;
 pub mod coupling;
 pub mod distribution;

@@ -15,8 +15,8 @@ use rayon::prelude::*;
 use crate::foam::{FoamError, FoamResult};
 use crate::mesh::PolyMesh;
 
+use super::carrier::{Contribution, ParcelForces};
 use super::coupling::Sources;
-use super::evolve::{Contribution, ParcelForces};
 use super::forces::{DragInput, ForceModel};
 use super::parcels::Parcels;
 use super::settings::{CloudSettings, Force, Integration, Interaction, PatchInteraction};
@@ -27,15 +27,8 @@ const SMALL: f64 = 1e-15;
 /// OpenFOAM's `ROOTVSMALL`.
 const ROOTVSMALL: f64 = 1e-150;
 
-/// How parcels are integrated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Mode {
-    /// Exact for constant acceleration, each parcel moved once per step.
-    #[default]
-    Accurate,
-    /// MPPICFoam v1912's integration, for regression against it.
-    V1912,
-}
+pub use crate::compat::Mode;
+use crate::compat::Quirks;
 
 /// The solution directions of a reduced-dimension (2-D or 1-D) mesh, as v1912's `polyMesh::solutionD`
 /// finds them, and the mesh centre plane parcels are kept on.
@@ -335,8 +328,8 @@ pub struct Motion<'t, 'm> {
     pub gravity: Option<Vector3<f64>>,
     /// Carrier density (kg/m^3), uniform while the carrier is frozen.
     pub rho_c: f64,
-    /// Integration mode.
-    pub mode: Mode,
+    /// The v1912 behaviours of the run mode (integration, injection moves).
+    pub quirks: Quirks,
     /// The reduced directions of a 2-D (or 1-D) mesh, `None` in 3-D.
     pub reduced: Option<Reduced>,
 }
@@ -371,7 +364,7 @@ impl<'t, 'm> Motion<'t, 'm> {
             cell_length: cell_volumes.iter().map(|v| v.cbrt()).collect(),
             gravity: settings.forces.contains(&Force::Gravity).then_some(g),
             rho_c,
-            mode,
+            quirks: mode.quirks(),
             reduced: Reduced::from_mesh(mesh)?,
         })
     }
@@ -514,9 +507,10 @@ impl<'t, 'm> Motion<'t, 'm> {
         fates: &mut Fates,
         stats: &mut TrackStats,
     ) {
-        s.keep = match self.mode {
-            Mode::V1912 => self.move_v1912(s, dt, fates, stats),
-            Mode::Accurate => self.move_accurate(s, dt, fates, stats),
+        s.keep = if self.quirks.explicit_sub_steps {
+            self.move_v1912(s, dt, fates, stats)
+        } else {
+            self.move_accurate(s, dt, fates, stats)
         };
         s.x = self.tracker.position(&s.bary);
     }
@@ -551,7 +545,7 @@ impl<'t, 'm> Motion<'t, 'm> {
                     let mut track_time = dt;
                     if i >= n_old {
                         let tt = since_inj[i - n_old];
-                        if self.mode == Mode::V1912 {
+                        if self.quirks.injection_double_move {
                             s.bary.step_fraction = (dt - tt) / dt;
                             self.move_state(s, tt, f, st);
                             if !s.keep {
@@ -1078,9 +1072,10 @@ impl Motion<'_, '_> {
         stats: &mut TrackStats,
         sink: &mut dyn Sink,
     ) {
-        s.keep = match self.mode {
-            Mode::V1912 => self.move_v1912_forced(pf, s, dt, fates, stats, sink),
-            Mode::Accurate => self.move_accurate_forced(pf, s, dt, fates, stats, sink),
+        s.keep = if self.quirks.explicit_sub_steps {
+            self.move_v1912_forced(pf, s, dt, fates, stats, sink)
+        } else {
+            self.move_accurate_forced(pf, s, dt, fates, stats, sink)
         };
         s.x = self.tracker.position(&s.bary);
     }
@@ -1117,7 +1112,7 @@ impl Motion<'_, '_> {
                 let mut track_time = dt;
                 if i >= n_old {
                     let tt = since_inj[i - n_old];
-                    if self.mode == Mode::V1912 {
+                    if self.quirks.injection_double_move {
                         s.bary.step_fraction = (dt - tt) / dt;
                         let mut sink = Record {
                             parcel: i as u32,
@@ -1182,7 +1177,7 @@ impl Motion<'_, '_> {
         for i in n_old..n {
             let tt = since_inj[i - n_old];
             let s = &mut scratch.states[i];
-            if self.mode == Mode::V1912 {
+            if self.quirks.injection_double_move {
                 s.bary.step_fraction = (dt - tt) / dt;
                 self.move_state_forced(pf, s, tt, fates, stats, &mut sink);
                 s.bary.step_fraction = 0.0;

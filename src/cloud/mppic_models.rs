@@ -541,9 +541,22 @@ pub fn relaxation_damping_correction(
     relaxation_correction(p.u[i], ub, x)
 }
 
+/// The three standard normal draws of a resampled parcel's velocity fluctuation: x, y, z in that
+/// order, or z, y, x if `zyx` (v1912: GCC evaluates the vector constructor's arguments right to
+/// left).
+pub fn isotropic_draw(gauss: &mut GaussSampler, rnd: &mut Rand48, zyx: bool) -> Vector3<f64> {
+    let (a, b, c) = (gauss.sample(rnd), gauss.sample(rnd), gauss.sample(rnd));
+    if zyx {
+        Vector3::new(c, b, a)
+    } else {
+        Vector3::new(a, b, c)
+    }
+}
+
 /// Stochastic isotropy (`calculate`): changes the parcels' velocities in place. `avg` must be
 /// up to date; visits the parcels (and draws from the cloud's `rnd` stream) in `order`, a
-/// permutation of the parcel indices (v1912's list order for parity; `0..n` otherwise).
+/// permutation of the parcel indices (v1912's list order for parity; `0..n` otherwise); the
+/// Gaussian draws fill z, y, x if `draws_zyx` (v1912), else x, y, z ([`isotropic_draw`]).
 #[allow(clippy::too_many_arguments)]
 pub fn stochastic_isotropy(
     am: &AveragingMesh,
@@ -554,6 +567,7 @@ pub fn stochastic_isotropy(
     rnd: &mut Rand48,
     gauss: &mut GaussSampler,
     order: &[usize],
+    draws_zyx: bool,
 ) {
     let one_by_sqrt_three = (1.0f64 / 3.0).sqrt();
     let n = p.x.len();
@@ -583,11 +597,7 @@ pub fn stochastic_isotropy(
         let (b, t) = (&bary[i], &tris[i]);
         let x = vx.at(b, t);
         if x < rnd.sample01() {
-            // GCC evaluates a constructor's arguments right to left: z is drawn first.
-            let rz = gauss.sample(rnd);
-            let ry = gauss.sample(rnd);
-            let rx = gauss.sample(rnd);
-            let r = Vector3::new(rx, ry, rz);
+            let r = isotropic_draw(gauss, rnd, draws_zyx);
             let ub = vu.at(b, t);
             let u_rms = vu2.at(b, t).max(0.0).sqrt();
             p.u[i] = ub + r * u_rms * one_by_sqrt_three;
@@ -853,7 +863,9 @@ mod tests {
             let before = p.u.clone();
             // A huge time step: every parcel is resampled (x = exp(-dt/tau) ~ 0 where f > 0).
             let order: Vec<usize> = (0..p.len()).collect();
-            stochastic_isotropy(&am, &avg, &ts, &mut p, 1e6, &mut rnd, &mut gs, &order);
+            stochastic_isotropy(
+                &am, &avg, &ts, &mut p, 1e6, &mut rnd, &mut gs, &order, false,
+            );
             assert_ne!(rnd.state(), Rand48::new(0).state(), "{kind:?} drew");
             if kind == AveragingKind::Basic {
                 // Per cell (basic: interpolation is the cell value), the correction restores the
@@ -873,6 +885,66 @@ mod tests {
                 assert_ne!(before, p.u);
             }
         }
+    }
+
+    /// The default mode's isotropy fills a resampled velocity's x, y, z from the first, second and
+    /// third Gaussian draw (v1912: z, y, x). Two parcels of one cell, both resampled: the variance
+    /// correction maps each to ub + (u - ut) k, so their velocity difference is parallel to the
+    /// difference of their draw vectors.
+    #[test]
+    fn default_isotropy_draws_x_then_y_then_z() {
+        let (m, g) = setup(AveragingKind::Basic);
+        let tr = Tracker::new(&m, &g);
+        let am = AveragingMesh::new(AveragingKind::Basic, &m, &g, tr.base_points())
+            .expect("averaging mesh");
+        let pts = [
+            ([0.1, 0.2, 0.3], [1.0, 0.0, 0.5], 2e-2),
+            ([0.3, 0.1, 0.2], [0.0, 2.0, -1.0], 2e-2),
+        ];
+        let ts = TimeScale {
+            kind: crate::cloud::mppic::TimeScaleKind::Isotropic,
+            alpha_packed: 0.6,
+            e: 0.9,
+        };
+        let draws_zyx = crate::compat::Mode::Accurate.quirks().isotropy_draws_zyx;
+        let mut p = parcels(&tr, &pts);
+        let mut avg = Averages::new(&am);
+        avg.update(&am, &p);
+        let (mut rnd, mut gs) = (Rand48::new(0), GaussSampler::default());
+        stochastic_isotropy(
+            &am,
+            &avg,
+            &ts,
+            &mut p,
+            1e6,
+            &mut rnd,
+            &mut gs,
+            &[0, 1],
+            draws_zyx,
+        );
+        // The stream replayed by hand: per parcel the acceptance draw, then three Gaussians.
+        let (mut r2, mut g2) = (Rand48::new(0), GaussSampler::default());
+        let mut draws = [[0.0; 3]; 2];
+        for d in &mut draws {
+            let _accept = r2.sample01();
+            *d = [g2.sample(&mut r2), g2.sample(&mut r2), g2.sample(&mut r2)];
+        }
+        assert_eq!(rnd.state(), r2.state(), "both parcels resampled");
+        let du = p.u[0] - p.u[1];
+        let dr = |o: [usize; 3]| {
+            Vector3::new(
+                draws[0][o[0]] - draws[1][o[0]],
+                draws[0][o[1]] - draws[1][o[1]],
+                draws[0][o[2]] - draws[1][o[2]],
+            )
+        };
+        let sine = |a: Vector3<f64>, b: Vector3<f64>| a.cross(&b).norm() / (a.norm() * b.norm());
+        let (xyz, zyx) = (dr([0, 1, 2]), dr([2, 1, 0]));
+        assert!(sine(zyx, xyz) > 0.1, "the draws tell the orders apart");
+        assert!(
+            sine(du, xyz) < 1e-9,
+            "du {du} not along x, y, z draws {xyz} (z, y, x: {zyx})"
+        );
     }
 
     #[test]
@@ -916,7 +988,7 @@ mod tests {
             cell_length: g.cell_volumes.iter().map(|v| v.cbrt()).collect(),
             gravity,
             rho_c: 1.2,
-            mode: Mode::V1912,
+            quirks: Mode::V1912.quirks(),
             reduced: None,
         };
         let mut p = parcels(&tr, &[([0.25, 0.25, 0.25], [1.0, 0.0, 0.0], 1e-3)]);

@@ -37,7 +37,7 @@ use crate::fv::{fvc, fvm};
 use crate::linalg::{SolverControls, SolverPerformance};
 
 use super::averaging::AveragingMesh;
-use super::motion::{Fates, Mode, Motion, MoveScratch};
+use super::motion::{Fates, Motion, MoveScratch};
 use super::mppic::StressModel;
 use super::mppic_models::{
     Averages, DampingModel, GaussSampler, IsotropyModel, MppicSettings, PackingModel,
@@ -545,7 +545,7 @@ impl CorrectionPasses {
             self.avg.update(am, p);
             self.order.clear();
             self.order.extend(0..p.len());
-            if motion.mode == Mode::V1912 {
+            if motion.quirks.orig_id_order {
                 // v1912's parcel list is in injection order in a serial run; the draws follow it.
                 self.order.sort_unstable_by_key(|&i| p.orig_id[i]);
             }
@@ -558,6 +558,7 @@ impl CorrectionPasses {
                 rnd,
                 &mut self.gauss,
                 &self.order,
+                motion.quirks.isotropy_draws_zyx,
             );
         }
         // Lost parcels are gone already: a caller that filters by `keep` afterwards keeps all.

@@ -9,16 +9,8 @@ use crate::foam::{self, Dict, FoamError, FoamResult, Pos, Value};
 
 use super::distribution::SizeDistribution;
 pub use super::forces::ForceModel as Force;
+pub use super::interpolation::Interpolation;
 use super::interpolation::InterpolationSchemes;
-
-/// How a carrier field is interpolated to a parcel (`interpolationSchemes`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Interpolation {
-    /// The value of the parcel's cell.
-    Cell,
-    /// Linear in the parcel's tet from the cell-centre and point values.
-    CellPoint,
-}
 
 /// Velocity integration (`integrationSchemes { U ...; }`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

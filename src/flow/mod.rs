@@ -12,6 +12,7 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
+use crate::case::Carrier;
 use crate::case::schemes::{DdtScheme, FvSchemes, GradScheme, Interp, LaplacianScheme};
 use crate::case::solution::FvSolution;
 use crate::case::{Control, TimeDir};
@@ -20,7 +21,6 @@ use crate::foam::write::{WriteOptions, fmt_scalar};
 use crate::foam::{FoamError, FoamResult};
 use crate::fv::{FvMatrix, ddt, fvc, fvm};
 use crate::linalg::SolverPerformance;
-use crate::scene::Carrier;
 pub use settings::{Algorithm, Controls};
 
 type V3 = Vector3<f64>;
@@ -107,10 +107,15 @@ pub struct Flow {
     /// The time of the current fields (s); `step` advances it.
     pub time: f64,
     /// The cloud's momentum source for the next step (DPMFoam form only), set from outside.
-    pub cloud_source: Option<crate::cloud::coupling::CarrierSource>,
+    pub cloud_source: Option<crate::fv::source::CarrierSource>,
     /// True once alpha_c and its old value were set from outside for the coming step
     /// ([`Flow::set_alpha_c`]); `step` then keeps them.
     alpha_set: bool,
+    /// True once [`Flow::set_alpha_c`] has been called (the start value is set).
+    alpha_started: bool,
+    /// v1912's zero `ddt(alphac)` in the first step of a run (`--compat v1912`,
+    /// [`crate::compat::Quirks::first_ddt_alpha_zero`]).
+    pub first_ddt_alpha_zero: bool,
     /// Crank-Nicolson's stored time derivatives (`None` for Euler and backward).
     cn: Option<CnState>,
     /// The turbulence model: the stress term's effective viscosity (pimpleFoam and DPMFoam
@@ -504,6 +509,8 @@ impl Flow {
             time: 0.0,
             cloud_source: None,
             alpha_set: false,
+            alpha_started: false,
+            first_ddt_alpha_zero: false,
             cn,
             start_index,
             restart_old,
@@ -516,17 +523,21 @@ impl Flow {
     /// patches take the adjacent cell values (theta's extrapolated patches; constraint patches keep
     /// their own evaluation).
     ///
-    /// Before the run's first step the old value is the new one: v1912 keeps a field's old time
-    /// only once something has asked for it, so in the first step after a (re)start `ddt(alphac)`
-    /// finds no stored old value and takes the current one (MPPICFoam's first step has zero
-    /// `ddt(alphac)`, its continuity errors are ~1e-18).
+    /// The first call (createFields, before the run's first step) sets both levels. With
+    /// [`Flow::first_ddt_alpha_zero`] (`--compat v1912`) the old value stays the new one until the
+    /// first step is taken: v1912 keeps a field's old time only once something has asked for it,
+    /// so in the first step after a (re)start `ddt(alphac)` finds no stored old value and takes
+    /// the current one (MPPICFoam's first step has zero `ddt(alphac)`, its continuity errors are
+    /// ~1e-18). The default mode's first step sees the change from the start cloud.
     pub fn set_alpha_c(&mut self, mesh: &FvMesh, alpha_c: &[f64]) {
         self.rotate_alpha_old_old();
-        if self.step_index == 0 {
+        let lazy_old = self.first_ddt_alpha_zero && self.step_index == 0;
+        if !self.alpha_started || lazy_old {
             self.alpha_old.copy_from_slice(alpha_c);
         } else {
             self.alpha_old.clone_from(&self.alpha.internal);
         }
+        self.alpha_started = true;
         self.alpha.internal.copy_from_slice(alpha_c);
         for (pi, p) in mesh.patches.iter().enumerate() {
             for (i, c) in p.face_cells.iter().enumerate() {
@@ -1500,7 +1511,7 @@ fn constrain_hbya(mesh: &FvMesh, u: &VolField<V3>, hbya: &mut VolField<V3>) {
 /// (their constraint evaluation) and interpolated across cyclic ones.
 fn cloud_face_forces(
     mesh: &FvMesh,
-    cs: &crate::cloud::coupling::CarrierSource,
+    cs: &crate::fv::source::CarrierSource,
     r_au: &[f64],
 ) -> (Vec<f64>, Vec<Vec<f64>>) {
     let cell: Vec<V3> = cs
@@ -1792,4 +1803,101 @@ pub fn run(
     summary.steps = index - first_index;
     say("End\n");
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Geometry;
+    use crate::mesh::boxmesh::box_mesh;
+
+    /// A DPMFoam-form case on disk (fields, schemes, solution, transport) for a mesh of one
+    /// `walls` patch; the mesh itself stays in memory.
+    fn dpm_case(name: &str) -> std::path::PathBuf {
+        let case =
+            std::env::temp_dir().join(format!("coarsefoam-flow-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&case);
+        let write = |rel: &str, class: &str, body: &str| {
+            let p = case.join(rel);
+            std::fs::create_dir_all(p.parent().expect("parent")).expect("mkdir");
+            let object = rel.rsplit('/').next().expect("file name");
+            let header = format!(
+                "FoamFile {{ version 2.0; format ascii; class {class}; object {object}; }}\n"
+            );
+            std::fs::write(p, format!("{header}{body}")).expect("write");
+        };
+        write(
+            "system/fvSchemes",
+            "dictionary",
+            "ddtSchemes { default Euler; }\ngradSchemes { default Gauss linear; }\n\
+             divSchemes { default none; div(alphaPhi.air,U.air) Gauss linear; \
+             div(((alpha.air*nuEff.air)*dev2(T(grad(U.air))))) Gauss linear; }\n\
+             laplacianSchemes { default Gauss linear corrected; }\n\
+             interpolationSchemes { default linear; }\nsnGradSchemes { default corrected; }\n",
+        );
+        write(
+            "system/fvSolution",
+            "dictionary",
+            "solvers {\n p { solver PCG; preconditioner DIC; tolerance 1e-12; relTol 0; }\n\
+             pFinal { $p; }\n \"(U.air|U.airFinal)\" { solver smoothSolver; \
+             smoother symGaussSeidel; tolerance 1e-12; relTol 0; }\n}\n\
+             PIMPLE { momentumPredictor yes; nOuterCorrectors 1; nCorrectors 2; \
+             nNonOrthogonalCorrectors 0; pRefCell 0; pRefValue 0; }\n",
+        );
+        write(
+            "constant/transportProperties",
+            "dictionary",
+            "continuousPhase air;\nrho.air 1;\ntransportModel Newtonian;\nnu 1e-3;\n",
+        );
+        write(
+            "constant/turbulenceProperties",
+            "dictionary",
+            "simulationType laminar;\n",
+        );
+        write(
+            "0/U.air",
+            "volVectorField",
+            "dimensions [0 1 -1 0 0 0 0];\ninternalField uniform (0 0 0);\n\
+             boundaryField { walls { type noSlip; } }\n",
+        );
+        write(
+            "0/p",
+            "volScalarField",
+            "dimensions [0 2 -2 0 0 0 0];\ninternalField uniform 0;\n\
+             boundaryField { walls { type zeroGradient; } }\n",
+        );
+        case
+    }
+
+    /// The first step's `ddt(alphac)` is the change from the start cloud's alpha_c (createFields)
+    /// to the first step's in the default mode, and zero with v1912's lazily stored old value.
+    #[test]
+    fn first_step_ddt_alpha_sees_the_start_cloud_except_in_v1912() {
+        let case = dpm_case("ddt-alpha");
+        let m = box_mesh([2, 2, 2], [1.0, 1.0, 1.0]);
+        let fv = FvMesh::try_new(&m, &Geometry::new(&m)).expect("fv mesh");
+        let carrier = Carrier::read(&case).expect("transport");
+        let dt = 0.01;
+        let a0 = vec![1.0, 0.9, 0.8, 1.0, 1.0, 0.95, 1.0, 0.7];
+        let a1 = vec![0.9, 0.9, 0.85, 1.0, 0.6, 0.95, 1.0, 0.75];
+        for mode in [crate::compat::Mode::Accurate, crate::compat::Mode::V1912] {
+            let mut flow = Flow::read(&case, &case.join("0"), &fv, &carrier).expect("flow");
+            assert_eq!(flow.form, Form::Dpm);
+            flow.first_ddt_alpha_zero = mode.quirks().first_ddt_alpha_zero;
+            flow.set_alpha_c(&fv, &a0);
+            flow.set_alpha_c(&fv, &a1);
+            for c in 0..8 {
+                let want = match mode {
+                    crate::compat::Mode::Accurate => (a1[c] - a0[c]) / dt,
+                    crate::compat::Mode::V1912 => 0.0,
+                };
+                let got = flow.ddt_alpha(c, dt);
+                assert!(
+                    (got - want).abs() < 1e-12,
+                    "{mode:?} cell {c}: {got} vs {want}"
+                );
+            }
+        }
+        let _ = std::fs::remove_dir_all(&case);
+    }
 }

@@ -12,5 +12,6 @@ pub mod grad;
 pub mod interp_schemes;
 pub mod matrix;
 pub mod options;
+pub mod source;
 
 pub use matrix::FvMatrix;
