@@ -355,13 +355,8 @@ fn coarse_smoother(
         .chain(parcels.d.iter().copied())
         .fold(0.0, f64::max);
     let b = settings.coarse.bandwidth_for(d_max);
-    let s = crate::coarse::DiffusionSmoother::automatic(
-        fv,
-        b,
-        settings.coarse.steps,
-        crate::coarse::DEFAULT_STEPS,
-    )
-    .map_err(|e| FoamError::msg(format!("{}Properties: coarseGraining: {e}", settings.name)))?;
+    let s = crate::coarse::DiffusionSmoother::automatic(fv, b, settings.coarse.steps)
+        .map_err(|e| FoamError::msg(format!("{}Properties: coarseGraining: {e}", settings.name)))?;
     say(&format!(
         "Coarse graining: diffusion of theta{}, bandwidth {b} m ({:.3} d_max), {}",
         if settings.coarse.smooth_sources {

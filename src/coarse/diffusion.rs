@@ -20,6 +20,7 @@
 
 use nalgebra::Vector3;
 
+use super::explicit::{Explicit, coefficients, dtau_max};
 use crate::field::FvMesh;
 use crate::linalg::{
     Interface, LduMatrix, LinalgError, Preconditioner, SolverControls, SolverKind, solve,
@@ -48,9 +49,33 @@ pub enum SmoothingError {
 const TOLERANCE: f64 = 1e-13;
 
 /// The most explicit sub-steps [`DiffusionSmoother::automatic`] accepts before it takes the implicit
-/// scheme (one sub-step costs one face loop; 6 implicit steps cost about 6 x 15 PCG iterations of
-/// about 4 face loops each).
-pub const EXPLICIT_MAX_SUBSTEPS: usize = 200;
+/// scheme: 3 (b/dx)^2 on a uniform mesh, so b up to about 40 cells. One sub-step costs one face loop;
+/// the implicit scheme with the steps of [`implicit_steps_for_peak`] at 5 % (40 steps) costs 40 PCG
+/// solves of 10-30 iterations of about 4 face loops each, about as much at b = 40 dx. Below that
+/// bound the automatic choice is the explicit scheme on every mesh, so refining the mesh never
+/// changes the kernel's shape by switching schemes.
+pub const EXPLICIT_MAX_SUBSTEPS: usize = 5000;
+
+/// The kernel peak's excess over the Gaussian's that [`DiffusionSmoother::automatic`] accepts when it
+/// takes the implicit scheme.
+pub const IMPLICIT_PEAK_TOLERANCE: f64 = 0.05;
+
+/// The ratio of the peak of N backward-Euler steps' continuum kernel to the Gaussian's, in `dims`
+/// dimensions: the kernel's Fourier symbol is (1 + k^2 T/N)^-N against exp(-k^2 T), and integrating
+/// both over k-space gives N^(d/2) Gamma(N - d/2) / Gamma(N) (in 3-D 1.42 for N = 6, 1.05 for N = 40;
+/// it tends to 1 as 1 + d(d+2)/(8N)). Defined for N > d/2.
+pub fn implicit_peak_ratio(steps: usize, dims: usize) -> f64 {
+    let (n, h) = (steps as f64, dims as f64 / 2.0);
+    (h * n.ln() + libm::lgamma(n - h) - libm::lgamma(n)).exp()
+}
+
+/// The fewest backward-Euler steps whose 3-D kernel peak is within `tolerance` (e.g. 0.05) of the
+/// Gaussian's.
+pub fn implicit_steps_for_peak(tolerance: f64) -> usize {
+    (2..10_000)
+        .find(|&n| implicit_peak_ratio(n, 3) <= 1.0 + tolerance)
+        .unwrap_or(10_000)
+}
 
 /// The implicit scheme's matrix and scratch.
 #[derive(Clone, Debug)]
@@ -70,18 +95,10 @@ struct Implicit {
 enum Scheme {
     /// N backward-Euler steps.
     Implicit(Box<Implicit>),
-    /// M forward-Euler sub-steps.
+    /// M forward-Euler sub-steps (M fixed by the mesh and b).
     Explicit {
         substeps: usize,
-        /// dtau / V per cell (1/m).
-        dtau_over_v: Vec<f64>,
-        /// Owner, neighbour and coefficient k of each internal face.
-        owner: Vec<u32>,
-        neighbour: Vec<u32>,
-        k: Vec<f64>,
-        /// The cyclic faces: cell, cell across, k.
-        coupled: Vec<(u32, u32, f64)>,
-        delta: Vec<f64>,
+        integration: Box<Explicit>,
     },
 }
 
@@ -92,27 +109,6 @@ pub struct DiffusionSmoother {
     bandwidth: f64,
     n_cells: usize,
     scheme: Scheme,
-}
-
-/// The face coefficients k = |Sf| / max(n.d, 0.05|d|) of the internal faces and of the cyclic patches'
-/// faces (cell, cell across, k).
-fn coefficients(mesh: &FvMesh) -> (Vec<f64>, Vec<(u32, u32, f64)>) {
-    let k = (0..mesh.n_internal)
-        .map(|f| mesh.mag_sf[f] * mesh.non_orth_delta_coeffs[f])
-        .collect();
-    let mut coupled = Vec::new();
-    for p in &mesh.patches {
-        let Some(c) = &p.coupling else { continue };
-        for ((&cell, &nbr), (a, d)) in p
-            .face_cells
-            .iter()
-            .zip(&c.nbr_cells)
-            .zip(mesh.patch_mag_sf(p).iter().zip(&c.non_orth_delta_coeffs))
-        {
-            coupled.push((cell, nbr, a * d));
-        }
-    }
-    (k, coupled)
 }
 
 fn check_bandwidth(bandwidth: f64) -> Result<(), SmoothingError> {
@@ -189,20 +185,13 @@ impl DiffusionSmoother {
     /// sub-steps with dtau <= V / (2 sum k) in every cell.
     pub fn new_explicit(mesh: &FvMesh, bandwidth: f64) -> Result<Self, SmoothingError> {
         check_bandwidth(bandwidth)?;
-        let substeps = Self::explicit_substeps(mesh, bandwidth);
-        let dtau = bandwidth * bandwidth / 4.0 / substeps as f64;
-        let (k, coupled) = coefficients(mesh);
+        let integration = Explicit::new(mesh);
         Ok(DiffusionSmoother {
             bandwidth,
             n_cells: mesh.n_cells,
             scheme: Scheme::Explicit {
-                substeps,
-                dtau_over_v: mesh.v.iter().map(|v| dtau / v).collect(),
-                owner: mesh.owner.clone(),
-                neighbour: mesh.neighbour.clone(),
-                k,
-                coupled,
-                delta: vec![0.0; mesh.n_cells],
+                substeps: integration.substeps(bandwidth * bandwidth / 4.0),
+                integration: Box::new(integration),
             },
         })
     }
@@ -210,21 +199,7 @@ impl DiffusionSmoother {
     /// The explicit sub-steps bandwidth `bandwidth` (m) needs on `mesh`.
     pub fn explicit_substeps(mesh: &FvMesh, bandwidth: f64) -> usize {
         let (k, coupled) = coefficients(mesh);
-        let mut sum_k = vec![0.0; mesh.n_cells];
-        for (f, &kf) in k.iter().enumerate() {
-            sum_k[mesh.owner[f] as usize] += kf;
-            sum_k[mesh.neighbour[f] as usize] += kf;
-        }
-        for &(cell, _, kf) in &coupled {
-            sum_k[cell as usize] += kf;
-        }
-        let dtau_max = mesh
-            .v
-            .iter()
-            .zip(&sum_k)
-            .filter(|(_, s)| **s > 0.0)
-            .map(|(v, s)| v / (2.0 * s))
-            .fold(f64::INFINITY, f64::min);
+        let dtau_max = dtau_max(mesh, &k, &coupled);
         let t = bandwidth * bandwidth / 4.0;
         if dtau_max.is_finite() {
             ((t / dtau_max).ceil() as usize).max(1)
@@ -234,12 +209,12 @@ impl DiffusionSmoother {
     }
 
     /// `steps` implicit steps if given; otherwise explicit if it needs at most
-    /// [`EXPLICIT_MAX_SUBSTEPS`] sub-steps, else `default_steps` implicit steps.
+    /// [`EXPLICIT_MAX_SUBSTEPS`] sub-steps, else the implicit steps whose kernel peak is within
+    /// [`IMPLICIT_PEAK_TOLERANCE`] of the Gaussian's.
     pub fn automatic(
         mesh: &FvMesh,
         bandwidth: f64,
         steps: Option<usize>,
-        default_steps: usize,
     ) -> Result<Self, SmoothingError> {
         check_bandwidth(bandwidth)?;
         match steps {
@@ -247,7 +222,11 @@ impl DiffusionSmoother {
             None if Self::explicit_substeps(mesh, bandwidth) <= EXPLICIT_MAX_SUBSTEPS => {
                 Self::new_explicit(mesh, bandwidth)
             }
-            None => Self::new(mesh, bandwidth, default_steps),
+            None => Self::new(
+                mesh,
+                bandwidth,
+                implicit_steps_for_peak(IMPLICIT_PEAK_TOLERANCE),
+            ),
         }
     }
 
@@ -301,29 +280,8 @@ impl DiffusionSmoother {
                     )?;
                 }
             }
-            Scheme::Explicit {
-                substeps,
-                dtau_over_v,
-                owner,
-                neighbour,
-                k,
-                coupled,
-                delta,
-            } => {
-                for _ in 0..*substeps {
-                    delta.fill(0.0);
-                    for ((&o, &n), &kf) in owner.iter().zip(neighbour.iter()).zip(k.iter()) {
-                        let flux = kf * (phi[n as usize] - phi[o as usize]);
-                        delta[o as usize] += flux;
-                        delta[n as usize] -= flux;
-                    }
-                    for &(c, nbr, kf) in coupled.iter() {
-                        delta[c as usize] += kf * (phi[nbr as usize] - phi[c as usize]);
-                    }
-                    for ((p, d), s) in phi.iter_mut().zip(delta.iter()).zip(dtau_over_v.iter()) {
-                        *p += d * s;
-                    }
-                }
+            Scheme::Explicit { integration, .. } => {
+                integration.advance(phi, self.bandwidth * self.bandwidth / 4.0);
             }
         }
         Ok(())
@@ -581,13 +539,101 @@ mod tests {
     #[test]
     fn automatic_takes_explicit_when_cheap_and_implicit_when_steps_are_given() {
         let mesh = fv([10, 10, 10], [0.1; 3]);
-        let s = DiffusionSmoother::automatic(&mesh, 0.042, None, 6).unwrap();
+        let s = DiffusionSmoother::automatic(&mesh, 0.042, None).unwrap();
         assert_eq!(s.describe(), "53 explicit pseudo-time sub-steps");
-        let s = DiffusionSmoother::automatic(&mesh, 0.042, Some(4), 6).unwrap();
+        let s = DiffusionSmoother::automatic(&mesh, 0.042, Some(4)).unwrap();
         assert_eq!(s.describe(), "4 implicit pseudo-time steps");
-        // b = 10 dx needs 300 sub-steps: implicit.
-        let s = DiffusionSmoother::automatic(&mesh, 0.1, None, 6).unwrap();
-        assert_eq!(s.describe(), "6 implicit pseudo-time steps");
+        // b = 10 dx needs 300 sub-steps (301 by round-off): still explicit (was 6 implicit steps, whose kernel peak is
+        // 42 % above the Gaussian's).
+        let s = DiffusionSmoother::automatic(&mesh, 0.1, None).unwrap();
+        assert_eq!(s.describe(), "301 explicit pseudo-time sub-steps");
+        // b = 41 dx needs 5043: implicit, with the steps that keep the peak within 5 %.
+        let s = DiffusionSmoother::automatic(&mesh, 0.41, None).unwrap();
+        assert_eq!(s.describe(), "40 implicit pseudo-time steps");
+    }
+
+    #[test]
+    fn implicit_peak_ratio_is_the_continuum_one() {
+        // N^(3/2) Gamma(N - 3/2) / Gamma(N) by hand: N = 2: 2^1.5 sqrt(pi) / 1 = 5.0133;
+        // N = 6: 6^1.5 Gamma(4.5) / 120 = 14.6969 * 11.6317 / 120 = 1.42459.
+        assert!((implicit_peak_ratio(2, 3) - 5.013_257).abs() < 1e-5);
+        assert!((implicit_peak_ratio(6, 3) - 1.424_59).abs() < 1e-5);
+        // 1-D, N = 2: sqrt(2) Gamma(1.5) / Gamma(2) = 1.41421 * 0.886227 = 1.253314.
+        assert!((implicit_peak_ratio(2, 1) - 1.253_314).abs() < 1e-5);
+        // Tends to 1 + 15/(8N) in 3-D.
+        let n = 2000;
+        assert!(((implicit_peak_ratio(n, 3) - 1.0) * n as f64 / 1.875 - 1.0).abs() < 0.01);
+        let n = implicit_steps_for_peak(0.05);
+        assert_eq!(n, 40);
+        assert!(implicit_peak_ratio(n, 3) <= 1.05 && implicit_peak_ratio(n - 1, 3) > 1.05);
+    }
+
+    #[test]
+    fn implicit_peak_on_a_fine_row_is_the_continuum_ratio() {
+        // b = 40 dx on a 1-D row: the own-cell fraction of N backward-Euler steps over the explicit
+        // scheme's (which is the Gaussian's to 0.1 % here) equals the 1-D continuum ratio.
+        let n = 2001;
+        let dx = 0.001;
+        let b = 40.0 * dx;
+        let mesh = fv([n, 1, 1], [n as f64 * dx, dx, dx]);
+        let own = |s: &mut DiffusionSmoother| {
+            let mut phi = vec![0.0; n];
+            phi[n / 2] = 1.0;
+            s.smooth(&mut phi).unwrap();
+            phi[n / 2]
+        };
+        let explicit = own(&mut DiffusionSmoother::new_explicit(&mesh, b).unwrap());
+        // The Gaussian's own-cell fraction: erf(dx / (2 b)).
+        let gauss = libm::erf(dx / (2.0 * b));
+        assert!(
+            (explicit / gauss - 1.0).abs() < 1e-3,
+            "{explicit} vs {gauss}"
+        );
+        for steps in [3, 6, 40] {
+            let implicit = own(&mut DiffusionSmoother::new(&mesh, b, steps).unwrap());
+            let want = implicit_peak_ratio(steps, 1);
+            assert!(
+                (implicit / explicit / want - 1.0).abs() < 2e-3,
+                "N {steps}: {} vs continuum {want}",
+                implicit / explicit
+            );
+        }
+    }
+
+    /// Own-cell fraction of a unit deposit in the middle of a 3-D grid of `n`^3 cells of 10 mm,
+    /// smoothed by the smoother `make` builds.
+    fn own_cell_with(
+        n: usize,
+        make: &dyn Fn(&FvMesh) -> Result<DiffusionSmoother, SmoothingError>,
+    ) -> f64 {
+        let dx = 0.01;
+        let mesh = fv([n; 3], [n as f64 * dx; 3]);
+        let centre = (n / 2) + n * ((n / 2) + n * (n / 2));
+        let mut phi = vec![0.0; mesh.n_cells];
+        phi[centre] = 1.0;
+        make(&mesh).unwrap().smooth(&mut phi).unwrap();
+        phi[centre]
+    }
+
+    #[test]
+    fn implicit_with_the_automatic_steps_gives_the_explicit_kernel() {
+        // b = 5 dx: the explicit kernel's own-cell fraction against 40 and 6 implicit steps. On this
+        // coarse grid the automatic choice's implicit steps give a kernel 8 % more peaked than the
+        // explicit one (5 % of it the continuum ratio, the rest the grid; the automatic choice takes
+        // the explicit scheme here anyway); SediFoam's 6 steps are 40 % off.
+        let b = 0.05;
+        let explicit = own_cell_with(25, &|m| DiffusionSmoother::new_explicit(m, b));
+        let steps = implicit_steps_for_peak(IMPLICIT_PEAK_TOLERANCE);
+        let implicit = own_cell_with(25, &|m| DiffusionSmoother::new(m, b, steps));
+        let six = own_cell_with(25, &|m| DiffusionSmoother::new(m, b, 6));
+        assert!(
+            (implicit / explicit - 1.0).abs() < 0.1,
+            "explicit {explicit}, {steps} implicit steps {implicit}"
+        );
+        assert!(
+            six / explicit - 1.0 > 0.3,
+            "explicit {explicit}, 6 steps {six}"
+        );
     }
 
     #[test]

@@ -9,8 +9,13 @@
 //! by the particle size, not by the cell size.
 
 mod diffusion;
+mod explicit;
 
-pub use diffusion::{DiffusionSmoother, SmoothingError};
+pub use diffusion::{
+    DiffusionSmoother, EXPLICIT_MAX_SUBSTEPS, IMPLICIT_PEAK_TOLERANCE, SmoothingError,
+    implicit_peak_ratio, implicit_steps_for_peak,
+};
+pub use explicit::{LIVE_FRACTION, LOCAL_LIMIT};
 
 use crate::foam::{Dict, FoamError, FoamResult};
 
@@ -33,7 +38,7 @@ pub enum Method {
 /// |---|---|---|
 /// | `method` | automatic | `none` or `diffusion`; without it, smoothing runs when d_max >= the smallest cell size |
 /// | `diffusionBandWidth` | 3 d_max | kernel bandwidth b (m): the smoothed field is the PCM field convolved with exp(-r^2/b^2) |
-/// | `diffusionSteps` | automatic | N backward-Euler pseudo-time steps to T = b^2/4 (SediFoam's scheme); without it, explicit sub-steps where they are cheap (see [`DiffusionSmoother`]), else 6 implicit steps |
+/// | `diffusionSteps` | automatic | N backward-Euler pseudo-time steps to T = b^2/4 (SediFoam's scheme); without it, explicit sub-steps up to b = 40 dx (see [`DiffusionSmoother::automatic`]), else the implicit steps whose kernel peak is within 5 % of the Gaussian's (38) |
 /// | `smoothSources` | true | smooth the cloud's momentum source (UTrans, UCoeff per unit volume) too |
 ///
 /// ```text
@@ -67,10 +72,6 @@ impl Default for CoarseGrainingSettings {
         }
     }
 }
-
-/// Implicit pseudo-time steps when `diffusionSteps` is not given and explicit sub-steps would be too
-/// many: within about 20 % of the Gaussian kernel's peak for b >= 4 dx (reference/coarse-graining.md).
-pub const DEFAULT_STEPS: usize = 6;
 
 /// The bandwidth, in largest particle diameters, when `diffusionBandWidth` is not given: at b = 3 d a
 /// 14 mm bead in 10 mm cells sees alpha_c ~ 0.995 (reference/coarse-graining.md).
