@@ -8,9 +8,11 @@
 //! an unbounded uniform medium this convolves the PCM field with exp(-|x|^2/b^2) (normalised): b is set
 //! by the particle size, not by the cell size.
 
+mod classes;
 mod diffusion;
 mod explicit;
 
+pub use classes::{BINS_PER_OCTAVE, ClassSmoother, bin_of, class_bandwidth};
 pub use diffusion::{
     DiffusionSmoother, EXPLICIT_MAX_SUBSTEPS, IMPLICIT_PEAK_TOLERANCE, SmoothingError,
     implicit_peak_ratio, implicit_steps_for_peak,
