@@ -230,6 +230,15 @@ impl DiffusionSmoother {
         }
     }
 
+    /// The same smoother with the explicit scheme's local sub-step switched off (every sub-step
+    /// visits the whole mesh): for comparisons.
+    pub fn whole_mesh_only(mut self) -> Self {
+        if let Scheme::Explicit { integration, .. } = &mut self.scheme {
+            integration.set_whole_mesh_only();
+        }
+        self
+    }
+
     /// The kernel bandwidth b (m).
     pub fn bandwidth(&self) -> f64 {
         self.bandwidth

@@ -20,8 +20,11 @@ use crate::field::FvMesh;
 /// of the integration.
 pub const LIVE_FRACTION: f64 = 1e-12;
 
-/// The local sub-step is taken while the live cells are fewer than this fraction of the mesh.
-pub const LOCAL_LIMIT: f64 = 0.25;
+/// The local sub-step is taken while the live cells are fewer than this fraction of the mesh. A local
+/// sub-step costs about four times a whole-mesh one per cell visited; `cargo bench --bench smoothing`
+/// (bench/smoothing.txt) found 0.15 as fast as the whole mesh on the settling bead's tank, where the
+/// kernel reaches most cells, and 6x faster on a long box.
+pub const LOCAL_LIMIT: f64 = 0.15;
 
 /// The face data and scratch of the explicit integration on one mesh.
 #[derive(Clone, Debug)]
@@ -161,6 +164,11 @@ impl Explicit {
         }
     }
 
+    /// Every sub-step visits the whole mesh from now on.
+    pub(super) fn set_whole_mesh_only(&mut self) {
+        self.local_limit = 0.0;
+    }
+
     /// The sub-steps needed to integrate over pseudo time `t` (m^2).
     pub(super) fn substeps(&self, t: f64) -> usize {
         if self.dtau_max.is_finite() && t > 0.0 {
@@ -295,13 +303,13 @@ mod tests {
 
     #[test]
     fn local_substeps_give_the_whole_mesh_result_and_keep_the_total() {
-        // A long box (96 x 16 x 16 cells of 10 mm) with two deposits near one end, smoothed to
+        // A long box (200 x 16 x 16 cells of 10 mm) with two deposits near one end, smoothed to
         // b = 30 mm (3 (b/dx)^2 = 27 sub-steps, 28 by round-off): the live cells stay a few per cent
         // of the mesh, and the result differs from the whole-mesh sub-steps' only below the live
         // threshold (values that did not spread further), the totals being the same.
-        let mesh = fv([96, 16, 16], [0.96, 0.16, 0.16]);
+        let mesh = fv([200, 16, 16], [2.0, 0.16, 0.16]);
         let mut phi = vec![0.0; mesh.n_cells];
-        let cell = |i: usize, j: usize, k: usize| i + 96 * (j + 16 * k);
+        let cell = |i: usize, j: usize, k: usize| i + 200 * (j + 16 * k);
         phi[cell(5, 8, 8)] = 1.44;
         phi[cell(0, 0, 15)] = 0.3;
         let t = 0.03f64.powi(2) / 4.0;
@@ -326,13 +334,13 @@ mod tests {
             diff < LIVE_FRACTION * 1.44 && diff < 1e-10 * max,
             "local vs whole mesh {diff} (max {max})"
         );
-        // The far end was never reached; the cells that were are a fifth of the mesh (the whole-mesh
-        // sub-steps reach every cell within 28 of a deposit: a third).
+        // The far end was never reached; the cells that were are a tenth of the mesh, fewer than the
+        // whole-mesh sub-steps reach (every cell within 28 of a deposit).
         let reached = phi.iter().filter(|&&x| x != 0.0).count();
         let reached_whole = whole.iter().filter(|&&x| x != 0.0).count();
-        assert!(reached < mesh.n_cells / 4, "{reached} cells reached");
+        assert!(reached < mesh.n_cells / 8, "{reached} cells reached");
         assert!(reached < reached_whole, "{reached} vs {reached_whole}");
-        assert!((0..mesh.n_cells).all(|c| c % 96 < 40 || phi[c] == 0.0));
+        assert!((0..mesh.n_cells).all(|c| c % 200 < 40 || phi[c] == 0.0));
         assert!(phi.iter().all(|&x| x >= 0.0));
     }
 
