@@ -205,6 +205,9 @@ impl Explicit {
         }
         if local {
             self.clear_live();
+        } else {
+            // The local sub-step adds into `delta` and expects it zero outside the live cells.
+            self.delta.fill(0.0);
         }
     }
 
@@ -356,5 +359,21 @@ mod tests {
         e.local_limit = 0.0;
         e.advance(&mut whole, 1e-4);
         assert_eq!(phi, whole);
+    }
+
+    #[test]
+    fn a_local_integration_after_a_whole_mesh_one_keeps_the_total() {
+        // The same integration object used for a field everywhere (whole-mesh sub-steps), then for
+        // a single deposit (local sub-steps): nothing of the first is left in the second.
+        let mesh = fv([60, 8, 8], [0.6, 0.08, 0.08]);
+        let mut e = Explicit::new(&mesh);
+        let mut everywhere: Vec<f64> = (0..mesh.n_cells).map(|c| (c % 5) as f64).collect();
+        e.advance(&mut everywhere, 4e-4);
+        let mut one = vec![0.0; mesh.n_cells];
+        one[3 + 60 * (4 + 8 * 4)] = 1.0;
+        e.advance(&mut one, 4e-4);
+        let total: f64 = one.iter().sum();
+        assert!((total - 1.0).abs() < 1e-13, "{total}");
+        assert!(one.iter().all(|&x| x >= 0.0));
     }
 }
