@@ -687,6 +687,20 @@ impl Flow {
         }
         // pimpleFoam corrects the model in the final outer iteration (turbOnFinalIterOnly),
         // pisoFoam after the PISO loop: both after the last pressure corrector.
+        // DPMFoam's alphaPhic: alpha_c,f times the flux at the start of the step.
+        let alpha_phi = (self.form == Form::Dpm && self.turbulence.is_modelled()).then(|| {
+            let af = fvc::interpolate_scalar(mesh, &self.alpha, "alphacf");
+            let mut ap = self.phi_old.clone();
+            for (x, a) in ap.internal.iter_mut().zip(&af.internal) {
+                *x *= a;
+            }
+            for (pv, pa) in ap.patches.iter_mut().zip(&af.patches) {
+                for (x, a) in pv.iter_mut().zip(pa) {
+                    *x *= a;
+                }
+            }
+            ap
+        });
         let mean = turbulence::MeanFlow {
             mesh,
             u: &self.u,
@@ -695,6 +709,11 @@ impl Flow {
             dt,
             solution: &self.solution,
             final_iter: self.controls.algorithm == Algorithm::Pimple,
+            phase: alpha_phi.as_ref().map(|ap| turbulence::Phase {
+                alpha: &self.alpha,
+                alpha_old: &self.alpha_old,
+                alpha_phi: ap,
+            }),
         };
         self.turbulence.correct(&mean, log)?;
         self.dt_prev = Some(dt);

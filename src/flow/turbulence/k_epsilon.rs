@@ -105,8 +105,9 @@ pub(super) fn read_field(
 }
 
 impl KEpsilon {
-    /// Reads k, epsilon and nut from `start_dir` and the schemes; bounds k and epsilon and
-    /// computes nut (v1912's constructor and `validate`).
+    /// Reads k, epsilon and nut from `start_dir` and the schemes (`phase`: the continuous
+    /// phase's name in the phase-weighted form); bounds k and epsilon and, in the single-phase
+    /// form, computes nut (v1912's constructor and `validate`).
     pub fn read(
         case: &Path,
         start_dir: &Path,
@@ -114,11 +115,18 @@ impl KEpsilon {
         s: RasSettings,
         fs: &FvSchemes,
         nu: f64,
+        phase: Option<&str>,
     ) -> FoamResult<KEpsilon> {
+        // v1912 names a phase's fields and terms with its group (`k.air`, `alphaPhi.air`).
+        let grp = |b: &str| match phase {
+            Some(p) => format!("{b}.{p}"),
+            None => b.to_string(),
+        };
+        let (kn, en, nn, un) = (grp("k"), grp("epsilon"), grp("nut"), grp("U"));
         let (k, k_roles) = read_field(
             "kEpsilon",
             start_dir,
-            "k",
+            &kn,
             "turbulent kinetic energy",
             mesh,
             &["kqRWallFunction"],
@@ -126,7 +134,7 @@ impl KEpsilon {
         let (mut epsilon, eps_roles) = read_field(
             "kEpsilon",
             start_dir,
-            "epsilon",
+            &en,
             "its dissipation rate",
             mesh,
             &["epsilonWallFunction"],
@@ -134,7 +142,7 @@ impl KEpsilon {
         let (nut, nut_roles) = read_field(
             "kEpsilon",
             start_dir,
-            "nut",
+            &nn,
             "the eddy viscosity",
             mesh,
             &["nutkWallFunction"],
@@ -144,7 +152,7 @@ impl KEpsilon {
                 // v1912: an epsilonWallFunction starts from its cells' values.
                 if !matches!(nut_roles[pi], Some(Role::Nutk(_))) {
                     return Err(FoamError::file(
-                        &start_dir.join("nut"),
+                        &start_dir.join(&nn),
                         format!(
                             "patch '{}': epsilonWallFunction needs a nut wall function \
                              (nutkWallFunction) on the same patch",
@@ -158,7 +166,12 @@ impl KEpsilon {
                 }
             }
         }
-        for key in ["ddt(k)", "ddt(epsilon)"] {
+        let ddt_key = |f: &str| match phase {
+            Some(p) => format!("ddt(alpha.{p},{f})"),
+            None => format!("ddt({f})"),
+        };
+        for key in [ddt_key(&kn), ddt_key(&en)] {
+            let key = key.as_str();
             let d = fs.ddt(key)?;
             if d != DdtScheme::Euler {
                 let (_, pos) = fs.lookup("ddtSchemes", key)?;
@@ -174,7 +187,10 @@ impl KEpsilon {
             Ok(l)
         };
         let div = |field: &str| -> FoamResult<(Interp, GradScheme)> {
-            let key = format!("div(phi,{field})");
+            let key = match phase {
+                Some(p) => format!("div(alphaPhi.{p},{field})"),
+                None => format!("div(phi,{field})"),
+            };
             let interp = fs.div(&key)?;
             // A scalar's limited schemes take the gradient of the field itself.
             let grad = match interp {
@@ -183,12 +199,16 @@ impl KEpsilon {
             };
             Ok((interp, grad))
         };
+        let lap_key = |d: &str, f: &str| match phase {
+            Some(p) => format!("laplacian((alpha.{p}*{d}),{f})"),
+            None => format!("laplacian({d},{f})"),
+        };
         let schemes = Schemes {
-            div_k: div("k")?,
-            div_eps: div("epsilon")?,
-            lap_k: lap("laplacian(DkEff,k)", "k")?,
-            lap_eps: lap("laplacian(DepsilonEff,epsilon)", "epsilon")?,
-            grad_u: fs.grad("grad(U)")?,
+            div_k: div(&kn)?,
+            div_eps: div(&en)?,
+            lap_k: lap(&lap_key("DkEff", &kn), &kn)?,
+            lap_eps: lap(&lap_key("DepsilonEff", &en), &en)?,
+            grad_u: fs.grad(&format!("grad({un})"))?,
         };
         let poly = crate::mesh::read_polymesh(&case.join("constant/polyMesh"))?;
         let y = wall_functions::near_wall_distance(mesh, &poly);
@@ -219,7 +239,11 @@ impl KEpsilon {
         if let Some(l) = bound(mesh, &mut m.epsilon, m.epsilon_min) {
             m.banner.push(l);
         }
-        m.correct_nut(mesh, nu);
+        // pimpleFoam and pisoFoam call validate() (nut from k and epsilon) before the loop;
+        // DPMFoam and MPPICFoam do not: their nut starts as the file gives it.
+        if phase.is_none() {
+            m.correct_nut(mesh, nu);
+        }
         Ok(m)
     }
 
@@ -300,7 +324,7 @@ impl KEpsilon {
 
         // The epsilon equation.
         let eps_old = self.epsilon.internal.clone();
-        let d_eps = self.diffusivity(self.sigma_eps, flow.nu, "DepsilonEff");
+        let d_eps = self.diffusivity(flow, self.sigma_eps, "DepsilonEff");
         let gamma = fvc::interpolate_scalar(mesh, &d_eps, "DepsilonEff");
         let mut m = transport(
             flow,
@@ -311,14 +335,16 @@ impl KEpsilon {
             self.schemes.lap_eps,
         )?;
         let (k, eps) = (&self.k.internal, &self.epsilon.internal);
+        // alpha_c is 1 in the single-phase form (exactly: the products are unchanged).
+        let a = |c: usize| flow.alpha(c);
         let su: Vec<f64> = (0..n)
-            .map(|c| self.c1 * g_by_nu[c] * self.cmu * k[c])
+            .map(|c| self.c1 * a(c) * g_by_nu[c] * self.cmu * k[c])
             .collect();
         m.add_explicit_rhs(mesh, &su);
         let coef = (2.0 / 3.0) * self.c1 - self.c3;
-        let susp: Vec<f64> = div_u.iter().map(|d| coef * d).collect();
+        let susp: Vec<f64> = (0..n).map(|c| coef * a(c) * div_u[c]).collect();
         fvm::add_su_sp(&mut m, mesh, &susp, eps);
-        let sp: Vec<f64> = (0..n).map(|c| self.c2 * eps[c] / k[c]).collect();
+        let sp: Vec<f64> = (0..n).map(|c| self.c2 * a(c) * eps[c] / k[c]).collect();
         fvm::add_sp(&mut m, mesh, &sp);
         if let Some(a) = flow
             .solution
@@ -332,7 +358,7 @@ impl KEpsilon {
             .map(|&c| self.epsilon.internal[c])
             .collect();
         m.set_values(mesh, &wall.cells, &values, &mut self.epsilon.internal);
-        let ctl = solver_controls(&mut self.solvers, flow, "epsilon")?;
+        let ctl = solver_controls(&mut self.solvers, flow, &self.epsilon.name)?;
         for p in m.solve(mesh, &mut self.epsilon, &ctl)? {
             log(&p.to_string());
         }
@@ -342,7 +368,7 @@ impl KEpsilon {
 
         // The k equation.
         let k_old = self.k.internal.clone();
-        let d_k = self.diffusivity(self.sigmak, flow.nu, "DkEff");
+        let d_k = self.diffusivity(flow, self.sigmak, "DkEff");
         let gamma = fvc::interpolate_scalar(mesh, &d_k, "DkEff");
         let mut m = transport(
             flow,
@@ -352,11 +378,12 @@ impl KEpsilon {
             &gamma,
             self.schemes.lap_k,
         )?;
-        m.add_explicit_rhs(mesh, &g);
+        let ag: Vec<f64> = (0..n).map(|c| a(c) * g[c]).collect();
+        m.add_explicit_rhs(mesh, &ag);
         let (k, eps) = (&self.k.internal, &self.epsilon.internal);
-        let susp: Vec<f64> = div_u.iter().map(|d| (2.0 / 3.0) * d).collect();
+        let susp: Vec<f64> = (0..n).map(|c| (2.0 / 3.0) * a(c) * div_u[c]).collect();
         fvm::add_su_sp(&mut m, mesh, &susp, k);
-        let sp: Vec<f64> = (0..n).map(|c| eps[c] / k[c]).collect();
+        let sp: Vec<f64> = (0..n).map(|c| a(c) * eps[c] / k[c]).collect();
         fvm::add_sp(&mut m, mesh, &sp);
         if let Some(a) = flow
             .solution
@@ -364,7 +391,7 @@ impl KEpsilon {
         {
             m.relax(mesh, &self.k.internal, a);
         }
-        let ctl = solver_controls(&mut self.solvers, flow, "k")?;
+        let ctl = solver_controls(&mut self.solvers, flow, &self.k.name)?;
         for p in m.solve(mesh, &mut self.k, &ctl)? {
             log(&p.to_string());
         }
@@ -375,8 +402,9 @@ impl KEpsilon {
         Ok(())
     }
 
-    /// `nut/sigma + nu` on cells and patches.
-    fn diffusivity(&self, sigma: f64, nu: f64, name: &str) -> VolField<f64> {
+    /// `nut/sigma + nu` on cells and patches, times alpha_c in the phase-weighted form.
+    fn diffusivity(&self, flow: &MeanFlow, sigma: f64, name: &str) -> VolField<f64> {
+        let nu = flow.nu;
         let mut d = self.nut.clone();
         d.name = name.into();
         d.internal.iter_mut().for_each(|x| *x = *x / sigma + nu);
@@ -385,6 +413,16 @@ impl KEpsilon {
             // Only the values matter: the diffusivity is interpolated, never solved for.
             if !matches!(p.bc, Bc::Empty | Bc::Cyclic) {
                 p.bc = Bc::Calculated;
+            }
+        }
+        if let Some(ph) = &flow.phase {
+            for (x, a) in d.internal.iter_mut().zip(&ph.alpha.internal) {
+                *x *= a;
+            }
+            for (p, ap) in d.patches.iter_mut().zip(&ph.alpha.patches) {
+                for (x, a) in p.value.iter_mut().zip(&ap.value) {
+                    *x *= a;
+                }
             }
         }
         d
@@ -432,7 +470,8 @@ pub(super) fn solver_controls(
     Ok(c)
 }
 
-/// `ddt(psi) + div(phi, psi) - laplacian(gamma, psi)` (Euler, `old` the old cell values).
+/// `ddt(psi) + div(phi, psi) - laplacian(gamma, psi)` (Euler, `old` the old cell values); in the
+/// phase-weighted form `ddt(alpha, psi) + div(alphaPhi, psi) - laplacian(gamma, psi)`.
 pub(super) fn transport(
     flow: &MeanFlow,
     psi: &VolField<f64>,
@@ -442,8 +481,20 @@ pub(super) fn transport(
     lap: LaplacianScheme,
 ) -> FoamResult<FvMatrix<f64>> {
     let mesh = flow.mesh;
-    let mut m = fvm::ddt_euler(mesh, old, flow.dt);
-    m.add_scaled(&fvm::div_with(mesh, flow.phi, psi, div.0, div.1)?, 1.0);
+    let (mut m, phi) = match &flow.phase {
+        None => (fvm::ddt_euler(mesh, old, flow.dt), flow.phi),
+        Some(ph) => {
+            // ddt(alpha, psi), Euler: alpha V/dt on the diagonal, alpha_old psi_old V/dt.
+            let r = 1.0 / flow.dt;
+            let mut m = FvMatrix::new(mesh);
+            for c in 0..mesh.n_cells {
+                m.diag[c] = r * ph.alpha.internal[c] * mesh.v[c];
+                m.source[c] = old[c] * (r * ph.alpha_old[c] * mesh.v[c]);
+            }
+            (m, ph.alpha_phi)
+        }
+    };
+    m.add_scaled(&fvm::div_with(mesh, phi, psi, div.0, div.1)?, 1.0);
     m.add_scaled(
         &fvm::laplacian(mesh, fvm::Gamma::Faces(gamma), psi, lap)?,
         -1.0,

@@ -469,7 +469,7 @@ impl KOmegaSst {
         }
         let values: Vec<f64> = wall.cells.iter().map(|&i| self.omega.internal[i]).collect();
         m.set_values(mesh, &wall.cells, &values, &mut self.omega.internal);
-        let ctl = solver_controls(&mut self.solvers, flow, "omega")?;
+        let ctl = solver_controls(&mut self.solvers, flow, &self.omega.name)?;
         for p in m.solve(mesh, &mut self.omega, &ctl)? {
             log(&p.to_string());
         }
@@ -504,7 +504,7 @@ impl KOmegaSst {
         {
             m.relax(mesh, &self.k.internal, a);
         }
-        let ctl = solver_controls(&mut self.solvers, flow, "k")?;
+        let ctl = solver_controls(&mut self.solvers, flow, &self.k.name)?;
         for p in m.solve(mesh, &mut self.k, &ctl)? {
             log(&p.to_string());
         }

@@ -83,6 +83,26 @@ pub struct MeanFlow<'a> {
     pub solution: &'a FvSolution,
     /// True in PIMPLE's final outer iteration (the `<field>Final` solver controls).
     pub final_iter: bool,
+    /// The continuous phase's weights in the phase-weighted (DPMFoam/MPPICFoam) form.
+    pub phase: Option<Phase<'a>>,
+}
+
+/// What weights a phase-weighted model's transport terms (v1912's phaseIncompressible models:
+/// `alpha` on the time derivative, the sources and inside the diffusivity; `alphaPhi` convects).
+pub struct Phase<'a> {
+    /// The continuous-phase volume fraction alpha_c.
+    pub alpha: &'a VolField<f64>,
+    /// Its old-time cell values (as the momentum equation's ddt(alpha_c, U_c) takes them).
+    pub alpha_old: &'a [f64],
+    /// alpha_c,f phi_c as DPMFoam computes it before the PIMPLE loop (m^3/s).
+    pub alpha_phi: &'a SurfaceField,
+}
+
+impl MeanFlow<'_> {
+    /// alpha_c in cell `c` (1 in the single-phase form).
+    pub fn alpha(&self, c: usize) -> f64 {
+        self.phase.as_ref().map_or(1.0, |p| p.alpha.internal[c])
+    }
 }
 
 impl Turbulence {
@@ -158,20 +178,19 @@ pub fn read(
     match settings::read(case, phase)? {
         settings::Simulation::Laminar => Ok(Turbulence::Laminar),
         settings::Simulation::Ras(s) => {
-            if let Some(p) = phase {
+            if let (Some(p), settings::RasModel::KOmegaSst) = (phase, s.model) {
                 return Err(crate::foam::FoamError::file(
                     &s.path,
                     format!(
-                        "simulationType RAS for the continuous phase '{p}': the phase-weighted \
-                         (DPMFoam/MPPICFoam) form of the RAS models is not supported yet; \
-                         accepted there: laminar"
+                        "RASModel kOmegaSST for the continuous phase '{p}': the phase-weighted \
+                         (DPMFoam/MPPICFoam) form is solved for kEpsilon only so far"
                     ),
                 ));
             }
             let fs = FvSchemes::read(case)?;
             match s.model {
                 settings::RasModel::KEpsilon => Ok(Turbulence::KEpsilon(Box::new(
-                    k_epsilon::KEpsilon::read(case, start_dir, mesh, s, &fs, nu)?,
+                    k_epsilon::KEpsilon::read(case, start_dir, mesh, s, &fs, nu, phase)?,
                 ))),
                 settings::RasModel::KOmegaSst => Ok(Turbulence::KOmegaSst(Box::new(
                     k_omega_sst::KOmegaSst::read(case, start_dir, mesh, s, &fs, nu, u)?,

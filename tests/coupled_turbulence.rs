@@ -1,0 +1,134 @@
+//! The phase-weighted kEpsilon (v1912's phaseIncompressible form: alpha_c on the time derivative,
+//! the sources and inside the diffusivities, alphaPhi_c convecting) against Debian's MPPICFoam
+//! v1912 on its column tutorial (copied at test time from openfoam-examples) with
+//! `turbulenceProperties.air` switched to RAS kEpsilon and k.air, epsilon.air, nut.air written by
+//! the test (wall functions on the top and bottom walls, symmetry on the sides), the MPPIC
+//! correction models off as in tests/coupled_mppicfoam.rs, every solver at tolerance 1e-12
+//! relTol 0. coarsefoam runs in `--compat v1912`. U.air, p, alpha.air, k.air, epsilon.air and
+//! nut.air within 1e-8 of MPPICFoam's relative to each field's largest value after 10 steps
+//! (phi.air is round-off in both codes here, ~1e-17 m^3/s: compared with an absolute floor).
+
+mod common;
+
+use std::path::Path;
+
+use coarsefoam::compare::compare_field;
+
+const HEADER: &str = "FoamFile\n{\n    version     2.0;\n    format      ascii;\n";
+
+fn scalar_field(obj: &str, dims: &str, value: &str, wall: &str) -> String {
+    let wall_patch = |name: &str| {
+        format!(
+            "    {name}\n    {{\n        type            {wall};\n        value           uniform \
+             {value};\n    }}\n"
+        )
+    };
+    format!(
+        "{HEADER}    class       volScalarField;\n    object      {obj};\n}}\n\ndimensions      \
+         {dims};\n\ninternalField   uniform {value};\n\nboundaryField\n{{\n    sides\n    {{\n        \
+         type            symmetry;\n    }}\n{}{}}}\n",
+        wall_patch("top"),
+        wall_patch("bottom")
+    )
+}
+
+/// The column tutorial with kEpsilon for the air, `steps` steps of 2e-4 s, written every 5.
+fn column_kepsilon(dir: &Path, steps: usize) {
+    let end = format!("{}", 2e-4 * steps as f64);
+    let ctl = format!(
+        "s/^endTime .*/endTime {end};/; s/^writeControl .*/writeControl timeStep;/; \
+         s/^writeInterval .*/writeInterval 5;/; s/^writePrecision .*/writePrecision 17;/"
+    );
+    common::tutorial_case(
+        "lagrangian/MPPICFoam/column",
+        dir,
+        &[
+            (
+                "constant/kinematicCloudProperties",
+                r"s|//gravity;|gravity;|; s/^( *)(packing|damping|isotropy)Model .*/\1\2Model none;/",
+            ),
+            (
+                "system/fvSolution",
+                r"s/^([[:space:]]*)tolerance[[:space:]]+[^;]+;/\1tolerance 1e-12;/; s/^([[:space:]]*)relTol[[:space:]]+[^;]+;/\1relTol 0;/",
+            ),
+            ("system/controlDict", &ctl),
+            (
+                "system/fvSchemes",
+                r"s/^( *)div\(alphaPhi.air,U.air\)(.*)$/&\n\1div(alphaPhi.air,k.air) Gauss limitedLinear 1;\n\1div(alphaPhi.air,epsilon.air) Gauss upwind;/",
+            ),
+            (
+                "system/fvSolution",
+                r#"s/^( *)kinematicCloud:alpha$/\1"(k|epsilon).air.*"\n\1{\n\1    solver smoothSolver;\n\1    smoother symGaussSeidel;\n\1    tolerance 1e-12;\n\1    relTol 0;\n\1}\n&/"#,
+            ),
+        ],
+    );
+    let c = dir.join("constant");
+    std::fs::write(
+        c.join("turbulenceProperties.air"),
+        format!(
+            "{HEADER}    class       dictionary;\n    object      turbulenceProperties.air;\n}}\n\n\
+             simulationType RAS;\n\nRAS\n{{\n    RASModel        kEpsilon;\n    turbulence      on;\n    \
+             printCoeffs     on;\n}}\n"
+        ),
+    )
+    .expect("turbulenceProperties.air");
+    let z = dir.join("0");
+    for (obj, dims, value, wall) in [
+        ("k.air", "[0 2 -2 0 0 0 0]", "1e-4", "kqRWallFunction"),
+        (
+            "epsilon.air",
+            "[0 2 -3 0 0 0 0]",
+            "1e-5",
+            "epsilonWallFunction",
+        ),
+        ("nut.air", "[0 2 -1 0 0 0 0]", "0", "nutkWallFunction"),
+    ] {
+        std::fs::write(z.join(obj), scalar_field(obj, dims, value, wall)).expect("field");
+    }
+    let s = std::fs::read_to_string(dir.join("system/fvSchemes")).expect("fvSchemes");
+    assert!(
+        s.contains("div(alphaPhi.air,epsilon.air) Gauss upwind;"),
+        "{s}"
+    );
+    let s = std::fs::read_to_string(dir.join("system/fvSolution")).expect("fvSolution");
+    assert!(s.contains("\"(k|epsilon).air.*\""), "{s}");
+}
+
+#[test]
+fn column_kepsilon_ten_steps_equals_mppicfoam() {
+    let base = common::scratch("coupled_turbulence_column");
+    let (of, cf) = (base.join("openfoam"), base.join("coarsefoam"));
+    column_kepsilon(&of, 10);
+    common::copy_tree(&of, &cf);
+    common::foam_run_ok(&of, "MPPICFoam > log.MPPICFoam 2>&1");
+    let log_cf = common::coarsefoam_ok(&["run", "--compat", "v1912"], &cf);
+    let log_of = std::fs::read_to_string(of.join("log.MPPICFoam")).expect("MPPICFoam log");
+    // Both solved the turbulence equations every step.
+    let solves = |log: &str| log.matches("Solving for epsilon.air").count();
+    assert_eq!(solves(&log_of), 10);
+    assert_eq!(solves(&log_cf), 10);
+    for time in ["0.001", "0.002"] {
+        for name in [
+            "U.air",
+            "p",
+            "alpha.air",
+            "k.air",
+            "epsilon.air",
+            "nut.air",
+            "phi.air",
+        ] {
+            let d = compare_field(&of, &cf, time, name).expect("fields compare");
+            let rel = d.max_internal_rel.max(d.max_boundary_rel);
+            println!(
+                "column kEpsilon t={time} {name}: {rel:.3e} (scale {:.3e})",
+                d.scale
+            );
+            let floor = if name == "phi.air" { 1e-18 } else { 0.0 };
+            assert!(
+                rel <= 1e-8 || rel * d.scale <= floor,
+                "{time} {name}: relative difference {rel:.3e} (scale {:.3e})",
+                d.scale
+            );
+        }
+    }
+}
