@@ -12,7 +12,7 @@ use std::sync::Arc;
 use super::FoamFile;
 use super::error::{FoamError, FoamResult};
 use super::lex::{self, Tok};
-use super::value::{Dict, Dims, Entry, Item, Key, List, Pos, Value};
+use super::value::{Dict, Dims, Entry, Item, Key, List, Pos, Value, value_bytes};
 
 /// Element type of a contiguous binary list.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -126,12 +126,31 @@ enum InputMode {
     Error,
 }
 
-/// State shared across included files: the stack of dictionaries being built, for macro lookup.
+/// State shared across included files: the stack of dictionaries being built, for macro lookup, and
+/// the budgets that keep a hostile file from exhausting the stack, the memory or the time.
 struct Ctx {
     scopes: Vec<Dict>,
     depth: usize,
     mode: InputMode,
     case_root: Option<PathBuf>,
+    /// Dictionaries and lists open now (across included files).
+    nesting: usize,
+    /// The nesting limit was hit: a speculative parse must not retry another reading.
+    too_deep: bool,
+    /// Bytes copied by macro expansions so far.
+    expanded: usize,
+    /// Files included so far.
+    includes: usize,
+    /// Canonical paths of the files being read, outermost first (include cycles).
+    reading: Vec<PathBuf>,
+    /// Canonical folders whose files may be quoted in errors: the case and OpenFOAM's etc.
+    trusted: Vec<PathBuf>,
+}
+
+impl Ctx {
+    fn is_trusted(&self, canonical: &Path) -> bool {
+        self.trusted.iter().any(|r| canonical.starts_with(r))
+    }
 }
 
 /// One source text being parsed.
@@ -140,11 +159,15 @@ struct Parser<'a> {
     pos: usize,
     file: Option<Arc<PathBuf>>,
     line_starts: Vec<usize>,
+    /// Characters before each [`CHAR_BLOCK`]-byte block of the source.
+    char_blocks: Vec<usize>,
     binary: bool,
     arch: Arch,
     top_ctx: ListCtx,
     /// A `Cloud<...>` file: its top-level list counts parcel records, not tokens.
     cloud: Option<Option<CloudRecord>>,
+    /// The file is outside the case and OpenFOAM's etc: errors give place and reason only.
+    foreign: bool,
 }
 
 /// The binary record of a parcel in a `Cloud<...>` file.
@@ -180,6 +203,29 @@ impl CloudRecord {
 
 const MAX_INCLUDE_DEPTH: usize = 32;
 
+/// Dictionaries and lists nested inside each other (OpenFOAM v1912's foamDictionary reads 8878
+/// nested dictionaries on an 8 MiB stack, and untyped lists of any depth as flat token streams).
+pub const MAX_NESTING: usize = 100_000;
+
+/// Bytes that the macro expansions (`$var`) of one file and its includes may copy: a few `$a $a`
+/// lines can otherwise double a value dozens of times.
+pub const MAX_EXPANDED_BYTES: usize = 256 << 20;
+
+/// Files one file may include, directly or not (an include fan-out re-reads files exponentially).
+pub const MAX_INCLUDES: usize = 10_000;
+
+/// Longest `$variable` name (a dotted scope path is searched at every dot).
+const MAX_MACRO_NAME: usize = 4096;
+
+/// Stack for the parser's thread: enough for [`MAX_NESTING`] levels of its recursion (about 2 KiB a
+/// level in a release build, measured; unoptimised builds use several times more). Only the pages
+/// used are ever touched.
+const PARSE_STACK_BYTES: usize = if cfg!(debug_assertions) {
+    4 << 30
+} else {
+    512 << 20
+};
+
 /// Constructs that are refused with an "unsupported" error.
 const UNSUPPORTED: &[&str] = &[
     "codeStream",
@@ -195,6 +241,29 @@ const UNSUPPORTED: &[&str] = &[
     "negEntry",
 ];
 
+/// Bytes of a source line shown either side of an error.
+const SOURCE_WINDOW: usize = 80;
+
+/// Characters in UTF-8 bytes (invalid bytes count one each, as the lossy decoding shows them).
+fn utf8_chars(b: &[u8]) -> usize {
+    b.iter().filter(|&&c| c & 0xC0 != 0x80).count()
+}
+
+/// Block size of the character prefix counts.
+const CHAR_BLOCK: usize = 4096;
+
+/// Characters before each block of [`CHAR_BLOCK`] bytes.
+fn char_blocks(src: &[u8]) -> Vec<usize> {
+    let mut v = Vec::with_capacity(src.len() / CHAR_BLOCK + 1);
+    let mut n = 0;
+    v.push(0);
+    for b in src.chunks(CHAR_BLOCK) {
+        n += utf8_chars(b);
+        v.push(n);
+    }
+    v
+}
+
 fn line_starts(src: &[u8]) -> Vec<usize> {
     let mut v = Vec::with_capacity(src.len() / 40 + 1);
     v.push(0);
@@ -209,11 +278,37 @@ impl<'a> Parser<'a> {
             pos: 0,
             file,
             line_starts: line_starts(src),
+            char_blocks: char_blocks(src),
             binary: false,
             arch: Arch::default(),
             top_ctx: ListCtx::default(),
             cloud: None,
+            foreign: false,
         }
+    }
+
+    /// Characters before byte `off`.
+    fn chars_before(&self, off: usize) -> usize {
+        let k = off / CHAR_BLOCK;
+        self.char_blocks[k] + utf8_chars(&self.src[k * CHAR_BLOCK..off])
+    }
+
+    /// Enters a dictionary or list opened at `open`; refused beyond [`MAX_NESTING`].
+    fn enter(&self, ctx: &mut Ctx, open: usize) -> FoamResult<()> {
+        if ctx.nesting >= MAX_NESTING {
+            ctx.too_deep = true;
+            return Err(self.err_at(
+                open,
+                format!("dictionaries and lists nested deeper than {MAX_NESTING} levels"),
+            ));
+        }
+        ctx.nesting += 1;
+        Ok(())
+    }
+
+    /// Bytes of the source after `off`.
+    fn left(&self, off: usize) -> usize {
+        self.src.len().saturating_sub(off)
     }
 
     fn pos_at(&self, off: usize) -> Pos {
@@ -223,31 +318,38 @@ impl<'a> Parser<'a> {
         };
         let start = self.line_starts[line];
         let end = off.min(self.src.len());
-        let col = String::from_utf8_lossy(&self.src[start..end])
-            .chars()
-            .count()
-            + 1;
-        Pos::new(self.file.clone(), line as u32 + 1, col as u32)
+        // Columns count characters, from per-block prefix counts, so that an error or entry on a
+        // long line costs at most a block, not the line (a one-line file would be quadratic).
+        let col = self.chars_before(end) - self.chars_before(start) + 1;
+        let mut p = Pos::new(self.file.clone(), line as u32 + 1, col as u32);
+        p.foreign = self.foreign;
+        p
     }
 
-    fn source_line(&self, off: usize) -> String {
+    /// The line around `off` (at most [`SOURCE_WINDOW`] bytes either side) and the column of `off`
+    /// in it.
+    fn source_line(&self, off: usize) -> (String, usize) {
         let line = match self.line_starts.binary_search(&off) {
             Ok(i) => i,
             Err(i) => i - 1,
         };
-        let start = self.line_starts[line];
+        let off = off.min(self.src.len());
+        let start = self.line_starts[line].max(off.saturating_sub(SOURCE_WINDOW));
         let end = self
             .line_starts
             .get(line + 1)
             .copied()
-            .unwrap_or(self.src.len());
-        String::from_utf8_lossy(&self.src[start..end])
+            .unwrap_or(self.src.len())
+            .min(off + SOURCE_WINDOW);
+        let text = String::from_utf8_lossy(&self.src[start..end])
             .trim_end()
-            .to_string()
+            .to_string();
+        (text, utf8_chars(&self.src[start..off]) + 1)
     }
 
     fn err_at(&self, off: usize, msg: impl Into<String>) -> FoamError {
-        FoamError::at(&self.pos_at(off), msg).with_source_line(self.source_line(off))
+        let (text, col) = self.source_line(off);
+        FoamError::at(&self.pos_at(off), msg).with_source_line(text, col)
     }
 
     fn skip_ws(&mut self) -> FoamResult<()> {
@@ -517,11 +619,13 @@ impl<'a> Parser<'a> {
     }
 
     fn sub_dict(&mut self, ctx: &mut Ctx, open: usize) -> FoamResult<Dict> {
+        self.enter(ctx, open)?;
         let saved_mode = ctx.mode;
         ctx.scopes.push(Dict::new(self.pos_at(open)));
         let r = self.entries(ctx, Some(open), false);
         let d = ctx.scopes.pop().unwrap_or_default();
         ctx.mode = saved_mode;
+        ctx.nesting -= 1;
         r?;
         Ok(d)
     }
@@ -558,6 +662,7 @@ impl<'a> Parser<'a> {
                         };
                         match self.counted_list(ctx, n, start, s2, c, false) {
                             Ok(l) => out.push(Item::List(l)),
+                            Err(e) if ctx.too_deep => return Err(e),
                             Err(_) => {
                                 self.pos = save;
                                 out.push(Item::Label(n));
@@ -569,6 +674,7 @@ impl<'a> Parser<'a> {
                         self.pos = s2 + l2;
                         match self.uniform_list(ctx, n as usize) {
                             Ok(Some(l)) => out.push(Item::List(l)),
+                            Err(e) if ctx.too_deep => return Err(e),
                             Ok(None) | Err(_) => {
                                 self.pos = save;
                                 out.push(Item::Label(n));
@@ -604,7 +710,7 @@ impl<'a> Parser<'a> {
             }
             Tok::Macro(name) => {
                 let name = &self.expand_name(ctx, name, start)?;
-                let found = lookup(ctx, name).map(|e| e.value.clone());
+                let found = self.expand(ctx, name, start)?;
                 match found {
                     Some(Value::Stream(s)) => out.extend(s),
                     Some(Value::Dict(d)) => out.push(Item::Dict(d)),
@@ -623,13 +729,7 @@ impl<'a> Parser<'a> {
                 | "includeEtc"
                 | "includeEtcIfPresent"),
             ) => {
-                if let Some((path, bytes)) = self.include_target(ctx, name)? {
-                    let mut sub = Parser::new(&bytes, Some(Arc::new(path)));
-                    ctx.depth += 1;
-                    let r = sub.items_to_eof(ctx, out);
-                    ctx.depth -= 1;
-                    r?;
-                }
+                self.include(ctx, name, |sub, ctx| sub.items_to_eof(ctx, out))?;
             }
             Tok::Directive(name) => {
                 if UNSUPPORTED.contains(&name) {
@@ -692,7 +792,10 @@ impl<'a> Parser<'a> {
 
     fn uniform_list(&mut self, ctx: &mut Ctx, count: usize) -> FoamResult<Option<List>> {
         let mut v = Vec::new();
-        self.item(ctx, &mut v, false)?;
+        self.enter(ctx, self.pos)?;
+        let r = self.item(ctx, &mut v, false);
+        ctx.nesting -= 1;
+        r?;
         let (t, s, l) = self.peek()?;
         if t != Tok::Punct(b'}') || v.len() != 1 {
             return Ok(None);
@@ -771,6 +874,19 @@ impl<'a> Parser<'a> {
         };
         let (sb, lb) = (self.arch.scalar, self.arch.label);
         let size = rec.scalars * sb + rec.labels * lb;
+        // Checked against the bytes left before anything is allocated: each record is `(` size `)`.
+        let need = n.checked_mul(size + 2);
+        if need.is_none_or(|b| b > self.left(self.pos)) {
+            return Err(self.err_at(
+                count_at,
+                format!(
+                    "truncated binary parcel list: {n} records of {} bytes need {} bytes, the file has {} left",
+                    size + 2,
+                    need.map_or("more than 2^64".to_string(), |b| b.to_string()),
+                    self.left(self.pos)
+                ),
+            ));
+        }
         let mut items = Vec::with_capacity(n * rec.items());
         for k in 0..n {
             self.skip_ws()?;
@@ -811,7 +927,7 @@ impl<'a> Parser<'a> {
             self.skip_ws()?;
         }
         let start = self.pos;
-        let end = start + nbytes;
+        let end = start.saturating_add(nbytes);
         if end >= self.src.len() + usize::from(n == 0)
             && !(n == 0 && self.src.get(start) == Some(&b')'))
         {
@@ -854,13 +970,28 @@ impl<'a> Parser<'a> {
         count: Option<usize>,
         c: ListCtx,
     ) -> FoamResult<List> {
+        self.enter(ctx, open)?;
+        let r = self.list_items(ctx, open, count, c);
+        ctx.nesting -= 1;
+        r
+    }
+
+    fn list_items(
+        &mut self,
+        ctx: &mut Ctx,
+        open: usize,
+        count: Option<usize>,
+        c: ListCtx,
+    ) -> FoamResult<List> {
         // Fast path: numbers, or lists of numbers, up to `)` (not over binary sublists).
         if !(self.binary && c.inner.is_some())
             && let Some(l) = self.fast_list(count, c)
         {
             return Ok(l);
         }
-        let mut items = Vec::with_capacity(count.unwrap_or(4).min(1 << 20));
+        // A count is only believed as far as the bytes left can hold elements (two bytes each).
+        let cap = count.unwrap_or(4).min(self.left(self.pos) / 2 + 1);
+        let mut items = Vec::with_capacity(cap.min(1 << 20));
         loop {
             let (tok, s, len) = self.peek()?;
             match tok {
@@ -915,7 +1046,7 @@ impl<'a> Parser<'a> {
     fn fast_list(&mut self, count: Option<usize>, c: ListCtx) -> Option<List> {
         let src = self.src;
         let mut i = self.pos;
-        let mut buf = Vec::with_capacity(count.unwrap_or(8).min(1 << 24));
+        let mut buf = Vec::with_capacity(count.unwrap_or(8).min(self.left(i) / 2 + 1));
         // Peek the first significant byte.
         let mut j = i;
         while j < src.len() && src[j].is_ascii_whitespace() {
@@ -1011,10 +1142,10 @@ impl<'a> Parser<'a> {
 
     fn dict_level_macro(&mut self, ctx: &mut Ctx, name: &str, start: usize) -> FoamResult<()> {
         let name = &self.expand_name(ctx, name, start)?;
-        let found = lookup(ctx, name).map(|e| e.value.clone());
+        let found = self.expand(ctx, name, start)?;
         match found {
-            Some(Value::Dict(d)) => {
-                for e in d.entries {
+            Some(Value::Dict(mut d)) => {
+                for e in std::mem::take(&mut d.entries) {
                     self.insert(ctx, e, start)?;
                 }
                 let (t, s, l) = self.peek()?;
@@ -1038,9 +1169,36 @@ impl<'a> Parser<'a> {
         }
     }
 
+    /// The value of `$name`, copied, within the file's expansion budget ([`MAX_EXPANDED_BYTES`]).
+    fn expand(&self, ctx: &mut Ctx, name: &str, start: usize) -> FoamResult<Option<Value>> {
+        let found = lookup(ctx, name);
+        let Some(e) = found else {
+            return Ok(None);
+        };
+        let total = ctx.expanded.saturating_add(value_bytes(&e.value));
+        if total > MAX_EXPANDED_BYTES {
+            return Err(self.err_at(
+                start,
+                format!(
+                    "macro expansions of this file would copy more than {} MiB (at '${name}'; a self-multiplying '$' chain?)",
+                    MAX_EXPANDED_BYTES >> 20
+                ),
+            ));
+        }
+        let v = e.value.clone();
+        ctx.expanded = total;
+        Ok(Some(v))
+    }
+
     /// Expands `$x` / `${x}` inside a macro name (`${:$LESModel}Coeffs`): environment variables first,
     /// then single-word keywords.
     fn expand_name(&self, ctx: &Ctx, name: &str, start: usize) -> FoamResult<String> {
+        if name.len() > MAX_MACRO_NAME {
+            return Err(self.err_at(
+                start,
+                format!("variable name longer than {MAX_MACRO_NAME} characters"),
+            ));
+        }
         if !name.contains('$') {
             return Ok(name.to_string());
         }
@@ -1088,14 +1246,7 @@ impl<'a> Parser<'a> {
     fn directive(&mut self, ctx: &mut Ctx, name: &str, start: usize) -> FoamResult<()> {
         match name {
             "include" | "includeIfPresent" | "sinclude" | "includeEtc" | "includeEtcIfPresent" => {
-                if let Some((path, bytes)) = self.include_target(ctx, name)? {
-                    let mut sub = Parser::new(&bytes, Some(Arc::new(path)));
-                    ctx.depth += 1;
-                    let r = sub.entries(ctx, None, false);
-                    ctx.depth -= 1;
-                    r?;
-                }
-                Ok(())
+                self.include(ctx, name, |sub, ctx| sub.entries(ctx, None, false).map(drop))
             }
             "includeFunc" | "includeFuncInFunctions" => {
                 // Kept as an entry: the function-object name and arguments up to the end of the line.
@@ -1177,10 +1328,37 @@ impl<'a> Parser<'a> {
         }
     }
 
-    /// Reads the file name after an `#include`-family directive and the file's bytes: `None` when an
-    /// optional include (`IfPresent`, `#sinclude`) finds nothing. Shared by includes at dictionary
-    /// level and inside values.
-    fn include_target(&mut self, ctx: &Ctx, name: &str) -> FoamResult<Option<(PathBuf, Vec<u8>)>> {
+    /// Reads the file an `#include`-family directive names and parses it with `f` (at dictionary level
+    /// or inside a value). Refused: include cycles, more than [`MAX_INCLUDES`] includes, files that are
+    /// not regular files (`/dev/urandom` never ends). A file outside the case and OpenFOAM's etc is
+    /// read, but errors in it give place and reason only.
+    fn include(
+        &mut self,
+        ctx: &mut Ctx,
+        name: &str,
+        f: impl FnOnce(&mut Parser<'_>, &mut Ctx) -> FoamResult<()>,
+    ) -> FoamResult<()> {
+        let Some((path, canonical, bytes)) = self.include_target(ctx, name)? else {
+            return Ok(());
+        };
+        let mut sub = Parser::new(&bytes, Some(Arc::new(path)));
+        sub.foreign = !ctx.is_trusted(&canonical);
+        ctx.depth += 1;
+        ctx.reading.push(canonical);
+        let r = f(&mut sub, ctx);
+        ctx.reading.pop();
+        ctx.depth -= 1;
+        r
+    }
+
+    /// Reads the file name after an `#include`-family directive, then the file's canonical path and
+    /// bytes: `None` when an optional include (`IfPresent`, `#sinclude`) finds nothing.
+    #[allow(clippy::type_complexity)]
+    fn include_target(
+        &mut self,
+        ctx: &mut Ctx,
+        name: &str,
+    ) -> FoamResult<Option<(PathBuf, PathBuf, Vec<u8>)>> {
         let (tok, s) = self.next()?;
         let raw = match tok {
             Tok::Str(p) => p,
@@ -1206,11 +1384,32 @@ impl<'a> Parser<'a> {
             return Ok(None);
         }
         if ctx.depth >= MAX_INCLUDE_DEPTH {
-            return Err(self.err_at(s, "#include nested too deeply (recursive include?)"));
+            return Err(self.err_at(
+                s,
+                format!("#include nested deeper than {MAX_INCLUDE_DEPTH} files"),
+            ));
         }
-        let bytes = read_bytes(&path)
-            .map_err(|e| self.err_at(s, format!("#{name} \"{raw}\": {}", e.message)))?;
-        Ok(Some((path, bytes)))
+        ctx.includes += 1;
+        if ctx.includes > MAX_INCLUDES {
+            return Err(self.err_at(
+                s,
+                format!("more than {MAX_INCLUDES} files included (an include fan-out?)"),
+            ));
+        }
+        let fail = |e: FoamError| self.err_at(s, format!("#{name} \"{raw}\": {}", e.message));
+        let (real, _) = real_file(&path).map_err(fail)?;
+        let canonical = real.canonicalize().unwrap_or_else(|_| real.clone());
+        if ctx.reading.contains(&canonical) {
+            return Err(self.err_at(
+                s,
+                format!(
+                    "#{name} \"{raw}\": include cycle (the file is already being read, {} files up); refused",
+                    ctx.reading.len() - ctx.reading.iter().position(|p| p == &canonical).unwrap_or(0)
+                ),
+            ));
+        }
+        let bytes = read_bytes(&path).map_err(fail)?;
+        Ok(Some((path, canonical, bytes)))
     }
 
     fn resolve_include(&self, ctx: &Ctx, raw: &str) -> PathBuf {
@@ -1405,9 +1604,9 @@ pub fn find_etc(rel: &str) -> Option<PathBuf> {
         .find(|p| exists_or_gz(p))
 }
 
-/// Reads a file's bytes; reads `path.gz` when `path` is absent, and decompresses `.gz` files.
-pub fn read_bytes(path: &Path) -> FoamResult<Vec<u8>> {
-    use std::io::Read;
+/// The file that reading `path` opens: `path`, or `path.gz` when `path` is absent (and whether it is
+/// compressed). Refused: anything but a regular file (a device, pipe, socket or directory).
+fn real_file(path: &Path) -> FoamResult<(PathBuf, bool)> {
     let (real, gz) = if path.exists() {
         (
             path.to_path_buf(),
@@ -1418,6 +1617,21 @@ pub fn read_bytes(path: &Path) -> FoamResult<Vec<u8>> {
     } else {
         return Err(FoamError::file(path, "no such file (nor a .gz of it)"));
     };
+    let meta = std::fs::metadata(&real)
+        .map_err(|e| FoamError::file(&real, format!("cannot read: {e}")))?;
+    if !meta.is_file() {
+        return Err(FoamError::file(
+            &real,
+            "not a regular file (a device, pipe, socket or directory); refused",
+        ));
+    }
+    Ok((real, gz))
+}
+
+/// Reads a file's bytes; reads `path.gz` when `path` is absent, and decompresses `.gz` files.
+pub fn read_bytes(path: &Path) -> FoamResult<Vec<u8>> {
+    use std::io::Read;
+    let (real, gz) = real_file(path)?;
     let raw =
         std::fs::read(&real).map_err(|e| FoamError::file(&real, format!("cannot read: {e}")))?;
     if !gz {
@@ -1442,15 +1656,77 @@ fn case_root_of(file: &Path) -> Option<PathBuf> {
     None
 }
 
-/// Parses a whole file's bytes.
+/// Folders whose files errors may quote: the case (or, for a file outside any case, its own folder)
+/// and OpenFOAM's etc folders.
+fn trusted_roots(file: Option<&Path>, case_root: Option<&Path>) -> Vec<PathBuf> {
+    let mut roots: Vec<PathBuf> = case_root
+        .map(Path::to_path_buf)
+        .or_else(|| file.and_then(Path::parent).map(Path::to_path_buf))
+        .into_iter()
+        .collect();
+    roots.extend(std::env::var("FOAM_ETC").ok().map(PathBuf::from));
+    roots.extend(
+        std::env::var("WM_PROJECT_DIR")
+            .ok()
+            .map(|d| PathBuf::from(d).join("etc")),
+    );
+    roots.push(PathBuf::from("/usr/share/openfoam/etc"));
+    roots
+        .into_iter()
+        .map(|r| {
+            let r = if r.as_os_str().is_empty() {
+                PathBuf::from(".")
+            } else {
+                r
+            };
+            r.canonicalize().unwrap_or(r)
+        })
+        .collect()
+}
+
+/// Parses a whole file's bytes, on a thread of its own with a stack deep enough for
+/// [`MAX_NESTING`] levels (the parser recurses once per dictionary or list). Where no thread can be
+/// started, parses on the caller's stack with a nesting limit of 1000.
 pub fn parse_bytes(src: &[u8], file: Option<&Path>) -> FoamResult<FoamFile> {
+    on_deep_stack(|deep| parse_here(src, file, if deep { MAX_NESTING } else { 1000 }))
+}
+
+/// Runs `f(true)` on a thread whose stack holds [`MAX_NESTING`] levels of the parser's or the
+/// writer's recursion, or `f(false)` on the caller's thread where no thread can be started.
+pub(crate) fn on_deep_stack<T: Send>(f: impl Fn(bool) -> T + Sync) -> T {
+    let spawned = std::thread::scope(|scope| {
+        std::thread::Builder::new()
+            .name("foam-deep".into())
+            .stack_size(PARSE_STACK_BYTES)
+            .spawn_scoped(scope, || f(true))
+            .map(|h| h.join())
+    });
+    match spawned {
+        Ok(Ok(r)) => r,
+        Ok(Err(panic)) => std::panic::resume_unwind(panic),
+        Err(_) => f(false),
+    }
+}
+
+/// Parses a whole file's bytes on this thread, refusing nesting deeper than `max_nesting`.
+fn parse_here(src: &[u8], file: Option<&Path>, max_nesting: usize) -> FoamResult<FoamFile> {
     let arc = file.map(|f| Arc::new(f.to_path_buf()));
     let mut p = Parser::new(src, arc.clone());
+    let case_root = file.and_then(case_root_of);
     let mut ctx = Ctx {
         scopes: vec![Dict::new(Pos::new(arc, 1, 1))],
         depth: 0,
         mode: InputMode::Merge,
-        case_root: file.and_then(case_root_of),
+        trusted: trusted_roots(file, case_root.as_deref()),
+        case_root,
+        nesting: MAX_NESTING - max_nesting,
+        too_deep: false,
+        expanded: 0,
+        includes: 0,
+        reading: file
+            .map(|f| f.canonicalize().unwrap_or_else(|_| f.to_path_buf()))
+            .into_iter()
+            .collect(),
     };
     // Without a header (no class), counted lists inside a top-level counted list are counted:
     // a bare `6(4(0 3 2 1) ...)` face list reads as OpenFOAM reads it.

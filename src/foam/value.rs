@@ -21,12 +21,20 @@ pub struct Pos {
     pub line: u32,
     /// 1-based column (in characters of the line).
     pub col: u32,
+    /// The file lies outside the case directory and OpenFOAM's etc folder (reached by `#include`):
+    /// errors at this position give the place and the reason, never the file's content.
+    pub foreign: bool,
 }
 
 impl Pos {
     /// A position in `file`.
     pub fn new(file: Option<Arc<PathBuf>>, line: u32, col: u32) -> Self {
-        Pos { file, line, col }
+        Pos {
+            file,
+            line,
+            col,
+            foreign: false,
+        }
     }
 
     /// The file path, or `<input>` when the text did not come from a file.
@@ -422,8 +430,8 @@ impl Dict {
         let name = entry.key.as_str().to_string();
         if let Some(old) = self.get_exact_mut(&name) {
             match (&mut old.value, entry.value) {
-                (Value::Dict(od), Value::Dict(nd)) => {
-                    for e in nd.entries {
+                (Value::Dict(od), Value::Dict(mut nd)) => {
+                    for e in std::mem::take(&mut nd.entries) {
                         od.merge_entry(e);
                     }
                 }
@@ -752,4 +760,135 @@ pub fn dicts_same(a: &Dict, b: &Dict) -> bool {
                     _ => false,
                 }
         })
+}
+
+/// Takes a value tree apart without recursion, so that a file nested as deeply as the parser accepts
+/// ([`super::parse::MAX_NESTING`] levels) is freed on any thread's stack: children are moved onto
+/// heap stacks before their (now shallow) parents are dropped.
+#[derive(Default)]
+struct Teardown {
+    items: Vec<Item>,
+    entries: Vec<Entry>,
+}
+
+impl Teardown {
+    fn run(&mut self) {
+        loop {
+            if let Some(mut e) = self.entries.pop() {
+                match &mut e.value {
+                    Value::Dict(d) => self.entries.append(&mut d.entries),
+                    Value::Stream(v) => self.items.append(v),
+                }
+            } else if let Some(mut it) = self.items.pop() {
+                match &mut it {
+                    Item::List(l) => self.take_list(l),
+                    Item::Dict(d) => self.entries.append(&mut d.entries),
+                    _ => {}
+                }
+            } else {
+                return;
+            }
+        }
+    }
+
+    fn take_list(&mut self, l: &mut List) {
+        match l {
+            List::Items(v) => self.items.append(v),
+            List::Uniform { value, .. } => self
+                .items
+                .push(std::mem::replace(value.as_mut(), Item::Label(0))),
+            _ => {}
+        }
+    }
+}
+
+impl Item {
+    /// True if the item holds a dictionary or a list of items (something whose drop may recurse);
+    /// constant time, since it is asked at every level of a teardown.
+    fn nests(&self) -> bool {
+        match self {
+            Item::Dict(_) => true,
+            Item::List(List::Items(v)) => !v.is_empty(),
+            Item::List(List::Uniform { value, .. }) => {
+                matches!(**value, Item::List(_) | Item::Dict(_))
+            }
+            _ => false,
+        }
+    }
+}
+
+impl Entry {
+    fn nests(&self) -> bool {
+        match &self.value {
+            Value::Dict(d) => !d.entries.is_empty(),
+            Value::Stream(v) => v.iter().any(Item::nests),
+        }
+    }
+}
+
+impl Drop for Dict {
+    fn drop(&mut self) {
+        if self.entries.iter().any(Entry::nests) {
+            let mut t = Teardown::default();
+            t.entries.append(&mut self.entries);
+            t.run();
+        }
+    }
+}
+
+impl Drop for List {
+    fn drop(&mut self) {
+        let deep = match self {
+            List::Items(v) => v.iter().any(Item::nests),
+            List::Uniform { value, .. } => matches!(**value, Item::List(_) | Item::Dict(_)),
+            _ => false,
+        };
+        if deep {
+            let mut t = Teardown::default();
+            t.take_list(self);
+            t.run();
+        }
+    }
+}
+
+/// Approximate heap and inline size of a value in bytes (what a macro expansion copies), computed
+/// without recursion.
+pub fn value_bytes(v: &Value) -> usize {
+    let mut total = std::mem::size_of::<Value>();
+    let mut items: Vec<&Item> = Vec::new();
+    let mut dicts: Vec<&Dict> = Vec::new();
+    match v {
+        Value::Dict(d) => dicts.push(d),
+        Value::Stream(s) => items.extend(s.iter()),
+    }
+    loop {
+        if let Some(d) = dicts.pop() {
+            for e in &d.entries {
+                total += std::mem::size_of::<Entry>() + e.key.as_str().len();
+                match &e.value {
+                    Value::Dict(d) => dicts.push(d),
+                    Value::Stream(s) => items.extend(s.iter()),
+                }
+            }
+        } else if let Some(it) = items.pop() {
+            total += std::mem::size_of::<Item>();
+            match it {
+                Item::Word(s) | Item::Str(s) | Item::Verbatim(s) => total += s.len(),
+                Item::Dims(Dims::Numeric(v)) => total += 8 * v.len(),
+                Item::Dims(Dims::Symbolic(s)) => total += s.len(),
+                Item::Dict(d) => dicts.push(d),
+                Item::List(l) => match l {
+                    List::Labels(v) => total += 8 * v.len(),
+                    List::Scalars(v) => total += 8 * v.len(),
+                    List::Tuples { data, .. } => total += 8 * data.len(),
+                    List::Ragged { offsets, data } => total += 8 * (offsets.len() + data.len()),
+                    List::Items(v) => items.extend(v.iter()),
+                    List::Uniform { value, .. } => items.push(value),
+                },
+                _ => {}
+            }
+        } else {
+            return total;
+        }
+    }
 }

@@ -185,7 +185,8 @@ impl W<'_> {
     }
 
     fn indent(&mut self, level: usize) {
-        for _ in 0..level {
+        // Capped, so that a deeply nested file does not write a quadratic amount of indentation.
+        for _ in 0..level.min(MAX_INDENT) {
             self.s.push_str("    ");
         }
     }
@@ -562,7 +563,15 @@ impl W<'_> {
     }
 }
 
+/// Indentation levels written (deeper levels are written at this one).
+const MAX_INDENT: usize = 32;
+
+/// The file's bytes, rendered on a stack deep enough for any nesting the parser accepts.
 fn render(file: &FoamFile, opts: &WriteOptions) -> Vec<u8> {
+    super::parse::on_deep_stack(|_| render_here(file, opts))
+}
+
+fn render_here(file: &FoamFile, opts: &WriteOptions) -> Vec<u8> {
     let mut w = W {
         out: Vec::new(),
         s: String::new(),
