@@ -196,6 +196,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             quiet,
             seed,
         } => {
+            // Until parallel runs exist, a decomposed case is refused rather than run serially.
+            coarsefoam::case::refuse_decomposed(&case)?;
             let opts = coarsefoam::run::RunOptions {
                 mode: if compat.is_some() {
                     coarsefoam::cloud::motion::Mode::V1912

@@ -65,14 +65,49 @@ pub fn scratch(name: &str) -> PathBuf {
     base
 }
 
-/// Copies a directory tree.
+/// Copies a directory tree. A case of the project's `foam-cases/` is copied as its own files only
+/// (`0/`, `constant/` without `polyMesh/`, `system/`), so that what a user's run left in the tree
+/// (the README's main command writes the mesh, time directories and `VTK/` there) does not reach the
+/// tests.
 pub fn copy_tree(from: &Path, to: &Path) {
+    let foam_cases = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases");
+    let from_case = from
+        .parent()
+        .and_then(|p| p.canonicalize().ok())
+        .is_some_and(|p| foam_cases.canonicalize().is_ok_and(|f| f == p));
+    if from_case {
+        std::fs::create_dir_all(to).expect("mkdir");
+        for own in ["0", "system"] {
+            if from.join(own).is_dir() {
+                copy_all(&from.join(own), &to.join(own));
+            }
+        }
+        let constant = from.join("constant");
+        std::fs::create_dir_all(to.join("constant")).expect("mkdir constant");
+        for e in std::fs::read_dir(&constant).expect("read constant/") {
+            let e = e.expect("entry");
+            if e.file_name() != "polyMesh" {
+                let t = to.join("constant").join(e.file_name());
+                if e.file_type().expect("file type").is_dir() {
+                    copy_all(&e.path(), &t);
+                } else {
+                    std::fs::copy(e.path(), &t).expect("copy");
+                }
+            }
+        }
+        return;
+    }
+    copy_all(from, to);
+}
+
+/// Copies a directory tree, all of it.
+fn copy_all(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).expect("mkdir");
     for e in std::fs::read_dir(from).expect("read_dir") {
         let e = e.expect("entry");
         let t = to.join(e.file_name());
         if e.file_type().expect("file type").is_dir() {
-            copy_tree(&e.path(), &t);
+            copy_all(&e.path(), &t);
         } else {
             std::fs::copy(e.path(), &t).expect("copy");
         }
