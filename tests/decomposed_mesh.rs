@@ -6,8 +6,9 @@ mod common;
 
 use std::path::Path;
 
+use coarsefoam::case::decomposed::numbered_processor_dirs;
 use coarsefoam::mesh::Geometry;
-use coarsefoam::mesh::decomposed::{processor_dirs, read_decomposed};
+use coarsefoam::mesh::decomposed::read_decomposed;
 use coarsefoam::mesh::read_polymesh;
 
 /// Writes a decomposeParDict of `n` pieces by `method` with `coeffs` (the inside of its coeffs
@@ -90,7 +91,7 @@ fn broken_decompositions_are_refused_naming_the_piece() {
     let dir = common::scratch("decomposed_missing");
     common::copy_tree(&base, &dir);
     std::fs::remove_dir_all(dir.join("processor1")).unwrap();
-    let e = processor_dirs(&dir).unwrap_err().to_string();
+    let e = numbered_processor_dirs(&dir).unwrap_err().to_string();
     assert!(e.contains("processor1 is missing"), "{e}");
 
     // A processor patch whose neighbour does not match.

@@ -27,6 +27,37 @@ pub fn processor_dirs(case: &Path) -> FoamResult<Vec<PathBuf>> {
     Ok(v)
 }
 
+/// The pieces of a decomposed case in the uncollated layout, `processor0`, `processor1`, ... in
+/// order of N (empty when there are none). A gap in the numbering is an error naming the missing
+/// piece.
+pub fn numbered_processor_dirs(case: &Path) -> FoamResult<Vec<PathBuf>> {
+    let mut numbered: Vec<(usize, PathBuf)> = processor_dirs(case)?
+        .into_iter()
+        .filter_map(|p| {
+            let n = p
+                .file_name()?
+                .to_str()?
+                .strip_prefix("processor")?
+                .parse()
+                .ok()?;
+            Some((n, p))
+        })
+        .collect();
+    numbered.sort_by_key(|(n, _)| *n);
+    for (i, (n, _)) in numbered.iter().enumerate() {
+        if *n != i {
+            return Err(FoamError::file(
+                &case.join(format!("processor{i}")),
+                format!(
+                    "decomposed case: processor{i} is missing (found processor{n}); the pieces \
+                     must be numbered 0 to N-1 without gaps"
+                ),
+            ));
+        }
+    }
+    Ok(numbered.into_iter().map(|(_, p)| p).collect())
+}
+
 /// Refuses a case that cannot be run serially as it is: a case with `processor*` directories (a
 /// decomposed case: its parallel run would read those, a serial run would silently ignore them), or
 /// a `processorN` directory itself (one piece of a decomposed case, without a `system/`).

@@ -18,6 +18,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::case::decomposed::numbered_processor_dirs;
 use crate::foam::{FoamError, FoamResult, Item};
 
 use super::io::read_polymesh;
@@ -59,41 +60,6 @@ pub struct ProcessorMesh {
 pub struct DecomposedMesh {
     /// `processor0`, `processor1`, ...
     pub processors: Vec<ProcessorMesh>,
-}
-
-/// The processor directories of `case` (`processor0`, `processor1`, ...), in order of N. Empty
-/// when the case is not decomposed. A gap in the numbering is an error naming the missing one.
-pub fn processor_dirs(case: &Path) -> FoamResult<Vec<PathBuf>> {
-    let Ok(rd) = std::fs::read_dir(case) else {
-        return Ok(Vec::new());
-    };
-    let mut found: Vec<usize> = rd
-        .filter_map(Result::ok)
-        .filter(|e| e.path().is_dir())
-        .filter_map(|e| {
-            e.file_name()
-                .to_str()?
-                .strip_prefix("processor")?
-                .parse::<usize>()
-                .ok()
-        })
-        .collect();
-    found.sort_unstable();
-    for (i, &n) in found.iter().enumerate() {
-        if n != i {
-            return Err(FoamError::file(
-                &case.join(format!("processor{i}")),
-                format!(
-                    "decomposed case: processor{i} is missing (found processor{n}); the pieces \
-                     must be numbered 0 to N-1 without gaps"
-                ),
-            ));
-        }
-    }
-    Ok(found
-        .into_iter()
-        .map(|n| case.join(format!("processor{n}")))
-        .collect())
 }
 
 /// Reads the integer list of `dir/name` (plain or gzipped).
@@ -244,7 +210,7 @@ pub fn read_processor(dir: &Path, n: usize) -> FoamResult<ProcessorMesh> {
 
 /// Reads every piece of the decomposed case `case`; an error if there is none.
 pub fn read_decomposed(case: &Path) -> FoamResult<DecomposedMesh> {
-    let dirs = processor_dirs(case)?;
+    let dirs = numbered_processor_dirs(case)?;
     if dirs.is_empty() {
         return Err(FoamError::file(
             case,
