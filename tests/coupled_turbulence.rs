@@ -5,7 +5,7 @@
 //! the test (wall functions on the top and bottom walls, symmetry on the sides), the MPPIC
 //! correction models off as in tests/coupled_mppicfoam.rs, every solver at tolerance 1e-12
 //! relTol 0. coarsefoam runs in `--compat v1912`. U.air, p, alpha.air, k.air, epsilon.air and
-//! nut.air within 1e-8 of MPPICFoam's relative to each field's largest value after 10 steps
+//! nut.air within 1e-8 of MPPICFoam's relative to each field's largest value after 10 and 100 steps
 //! (phi.air is round-off in both codes here, ~1e-17 m^3/s: compared with an absolute floor).
 
 mod common;
@@ -32,12 +32,13 @@ fn scalar_field(obj: &str, dims: &str, value: &str, wall: &str) -> String {
     )
 }
 
-/// The column tutorial with kEpsilon for the air, `steps` steps of 2e-4 s, written every 5.
+/// The column tutorial with kEpsilon for the air, `steps` steps of 2e-4 s, written twice.
 fn column_kepsilon(dir: &Path, steps: usize) {
     let end = format!("{}", 2e-4 * steps as f64);
     let ctl = format!(
         "s/^endTime .*/endTime {end};/; s/^writeControl .*/writeControl timeStep;/; \
-         s/^writeInterval .*/writeInterval 5;/; s/^writePrecision .*/writePrecision 17;/"
+         s/^writeInterval .*/writeInterval {};/; s/^writePrecision .*/writePrecision 17;/",
+        steps / 2
     );
     common::tutorial_case(
         "lagrangian/MPPICFoam/column",
@@ -96,18 +97,28 @@ fn column_kepsilon(dir: &Path, steps: usize) {
 
 #[test]
 fn column_kepsilon_ten_steps_equals_mppicfoam() {
-    let base = common::scratch("coupled_turbulence_column");
+    compare_column("coupled_turbulence_column", 10, &["0.001", "0.002"]);
+}
+
+#[test]
+fn column_kepsilon_hundred_steps_equals_mppicfoam() {
+    compare_column("coupled_turbulence_column_100", 100, &["0.01", "0.02"]);
+}
+
+/// Runs both codes on the column for `steps` steps and compares the fields at `times`.
+fn compare_column(name: &str, steps: usize, times: &[&str]) {
+    let base = common::scratch(name);
     let (of, cf) = (base.join("openfoam"), base.join("coarsefoam"));
-    column_kepsilon(&of, 10);
+    column_kepsilon(&of, steps);
     common::copy_tree(&of, &cf);
     common::foam_run_ok(&of, "MPPICFoam > log.MPPICFoam 2>&1");
     let log_cf = common::coarsefoam_ok(&["run", "--compat", "v1912"], &cf);
     let log_of = std::fs::read_to_string(of.join("log.MPPICFoam")).expect("MPPICFoam log");
     // Both solved the turbulence equations every step.
     let solves = |log: &str| log.matches("Solving for epsilon.air").count();
-    assert_eq!(solves(&log_of), 10);
-    assert_eq!(solves(&log_cf), 10);
-    for time in ["0.001", "0.002"] {
+    assert_eq!(solves(&log_of), steps);
+    assert_eq!(solves(&log_cf), steps);
+    for &time in times {
         for name in [
             "U.air",
             "p",

@@ -469,6 +469,34 @@ mod tests {
     use crate::mesh::boxmesh::box_mesh;
 
     #[test]
+    fn set_values_fixes_the_rows_and_moves_the_couplings_to_the_neighbours() {
+        // Three cells in a row, faces 0 (cells 0-1) and 1 (cells 1-2); fix cell 0 to 2.
+        let m = box_mesh([3, 1, 1], [3.0, 1.0, 1.0]);
+        let fv = FvMesh::new(&m, &Geometry::new(&m));
+        let mut mat = FvMatrix::<f64>::new(&fv);
+        mat.upper = vec![-1.0, -2.0];
+        *mat.lower_mut() = vec![-3.0, -4.0];
+        mat.diag = vec![5.0, 6.0, 7.0];
+        mat.source = vec![1.0, 1.0, 1.0];
+        for p in &mut mat.internal_coeffs {
+            p.iter_mut().for_each(|x| *x = 1.0);
+        }
+        let mut psi = vec![0.0; 3];
+        mat.set_values(&fv, &[0], &[2.0], &mut psi);
+        assert_eq!(psi[0], 2.0);
+        // Row 0: 5 x0 = 5 * 2; row 1 took lower[0] * 2 = -6 to its source: 1 + 6.
+        assert_eq!(mat.source, vec![10.0, 7.0, 1.0]);
+        assert_eq!((mat.upper[0], mat.lower()[0]), (0.0, 0.0));
+        assert_eq!((mat.upper[1], mat.lower()[1]), (-2.0, -4.0));
+        // Cell 0's patch faces lose their coefficients, the others keep them.
+        for (p, ic) in fv.patches.iter().zip(&mat.internal_coeffs) {
+            for (c, x) in p.face_cells.iter().zip(ic) {
+                assert_eq!(*x, if *c == 0 { 0.0 } else { 1.0 });
+            }
+        }
+    }
+
+    #[test]
     fn a_and_h_split_the_operator() {
         // A psi - H = (M psi - source - boundary source)/V for any matrix.
         let m = box_mesh([3, 1, 1], [3.0, 1.0, 1.0]);
