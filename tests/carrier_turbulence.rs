@@ -1,7 +1,8 @@
 //! RAS turbulence against Debian's OpenFOAM v1912 on its own tutorials (read from the installed
 //! openfoam-examples package at test time): kEpsilon with nutkWallFunction, kqRWallFunction and
 //! epsilonWallFunction, in pimpleFoam's `RAS/pitzDaily` (50 steps) and pisoFoam's `RAS/cavity`
-//! (the PISO loop, 50 steps). Every solver at tolerance 1e-12, relTol 0; U, p, phi, k, epsilon and
+//! (the PISO loop, 50 steps), and both with kOmegaSST (omegaWallFunction, meshWave wall
+//! distance). Every solver at tolerance 1e-12, relTol 0; U, p, phi, k, epsilon and
 //! nut at every written time within 1e-8 of OpenFOAM's, relative to each field's maximum. Bad
 //! turbulence input is refused with a clear message, a non-zero exit and nothing written.
 
@@ -169,6 +170,42 @@ fn piso_cavity_kepsilon_equals_pisofoam() {
     assert_eq!(written_times(&a).len(), 5);
     assert_eq!(written_times(&a), written_times(&b));
     let w = compare_fields(&a, &b, "pisoFoam cavity kEpsilon", FIELDS);
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}
+
+/// The cavity with kOmegaSST (its tutorial has an omega file; the test adds `wallDist`): corner
+/// cells with two wall faces, a moving wall, limitedLinear on k and omega.
+#[test]
+fn piso_cavity_komegasst_equals_pisofoam() {
+    let base = scratch("carrier_turbulence_cavity_sst");
+    let [a, b] = two_copies(
+        "incompressible/pisoFoam/RAS/cavity",
+        &base,
+        "0.005",
+        "0.25",
+        10,
+    );
+    for c in [&a, &b] {
+        edit(
+            &c.join("constant/turbulenceProperties"),
+            &[(r"RASModel\s+kEpsilon;", "RASModel        kOmegaSST;")],
+        );
+        edit(
+            &c.join("system/fvSchemes"),
+            &[(
+                r"\nsnGradSchemes",
+                "\nwallDist\n{\n    method meshWave;\n}\n\nsnGradSchemes",
+            )],
+        );
+    }
+    run(&a, &b, "pisoFoam");
+    assert_eq!(written_times(&a), written_times(&b));
+    let w = compare_fields(
+        &a,
+        &b,
+        "pisoFoam cavity kOmegaSST",
+        &["U", "p", "phi", "k", "omega", "nut"],
+    );
     assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }
 
