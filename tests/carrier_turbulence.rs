@@ -91,6 +91,61 @@ fn entries(path: &Path) -> Vec<String> {
         .collect()
 }
 
+/// pitzDaily with the derived inlet conditions: k from turbulentIntensityKineticEnergyInlet
+/// (intensity 0.05 of the inlet's 10 m/s), epsilon from turbulentMixingLengthDissipationRateInlet
+/// (mixingLength 0.0025 m), and inletOutlet outlets for both.
+#[test]
+fn pitzdaily_kepsilon_turbulent_inlets_equal_pimplefoam() {
+    let base = scratch("carrier_turbulence_pitzdaily_inlets");
+    let [a, b] = two_copies(
+        "incompressible/pimpleFoam/RAS/pitzDaily",
+        &base,
+        "1e-05",
+        "0.0005",
+        10,
+    );
+    for c in [&a, &b] {
+        for (f, inlet, outlet) in [
+            (
+                "k",
+                "type            turbulentIntensityKineticEnergyInlet;\n        intensity       0.05;\n        value           uniform 0.375;",
+                "type            inletOutlet;\n        inletValue      uniform 0.375;\n        value           uniform 0.375;",
+            ),
+            (
+                "epsilon",
+                "type            turbulentMixingLengthDissipationRateInlet;\n        mixingLength    0.0025;\n        value           uniform 14.855;",
+                "type            inletOutlet;\n        inletValue      uniform 14.855;\n        value           uniform 14.855;",
+            ),
+        ] {
+            edit(
+                &c.join("0").join(f),
+                &[
+                    (
+                        r"inlet\s*\{[^}]*\}",
+                        &format!("inlet\n    {{\n        {inlet}\n    }}"),
+                    ),
+                    (
+                        r"outlet\s*\{[^}]*\}",
+                        &format!("outlet\n    {{\n        {outlet}\n    }}"),
+                    ),
+                ],
+            );
+        }
+    }
+    let k = std::fs::read_to_string(b.join("0/k")).expect("k");
+    assert!(k.contains("turbulentIntensityKineticEnergyInlet") && k.contains("inletOutlet"));
+    run(&a, &b, "pimpleFoam");
+    let w = compare_fields(&a, &b, "pitzDaily kEpsilon, turbulent inlets", FIELDS);
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+    for f in ["k", "epsilon"] {
+        let (x, y) = (
+            entries(&a.join("0.0005").join(f)),
+            entries(&b.join("0.0005").join(f)),
+        );
+        assert_eq!(x, y, "0.0005/{f}: boundaryField entries");
+    }
+}
+
 /// pitzDaily with kOmegaSST: the test writes 0/omega from 0/epsilon (inlet omega =
 /// epsilon/(Cmu k), omegaWallFunction on the walls), `div(phi,omega)` and `wallDist` (meshWave)
 /// in fvSchemes and omega in fvSolution's solver patterns.

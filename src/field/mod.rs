@@ -629,6 +629,20 @@ impl<T: FieldValue> VolField<T> {
                     if let Some(e) = dd.get_exact_mut("type") {
                         e.value = Value::Stream(vec![Item::Word(base.to_string())]);
                     }
+                    // A condition read as inletOutlet starts with a zero inlet value, as v1912's
+                    // constructors of the derived inlet conditions set their refValue; the code
+                    // owning the field sets it.
+                    if base == "inletOutlet" && !dd.contains("inletValue") {
+                        let pos = dd.pos.clone();
+                        dd.set_entry(Entry {
+                            key: Key::Word("inletValue".into()),
+                            value: Value::Stream(vec![
+                                Item::Word("uniform".into()),
+                                Item::Label(0),
+                            ]),
+                            pos,
+                        });
+                    }
                     aliased[pi] = Some(Aliased {
                         type_name: a.to_string(),
                         dict: d.clone(),

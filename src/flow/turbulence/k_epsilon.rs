@@ -129,7 +129,7 @@ impl KEpsilon {
             &kn,
             "turbulent kinetic energy",
             mesh,
-            &["kqRWallFunction"],
+            &["kqRWallFunction", "turbulentIntensityKineticEnergyInlet"],
         )?;
         let (mut epsilon, eps_roles) = read_field(
             "kEpsilon",
@@ -137,7 +137,10 @@ impl KEpsilon {
             &en,
             "its dissipation rate",
             mesh,
-            &["epsilonWallFunction"],
+            &[
+                "epsilonWallFunction",
+                "turbulentMixingLengthDissipationRateInlet",
+            ],
         )?;
         let (nut, nut_roles) = read_field(
             "kEpsilon",
@@ -148,7 +151,7 @@ impl KEpsilon {
             &["nutkWallFunction"],
         )?;
         for (pi, r) in eps_roles.iter().enumerate() {
-            if r.is_some() {
+            if matches!(r, Some(Role::Epsilon { .. } | Role::Omega { .. })) {
                 // v1912: an epsilonWallFunction starts from its cells' values.
                 if !matches!(nut_roles[pi], Some(Role::Nutk(_))) {
                     return Err(FoamError::file(
@@ -314,7 +317,7 @@ impl KEpsilon {
             self.epsilon.internal[c] = wall.epsilon[i];
         }
         for (pi, r) in self.eps_roles.iter().enumerate() {
-            if r.is_some() {
+            if matches!(r, Some(Role::Epsilon { .. } | Role::Omega { .. })) {
                 let p = &mesh.patches[pi];
                 for (i, c) in p.face_cells.iter().enumerate() {
                     self.epsilon.patches[pi].value[i] = wall.epsilon[slot[*c as usize]];
@@ -323,6 +326,15 @@ impl KEpsilon {
         }
 
         // The epsilon equation.
+        wall_functions::update_inlets(
+            &mut self.epsilon,
+            &self.eps_roles,
+            mesh,
+            flow.phi,
+            flow.u,
+            Some(&self.k),
+            self.cmu,
+        );
         let eps_old = self.epsilon.internal.clone();
         let d_eps = self.diffusivity(flow, self.sigma_eps, "DepsilonEff");
         let gamma = fvc::interpolate_scalar(mesh, &d_eps, "DepsilonEff");
@@ -367,6 +379,15 @@ impl KEpsilon {
         }
 
         // The k equation.
+        wall_functions::update_inlets(
+            &mut self.k,
+            &self.k_roles,
+            mesh,
+            flow.phi,
+            flow.u,
+            None,
+            self.cmu,
+        );
         let k_old = self.k.internal.clone();
         let d_k = self.diffusivity(flow, self.sigmak, "DkEff");
         let gamma = fvc::interpolate_scalar(mesh, &d_k, "DkEff");

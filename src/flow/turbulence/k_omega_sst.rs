@@ -130,7 +130,7 @@ impl KOmegaSst {
             "k",
             "turbulent kinetic energy",
             mesh,
-            &["kqRWallFunction"],
+            &["kqRWallFunction", "turbulentIntensityKineticEnergyInlet"],
         )?;
         let (mut omega, omega_roles) = read_field(
             model,
@@ -149,7 +149,7 @@ impl KOmegaSst {
             &["nutkWallFunction"],
         )?;
         for (pi, r) in omega_roles.iter().enumerate() {
-            if r.is_some() {
+            if matches!(r, Some(Role::Epsilon { .. } | Role::Omega { .. })) {
                 if !matches!(nut_roles[pi], Some(Role::Nutk(_))) {
                     return Err(FoamError::file(
                         &start_dir.join("nut"),
@@ -380,7 +380,7 @@ impl KOmegaSst {
             self.omega.internal[cell] = wall.epsilon[i];
         }
         for (pi, r) in self.omega_roles.iter().enumerate() {
-            if r.is_some() {
+            if matches!(r, Some(Role::Epsilon { .. } | Role::Omega { .. })) {
                 let p = &mesh.patches[pi];
                 for (i, cell) in p.face_cells.iter().enumerate() {
                     self.omega.patches[pi].value[i] = wall.epsilon[slot[*cell as usize]];
@@ -429,6 +429,15 @@ impl KOmegaSst {
         let blend = |f: f64, a: f64, b: f64| f * (a - b) + b;
 
         // The omega equation.
+        wall_functions::update_inlets(
+            &mut self.omega,
+            &self.omega_roles,
+            mesh,
+            flow.phi,
+            flow.u,
+            None,
+            0.09,
+        );
         let omega_old = self.omega.internal.clone();
         let d_omega = self.diffusivity(&f1, c.alpha_omega1, c.alpha_omega2, nu, "DomegaEff");
         let gamma_f = fvc::interpolate_scalar(mesh, &d_omega, "DomegaEff");
@@ -478,6 +487,15 @@ impl KOmegaSst {
         }
 
         // The k equation.
+        wall_functions::update_inlets(
+            &mut self.k,
+            &self.k_roles,
+            mesh,
+            flow.phi,
+            flow.u,
+            None,
+            0.09,
+        );
         let k_old = self.k.internal.clone();
         let d_k = self.diffusivity(&f1, c.alpha_k1, c.alpha_k2, nu, "DkEff");
         let gamma_f = fvc::interpolate_scalar(mesh, &d_k, "DkEff");

@@ -6,9 +6,12 @@
 //! | `nutkWallFunction` | nut | `nu (y+ kappa / ln(E y+) - 1)` on the wall when `y+ > y+_lam`, else 0, with `y+ = Cmu^1/4 y sqrt(k_c) / nu` |
 //! | `kqRWallFunction` | k | zero gradient (written with its `value`) |
 //! | `epsilonWallFunction` | epsilon | fixes epsilon in the wall cells and the production G there (below) |
+//! | `turbulentIntensityKineticEnergyInlet` | k | inletOutlet with inflow value `1.5 (intensity |U_p|)^2` |
+//! | `turbulentMixingLengthDissipationRateInlet` | epsilon | inletOutlet with inflow value `Cmu^3/4 k_p^1.5 / mixingLength` |
 //!
 //! `nutkWallFunction` keywords: `Cmu` (0.09), `kappa` (0.41), `E` (9.8); `epsilonWallFunction`:
-//! `lowReCorrection` (false). A wall function on a patch whose mesh type is not `wall` is refused
+//! `lowReCorrection` (false); the inlets: `intensity` (required, 0 to 1), `mixingLength` (m,
+//! required), `k` (`k`). A wall function on a patch whose mesh type is not `wall` is refused
 //! (v1912 aborts).
 //!
 //! epsilonWallFunction, as v1912 does it: every wall face adds to its cell, weighted by one over
@@ -33,6 +36,8 @@ pub const ALIASES: &[(&str, &str)] = &[
     ("kqRWallFunction", "zeroGradient"),
     ("epsilonWallFunction", "fixedValue"),
     ("omegaWallFunction", "fixedValue"),
+    ("turbulentIntensityKineticEnergyInlet", "inletOutlet"),
+    ("turbulentMixingLengthDissipationRateInlet", "inletOutlet"),
 ];
 
 /// The nut wall function's coefficients on one patch.
@@ -81,7 +86,7 @@ pub fn y_plus_lam(kappa: f64, e: f64) -> f64 {
     y
 }
 
-/// The wall functions of one field, per mesh patch.
+/// The turbulence conditions of one field's patch (wall functions and the derived inlets).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Role {
     /// `nutkWallFunction`.
@@ -92,6 +97,19 @@ pub enum Role {
     Epsilon {
         /// Use the viscous-sublayer values below y+_lam.
         low_re: bool,
+    },
+    /// `turbulentIntensityKineticEnergyInlet` (k): inflow faces take `1.5 (I |U_p|)^2`.
+    IntensityInlet {
+        /// `intensity`, a fraction of the patch velocity (0 to 1).
+        intensity: f64,
+    },
+    /// `turbulentMixingLengthDissipationRateInlet` (epsilon): inflow faces take
+    /// `Cmu^3/4 k_p^1.5 / L` (Cmu the model's).
+    MixingLengthInlet {
+        /// `mixingLength` L (m).
+        length: f64,
+        /// `k`, the name of the kinetic-energy field.
+        k: String,
     },
     /// `omegaWallFunction`.
     Omega {
@@ -111,6 +129,20 @@ impl Role {
                 type_name: "nutkWallFunction",
                 before: Vec::new(),
                 words: n.entries(precision),
+            },
+            Role::IntensityInlet { intensity } => TypedPatch {
+                type_name: "turbulentIntensityKineticEnergyInlet",
+                before: Vec::new(),
+                words: vec![("intensity", super::num(*intensity, precision))],
+            },
+            Role::MixingLengthInlet { length, k } => TypedPatch {
+                type_name: "turbulentMixingLengthDissipationRateInlet",
+                before: Vec::new(),
+                words: vec![
+                    ("mixingLength", super::num(*length, precision)),
+                    ("phi", "phi".into()),
+                    ("k", k.clone()),
+                ],
             },
             Role::KqR => TypedPatch {
                 type_name: "kqRWallFunction",
@@ -165,7 +197,8 @@ pub fn roles(
                 ),
             ));
         }
-        if p.kind != "wall" {
+        let inlet = a.type_name.ends_with("Inlet");
+        if !inlet && p.kind != "wall" {
             return Err(FoamError::at(
                 &pos,
                 format!(
@@ -179,6 +212,45 @@ pub fn roles(
         out.push(Some(match a.type_name.as_str() {
             "nutkWallFunction" => Role::Nutk(NutWall::read(a)?),
             "kqRWallFunction" => Role::KqR,
+            "turbulentIntensityKineticEnergyInlet" => {
+                let intensity = a.dict.scalar("intensity")?;
+                if !(0.0..=1.0).contains(&intensity) {
+                    let pos = a
+                        .dict
+                        .get("intensity")
+                        .map(|e| e.pos.clone())
+                        .unwrap_or_default();
+                    return Err(FoamError::at(
+                        &pos,
+                        format!(
+                            "field '{field}', patch '{}': intensity {intensity}: a fraction of the \
+                             mean velocity, 0 to 1",
+                            p.name
+                        ),
+                    ));
+                }
+                for (k, d) in [("U", "U"), ("phi", "phi")] {
+                    if a.dict.word_or(k, d)? != d {
+                        return Err(FoamError::at(
+                            &pos,
+                            format!("{}: '{k}' other than '{d}' is not supported", a.type_name),
+                        ));
+                    }
+                }
+                Role::IntensityInlet { intensity }
+            }
+            "turbulentMixingLengthDissipationRateInlet" => {
+                if a.dict.word_or("phi", "phi")? != "phi" {
+                    return Err(FoamError::at(
+                        &pos,
+                        format!("{}: 'phi' other than 'phi' is not supported", a.type_name),
+                    ));
+                }
+                Role::MixingLengthInlet {
+                    length: a.dict.scalar("mixingLength")?,
+                    k: a.dict.word_or("k", "k")?.to_string(),
+                }
+            }
             "omegaWallFunction" => Role::Omega {
                 blended: a.dict.switch_or("blended", true)?,
                 beta1: a.dict.scalar_or("beta1", 0.075)?,
@@ -395,6 +467,43 @@ pub fn epsilon_wall(
         }
     }
     out
+}
+
+/// v1912's `updateCoeffs` of a model field's inlet conditions as its matrix is built: the
+/// inflow fraction of every inletOutlet-type patch from the flux `phi`, and the inflow values of
+/// the derived inlets (`u`: the velocity, `k`: the kinetic energy, `cmu`: the model's Cmu).
+pub fn update_inlets(
+    f: &mut crate::field::VolField<f64>,
+    roles: &[Option<Role>],
+    mesh: &FvMesh,
+    phi: &crate::field::SurfaceField,
+    u: &crate::field::VolField<Vector3<f64>>,
+    k: Option<&crate::field::VolField<f64>>,
+    cmu: f64,
+) {
+    for (pi, r) in roles.iter().enumerate() {
+        let inlet = match r {
+            Some(Role::IntensityInlet { intensity }) => u.patches[pi]
+                .value
+                .iter()
+                .map(|v| 1.5 * (intensity * intensity) * v.norm_squared())
+                .collect(),
+            Some(Role::MixingLengthInlet { length, .. }) => {
+                let Some(k) = k else { continue };
+                let cmu75 = cmu.powf(0.75);
+                k.patches[pi]
+                    .value
+                    .iter()
+                    .map(|kp| cmu75 * kp * kp.sqrt() / length)
+                    .collect()
+            }
+            _ => continue,
+        };
+        if let crate::field::Bc::InletOutlet { inlet: iv, .. } = &mut f.patches[pi].bc {
+            *iv = inlet;
+        }
+    }
+    f.update_fluxes(mesh, phi);
 }
 
 /// One omegaWallFunction patch's inputs.
