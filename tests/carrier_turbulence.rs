@@ -1,7 +1,8 @@
 //! RAS turbulence against Debian's OpenFOAM v1912 on its own tutorials (read from the installed
 //! openfoam-examples package at test time): kEpsilon with nutkWallFunction, kqRWallFunction and
 //! epsilonWallFunction, in pimpleFoam's `RAS/pitzDaily` (50 steps) and pisoFoam's `RAS/cavity`
-//! (the PISO loop, 50 steps). Every solver at tolerance 1e-12, relTol 0; U, p, phi, k, epsilon and
+//! (the PISO loop, 50 steps), and both with kOmegaSST (omegaWallFunction, meshWave wall
+//! distance). Every solver at tolerance 1e-12, relTol 0; U, p, phi, k, epsilon and
 //! nut at every written time within 1e-8 of OpenFOAM's, relative to each field's maximum. Bad
 //! turbulence input is refused with a clear message, a non-zero exit and nothing written.
 
@@ -90,6 +91,61 @@ fn entries(path: &Path) -> Vec<String> {
         .collect()
 }
 
+/// pitzDaily with the derived inlet conditions: k from turbulentIntensityKineticEnergyInlet
+/// (intensity 0.05 of the inlet's 10 m/s), epsilon from turbulentMixingLengthDissipationRateInlet
+/// (mixingLength 0.0025 m), and inletOutlet outlets for both.
+#[test]
+fn pitzdaily_kepsilon_turbulent_inlets_equal_pimplefoam() {
+    let base = scratch("carrier_turbulence_pitzdaily_inlets");
+    let [a, b] = two_copies(
+        "incompressible/pimpleFoam/RAS/pitzDaily",
+        &base,
+        "1e-05",
+        "0.0005",
+        10,
+    );
+    for c in [&a, &b] {
+        for (f, inlet, outlet) in [
+            (
+                "k",
+                "type            turbulentIntensityKineticEnergyInlet;\n        intensity       0.05;\n        value           uniform 0.375;",
+                "type            inletOutlet;\n        inletValue      uniform 0.375;\n        value           uniform 0.375;",
+            ),
+            (
+                "epsilon",
+                "type            turbulentMixingLengthDissipationRateInlet;\n        mixingLength    0.0025;\n        value           uniform 14.855;",
+                "type            inletOutlet;\n        inletValue      uniform 14.855;\n        value           uniform 14.855;",
+            ),
+        ] {
+            edit(
+                &c.join("0").join(f),
+                &[
+                    (
+                        r"inlet\s*\{[^}]*\}",
+                        &format!("inlet\n    {{\n        {inlet}\n    }}"),
+                    ),
+                    (
+                        r"outlet\s*\{[^}]*\}",
+                        &format!("outlet\n    {{\n        {outlet}\n    }}"),
+                    ),
+                ],
+            );
+        }
+    }
+    let k = std::fs::read_to_string(b.join("0/k")).expect("k");
+    assert!(k.contains("turbulentIntensityKineticEnergyInlet") && k.contains("inletOutlet"));
+    run(&a, &b, "pimpleFoam");
+    let w = compare_fields(&a, &b, "pitzDaily kEpsilon, turbulent inlets", FIELDS);
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+    for f in ["k", "epsilon"] {
+        let (x, y) = (
+            entries(&a.join("0.0005").join(f)),
+            entries(&b.join("0.0005").join(f)),
+        );
+        assert_eq!(x, y, "0.0005/{f}: boundaryField entries");
+    }
+}
+
 /// pitzDaily with kOmegaSST: the test writes 0/omega from 0/epsilon (inlet omega =
 /// epsilon/(Cmu k), omegaWallFunction on the walls), `div(phi,omega)` and `wallDist` (meshWave)
 /// in fvSchemes and omega in fvSolution's solver patterns.
@@ -169,6 +225,42 @@ fn piso_cavity_kepsilon_equals_pisofoam() {
     assert_eq!(written_times(&a).len(), 5);
     assert_eq!(written_times(&a), written_times(&b));
     let w = compare_fields(&a, &b, "pisoFoam cavity kEpsilon", FIELDS);
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}
+
+/// The cavity with kOmegaSST (its tutorial has an omega file; the test adds `wallDist`): corner
+/// cells with two wall faces, a moving wall, limitedLinear on k and omega.
+#[test]
+fn piso_cavity_komegasst_equals_pisofoam() {
+    let base = scratch("carrier_turbulence_cavity_sst");
+    let [a, b] = two_copies(
+        "incompressible/pisoFoam/RAS/cavity",
+        &base,
+        "0.005",
+        "0.25",
+        10,
+    );
+    for c in [&a, &b] {
+        edit(
+            &c.join("constant/turbulenceProperties"),
+            &[(r"RASModel\s+kEpsilon;", "RASModel        kOmegaSST;")],
+        );
+        edit(
+            &c.join("system/fvSchemes"),
+            &[(
+                r"\nsnGradSchemes",
+                "\nwallDist\n{\n    method meshWave;\n}\n\nsnGradSchemes",
+            )],
+        );
+    }
+    run(&a, &b, "pisoFoam");
+    assert_eq!(written_times(&a), written_times(&b));
+    let w = compare_fields(
+        &a,
+        &b,
+        "pisoFoam cavity kOmegaSST",
+        &["U", "p", "phi", "k", "omega", "nut"],
+    );
     assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }
 
