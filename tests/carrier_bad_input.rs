@@ -76,17 +76,16 @@ fn unknown_patch_condition_lists_the_supported_ones() {
 }
 
 #[test]
-fn patch_missing_from_the_mesh_names_both() {
+fn an_entry_naming_no_patch_is_ignored_and_a_patch_without_one_is_refused() {
+    // As OpenFOAM v1912 reads boundaryField: an entry that matches no patch is not used (icoFoam runs
+    // the cavity with an extra `inlet` entry in 0/p); a mesh patch with no entry is the error.
     let c = cavity("carrier_bad_patch");
-    edit(
-        &c.join("0/p"),
-        &[(
-            r"boundaryField\s*\{",
-            "boundaryField\n{\n    inlet { type zeroGradient; }",
-        )],
-    );
+    edit(&c.join("0/p"), &[(r"movingWall", "inlet")]);
     let e = run_fails(&c);
-    assert!(e.contains("'inlet'") && e.contains("movingWall"), "{e}");
+    assert!(
+        e.contains("no entry for mesh patch 'movingWall'") && !e.contains("'inlet'"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -497,14 +497,35 @@ fn parse_bc<T: FieldValue>(
     Ok(pf)
 }
 
+/// Patch types that OpenFOAM v1912 puts in the patch group of their type name (`polyPatch`'s
+/// constraint types), so that `#includeEtc "caseDicts/setConstraintTypes"` entries apply to them.
+const CONSTRAINT_TYPES: &[&str] = &[
+    "cyclic",
+    "cyclicAMI",
+    "cyclicACMI",
+    "cyclicSlip",
+    "empty",
+    "nonuniformTransformCyclic",
+    "processor",
+    "processorCyclic",
+    "symmetryPlane",
+    "symmetry",
+    "wedge",
+    "overset",
+];
+
+/// True if the mesh patch is in the patch group `group`: listed in its `inGroups`, or its type is
+/// a constraint type of that name.
+fn in_group(p: &FvPatch, group: &str) -> bool {
+    p.groups.iter().any(|g| g == group) || (p.kind == group && CONSTRAINT_TYPES.contains(&group))
+}
+
 /// Finds the `boundaryField` entry for each mesh patch as OpenFOAM v1912 does: literal patch names
-/// first, then patch groups (later entries first), then regular expressions; an `empty` mesh patch
-/// without an entry gets `empty`. A literal key that names neither a patch nor a group is an error.
-fn match_patches<'a>(
-    bf: &'a Dict,
-    mesh: &FvMesh,
-    field: &str,
-) -> FoamResult<Vec<Option<&'a Dict>>> {
+/// first, then patch groups (later entries first; a constraint patch is in the group of its type),
+/// then regular expressions; an `empty` mesh patch without an entry gets `empty`. An entry that
+/// matches no patch is ignored, as OpenFOAM ignores it (`setConstraintTypes` lists every constraint
+/// type); a patch left without an entry is the error.
+fn match_patches<'a>(bf: &'a Dict, mesh: &FvMesh) -> FoamResult<Vec<Option<&'a Dict>>> {
     let mut out: Vec<Option<&Dict>> = vec![None; mesh.patches.len()];
     for e in &bf.entries {
         let (Key::Word(k), Some(d)) = (&e.key, e.as_dict()) else {
@@ -512,23 +533,6 @@ fn match_patches<'a>(
         };
         if let Some(i) = mesh.patch_index(k) {
             out[i] = Some(d);
-        } else if !mesh
-            .patches
-            .iter()
-            .any(|p| p.groups.iter().any(|g| g == k) || p.kind == *k)
-        {
-            return Err(FoamError::at(
-                &e.pos,
-                format!(
-                    "field '{field}': boundaryField entry '{k}' names no patch or patch group of the \
-                     mesh; mesh patches: {}",
-                    mesh.patches
-                        .iter()
-                        .map(|p| p.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(" ")
-                ),
-            ));
         }
     }
     for e in bf.entries.iter().rev() {
@@ -536,7 +540,7 @@ fn match_patches<'a>(
             continue;
         };
         for (i, p) in mesh.patches.iter().enumerate() {
-            if out[i].is_none() && p.groups.iter().any(|g| g == k) {
+            if out[i].is_none() && in_group(p, k) {
                 out[i] = Some(d);
             }
         }
@@ -576,7 +580,7 @@ impl<T: FieldValue> VolField<T> {
         let dims = read_dims(&f.body)?;
         let internal = read_values::<T>(&f.body, "internalField", mesh.n_cells)?;
         let bf = f.body.dict("boundaryField")?;
-        let matched = match_patches(bf, mesh, &name)?;
+        let matched = match_patches(bf, mesh)?;
         // Field files live in time directories named by their time.
         let time = path
             .parent()
@@ -1020,14 +1024,14 @@ mod tests {
     }
 
     #[test]
-    fn patch_names_checked_both_ways() {
+    fn extra_entries_ignored_missing_patches_refused() {
         let m = mesh();
         let p = parse(
             "dimensions [0 2 -2 0 0 0 0];\ninternalField uniform 0;\n\
              boundaryField { walls { type zeroGradient; } outlet { type zeroGradient; } }\n",
         );
-        let e = VolField::<f64>::read(&p, &m).unwrap_err().to_string();
-        assert!(e.contains("'outlet'") && e.contains("walls"), "{e}");
+        // An entry that matches no patch is ignored, as OpenFOAM ignores it.
+        VolField::<f64>::read(&p, &m).unwrap();
         let p =
             parse("dimensions [0 2 -2 0 0 0 0];\ninternalField uniform 0;\nboundaryField { }\n");
         let e = VolField::<f64>::read(&p, &m).unwrap_err().to_string();
