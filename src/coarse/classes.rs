@@ -127,14 +127,7 @@ impl ClassSmoother {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::Geometry;
-    use crate::mesh::boxmesh::box_mesh;
-
-    fn fv(n: [usize; 3], l: [f64; 3]) -> FvMesh {
-        let m = box_mesh(n, l);
-        let g = Geometry::new(&m);
-        FvMesh::new(&m, &g)
-    }
+    use crate::coarse::test_box as fv;
 
     #[test]
     fn bins_are_geometric_and_within_the_stated_spread() {

@@ -341,14 +341,7 @@ impl DiffusionSmoother {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::Geometry;
-    use crate::mesh::boxmesh::box_mesh;
-
-    fn fv(n: [usize; 3], l: [f64; 3]) -> FvMesh {
-        let m = box_mesh(n, l);
-        let g = Geometry::new(&m);
-        FvMesh::new(&m, &g)
-    }
+    use crate::coarse::test_box as fv;
 
     /// A unit deposit in the middle of a 1-D row of 201 cells of size `dx`, smoothed by the smoother
     /// `make` builds: its total and its second moment in x about the deposit, divided by the total.

@@ -295,14 +295,7 @@ impl Explicit {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::Geometry;
-    use crate::mesh::boxmesh::box_mesh;
-
-    fn fv(n: [usize; 3], l: [f64; 3]) -> FvMesh {
-        let m = box_mesh(n, l);
-        let g = Geometry::new(&m);
-        FvMesh::new(&m, &g)
-    }
+    use crate::coarse::test_box as fv;
 
     #[test]
     fn local_substeps_give_the_whole_mesh_result_and_keep_the_total() {

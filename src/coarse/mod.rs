@@ -142,6 +142,14 @@ impl CoarseGrainingSettings {
     }
 }
 
+/// A box of `n` cells and size `l` (m) as an FvMesh, for the smoothing tests.
+#[cfg(test)]
+pub(crate) fn test_box(n: [usize; 3], l: [f64; 3]) -> crate::field::FvMesh {
+    let m = crate::mesh::boxmesh::box_mesh(n, l);
+    let g = crate::mesh::Geometry::new(&m);
+    crate::field::FvMesh::new(&m, &g)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
