@@ -5,7 +5,9 @@ pub mod decomposed;
 pub mod schemes;
 pub mod solution;
 pub mod time;
+pub mod transport;
 
 pub use control::{Control, StartFrom, WriteControl};
 pub use decomposed::refuse_decomposed;
 pub use time::{TimeDir, TimeFormat, list_times, time_name};
+pub use transport::Carrier;
