@@ -8,22 +8,19 @@ use nalgebra::Vector3;
 use crate::case::{Control, TimeDir, list_times, time_name};
 use crate::cloud::coupled_output::{derived_scalar, write_cumulative_cont_err, write_sources};
 use crate::cloud::coupling::{CarrierSource, SourceTerms, Sources};
-use crate::cloud::evolve::{
-    CarrierField, CarrierState, CorrectionHook, CorrectionInput, EvolveInput, EvolveScratch,
-    ParcelForces, evolve,
-};
-use crate::cloud::injection::{InjectorState, Located, NewParcel, PatchTriangles, split_face};
+use crate::cloud::evolve::{CarrierField, CarrierState, ParcelForces};
+use crate::cloud::injection::{InjectorState, Located, PatchTriangles, split_face};
 use crate::cloud::interpolation::{TetTris, VolPointInterpolation};
-use crate::cloud::motion::{Fates, Motion, MoveScratch};
-use crate::cloud::parcels::{Parcel, Parcels, SortScratch};
+use crate::cloud::motion::{Fates, Motion};
+use crate::cloud::parcels::Parcels;
 use crate::cloud::random::Rand48;
-use crate::cloud::settings::InjectorKind;
 use crate::cloud::settings::{CloudSettings, Force, Interpolation};
-use crate::cloud::track::{TrackStats, Tracker};
+use crate::cloud::state::{Cloud, Mppic, cell_theta};
+use crate::cloud::track::Tracker;
 use crate::compat::{Mode, Quirks};
 use crate::foam::write::{Format, WriteOptions, write_file};
 use crate::foam::{self, FoamError, FoamResult, Item, Value};
-use crate::mesh::{Geometry, read_polymesh};
+use crate::mesh::{Geometry, PolyMesh, read_polymesh};
 use crate::scene::{Carrier, CarrierMode, Scene};
 
 /// Options of `coarsefoam run`.
@@ -156,23 +153,6 @@ fn read_uniform_time(start_dir: &Path, start: f64) -> FoamResult<(f64, u64)> {
         return Ok((start, 0));
     }
     Ok((value, index))
-}
-
-/// theta per cell: the parcels' volume n pi d^3 / 6 over the cell volume, summed in `order`
-/// (storage order if `None`), as v1912's `KinematicCloud::theta`.
-fn cell_theta(p: &Parcels, order: Option<&[usize]>, volumes: &[f64], theta: &mut [f64]) {
-    theta.fill(0.0);
-    let mut add = |i: usize| {
-        let d = p.d[i];
-        theta[p.cell[i]] += p.n_particle[i] * (std::f64::consts::PI / 6.0 * (d * d * d));
-    };
-    match order {
-        Some(o) => o.iter().for_each(|&i| add(i)),
-        None => (0..p.len()).for_each(&mut add),
-    }
-    for (t, v) in theta.iter_mut().zip(volumes) {
-        *t /= v;
-    }
 }
 
 /// The carrier values the parcels read in this step (v1912 builds them when the step's tracking
@@ -371,13 +351,6 @@ fn coarse_smoother(
     Ok(Some(s))
 }
 
-/// The parcel indices in origId order (v1912's list order) into `by_id`.
-fn sort_by_orig_id(by_id: &mut Vec<usize>, parcels: &Parcels) {
-    by_id.clear();
-    by_id.extend(0..parcels.len());
-    by_id.sort_unstable_by_key(|&i| parcels.orig_id[i]);
-}
-
 /// Smooths theta in place if there is a smoother.
 fn smooth_theta(
     smoother: Option<&mut crate::coarse::DiffusionSmoother>,
@@ -504,42 +477,20 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     // The carrier solved with the cloud (MPPICFoam's loop), or frozen.
     let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
     let mut flow = match &scene.carrier {
-        CarrierMode::Solve(_) => {
-            if carrier.phase.is_none() {
-                return Err(FoamError::file(
-                    &case.join("constant/transportProperties"),
-                    "a cloud with a solved carrier needs `continuousPhase <name>;` (MPPICFoam/DPMFoam \
-                     cases)",
-                ));
-            }
-            let mut f = crate::flow::Flow::read(case, &case.join(&start_name), &fv, &carrier)?;
-            f.time = start;
-            f.first_ddt_alpha_zero = quirks.first_ddt_alpha_zero;
-            // A restart continues MPPICFoam's running continuity-error sum from the start time.
-            if let Some(e) =
-                crate::cloud::coupled_output::read_cumulative_cont_err(&case.join(&start_name))?
-            {
-                f.cumulative_cont_err = e;
-            }
-            if f.form != crate::flow::Form::Dpm {
-                return Err(FoamError::msg(
-                    "a cloud with a solved carrier needs the PIMPLE dictionary (MPPICFoam/DPMFoam form)",
-                ));
-            }
-            if control.adjust_time_step {
-                return Err(FoamError::file(
-                    &case.join("system").join("controlDict"),
-                    "adjustTimeStep yes: coarsefoam adjusts the time step for pimpleFoam cases only \
-                     so far; set adjustTimeStep no (fixed deltaT) for an MPPICFoam case",
-                ));
-            }
-            Some(f)
-        }
+        CarrierMode::Solve(_) => Some(solved_carrier(
+            case,
+            &control,
+            &fv,
+            &carrier,
+            start,
+            &start_name,
+            &quirks,
+        )?),
         CarrierMode::Frozen(_) => None,
     };
     let g = read_g(case)?;
     let tracker = Tracker::new(&mesh, &geom);
-    let mut motion = Motion::new(
+    let motion = Motion::new(
         &tracker,
         &geom.cell_volumes,
         &settings,
@@ -548,44 +499,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         opts.mode,
     )?;
 
-    // A state read from a file must name a tet of this mesh before the tracker may use it.
-    let n_cells = tracker.mesh().n_cells();
-    for i in 0..parcels.len() {
-        let (c, f, t) = (parcels.cell[i], parcels.tet_face[i], parcels.tet_pt[i]);
-        let ok = c < n_cells
-            && tracker.cell_faces().get(c).contains(&f)
-            && t >= 1
-            && t + 1 < tracker.mesh().faces.get(f).len();
-        if !ok {
-            return Err(FoamError::file(
-                &start_dir
-                    .join("lagrangian")
-                    .join(&cloud_name)
-                    .join("coordinates"),
-                format!(
-                    "parcel {i}: cell {c}, tetFace {f}, tetPt {t} is not a tet of this mesh                      ({n_cells} cells; tetFace must be a face of the cell, 1 <= tetPt < face size - 1)"
-                ),
-            ));
-        }
-    }
-    for i in 0..parcels.len() {
-        let b = crate::cloud::track::Bary {
-            coords: parcels.coords[i],
-            cell: parcels.cell[i],
-            tet_face: parcels.tet_face[i],
-            tet_pt: parcels.tet_pt[i],
-            face: None,
-            step_fraction: 0.0,
-        };
-        parcels.x[i] = tracker.position(&b);
-    }
-    let mut next_id = parcels
-        .orig_id
-        .iter()
-        .copied()
-        .max()
-        .map_or(0, |m| m + 1)
-        .max(parcels.particle_count);
+    place_start_parcels(&tracker, &mut parcels, &start_dir, &cloud_name)?;
     let mut rng = Rand48::new(opts.seed);
     // v1912 finds the cell of the point as given, then (on a 2-D mesh) moves it onto the centre
     // plane before placing the parcel.
@@ -605,38 +519,6 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             tet_pt: b.tet_pt,
         })
     };
-    let patch_triangles = |name: &str| -> Option<PatchTriangles> {
-        let patch = mesh.patches.iter().find(|p| p.name == name)?;
-        let mut pt = PatchTriangles::default();
-        let mut area = 0.0;
-        for f in patch.start..patch.start + patch.size {
-            let face = mesh.faces.get(f);
-            let n = geom.face_areas[f] / geom.face_areas[f].norm().max(f64::MIN_POSITIVE);
-            let cc = geom.cell_centres[mesh.owner[f]];
-            let corners: Vec<[f64; 3]> = face
-                .iter()
-                .map(|&i| {
-                    let v = mesh.points[i];
-                    [v.x, v.y, v.z]
-                })
-                .collect();
-            let sf = geom.face_areas[f];
-            pt.area += sf.norm();
-            for [i, j, k] in split_face(&corners, [sf.x, sf.y, sf.z]) {
-                let (a, b, c) = (
-                    mesh.points[face[i]],
-                    mesh.points[face[j]],
-                    mesh.points[face[k]],
-                );
-                area += (0.5 * (b - a).cross(&(c - a))).norm();
-                pt.tris.push([corners[i], corners[j], corners[k]]);
-                pt.cell_centre.push([cc.x, cc.y, cc.z]);
-                pt.normal.push([n.x, n.y, n.z]);
-                pt.cum_area.push(area);
-            }
-        }
-        Some(pt)
-    };
     // A restart continues from the exact time value and index v1912 keeps in uniform/time (the
     // directory name is rounded).
     let (mut t, mut index) = read_uniform_time(&start_dir, start)?;
@@ -644,14 +526,13 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mut injectors = settings
         .injectors
         .iter()
-        .map(|s| InjectorState::new(s.clone(), t, &mut rng, &locate, &patch_triangles))
+        .map(|s| {
+            InjectorState::new(s.clone(), t, &mut rng, &locate, &|name: &str| {
+                patch_triangles(&mesh, &geom, name)
+            })
+        })
         .collect::<FoamResult<Vec<_>>>()?;
-    let n_patches = mesh.patches.len();
-    // Fates since the last write; `fates_written` holds the totals at the last write (restored at
-    // a restart). v1912 prints and writes their sum and folds them at write times, so its sums are
-    // grouped that way.
-    let mut fates = Fates::new(n_patches);
-    let mut fates_written = Fates::new(n_patches);
+    let mut fates_written = Fates::new(mesh.patches.len());
     let wopts = control.write_options();
     let patch_names: Vec<String> = mesh.patches.iter().map(|p| p.name.clone()).collect();
     // A restart continues the injectors and fate counters from the start time's OutputProperties,
@@ -673,54 +554,33 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         rng = r;
     }
     let mut start_fields = read_start_fields(&start_dir)?;
-    // The MPPIC correction passes (damping, packing, isotropy) and what they need: the averaging
-    // mesh and the carrier density (uniform, as DPMFoam's rhoc).
-    let mut mppic = if settings.mppic.is_none() {
-        None
-    } else {
-        let kind = settings
-            .averaging_method
-            .as_deref()
-            .and_then(crate::cloud::averaging::AveragingKind::from_name)
-            .ok_or_else(|| {
-                FoamError::msg(
-                    "an MPPIC cloud needs solution.averagingMethod (basic, dual, moment)",
-                )
-            })?;
-        let am =
-            crate::cloud::averaging::AveragingMesh::new(kind, &mesh, &geom, tracker.base_points())?;
-        let rho_c = crate::field::VolField::uniform(
-            &fv,
-            &carrier.field("rho"),
-            foam::Dims::Numeric(vec![1.0, -3.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
-            carrier.rho,
-            fv.patches
-                .iter()
-                .map(|_| crate::field::Bc::Calculated)
-                .collect(),
-        );
-        let passes = crate::cloud::packing::CorrectionPasses::new(
-            &settings.mppic,
-            &am,
-            &fv,
-            &parcels,
-            case,
-            &cloud_name,
-            g,
-        )?;
-        Some((am, rho_c, passes))
-    };
+    let mppic = mppic_passes(
+        case,
+        &cloud_name,
+        &settings,
+        &mesh,
+        &geom,
+        &tracker,
+        &fv,
+        &carrier,
+        &parcels,
+        g,
+    )?;
+    let n_dims = motion.reduced.map_or(3, |r| r.n_solved());
+    let mut cloud = Cloud::new(
+        &cloud_name,
+        &settings,
+        quirks,
+        motion,
+        parcels,
+        injectors,
+        rng,
+        fates_written,
+        mppic,
+    );
     let dt = control.delta_t;
     let mut write_index: i64 = 0;
     let mut summary = RunSummary::default();
-    let mut stats = TrackStats::default();
-    let mut new = Vec::<NewParcel>::new();
-    let mut keep: Vec<bool> = Vec::new();
-    let mut since_inj: Vec<f64> = Vec::new();
-    let mut move_scratch = MoveScratch::default();
-    let mut sort_scratch = SortScratch::default();
-    // v1912's list order (origId order in a serial run), for summing the log's totals as it does.
-    let mut by_id: Vec<usize> = Vec::new();
     let mut written_names: Vec<String> = Vec::new();
     let is_wall: Vec<bool> = mesh.patches.iter().map(|p| p.kind == "wall").collect();
     let info_ctx = crate::cloud::output::InfoContext {
@@ -732,8 +592,6 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         precision: control.write_precision,
     };
     let mut info_scratch = crate::cloud::output::InfoScratch::default();
-    let mut fate_totals = Fates::new(n_patches);
-    let n_dims = motion.reduced.map_or(3, |r| r.n_solved());
 
     // The forces beyond gravity, or a solved carrier, move the parcels through `cloud::evolve`
     // with the carrier's values at the parcels.
@@ -751,28 +609,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let u_name = carrier.field("U");
     let alpha_name = carrier.field("alpha");
     check_force_fields(case, &cloud_name, &settings, &u_name, &alpha_name, forced)?;
-    let schemes = if forced {
-        Some((
-            settings.interpolation.get(&carrier.field("rho"))?,
-            settings.interpolation.get(&u_name)?,
-            settings.interpolation.get(&carrier.field("mu"))?,
-            if needs_du_dt {
-                Some(settings.interpolation.get("DUcDt")?)
-            } else {
-                None
-            },
-        ))
-    } else {
-        None
-    };
-    let vpi = match schemes {
-        Some((a, b, c, d))
-            if [Some(a), Some(b), Some(c), d].contains(&Some(Interpolation::CellPoint)) =>
-        {
-            Some(VolPointInterpolation::new(&mesh, &geom)?)
-        }
-        _ => None,
-    };
+    let (schemes, vpi) = carrier_schemes(&settings, &carrier, &mesh, &geom, forced, needs_du_dt)?;
     let source_terms = if coupled {
         Some(SourceTerms::read(
             foam::read_file(
@@ -801,29 +638,17 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     };
     let mut carrier_state = CarrierState::default();
     if flow.is_none() && forced {
-        // A frozen carrier at rest: uniform values.
-        let nc = mesh.n_cells();
-        carrier_state.rho = CarrierField::uniform(carrier.rho, nc);
-        carrier_state.u = CarrierField::uniform(Vector3::zeros(), nc);
-        carrier_state.mu = CarrierField::uniform(carrier.rho * carrier.nu, nc);
-        carrier_state.alpha_c = vec![1.0; nc];
-        if needs_du_dt {
-            carrier_state.du_dt = Some(CarrierField::uniform(Vector3::zeros(), nc));
-        }
+        carrier_state = frozen_carrier(&carrier, mesh.n_cells(), needs_du_dt);
     }
-    let mut sources = Sources::new(mesh.n_cells());
-    let mut evolve_scratch = EvolveScratch::default();
     let mut theta = vec![0.0; mesh.n_cells()];
     let mut alpha_c = vec![1.0; mesh.n_cells()];
     let mut carrier_src = CarrierSource::default();
     let mut smoother = coarse_smoother(&scene, &settings, &fv, flow.is_some(), opts, &say)?;
     if let Some(f) = flow.as_mut() {
         // createFields: alpha_c from the start cloud; it is the old value of the first step.
-        cell_theta(&parcels, None, &geom.cell_volumes, &mut theta);
+        cell_theta(&cloud.parcels, None, &geom.cell_volumes, &mut theta);
         smooth_theta(smoother.as_mut(), &mut theta)?;
-        for (a, t) in alpha_c.iter_mut().zip(&theta) {
-            *a = (1.0 - t).max(alpha_min);
-        }
+        alpha_from_theta(&theta, alpha_min, &mut alpha_c);
         f.set_alpha_c(&fv, &alpha_c);
     }
     // Indices of the parcels of a manual injection at the start instant (the first step only).
@@ -842,51 +667,12 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         index += 1;
         // Inject, then move: injected parcels move for the part of the step after injection
         // (v1912: a full injection move, then again in the step's move).
-        new.clear();
         let name = time_name(t, control.time_format, control.time_precision);
         let mut log = format!(
             "Time = {name}\n\nEvolving {cloud_name}\n\nSolving {n_dims}-D cloud {cloud_name}\n"
         );
         let first_step = index == first_index + 1;
-        start_bed.clear();
-        for inj in &mut injectors {
-            let before = new.len();
-            inj.inject(t, settings.rho0, &mut rng, &locate, &mut new);
-            if first_step
-                && matches!(inj.settings.kind, InjectorKind::Manual { .. })
-                && inj.settings.soi <= t_start
-            {
-                // A manual injection at (or before) the start time is the start bed (the column's).
-                let n_old = parcels.len();
-                start_bed.extend((before..new.len()).map(|k| n_old + k));
-            }
-            if new.len() > before {
-                log.push_str(&format!(
-                    "\nCloud: {cloud_name} injector: {}\n    Added {} new parcels\n\n",
-                    inj.settings.name,
-                    new.len() - before
-                ));
-            }
-        }
-        let n_old = parcels.len();
-        for np in &new {
-            parcels.push(Parcel {
-                x: Vector3::new(np.at.x[0], np.at.x[1], np.at.x[2]),
-                coords: np.at.coords,
-                cell: np.at.cell,
-                tet_face: np.at.tet_face,
-                tet_pt: np.at.tet_pt,
-                u: motion.constrain_direction(Vector3::new(np.u[0], np.u[1], np.u[2])),
-                d: np.d,
-                rho: np.rho,
-                n_particle: np.n_particle,
-                type_id: np.type_id,
-                orig_id: next_id,
-            });
-            next_id += 1;
-        }
-        since_inj.clear();
-        since_inj.extend(new.iter().map(|np| t - np.time_inj));
+        let n_old = cloud.inject(t, first_step, t_start, &locate, &mut log, &mut start_bed);
         if let Some(f) = flow.as_mut()
             && !start_bed.is_empty()
             && !quirks.first_ddt_alpha_zero
@@ -894,148 +680,82 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             // The default mode's first ddt(alpha_c) sees the parcels' motion, not the start bed
             // appearing: alpha_c's old value includes the bed where it is injected.
             start_bed.splice(0..0, 0..n_old);
-            cell_theta(&parcels, Some(&start_bed), &geom.cell_volumes, &mut theta);
+            cell_theta(
+                &cloud.parcels,
+                Some(&start_bed),
+                &geom.cell_volumes,
+                &mut theta,
+            );
             smooth_theta(smoother.as_mut(), &mut theta)?;
-            for (a, t) in alpha_c.iter_mut().zip(&theta) {
-                *a = (1.0 - t).max(alpha_min);
-            }
+            alpha_from_theta(&theta, alpha_min, &mut alpha_c);
             f.set_alpha_c(&fv, &alpha_c);
         }
         let t_move = std::time::Instant::now();
-        let order_v1912 = if quirks.orig_id_order {
-            sort_by_orig_id(&mut by_id, &parcels);
-            true
-        } else {
-            false
-        };
-        if forced {
-            if let (Some(f), Some((rs, us, ms, ds))) = (flow.as_ref(), schemes) {
-                fill_carrier(
-                    &mut carrier_state,
-                    f,
-                    &fv,
-                    vpi.as_ref(),
-                    [rs, us, ms],
-                    ds,
-                    carrier.rho,
-                    dt,
-                    &quirks,
-                )?;
-            }
-            let pf = ParcelForces {
-                forces: &settings.forces,
-                integration: settings.integration,
-                g,
-                carrier: &carrier_state,
-                coupled,
-                coupled_forces: settings.coupled
-                    || !(quirks.one_way_mppic_loses_drag && is_mppic && index > first_index + 1),
-                cell_value_source_correction: settings.cell_value_source_correction,
-                rho_min: settings.rho_min,
-                tris: &tris,
-                cell_volumes: &geom.cell_volumes,
-            };
-            let input = EvolveInput {
+        if let (Some(f), Some((rs, us, ms, ds))) = (flow.as_ref(), schemes) {
+            fill_carrier(
+                &mut carrier_state,
+                f,
+                &fv,
+                vpi.as_ref(),
+                [rs, us, ms],
+                ds,
+                carrier.rho,
                 dt,
-                n_old,
-                since_inj: &since_inj,
-                order: order_v1912.then_some(by_id.as_slice()),
-            };
-            // The correction passes run inside the cloud step, right after the linear track.
-            let has_passes = mppic.is_some();
-            let mut pass_perf = None;
-            let mut hook = |ci: &mut CorrectionInput| -> FoamResult<()> {
-                if let Some((am, rho_c, passes)) = mppic.as_mut() {
-                    pass_perf = passes.correction_passes(
-                        ci.parcels, ci.motion, am, &fv, ci.dt, rho_c, &mut rng, ci.keep, ci.fates,
-                        ci.stats, ci.scratch,
-                    )?;
-                }
-                Ok(())
-            };
-            evolve(
-                &mut motion,
-                &mut parcels,
-                &input,
-                &pf,
-                source_terms.map_or(1.0, |s| s.relax),
-                &mut sources,
-                has_passes.then_some(&mut hook as &mut CorrectionHook),
-                &mut keep,
-                &mut fates,
-                &mut stats,
-                &mut evolve_scratch,
-            )
-            .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
-            if let Some(perf) = pass_perf {
-                log.push_str(&format!("{perf}\n"));
-            }
-        } else {
-            motion.move_all(
-                &mut parcels,
-                dt,
-                n_old,
-                &since_inj,
-                &mut keep,
-                &mut fates,
-                &mut stats,
-                &mut move_scratch,
-            );
-            if keep.iter().any(|k| !k) {
-                parcels.retain(&keep);
-            }
-            if let Some((am, rho_c, passes)) = mppic.as_mut() {
-                let perf = passes.correction_passes(
-                    &mut parcels,
-                    &mut motion,
-                    am,
-                    &fv,
-                    dt,
-                    rho_c,
-                    &mut rng,
-                    &mut keep,
-                    &mut fates,
-                    &mut stats,
-                    &mut move_scratch,
-                )?;
-                if let Some(perf) = perf {
-                    log.push_str(&format!("{perf}\n"));
-                }
-            }
+                &quirks,
+            )?;
         }
+        let pf = ParcelForces {
+            forces: &settings.forces,
+            integration: settings.integration,
+            g,
+            carrier: &carrier_state,
+            coupled,
+            coupled_forces: settings.coupled
+                || !(quirks.one_way_mppic_loses_drag && is_mppic && index > first_index + 1),
+            cell_value_source_correction: settings.cell_value_source_correction,
+            rho_min: settings.rho_min,
+            tris: &tris,
+            cell_volumes: &geom.cell_volumes,
+        };
+        cloud.evolve(
+            &name,
+            dt,
+            n_old,
+            forced.then_some(&pf),
+            source_terms.map_or(1.0, |s| s.relax),
+            &fv,
+            &mut log,
+        )?;
         summary.move_seconds += t_move.elapsed().as_secs_f64();
-        summary.parcel_steps += parcels.len() as u64;
+        summary.parcel_steps += cloud.parcels.len() as u64;
         // Write control (Time::operator++ in v1912).
         let write_now = control.write_now(index, t, start, dt, &mut write_index);
         let last = t >= control.end_time - 0.5 * dt;
         if opts.sort_every <= 1 || index.is_multiple_of(opts.sort_every) || write_now || last {
             let t_sort = std::time::Instant::now();
-            parcels.sort_by_cell(mesh.n_cells(), &mut sort_scratch);
+            cloud.sort_by_cell();
             summary.sort_seconds += t_sort.elapsed().as_secs_f64();
         }
-        fate_totals.clone_from(&fates_written);
-        fate_totals.add(&fates);
+        cloud.total_fates();
         // v1912 sums the log's totals and theta over the parcels in origId order: sorted once here,
         // after this step's moves and the sort by cell.
-        if quirks.orig_id_order && (!opts.quiet || flow.is_some()) {
-            sort_by_orig_id(&mut by_id, &parcels);
+        if !opts.quiet || flow.is_some() {
+            cloud.order_by_id();
         }
         if !opts.quiet {
-            let order = quirks.orig_id_order.then_some(by_id.as_slice());
             log.push_str(&crate::cloud::output::cloud_info(
                 &info_ctx,
-                &parcels,
-                order,
-                &injectors,
-                &fate_totals,
+                &cloud.parcels,
+                cloud.sum_order(),
+                &cloud.injectors,
+                &cloud.fate_totals,
                 &mut info_scratch,
             ));
             say(&log);
         }
         if let Some(f) = flow.as_mut() {
             // DPMFoam after evolve: alpha_c from the cloud, the cloud's source split, PIMPLE.
-            let order = quirks.orig_id_order.then_some(by_id.as_slice());
-            cell_theta(&parcels, order, &geom.cell_volumes, &mut theta);
+            cloud.theta(&geom.cell_volumes, &mut theta);
             if smoother.is_some() {
                 smooth_theta(smoother.as_mut(), &mut theta)?;
                 // The cloud summary above gives the PCM (unsmoothed) extreme, as MPPICFoam does; this
@@ -1057,16 +777,14 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 )
                 .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
             }
-            for (a, t) in alpha_c.iter_mut().zip(&theta) {
-                *a = (1.0 - t).max(alpha_min);
-            }
+            alpha_from_theta(&theta, alpha_min, &mut alpha_c);
             f.set_alpha_c(&fv, &alpha_c);
             if settings.coarse.smooth_sources {
-                smooth_sources(smoother.as_mut(), &mut sources, &fv.v)?;
+                smooth_sources(smoother.as_mut(), &mut cloud.sources, &fv.v)?;
             }
             f.cloud_source = match source_terms {
                 Some(st) => {
-                    sources.carrier_source(
+                    cloud.sources.carrier_source(
                         st.scheme,
                         &f.u.internal,
                         &fv.v,
@@ -1089,70 +807,17 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             ));
         }
         if write_now || last {
-            fates_written.clone_from(&fate_totals);
-            fates.clear();
+            cloud.fold_fates();
             let td = TimeDir::begin(case, &name)?;
             match flow.as_ref() {
                 Some(f) => {
-                    f.write(&fv, &td, &name, &wopts)?;
-                    let nc = mesh.n_cells();
-                    for (field, dims, cells) in [
-                        (&alpha_name, [0.0; 7], &alpha_c),
-                        (
-                            &carrier.field("rho"),
-                            [1.0, -3.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-                            &vec![carrier.rho; nc],
-                        ),
-                        (
-                            &carrier.field("mu"),
-                            [1.0, -1.0, -1.0, 0.0, 0.0, 0.0, 0.0],
-                            &vec![carrier.rho * carrier.nu; nc],
-                        ),
-                    ] {
-                        derived_scalar(&fv, field, dims, cells).write(
-                            &fv,
-                            &td.path(field)?,
-                            &name,
-                            &wopts,
-                        )?;
-                    }
-                    write_sources(&td, &name, &cloud_name, &sources, &wopts)?;
-                    write_cumulative_cont_err(&td, &name, f.cumulative_cont_err)?;
+                    write_carrier(&td, &name, &wopts, &fv, f, &carrier, &alpha_c)?;
+                    write_sources(&td, &name, &cloud_name, &cloud.sources, &wopts)?;
                 }
                 None => write_fields(&mut start_fields, &td, &name, &wopts)?,
             }
             write_uniform_time(&td, &name, t, index, dt)?;
-            parcels.particle_count = next_id;
-            parcels.write(&td, &cloud_name, &name, &wopts)?;
-            let out = crate::cloud::output::output_properties(
-                &cloud_name,
-                &name,
-                &injectors,
-                &fate_totals,
-                &patch_names,
-                &settings.interaction,
-            )?;
-            let ascii = WriteOptions {
-                format: Format::Ascii,
-                precision: 0,
-                compress: false,
-            };
-            write_file(
-                &td.path(&format!(
-                    "uniform/lagrangian/{cloud_name}/{cloud_name}OutputProperties"
-                ))?,
-                &out,
-                &ascii,
-            )?;
-            let state = crate::cloud::output::state_file(&cloud_name, &name, &rng, &injectors)?;
-            write_file(
-                &td.path(&format!(
-                    "uniform/lagrangian/{cloud_name}/{}",
-                    crate::cloud::output::STATE_FILE
-                ))?,
-                &state,
-                &ascii,
-            )?;
+            cloud.write(&td, &name, &wopts)?;
             let dir = td.commit()?;
             summary.written.push(dir);
             written_names.push(name.clone());
@@ -1163,11 +828,275 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
     }
     summary.steps = index - first_index;
-    summary.parcels = parcels.len();
-    let esc = fates_written.removed() + fates.removed();
+    summary.parcels = cloud.parcels.len();
+    let esc = cloud.fates_written.removed() + cloud.fates.removed();
     say(&format!(
         "End: {} steps, {} parcels, {} escaped, {} parcel-steps",
         summary.steps, summary.parcels, esc, summary.parcel_steps
     ));
     Ok(summary)
+}
+
+/// alpha_c = max(1 - theta, alpha_min) per cell (MPPICFoam's clip at 1 - alphaMax).
+fn alpha_from_theta(theta: &[f64], alpha_min: f64, alpha_c: &mut [f64]) {
+    for (a, t) in alpha_c.iter_mut().zip(theta) {
+        *a = (1.0 - t).max(alpha_min);
+    }
+}
+
+/// A frozen carrier at rest as the forces read it: uniform density, velocity zero, viscosity,
+/// alpha_c 1 (and DUcDt zero if a force needs it).
+fn frozen_carrier(carrier: &Carrier, nc: usize, needs_du_dt: bool) -> CarrierState {
+    CarrierState {
+        rho: CarrierField::uniform(carrier.rho, nc),
+        u: CarrierField::uniform(Vector3::zeros(), nc),
+        mu: CarrierField::uniform(carrier.rho * carrier.nu, nc),
+        alpha_c: vec![1.0; nc],
+        du_dt: needs_du_dt.then(|| CarrierField::uniform(Vector3::zeros(), nc)),
+    }
+}
+
+/// The triangles of patch `name` for patch injection (`None` if the mesh has no such patch).
+fn patch_triangles(mesh: &PolyMesh, geom: &Geometry, name: &str) -> Option<PatchTriangles> {
+    let patch = mesh.patches.iter().find(|p| p.name == name)?;
+    let mut pt = PatchTriangles::default();
+    let mut area = 0.0;
+    for f in patch.start..patch.start + patch.size {
+        let face = mesh.faces.get(f);
+        let n = geom.face_areas[f] / geom.face_areas[f].norm().max(f64::MIN_POSITIVE);
+        let cc = geom.cell_centres[mesh.owner[f]];
+        let corners: Vec<[f64; 3]> = face
+            .iter()
+            .map(|&i| {
+                let v = mesh.points[i];
+                [v.x, v.y, v.z]
+            })
+            .collect();
+        let sf = geom.face_areas[f];
+        pt.area += sf.norm();
+        for [i, j, k] in split_face(&corners, [sf.x, sf.y, sf.z]) {
+            let (a, b, c) = (
+                mesh.points[face[i]],
+                mesh.points[face[j]],
+                mesh.points[face[k]],
+            );
+            area += (0.5 * (b - a).cross(&(c - a))).norm();
+            pt.tris.push([corners[i], corners[j], corners[k]]);
+            pt.cell_centre.push([cc.x, cc.y, cc.z]);
+            pt.normal.push([n.x, n.y, n.z]);
+            pt.cum_area.push(area);
+        }
+    }
+    Some(pt)
+}
+
+/// The MPPIC correction passes of the cloud (`None` if it selects none), with the averaging mesh
+/// and the carrier density they need.
+#[allow(clippy::too_many_arguments)]
+fn mppic_passes<'m>(
+    case: &Path,
+    cloud_name: &str,
+    settings: &CloudSettings,
+    mesh: &'m PolyMesh,
+    geom: &'m Geometry,
+    tracker: &Tracker,
+    fv: &crate::field::FvMesh,
+    carrier: &Carrier,
+    parcels: &Parcels,
+    g: Vector3<f64>,
+) -> FoamResult<Option<Mppic<'m>>> {
+    if settings.mppic.is_none() {
+        return Ok(None);
+    }
+    let kind = settings
+        .averaging_method
+        .as_deref()
+        .and_then(crate::cloud::averaging::AveragingKind::from_name)
+        .ok_or_else(|| {
+            FoamError::msg("an MPPIC cloud needs solution.averagingMethod (basic, dual, moment)")
+        })?;
+    let averaging =
+        crate::cloud::averaging::AveragingMesh::new(kind, mesh, geom, tracker.base_points())?;
+    let rho_c = crate::field::VolField::uniform(
+        fv,
+        &carrier.field("rho"),
+        foam::Dims::Numeric(vec![1.0, -3.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        carrier.rho,
+        fv.patches
+            .iter()
+            .map(|_| crate::field::Bc::Calculated)
+            .collect(),
+    );
+    let passes = crate::cloud::packing::CorrectionPasses::new(
+        &settings.mppic,
+        &averaging,
+        fv,
+        parcels,
+        case,
+        cloud_name,
+        g,
+    )?;
+    Ok(Some(Mppic {
+        averaging,
+        rho_c,
+        passes,
+    }))
+}
+
+/// The solved carrier's fields of a time directory: the flow's, then alpha_c, rho and mu (the
+/// derived fields MPPICFoam writes) and the continuity-error sum.
+fn write_carrier(
+    td: &TimeDir,
+    name: &str,
+    wopts: &WriteOptions,
+    fv: &crate::field::FvMesh,
+    f: &crate::flow::Flow,
+    carrier: &Carrier,
+    alpha_c: &[f64],
+) -> FoamResult<()> {
+    f.write(fv, td, name, wopts)?;
+    let nc = fv.n_cells;
+    let alpha_name = carrier.field("alpha");
+    for (field, dims, cells) in [
+        (&alpha_name, [0.0; 7], alpha_c),
+        (
+            &carrier.field("rho"),
+            [1.0, -3.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            &vec![carrier.rho; nc][..],
+        ),
+        (
+            &carrier.field("mu"),
+            [1.0, -1.0, -1.0, 0.0, 0.0, 0.0, 0.0],
+            &vec![carrier.rho * carrier.nu; nc][..],
+        ),
+    ] {
+        derived_scalar(fv, field, dims, cells).write(fv, &td.path(field)?, name, wopts)?;
+    }
+    write_cumulative_cont_err(td, name, f.cumulative_cont_err)
+}
+
+/// The carrier solved with the cloud (MPPICFoam's loop): the flow of the start time in the
+/// DPMFoam form, continuing a restart's continuity-error sum; refuses icoFoam/pimpleFoam forms
+/// and adjustTimeStep.
+fn solved_carrier(
+    case: &Path,
+    control: &Control,
+    fv: &crate::field::FvMesh,
+    carrier: &Carrier,
+    start: f64,
+    start_name: &str,
+    quirks: &Quirks,
+) -> FoamResult<crate::flow::Flow> {
+    if carrier.phase.is_none() {
+        return Err(FoamError::file(
+            &case.join("constant/transportProperties"),
+            "a cloud with a solved carrier needs `continuousPhase <name>;` (MPPICFoam/DPMFoam \
+             cases)",
+        ));
+    }
+    let mut f = crate::flow::Flow::read(case, &case.join(start_name), fv, carrier)?;
+    f.time = start;
+    f.first_ddt_alpha_zero = quirks.first_ddt_alpha_zero;
+    // A restart continues MPPICFoam's running continuity-error sum from the start time.
+    if let Some(e) = crate::cloud::coupled_output::read_cumulative_cont_err(&case.join(start_name))?
+    {
+        f.cumulative_cont_err = e;
+    }
+    if f.form != crate::flow::Form::Dpm {
+        return Err(FoamError::msg(
+            "a cloud with a solved carrier needs the PIMPLE dictionary (MPPICFoam/DPMFoam form)",
+        ));
+    }
+    if control.adjust_time_step {
+        return Err(FoamError::file(
+            &case.join("system").join("controlDict"),
+            "adjustTimeStep yes: coarsefoam adjusts the time step for pimpleFoam cases only \
+             so far; set adjustTimeStep no (fixed deltaT) for an MPPICFoam case",
+        ));
+    }
+    Ok(f)
+}
+
+/// Checks that every start parcel names a tet of this mesh (a state read from a file must, before
+/// the tracker may use it) and sets its position from its barycentric coordinates.
+fn place_start_parcels(
+    tracker: &Tracker,
+    parcels: &mut Parcels,
+    start_dir: &Path,
+    cloud_name: &str,
+) -> FoamResult<()> {
+    let n_cells = tracker.mesh().n_cells();
+    for i in 0..parcels.len() {
+        let (c, f, t) = (parcels.cell[i], parcels.tet_face[i], parcels.tet_pt[i]);
+        let ok = c < n_cells
+            && tracker.cell_faces().get(c).contains(&f)
+            && t >= 1
+            && t + 1 < tracker.mesh().faces.get(f).len();
+        if !ok {
+            return Err(FoamError::file(
+                &start_dir
+                    .join("lagrangian")
+                    .join(cloud_name)
+                    .join("coordinates"),
+                format!(
+                    "parcel {i}: cell {c}, tetFace {f}, tetPt {t} is not a tet of this mesh                      ({n_cells} cells; tetFace must be a face of the cell, 1 <= tetPt < face size - 1)"
+                ),
+            ));
+        }
+    }
+    for i in 0..parcels.len() {
+        let b = crate::cloud::track::Bary {
+            coords: parcels.coords[i],
+            cell: parcels.cell[i],
+            tet_face: parcels.tet_face[i],
+            tet_pt: parcels.tet_pt[i],
+            face: None,
+            step_fraction: 0.0,
+        };
+        parcels.x[i] = tracker.position(&b);
+    }
+    Ok(())
+}
+
+/// The interpolation schemes of the carrier fields the forces read: `(rho, U, mu, DUcDt)`.
+type CarrierSchemes = Option<(
+    Interpolation,
+    Interpolation,
+    Interpolation,
+    Option<Interpolation>,
+)>;
+
+/// The carrier fields' interpolation schemes (`None` unless `forced`) and the point interpolation
+/// if any of them is cellPoint.
+fn carrier_schemes(
+    settings: &CloudSettings,
+    carrier: &Carrier,
+    mesh: &PolyMesh,
+    geom: &Geometry,
+    forced: bool,
+    needs_du_dt: bool,
+) -> FoamResult<(CarrierSchemes, Option<VolPointInterpolation>)> {
+    let schemes = if forced {
+        Some((
+            settings.interpolation.get(&carrier.field("rho"))?,
+            settings.interpolation.get(&carrier.field("U"))?,
+            settings.interpolation.get(&carrier.field("mu"))?,
+            if needs_du_dt {
+                Some(settings.interpolation.get("DUcDt")?)
+            } else {
+                None
+            },
+        ))
+    } else {
+        None
+    };
+    let vpi = match schemes {
+        Some((a, b, c, d))
+            if [Some(a), Some(b), Some(c), d].contains(&Some(Interpolation::CellPoint)) =>
+        {
+            Some(VolPointInterpolation::new(mesh, geom)?)
+        }
+        _ => None,
+    };
+    Ok((schemes, vpi))
 }

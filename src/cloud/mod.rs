@@ -19,7 +19,9 @@ pub mod packing;
 pub mod parcels;
 pub mod random;
 pub mod settings;
+pub mod state;
 pub mod track;
 
 pub use distribution::SizeDistribution;
 pub use random::Rand48;
+pub use state::Cloud;
