@@ -42,7 +42,7 @@ use super::wall_functions::{self, OmegaPatch, Role};
 use super::{MeanFlow, bound::bound};
 use crate::case::TimeDir;
 use crate::case::schemes::{DdtScheme, FvSchemes, GradScheme, Interp, LaplacianScheme};
-use crate::field::{Bc, FvMesh, TypedPatch, VolField};
+use crate::field::{Bc, FvMesh, VolField};
 use crate::foam::write::WriteOptions;
 use crate::foam::{FoamError, FoamResult};
 use crate::fv::{fvc, fvm};
@@ -559,18 +559,17 @@ impl KOmegaSst {
         name: &str,
         opts: &WriteOptions,
     ) -> FoamResult<()> {
-        for (f, roles) in [
-            (&self.k, &self.k_roles),
-            (&self.omega, &self.omega_roles),
-            (&self.nut, &self.nut_roles),
-        ] {
-            let typed: Vec<Option<TypedPatch>> = roles
-                .iter()
-                .map(|r| r.as_ref().map(|r| r.typed(opts.precision)))
-                .collect();
-            f.write_typed(mesh, &td.path(&f.name)?, name, opts, &typed)?;
-        }
-        Ok(())
+        wall_functions::write_with_roles(
+            mesh,
+            td,
+            name,
+            opts,
+            &[
+                (&self.k, &self.k_roles),
+                (&self.omega, &self.omega_roles),
+                (&self.nut, &self.nut_roles),
+            ],
+        )
     }
 }
 

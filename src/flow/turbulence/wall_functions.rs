@@ -24,7 +24,9 @@
 
 use nalgebra::Vector3;
 
-use crate::field::{Aliased, FvMesh, TypedPatch};
+use crate::case::TimeDir;
+use crate::field::{Aliased, FvMesh, TypedPatch, VolField};
+use crate::foam::write::WriteOptions;
 use crate::foam::{FoamError, FoamResult};
 use crate::mesh::PolyMesh;
 
@@ -265,6 +267,25 @@ pub fn roles(
 
 /// The distance (m) from each wall-patch face's cell centre to the nearest of the wall faces
 /// that share a point with it (v1912's `nearWallDist`, `y` of the wall functions); empty for
+/// Writes a model's fields into a time directory being written, each patch with the type and
+/// entries of its role (a wall function or derived inlet), the rest as the field's own conditions.
+pub fn write_with_roles(
+    mesh: &FvMesh,
+    td: &TimeDir,
+    name: &str,
+    opts: &WriteOptions,
+    fields: &[(&VolField<f64>, &Vec<Option<Role>>)],
+) -> FoamResult<()> {
+    for (f, roles) in fields {
+        let typed: Vec<Option<TypedPatch>> = roles
+            .iter()
+            .map(|r| r.as_ref().map(|r| r.typed(opts.precision)))
+            .collect();
+        f.write_typed(mesh, &td.path(&f.name)?, name, opts, &typed)?;
+    }
+    Ok(())
+}
+
 /// patches that are not walls.
 pub fn near_wall_distance(mesh: &FvMesh, poly: &PolyMesh) -> Vec<Vec<f64>> {
     mesh.patches
