@@ -76,35 +76,29 @@ impl ClassSmoother {
 
     /// The explicit sub-steps one [`ClassSmoother::smooth_into`] takes.
     pub fn substeps(&self) -> usize {
-        self.intervals()
-            .map(|(_, dt)| {
-                if dt > 0.0 {
-                    self.integration.substeps(dt)
-                } else {
-                    0
-                }
+        (0..self.bins.len())
+            .map(|i| match self.interval(i) {
+                dt if dt > 0.0 => self.integration.substeps(dt),
+                _ => 0,
             })
             .sum()
     }
 
-    /// (class, pseudo time from this class's to the next smaller class's T), largest T first.
-    fn intervals(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
-        let t: Vec<f64> = self
-            .bins
-            .iter()
-            .map(|&b| class_bandwidth(b).powi(2) / 4.0)
-            .collect();
-        (0..t.len()).map(move |i| (i, t[i] - t.get(i + 1).copied().unwrap_or(0.0)))
+    /// The pseudo time (m^2) from class `i`'s T down to the next smaller class's T (to 0 for the
+    /// last class).
+    fn interval(&self, i: usize) -> f64 {
+        let t = |bin: i32| class_bandwidth(bin).powi(2) / 4.0;
+        t(self.bins[i]) - self.bins.get(i + 1).map_or(0.0, |&b| t(b))
     }
 
     /// The sum of every class's deposit, each diffused to its own pseudo time, into `out`.
     pub fn smooth_into(&mut self, out: &mut [f64]) {
         out.fill(0.0);
-        let intervals: Vec<(usize, f64)> = self.intervals().collect();
-        for (i, dt) in intervals {
+        for i in 0..self.bins.len() {
             for (o, d) in out.iter_mut().zip(&self.deposits[i]) {
                 *o += d;
             }
+            let dt = self.interval(i);
             self.integration.advance(out, dt);
         }
     }
