@@ -106,6 +106,9 @@ enum Command {
         /// Skip the boundary patches.
         #[arg(long)]
         no_patches: bool,
+        /// Skip the Lagrangian clouds.
+        #[arg(long)]
+        no_clouds: bool,
     },
     /// Layer-averaged profile of a cell field along an axis (volume-weighted over slabs: one per cell
     /// layer of a layered mesh, else `--bins` equal slabs), for one case or two side by side with
@@ -360,11 +363,13 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             case,
             latest,
             no_patches,
+            no_clouds,
         } => {
             let pb = progress("VTK export");
             let opts = coarsefoam::vtk::ExportOptions {
                 latest_only: latest,
                 patches: !no_patches,
+                clouds: !no_clouds,
                 ..Default::default()
             };
             let files = coarsefoam::vtk::export_case(&case, &opts)?;

@@ -1,5 +1,6 @@
 //! The thrown bead's output opens in ParaView: its OpenFOAM reader finds the parcel, and the position
-//! and velocity it reads equal our files (to ParaView's single precision).
+//! and velocity it reads equal our files (to ParaView's single precision); so does the cloud block
+//! of the `.pvd` collection that `coarsefoam vtk` writes.
 
 mod common;
 
@@ -27,6 +28,9 @@ fn paraview_reads_the_parcels() {
         },
     )
     .unwrap();
+    let files = coarsefoam::vtk::export_case(&case, &Default::default()).unwrap();
+    let pvd = case.join("VTK/paraview-lagrangian.pvd");
+    assert!(files.contains(&pvd), "{files:?}");
     for time in ["0.1", "0.4"] {
         let dir = case.join(time).join("lagrangian/kinematicCloud");
         let pos = foam::read_file(&dir.join("positions")).unwrap();
@@ -73,6 +77,7 @@ fn paraview_reads_the_parcels() {
                 .arg(&case)
                 .arg(time)
                 .arg(&expect)
+                .arg(&pvd)
                 .output()
                 .expect("xvfb-run and pvpython must be installed (Debian paraview, xvfb; .ci/run installs them)");
             tries += 1;
@@ -90,5 +95,6 @@ fn paraview_reads_the_parcels() {
             String::from_utf8_lossy(&out.stderr)
         );
         assert!(text.contains("\"parcels\": 1"), "{text}");
+        assert!(text.contains("\"vtk_parcels\": 1"), "{text}");
     }
 }

@@ -282,6 +282,15 @@ struct Vtu {
     arrays: HashMap<String, Vec<f64>>,
 }
 
+/// Write options whose files vtkio reads back (vtkio reads appended data in base64 only); the
+/// default raw files of the same data go to ParaView.
+fn base64() -> vtk::WriteOptions {
+    vtk::WriteOptions {
+        encoding: vtk::Encoding::Base64,
+        ..Default::default()
+    }
+}
+
 fn read_vtu(path: &Path) -> Vtu {
     let vtk =
         Vtk::import(path).unwrap_or_else(|e| panic!("vtkio cannot read {}: {e}", path.display()));
@@ -471,16 +480,14 @@ fn hex_block_roundtrip_and_paraview() {
     let p: Vec<f64> = (0..12).map(|c| c as f64 * 0.5).collect();
     let u: Vec<[f64; 3]> = (0..12).map(|c| [c as f64, -1.0, 2.0]).collect();
     let path = dir.join("hex.vtu");
-    vtk::write_internal(
-        &path,
-        &mesh,
-        &[
-            ("p".into(), FieldData::Scalar(p.clone())),
-            ("U".into(), FieldData::Vector(u.clone())),
-        ],
-    )
-    .unwrap();
-    let vtu = read_vtu(&path);
+    let fields = [
+        ("p".into(), FieldData::Scalar(p.clone())),
+        ("U".into(), FieldData::Vector(u.clone())),
+    ];
+    vtk::write_internal(&path, &mesh, &fields).unwrap();
+    let twin = dir.join("hex-base64.vtu");
+    vtk::write_internal_with(&twin, &mesh, &fields, &base64()).unwrap();
+    let vtu = read_vtu(&twin);
     assert_eq!(vtu.points.len(), 4 * 3 * 3);
     assert_eq!(vtu.cells.len(), 12);
     assert!(vtu.cells.iter().all(|c| c.0 == CellType::Hexahedron));
@@ -506,8 +513,11 @@ fn mixed_mesh_roundtrip_and_paraview() {
     let volumes = mixed_volumes();
     let p: Vec<f64> = (0..6).map(|c| 10.0 + c as f64).collect();
     let path = dir.join("mixed.vtu");
-    vtk::write_internal(&path, &mesh, &[("p".into(), FieldData::Scalar(p.clone()))]).unwrap();
-    let vtu = read_vtu(&path);
+    let fields = [("p".into(), FieldData::Scalar(p.clone()))];
+    vtk::write_internal(&path, &mesh, &fields).unwrap();
+    let twin = dir.join("mixed-base64.vtu");
+    vtk::write_internal_with(&twin, &mesh, &fields, &base64()).unwrap();
+    let vtu = read_vtu(&twin);
     // Two added centre points; 4 native cells, 10 pieces for the polyhedron (2 quads, 4 pentagons
     // as quad + triangle) and 10 for the prism (6 quads, 2 hexagons as two quads).
     assert_eq!(vtu.points.len(), 32);
@@ -538,7 +548,7 @@ fn mixed_mesh_roundtrip_and_paraview() {
     paraview_check(&path, &expect, &dir, Some(&png));
 
     // Patches and a collection of two times.
-    let patches = vtk::write_patches(&dir.join("mixed_0"), &mesh, &Default::default()).unwrap();
+    let patches = vtk::write_patches(&dir.join("mixed_0"), &mesh, &base64()).unwrap();
     assert_eq!(patches.len(), 2);
     let vtk = Vtk::import(&patches[1]).unwrap();
     let DataSet::PolyData { pieces, .. } = vtk.data else {
@@ -558,7 +568,7 @@ fn mixed_mesh_roundtrip_and_paraview() {
         &mesh,
         1,
         &[("q".into(), FieldData::Scalar(q.clone()))],
-        &Default::default(),
+        &base64(),
     )
     .unwrap();
     let vtk = Vtk::import(&pq).unwrap();
@@ -850,7 +860,11 @@ fn export_case_mesh_reads_internal_fields_of_each_time() {
         )
         .unwrap();
     }
-    let files = vtk::export_case_mesh(&case, &mesh, &Default::default()).unwrap();
+    let opts = vtk::ExportOptions {
+        write: base64(),
+        ..Default::default()
+    };
+    let files = vtk::export_case_mesh(&case, &mesh, &opts).unwrap();
     let names: Vec<String> = files
         .iter()
         .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
@@ -907,9 +921,18 @@ fn export_case_mesh_reads_internal_fields_of_each_time() {
 /// Returns (our VTK cells, ParaView's output on the case).
 fn check_case(case: &Path, cells: usize, volume: f64, rtol_cell: f64) -> (usize, String) {
     let files = vtk::export_case(case, &Default::default()).unwrap();
+    let twins = vtk::export_case(
+        case,
+        &vtk::ExportOptions {
+            out_dir: Some(case.join("VTK-base64")),
+            write: base64(),
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let mesh = coarsefoam::mesh::read_polymesh(&case.join("constant/polyMesh")).unwrap();
     assert_eq!(mesh.n_cells(), cells);
-    let vtu = read_vtu(&files[0]);
+    let vtu = read_vtu(&twins[0]);
     let geometry = coarsefoam::mesh::Geometry::new(&mesh);
     let mut sum = vec![0.0; cells];
     for ((kind, verts), &c) in vtu.cells.iter().zip(&vtu.cell_id) {
@@ -961,7 +984,7 @@ fn cavity_and_its_polydual_mesh_agree_with_paraview() {
     // 20 x 20 x 1 hexes of a 0.1 x 0.1 x 0.01 m box.
     let (n_vtk, _) = check_case(&case, 400, 1e-4, 1e-12);
     assert_eq!(n_vtk, 400, "all hexahedra");
-    let vtu = read_vtu(&case.join("VTK/vtk_cavity_0.vtu"));
+    let vtu = read_vtu(&case.join("VTK-base64/vtk_cavity_0.vtu"));
     assert!(vtu.arrays["p"].iter().all(|&p| p == 0.0));
     assert_eq!(vtu.arrays["U"].len(), 3 * 400);
     assert!(vtu.cells.iter().all(|c| c.0 == CellType::Hexahedron));
@@ -1023,7 +1046,7 @@ fn elbow_prisms_agree_with_paraview() {
     );
     let (n_vtk, _) = check_case(&case, 918, volume, 1e-12);
     assert_eq!(n_vtk, 918);
-    let vtu = read_vtu(&case.join("VTK/vtk_elbow_0.vtu"));
+    let vtu = read_vtu(&case.join("VTK-base64/vtk_elbow_0.vtu"));
     assert!(vtu.cells.iter().all(|c| c.0 == CellType::Wedge));
 }
 
@@ -1133,7 +1156,7 @@ fn point_data_is_the_mean_over_point_cells() {
     let dir = common::scratch("vtk_points");
     let opts = vtk::WriteOptions {
         point_data: true,
-        ..Default::default()
+        ..base64()
     };
     // Two cubes side by side along x, p = 0 and 1: points at x = 0, 1, 2 get 0, 1/2, 1.
     let mesh = hex_block(2, 1, 1, 1.0);
@@ -1165,4 +1188,118 @@ fn point_data_is_the_mean_over_point_cells() {
     assert_eq!(pa["p"].len(), 32);
     assert_eq!(pa["p"][30..], [4.0, 5.0]);
     assert_eq!(pa["p"][0], 2.0);
+}
+
+/// A Lagrangian file (`coordinates`, `U`, `d`) of `n` records as OpenFOAM writes them.
+fn cloud_file(class: &str, object: &str, records: &[String]) -> String {
+    format!(
+        "FoamFile\n{{\n    version 2.0;\n    format ascii;\n    class {class};\n    \
+         object {object};\n}}\n\n{}\n(\n{}\n)\n",
+        records.len(),
+        records.join("\n")
+    )
+}
+
+#[test]
+fn export_case_writes_each_cloud_as_vertices_at_the_parcels() {
+    // Two time directories: 0 without the cloud, 0.5 with two parcels at the centres of cells 1
+    // and 4 (barycentric weight 1 on the cell centre, in a tet of one of the cell's faces).
+    let case = common::scratch("vtk_cloud");
+    let mesh = mixed_mesh();
+    std::fs::create_dir_all(case.join("0")).unwrap();
+    let cloud = case.join("0.5/lagrangian/kinematicCloud");
+    std::fs::create_dir_all(&cloud).unwrap();
+    let face_of = |c: usize| mesh.owner.iter().position(|&o| o == c).unwrap();
+    let coords = [
+        format!("(1 0 0 0) 1 {} 1", face_of(1)),
+        format!("(1 0 0 0) 4 {} 1", face_of(4)),
+    ];
+    let write = |name: &str, class: &str, recs: &[String]| {
+        std::fs::write(cloud.join(name), cloud_file(class, name, recs)).unwrap();
+    };
+    write(
+        "coordinates",
+        "Cloud<basicKinematicCollidingParcel>",
+        &coords,
+    );
+    write("U", "vectorField", &["(1 2 3)".into(), "(-4 5 -6)".into()]);
+    write("d", "scalarField", &["0.001".into(), "0.002".into()]);
+    let opts = vtk::ExportOptions {
+        write: base64(),
+        patches: false,
+        ..Default::default()
+    };
+    let files = vtk::export_case_mesh(&case, &mesh, &opts).unwrap();
+    let vtk_dir = case.join("VTK");
+    let names: Vec<String> = files
+        .iter()
+        .map(|f| f.strip_prefix(&vtk_dir).unwrap().display().to_string())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "vtk_cloud_0.vtu",
+            "vtk_cloud_0/lagrangian/kinematicCloud.vtp",
+            "vtk_cloud_0.5.vtu",
+            "vtk_cloud_0.5/lagrangian/kinematicCloud.vtp",
+            "vtk_cloud.pvd"
+        ]
+    );
+    let pvd = std::fs::read_to_string(vtk_dir.join("vtk_cloud.pvd")).unwrap();
+    assert!(
+        pvd.contains(
+            r#"timestep="0.5" group="" part="1" name="kinematicCloud" file="vtk_cloud_0.5/lagrangian/kinematicCloud.vtp""#
+        ),
+        "{pvd}"
+    );
+    let read = |f: &Path| -> (Vec<f64>, HashMap<String, Vec<f64>>) {
+        let vtk =
+            Vtk::import(f).unwrap_or_else(|e| panic!("vtkio cannot read {}: {e}", f.display()));
+        let DataSet::PolyData { pieces, .. } = vtk.data else {
+            panic!("not poly data")
+        };
+        let Piece::Inline(piece) = pieces.into_iter().next().expect("one piece") else {
+            panic!("piece not inline")
+        };
+        let mut arrays = HashMap::new();
+        for a in piece.data.point {
+            if let Attribute::DataArray(d) = a {
+                arrays.insert(d.name.clone(), d.data.cast_into().expect("numbers"));
+            }
+        }
+        (piece.points.cast_into().expect("points"), arrays)
+    };
+    // (vtkio cannot read a compressed array of no block; the text says what the file holds.)
+    let empty = String::from_utf8_lossy(&std::fs::read(&files[1]).unwrap()).into_owned();
+    assert!(
+        empty.contains(r#"<Piece NumberOfPoints="0" NumberOfVerts="0""#),
+        "{empty}"
+    );
+    let (points, arrays) = read(&files[3]);
+    let g = coarsefoam::mesh::Geometry::new(&mesh);
+    for (k, c) in [1usize, 4].into_iter().enumerate() {
+        let want = g.cell_centres[c];
+        for i in 0..3 {
+            assert!(
+                (points[3 * k + i] - want[i]).abs() <= 1e-15,
+                "parcel {k}: {:?} vs the centre of cell {c} {want:?}",
+                &points[3 * k..3 * k + 3]
+            );
+        }
+    }
+    assert_eq!(arrays["U"], [1.0, 2.0, 3.0, -4.0, 5.0, -6.0]);
+    assert_eq!(arrays["d"], [0.001, 0.002]);
+
+    // A parcel in a cell the mesh does not have: an error naming the parcel and the file.
+    write(
+        "coordinates",
+        "Cloud<basicKinematicCollidingParcel>",
+        &[coords[0].clone(), "(1 0 0 0) 99 0 1".into()],
+    );
+    let e = vtk::export_case_mesh(&case, &mesh, &opts).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("coordinates") && msg.contains("parcel 1") && msg.contains("cell 99"),
+        "{msg}"
+    );
 }
