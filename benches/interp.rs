@@ -5,9 +5,9 @@
 
 use std::time::Instant;
 
-use coarsefoam::cloud::averaging::{Average, AveragingKind, AveragingMesh};
-use coarsefoam::cloud::interpolation::{TetTris, VolPointInterpolation, cell_point};
-use coarsefoam::cloud::track::{Bary, Tracker};
+use coarsefoam::cloud::carrier::interpolation::{TetTris, VolPointInterpolation, cell_point};
+use coarsefoam::cloud::motion::track::{Bary, Tracker};
+use coarsefoam::cloud::mppic::averaging::{Average, AveragingKind, AveragingMesh};
 use coarsefoam::mesh::Geometry;
 use coarsefoam::mesh::addressing::cell_faces;
 use coarsefoam::mesh::boxmesh::box_mesh;

@@ -8,7 +8,9 @@ use std::time::Instant;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use coarsefoam::cloud::track::{Bary, BoundaryAction, MoveEnd, TrackStats, Tracker, specular};
+use coarsefoam::cloud::motion::track::{
+    Bary, BoundaryAction, MoveEnd, TrackStats, Tracker, specular,
+};
 use coarsefoam::mesh::Geometry;
 use coarsefoam::mesh::boxmesh::box_mesh;
 

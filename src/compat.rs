@@ -31,7 +31,7 @@ pub struct Quirks {
     pub injection_double_move: bool,
     /// Sums over parcels (theta, the log's totals, the isotropy model's draws) run in v1912's list
     /// order (origId order in a serial run) instead of storage order (`cloud::Cloud`,
-    /// `cloud::packing`).
+    /// `cloud::mppic::packing`).
     pub orig_id_order: bool,
     /// `DUcDt` (pressureGradient, virtualMass) has a zero `ddt(Uc)` part: v1912 evaluates it after
     /// the time increment has moved Uc's old value up to the current one (`run::fill_carrier`).
@@ -47,7 +47,7 @@ pub struct Quirks {
     pub first_ddt_alpha_zero: bool,
     /// Stochastic isotropy's three Gaussian draws fill z, then y, then x (GCC evaluates the vector
     /// constructor's arguments right to left); the default fills x, y, z
-    /// (`cloud::mppic_models::stochastic_isotropy`).
+    /// (`cloud::mppic::models::stochastic_isotropy`).
     pub isotropy_draws_zyx: bool,
     /// A restart starts the cloud's random stream at its seed again and ignores coarsefoam's own
     /// state file; the default continues the stream, so that a run of 2T equals T plus a restart

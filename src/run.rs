@@ -6,17 +6,19 @@ use std::path::{Path, PathBuf};
 use nalgebra::Vector3;
 
 use crate::case::{Control, TimeDir, list_times, time_name};
-use crate::cloud::coupled_output::{derived_scalar, write_cumulative_cont_err, write_sources};
-use crate::cloud::coupling::{CarrierSource, SourceTerms, Sources};
+use crate::cloud::carrier::coupling::{CarrierSource, SourceTerms, Sources};
+use crate::cloud::carrier::interpolation::{TetTris, VolPointInterpolation};
 use crate::cloud::evolve::{CarrierField, CarrierState, ParcelForces};
 use crate::cloud::injection::{InjectorState, Located, PatchTriangles, split_face};
-use crate::cloud::interpolation::{TetTris, VolPointInterpolation};
+use crate::cloud::motion::track::Tracker;
 use crate::cloud::motion::{Fates, Motion};
+use crate::cloud::output::carrier_fields::{
+    derived_scalar, write_cumulative_cont_err, write_sources,
+};
 use crate::cloud::parcels::Parcels;
 use crate::cloud::random::Rand48;
 use crate::cloud::settings::{CloudSettings, Force, Interpolation};
 use crate::cloud::state::{Cloud, Mppic, cell_theta};
-use crate::cloud::track::Tracker;
 use crate::compat::{Mode, Quirks};
 use crate::foam::write::{Format, WriteOptions, write_file};
 use crate::foam::{self, FoamError, FoamResult, Item, Value};
@@ -534,7 +536,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     // as v1912 does. v1912 restarts the cloud's random stream at its seed (0; here `--seed`); the
     // default mode continues the stream (and the injectors' delayed volumes) from coarsefoam's own
     // state file, so that a run of 2T equals T plus a restart for T.
-    crate::cloud::output::read_output_properties(
+    crate::cloud::output::properties::read_output_properties(
         &start_dir,
         &cloud_name,
         &mut injectors,
@@ -543,8 +545,11 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         &settings.interaction,
     )?;
     if !quirks.restart_reseeds
-        && let Some(r) =
-            crate::cloud::output::read_state_file(&start_dir, &cloud_name, &mut injectors)?
+        && let Some(r) = crate::cloud::output::properties::read_state_file(
+            &start_dir,
+            &cloud_name,
+            &mut injectors,
+        )?
     {
         rng = r;
     }
@@ -578,7 +583,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mut summary = RunSummary::default();
     let mut written_names: Vec<String> = Vec::new();
     let is_wall: Vec<bool> = mesh.patches.iter().map(|p| p.kind == "wall").collect();
-    let info_ctx = crate::cloud::output::InfoContext {
+    let info_ctx = crate::cloud::output::properties::InfoContext {
         cloud: &cloud_name,
         patch_names: &patch_names,
         is_wall: &is_wall,
@@ -586,7 +591,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         cell_volumes: &geom.cell_volumes,
         precision: control.write_precision,
     };
-    let mut info_scratch = crate::cloud::output::InfoScratch::default();
+    let mut info_scratch = crate::cloud::output::properties::InfoScratch::default();
 
     // The forces beyond gravity, or a solved carrier, move the parcels through `cloud::evolve`
     // with the carrier's values at the parcels.
@@ -738,7 +743,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             cloud.order_by_id();
         }
         if !opts.quiet {
-            log.push_str(&crate::cloud::output::cloud_info(
+            log.push_str(&crate::cloud::output::properties::cloud_info(
                 &info_ctx,
                 &cloud.parcels,
                 cloud.sum_order(),
@@ -763,7 +768,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             }
             if let Some(a_max) = settings.alpha_max {
                 // Before this step's fields exist: the last complete time directory stays the last.
-                crate::cloud::nonphysical::check_overpacked(
+                crate::cloud::mppic::nonphysical::check_overpacked(
                     &theta,
                     a_max,
                     &mesh.owner,
@@ -906,12 +911,16 @@ fn mppic_passes<'m>(
     let kind = settings
         .averaging_method
         .as_deref()
-        .and_then(crate::cloud::averaging::AveragingKind::from_name)
+        .and_then(crate::cloud::mppic::averaging::AveragingKind::from_name)
         .ok_or_else(|| {
             FoamError::msg("an MPPIC cloud needs solution.averagingMethod (basic, dual, moment)")
         })?;
-    let averaging =
-        crate::cloud::averaging::AveragingMesh::new(kind, mesh, geom, tracker.base_points())?;
+    let averaging = crate::cloud::mppic::averaging::AveragingMesh::new(
+        kind,
+        mesh,
+        geom,
+        tracker.base_points(),
+    )?;
     let rho_c = crate::field::VolField::uniform(
         fv,
         &carrier.field("rho"),
@@ -922,7 +931,7 @@ fn mppic_passes<'m>(
             .map(|_| crate::field::Bc::Calculated)
             .collect(),
     );
-    let passes = crate::cloud::packing::CorrectionPasses::new(
+    let passes = crate::cloud::mppic::packing::CorrectionPasses::new(
         &settings.mppic,
         &averaging,
         fv,
@@ -993,7 +1002,8 @@ fn solved_carrier(
     f.time = start;
     f.first_ddt_alpha_zero = quirks.first_ddt_alpha_zero;
     // A restart continues MPPICFoam's running continuity-error sum from the start time.
-    if let Some(e) = crate::cloud::coupled_output::read_cumulative_cont_err(&case.join(start_name))?
+    if let Some(e) =
+        crate::cloud::output::carrier_fields::read_cumulative_cont_err(&case.join(start_name))?
     {
         f.cumulative_cont_err = e;
     }
@@ -1040,7 +1050,7 @@ fn place_start_parcels(
         }
     }
     for i in 0..parcels.len() {
-        let b = crate::cloud::track::Bary {
+        let b = crate::cloud::motion::track::Bary {
             coords: parcels.coords[i],
             cell: parcels.cell[i],
             tet_face: parcels.tet_face[i],

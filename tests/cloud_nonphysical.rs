@@ -1,5 +1,5 @@
 //! A run whose cloud becomes non-physical stops with a message naming the cell and keeps the last
-//! complete time directory. The rule (src/cloud/nonphysical.rs): theta above alphaMax in every cell
+//! complete time directory. The rule (src/cloud/mppic/nonphysical.rs): theta above alphaMax in every cell
 //! of a face-connected set of at least 4 cells. v1912's MPPICFoam has no such stop: it clips
 //! alpha_c at 1 - alphaMax and goes on.
 

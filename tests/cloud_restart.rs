@@ -42,7 +42,7 @@ fn same_cloud_files(a: &Path, b: &Path, t: &str) {
     for n in [
         "kinematicCloudOutputProperties",
         "cloudProperties",
-        coarsefoam::cloud::output::STATE_FILE,
+        coarsefoam::cloud::output::properties::STATE_FILE,
     ] {
         let p = format!("{t}/uniform/lagrangian/kinematicCloud/{n}");
         let (fa, fb) = (body(&a.join(&p)), body(&b.join(&p)));

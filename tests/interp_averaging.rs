@@ -5,9 +5,9 @@
 //! interpolation is bit-identical for any thread count.
 
 use coarsefoam::cloud::Rand48;
-use coarsefoam::cloud::averaging::{Average, AveragingKind, AveragingMesh, deposit_all};
-use coarsefoam::cloud::interpolation::{TetTris, VolPointInterpolation};
-use coarsefoam::cloud::track::{Bary, Tracker};
+use coarsefoam::cloud::carrier::interpolation::{TetTris, VolPointInterpolation};
+use coarsefoam::cloud::motion::track::{Bary, Tracker};
+use coarsefoam::cloud::mppic::averaging::{Average, AveragingKind, AveragingMesh, deposit_all};
 use coarsefoam::mesh::addressing::cell_faces;
 use coarsefoam::mesh::boxmesh::box_mesh;
 use coarsefoam::mesh::tets::{Tet, cell_tets, tet_base_points, tet_volume};

@@ -23,10 +23,10 @@ mod common;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use coarsefoam::cloud::interpolation::{
+use coarsefoam::cloud::carrier::interpolation::{
     TetTris, VolPointInterpolation, cell_point, face_unit_normal,
 };
-use coarsefoam::cloud::track::Tracker;
+use coarsefoam::cloud::motion::track::Tracker;
 use coarsefoam::mesh::{Geometry, PolyMesh, read_polymesh};
 use nalgebra::{Matrix3, Vector3};
 
@@ -350,7 +350,7 @@ fn internal_field(file: &Path, width: usize) -> Vec<f64> {
 /// `basic`'s Gauss linear gradient of a zero-gradient cell field (constraint patches keep their
 /// type) against `postProcess -func grad(...)` (17 digits) on the same fields: scalar and vector.
 fn basic_gradient(case: &Path, mesh: &PolyMesh, g: &Geometry, bcs: &[Bc]) {
-    use coarsefoam::cloud::averaging::{Average, AveragingKind, AveragingMesh};
+    use coarsefoam::cloud::mppic::averaging::{Average, AveragingKind, AveragingMesh};
     let zg: Vec<Bc> = bcs
         .iter()
         .map(|bc| match bc {

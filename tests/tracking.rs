@@ -1,4 +1,4 @@
-//! Particle tracking (`coarsefoam::cloud::track`) on three kinds of mesh of the unit box: a uniform hex
+//! Particle tracking (`coarsefoam::cloud::motion::track`) on three kinds of mesh of the unit box: a uniform hex
 //! mesh, a graded and skewed blockMesh mesh and its polyhedral dual (`polyDualMesh`). Every mesh keeps
 //! the box's six walls planar, so a specular trajectory is known in closed form (the straight line
 //! folded into the box) and the tracked positions are checked against it.
@@ -14,7 +14,9 @@ use std::sync::OnceLock;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use coarsefoam::cloud::track::{Bary, BoundaryAction, MoveEnd, TrackStats, Tracker, specular};
+use coarsefoam::cloud::motion::track::{
+    Bary, BoundaryAction, MoveEnd, TrackStats, Tracker, specular,
+};
 use coarsefoam::mesh::boxmesh::box_mesh;
 use coarsefoam::mesh::{Geometry, PolyMesh, read_polymesh};
 

@@ -12,11 +12,11 @@
 
 use crate::foam::FoamResult;
 
+use super::carrier::coupling::Sources;
 pub use super::carrier::{CarrierField, CarrierState, Contribution, ParcelForces};
-use super::coupling::Sources;
+use super::motion::track::TrackStats;
 use super::motion::{Fates, Motion, MoveScratch};
 use super::parcels::Parcels;
-use super::track::TrackStats;
 
 /// Scratch space of [`evolve`], reused across steps.
 #[derive(Default)]

@@ -1,27 +1,21 @@
-//! Lagrangian parcels: storage, tracking, injection, size distributions, forces, patch interaction,
-//! interpolation, averaging, MPPIC corrections, coupling, IO.
+//! Lagrangian parcels, a folder per model family: the cloud of a run (`state`) and its step
+//! (`evolve`), its settings, parcel storage and random stream at the top; `carrier/` (the carrier
+//! at the parcels, interpolation, coupling sources), `motion/` (sub-stepping, integration, walls,
+//! tracking), `forces/`, `injection/` (injectors, size distributions), `mppic/` (averaging,
+//! closures, packing/damping/isotropy, correction passes, over-packing stop), `output/`.
 
-pub mod averaging;
 pub mod carrier;
-pub mod coupled_output;
-pub mod coupling;
-pub mod distribution;
 pub mod evolve;
 pub mod forces;
 pub mod injection;
-pub mod interpolation;
 pub mod motion;
 pub mod mppic;
-pub mod mppic_models;
-pub mod nonphysical;
 pub mod output;
-pub mod packing;
 pub mod parcels;
 pub mod random;
 pub mod settings;
 pub mod state;
-pub mod track;
 
-pub use distribution::SizeDistribution;
+pub use injection::distribution::SizeDistribution;
 pub use random::Rand48;
 pub use state::Cloud;

@@ -7,10 +7,10 @@ use std::path::Path;
 
 use crate::foam::{self, Dict, FoamError, FoamResult, Pos, Value};
 
-use super::distribution::SizeDistribution;
+pub use super::carrier::interpolation::Interpolation;
+use super::carrier::interpolation::InterpolationSchemes;
 pub use super::forces::ForceModel as Force;
-pub use super::interpolation::Interpolation;
-use super::interpolation::InterpolationSchemes;
+use super::injection::distribution::SizeDistribution;
 
 /// Velocity integration (`integrationSchemes { U ...; }`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -172,7 +172,7 @@ pub struct CloudSettings {
     /// `patchInteractionModel`.
     pub interaction: PatchInteraction,
     /// The MPPIC packing, damping and isotropy models.
-    pub mppic: super::mppic_models::MppicSettings,
+    pub mppic: super::mppic::models::MppicSettings,
     /// CoarseMP-PIC's smoothing of the particle volume fraction (`coarseGraining`, optional).
     pub coarse: crate::coarse::CoarseGrainingSettings,
 }
@@ -396,7 +396,7 @@ impl CloudSettings {
             ));
         }
 
-        let mppic = super::mppic_models::MppicSettings::read(sub, name, case)?;
+        let mppic = super::mppic::models::MppicSettings::read(sub, name, case)?;
         let coarse = crate::coarse::CoarseGrainingSettings::read(d)?;
         Ok(CloudSettings {
             coarse,

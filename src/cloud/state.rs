@@ -11,17 +11,17 @@ use crate::field::{FvMesh, VolField};
 use crate::foam::write::{Format, WriteOptions, write_file};
 use crate::foam::{FoamError, FoamResult};
 
-use super::averaging::AveragingMesh;
 use super::carrier::ParcelForces;
-use super::coupling::Sources;
+use super::carrier::coupling::Sources;
 use super::evolve::{CorrectionHook, CorrectionInput, EvolveInput, EvolveScratch, evolve};
 use super::injection::{InjectorState, Located, NewParcel};
+use super::motion::track::TrackStats;
 use super::motion::{Fates, Motion, MoveScratch};
-use super::packing::CorrectionPasses;
+use super::mppic::averaging::AveragingMesh;
+use super::mppic::packing::CorrectionPasses;
 use super::parcels::{Parcel, Parcels, SortScratch};
 use super::random::Rand48;
 use super::settings::{CloudSettings, InjectorKind};
-use super::track::TrackStats;
 
 /// The MPPIC correction passes (damping, packing, isotropy) and what they need: the averaging mesh
 /// and the carrier density field (uniform, as DPMFoam's rhoc).
@@ -335,7 +335,7 @@ impl<'a, 't, 'm> Cloud<'a, 't, 'm> {
         let cloud_name = &self.name;
         self.parcels.particle_count = self.next_id;
         self.parcels.write(td, cloud_name, name, wopts)?;
-        let out = super::output::output_properties(
+        let out = super::output::properties::output_properties(
             cloud_name,
             name,
             &self.injectors,
@@ -355,11 +355,12 @@ impl<'a, 't, 'm> Cloud<'a, 't, 'm> {
             &out,
             &ascii,
         )?;
-        let state = super::output::state_file(cloud_name, name, &self.rng, &self.injectors)?;
+        let state =
+            super::output::properties::state_file(cloud_name, name, &self.rng, &self.injectors)?;
         write_file(
             &td.path(&format!(
                 "uniform/lagrangian/{cloud_name}/{}",
-                super::output::STATE_FILE
+                super::output::properties::STATE_FILE
             ))?,
             &state,
             &ascii,

@@ -10,7 +10,7 @@ use crate::field::{Bc, FieldValue, FvMesh, VolField, field_items};
 use crate::foam::write::{WriteOptions, write_file};
 use crate::foam::{self, Dims, Entry, FoamFile, FoamResult, Item, Key, Value};
 
-use super::coupling::Sources;
+use crate::cloud::carrier::coupling::Sources;
 
 /// The patch condition v1912 gives a derived carrier field on a patch of type `kind`.
 fn bc_for<T: FieldValue>(kind: &str) -> Bc<T> {

@@ -5,11 +5,11 @@ use std::path::Path;
 
 use crate::foam::{self, Dict, FoamError, FoamFile, FoamResult, Item};
 
-use super::injection::InjectorState;
-use super::motion::Fates;
-use super::parcels::Parcels;
-use super::random::Rand48;
-use super::settings::PatchInteraction;
+use crate::cloud::injection::InjectorState;
+use crate::cloud::motion::Fates;
+use crate::cloud::parcels::Parcels;
+use crate::cloud::random::Rand48;
+use crate::cloud::settings::PatchInteraction;
 
 fn num(x: f64) -> String {
     let mut s = String::new();

@@ -32,8 +32,8 @@ use crate::mesh::geometry::{Geometry, SMALL};
 use crate::mesh::polymesh::PolyMesh;
 use crate::mesh::tets::{cell_tets, tet_volume};
 
-use super::interpolation::{FieldValue, TetTris, face_unit_normal, mat_vec};
-use super::track::Bary;
+use crate::cloud::carrier::interpolation::{FieldValue, TetTris, face_unit_normal, mat_vec};
+use crate::cloud::motion::track::Bary;
 
 /// The averaging methods v1912 offers.
 pub const AVERAGING_NAMES: &[&str] = &["basic", "dual", "moment"];
@@ -108,9 +108,9 @@ enum FaceRule {
 /// The rotation tensor taking unit vector `n1` to unit vector `n2` (OpenFOAM's `rotationTensor`):
 /// identity for equal vectors, a reflection through `n1`'s plane for opposite ones.
 pub fn rotation_tensor(n1: &Vector3<f64>, n2: &Vector3<f64>) -> Matrix3<f64> {
-    let s = super::interpolation::dot(n1, n2);
+    let s = crate::cloud::carrier::interpolation::dot(n1, n2);
     let n3 = n1.cross(n2);
-    let m = super::interpolation::dot(&n3, &n3);
+    let m = crate::cloud::carrier::interpolation::dot(&n3, &n3);
     let outer = |a: &Vector3<f64>, b: &Vector3<f64>| <Vector3<f64> as FieldValue>::outer(a, *b);
     if m > SMALL {
         Matrix3::identity() * s + outer(&n3, &n3) * (1.0 - s) / m + (outer(n2, n1) - outer(n1, n2))
@@ -130,7 +130,7 @@ pub fn wedge_face_rotation(n: &Vector3<f64>) -> Matrix3<f64> {
         sign(n.y) * (n.y.abs().max(0.5) - 0.5),
         sign(n.z) * (n.z.abs().max(0.5) - 0.5),
     );
-    let m = super::interpolation::mag(&c);
+    let m = crate::cloud::carrier::interpolation::mag(&c);
     let c = if m > 0.0 { c / m } else { c };
     rotation_tensor(&c, n)
 }
@@ -164,7 +164,7 @@ pub fn linear_weight(
     c_own: &Vector3<f64>,
     c_nei: &Vector3<f64>,
 ) -> f64 {
-    let dot = super::interpolation::dot;
+    let dot = crate::cloud::carrier::interpolation::dot;
     let sfd_own = dot(sf, &(cf - c_own)).abs();
     let sfd_nei = dot(sf, &(c_nei - cf)).abs();
     sfd_nei / (sfd_own + sfd_nei)

@@ -37,7 +37,7 @@ use crate::mesh::geometry::{Geometry, ROOTVSMALL, SMALL, VSMALL};
 use crate::mesh::polymesh::PolyMesh;
 use crate::mesh::tets::Tet;
 
-use super::track::Bary;
+use crate::cloud::motion::track::Bary;
 
 /// A field value that can be interpolated and averaged: `f64` or `Vector3<f64>`, with its gradient
 /// type (`Vector3<f64>` for a scalar, `Matrix3<f64>` with entry `(i, j) = d v_j / d x_i` for a vector,

@@ -1,5 +1,5 @@
 //! Stops a run whose cloud has become non-physical: over-packed regions of the particle volume
-//! fraction (NaN velocities are caught by [`super::evolve::check_finite`]).
+//! fraction (NaN velocities are caught by [`crate::cloud::evolve::check_finite`]).
 //!
 //! The rule: after a step's cloud evolution, the run stops when the cell volume fraction theta
 //! (the parcels' volume over the cell volume, as `KinematicCloud::theta`) is above

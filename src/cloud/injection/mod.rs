@@ -2,13 +2,15 @@
 //! v1912's `InjectionModel` driver (`reference/mppicfoam-v1912.md` section 6). Locating a point in the
 //! mesh is the caller's (the tracker's) job, passed in as a closure, so this module knows no geometry.
 
+pub mod distribution;
+
 use std::f64::consts::PI;
 use std::path::Path;
 
 use crate::foam::{FoamError, FoamResult};
 
-use super::random::Rand48;
-use super::settings::{Injector, InjectorKind, ParcelBasis};
+use crate::cloud::random::Rand48;
+use crate::cloud::settings::{Injector, InjectorKind, ParcelBasis};
 
 /// A point located in the mesh: barycentric coordinates, cell, tet face, tet point.
 #[derive(Clone, Copy, Debug, PartialEq)]

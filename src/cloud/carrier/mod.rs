@@ -2,13 +2,16 @@
 //! as plain cell and point values; the cloud never sees the flow), what the forces need besides
 //! the parcels, and one sub-step's momentum exchange with a cell.
 
+pub mod coupling;
+pub mod interpolation;
+
 use nalgebra::Vector3;
 
 use crate::foam::FoamResult;
 
-use super::forces::ForceModel;
-use super::interpolation::{TetTris, VolPointInterpolation};
-use super::settings::{Integration, Interpolation};
+use crate::cloud::forces::ForceModel;
+use crate::cloud::settings::{Integration, Interpolation};
+use interpolation::{TetTris, VolPointInterpolation};
 
 type V3 = Vector3<f64>;
 
@@ -24,7 +27,7 @@ pub struct CarrierField<T> {
     pub points: Vec<T>,
 }
 
-impl<T: super::interpolation::FieldValue> CarrierField<T> {
+impl<T: interpolation::FieldValue> CarrierField<T> {
     /// Sets the cell values and, for `cellPoint`, the point values from the cells and the boundary
     /// face values `patches` (one slice per patch; see [`VolPointInterpolation::interpolate`]).
     pub fn set(
@@ -58,7 +61,7 @@ impl<T: super::interpolation::FieldValue> CarrierField<T> {
     /// [`CarrierField::at`] with the parcel's tet triangle `tri` (`TetTris::tri_of`) looked up
     /// by the caller, once for several fields.
     #[inline]
-    pub fn at_tri(&self, b: &super::track::Bary, tri: &[usize; 3]) -> T {
+    pub fn at_tri(&self, b: &crate::cloud::motion::track::Bary, tri: &[usize; 3]) -> T {
         match self.scheme {
             Some(Interpolation::CellPoint) => {
                 let y = &b.coords;
@@ -80,10 +83,10 @@ impl<T: super::interpolation::FieldValue> CarrierField<T> {
 
     /// The value at a parcel in tet `b`.
     #[inline]
-    pub fn at(&self, tris: &TetTris, b: &super::track::Bary) -> T {
+    pub fn at(&self, tris: &TetTris, b: &crate::cloud::motion::track::Bary) -> T {
         match self.scheme {
             Some(Interpolation::CellPoint) => {
-                super::interpolation::cell_point(tris, &self.cells, &self.points, b)
+                interpolation::cell_point(tris, &self.cells, &self.points, b)
             }
             _ => self.cells[b.cell],
         }

@@ -22,7 +22,7 @@
 
 use crate::foam::{Dict, FoamError, FoamResult};
 
-use super::random::Rand48;
+use crate::cloud::random::Rand48;
 
 /// A particle-size distribution (diameters in m).
 #[derive(Clone, Debug, PartialEq)]

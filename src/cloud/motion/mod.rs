@@ -9,18 +9,20 @@
 //!   `reference/mppicfoam-v1912.md`): move with the velocity at the start of the sub-step, then update
 //!   it; parcels injected in a step are moved in the injection and again for the whole step.
 
+pub mod track;
+
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
 use crate::foam::{FoamError, FoamResult};
 use crate::mesh::PolyMesh;
 
-use super::carrier::{Contribution, ParcelForces};
-use super::coupling::Sources;
-use super::forces::{DragInput, ForceModel};
-use super::parcels::Parcels;
-use super::settings::{CloudSettings, Force, Integration, Interaction, PatchInteraction};
-use super::track::{Bary, TrackStats, Tracker, rebound};
+use crate::cloud::carrier::coupling::Sources;
+use crate::cloud::carrier::{Contribution, ParcelForces};
+use crate::cloud::forces::{DragInput, ForceModel};
+use crate::cloud::parcels::Parcels;
+use crate::cloud::settings::{CloudSettings, Force, Integration, Interaction, PatchInteraction};
+use track::{Bary, TrackStats, Tracker, rebound};
 
 /// OpenFOAM's `SMALL`.
 const SMALL: f64 = 1e-15;
@@ -858,7 +860,7 @@ impl Motion<'_, '_> {
     fn coeffs(
         &self,
         pf: &ParcelForces,
-        b: &super::track::Bary,
+        b: &track::Bary,
         u: Vector3<f64>,
         rho_p: f64,
         d: f64,

@@ -37,16 +37,16 @@ use crate::fv::{fvc, fvm};
 use crate::linalg::{SolverControls, SolverPerformance};
 
 use super::averaging::AveragingMesh;
-use super::motion::{Fates, Motion, MoveScratch};
-use super::mppic::StressModel;
-use super::mppic_models::{
+use super::closures::StressModel;
+use super::models::{
     Averages, DampingModel, GaussSampler, IsotropyModel, MppicSettings, PackingModel,
     explicit_correction, one_by_tau_average, relaxation_damping_correction, stochastic_isotropy,
     stress_average,
 };
-use super::parcels::Parcels;
-use super::random::Rand48;
-use super::track::TrackStats;
+use crate::cloud::motion::track::TrackStats;
+use crate::cloud::motion::{Fates, Motion, MoveScratch};
+use crate::cloud::parcels::Parcels;
+use crate::cloud::random::Rand48;
 
 /// The cell-based particle volume fraction v1912's packing model starts from (`theta`): per cell,
 /// the sum of n (pi/6) d^3 over its parcels (in parcel order), divided by the cell volume.
@@ -572,9 +572,9 @@ impl CorrectionPasses {
 mod tests {
     use super::*;
     use crate::case::schemes::SnGrad;
-    use crate::cloud::averaging::AveragingKind;
+    use crate::cloud::motion::track::Tracker;
+    use crate::cloud::mppic::averaging::AveragingKind;
     use crate::cloud::parcels::Parcel;
-    use crate::cloud::track::Tracker;
     use crate::linalg::{Smoother, SolverKind};
     use crate::mesh::Geometry;
     use crate::mesh::boxmesh::box_mesh;

@@ -27,10 +27,10 @@ use rayon::prelude::*;
 use crate::foam::{self, Dict, FoamError, FoamResult};
 
 use super::averaging::{Average, AveragingMesh};
-use super::mppic::{CorrectionLimiting, StressModel, TimeScale, relaxation_correction};
-use super::parcels::Parcels;
-use super::random::Rand48;
-use super::track::Bary;
+use super::closures::{CorrectionLimiting, StressModel, TimeScale, relaxation_correction};
+use crate::cloud::motion::track::Bary;
+use crate::cloud::parcels::Parcels;
+use crate::cloud::random::Rand48;
 
 /// v1912's SMALL.
 const SMALL: f64 = 1e-15;
@@ -635,9 +635,9 @@ pub fn stochastic_isotropy(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cloud::averaging::AveragingKind;
+    use crate::cloud::motion::track::Tracker;
+    use crate::cloud::mppic::averaging::AveragingKind;
     use crate::cloud::parcels::Parcel;
-    use crate::cloud::track::Tracker;
     use crate::foam::parse_str;
     use crate::mesh::Geometry;
     use crate::mesh::boxmesh::box_mesh;
@@ -854,7 +854,7 @@ mod tests {
             let mut avg = Averages::new(&am);
             avg.update(&am, &p);
             let ts = TimeScale {
-                kind: crate::cloud::mppic::TimeScaleKind::Isotropic,
+                kind: crate::cloud::mppic::closures::TimeScaleKind::Isotropic,
                 alpha_packed: 0.6,
                 e: 0.9,
             };
@@ -902,7 +902,7 @@ mod tests {
             ([0.3, 0.1, 0.2], [0.0, 2.0, -1.0], 2e-2),
         ];
         let ts = TimeScale {
-            kind: crate::cloud::mppic::TimeScaleKind::Isotropic,
+            kind: crate::cloud::mppic::closures::TimeScaleKind::Isotropic,
             alpha_packed: 0.6,
             e: 0.9,
         };
@@ -957,7 +957,7 @@ mod tests {
         let mut avg = Averages::new(&am);
         avg.update(&am, &p);
         let ts = TimeScale {
-            kind: crate::cloud::mppic::TimeScaleKind::NonEquilibrium,
+            kind: crate::cloud::mppic::closures::TimeScaleKind::NonEquilibrium,
             alpha_packed: 0.6,
             e: 0.9,
         };
@@ -973,9 +973,9 @@ mod tests {
 
     #[test]
     fn correction_pass_moves_by_the_correction_only() {
+        use crate::cloud::motion::track::TrackStats;
         use crate::cloud::motion::{Fates, Mode, Motion, MoveScratch};
         use crate::cloud::settings::Interaction;
-        use crate::cloud::track::TrackStats;
         let m = box_mesh([2, 2, 2], [1.0, 1.0, 1.0]);
         let g = Geometry::new(&m);
         let tr = Tracker::new(&m, &g);
