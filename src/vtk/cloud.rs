@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::cloud::motion::track::{Bary, Tracker};
 use crate::cloud::parcels::Parcels;
-use crate::cloud::track::{Bary, Tracker};
 use crate::foam::{FoamError, FoamResult};
 use crate::mesh::PolyMesh;
 
@@ -96,7 +96,7 @@ pub fn write_cloud(
     let vec3 = |v: &[nalgebra::Vector3<f64>]| -> Vec<f64> {
         v.iter().flat_map(|u| [u.x, u.y, u.z]).collect()
     };
-    let data = vec![
+    let data = [
         Array::f64s("U", 3, &vec3(&p.u), level)?,
         Array::f64s("d", 1, &p.d, level)?,
         Array::f64s("nParticle", 1, &p.n_particle, level)?,

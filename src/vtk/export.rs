@@ -11,7 +11,7 @@ use rayon::prelude::*;
 
 use super::cloud::{cloud_names, write_cloud};
 use super::{FieldData, MeshPiece, PatchPiece, PvdEntry, WriteOptions, write_pvd_entries};
-use crate::cloud::track::Tracker;
+use crate::cloud::motion::track::Tracker;
 use crate::foam::{FoamError, FoamResult, Item, List};
 use crate::mesh::{Geometry, PolyMesh};
 

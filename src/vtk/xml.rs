@@ -85,10 +85,7 @@ impl Encoded {
         let level = Compression::new(level.min(9));
         let blocks: Vec<Vec<u8>> = raw
             .par_chunks(BLOCK)
-            .map_init(
-                || Compress::new(level, true),
-                |c, block| deflate_block(c, block),
-            )
+            .map_init(|| Compress::new(level, true), deflate_block)
             .collect::<Result<_, _>>()
             .map_err(|e| FoamError::msg(format!("zlib compression failed: {e}")))?;
         // VTK reads a last-block size of 0 as a full block, vtkio as an empty one: a full last
