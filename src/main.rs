@@ -209,6 +209,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 },
                 cloud: Some(cloud),
                 quiet,
+                progress: true,
                 seed,
                 ..Default::default()
             };

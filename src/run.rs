@@ -1,6 +1,5 @@
 //! The time loop: read the case, decide the scene, inject and move parcels, write time directories.
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
@@ -23,6 +22,7 @@ use crate::compat::{Mode, Quirks};
 use crate::foam::write::{Format, WriteOptions, write_file};
 use crate::foam::{self, FoamError, FoamResult, Item, Value};
 use crate::mesh::{Geometry, PolyMesh, read_polymesh};
+use crate::progress::Progress;
 use crate::scene::{Carrier, CarrierMode, Scene};
 
 /// Options of `coarsefoam run`.
@@ -34,6 +34,9 @@ pub struct RunOptions {
     pub cloud: Option<String>,
     /// Print nothing but errors.
     pub quiet: bool,
+    /// Draw a progress bar on standard error when it is a terminal (the command line does; library
+    /// callers need not).
+    pub progress: bool,
     /// Re-sort the parcels by cell every this many steps (and before every write); 0 or 1: every
     /// step.
     pub sort_every: u64,
@@ -389,10 +392,15 @@ fn smooth_sources(
 
 /// Runs a case. Prints the scene and a per-write log line unless quiet.
 pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
-    // Log lines; a closed pipe (`| head`) must not abort the run.
+    let progress = if opts.progress {
+        Progress::new()
+    } else {
+        Progress::hidden()
+    };
+    // Log lines (through the bar, which a pipe or a log file never sees).
     let say = |s: &str| {
         if !opts.quiet {
-            let _ = writeln!(std::io::stdout(), "{s}");
+            progress.println(s);
         }
     };
     let quirks = opts.mode.quirks();
@@ -400,6 +408,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     // OpenFOAM prints its log numbers at writePrecision (IOstream::defaultPrecision).
     crate::linalg::set_log_precision(control.write_precision);
     let start = control.start_time(case)?;
+    progress.begin(start, control.end_time);
     let start_name = list_times(case)?
         .into_iter()
         .find(|(t, _)| (t - start).abs() <= 1e-12 * start.abs().max(1.0))
@@ -461,7 +470,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             &start_name,
             &mut log,
             &write_uniform_time,
+            &progress,
         )?;
+        progress.finish();
         return Ok(RunSummary {
             steps: s.steps,
             written: s.written,
@@ -826,7 +837,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 let _ = std::fs::remove_dir_all(case.join(old));
             }
         }
+        progress.step(t);
     }
+    progress.finish();
     summary.steps = index - first_index;
     summary.parcels = cloud.parcels.len();
     let esc = cloud.fates_written.removed() + cloud.fates.removed();

@@ -1744,6 +1744,7 @@ pub fn run(
     start_name: &str,
     say: &mut dyn FnMut(&str),
     write_time: &WriteTime,
+    progress: &crate::progress::Progress,
 ) -> FoamResult<FlowSummary> {
     use crate::case::time_name;
     // OpenFOAM prints its log numbers at writePrecision.
@@ -1845,6 +1846,7 @@ pub fn run(
             execution_time(e),
             e.round() as u64
         ));
+        progress.step(t);
     }
     summary.steps = index - first_index;
     say("End\n");
