@@ -53,6 +53,9 @@ pub struct Quirks {
     /// state file; the default continues the stream, so that a run of 2T equals T plus a restart
     /// for T (`run`).
     pub restart_reseeds: bool,
+    /// Time directories hold only their rounded (`writePrecision`) files and a restart reads them;
+    /// the default also writes a round-trip copy and restarts from it (`case::exact`, `run`).
+    pub restart_from_rounded: bool,
     /// No coarse graining: MPPICFoam clips alpha_c at 1 - alphaMax instead (`run`).
     pub no_coarse_graining: bool,
 }
@@ -70,6 +73,7 @@ impl Mode {
             first_ddt_alpha_zero: v,
             isotropy_draws_zyx: v,
             restart_reseeds: v,
+            restart_from_rounded: v,
             no_coarse_graining: v,
         }
     }
@@ -92,6 +96,7 @@ mod tests {
             q.first_ddt_alpha_zero,
             q.isotropy_draws_zyx,
             q.restart_reseeds,
+            q.restart_from_rounded,
             q.no_coarse_graining,
         ];
         assert!(all.iter().all(|&b| b), "{q:?}");

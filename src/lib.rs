@@ -13,6 +13,7 @@ pub mod fv;
 pub mod linalg;
 pub mod mesh;
 pub mod post;
+pub mod preflight;
 pub mod run;
 pub mod scene;
 pub mod vtk;

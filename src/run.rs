@@ -55,12 +55,18 @@ pub struct RunSummary {
     pub move_seconds: f64,
     /// Wall-clock time spent sorting parcels by cell (s).
     pub sort_seconds: f64,
+    /// Warnings about the input (also printed on standard error): see `preflight::warnings`.
+    pub warnings: Vec<String>,
 }
 
 fn read_g(case: &Path) -> FoamResult<Vector3<f64>> {
     let path = case.join("constant/g");
     if !path.exists() && !path.with_extension("gz").exists() {
-        return Ok(Vector3::zeros());
+        // MPPICFoam stops too: `cannot find file "<case>/constant/g"`.
+        return Err(FoamError::file(
+            &path,
+            "cannot find file: a case with a cloud needs gravity, a uniformDimensionedVectorField              with `dimensions [0 1 -2 0 0 0 0]; value (0 -9.81 0);` (`value (0 0 0)` for none)",
+        ));
     }
     let f = foam::read_file(&path)?;
     let v = f.body.vector("value")?;
@@ -412,6 +418,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     }
     let mesh = read_polymesh(&mesh_dir)?;
     let geom = Geometry::new(&mesh);
+    crate::preflight::check_mesh(&mesh_dir, &mesh, &geom)?;
     let carrier = Carrier::read(case)?;
     let cloud_name = opts
         .cloud
@@ -426,8 +433,25 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     } else {
         None
     };
+    let props = case.join(format!("constant/{cloud_name}Properties"));
+    if let Some(s) = &settings {
+        crate::preflight::check_cloud(&props, s, &mesh)?;
+    }
+    let warnings = crate::preflight::warnings(&props, settings.as_ref(), &control, start);
+    for w in &warnings {
+        eprintln!("coarsefoam: warning: {w}");
+    }
     // Parcels: from the start time's lagrangian files, else empty.
-    let start_dir = case.join(&start_name);
+    // What a restart reads: the default mode's exact copy of a rounded time directory, if valid.
+    let start_dir = if quirks.restart_from_rounded {
+        case.join(&start_name)
+    } else {
+        let (dir, note) = crate::case::exact::restart_dir(&case.join(&start_name))?;
+        if let Some(n) = note {
+            say(&n);
+        }
+        dir
+    };
     let mut parcels = Parcels::read(&start_dir, &cloud_name)?;
     let start_d_max = parcels.d.iter().copied().fold(0.0, f64::max);
     let min_cell = geom
@@ -463,6 +487,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         return Ok(RunSummary {
             steps: s.steps,
             written: s.written,
+            warnings,
             ..Default::default()
         });
     }
@@ -473,13 +498,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
     let mut flow = match &scene.carrier {
         CarrierMode::Solve(_) => Some(solved_carrier(
-            case,
-            &control,
-            &fv,
-            &carrier,
-            start,
-            &start_name,
-            &quirks,
+            case, &control, &fv, &carrier, start, &start_dir, &quirks,
         )?),
         CarrierMode::Frozen(_) => None,
     };
@@ -542,11 +561,13 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         &patch_names,
         &settings.interaction,
     )?;
+    let mut passes_state = None;
     if !quirks.restart_reseeds
         && let Some(r) =
             crate::cloud::output::read_state_file(&start_dir, &cloud_name, &mut injectors)?
     {
-        rng = r;
+        rng = r.rng;
+        passes_state = Some(r.passes);
     }
     let mut start_fields = read_start_fields(&start_dir)?;
     let mppic = mppic_passes(
@@ -573,9 +594,25 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         fates_written,
         mppic,
     );
+    if let (Some(m), Some(ps)) = (cloud.mppic.as_mut(), passes_state) {
+        m.passes.restore(ps).map_err(|e| {
+            FoamError::msg(format!(
+                "{}: {e}",
+                start_dir
+                    .join(format!(
+                        "uniform/lagrangian/{cloud_name}/{}",
+                        crate::cloud::output::STATE_FILE
+                    ))
+                    .display()
+            ))
+        })?;
+    }
     let dt = control.delta_t;
     let mut write_index: i64 = 0;
-    let mut summary = RunSummary::default();
+    let mut summary = RunSummary {
+        warnings,
+        ..Default::default()
+    };
     let mut written_names: Vec<String> = Vec::new();
     let is_wall: Vec<bool> = mesh.patches.iter().map(|p| p.kind == "wall").collect();
     let info_ctx = crate::cloud::output::InfoContext {
@@ -645,6 +682,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         smooth_theta(smoother.as_mut(), &mut theta)?;
         alpha_from_theta(&theta, alpha_min, &mut alpha_c);
         f.set_alpha_c(&fv, &alpha_c);
+        if !quirks.restart_from_rounded {
+            f.read_restart_state(&start_dir)?;
+        }
     }
     // Indices of the parcels of a manual injection at the start instant (the first step only).
     let mut start_bed: Vec<usize> = Vec::new();
@@ -763,6 +803,13 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             }
             if let Some(a_max) = settings.alpha_max {
                 // Before this step's fields exist: the last complete time directory stays the last.
+                crate::cloud::nonphysical::check_bounds(
+                    &theta,
+                    a_max,
+                    smoother.is_some(),
+                    &geom.cell_centres,
+                )
+                .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
                 crate::cloud::nonphysical::check_overpacked(
                     &theta,
                     a_max,
@@ -804,15 +851,30 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         if write_now || last {
             cloud.fold_fates();
             let td = TimeDir::begin(case, &name)?;
-            match flow.as_ref() {
-                Some(f) => {
-                    write_carrier(&td, &name, &wopts, &fv, f, &carrier, &alpha_c)?;
-                    write_sources(&td, &name, &cloud_name, &cloud.sources, &wopts)?;
+            // The rounded files, then (default mode, ASCII below round-trip precision) the same
+            // files exactly, for a restart (case::exact).
+            let copy = (!quirks.restart_from_rounded && crate::case::exact::needs_copy(&wopts))
+                .then(|| crate::case::exact::copy_dir(&td));
+            let exact_opts = crate::case::exact::copy_options(&wopts);
+            let dirs =
+                std::iter::once((&td, &wopts)).chain(copy.as_ref().map(|c| (c, &exact_opts)));
+            for (dir, o) in dirs {
+                match flow.as_ref() {
+                    Some(f) => {
+                        write_carrier(dir, &name, o, &fv, f, &carrier, &alpha_c)?;
+                        if !quirks.restart_from_rounded {
+                            f.write_restart_state(dir, &name)?;
+                        }
+                        write_sources(dir, &name, &cloud_name, &cloud.sources, o)?;
+                    }
+                    None => write_fields(&mut start_fields, dir, &name, o)?,
                 }
-                None => write_fields(&mut start_fields, &td, &name, &wopts)?,
+                write_uniform_time(dir, &name, t, index, dt)?;
+                cloud.write(dir, &name, o)?;
             }
-            write_uniform_time(&td, &name, t, index, dt)?;
-            cloud.write(&td, &name, &wopts)?;
+            if copy.is_some() {
+                crate::case::exact::write_manifest(&td, &name)?;
+            }
             let dir = td.commit()?;
             summary.written.push(dir);
             written_names.push(name.clone());
@@ -979,7 +1041,7 @@ fn solved_carrier(
     fv: &crate::field::FvMesh,
     carrier: &Carrier,
     start: f64,
-    start_name: &str,
+    start_dir: &Path,
     quirks: &Quirks,
 ) -> FoamResult<crate::flow::Flow> {
     if carrier.phase.is_none() {
@@ -989,12 +1051,11 @@ fn solved_carrier(
              cases)",
         ));
     }
-    let mut f = crate::flow::Flow::read(case, &case.join(start_name), fv, carrier)?;
+    let mut f = crate::flow::Flow::read(case, start_dir, fv, carrier)?;
     f.time = start;
     f.first_ddt_alpha_zero = quirks.first_ddt_alpha_zero;
     // A restart continues MPPICFoam's running continuity-error sum from the start time.
-    if let Some(e) = crate::cloud::coupled_output::read_cumulative_cont_err(&case.join(start_name))?
-    {
+    if let Some(e) = crate::cloud::coupled_output::read_cumulative_cont_err(start_dir)? {
         f.cumulative_cont_err = e;
     }
     if f.form != crate::flow::Form::Dpm {

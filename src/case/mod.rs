@@ -2,6 +2,7 @@
 
 pub mod control;
 pub mod decomposed;
+pub mod exact;
 pub mod schemes;
 pub mod solution;
 pub mod time;

@@ -64,6 +64,8 @@ pub struct TimeDir {
     tmp: PathBuf,
     dest: PathBuf,
     done: bool,
+    /// A view of a sub-directory of another `TimeDir` ([`TimeDir::nested`]): never committed.
+    nested: bool,
 }
 
 impl TimeDir {
@@ -82,7 +84,19 @@ impl TimeDir {
             tmp,
             dest,
             done: false,
+            nested: false,
         })
+    }
+
+    /// A view that writes into sub-directory `rel` of this directory (the same writers can fill
+    /// it); it is committed with this directory, and committing or dropping the view does nothing.
+    pub fn nested(&self, rel: &str) -> TimeDir {
+        TimeDir {
+            tmp: self.tmp.join(rel),
+            dest: self.dest.join(rel),
+            done: true,
+            nested: true,
+        }
     }
 
     /// Where to write `rel` (e.g. `U`, `uniform/time`, `lagrangian/kinematicCloud/U`) inside the
@@ -105,6 +119,12 @@ impl TimeDir {
     /// (replacing an older one of the same name). The flushes run concurrently so the file system can
     /// commit them together (one journal commit instead of one per file).
     pub fn commit(mut self) -> FoamResult<PathBuf> {
+        if self.nested {
+            return Err(FoamError::file(
+                &self.dest,
+                "a nested time-directory view is committed with its parent",
+            ));
+        }
         let mut files = Vec::new();
         let mut stack = vec![self.tmp.clone()];
         while let Some(d) = stack.pop() {

@@ -236,6 +236,16 @@ impl Default for GaussSampler {
 }
 
 impl GaussSampler {
+    /// The sampler's state between calls: whether a second sample is held, and its value.
+    pub fn state(&self) -> (bool, f64) {
+        (self.cached, self.x_cached)
+    }
+
+    /// A sampler in the state [`GaussSampler::state`] returned.
+    pub fn from_state(cached: bool, x_cached: f64) -> GaussSampler {
+        GaussSampler { cached, x_cached }
+    }
+
     /// The next standard normal sample, drawing from `rnd` every other call.
     pub fn sample(&mut self, rnd: &mut Rand48) -> f64 {
         if self.cached {

@@ -97,6 +97,40 @@ pub fn check_overpacked(
     Ok(())
 }
 
+/// The per-cell bounds of the volume fraction the carrier sees: `theta` (after coarse-graining
+/// smoothing when `smoothed`) must be a number at least 0 in every cell, and, when smoothed, at
+/// most `alpha_max` (smoothing spreads a particle larger than a cell; a cell still above the maximum
+/// packing means the bandwidth is too small for what the cell holds). Without smoothing a single
+/// cell may exceed alphaMax (parcels are points): [`check_overpacked`] judges that. Errs naming
+/// the first failing cell and its centre (m).
+pub fn check_bounds(
+    theta: &[f64],
+    alpha_max: f64,
+    smoothed: bool,
+    centres: &[nalgebra::Vector3<f64>],
+) -> FoamResult<()> {
+    let upper = if smoothed { alpha_max } else { f64::INFINITY };
+    let Some(c) = theta.iter().position(|&t| !(t >= 0.0 && t <= upper)) else {
+        return Ok(());
+    };
+    let x = centres.get(c).copied().unwrap_or_default();
+    let what = if smoothed {
+        "after coarse-graining smoothing"
+    } else {
+        "of the parcels"
+    };
+    let range = if smoothed {
+        format!("[0, alphaMax = {alpha_max}]")
+    } else {
+        "[0, inf)".to_string()
+    };
+    Err(FoamError::msg(format!(
+        "cell {c} (centre ({} {} {})): particle volume fraction {what} = {} is outside {range}; \
+         stopped, the time directories written so far are complete",
+        x.x, x.y, x.z, theta[c]
+    )))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -110,6 +144,17 @@ mod tests {
             .map(|i| Vector3::new(i as f64 + 0.5, 0.0, 0.0))
             .collect();
         (owner, neighbour, centres)
+    }
+
+    #[test]
+    fn bounds_name_the_cell() {
+        let c = vec![Vector3::zeros(); 3];
+        assert!(check_bounds(&[0.1, 0.7, 0.2], 0.6, false, &c).is_ok());
+        let e = check_bounds(&[0.1, 0.7, 0.2], 0.6, true, &c).unwrap_err();
+        assert!(e.to_string().contains("cell 1 "), "{e}");
+        let e = check_bounds(&[0.1, -0.1, 0.2], 0.6, false, &c).unwrap_err();
+        assert!(e.to_string().contains("cell 1 "), "{e}");
+        assert!(check_bounds(&[f64::NAN], 0.6, false, &c).is_err());
     }
 
     #[test]

@@ -7,6 +7,7 @@ use crate::foam::{self, Dict, FoamError, FoamFile, FoamResult, Item};
 
 use super::injection::InjectorState;
 use super::motion::Fates;
+use super::packing::PassesState;
 use super::parcels::Parcels;
 use super::random::Rand48;
 use super::settings::PatchInteraction;
@@ -178,12 +179,14 @@ pub fn read_output_properties(
     Ok(true)
 }
 
-/// The body of [`STATE_FILE`]: the random stream's raw state and each injector's delayed volume.
+/// The body of [`STATE_FILE`]: the random stream's raw state, each injector's delayed volume and,
+/// with MPPIC passes, what they carry between steps ([`PassesState`]).
 pub fn state_file(
     cloud: &str,
     time_name: &str,
     rng: &Rand48,
     injectors: &[InjectorState],
+    passes: Option<&PassesState>,
 ) -> FoamResult<FoamFile> {
     let mut text = format!("randomState {};\ninjectors\n{{\n", rng.state());
     for inj in injectors {
@@ -194,6 +197,23 @@ pub fn state_file(
         ));
     }
     text.push_str("}\n");
+    if let Some(ps) = passes {
+        if let Some((cached, x)) = ps.gauss {
+            text.push_str(&format!(
+                "gaussSampler {{ cached {}; value {}; }}\n",
+                if cached { "true" } else { "false" },
+                num(x)
+            ));
+        }
+        if let Some(a) = &ps.alpha_old {
+            let values: Vec<String> = a.iter().map(|&x| num(x)).collect();
+            text.push_str(&format!(
+                "implicitAlphaOld {}({});\n",
+                a.len(),
+                values.join(" ")
+            ));
+        }
+    }
     let mut f = FoamFile::new(
         "dictionary",
         STATE_FILE,
@@ -203,13 +223,21 @@ pub fn state_file(
     Ok(f)
 }
 
-/// Reads [`STATE_FILE`] from a start time: the random stream to continue with (`None` if absent) and
-/// the injectors' delayed volumes.
+/// What [`STATE_FILE`] restores besides the injectors' delayed volumes.
+pub struct CloudRestart {
+    /// The random stream to continue with.
+    pub rng: Rand48,
+    /// The MPPIC passes' state (parts absent from the file are `None`).
+    pub passes: PassesState,
+}
+
+/// Reads [`STATE_FILE`] from a start time (`None` if absent) and sets the injectors' delayed
+/// volumes.
 pub fn read_state_file(
     time_dir: &Path,
     cloud: &str,
     injectors: &mut [InjectorState],
-) -> FoamResult<Option<Rand48>> {
+) -> FoamResult<Option<CloudRestart>> {
     let path = time_dir.join(format!("uniform/lagrangian/{cloud}/{STATE_FILE}"));
     if !path.exists() {
         return Ok(None);
@@ -223,7 +251,23 @@ pub fn read_state_file(
             }
         }
     }
-    Ok(Some(Rand48::from_state(state as u64)))
+    let mut passes = PassesState::default();
+    if let Some(g) = f.body.opt_dict("gaussSampler")? {
+        passes.gauss = Some((g.switch_or("cached", true)?, g.scalar_or("value", 0.0)?));
+    }
+    if let Some(e) = f.body.get("implicitAlphaOld") {
+        let list = e.stream()?.iter().find_map(Item::as_list).ok_or_else(|| {
+            FoamError::at(&e.pos, "'implicitAlphaOld': expected a list of scalars")
+        })?;
+        let values = list.to_scalars().ok_or_else(|| {
+            FoamError::at(&e.pos, "'implicitAlphaOld': expected a list of scalars")
+        })?;
+        passes.alpha_old = Some(values);
+    }
+    Ok(Some(CloudRestart {
+        rng: Rand48::from_state(state as u64),
+        passes,
+    }))
 }
 
 /// Scratch space of [`cloud_info`], reused across steps.

@@ -430,7 +430,45 @@ pub struct CorrectionPasses {
     pub last_implicit: Option<ImplicitFields>,
 }
 
+/// What the correction passes carry from one step to the next beyond the parcels and the cloud's
+/// stream, for coarsefoam's state file (v1912 writes neither: its restart starts the sampler empty
+/// and the implicit model's old volume fraction from the parcels read).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PassesState {
+    /// The Gaussian sampler of stochastic isotropy: a held second sample, and its value.
+    pub gauss: Option<(bool, f64)>,
+    /// The implicit packing model's old volume fraction, per cell.
+    pub alpha_old: Option<Vec<f64>>,
+}
+
 impl CorrectionPasses {
+    /// The state to write for an exact restart.
+    pub fn state(&self) -> PassesState {
+        PassesState {
+            gauss: Some(self.gauss.state()),
+            alpha_old: self.implicit.as_ref().map(|m| m.alpha_old.clone()),
+        }
+    }
+
+    /// Continues from a written [`PassesState`] (what it does not hold stays as at a fresh start).
+    /// An old volume fraction of another length than the mesh's cells is refused.
+    pub fn restore(&mut self, s: PassesState) -> FoamResult<()> {
+        if let Some((cached, x)) = s.gauss {
+            self.gauss = GaussSampler::from_state(cached, x);
+        }
+        if let (Some(m), Some(a)) = (self.implicit.as_mut(), s.alpha_old) {
+            if a.len() != m.alpha_old.len() {
+                return Err(FoamError::msg(format!(
+                    "implicitAlphaOld: {} values for {} cells",
+                    a.len(),
+                    m.alpha_old.len()
+                )));
+            }
+            m.alpha_old = a;
+        }
+        Ok(())
+    }
+
     /// Prepares the passes of `settings` for cloud `cloud` of `case`: `parcels` are those read at
     /// the start (v1912 starts the implicit model's old volume fraction from them), `g` (m/s^2) the
     /// case's gravity. Reads fvSchemes and fvSolution if the implicit packing model is selected.

@@ -355,7 +355,14 @@ impl<'a, 't, 'm> Cloud<'a, 't, 'm> {
             &out,
             &ascii,
         )?;
-        let state = super::output::state_file(cloud_name, name, &self.rng, &self.injectors)?;
+        let passes = self.mppic.as_ref().map(|m| m.passes.state());
+        let state = super::output::state_file(
+            cloud_name,
+            name,
+            &self.rng,
+            &self.injectors,
+            passes.as_ref(),
+        )?;
         write_file(
             &td.path(&format!(
                 "uniform/lagrangian/{cloud_name}/{}",

@@ -5,6 +5,7 @@
 // the same face or cell number; explicit indices keep them in step and readable.
 #![allow(clippy::needless_range_loop)]
 
+mod restart;
 pub mod settings;
 pub mod turbulence;
 
@@ -84,6 +85,9 @@ pub struct Flow {
     alpha_old: Vec<f64>,
     /// The level before `alpha_old` (used by `backward`).
     alpha_old_old: Vec<f64>,
+    /// `alpha_old` came from a restart's state file ([`Flow::read_restart_state`]): the first
+    /// step's rotation makes it the old-old level.
+    alpha_old_restored: bool,
     /// Gravity (m/s^2); enters the DPMFoam form through the face-force flux.
     pub g: V3,
     solution: FvSolution,
@@ -492,6 +496,7 @@ impl Flow {
             nu: carrier.nu,
             alpha_old: alpha.internal.clone(),
             alpha_old_old: alpha.internal.clone(),
+            alpha_old_restored: false,
             alpha,
             g,
             solution,
@@ -564,7 +569,7 @@ impl Flow {
     /// replaced (before the first step both are the start value; its weight is then zero).
     fn rotate_alpha_old_old(&mut self) {
         if three_level(self.schemes.ddt_alpha) || three_level(self.schemes.ddt_u) {
-            if self.step_index == 0 {
+            if self.step_index == 0 && !self.alpha_old_restored {
                 self.alpha_old_old.clone_from(&self.alpha.internal);
             } else {
                 self.alpha_old_old.clone_from(&self.alpha_old);

@@ -189,11 +189,60 @@ fn upper_triangular_errors(mesh: &PolyMesh, cf: &super::polymesh::CompactLists) 
     bad.iter().filter(|b| **b).count()
 }
 
-fn is_coupled(kind: &str) -> bool {
+/// Whether a patch of type `kind` is coupled (cyclic, processor): checkMesh leaves it out of the
+/// boundary checks, and a `localInteraction` list need not name it.
+pub fn is_coupled(kind: &str) -> bool {
     matches!(
         kind,
         "cyclic" | "cyclicAMI" | "cyclicACMI" | "cyclicSlip" | "processor" | "processorCyclic"
     )
+}
+
+/// Face pyramids: the owner's apex must be behind face `f`, the neighbour's in front. Returns the
+/// cell whose pyramid on `f` is inverted (the owner's first), if any.
+fn inverted_pyramid(mesh: &PolyMesh, geom: &Geometry, f: usize) -> Option<usize> {
+    let s = geom.face_areas[f];
+    let fc = geom.face_centres[f];
+    let own = mesh.owner[f];
+    if s.dot(&(fc - geom.cell_centres[own])) / 3.0 < -SMALL {
+        return Some(own);
+    }
+    let nei = *mesh.neighbour.get(f)?;
+    (s.dot(&(geom.cell_centres[nei] - fc)) / 3.0 < -SMALL).then_some(nei)
+}
+
+/// Refuses a mesh that checkMesh fails as inverted before a run takes a step: a cell of zero or
+/// negative volume ("Zero or negative cell volume detected"), or a face whose pyramid on a cell is
+/// inverted ("Error in face pyramids: N faces are incorrectly oriented"). The error names the first
+/// such cell, its centre, and how many cells or faces fail.
+pub fn refuse_inverted(mesh: &PolyMesh, geom: &Geometry) -> Result<(), String> {
+    let bad_cells: Vec<usize> = (0..mesh.n_cells())
+        .filter(|&c| !(geom.cell_volumes[c] >= VSMALL))
+        .collect();
+    if let Some(&c) = bad_cells.first() {
+        return Err(format!(
+            "cell {c} (centre {}) has volume {}: {} cell(s) of zero or negative volume (checkMesh: \
+             \"***Zero or negative cell volume detected\"); an inverted mesh is refused before the \
+             first step",
+            fmt_v(&geom.cell_centres[c]),
+            fmt_g(geom.cell_volumes[c]),
+            bad_cells.len()
+        ));
+    }
+    let bad_faces: Vec<(usize, usize)> = (0..mesh.n_faces())
+        .filter_map(|f| inverted_pyramid(mesh, geom, f).map(|c| (f, c)))
+        .collect();
+    if let Some(&(f, c)) = bad_faces.first() {
+        return Err(format!(
+            "cell {c} (centre {}): the pyramid of face {f} is inverted, {} face(s) in all \
+             (checkMesh: \"***Error in face pyramids: {} faces are incorrectly oriented\"); an \
+             inverted mesh is refused before the first step",
+            fmt_v(&geom.cell_centres[c]),
+            bad_faces.len(),
+            bad_faces.len()
+        ));
+    }
+    Ok(())
 }
 
 /// Runs the checks on `mesh` with its geometry.
@@ -434,21 +483,9 @@ pub fn check(mesh: &PolyMesh, geom: &Geometry) -> CheckReport {
         n_failed += 1;
     }
 
-    // Face pyramids: the owner's apex must be behind the face, the neighbour's in front.
-    let mut n_bad_pyramids = 0;
-    for f in 0..nf {
-        let s = geom.face_areas[f];
-        let fc = geom.face_centres[f];
-        let own_vol = s.dot(&(fc - geom.cell_centres[mesh.owner[f]])) / 3.0;
-        let mut bad = own_vol < -SMALL;
-        if f < ni {
-            let nei_vol = s.dot(&(geom.cell_centres[mesh.neighbour[f]] - fc)) / 3.0;
-            bad |= nei_vol < -SMALL;
-        }
-        if bad {
-            n_bad_pyramids += 1;
-        }
-    }
+    let n_bad_pyramids = (0..nf)
+        .filter(|&f| inverted_pyramid(mesh, geom, f).is_some())
+        .count();
     if n_bad_pyramids > 0 {
         n_failed += 1;
     }
@@ -821,5 +858,12 @@ mod tests {
         assert!(!r.ok());
         assert!(r.min_volume < 0.0);
         assert!(r.to_string().contains("Failed"));
+        let e = refuse_inverted(&m, &g).unwrap_err();
+        assert!(
+            e.starts_with("cell 0 ") && e.contains("negative volume"),
+            "{e}"
+        );
+        let ok = box_mesh([2, 1, 1], [1.0, 1.0, 1.0]);
+        assert!(refuse_inverted(&ok, &Geometry::new(&ok)).is_ok());
     }
 }

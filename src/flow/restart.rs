@@ -1,0 +1,83 @@
+//! What the carrier carries between steps beyond the fields v1912 writes (U, p, phi and the old
+//! levels `U_0`, `phi_0`, `ddt0(...)`): the continuous-phase fraction's old level, which `backward`
+//! and Crank-Nicolson read through `alpha_old_old` at the step after a restart. Written by the
+//! default mode into `uniform/coarsefoamCarrierState` (MPPICFoam does not read it; v1912 starts
+//! that level from the start value again) so that a restart continues the run exactly.
+
+use std::path::Path;
+
+use super::{Flow, three_level};
+use crate::case::TimeDir;
+use crate::foam::write::{Format, WriteOptions, fmt_scalar, write_file};
+use crate::foam::{self, FoamError, FoamFile, FoamResult, Item};
+
+/// The file's name under `<time>/uniform/`.
+pub const STATE_FILE: &str = "coarsefoamCarrierState";
+
+impl Flow {
+    /// Whether the carrier has state of its own to write (a three-level ddt scheme).
+    fn has_restart_state(&self) -> bool {
+        three_level(self.schemes.ddt_alpha) || three_level(self.schemes.ddt_u)
+    }
+
+    /// Writes [`STATE_FILE`] into `td` (nothing with two-level ddt schemes).
+    pub fn write_restart_state(&self, td: &TimeDir, time_name: &str) -> FoamResult<()> {
+        if !self.has_restart_state() {
+            return Ok(());
+        }
+        let mut text = format!("alphaOld {}(", self.alpha_old.len());
+        for (i, &x) in self.alpha_old.iter().enumerate() {
+            if i > 0 {
+                text.push(' ');
+            }
+            fmt_scalar(x, 0, &mut text);
+        }
+        text.push_str(");\n");
+        let mut f = FoamFile::new(
+            "dictionary",
+            STATE_FILE,
+            Some(&format!("{time_name}/uniform")),
+        );
+        f.body = foam::parse_str(&text, None)?.body;
+        let opts = WriteOptions {
+            format: Format::Ascii,
+            precision: 0,
+            compress: false,
+        };
+        write_file(&td.path(&format!("uniform/{STATE_FILE}"))?, &f, &opts)?;
+        Ok(())
+    }
+
+    /// Reads [`STATE_FILE`] from a start directory, if there, after the start-up `set_alpha_c`:
+    /// alpha_c's old level becomes the written one, and the first step's rotation keeps it as the
+    /// old-old level (instead of the start value).
+    pub fn read_restart_state(&mut self, start_dir: &Path) -> FoamResult<()> {
+        let path = start_dir.join(format!("uniform/{STATE_FILE}"));
+        if !self.has_restart_state() || !path.is_file() {
+            return Ok(());
+        }
+        let f = foam::read_file(&path)?;
+        let e = f
+            .body
+            .get("alphaOld")
+            .ok_or_else(|| FoamError::file(&path, "keyword 'alphaOld' is missing"))?;
+        let values = e
+            .stream()?
+            .iter()
+            .find_map(Item::as_list)
+            .and_then(|l| l.to_scalars())
+            .filter(|v| v.len() == self.alpha_old.len())
+            .ok_or_else(|| {
+                FoamError::at(
+                    &e.pos,
+                    format!(
+                        "'alphaOld': expected a list of {} scalars (one per cell)",
+                        self.alpha_old.len()
+                    ),
+                )
+            })?;
+        self.alpha_old = values;
+        self.alpha_old_restored = true;
+        Ok(())
+    }
+}
