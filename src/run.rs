@@ -65,7 +65,8 @@ fn read_g(case: &Path) -> FoamResult<Vector3<f64>> {
         // MPPICFoam stops too: `cannot find file "<case>/constant/g"`.
         return Err(FoamError::file(
             &path,
-            "cannot find file: a case with a cloud needs gravity, a uniformDimensionedVectorField              with `dimensions [0 1 -2 0 0 0 0]; value (0 -9.81 0);` (`value (0 0 0)` for none)",
+            "cannot find file: a case with a cloud needs gravity, a uniformDimensionedVectorField \
+             with `dimensions [0 1 -2 0 0 0 0]; value (0 -9.81 0);` (`value (0 0 0)` for none)",
         ));
     }
     let f = foam::read_file(&path)?;

@@ -217,7 +217,7 @@ fn inverted_pyramid(mesh: &PolyMesh, geom: &Geometry, f: usize) -> Option<usize>
 /// such cell, its centre, and how many cells or faces fail.
 pub fn refuse_inverted(mesh: &PolyMesh, geom: &Geometry) -> Result<(), String> {
     let bad_cells: Vec<usize> = (0..mesh.n_cells())
-        .filter(|&c| !(geom.cell_volumes[c] >= VSMALL))
+        .filter(|&c| geom.cell_volumes[c] < VSMALL || geom.cell_volumes[c].is_nan())
         .collect();
     if let Some(&c) = bad_cells.first() {
         return Err(format!(
