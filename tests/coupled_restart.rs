@@ -11,16 +11,19 @@ use coarsefoam::compare::compare_field;
 use coarsefoam::foam;
 
 /// The column tutorial in `dir` as tests/coupled_mppicfoam.rs prepares it (no packing models,
-/// tight solver tolerances, written every step at 17 digits), run by MPPICFoam to 2 steps, then
-/// set to continue to 4 steps from the latest time.
-fn column_two_steps(dir: &Path) {
+/// unless `models`: then the tutorial's implicit packing and stochastic isotropy; tight solver
+/// tolerances, written every step at 17 digits), run by MPPICFoam to 2 steps, then set to continue
+/// to 4 steps from the latest time.
+fn column_two_steps(dir: &Path, models: bool) {
     let src = common::tutorials().join("lagrangian/MPPICFoam/column");
     common::copy_tree(&src, dir);
+    let cloud_edit = if models {
+        r"s|//gravity;|gravity;|"
+    } else {
+        r"s|//gravity;|gravity;|; s/^( *)(packing|damping|isotropy)Model .*/\1\2Model none;/"
+    };
     let edits = [
-        (
-            "constant/kinematicCloudProperties",
-            r"s|//gravity;|gravity;|; s/^( *)(packing|damping|isotropy)Model .*/\1\2Model none;/",
-        ),
+        ("constant/kinematicCloudProperties", cloud_edit),
         (
             "system/fvSolution",
             r"s/^([[:space:]]*)tolerance[[:space:]]+[^;]+;/\1tolerance 1e-12;/; s/^([[:space:]]*)relTol[[:space:]]+[^;]+;/\1relTol 0;/",
@@ -81,7 +84,7 @@ fn coupled_restart_continues_as_mppicfoam_does() {
     let base = common::scratch("coupled_restart");
     let of = base.join("openfoam");
     let cf = base.join("coarsefoam");
-    column_two_steps(&of);
+    column_two_steps(&of, false);
     common::copy_tree(&of, &cf);
     common::foam_run_ok(&of, "MPPICFoam > log.MPPICFoam 2>&1");
     let log_cf = common::coarsefoam_ok(&["run", "--compat", "v1912"], &cf);
@@ -128,5 +131,38 @@ fn coupled_restart_continues_as_mppicfoam_does() {
             let rel = d.max_internal_rel.max(d.max_boundary_rel);
             assert!(rel <= 1e-9 || rel * d.scale <= 1e-11, "{t} {name}: {rel}");
         }
+    }
+}
+
+/// With the tutorial's sub-models (implicit packing, stochastic isotropy): v1912 restarts its
+/// random stream at the seed, its Gauss sampler empty and the implicit model's old volume fraction
+/// from the parcels read, and `--compat v1912` does the same, so the two restarts agree to the
+/// parity suites' tolerances (tests/coupled_mppicfoam.rs) for the carrier and the parcels.
+#[test]
+fn tutorial_models_restart_equals_mppicfoam_restart() {
+    let base = common::scratch("coupled_restart_models");
+    let of = base.join("openfoam");
+    let cf = base.join("coarsefoam");
+    column_two_steps(&of, true);
+    common::copy_tree(&of, &cf);
+    common::foam_run_ok(&of, "MPPICFoam > log.MPPICFoam 2>&1");
+    common::coarsefoam_ok(&["run", "--compat", "v1912"], &cf);
+    for t in ["0.0006", "0.0008"] {
+        for name in ["U.air", "p"] {
+            let d = compare_field(&of, &cf, t, name).expect("fields compare");
+            let rel = d.max_internal_rel.max(d.max_boundary_rel);
+            eprintln!("{t} {name}: {rel:e}");
+            assert!(rel <= 1e-6 || rel * d.scale <= 1e-11, "{t} {name}: {rel}");
+        }
+        let c = coarsefoam::compare::compare_cloud(&of, &cf, "kinematicCloud", t)
+            .expect("clouds compare");
+        eprintln!("{t} parcels: dx {:e} du {:e}", c.max_dx_rel, c.max_du_rel);
+        assert_eq!((c.n_a, c.matched), (c.n_b, c.n_b), "{t}: parcels");
+        assert!(
+            c.max_dx_rel <= 1e-9 && c.max_du_rel <= 1e-6,
+            "{t}: parcels dx {} du {}",
+            c.max_dx_rel,
+            c.max_du_rel
+        );
     }
 }
