@@ -10,7 +10,9 @@
 
 use std::time::Instant;
 
-use coarsefoam::coarse::{ClassSmoother, DiffusionSmoother, implicit_steps_for_peak};
+use coarsefoam::coarse::{
+    ClassFields, ClassSmoother, DiffusionSmoother, bin_of, class_bandwidth, implicit_steps_for_peak,
+};
 use coarsefoam::field::FvMesh;
 use coarsefoam::mesh::Geometry;
 use coarsefoam::mesh::boxmesh::box_mesh;
@@ -100,10 +102,13 @@ fn main() {
     }
     row("10^4 beads (tank)", &tank, &many, b);
 
-    let mut classes = ClassSmoother::new(&tank);
+    let mut classes = ClassFields::new(tank.n_cells, 1);
+    let mut smoother = ClassSmoother::new(&tank);
     let mut r = stream(0x2545_F491_4F6C_DD1D);
     for d in [0.002, 0.008, 0.020] {
-        let dep = classes.class_mut(3.0 * d);
+        let bin = bin_of(3.0 * d);
+        let i = classes.index(bin, class_bandwidth(bin));
+        let dep = classes.field_mut(i, 0);
         for _ in 0..3000 {
             let c = (r() * tank.n_cells as f64) as usize % tank.n_cells;
             dep[c] += std::f64::consts::PI / 6.0 * d * d * d / tank.v[c];
@@ -112,23 +117,21 @@ fn main() {
     let mut out = vec![0.0; tank.n_cells];
     let onepass = best_of(3, || {
         for _ in 0..5 {
-            classes.smooth_into(&mut out);
+            smoother.smooth_into(&classes, 0, &mut out);
         }
     });
     let each = best_of(3, || {
         for _ in 0..5 {
-            classes.smooth_each_into(&mut out);
+            smoother.smooth_each_into(&classes, 0, &mut out);
         }
     });
     println!(
         "{:<28} {:>8} cells  one pass {onepass:>8.4}  one pass per class {each:>8.4}  s/step  ({} sub-steps, classes b = {:?} m)",
         "2/8/20 mm mix (tank)",
         tank.n_cells,
-        classes.substeps(),
-        classes
-            .bandwidths()
-            .iter()
-            .map(|b| (b * 1e4).round() / 1e4)
+        smoother.substeps(&classes),
+        (0..classes.len())
+            .map(|i| (classes.bandwidth(i) * 1e4).round() / 1e4)
             .collect::<Vec<_>>()
     );
 }

@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 
 use crate::case::{Control, TimeDir, list_times, time_name};
 use crate::cloud::coupled_output::{derived_scalar, write_cumulative_cont_err, write_sources};
-use crate::cloud::coupling::{CarrierSource, SourceTerms, Sources};
+use crate::cloud::coupling::{CarrierSource, SourceTerms};
 use crate::cloud::evolve::{CarrierField, CarrierState, ParcelForces};
 use crate::cloud::injection::{InjectorState, Located, PatchTriangles, split_face};
 use crate::cloud::interpolation::{TetTris, VolPointInterpolation};
@@ -15,7 +15,7 @@ use crate::cloud::motion::{Fates, Motion};
 use crate::cloud::parcels::Parcels;
 use crate::cloud::random::Rand48;
 use crate::cloud::settings::{CloudSettings, Force, Interpolation};
-use crate::cloud::state::{Cloud, Mppic, cell_theta};
+use crate::cloud::state::{Cloud, Mppic};
 use crate::cloud::track::Tracker;
 use crate::compat::{Mode, Quirks};
 use crate::foam::write::{Format, WriteOptions, write_file};
@@ -311,17 +311,18 @@ fn check_force_fields(
     Ok(())
 }
 
-/// CoarseMP-PIC's smoother of theta, where the scene found particles as large as cells and the
-/// carrier is solved; none in `--compat v1912` (MPPICFoam has no smoothing: it clips alpha_c at
-/// 1 - alphaMax). Says what it decided.
+/// CoarseMP-PIC's smoothing of the cloud (per size class), where the scene found particles as
+/// large as cells and the carrier is solved; none in `--compat v1912` (MPPICFoam has no
+/// smoothing: it clips alpha_c at 1 - alphaMax). Says what it decided.
 fn coarse_smoother(
     scene: &Scene,
     settings: &CloudSettings,
     fv: &crate::field::FvMesh,
+    min_cell: f64,
     carrier_solved: bool,
     opts: &RunOptions,
     say: &dyn Fn(&str),
-) -> FoamResult<Option<crate::coarse::DiffusionSmoother>> {
+) -> FoamResult<Option<crate::coarse::SizeSmoother>> {
     if scene.coarse_graining.is_err() || !carrier_solved {
         return Ok(None);
     }
@@ -329,60 +330,17 @@ fn coarse_smoother(
         say("Coarse graining: off in --compat v1912 (MPPICFoam clips alpha_c at 1 - alphaMax)");
         return Ok(None);
     }
-    let d_max = scene.d_max;
-    let b = settings.coarse.bandwidth_for(d_max);
-    let s = crate::coarse::DiffusionSmoother::automatic(fv, b, settings.coarse.steps)
-        .map_err(|e| FoamError::msg(format!("{}Properties: coarseGraining: {e}", settings.name)))?;
-    say(&format!(
-        "Coarse graining: diffusion of theta{}, bandwidth {b} m ({:.3} d_max), {}",
-        if settings.coarse.smooth_sources {
-            " and the momentum source"
-        } else {
-            ""
-        },
-        b / d_max,
-        s.describe()
-    ));
+    let every_size = settings.coarse.method == crate::coarse::Method::Diffusion;
+    let fail = |e: crate::coarse::SmoothingError| {
+        FoamError::msg(format!("{}Properties: coarseGraining: {e}", settings.name))
+    };
+    let s =
+        crate::coarse::SizeSmoother::new(fv, &settings.coarse, scene.d_max, min_cell, every_size)
+            .map_err(fail)?;
+    for line in s.report(fv, scene.d_max, min_cell).map_err(fail)? {
+        say(&line);
+    }
     Ok(Some(s))
-}
-
-/// Smooths theta in place if there is a smoother.
-fn smooth_theta(
-    smoother: Option<&mut crate::coarse::DiffusionSmoother>,
-    theta: &mut [f64],
-) -> FoamResult<()> {
-    match smoother {
-        Some(s) => s
-            .smooth(theta)
-            .map_err(|e| FoamError::msg(format!("coarse graining: {e}"))),
-        None => Ok(()),
-    }
-}
-
-/// Smooths the cloud's momentum source (per unit volume: UTrans/V, UCoeff/V) if there is a
-/// smoother; the totals are kept to the smoother's tolerance.
-fn smooth_sources(
-    smoother: Option<&mut crate::coarse::DiffusionSmoother>,
-    sources: &mut Sources,
-    volumes: &[f64],
-) -> FoamResult<()> {
-    let Some(s) = smoother else { return Ok(()) };
-    let fail = |e: crate::coarse::SmoothingError| FoamError::msg(format!("coarse graining: {e}"));
-    for (u, v) in sources.u_trans.iter_mut().zip(volumes) {
-        *u /= *v;
-    }
-    s.smooth_vector(&mut sources.u_trans).map_err(fail)?;
-    for (u, v) in sources.u_trans.iter_mut().zip(volumes) {
-        *u *= *v;
-    }
-    for (c, v) in sources.u_coeff.iter_mut().zip(volumes) {
-        *c /= *v;
-    }
-    s.smooth(&mut sources.u_coeff).map_err(fail)?;
-    for (c, v) in sources.u_coeff.iter_mut().zip(volumes) {
-        *c *= *v;
-    }
-    Ok(())
 }
 
 /// Runs a case. Prints the scene and a per-write log line unless quiet.
@@ -638,11 +596,11 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mut theta = vec![0.0; mesh.n_cells()];
     let mut alpha_c = vec![1.0; mesh.n_cells()];
     let mut carrier_src = CarrierSource::default();
-    let mut smoother = coarse_smoother(&scene, &settings, &fv, flow.is_some(), opts, &say)?;
+    cloud.coarse = coarse_smoother(&scene, &settings, &fv, min_cell, flow.is_some(), opts, &say)?;
     if let Some(f) = flow.as_mut() {
         // createFields: alpha_c from the start cloud; it is the old value of the first step.
-        cell_theta(&cloud.parcels, None, &geom.cell_volumes, &mut theta);
-        smooth_theta(smoother.as_mut(), &mut theta)?;
+        let all: Vec<usize> = (0..cloud.parcels.len()).collect();
+        cloud.volume_fraction(Some(&all), &geom.cell_volumes, &mut theta)?;
         alpha_from_theta(&theta, alpha_min, &mut alpha_c);
         f.set_alpha_c(&fv, &alpha_c);
     }
@@ -675,13 +633,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             // The default mode's first ddt(alpha_c) sees the parcels' motion, not the start bed
             // appearing: alpha_c's old value includes the bed where it is injected.
             start_bed.splice(0..0, 0..n_old);
-            cell_theta(
-                &cloud.parcels,
-                Some(&start_bed),
-                &geom.cell_volumes,
-                &mut theta,
-            );
-            smooth_theta(smoother.as_mut(), &mut theta)?;
+            cloud.volume_fraction(Some(&start_bed), &geom.cell_volumes, &mut theta)?;
             alpha_from_theta(&theta, alpha_min, &mut alpha_c);
             f.set_alpha_c(&fv, &alpha_c);
         }
@@ -750,9 +702,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
         if let Some(f) = flow.as_mut() {
             // DPMFoam after evolve: alpha_c from the cloud, the cloud's source split, PIMPLE.
-            cloud.theta(&geom.cell_volumes, &mut theta);
-            if smoother.is_some() {
-                smooth_theta(smoother.as_mut(), &mut theta)?;
+            cloud.volume_fraction(None, &geom.cell_volumes, &mut theta)?;
+            if let Some(c) = cloud.coarse.as_mut() {
+                c.take_class_news().iter().for_each(|l| say(l));
                 // The cloud summary above gives the PCM (unsmoothed) extreme, as MPPICFoam does; this
                 // is what the fluid sees.
                 let max = theta.iter().copied().fold(0.0, f64::max);
@@ -774,9 +726,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             }
             alpha_from_theta(&theta, alpha_min, &mut alpha_c);
             f.set_alpha_c(&fv, &alpha_c);
-            if settings.coarse.smooth_sources {
-                smooth_sources(smoother.as_mut(), &mut cloud.sources, &fv.v)?;
-            }
+            cloud.smooth_sources(&fv.v)?;
             f.cloud_source = match source_terms {
                 Some(st) => {
                     cloud.sources.carrier_source(

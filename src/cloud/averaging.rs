@@ -144,6 +144,9 @@ pub struct AveragingMesh<'m> {
     cell_volumes: Vec<f64>,
     /// `dual`: dual volume per point (m^3).
     dual_volumes: Vec<f64>,
+    /// `dual`: (point, cell, volume of the cell's tets having the point on their face triangle),
+    /// by cell then point: a point's dual volume is the sum of its entries.
+    point_cells: Vec<(u32, u32, f64)>,
     /// `moment`: inverse second-moment tensor per cell.
     transform: Vec<Matrix3<f64>>,
     /// `moment`: half the cube root of the cell volume (m).
@@ -252,6 +255,7 @@ impl<'m> AveragingMesh<'m> {
             cell_centres: cc.clone(),
             cell_volumes: geom.cell_volumes.clone(),
             dual_volumes: Vec::new(),
+            point_cells: Vec::new(),
             transform: Vec::new(),
             scale: Vec::new(),
             weights: Vec::new(),
@@ -261,13 +265,23 @@ impl<'m> AveragingMesh<'m> {
         match kind {
             AveragingKind::Dual => {
                 let mut vd = vec![0.0; mesh.n_points()];
+                let mut own: Vec<(u32, f64)> = Vec::new();
                 for (c, x) in cc.iter().enumerate() {
+                    own.clear();
                     for t in cell_tets(mesh, &cf, c) {
                         let tri = out.tris.tri(c, t.face, t.tet_pt);
                         let p = |k: usize| &mesh.points[tri[k]];
                         let v = tet_volume(x, p(0), p(1), p(2));
                         for k in tri {
                             vd[k] += v;
+                            own.push((k as u32, v));
+                        }
+                    }
+                    own.sort_by_key(|e| e.0);
+                    for (k, v) in own.iter().copied() {
+                        match out.point_cells.last_mut() {
+                            Some(last) if last.0 == k && last.1 == c as u32 => last.2 += v,
+                            _ => out.point_cells.push((k, c as u32, v)),
                         }
                     }
                 }
@@ -488,6 +502,47 @@ impl<T: FieldValue> Average<T> {
             kind: self.kind,
             f: [f(0), f(1), f(2), f(3)],
         }
+    }
+
+    /// Replaces the average by the cell field `cells` (e.g. a smoothed volume fraction): `basic`
+    /// takes the cell values (and their gradient), `dual` the cell values and at each point the
+    /// mean of the cells around it weighted by their share of its dual volume. `moment` has no
+    /// such form: an error.
+    pub fn set_from_cells(&mut self, am: &AveragingMesh, cells: &[T]) -> Result<(), String> {
+        if cells.len() != self.fields[0].len() {
+            return Err(format!(
+                "{} cell values for an average of {} cells",
+                cells.len(),
+                self.fields[0].len()
+            ));
+        }
+        match self.kind {
+            AveragingKind::Basic => {
+                self.fields[0].copy_from_slice(cells);
+                self.update_grad(am);
+            }
+            AveragingKind::Dual => {
+                self.fields[0].copy_from_slice(cells);
+                let pts = &mut self.fields[1];
+                pts.fill(T::zero());
+                for &(k, c, v) in &am.point_cells {
+                    pts[k as usize] += cells[c as usize] * v;
+                }
+                for (x, &vd) in pts.iter_mut().zip(&am.dual_volumes) {
+                    if vd > 0.0 {
+                        *x = x.div_scalar(vd);
+                    }
+                }
+            }
+            AveragingKind::Moment => {
+                return Err(
+                    "averagingMethod moment cannot take a smoothed volume fraction; accepted with \
+                     coarse graining: basic, dual"
+                        .into(),
+                );
+            }
+        }
+        Ok(())
     }
 
     /// Finishes the deposits (`average()`): `basic` recomputes its gradient; the others have nothing

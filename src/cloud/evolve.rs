@@ -10,6 +10,7 @@
 //! thread count. With `cellValueSourceCorrection on` a parcel reads the exchange of the parcels
 //! moved before it, so that case moves the parcels one after the other, as v1912 does.
 
+use crate::coarse::SizeSmoother;
 use crate::foam::FoamResult;
 
 pub use super::carrier::{CarrierField, CarrierState, Contribution, ParcelForces};
@@ -56,13 +57,24 @@ pub fn gather(
     order: Option<&[usize]>,
     sources: &mut Sources,
 ) {
+    gather_with(scratch, n_parcels, order, &mut |c| {
+        sources.u_trans[c.cell as usize] += c.u_trans;
+        sources.u_coeff[c.cell as usize] += c.u_coeff;
+    });
+}
+
+/// [`gather`] with each contribution given to `add`, in the order `gather` adds them (coarse
+/// graining routes them into the parcel's size class).
+pub fn gather_with(
+    scratch: &mut EvolveScratch,
+    n_parcels: usize,
+    order: Option<&[usize]>,
+    add: &mut dyn FnMut(&Contribution),
+) {
     // Storage order with no injection moves (the default mode records none): the blocks already
     // hold the sub-steps parcel after parcel, in order, so they are added as they stand.
     if order.is_none() && scratch.blocks.iter().flatten().all(|c| c.pass == 1) {
-        for c in scratch.blocks.iter().flatten() {
-            sources.u_trans[c.cell as usize] += c.u_trans;
-            sources.u_coeff[c.cell as usize] += c.u_coeff;
-        }
+        scratch.blocks.iter().flatten().for_each(&mut *add);
         return;
     }
     scratch.flat.clear();
@@ -79,18 +91,17 @@ pub fn gather(
     }
     let flat = &scratch.flat;
     let offsets = &scratch.offsets;
-    let mut add = |i: usize, pass: u8| {
+    let mut add_parcel = |i: usize, pass: u8| {
         for c in &flat[offsets[i]..offsets[i + 1]] {
             if c.pass == pass {
-                sources.u_trans[c.cell as usize] += c.u_trans;
-                sources.u_coeff[c.cell as usize] += c.u_coeff;
+                add(c);
             }
         }
     };
     for pass in 0..2u8 {
         match order {
-            Some(o) => o.iter().for_each(|&i| add(i, pass)),
-            None => (0..n_parcels).for_each(|i| add(i, pass)),
+            Some(o) => o.iter().for_each(|&i| add_parcel(i, pass)),
+            None => (0..n_parcels).for_each(|i| add_parcel(i, pass)),
         }
     }
 }
@@ -117,6 +128,8 @@ pub struct CorrectionInput<'a, 't, 'm> {
     pub stats: &'a mut TrackStats,
     /// The motion's scratch.
     pub scratch: &'a mut MoveScratch,
+    /// The coarse graining, if any (the passes then read the smoothed volume fraction).
+    pub coarse: Option<&'a mut SizeSmoother>,
 }
 
 /// A correction pass: given the step's state after the linear track.
@@ -136,9 +149,10 @@ pub struct EvolveInput<'a> {
 }
 
 /// One cloud step after injection: resets the sources, moves every parcel with all forces
-/// (`tpLinearTrack`), gathers the momentum exchange into `sources` in a fixed order, removes the
-/// parcels that left, runs the MPPIC correction passes (`corrections`; none yet: this is where
-/// they go), then scales the sources by the relaxation coefficient `relax` (`scaleSources`).
+/// (`tpLinearTrack`), gathers the momentum exchange into `sources` in a fixed order (or, with
+/// `classes`, into each parcel's size class of the coarse graining; `sources` stays zero then),
+/// removes the parcels that left, runs the MPPIC correction passes (`corrections`), then scales the
+/// sources by the relaxation coefficient `relax` (`scaleSources`).
 #[allow(clippy::too_many_arguments)]
 pub fn evolve(
     motion: &mut Motion,
@@ -147,6 +161,7 @@ pub fn evolve(
     pf: &ParcelForces,
     relax: f64,
     sources: &mut Sources,
+    mut classes: Option<&mut SizeSmoother>,
     corrections: Option<&mut CorrectionHook>,
     keep: &mut Vec<bool>,
     fates: &mut Fates,
@@ -169,6 +184,11 @@ pub fn evolve(
             &mut scratch.moves,
         );
     } else {
+        // The classes of the parcels as they are moved (contributions name their storage index).
+        let route = pf.coupled && classes.as_ref().is_some_and(|c| c.smooths_sources());
+        if route && let Some(c) = classes.as_deref_mut() {
+            c.classify(&parcels.d);
+        }
         motion.move_all_forced(
             parcels,
             input.dt,
@@ -183,7 +203,12 @@ pub fn evolve(
         );
         if pf.coupled {
             // The order is of the parcels as they were moved (before leavers are removed).
-            gather(scratch, parcels.len(), input.order, sources);
+            match classes.as_deref_mut().filter(|_| route) {
+                Some(c) => gather_with(scratch, parcels.len(), input.order, &mut |x| {
+                    c.add_parcel_source(x.parcel as usize, x.cell as usize, x.u_trans, x.u_coeff)
+                }),
+                None => gather(scratch, parcels.len(), input.order, sources),
+            }
         }
     }
     check_finite(parcels)?;
@@ -202,6 +227,7 @@ pub fn evolve(
             fates,
             stats,
             scratch: &mut scratch.moves,
+            coarse: classes.as_deref_mut(),
         };
         hook(&mut ci)?;
         let CorrectionInput { parcels, keep, .. } = ci;
@@ -212,6 +238,9 @@ pub fn evolve(
     }
     if pf.coupled {
         sources.scale(relax);
+        if let Some(c) = classes.filter(|c| c.smooths_sources()) {
+            c.scale_sources(relax);
+        }
     }
     Ok(())
 }

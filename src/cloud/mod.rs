@@ -8,6 +8,7 @@ pub mod coupling;
 pub mod distribution;
 pub mod evolve;
 pub mod forces;
+pub mod fraction;
 pub mod injection;
 pub mod interpolation;
 pub mod motion;

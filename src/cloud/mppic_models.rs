@@ -311,6 +311,20 @@ impl Averages {
 
     /// `updateAverages`: recomputes every average from the parcels, in v1912's order.
     pub fn update(&mut self, am: &AveragingMesh, p: &Parcels) {
+        self.update_with(am, p, None)
+            .expect("no volume fraction given: nothing to refuse");
+    }
+
+    /// [`Averages::update`], with the volume-fraction average replaced by the cell field `volume`
+    /// if given (coarse graining's smoothed fraction) before the averages that read it (collision
+    /// frequency; the time scales and stresses computed from these averages). The Sauter radius
+    /// is still the ratio of the parcels' own deposits. Refused for `moment` averaging.
+    pub fn update_with(
+        &mut self,
+        am: &AveragingMesh,
+        p: &Parcels,
+        volume_cells: Option<&[f64]>,
+    ) -> Result<(), String> {
         let n = p.x.len();
         let sc = &mut self.scratch;
         sc.bary.clear();
@@ -354,7 +368,7 @@ impl Averages {
         // Each average receives its deposits in parcel order, whichever thread makes them, so the
         // sums are the same for any thread count. The radius weight reads nothing averaged: it is
         // deposited in the first sweep.
-        rayon::join(
+        let (set, ()) = rayon::join(
             || {
                 volume.reset();
                 rho.reset();
@@ -376,6 +390,7 @@ impl Averages {
                 radius.copy_from(volume);
                 weight.average(am);
                 radius.average_by(am, weight);
+                volume_cells.map_or(Ok(()), |c| volume.set_from_cells(am, c))
             },
             || {
                 u.reset();
@@ -385,6 +400,7 @@ impl Averages {
                 }
             },
         );
+        set?;
         u.average_by(am, mass);
 
         let (u, mass, volume, radius) = (&*u, &*mass, &*volume, &*radius);
@@ -418,6 +434,7 @@ impl Averages {
             },
         );
         sc.n_parcels = n;
+        Ok(())
     }
 
     /// The parcels' tracking states and tet triangles of the last [`Averages::update`], for

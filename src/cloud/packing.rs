@@ -37,6 +37,7 @@ use crate::fv::{fvc, fvm};
 use crate::linalg::{SolverControls, SolverPerformance};
 
 use super::averaging::AveragingMesh;
+use super::fraction::volume_fraction;
 use super::motion::{Fates, Motion, MoveScratch};
 use super::mppic::StressModel;
 use super::mppic_models::{
@@ -47,6 +48,7 @@ use super::mppic_models::{
 use super::parcels::Parcels;
 use super::random::Rand48;
 use super::track::TrackStats;
+use crate::coarse::SizeSmoother;
 
 /// The cell-based particle volume fraction v1912's packing model starts from (`theta`): per cell,
 /// the sum of n (pi/6) d^3 over its parcels (in parcel order), divided by the cell volume.
@@ -426,6 +428,8 @@ pub struct CorrectionPasses {
     implicit: Option<ImplicitPacking>,
     u_corr: Vec<Vector3<f64>>,
     order: Vec<usize>,
+    /// The smoothed volume fraction of the last averages' update (coarse graining).
+    smoothed: Vec<f64>,
     /// The implicit model's fields of the last step (`None` before the first, or without it).
     pub last_implicit: Option<ImplicitFields>,
 }
@@ -461,8 +465,29 @@ impl CorrectionPasses {
             implicit,
             u_corr: Vec::new(),
             order: Vec::new(),
+            smoothed: Vec::new(),
             last_implicit: None,
         })
+    }
+
+    /// Updates the averages from the parcels `p`; with coarse graining the volume fraction is the
+    /// smoothed one (kept in `self.smoothed` for the implicit model), not the parcels' deposits.
+    fn update_averages(
+        avg: &mut Averages,
+        smoothed: &mut Vec<f64>,
+        am: &AveragingMesh,
+        fv: &FvMesh,
+        p: &Parcels,
+        coarse: Option<&mut SizeSmoother>,
+    ) -> FoamResult<()> {
+        let Some(c) = coarse else {
+            avg.update(am, p);
+            return Ok(());
+        };
+        smoothed.resize(fv.n_cells, 0.0);
+        volume_fraction(Some(c), p, None, &fv.v, smoothed)?;
+        avg.update_with(am, p, Some(smoothed))
+            .map_err(|e| FoamError::msg(format!("MPPIC with coarse graining: {e}")))
     }
 
     /// Removes the parcels a pass lost (escaped through a patch).
@@ -494,10 +519,18 @@ impl CorrectionPasses {
         fates: &mut Fates,
         stats: &mut TrackStats,
         scratch: &mut MoveScratch,
+        mut coarse: Option<&mut SizeSmoother>,
     ) -> FoamResult<Option<SolverPerformance>> {
         let mut perf = None;
         if let Some(DampingModel::Relaxation { time_scale }) = &self.settings.damping {
-            self.avg.update(am, p);
+            Self::update_averages(
+                &mut self.avg,
+                &mut self.smoothed,
+                am,
+                fv,
+                p,
+                coarse.as_deref_mut(),
+            )?;
             let obt = one_by_tau_average(am, &self.avg, time_scale);
             self.u_corr.clear();
             for i in 0..p.len() {
@@ -508,7 +541,14 @@ impl CorrectionPasses {
             Self::drop_lost(p, keep);
         }
         if let Some(model) = &self.settings.packing {
-            self.avg.update(am, p);
+            Self::update_averages(
+                &mut self.avg,
+                &mut self.smoothed,
+                am,
+                fv,
+                p,
+                coarse.as_deref_mut(),
+            )?;
             self.u_corr.clear();
             match model {
                 PackingModel::Explicit { stress, limiting } => {
@@ -522,7 +562,11 @@ impl CorrectionPasses {
                     let Some(imp) = self.implicit.as_mut() else {
                         return Err(FoamError::msg("implicit packing was not prepared"));
                     };
-                    let th = theta(p, &fv.v);
+                    let th = if coarse.is_some() {
+                        self.smoothed.clone()
+                    } else {
+                        theta(p, &fv.v)
+                    };
                     let (fields, sp) = imp.solve(fv, &th, &self.avg, rho_c, dt)?;
                     perf = Some(sp);
                     for i in 0..p.len() {
@@ -542,7 +586,7 @@ impl CorrectionPasses {
             Self::drop_lost(p, keep);
         }
         if let Some(IsotropyModel::Stochastic { time_scale }) = &self.settings.isotropy {
-            self.avg.update(am, p);
+            Self::update_averages(&mut self.avg, &mut self.smoothed, am, fv, p, coarse)?;
             self.order.clear();
             self.order.extend(0..p.len());
             if motion.quirks.orig_id_order {

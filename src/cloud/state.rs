@@ -6,6 +6,7 @@
 use nalgebra::Vector3;
 
 use crate::case::TimeDir;
+use crate::coarse::SizeSmoother;
 use crate::compat::Quirks;
 use crate::field::{FvMesh, VolField};
 use crate::foam::write::{Format, WriteOptions, write_file};
@@ -15,6 +16,7 @@ use super::averaging::AveragingMesh;
 use super::carrier::ParcelForces;
 use super::coupling::Sources;
 use super::evolve::{CorrectionHook, CorrectionInput, EvolveInput, EvolveScratch, evolve};
+pub use super::fraction::{cell_theta, volume_fraction};
 use super::injection::{InjectorState, Located, NewParcel};
 use super::motion::{Fates, Motion, MoveScratch};
 use super::packing::CorrectionPasses;
@@ -62,6 +64,9 @@ pub struct Cloud<'a, 't, 'm> {
     pub fate_totals: Fates,
     /// The MPPIC passes, if the cloud selects any.
     pub mppic: Option<Mppic<'m>>,
+    /// CoarseMP-PIC's smoothing of the volume fraction and the momentum sources, per size class;
+    /// set by the run where the scene needs it (the MPPIC passes then read the smoothed fraction).
+    pub coarse: Option<SizeSmoother>,
     /// The step's momentum exchange with the carrier.
     pub sources: Sources,
     /// Tracking statistics.
@@ -116,6 +121,7 @@ impl<'a, 't, 'm> Cloud<'a, 't, 'm> {
             fates_written,
             fate_totals: Fates::new(n_patches),
             mppic,
+            coarse: None,
             sources: Sources::new(n_cells),
             stats: TrackStats::default(),
             by_id: Vec::new(),
@@ -212,6 +218,7 @@ impl<'a, 't, 'm> Cloud<'a, 't, 'm> {
         };
         let rng = &mut self.rng;
         let mppic = &mut self.mppic;
+        let coarse = &mut self.coarse;
         let perf = if let Some(pf) = forces {
             let input = EvolveInput {
                 dt,
@@ -236,6 +243,7 @@ impl<'a, 't, 'm> Cloud<'a, 't, 'm> {
                         ci.fates,
                         ci.stats,
                         ci.scratch,
+                        ci.coarse.as_deref_mut(),
                     )?;
                 }
                 Ok(())
@@ -247,6 +255,7 @@ impl<'a, 't, 'm> Cloud<'a, 't, 'm> {
                 pf,
                 relax,
                 &mut self.sources,
+                coarse.as_mut(),
                 has_passes.then_some(&mut hook as &mut CorrectionHook),
                 &mut self.keep,
                 &mut self.fates,
@@ -282,6 +291,7 @@ impl<'a, 't, 'm> Cloud<'a, 't, 'm> {
                     &mut self.fates,
                     &mut self.stats,
                     &mut self.move_scratch,
+                    coarse.as_mut(),
                 )?,
                 None => None,
             }
@@ -321,6 +331,34 @@ impl<'a, 't, 'm> Cloud<'a, 't, 'm> {
     /// theta per cell (the parcels' volume fraction, before any smoothing) in the sum order.
     pub fn theta(&self, volumes: &[f64], theta: &mut [f64]) {
         cell_theta(&self.parcels, self.sum_order(), volumes, theta);
+    }
+
+    /// The volume fraction the carrier sees, per cell: theta of the parcels `subset` (storage
+    /// indices, in that order; `None`: every parcel in the sum order), smoothed per size class if
+    /// the cloud is coarse-grained.
+    pub fn volume_fraction(
+        &mut self,
+        subset: Option<&[usize]>,
+        volumes: &[f64],
+        out: &mut [f64],
+    ) -> FoamResult<()> {
+        let order = subset.or(self.quirks.orig_id_order.then_some(self.by_id.as_slice()));
+        volume_fraction(self.coarse.as_mut(), &self.parcels, order, volumes, out)
+    }
+
+    /// Smooths this step's momentum sources per size class, if the cloud is coarse-grained with
+    /// `smoothSources` on.
+    pub fn smooth_sources(&mut self, volumes: &[f64]) -> FoamResult<()> {
+        match self.coarse.as_mut() {
+            Some(c) if c.smooths_sources() => c
+                .smooth_sources(
+                    volumes,
+                    &mut self.sources.u_trans,
+                    &mut self.sources.u_coeff,
+                )
+                .map_err(|e| FoamError::msg(format!("coarse graining: {e}"))),
+            _ => Ok(()),
+        }
     }
 
     /// Folds the fates into the written totals (at a write time).
@@ -373,21 +411,4 @@ fn sort_by_orig_id(by_id: &mut Vec<usize>, parcels: &Parcels) {
     by_id.clear();
     by_id.extend(0..parcels.len());
     by_id.sort_unstable_by_key(|&i| parcels.orig_id[i]);
-}
-
-/// theta per cell: the parcels' volume n pi d^3 / 6 over the cell volume, summed in `order`
-/// (storage order if `None`), as v1912's `KinematicCloud::theta`.
-pub fn cell_theta(p: &Parcels, order: Option<&[usize]>, volumes: &[f64], theta: &mut [f64]) {
-    theta.fill(0.0);
-    let mut add = |i: usize| {
-        let d = p.d[i];
-        theta[p.cell[i]] += p.n_particle[i] * (std::f64::consts::PI / 6.0 * (d * d * d));
-    };
-    match order {
-        Some(o) => o.iter().for_each(|&i| add(i)),
-        None => (0..p.len()).for_each(&mut add),
-    }
-    for (t, v) in theta.iter_mut().zip(volumes) {
-        *t /= v;
-    }
 }

@@ -11,13 +11,15 @@
 mod classes;
 mod diffusion;
 mod explicit;
+mod sizes;
 
-pub use classes::{BINS_PER_OCTAVE, ClassSmoother, bin_of, class_bandwidth};
+pub use classes::{BINS_PER_OCTAVE, ClassFields, ClassSmoother, PCM_BIN, bin_of, class_bandwidth};
 pub use diffusion::{
     DiffusionSmoother, EXPLICIT_MAX_SUBSTEPS, IMPLICIT_PEAK_TOLERANCE, SmoothingError,
     implicit_peak_ratio, implicit_steps_for_peak,
 };
 pub use explicit::{LIVE_FRACTION, LOCAL_LIMIT};
+pub use sizes::{SizeRule, SizeSmoother, own_cell_fraction};
 
 use crate::foam::{Dict, FoamError, FoamResult};
 
@@ -39,15 +41,20 @@ pub enum Method {
 /// | keyword | default | meaning |
 /// |---|---|---|
 /// | `method` | automatic | `none` or `diffusion`; without it, smoothing runs when d_max >= the smallest cell size |
-/// | `diffusionBandWidth` | 3 d_max | kernel bandwidth b (m): the smoothed field is the PCM field convolved with exp(-r^2/b^2) |
-/// | `diffusionSteps` | automatic | N backward-Euler pseudo-time steps to T = b^2/4 (SediFoam's scheme); without it, explicit sub-steps up to b = 40 dx (see [`DiffusionSmoother::automatic`]), else the implicit steps whose kernel peak is within 5 % of the Gaussian's (38) |
+/// | `bandWidthDiameters` | 3 | each particle's kernel bandwidth b(d) = this x d (> 0); particles with b(d) below the smallest cell stay PCM unless `method diffusion` |
+/// | `diffusionBandWidth` | none | one bandwidth b (m) for every particle size instead (not with `bandWidthDiameters`): the smoothed field is the PCM field convolved with exp(-r^2/b^2) |
+/// | `diffusionSteps` | automatic | N backward-Euler pseudo-time steps to T = b^2/4 (SediFoam's scheme); without it, explicit sub-steps up to b = 40 dx (see [`DiffusionSmoother::automatic`]), else the implicit steps whose kernel peak is within 5 % of the Gaussian's (40) |
 /// | `smoothSources` | true | smooth the cloud's momentum source (UTrans, UCoeff per unit volume) too |
+/// | `classSmoothing` | onePass | `onePass`: every size class in one explicit pass (semigroup); `eachClass`: each class on its own (the cost one pass saves; for comparisons) |
+///
+/// Any other keyword is refused. A bandwidth below the smallest cell is warned, with the kernel it
+/// gives on the mesh.
 ///
 /// ```text
 /// coarseGraining
 /// {
 ///     method              diffusion;
-///     diffusionBandWidth  0.042;
+///     bandWidthDiameters  3;
 ///     smoothSources       true;
 /// }
 /// ```
@@ -57,6 +64,10 @@ pub struct CoarseGrainingSettings {
     pub method: Method,
     /// `diffusionBandWidth` (m), if given.
     pub bandwidth: Option<f64>,
+    /// `bandWidthDiameters`: b(d) = this x d when no `diffusionBandWidth` is given.
+    pub bandwidth_diameters: f64,
+    /// `classSmoothing`.
+    pub class_pass: ClassPass,
     /// `diffusionSteps`, if given.
     pub steps: Option<usize>,
     /// `smoothSources`: the momentum source is spread as the volume is (Sun & Xiao smooth it too), so a
@@ -69,14 +80,36 @@ impl Default for CoarseGrainingSettings {
         CoarseGrainingSettings {
             method: Method::Auto,
             bandwidth: None,
+            bandwidth_diameters: DEFAULT_BANDWIDTH_DIAMETERS,
+            class_pass: ClassPass::OnePass,
             steps: None,
             smooth_sources: true,
         }
     }
 }
 
-/// The bandwidth, in largest particle diameters, when `diffusionBandWidth` is not given: at b = 3 d a
-/// 14 mm bead in 10 mm cells sees alpha_c ~ 0.995 (reference/coarse-graining.md).
+/// How the explicit scheme smooths the size classes (`classSmoothing`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ClassPass {
+    /// Every class in one pass, the cost of the largest bandwidth alone.
+    #[default]
+    OnePass,
+    /// Each class on its own.
+    EachClass,
+}
+
+/// The keywords of the `coarseGraining` dictionary.
+pub const KEYWORDS: &[&str] = &[
+    "method",
+    "bandWidthDiameters",
+    "diffusionBandWidth",
+    "diffusionSteps",
+    "smoothSources",
+    "classSmoothing",
+];
+
+/// The bandwidth, in particle diameters, when neither `bandWidthDiameters` nor `diffusionBandWidth` is
+/// given: at b = 3 d a 14 mm bead in 10 mm cells sees alpha_c ~ 0.995 (reference/coarse-graining.md).
 pub const DEFAULT_BANDWIDTH_DIAMETERS: f64 = 3.0;
 
 impl CoarseGrainingSettings {
@@ -86,6 +119,20 @@ impl CoarseGrainingSettings {
             return Ok(Self::default());
         };
         let at = |key: &str| d.get(key).map_or_else(|| d.pos.clone(), |e| e.pos.clone());
+        if let Some(e) = d
+            .entries
+            .iter()
+            .find(|e| !KEYWORDS.contains(&e.key.as_str()))
+        {
+            return Err(FoamError::at(
+                &e.pos,
+                format!(
+                    "coarseGraining: unknown keyword '{}'; accepted: {}",
+                    e.key.as_str(),
+                    KEYWORDS.join(" ")
+                ),
+            ));
+        }
         let method = match d.get("method") {
             None => Method::Auto,
             Some(_) => match d.word("method")? {
@@ -114,6 +161,42 @@ impl CoarseGrainingSettings {
                 Some(b)
             }
         };
+        let bandwidth_diameters = match d.get("bandWidthDiameters") {
+            None => DEFAULT_BANDWIDTH_DIAMETERS,
+            Some(_) => {
+                let c = d.scalar("bandWidthDiameters")?;
+                if !(c.is_finite() && c > 0.0) {
+                    return Err(FoamError::at(
+                        &at("bandWidthDiameters"),
+                        format!(
+                            "coarseGraining.bandWidthDiameters {c}: a number above 0 (the kernel \
+                             bandwidth in particle diameters, e.g. 3) is accepted"
+                        ),
+                    ));
+                }
+                if bandwidth.is_some() {
+                    return Err(FoamError::at(
+                        &at("bandWidthDiameters"),
+                        "coarseGraining: bandWidthDiameters and diffusionBandWidth both given; \
+                         accepted: one of them (a bandwidth per particle size, or one for all)",
+                    ));
+                }
+                c
+            }
+        };
+        let class_pass = match d.get("classSmoothing") {
+            None => ClassPass::OnePass,
+            Some(_) => match d.word("classSmoothing")? {
+                "onePass" => ClassPass::OnePass,
+                "eachClass" => ClassPass::EachClass,
+                w => {
+                    return Err(FoamError::at(
+                        &at("classSmoothing"),
+                        format!("coarseGraining.classSmoothing '{w}': accepted: onePass eachClass"),
+                    ));
+                }
+            },
+        };
         let steps = match d.get("diffusionSteps") {
             None => None,
             Some(_) => {
@@ -130,15 +213,16 @@ impl CoarseGrainingSettings {
         Ok(CoarseGrainingSettings {
             method,
             bandwidth,
+            bandwidth_diameters,
+            class_pass,
             steps,
             smooth_sources: d.switch_or("smoothSources", true)?,
         })
     }
 
-    /// The bandwidth to use (m) for particles up to `d_max` (m) across.
-    pub fn bandwidth_for(&self, d_max: f64) -> f64 {
-        self.bandwidth
-            .unwrap_or(DEFAULT_BANDWIDTH_DIAMETERS * d_max)
+    /// The bandwidth (m) of particles of diameter `d` (m).
+    pub fn bandwidth_for(&self, d: f64) -> f64 {
+        self.bandwidth.unwrap_or(self.bandwidth_diameters * d)
     }
 }
 
@@ -176,6 +260,10 @@ mod tests {
         assert_eq!(s.bandwidth_for(0.014), 0.05);
         assert_eq!(s.steps, Some(3));
         assert!(s.smooth_sources);
+        let s =
+            read("coarseGraining { bandWidthDiameters 2.5; classSmoothing eachClass; }").unwrap();
+        assert_eq!(s.bandwidth_for(0.014), 2.5 * 0.014);
+        assert_eq!(s.class_pass, ClassPass::EachClass);
         assert!(
             !read("coarseGraining { smoothSources off; }")
                 .unwrap()
@@ -202,9 +290,30 @@ mod tests {
                 "coarseGraining\n{\n    diffusionSteps 0;\n}",
                 "diffusionSteps",
             ),
+            (
+                "coarseGraining\n{\n    bandWidthDiameters 0;\n}",
+                "bandWidthDiameters 0: a number above 0",
+            ),
+            (
+                "coarseGraining\n{\n    bandWidthDiameters -2;\n}",
+                "bandWidthDiameters -2",
+            ),
+            (
+                "coarseGraining\n{\n    bandwidthDiameters 3;\n}",
+                "unknown keyword 'bandwidthDiameters'; accepted: method bandWidthDiameters",
+            ),
+            (
+                "coarseGraining\n{\n    diffusionBandWidth 0.04;\n    bandWidthDiameters 3;\n}",
+                "both given",
+            ),
+            (
+                "coarseGraining\n{\n    classSmoothing twice;\n}",
+                "accepted: onePass eachClass",
+            ),
         ] {
             let e = read(text).unwrap_err().to_string();
-            assert!(e.contains(key) && e.contains(":3:"), "{e}");
+            let line = if key == "both given" { ":4:" } else { ":3:" };
+            assert!(e.contains(key) && e.contains(line), "{e}");
         }
     }
 }
