@@ -210,16 +210,17 @@ impl SizeSmoother {
                 let b = self.classes.bandwidth(i);
                 if self.classes.bin(i) == PCM_BIN {
                     format!(
-                        "Coarse graining: size class {}: particles with b(d) < {} m (the smallest \
+                        "Coarse graining: size class {}: particles with b(d) < {} (the smallest \
                          cell), not smoothed (PCM)",
                         i + 1,
-                        self.rule.pcm_below
+                        mm(self.rule.pcm_below)
                     )
                 } else {
                     format!(
-                        "Coarse graining: size class {}: bandwidth {b} m (pseudo time b^2/4 = {:.4e} \
+                        "Coarse graining: size class {}: bandwidth {} (pseudo time b^2/4 = {:.4e} \
                          m^2), smoothed",
                         i + 1,
+                        mm(b),
                         b * b / 4.0
                     )
                 }
@@ -263,10 +264,11 @@ impl SizeSmoother {
                 "Coarse graining: one bandwidth {f} m for every particle size (diffusionBandWidth)"
             ),
             None if self.rule.pcm_below > 0.0 => format!(
-                "Coarse graining: per size class, b(d) = {} d ({pass}); particles below d = {} m \
-                 (b(d) under the smallest cell, {dx_min} m) stay PCM",
+                "Coarse graining: per size class, b(d) = {} d ({pass}); particles below d = {} \
+                 (b(d) under the smallest cell, {}) stay PCM",
                 self.rule.diameters,
-                self.rule.pcm_below / self.rule.diameters
+                mm(self.rule.pcm_below / self.rule.diameters),
+                mm(dx_min)
             ),
             None => format!(
                 "Coarse graining: per size class, b(d) = {} d ({pass}); every size smoothed \
@@ -278,10 +280,12 @@ impl SizeSmoother {
             let own = own_cell_fraction(mesh, b)?;
             let gauss = libm::erf(dx_min / (2.0 * b)).powi(3);
             lines.push(format!(
-                "Warning: coarseGraining: bandwidth {b} m is below the smallest cell ({dx_min} m): \
+                "Warning: coarseGraining: bandwidth {} is below the smallest cell ({}): \
                  the kernel cannot be narrower than a cell; on this mesh it keeps {own:.4} of a \
                  particle's volume in the particle's cell (a Gaussian of width b would keep \
-                 {gauss:.4}, PCM keeps 1); a bandwidth of at least the cell size spreads it"
+                 {gauss:.4}, PCM keeps 1); a bandwidth of at least the cell size spreads it",
+                mm(b),
+                mm(dx_min)
             ));
         }
         Ok(lines)
@@ -497,6 +501,11 @@ impl SizeSmoother {
         }
         Ok(())
     }
+}
+
+/// A length (m) in millimetres for the log, to 3 decimals.
+fn mm(x: f64) -> String {
+    format!("{:.3} mm", x * 1e3)
 }
 
 /// The fraction of a unit deposit in the smallest cell of `mesh` that stays in that cell after
