@@ -782,6 +782,55 @@ impl Sink for Live<'_> {
     }
 }
 
+/// A wall sub-step shorter than this fraction of the step counts towards resting contact.
+const RESTING: f64 = 1e-3;
+
+/// Consecutive short wall sub-steps after which a parcel rests on the wall for the rest of the step.
+const RESTING_HITS: usize = 3;
+
+/// The walls a parcel rests on during one step (default mode's forced move).
+#[derive(Clone, Copy, Debug, Default)]
+struct Contact {
+    /// Outward unit normals of the walls rested on (at most three).
+    normals: [Option<Vector3<f64>>; 3],
+    /// Consecutive wall hits after a sub-step shorter than [`RESTING`] of the step.
+    short_hits: usize,
+}
+
+impl Contact {
+    /// Records a wall hit of outward normal `n` after a sub-step that was `short`.
+    fn hit(&mut self, n: Vector3<f64>, short: bool) {
+        self.short_hits = if short { self.short_hits + 1 } else { 0 };
+        if self.short_hits >= RESTING_HITS
+            && !self
+                .normals
+                .iter()
+                .flatten()
+                .any(|m| m.dot(&n) > 1.0 - 1e-9)
+            && let Some(slot) = self.normals.iter_mut().find(|m| m.is_none())
+        {
+            *slot = Some(n);
+        }
+    }
+
+    /// The velocity `u` without its components into the walls rested on, and the reaction
+    /// acceleration that cancels `a`'s components into them.
+    fn project(&self, mut u: Vector3<f64>, a: Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        let mut reaction = Vector3::zeros();
+        for n in self.normals.iter().flatten() {
+            let un = u.dot(n);
+            if un > 0.0 {
+                u -= n * un;
+            }
+            let an = (a + reaction).dot(n);
+            if an > 0.0 {
+                reaction -= n * an;
+            }
+        }
+        (u, reaction)
+    }
+}
+
 /// The integration coefficients of one parcel for one sub-step (v1912's `calcVelocity`, shortcut
 /// splitting): dU/dt = acp + ancp - bcp U.
 #[derive(Clone, Copy, Debug)]
@@ -996,12 +1045,21 @@ impl Motion<'_, '_> {
     ) -> bool {
         let mut t = 0.0;
         let mut guard = 0usize;
+        // Walls the parcel rests on in this step (outward normals), and the run of sub-steps that
+        // ended on a wall having done almost nothing.
+        let mut contact = Contact::default();
         while dt - t > 1e-12 * dt && guard < 100_000 {
             guard += 1;
             let mut h = dt - t;
-            let u = self.constrain_direction(s.u);
+            let mut k = self.coeffs(pf, &s.bary, self.constrain_direction(s.u), s.rho, s.d, sink);
+            // Resting on a wall: the wall's reaction takes the acceleration's part into it (as a
+            // non-coupled force: it is not exchanged with the carrier), and no velocity goes into
+            // it; without this an inelastic bounce repeats ever smaller (Zeno) until the step's
+            // sub-step budget is spent.
+            let (u, reaction) = contact.project(self.constrain_direction(s.u), k.acp + k.ancp);
+            k.ancp += reaction;
+            let u = self.constrain_direction(u);
             let cell = s.bary.cell;
-            let k = self.coeffs(pf, &s.bary, u, s.rho, s.d, sink);
             let a = self.constrain_direction(k.acp + k.ancp);
             let b = k.bcp;
             if !s.active {
@@ -1037,8 +1095,19 @@ impl Motion<'_, '_> {
             let du = (a - u * b) * (done * p1);
             s.u = u + du;
             self.exchange(pf, s, cell, du, k, done, sink);
-            if r > 0.0 && !self.hit_face(s, fates) {
-                return false;
+            if r > 0.0 {
+                let wall = self.tracker.on_boundary_face(&s.bary).then(|| {
+                    let n = self.tracker.tri_normal(&s.bary);
+                    if n.dot(&chord) < 0.0 { -n } else { n }
+                });
+                if !self.hit_face(s, fates) {
+                    return false;
+                }
+                if let Some(n) = wall
+                    && s.active
+                {
+                    contact.hit(n, done <= RESTING * dt);
+                }
             }
         }
         true

@@ -254,3 +254,26 @@ pub fn lattice(n: usize, lo: [f64; 3], hi: [f64; 3], seed: u64) -> Vec<[f64; 3]>
     }
     out
 }
+
+/// The parcels' positions (m) and diameters (m) of time directory `time` of case `dir`, from the
+/// `positions` (v1912's `(x y z) cell` records) and `d` files of `kinematicCloud`.
+pub fn beads_at(dir: &Path, time: &str) -> Vec<([f64; 3], f64)> {
+    let cloud = dir.join(time).join("lagrangian/kinematicCloud");
+    let text = std::fs::read_to_string(cloud.join("positions")).expect("positions");
+    let x: Vec<[f64; 3]> = text
+        .lines()
+        .filter(|l| l.starts_with('(') && l.contains(')') && l.len() > 2)
+        .map(|l| {
+            let inner = &l[1..l.find(')').expect("a record")];
+            let v: Vec<f64> = inner
+                .split_whitespace()
+                .map(|w| w.parse().expect("a coordinate"))
+                .collect();
+            [v[0], v[1], v[2]]
+        })
+        .collect();
+    let p = coarsefoam::cloud::parcels::Parcels::read(&dir.join(time), "kinematicCloud")
+        .expect("parcels");
+    assert_eq!(p.len(), x.len(), "positions and parcels of {time}");
+    x.into_iter().zip(p.d.iter().copied()).collect()
+}
