@@ -10,6 +10,9 @@ for line in open(res):
     parts = line.split(None, 1)
     if len(parts) < 2:
         continue
+    if parts[0] == "heap_stop":
+        heap.append("stopped: " + parts[1].strip()[:300])
+        continue
     if parts[0] == "heap":
         heap.append(parts[1].strip())
         continue
@@ -24,6 +27,8 @@ def pct(a, b):
 
 
 out = ["# CoarseMP-PIC validation (issue 13)", "",
+       f"Mode: {vals.get('mode', '?')} (quick: the reduced cases of `cargo test`, 120-bead heap; full: "
+       "the #[ignore]d full cases, 500-bead heap).", "",
        f"Load (1-min average) before/after: {vals.get('load_before')} / {vals.get('load_after')}. "
        "CPU seconds per test binary: "
        + ", ".join(f"{k[4:]} {v:.0f} s" for k, v in vals.items() if k.startswith("cpu.")), ""]
@@ -60,6 +65,8 @@ for h in heap:
     if m:
         n, a, z, hh, p, u = m.groups()
         out.append(f"| {n} | {float(a):.3f} | {float(z):.4f} | {float(hh):.4f} | {float(p):.4f} | {float(u):.3g} |")
+    else:
+        out.append(f"| {h} | | | | | |")
 try:
     import matplotlib
     matplotlib.use("Agg")

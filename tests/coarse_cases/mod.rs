@@ -277,3 +277,13 @@ pub fn beads_at(dir: &Path, time: &str) -> Vec<([f64; 3], f64)> {
     assert_eq!(p.len(), x.len(), "positions and parcels of {time}");
     x.into_iter().zip(p.d.iter().copied()).collect()
 }
+
+/// The largest "max cell volume fraction after smoothing" of a run's log.
+pub fn max_smoothed_fraction(log: &str) -> f64 {
+    log.lines()
+        .filter_map(|l| {
+            l.strip_prefix("Coarse graining: max cell volume fraction after smoothing = ")
+        })
+        .map(|v| v.trim().parse::<f64>().expect("a number"))
+        .fold(0.0, f64::max)
+}
