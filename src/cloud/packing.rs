@@ -522,15 +522,12 @@ impl CorrectionPasses {
         mut coarse: Option<&mut SizeSmoother>,
     ) -> FoamResult<Option<SolverPerformance>> {
         let mut perf = None;
+        let update =
+            |avg: &mut Averages, sm: &mut Vec<f64>, p: &Parcels, c: Option<&mut SizeSmoother>| {
+                Self::update_averages(avg, sm, am, fv, p, c)
+            };
         if let Some(DampingModel::Relaxation { time_scale }) = &self.settings.damping {
-            Self::update_averages(
-                &mut self.avg,
-                &mut self.smoothed,
-                am,
-                fv,
-                p,
-                coarse.as_deref_mut(),
-            )?;
+            update(&mut self.avg, &mut self.smoothed, p, coarse.as_deref_mut())?;
             let obt = one_by_tau_average(am, &self.avg, time_scale);
             self.u_corr.clear();
             for i in 0..p.len() {
@@ -541,14 +538,7 @@ impl CorrectionPasses {
             Self::drop_lost(p, keep);
         }
         if let Some(model) = &self.settings.packing {
-            Self::update_averages(
-                &mut self.avg,
-                &mut self.smoothed,
-                am,
-                fv,
-                p,
-                coarse.as_deref_mut(),
-            )?;
+            update(&mut self.avg, &mut self.smoothed, p, coarse.as_deref_mut())?;
             self.u_corr.clear();
             match model {
                 PackingModel::Explicit { stress, limiting } => {
@@ -586,7 +576,7 @@ impl CorrectionPasses {
             Self::drop_lost(p, keep);
         }
         if let Some(IsotropyModel::Stochastic { time_scale }) = &self.settings.isotropy {
-            Self::update_averages(&mut self.avg, &mut self.smoothed, am, fv, p, coarse)?;
+            update(&mut self.avg, &mut self.smoothed, p, coarse)?;
             self.order.clear();
             self.order.extend(0..p.len());
             if motion.quirks.orig_id_order {
