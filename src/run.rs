@@ -1,26 +1,28 @@
 //! The time loop: read the case, decide the scene, inject and move parcels, write time directories.
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 
 use crate::case::{Control, TimeDir, list_times, time_name};
-use crate::cloud::coupled_output::{derived_scalar, write_cumulative_cont_err, write_sources};
-use crate::cloud::coupling::{CarrierSource, SourceTerms};
+use crate::cloud::carrier::coupling::{CarrierSource, SourceTerms};
+use crate::cloud::carrier::interpolation::{TetTris, VolPointInterpolation};
 use crate::cloud::evolve::{CarrierField, CarrierState, ParcelForces};
 use crate::cloud::injection::{InjectorState, Located, PatchTriangles, split_face};
-use crate::cloud::interpolation::{TetTris, VolPointInterpolation};
+use crate::cloud::motion::track::Tracker;
 use crate::cloud::motion::{Fates, Motion};
+use crate::cloud::output::carrier_fields::{
+    derived_scalar, write_cumulative_cont_err, write_sources,
+};
 use crate::cloud::parcels::Parcels;
 use crate::cloud::random::Rand48;
 use crate::cloud::settings::{CloudSettings, Force, Interpolation};
 use crate::cloud::state::{Cloud, Mppic};
-use crate::cloud::track::Tracker;
 use crate::compat::{Mode, Quirks};
 use crate::foam::write::{Format, WriteOptions, write_file};
 use crate::foam::{self, FoamError, FoamResult, Item, Value};
 use crate::mesh::{Geometry, PolyMesh, read_polymesh};
+use crate::progress::Progress;
 use crate::scene::{Carrier, CarrierMode, Scene};
 
 /// Options of `coarsefoam run`.
@@ -32,6 +34,9 @@ pub struct RunOptions {
     pub cloud: Option<String>,
     /// Print nothing but errors.
     pub quiet: bool,
+    /// Draw a progress bar on standard error when it is a terminal (the command line does; library
+    /// callers need not).
+    pub progress: bool,
     /// Re-sort the parcels by cell every this many steps (and before every write); 0 or 1: every
     /// step.
     pub sort_every: u64,
@@ -55,12 +60,19 @@ pub struct RunSummary {
     pub move_seconds: f64,
     /// Wall-clock time spent sorting parcels by cell (s).
     pub sort_seconds: f64,
+    /// Warnings about the input (also printed on standard error): see `preflight::warnings`.
+    pub warnings: Vec<String>,
 }
 
 fn read_g(case: &Path) -> FoamResult<Vector3<f64>> {
     let path = case.join("constant/g");
     if !path.exists() && !path.with_extension("gz").exists() {
-        return Ok(Vector3::zeros());
+        // MPPICFoam stops too: `cannot find file "<case>/constant/g"`.
+        return Err(FoamError::file(
+            &path,
+            "cannot find file: a case with a cloud needs gravity, a uniformDimensionedVectorField \
+             with `dimensions [0 1 -2 0 0 0 0]; value (0 -9.81 0);` (`value (0 0 0)` for none)",
+        ));
     }
     let f = foam::read_file(&path)?;
     let v = f.body.vector("value")?;
@@ -345,10 +357,15 @@ fn coarse_smoother(
 
 /// Runs a case. Prints the scene and a per-write log line unless quiet.
 pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
-    // Log lines; a closed pipe (`| head`) must not abort the run.
+    let progress = if opts.progress {
+        Progress::new()
+    } else {
+        Progress::hidden()
+    };
+    // Log lines (through the bar, which a pipe or a log file never sees).
     let say = |s: &str| {
         if !opts.quiet {
-            let _ = writeln!(std::io::stdout(), "{s}");
+            progress.println(s);
         }
     };
     let quirks = opts.mode.quirks();
@@ -356,6 +373,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     // OpenFOAM prints its log numbers at writePrecision (IOstream::defaultPrecision).
     crate::linalg::set_log_precision(control.write_precision);
     let start = control.start_time(case)?;
+    progress.begin(start, control.end_time);
     let start_name = list_times(case)?
         .into_iter()
         .find(|(t, _)| (t - start).abs() <= 1e-12 * start.abs().max(1.0))
@@ -370,6 +388,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     }
     let mesh = read_polymesh(&mesh_dir)?;
     let geom = Geometry::new(&mesh);
+    crate::preflight::check_mesh(&mesh_dir, &mesh, &geom)?;
     let carrier = Carrier::read(case)?;
     let cloud_name = opts
         .cloud
@@ -384,8 +403,25 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     } else {
         None
     };
+    let props = case.join(format!("constant/{cloud_name}Properties"));
+    if let Some(s) = &settings {
+        crate::preflight::check_cloud(&props, s, &mesh)?;
+    }
+    let warnings = crate::preflight::warnings(&props, settings.as_ref(), &control, start);
+    for w in &warnings {
+        eprintln!("coarsefoam: warning: {w}");
+    }
     // Parcels: from the start time's lagrangian files, else empty.
-    let start_dir = case.join(&start_name);
+    // What a restart reads: the default mode's exact copy of a rounded time directory, if valid.
+    let start_dir = if quirks.restart_from_rounded {
+        case.join(&start_name)
+    } else {
+        let (dir, note) = crate::case::exact::restart_dir(&case.join(&start_name))?;
+        if let Some(n) = note {
+            say(&n);
+        }
+        dir
+    };
     let mut parcels = Parcels::read(&start_dir, &cloud_name)?;
     let start_d_max = parcels.d.iter().copied().fold(0.0, f64::max);
     let min_cell = geom
@@ -417,10 +453,13 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             &start_name,
             &mut log,
             &write_uniform_time,
+            &progress,
         )?;
+        progress.finish();
         return Ok(RunSummary {
             steps: s.steps,
             written: s.written,
+            warnings,
             ..Default::default()
         });
     }
@@ -431,13 +470,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
     let mut flow = match &scene.carrier {
         CarrierMode::Solve(_) => Some(solved_carrier(
-            case,
-            &control,
-            &fv,
-            &carrier,
-            start,
-            &start_name,
-            &quirks,
+            case, &control, &fv, &carrier, start, &start_dir, &quirks,
         )?),
         CarrierMode::Frozen(_) => None,
     };
@@ -492,7 +525,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     // as v1912 does. v1912 restarts the cloud's random stream at its seed (0; here `--seed`); the
     // default mode continues the stream (and the injectors' delayed volumes) from coarsefoam's own
     // state file, so that a run of 2T equals T plus a restart for T.
-    crate::cloud::output::read_output_properties(
+    crate::cloud::output::properties::read_output_properties(
         &start_dir,
         &cloud_name,
         &mut injectors,
@@ -500,11 +533,16 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         &patch_names,
         &settings.interaction,
     )?;
+    let mut passes_state = None;
     if !quirks.restart_reseeds
-        && let Some(r) =
-            crate::cloud::output::read_state_file(&start_dir, &cloud_name, &mut injectors)?
+        && let Some(r) = crate::cloud::output::properties::read_state_file(
+            &start_dir,
+            &cloud_name,
+            &mut injectors,
+        )?
     {
-        rng = r;
+        rng = r.rng;
+        passes_state = Some(r.passes);
     }
     let mut start_fields = read_start_fields(&start_dir)?;
     let mppic = mppic_passes(
@@ -531,12 +569,28 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         fates_written,
         mppic,
     );
+    if let (Some(m), Some(ps)) = (cloud.mppic.as_mut(), passes_state) {
+        m.passes.restore(ps).map_err(|e| {
+            FoamError::msg(format!(
+                "{}: {e}",
+                start_dir
+                    .join(format!(
+                        "uniform/lagrangian/{cloud_name}/{}",
+                        crate::cloud::output::properties::STATE_FILE
+                    ))
+                    .display()
+            ))
+        })?;
+    }
     let dt = control.delta_t;
     let mut write_index: i64 = 0;
-    let mut summary = RunSummary::default();
+    let mut summary = RunSummary {
+        warnings,
+        ..Default::default()
+    };
     let mut written_names: Vec<String> = Vec::new();
     let is_wall: Vec<bool> = mesh.patches.iter().map(|p| p.kind == "wall").collect();
-    let info_ctx = crate::cloud::output::InfoContext {
+    let info_ctx = crate::cloud::output::properties::InfoContext {
         cloud: &cloud_name,
         patch_names: &patch_names,
         is_wall: &is_wall,
@@ -544,7 +598,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         cell_volumes: &geom.cell_volumes,
         precision: control.write_precision,
     };
-    let mut info_scratch = crate::cloud::output::InfoScratch::default();
+    let mut info_scratch = crate::cloud::output::properties::InfoScratch::default();
 
     // The forces beyond gravity, or a solved carrier, move the parcels through `cloud::evolve`
     // with the carrier's values at the parcels.
@@ -603,6 +657,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         cloud.volume_fraction(Some(&all), &geom.cell_volumes, &mut theta)?;
         alpha_from_theta(&theta, alpha_min, &mut alpha_c);
         f.set_alpha_c(&fv, &alpha_c);
+        if !quirks.restart_from_rounded {
+            f.read_restart_state(&start_dir)?;
+        }
     }
     // Indices of the parcels of a manual injection at the start instant (the first step only).
     let mut start_bed: Vec<usize> = Vec::new();
@@ -690,7 +747,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             cloud.order_by_id();
         }
         if !opts.quiet {
-            log.push_str(&crate::cloud::output::cloud_info(
+            log.push_str(&crate::cloud::output::properties::cloud_info(
                 &info_ctx,
                 &cloud.parcels,
                 cloud.sum_order(),
@@ -715,7 +772,14 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             }
             if let Some(a_max) = settings.alpha_max {
                 // Before this step's fields exist: the last complete time directory stays the last.
-                crate::cloud::nonphysical::check_overpacked(
+                crate::cloud::mppic::nonphysical::check_bounds(
+                    &theta,
+                    a_max,
+                    cloud.coarse.is_some(),
+                    &geom.cell_centres,
+                )
+                .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
+                crate::cloud::mppic::nonphysical::check_overpacked(
                     &theta,
                     a_max,
                     &mesh.owner,
@@ -754,15 +818,30 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         if write_now || last {
             cloud.fold_fates();
             let td = TimeDir::begin(case, &name)?;
-            match flow.as_ref() {
-                Some(f) => {
-                    write_carrier(&td, &name, &wopts, &fv, f, &carrier, &alpha_c)?;
-                    write_sources(&td, &name, &cloud_name, &cloud.sources, &wopts)?;
+            // The rounded files, then (default mode, ASCII below round-trip precision) the same
+            // files exactly, for a restart (case::exact).
+            let copy = (!quirks.restart_from_rounded && crate::case::exact::needs_copy(&wopts))
+                .then(|| crate::case::exact::copy_dir(&td));
+            let exact_opts = crate::case::exact::copy_options(&wopts);
+            let dirs =
+                std::iter::once((&td, &wopts)).chain(copy.as_ref().map(|c| (c, &exact_opts)));
+            for (dir, o) in dirs {
+                match flow.as_ref() {
+                    Some(f) => {
+                        write_carrier(dir, &name, o, &fv, f, &carrier, &alpha_c)?;
+                        if !quirks.restart_from_rounded {
+                            f.write_restart_state(dir, &name)?;
+                        }
+                        write_sources(dir, &name, &cloud_name, &cloud.sources, o)?;
+                    }
+                    None => write_fields(&mut start_fields, dir, &name, o)?,
                 }
-                None => write_fields(&mut start_fields, &td, &name, &wopts)?,
+                write_uniform_time(dir, &name, t, index, dt)?;
+                cloud.write(dir, &name, o)?;
             }
-            write_uniform_time(&td, &name, t, index, dt)?;
-            cloud.write(&td, &name, &wopts)?;
+            if copy.is_some() {
+                crate::case::exact::write_manifest(&td, &name)?;
+            }
             let dir = td.commit()?;
             summary.written.push(dir);
             written_names.push(name.clone());
@@ -771,7 +850,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 let _ = std::fs::remove_dir_all(case.join(old));
             }
         }
+        progress.step(t);
     }
+    progress.finish();
     summary.steps = index - first_index;
     summary.parcels = cloud.parcels.len();
     let esc = cloud.fates_written.removed() + cloud.fates.removed();
@@ -856,12 +937,16 @@ fn mppic_passes<'m>(
     let kind = settings
         .averaging_method
         .as_deref()
-        .and_then(crate::cloud::averaging::AveragingKind::from_name)
+        .and_then(crate::cloud::mppic::averaging::AveragingKind::from_name)
         .ok_or_else(|| {
             FoamError::msg("an MPPIC cloud needs solution.averagingMethod (basic, dual, moment)")
         })?;
-    let averaging =
-        crate::cloud::averaging::AveragingMesh::new(kind, mesh, geom, tracker.base_points())?;
+    let averaging = crate::cloud::mppic::averaging::AveragingMesh::new(
+        kind,
+        mesh,
+        geom,
+        tracker.base_points(),
+    )?;
     let rho_c = crate::field::VolField::uniform(
         fv,
         &carrier.field("rho"),
@@ -872,7 +957,7 @@ fn mppic_passes<'m>(
             .map(|_| crate::field::Bc::Calculated)
             .collect(),
     );
-    let passes = crate::cloud::packing::CorrectionPasses::new(
+    let passes = crate::cloud::mppic::packing::CorrectionPasses::new(
         &settings.mppic,
         &averaging,
         fv,
@@ -929,7 +1014,7 @@ fn solved_carrier(
     fv: &crate::field::FvMesh,
     carrier: &Carrier,
     start: f64,
-    start_name: &str,
+    start_dir: &Path,
     quirks: &Quirks,
 ) -> FoamResult<crate::flow::Flow> {
     if carrier.phase.is_none() {
@@ -939,12 +1024,11 @@ fn solved_carrier(
              cases)",
         ));
     }
-    let mut f = crate::flow::Flow::read(case, &case.join(start_name), fv, carrier)?;
+    let mut f = crate::flow::Flow::read(case, start_dir, fv, carrier)?;
     f.time = start;
     f.first_ddt_alpha_zero = quirks.first_ddt_alpha_zero;
     // A restart continues MPPICFoam's running continuity-error sum from the start time.
-    if let Some(e) = crate::cloud::coupled_output::read_cumulative_cont_err(&case.join(start_name))?
-    {
+    if let Some(e) = crate::cloud::output::carrier_fields::read_cumulative_cont_err(start_dir)? {
         f.cumulative_cont_err = e;
     }
     if f.form != crate::flow::Form::Dpm {
@@ -990,7 +1074,7 @@ fn place_start_parcels(
         }
     }
     for i in 0..parcels.len() {
-        let b = crate::cloud::track::Bary {
+        let b = crate::cloud::motion::track::Bary {
             coords: parcels.coords[i],
             cell: parcels.cell[i],
             tet_face: parcels.tet_face[i],

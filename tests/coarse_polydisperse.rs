@@ -154,7 +154,15 @@ fn bad_coarse_graining_entries_are_refused_and_a_narrow_bandwidth_is_warned() {
     let mut case = mix();
     case.coarse = "    diffusionBandWidth 0.004;".into();
     case.write(&dir);
-    let log = common::coarsefoam_ok(&["run"], &dir);
+    // The warning comes before the first step; the 20 mm beads then stay above alphaMax in their
+    // cells (3.18) and the run's bounds check stops it.
+    let out = common::coarsefoam(&["run"], &dir);
+    let log = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("outside [0, alphaMax = 0.9]"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let line = log
         .lines()
         .find(|l| {
