@@ -7,6 +7,7 @@
 pub mod carrier;
 pub mod evolve;
 pub mod forces;
+pub mod fraction;
 pub mod injection;
 pub mod motion;
 pub mod mppic;
