@@ -6,6 +6,7 @@ pub mod cloud;
 pub mod coarse;
 pub mod compare;
 pub mod compat;
+pub mod constants;
 pub mod field;
 pub mod flow;
 pub mod foam;

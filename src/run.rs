@@ -324,7 +324,7 @@ fn coarse_smoother(
     opts: &RunOptions,
     say: &dyn Fn(&str),
 ) -> FoamResult<Option<crate::coarse::DiffusionSmoother>> {
-    if scene.coarse_graining.is_err() || !carrier_solved {
+    if !scene.coarse_graining.needed() || !carrier_solved {
         return Ok(None);
     }
     if opts.mode.quirks().no_coarse_graining {
@@ -441,14 +441,14 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let scene = Scene::decide(
         case,
         &start_name,
+        control.application.as_deref(),
         &carrier,
         settings.as_ref(),
         min_cell,
         start_d_max,
     )?;
     say(&format!("{scene}"));
-    if matches!(scene.carrier, CarrierMode::Solve(_)) && settings.as_ref().is_none_or(|c| !c.active)
-    {
+    if scene.carrier_solved() && settings.as_ref().is_none_or(|c| !c.active) {
         // The carrier alone (icoFoam/pimpleFoam cases, or a cloud-free DPMFoam case).
         let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
         let mut log = |s: &str| say(s);
@@ -593,12 +593,11 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     };
     let mut info_scratch = crate::cloud::output::properties::InfoScratch::default();
 
-    // The forces beyond gravity, or a solved carrier, move the parcels through `cloud::evolve`
-    // with the carrier's values at the parcels.
-    let forced = flow.is_some() || settings.forces.iter().any(|f| *f != Force::Gravity);
-    let coupled = flow.is_some() && settings.coupled;
-    let is_mppic =
-        control.application.as_deref() == Some("MPPICFoam") || settings.averaging_method.is_some();
+    // The scene's decisions (made once, with their reasons): the forces beyond gravity, or a
+    // solved carrier, move the parcels through `cloud::evolve` with the carrier's values.
+    let forced = scene.forced();
+    let coupled = scene.coupled();
+    let is_mppic = scene.is_mppic();
     let tris = TetTris::new(&mesh, tracker.base_points());
     let needs_du_dt = settings.forces.iter().any(|f| {
         matches!(

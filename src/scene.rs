@@ -19,20 +19,92 @@ pub enum CarrierMode {
     Solve(String),
 }
 
-/// The decisions for a case.
+/// How the parcels move through a step.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Forcing {
+    /// Through `cloud::evolve` with the carrier's values at the parcels: the carrier is solved, or
+    /// a force other than gravity reads the (frozen) carrier. The reason.
+    Carrier(String),
+    /// Gravity alone acts: the parcels move without the carrier's values.
+    GravityOnly,
+}
+
+/// Whether the cloud acts back on the carrier.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Coupling {
+    /// Two-way: the cloud's momentum sources enter the carrier's momentum equation.
+    TwoWay,
+    /// One-way (no momentum source), with the reason.
+    OneWay(String),
+}
+
+/// Which cloud model the case runs.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CloudModel {
+    /// MPPIC (v1912's MPPICCloud), with the reason: the application, or an averaging method.
+    Mppic(String),
+    /// The kinematic cloud without MPPIC's cloud averages.
+    Kinematic,
+}
+
+/// Coarse graining of the particle fields.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Smoothing {
+    /// Needed, with the reason.
+    Needed(String),
+    /// Not needed, with the reason.
+    NotNeeded(String),
+}
+
+impl Smoothing {
+    /// True if the scene asks for coarse graining.
+    pub fn needed(&self) -> bool {
+        matches!(self, Smoothing::Needed(_))
+    }
+}
+
+/// The decisions for a case, each made once with its reason; the run reads them.
 #[derive(Clone, Debug)]
 pub struct Scene {
     /// The carrier phase.
     pub carrier: CarrierMode,
     /// Whether the cloud is active, and why not.
     pub cloud: Result<String, String>,
+    /// How the parcels move.
+    pub forcing: Forcing,
+    /// Whether the cloud acts on the carrier.
+    pub coupling: Coupling,
+    /// MPPIC or kinematic.
+    pub model: CloudModel,
     /// Coarse graining of the particle fields: needed or not, and why.
-    pub coarse_graining: Result<String, String>,
+    pub coarse_graining: Smoothing,
     /// The packing model: needed or not.
     pub packing: Result<String, String>,
     /// The largest particle diameter of the run (m): the injectors' largest and the start
     /// parcels'; 0 without particles. Coarse graining's bandwidth scales with it.
     pub d_max: f64,
+}
+
+impl Scene {
+    /// True if the carrier is solved (with the cloud, or alone).
+    pub fn carrier_solved(&self) -> bool {
+        matches!(self.carrier, CarrierMode::Solve(_))
+    }
+
+    /// True if the parcels move through the forces with the carrier's values.
+    pub fn forced(&self) -> bool {
+        matches!(self.forcing, Forcing::Carrier(_))
+    }
+
+    /// True if the cloud's momentum sources act on the carrier.
+    pub fn coupled(&self) -> bool {
+        self.coupling == Coupling::TwoWay
+    }
+
+    /// True for an MPPIC cloud.
+    pub fn is_mppic(&self) -> bool {
+        matches!(self.model, CloudModel::Mppic(_))
+    }
 }
 
 /// True if a `U` field file says the fluid starts at rest and no boundary moves it.
@@ -123,12 +195,14 @@ fn fluid_driven(case: &Path, start: &str) -> FoamResult<Option<String>> {
 }
 
 impl Scene {
-    /// Decides what the case needs. `min_cell_size` is the cube root of the smallest cell volume
-    /// (m), `start_d_max` the largest diameter of the parcels in the start time's files (m; 0 if
-    /// none).
+    /// Decides what the case needs. `application` is controlDict's, `min_cell_size` the cube root
+    /// of the smallest cell volume (m), `start_d_max` the largest diameter of the parcels in the
+    /// start time's files (m; 0 if none).
+    #[allow(clippy::too_many_arguments)]
     pub fn decide(
         case: &Path,
         start_dir: &str,
+        application: Option<&str>,
         carrier: &Carrier,
         cloud: Option<&CloudSettings>,
         min_cell_size: f64,
@@ -197,25 +271,25 @@ impl Scene {
         };
         let method = cloud.map_or(Method::Auto, |c| c.coarse.method);
         let coarse_graining = if cloud_state.is_err() || d_max == 0.0 {
-            Err("no particles".to_string())
+            Smoothing::NotNeeded("no particles".to_string())
         } else if method == Method::None {
-            Err(format!(
+            Smoothing::NotNeeded(format!(
                 "coarseGraining.method none (d_max/dx_min = {ratio:.3})"
             ))
         } else if method == Method::Diffusion {
-            Ok(format!(
+            Smoothing::Needed(format!(
                 "coarseGraining.method diffusion; particles up to {ratio:.3} cells across"
             ))
         } else if !coupled {
-            Err(format!(
+            Smoothing::NotNeeded(format!(
                 "one-way cloud: particle volume fractions do not act on the fluid (d_max/dx_min = {ratio:.3})"
             ))
         } else if ratio < 1.0 {
-            Err(format!(
+            Smoothing::NotNeeded(format!(
                 "all particles are smaller than the cells (d_max/dx_min = {ratio:.3})"
             ))
         } else {
-            Ok(format!("particles up to {ratio:.3} cells across"))
+            Smoothing::Needed(format!("particles up to {ratio:.3} cells across"))
         };
         // The MPPIC correction passes run whenever the case selects them (v1912 applies them in
         // dilute clouds too).
@@ -229,13 +303,53 @@ impl Scene {
                 case.display()
             )));
         }
+        let forcing = forcing(&carrier_mode, cloud);
+        let coupling = if coupled {
+            Coupling::TwoWay
+        } else if cloud.is_some_and(|c| c.coupled) {
+            Coupling::OneWay("the cloud is not active".into())
+        } else {
+            Coupling::OneWay("solution.coupled false".into())
+        };
+        let model = if application == Some("MPPICFoam") {
+            CloudModel::Mppic("application MPPICFoam".into())
+        } else if let Some(a) = cloud.and_then(|c| c.averaging_method.as_deref()) {
+            CloudModel::Mppic(format!("solution.averagingMethod {a}"))
+        } else {
+            CloudModel::Kinematic
+        };
         Ok(Scene {
             carrier: carrier_mode,
             cloud: cloud_state,
+            forcing,
+            coupling,
+            model,
             coarse_graining,
             packing,
             d_max,
         })
+    }
+}
+
+/// How the parcels move: through the forces with the carrier's values when the carrier is solved
+/// or a force other than gravity reads it, else under gravity alone.
+fn forcing(carrier: &CarrierMode, cloud: Option<&CloudSettings>) -> Forcing {
+    if let CarrierMode::Solve(_) = carrier {
+        return Forcing::Carrier("the carrier is solved".into());
+    }
+    let read = cloud
+        .map(|c| {
+            c.forces
+                .iter()
+                .filter(|f| **f != crate::cloud::settings::Force::Gravity)
+                .map(|f| format!("{f:?}"))
+                .collect::<Vec<_>>()
+        })
+        .unwrap_or_default();
+    if read.is_empty() {
+        Forcing::GravityOnly
+    } else {
+        Forcing::Carrier(format!("{} read the frozen carrier", read.join(", ")))
     }
 }
 
@@ -251,8 +365,10 @@ impl fmt::Display for Scene {
             Err(s) => writeln!(f, "    cloud: none ({s}) - skipped")?,
         }
         match &self.coarse_graining {
-            Ok(s) => writeln!(f, "    coarse graining: needed ({s})")?,
-            Err(s) => writeln!(f, "    coarse graining: not needed ({s}) - skipped")?,
+            Smoothing::Needed(s) => writeln!(f, "    coarse graining: needed ({s})")?,
+            Smoothing::NotNeeded(s) => {
+                writeln!(f, "    coarse graining: not needed ({s}) - skipped")?
+            }
         }
         match &self.packing {
             Ok(s) => writeln!(f, "    packing: {s}"),

@@ -170,7 +170,9 @@ fn relaxation(d: Option<&Dict>, field: &str, final_iter: bool) -> Option<f64> {
         if d.contains(name) {
             d.scalar(name).ok()
         } else {
-            d.scalar("default").ok().filter(|&v| v > 1e-15)
+            d.scalar("default")
+                .ok()
+                .filter(|&v| v > crate::constants::SMALL)
         }
     };
     let relaxed = |name: &str| d.contains(name) || d.contains("default");

@@ -16,6 +16,7 @@ use crate::case::Carrier;
 use crate::case::schemes::{DdtScheme, FvSchemes, GradScheme, Interp, LaplacianScheme};
 use crate::case::solution::FvSolution;
 use crate::case::{Control, TimeDir};
+use crate::constants::{SMALL, VSMALL};
 use crate::field::{Bc, FvMesh, SurfaceField, VolField};
 use crate::foam::write::{WriteOptions, fmt_scalar};
 use crate::foam::{FoamError, FoamResult};
@@ -1667,9 +1668,9 @@ fn adjust_phi(phi: &mut SurfaceField, u: &VolField<V3>) -> FoamResult<()> {
             }
         }
     }
-    let total = 1e-300 + phi.internal.iter().map(|x| x.abs()).sum::<f64>();
+    let total = VSMALL + phi.internal.iter().map(|x| x.abs()).sum::<f64>();
     let mut factor = 1.0;
-    if adjustable_out > 1e-300 && adjustable_out / total > 1e-15 {
+    if adjustable_out > VSMALL && adjustable_out / total > SMALL {
         factor = (mass_in - fixed_out) / adjustable_out;
     } else if (fixed_out - mass_in).abs() / total > 1e-8 {
         return Err(FoamError::msg(format!(
@@ -1785,7 +1786,6 @@ pub fn run(
         ));
     }
     let adjust = control.adjust_time_step && flow.form == Form::Pimple;
-    const SMALL: f64 = 1e-15;
     if adjust {
         let (_, co) = flow.courant(mesh, dt);
         if co > SMALL {

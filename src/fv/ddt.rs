@@ -14,10 +14,8 @@ use nalgebra::Vector3;
 
 use super::fvc;
 use super::matrix::FvMatrix;
+use crate::constants::{GREAT, SMALL};
 use crate::field::{FieldValue, FvMesh, SurfaceField, VolField};
-
-/// OpenFOAM's `GREAT` (1e15): the old-old step length assumed while only one old level exists.
-const GREAT: f64 = 1e15;
 
 /// The three-level weights of `backward`: `ddt(psi) = (c psi - c0 psi_old + c00 psi_oldold)/dt`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,7 +73,6 @@ pub fn ddt_corr_backward(
     phi_old_old: &SurfaceField,
     k: BackwardCoeffs,
 ) -> SurfaceField {
-    const SMALL: f64 = 1e-15;
     let fu = fvc::flux(mesh, u_old, "ddtCorr");
     // The combined velocity as a whole field (cells and patch values), then its flux.
     let mut uc = u_old.clone();
@@ -298,7 +295,6 @@ pub fn ddt_corr_crank_nicolson(
     ddt0_phi: &SurfaceField,
     k: CnCoeffs,
 ) -> SurfaceField {
-    const SMALL: f64 = 1e-15;
     let fu = fvc::flux(mesh, u_old, "ddtCorr");
     let mut w = u_old.clone();
     for (x, d) in w.internal.iter_mut().zip(&ddt0_u.internal) {

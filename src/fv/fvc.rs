@@ -3,6 +3,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::constants::SMALL;
 use crate::field::{FieldValue, FvMesh, SurfaceField, VolField};
 use crate::foam::Dims;
 
@@ -169,7 +170,6 @@ pub fn ddt_corr(
     phi_old: &SurfaceField,
     dt: f64,
 ) -> SurfaceField {
-    const SMALL: f64 = 1e-15;
     let r_dt = 1.0 / dt;
     let fu = flux(mesh, u_old, "ddtCorr");
     let corr = |phi: f64, fluxu: f64| {

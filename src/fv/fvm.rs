@@ -4,6 +4,7 @@ use nalgebra::Vector3;
 
 use super::matrix::FvMatrix;
 use crate::case::schemes::{GradScheme, Interp, LaplacianScheme, SnGrad};
+use crate::constants::SMALL;
 use crate::field::{FieldValue, FvMesh, SurfaceField, VolField};
 use crate::foam::FoamResult;
 
@@ -217,7 +218,6 @@ pub fn laplacian<T: FieldValue>(
         if let SnGrad::Limited(psi_lim) = scheme.sn_grad {
             // limited: the correction scaled by min(c |snGrad_uncorrected| / ((1 - c) |corr| +
             // SMALL), 1), so it never exceeds c/(1-c) times the orthogonal part.
-            const SMALL: f64 = 1e-15;
             for f in 0..mesh.n_internal {
                 let (o, n) = (mesh.owner[f] as usize, mesh.neighbour[f] as usize);
                 let sn = (psi.internal[n] - psi.internal[o]) * dc[f];

@@ -7,13 +7,11 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::fvc;
 use crate::case::schemes::GradScheme;
+use crate::constants::SMALL;
 use crate::field::{FieldValue, FvMesh, VolField};
 use crate::foam::FoamResult;
 
 type V3 = Vector3<f64>;
-
-/// OpenFOAM's `SMALL`.
-const SMALL: f64 = 1e-15;
 
 /// The least-squares vectors of a mesh: per internal face the owner's and the neighbour's vector
 /// (1/m), per patch face the face cell's.

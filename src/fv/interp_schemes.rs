@@ -6,11 +6,9 @@ use nalgebra::Vector3;
 
 use super::grad;
 use crate::case::schemes::{GradScheme, Interp};
+use crate::constants::{SMALL, VSMALL};
 use crate::field::{Bc, FieldValue, FvMesh, PatchField, SurfaceField, VolField};
 use crate::foam::FoamResult;
-
-/// OpenFOAM's `SMALL`.
-const SMALL: f64 = 1e-15;
 
 /// The TVD gradient ratio `r` of a face: `2 (d · grad_upwind)/(phiN - phiP) - 1`, capped at
 /// `±1999` where the face difference is tiny against the upwind cell's.
@@ -247,7 +245,7 @@ pub fn explicit_correction<T: FieldValue>(
                 if max_corrs < 0.0 {
                     corr = T::zero();
                 } else if sf_corrs > max_corrs {
-                    corr = corr * (max_corrs / (sf_corrs + 1e-300));
+                    corr = corr * (max_corrs / (sf_corrs + VSMALL));
                 }
             }
         }

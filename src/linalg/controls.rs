@@ -358,7 +358,7 @@ impl SolverPerformance {
     /// OpenFOAM's `checkConvergence`: sets and returns `converged`.
     pub(crate) fn check_convergence(&mut self, tolerance: f64, rel_tol: f64) -> bool {
         self.converged = self.final_residual < tolerance
-            || (rel_tol > super::matrix::SMALL
+            || (rel_tol > super::matrix::SOLVER_SMALL
                 && self.final_residual < rel_tol * self.initial_residual);
         self.converged
     }
@@ -373,7 +373,7 @@ impl SolverPerformance {
 
     /// OpenFOAM's `checkSingularity`: sets and returns `singular`.
     pub(crate) fn check_singularity(&mut self, residual: f64) -> bool {
-        self.singular = residual < super::matrix::VSMALL;
+        self.singular = residual < crate::constants::VSMALL;
         self.singular
     }
 }

@@ -10,9 +10,10 @@ use super::addressing::{CachedAgglomeration, LduAddressing};
 use super::controls::{
     Agglomerator, GamgControls, Preconditioner, SolverControls, SolverKind, SolverPerformance,
 };
-use super::matrix::{Interface, LduMatrix, VSMALL, norm_factor, sum_mag};
+use super::matrix::{Interface, LduMatrix, norm_factor, sum_mag};
 use super::smoother::Smooth;
 use super::solvers::{pbicgstab, pcg};
+use crate::constants::VSMALL;
 
 /// OpenFOAM's `GAMGAgglomeration` default `maxLevels`.
 const MAX_LEVELS: usize = 50;

@@ -413,10 +413,8 @@ pub fn verify(
     Ok(())
 }
 
-/// OpenFOAM's `solverPerformance::small_`, added to the normalisation factor and the relTol threshold.
-pub const SMALL: f64 = 1e-20;
-/// OpenFOAM's `VSMALL`: below it a solver declares the matrix singular.
-pub const VSMALL: f64 = 1.0e-300;
+/// OpenFOAM's `solverPerformance::small_` (not `SMALL`), added to the normalisation factor and the relTol threshold.
+pub const SOLVER_SMALL: f64 = 1e-20;
 
 /// Sum of `|v|` (OpenFOAM's `gSumMag`): in index order within fixed blocks, the block sums in block
 /// order (see [`par`](super::par)), so the same bits for any thread count.
@@ -463,7 +461,7 @@ pub fn norm_factor(
         }
         s
     });
-    s + SMALL
+    s + SOLVER_SMALL
 }
 
 #[cfg(test)]
@@ -619,6 +617,6 @@ mod tests {
         let mut tmp = [0.0; 2];
         // xRef = 2, sumA = (3, 1): |1-6| + |0-6| + |7-2| + |1-2| = 17
         let nf = norm_factor(&a, &addr, &[], &x, &b, &ax, &mut tmp);
-        assert_eq!(nf, 17.0 + SMALL);
+        assert_eq!(nf, 17.0 + SOLVER_SMALL);
     }
 }

@@ -25,7 +25,7 @@ pub use controls::{
     set_log_precision,
 };
 pub use gamg::face_area_pair_weights;
-pub use matrix::{Interface, LduMatrix, SMALL, VSMALL, norm_factor, sum_mag, sum_prod, verify};
+pub use matrix::{Interface, LduMatrix, SOLVER_SMALL, norm_factor, sum_mag, sum_prod, verify};
 pub use solvers::solve;
 
 /// Why a solve could not run.

@@ -8,8 +8,9 @@ use std::fmt;
 use nalgebra::Vector3;
 
 use super::addressing::cell_faces;
-use super::geometry::{Geometry, ROOTVSMALL, SMALL, VSMALL};
+use super::geometry::Geometry;
 use super::polymesh::PolyMesh;
+use crate::constants::{ROOTVSMALL, SMALL, VSMALL};
 
 /// checkMesh's `closedThreshold_`.
 pub const CLOSED_THRESHOLD: f64 = 1.0e-6;

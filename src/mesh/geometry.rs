@@ -12,17 +12,7 @@ use rayon::prelude::*;
 
 use super::addressing::cell_faces;
 use super::polymesh::PolyMesh;
-
-/// OpenFOAM's `ROOTVSMALL` for double precision.
-pub const ROOTVSMALL: f64 = 1.0e-150;
-/// OpenFOAM's `VSMALL` for double precision.
-pub const VSMALL: f64 = 1.0e-300;
-/// OpenFOAM's `SMALL` for double precision.
-pub const SMALL: f64 = 1.0e-15;
-/// OpenFOAM's `GREAT` for double precision.
-pub const GREAT: f64 = 1.0e15;
-/// OpenFOAM's `VGREAT` for double precision.
-pub const VGREAT: f64 = 1.0e300;
+use crate::constants::{ROOTVSMALL, VSMALL};
 
 /// Geometry of a mesh: face centres and area vectors, cell centres and volumes.
 #[derive(Clone, Debug, Default)]

@@ -15,8 +15,9 @@
 use nalgebra::Vector3;
 use rayon::prelude::*;
 
-use super::geometry::{GREAT, Geometry, ROOTVSMALL, VGREAT};
+use super::geometry::Geometry;
 use super::polymesh::{CompactLists, PolyMesh};
+use crate::constants::{GREAT, ROOTVSMALL, VGREAT};
 
 /// OpenFOAM's `polyMeshTetDecomposition::minTetQuality` (`sqr(SMALL)` in double precision).
 pub const MIN_TET_QUALITY: f64 = 1.0e-30;

@@ -32,8 +32,9 @@ use std::ops::{Add, AddAssign, Div, DivAssign, Mul, Sub, SubAssign};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
+use crate::constants::{ROOTVSMALL, SMALL, VSMALL};
 use crate::foam::{Dict, FoamError, FoamResult};
-use crate::mesh::geometry::{Geometry, ROOTVSMALL, SMALL, VSMALL};
+use crate::mesh::geometry::Geometry;
 use crate::mesh::polymesh::PolyMesh;
 use crate::mesh::tets::Tet;
 

@@ -19,12 +19,8 @@
 
 use nalgebra::Vector3;
 
+use crate::constants::{ROOTVSMALL, SMALL};
 use crate::foam::{Dict, FoamError, FoamResult};
-
-/// v1912's SMALL (1e-15).
-const SMALL: f64 = 1e-15;
-/// v1912's ROOTVSMALL (1e-150).
-const ROOTVSMALL: f64 = 1e-150;
 
 /// The names accepted in `particleForces`.
 pub const FORCE_NAMES: &[&str] = &[

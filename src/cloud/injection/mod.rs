@@ -7,6 +7,7 @@ pub mod distribution;
 use std::f64::consts::PI;
 use std::path::Path;
 
+use crate::constants::{ROOTVSMALL, VSMALL};
 use crate::foam::{FoamError, FoamResult};
 
 use crate::cloud::random::Rand48;
@@ -95,7 +96,7 @@ pub fn split_face(corners: &[[f64; 3]], area: [f64; 3]) -> Vec<[usize; 3]> {
     let edges: Vec<[f64; 3]> = (0..n)
         .map(|i| {
             let e = sub3(corners[(i + 1) % n], corners[i]);
-            let m = dot3(e, e).sqrt() + 1e-300;
+            let m = dot3(e, e).sqrt() + VSMALL;
             [e[0] / m, e[1] / m, e[2] / m]
         })
         .collect();
@@ -286,7 +287,7 @@ impl InjectorState {
     /// End of injection relative to SOI (s).
     fn time_end(&self) -> f64 {
         match &self.settings.kind {
-            InjectorKind::Manual { .. } => 1e-150,
+            InjectorKind::Manual { .. } => ROOTVSMALL,
             InjectorKind::Patch { duration, .. } => self.settings.soi + duration,
         }
     }
@@ -404,7 +405,7 @@ impl InjectorState {
         let t0 = self.time_step0 - soi;
         let t1 = t - soi;
         let n = self.parcels_to_inject(t0, t1, rng);
-        let f = self.volume_to_inject(t0, t1) / (self.volume_total + 1e-300);
+        let f = self.volume_to_inject(t0, t1) / (self.volume_total + VSMALL);
         if f > 0.0 && n > 0 {
             self.time_step0 = t;
         } else if f > 0.0 {

@@ -24,13 +24,9 @@ use crate::cloud::parcels::Parcels;
 use crate::cloud::settings::{CloudSettings, Force, Integration, Interaction, PatchInteraction};
 use track::{Bary, TrackStats, Tracker, rebound};
 
-/// OpenFOAM's `SMALL`.
-const SMALL: f64 = 1e-15;
-/// OpenFOAM's `ROOTVSMALL`.
-const ROOTVSMALL: f64 = 1e-150;
-
 pub use crate::compat::Mode;
 use crate::compat::Quirks;
+use crate::constants::{ROOTVSMALL, SMALL};
 
 /// The solution directions of a reduced-dimension (2-D or 1-D) mesh, as v1912's `polyMesh::solutionD`
 /// finds them, and the mesh centre plane parcels are kept on.

@@ -27,8 +27,9 @@
 
 use nalgebra::Vector3;
 
+use crate::constants::{ROOTVSMALL, SMALL, VGREAT};
 use crate::mesh::addressing::cell_faces;
-use crate::mesh::geometry::{Geometry, ROOTVSMALL, SMALL, VGREAT};
+use crate::mesh::geometry::Geometry;
 use crate::mesh::polymesh::{CompactLists, PolyMesh};
 use crate::mesh::search::CellLocator;
 

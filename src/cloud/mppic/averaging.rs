@@ -26,9 +26,10 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::constants::SMALL;
 use crate::foam::{Dict, FoamError, FoamResult};
 use crate::mesh::addressing::cell_faces;
-use crate::mesh::geometry::{Geometry, SMALL};
+use crate::mesh::geometry::Geometry;
 use crate::mesh::polymesh::PolyMesh;
 use crate::mesh::tets::{cell_tets, tet_volume};
 

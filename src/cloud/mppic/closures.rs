@@ -14,10 +14,8 @@
 
 use nalgebra::Vector3;
 
+use crate::constants::SMALL;
 use crate::foam::{Dict, FoamError, FoamResult};
-
-/// v1912's SMALL.
-const SMALL: f64 = 1e-15;
 
 /// A particle normal stress closure tau(alpha) (Pa), alpha the particle volume fraction.
 #[derive(Clone, Debug, PartialEq)]

@@ -31,9 +31,7 @@ use super::closures::{CorrectionLimiting, StressModel, TimeScale, relaxation_cor
 use crate::cloud::motion::track::Bary;
 use crate::cloud::parcels::Parcels;
 use crate::cloud::random::Rand48;
-
-/// v1912's SMALL.
-const SMALL: f64 = 1e-15;
+use crate::constants::SMALL;
 
 /// A packing model (`packingModel`).
 #[derive(Clone, Debug, PartialEq)]

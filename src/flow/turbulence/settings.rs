@@ -20,12 +20,10 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::constants::SMALL;
 use crate::foam::value::{Entry, Value};
 use crate::foam::write::fmt_scalar;
 use crate::foam::{self, Dict, FoamError, FoamResult, Item};
-
-/// OpenFOAM's `SMALL` (the default lower bound of k, epsilon and omega).
-pub const SMALL: f64 = 1e-15;
 
 /// The RAS models v1912's incompressible library has, for the refusal message.
 const V1912_RAS: &[&str] = &[

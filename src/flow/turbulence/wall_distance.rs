@@ -12,6 +12,7 @@
 
 use nalgebra::Vector3;
 
+use crate::constants::SMALL;
 use crate::field::FvMesh;
 use crate::mesh::PolyMesh;
 
@@ -19,8 +20,6 @@ type V3 = Vector3<f64>;
 
 /// v1912's `FaceCellWave::propagationTol_`.
 const TOL: f64 = 0.01;
-/// OpenFOAM's `SMALL`.
-const SMALL: f64 = 1e-15;
 
 /// A wall point and the squared distance to it (`distSqr < 0`: not reached yet).
 #[derive(Clone, Copy)]

@@ -7,7 +7,8 @@
 
 use nalgebra::Matrix3;
 
-use super::edges::{SMALL, V3};
+use super::edges::V3;
+use crate::constants::SMALL;
 
 fn centre_normal(points: &[V3], f: &[usize; 4]) -> (V3, V3) {
     let p: Vec<V3> = f.iter().map(|&i| points[i]).collect();

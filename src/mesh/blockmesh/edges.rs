@@ -1,13 +1,11 @@
 //! Curved block edges: circular arcs, polylines and splines, each a map from a parameter in [0, 1]
 //! to a point, as blockMesh evaluates them.
 
+use crate::constants::SMALL;
 use nalgebra::Vector3;
 
 /// A 3-vector (m, before `scale`).
 pub type V3 = Vector3<f64>;
-
-/// OpenFOAM's `SMALL` for double precision.
-pub const SMALL: f64 = 1e-15;
 
 /// The shape of a curved edge.
 #[derive(Clone, Debug)]

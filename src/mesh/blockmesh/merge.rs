@@ -5,8 +5,9 @@
 use std::collections::HashMap;
 
 use super::block::BlockGrid;
-use super::edges::{SMALL, V3};
+use super::edges::V3;
 use super::shapemesh::ShapeMesh;
+use crate::constants::SMALL;
 
 /// Union-find keeping the smallest label of each group as its root.
 struct MinUnion(Vec<usize>);

@@ -438,7 +438,7 @@ pub(crate) fn face_centre_normal(p: &[V3]) -> (V3, V3) {
         sum_ac += ta * (p[i] + next + c);
         normal += 0.5 * (next - p[i]).cross(&(c - p[i]));
     }
-    let centre = if sum_a > 1e-300 {
+    let centre = if sum_a > crate::constants::VSMALL {
         sum_ac / (3.0 * sum_a)
     } else {
         c
@@ -465,7 +465,7 @@ fn check_block(b: &BlockSpec, vertices: &[V3], idx: usize, pos: &Pos) -> FoamRes
     for (fi, f) in HEX_FACES.iter().enumerate() {
         let fp: Vec<V3> = f.iter().map(|&k| pts[k]).collect();
         let (fc, fnrm) = face_centre_normal(&fp);
-        if fnrm.norm() > edges::SMALL {
+        if fnrm.norm() > crate::constants::SMALL {
             if (fc - centre).dot(&fnrm) > 0.0 {
                 outward += 1;
             } else {
