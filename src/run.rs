@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 
-use crate::case::{Control, TimeDir, list_times, time_name};
-use crate::cloud::carrier::coupling::{CarrierSource, SourceTerms, Sources};
+use crate::case::{Case, Control, TimeDir, time_name};
+use crate::cloud::carrier::coupling::{CarrierSource, Sources};
 use crate::cloud::carrier::interpolation::{TetTris, VolPointInterpolation};
 use crate::cloud::evolve::{CarrierField, CarrierState, ParcelForces};
 use crate::cloud::injection::{InjectorState, Located, PatchTriangles, split_face};
@@ -57,16 +57,6 @@ pub struct RunSummary {
     pub move_seconds: f64,
     /// Wall-clock time spent sorting parcels by cell (s).
     pub sort_seconds: f64,
-}
-
-fn read_g(case: &Path) -> FoamResult<Vector3<f64>> {
-    let path = case.join("constant/g");
-    if !path.exists() && !path.with_extension("gz").exists() {
-        return Ok(Vector3::zeros());
-    }
-    let f = foam::read_file(&path)?;
-    let v = f.body.vector("value")?;
-    Ok(Vector3::new(v[0], v[1], v[2]))
 }
 
 /// The start time's field files, parsed once: `(object name, file)`. While the carrier is frozen they
@@ -396,15 +386,14 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
     };
     let quirks = opts.mode.quirks();
-    let control = Control::read(case)?;
+    let the_case = Case::read(case)?;
+    let control = &the_case.control;
     // OpenFOAM prints its log numbers at writePrecision (IOstream::defaultPrecision).
     crate::linalg::set_log_precision(control.write_precision);
-    let start = control.start_time(case)?;
-    let start_name = list_times(case)?
-        .into_iter()
-        .find(|(t, _)| (t - start).abs() <= 1e-12 * start.abs().max(1.0))
-        .map(|(_, n)| n)
-        .unwrap_or_else(|| time_name(start, control.time_format, control.time_precision));
+    let start = the_case.start;
+    let start_name = &the_case.start_name;
+    let carrier = &the_case.transport;
+    let g = the_case.g;
     let mesh_dir = case.join("constant/polyMesh");
     if !mesh_dir.join("owner").exists() && !mesh_dir.join("owner.gz").exists() {
         return Err(FoamError::file(
@@ -414,7 +403,6 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     }
     let mesh = read_polymesh(&mesh_dir)?;
     let geom = Geometry::new(&mesh);
-    let carrier = Carrier::read(case)?;
     let cloud_name = opts
         .cloud
         .clone()
@@ -429,7 +417,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         None
     };
     // Parcels: from the start time's lagrangian files, else empty.
-    let start_dir = case.join(&start_name);
+    let start_dir = case.join(start_name);
     let mut parcels = Parcels::read(&start_dir, &cloud_name)?;
     let start_d_max = parcels.d.iter().copied().fold(0.0, f64::max);
     let min_cell = geom
@@ -440,9 +428,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         .cbrt();
     let scene = Scene::decide(
         case,
-        &start_name,
+        start_name,
         control.application.as_deref(),
-        &carrier,
+        carrier,
         settings.as_ref(),
         min_cell,
         start_d_max,
@@ -452,16 +440,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         // The carrier alone (icoFoam/pimpleFoam cases, or a cloud-free DPMFoam case).
         let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
         let mut log = |s: &str| say(s);
-        let s = crate::flow::run(
-            case,
-            &control,
-            &fv,
-            &carrier,
-            start,
-            &start_name,
-            &mut log,
-            &write_uniform_time,
-        )?;
+        let s = crate::flow::run(&the_case, &fv, &mut log, &write_uniform_time)?;
         return Ok(RunSummary {
             steps: s.steps,
             written: s.written,
@@ -475,17 +454,10 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
     let mut flow = match &scene.carrier {
         CarrierMode::Solve(_) => Some(solved_carrier(
-            case,
-            &control,
-            &fv,
-            &carrier,
-            start,
-            &start_name,
-            &quirks,
+            case, control, &fv, carrier, start, start_name, &quirks,
         )?),
         CarrierMode::Frozen(_) => None,
     };
-    let g = read_g(case)?;
     let tracker = Tracker::new(&mesh, &geom);
     let motion = Motion::new(
         &tracker,
@@ -562,7 +534,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         &geom,
         &tracker,
         &fv,
-        &carrier,
+        carrier,
         &parcels,
         g,
     )?;
@@ -608,20 +580,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let u_name = carrier.field("U");
     let alpha_name = carrier.field("alpha");
     check_force_fields(case, &cloud_name, &settings, &u_name, &alpha_name, forced)?;
-    let (schemes, vpi) = carrier_schemes(&settings, &carrier, &mesh, &geom, forced, needs_du_dt)?;
-    let source_terms = if coupled {
-        Some(SourceTerms::read(
-            foam::read_file(
-                &case
-                    .join("constant")
-                    .join(format!("{cloud_name}Properties")),
-            )?
-            .body
-            .dict("solution")?,
-        )?)
-    } else {
-        None
-    };
+    let (schemes, vpi) = carrier_schemes(&settings, carrier, &mesh, &geom, forced, needs_du_dt)?;
+    // Read with the settings (active two-way clouds only; coupled implies both).
+    let source_terms = if coupled { settings.source_terms } else { None };
     let alpha_min = match (&flow, settings.alpha_max) {
         (Some(_), Some(a)) => 1.0 - a,
         (Some(_), None) => {
@@ -637,7 +598,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     };
     let mut carrier_state = CarrierState::default();
     if flow.is_none() && forced {
-        carrier_state = frozen_carrier(&carrier, mesh.n_cells(), needs_du_dt);
+        carrier_state = frozen_carrier(carrier, mesh.n_cells(), needs_du_dt);
     }
     let mut theta = vec![0.0; mesh.n_cells()];
     let mut alpha_c = vec![1.0; mesh.n_cells()];
@@ -810,7 +771,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             let td = TimeDir::begin(case, &name)?;
             match flow.as_ref() {
                 Some(f) => {
-                    write_carrier(&td, &name, &wopts, &fv, f, &carrier, &alpha_c)?;
+                    write_carrier(&td, &name, &wopts, &fv, f, carrier, &alpha_c)?;
                     write_sources(&td, &name, &cloud_name, &cloud.sources, &wopts)?;
                 }
                 None => write_fields(&mut start_fields, &td, &name, &wopts)?,

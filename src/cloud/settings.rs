@@ -7,6 +7,7 @@ use std::path::Path;
 
 use crate::foam::{self, Dict, FoamError, FoamResult, Pos, Value};
 
+use super::carrier::coupling::SourceTerms;
 pub use super::carrier::interpolation::Interpolation;
 use super::carrier::interpolation::InterpolationSchemes;
 pub use super::forces::ForceModel as Force;
@@ -175,6 +176,8 @@ pub struct CloudSettings {
     pub mppic: super::mppic::models::MppicSettings,
     /// CoarseMP-PIC's smoothing of the particle volume fraction (`coarseGraining`, optional).
     pub coarse: crate::coarse::CoarseGrainingSettings,
+    /// `solution.sourceTerms` of an active two-way coupled cloud (read only then).
+    pub source_terms: Option<SourceTerms>,
 }
 
 fn err(pos: &Pos, msg: impl Into<String>) -> FoamError {
@@ -398,8 +401,14 @@ impl CloudSettings {
 
         let mppic = super::mppic::models::MppicSettings::read(sub, name, case)?;
         let coarse = crate::coarse::CoarseGrainingSettings::read(d)?;
+        let source_terms = if active && coupled {
+            Some(SourceTerms::read(sol)?)
+        } else {
+            None
+        };
         Ok(CloudSettings {
             coarse,
+            source_terms,
             name: name.to_string(),
             active,
             coupled,

@@ -368,7 +368,7 @@ impl Flow {
                 .collect(),
         );
         let g = if form == Form::Dpm {
-            read_g(case)?
+            crate::case::read_g(case)?
         } else {
             V3::zeros()
         };
@@ -1611,17 +1611,6 @@ fn cached_solver<'a>(
     Ok(&cache[i].1)
 }
 
-/// `constant/g` (m/s^2); zero when the file is absent.
-fn read_g(case: &Path) -> FoamResult<V3> {
-    let path = case.join("constant/g");
-    if !path.exists() && !path.with_extension("gz").exists() {
-        return Ok(V3::zeros());
-    }
-    let f = crate::foam::read_file(&path)?;
-    let v = f.body.vector("value")?;
-    Ok(V3::new(v[0], v[1], v[2]))
-}
-
 /// OpenFOAM's `constrainPressure`: on `fixedFluxPressure` patches, the normal gradient of p that
 /// makes the flux equal to the one of the velocity condition,
 /// `(phiHbyA_b - S_f·U_b) / (|S_f| rAUf_b)`.
@@ -1735,18 +1724,16 @@ pub struct FlowSummary {
 
 /// Runs the carrier phase alone from the start time to the end time of `control`, writing U, p and
 /// phi at the write times.
-#[allow(clippy::too_many_arguments)]
 pub fn run(
-    case: &Path,
-    control: &Control,
+    the_case: &crate::case::Case,
     mesh: &FvMesh,
-    carrier: &Carrier,
-    start: f64,
-    start_name: &str,
     say: &mut dyn FnMut(&str),
     write_time: &WriteTime,
 ) -> FoamResult<FlowSummary> {
     use crate::case::time_name;
+    let case = the_case.root.as_path();
+    let (control, carrier, start) = (&the_case.control, &the_case.transport, the_case.start);
+    let start_name = the_case.start_name.as_str();
     // OpenFOAM prints its log numbers at writePrecision.
     crate::linalg::set_log_precision(control.write_precision);
     let mut flow = Flow::read(case, &case.join(start_name), mesh, carrier)?;

@@ -1,0 +1,66 @@
+//! The case of a run, read once: its root, controlDict, start time, transport properties and
+//! gravity. The run and the carrier's loop take it instead of re-reading files from a path.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector3;
+
+use crate::foam::{self, FoamResult};
+
+use super::{Carrier, Control, list_times, time_name};
+
+/// A case on disk, its files parsed once.
+#[derive(Clone, Debug)]
+pub struct Case {
+    /// The case directory.
+    pub root: PathBuf,
+    /// `system/controlDict`.
+    pub control: Control,
+    /// The start time (s), from `startFrom`.
+    pub start: f64,
+    /// The start time's directory name as on disk (else as OpenFOAM would name it).
+    pub start_name: String,
+    /// `constant/transportProperties`.
+    pub transport: Carrier,
+    /// `constant/g` (m/s^2); zero when the file is absent.
+    pub g: Vector3<f64>,
+}
+
+impl Case {
+    /// Reads controlDict, the start time, transportProperties and g of the case at `root`.
+    pub fn read(root: &Path) -> FoamResult<Case> {
+        let control = Control::read(root)?;
+        let start = control.start_time(root)?;
+        let start_name = list_times(root)?
+            .into_iter()
+            .find(|(t, _)| (t - start).abs() <= 1e-12 * start.abs().max(1.0))
+            .map(|(_, n)| n)
+            .unwrap_or_else(|| time_name(start, control.time_format, control.time_precision));
+        let transport = Carrier::read(root)?;
+        let g = read_g(root)?;
+        Ok(Case {
+            root: root.to_path_buf(),
+            control,
+            start,
+            start_name,
+            transport,
+            g,
+        })
+    }
+
+    /// The start time's directory.
+    pub fn start_dir(&self) -> PathBuf {
+        self.root.join(&self.start_name)
+    }
+}
+
+/// `constant/g` (m/s^2); zero when the file is absent.
+pub fn read_g(case: &Path) -> FoamResult<Vector3<f64>> {
+    let path = case.join("constant/g");
+    if !path.exists() && !path.with_extension("gz").exists() {
+        return Ok(Vector3::zeros());
+    }
+    let f = foam::read_file(&path)?;
+    let v = f.body.vector("value")?;
+    Ok(Vector3::new(v[0], v[1], v[2]))
+}
