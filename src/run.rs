@@ -581,8 +581,12 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let alpha_name = carrier.field("alpha");
     check_force_fields(case, &cloud_name, &settings, &u_name, &alpha_name, forced)?;
     let (schemes, vpi) = carrier_schemes(&settings, carrier, &mesh, &geom, forced, needs_du_dt)?;
-    // Read with the settings (active two-way clouds only; coupled implies both).
-    let source_terms = if coupled { settings.source_terms } else { None };
+    // Parsed with the settings; an error only matters to a coupled cloud.
+    let source_terms = if coupled {
+        Some(settings.source_terms.clone()?)
+    } else {
+        None
+    };
     let alpha_min = match (&flow, settings.alpha_max) {
         (Some(_), Some(a)) => 1.0 - a,
         (Some(_), None) => {

@@ -176,8 +176,9 @@ pub struct CloudSettings {
     pub mppic: super::mppic::models::MppicSettings,
     /// CoarseMP-PIC's smoothing of the particle volume fraction (`coarseGraining`, optional).
     pub coarse: crate::coarse::CoarseGrainingSettings,
-    /// `solution.sourceTerms` of an active two-way coupled cloud (read only then).
-    pub source_terms: Option<SourceTerms>,
+    /// `solution.sourceTerms`, parsed with the rest; only an active two-way coupled cloud needs
+    /// it, so its error (a missing or bad entry) is kept for the run to raise when it does.
+    pub source_terms: FoamResult<SourceTerms>,
 }
 
 fn err(pos: &Pos, msg: impl Into<String>) -> FoamError {
@@ -401,11 +402,7 @@ impl CloudSettings {
 
         let mppic = super::mppic::models::MppicSettings::read(sub, name, case)?;
         let coarse = crate::coarse::CoarseGrainingSettings::read(d)?;
-        let source_terms = if active && coupled {
-            Some(SourceTerms::read(sol)?)
-        } else {
-            None
-        };
+        let source_terms = SourceTerms::read(sol);
         Ok(CloudSettings {
             coarse,
             source_terms,

@@ -1256,8 +1256,12 @@ impl Flow {
             }
         }
         if self.controls.momentum_predictor {
-            let (si, sb) =
-                fvc::sn_grad_mag_sf(mesh, &self.p, self.schemes.sn_grad_p, self.schemes.grad_p)?;
+            let (si, sb) = crate::fv::sn_grad::sn_grad_mag_sf(
+                mesh,
+                &self.p,
+                self.schemes.sn_grad_p,
+                self.schemes.grad_p,
+            )?;
             let fi: Vec<f64> = (0..mesh.n_internal)
                 .map(|f| phic_forces.internal[f] / r_au_f.internal[f] - si[f])
                 .collect();

@@ -12,6 +12,7 @@ pub mod grad;
 pub mod interp_schemes;
 pub mod matrix;
 pub mod options;
+pub mod sn_grad;
 pub mod source;
 
 pub use matrix::FvMatrix;
