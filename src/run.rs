@@ -1,6 +1,5 @@
 //! The time loop: read the case, decide the scene, inject and move parcels, write time directories.
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
@@ -23,6 +22,7 @@ use crate::compat::{Mode, Quirks};
 use crate::foam::write::{Format, WriteOptions, write_file};
 use crate::foam::{self, FoamError, FoamResult, Item, Value};
 use crate::mesh::{Geometry, PolyMesh, read_polymesh};
+use crate::progress::Progress;
 use crate::scene::{Carrier, CarrierMode, Scene};
 
 /// Options of `coarsefoam run`.
@@ -34,6 +34,9 @@ pub struct RunOptions {
     pub cloud: Option<String>,
     /// Print nothing but errors.
     pub quiet: bool,
+    /// Draw a progress bar on standard error when it is a terminal (the command line does; library
+    /// callers need not).
+    pub progress: bool,
     /// Re-sort the parcels by cell every this many steps (and before every write); 0 or 1: every
     /// step.
     pub sort_every: u64,
@@ -379,10 +382,15 @@ fn smooth_sources(
 
 /// Runs a case. Prints the scene and a per-write log line unless quiet.
 pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
-    // Log lines; a closed pipe (`| head`) must not abort the run.
+    let progress = if opts.progress {
+        Progress::new()
+    } else {
+        Progress::hidden()
+    };
+    // Log lines (through the bar, which a pipe or a log file never sees).
     let say = |s: &str| {
         if !opts.quiet {
-            let _ = writeln!(std::io::stdout(), "{s}");
+            progress.println(s);
         }
     };
     let quirks = opts.mode.quirks();
@@ -391,6 +399,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     // OpenFOAM prints its log numbers at writePrecision (IOstream::defaultPrecision).
     crate::linalg::set_log_precision(control.write_precision);
     let start = the_case.start;
+    progress.begin(start, control.end_time);
     let start_name = &the_case.start_name;
     let carrier = &the_case.transport;
     let g = the_case.g;
@@ -440,7 +449,8 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         // The carrier alone (icoFoam/pimpleFoam cases, or a cloud-free DPMFoam case).
         let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
         let mut log = |s: &str| say(s);
-        let s = crate::flow::run(&the_case, &fv, &mut log, &write_uniform_time)?;
+        let s = crate::flow::run(&the_case, &fv, &mut log, &write_uniform_time, &progress)?;
+        progress.finish();
         return Ok(RunSummary {
             steps: s.steps,
             written: s.written,
@@ -790,7 +800,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 let _ = std::fs::remove_dir_all(case.join(old));
             }
         }
+        progress.step(t);
     }
+    progress.finish();
     summary.steps = index - first_index;
     summary.parcels = cloud.parcels.len();
     let esc = cloud.fates_written.removed() + cloud.fates.removed();

@@ -1733,6 +1733,7 @@ pub fn run(
     mesh: &FvMesh,
     say: &mut dyn FnMut(&str),
     write_time: &WriteTime,
+    progress: &crate::progress::Progress,
 ) -> FoamResult<FlowSummary> {
     use crate::case::time_name;
     let case = the_case.root.as_path();
@@ -1836,6 +1837,7 @@ pub fn run(
             execution_time(e),
             e.round() as u64
         ));
+        progress.step(t);
     }
     summary.steps = index - first_index;
     say("End\n");
