@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::Vector3;
 
-use crate::case::{Control, TimeDir, list_times, time_name};
-use crate::cloud::carrier::coupling::{CarrierSource, SourceTerms};
+use crate::case::{Case, Control, TimeDir, time_name};
+use crate::cloud::carrier::coupling::CarrierSource;
 use crate::cloud::carrier::interpolation::{TetTris, VolPointInterpolation};
 use crate::cloud::evolve::{CarrierField, CarrierState, ParcelForces};
 use crate::cloud::injection::{InjectorState, Located, PatchTriangles, split_face};
@@ -62,21 +62,6 @@ pub struct RunSummary {
     pub sort_seconds: f64,
     /// Warnings about the input (also printed on standard error): see `preflight::warnings`.
     pub warnings: Vec<String>,
-}
-
-fn read_g(case: &Path) -> FoamResult<Vector3<f64>> {
-    let path = case.join("constant/g");
-    if !path.exists() && !path.with_extension("gz").exists() {
-        // MPPICFoam stops too: `cannot find file "<case>/constant/g"`.
-        return Err(FoamError::file(
-            &path,
-            "cannot find file: a case with a cloud needs gravity, a uniformDimensionedVectorField \
-             with `dimensions [0 1 -2 0 0 0 0]; value (0 -9.81 0);` (`value (0 0 0)` for none)",
-        ));
-    }
-    let f = foam::read_file(&path)?;
-    let v = f.body.vector("value")?;
-    Ok(Vector3::new(v[0], v[1], v[2]))
 }
 
 /// The start time's field files, parsed once: `(object name, file)`. While the carrier is frozen they
@@ -335,7 +320,7 @@ fn coarse_smoother(
     opts: &RunOptions,
     say: &dyn Fn(&str),
 ) -> FoamResult<Option<crate::coarse::SizeSmoother>> {
-    if scene.coarse_graining.is_err() || !carrier_solved {
+    if !scene.coarse_graining.needed() || !carrier_solved {
         return Ok(None);
     }
     if opts.mode.quirks().no_coarse_graining {
@@ -369,16 +354,15 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         }
     };
     let quirks = opts.mode.quirks();
-    let control = Control::read(case)?;
+    let the_case = Case::read(case)?;
+    let control = &the_case.control;
     // OpenFOAM prints its log numbers at writePrecision (IOstream::defaultPrecision).
     crate::linalg::set_log_precision(control.write_precision);
-    let start = control.start_time(case)?;
+    let start = the_case.start;
     progress.begin(start, control.end_time);
-    let start_name = list_times(case)?
-        .into_iter()
-        .find(|(t, _)| (t - start).abs() <= 1e-12 * start.abs().max(1.0))
-        .map(|(_, n)| n)
-        .unwrap_or_else(|| time_name(start, control.time_format, control.time_precision));
+    let start_name = &the_case.start_name;
+    let carrier = &the_case.transport;
+    let g = the_case.g;
     let mesh_dir = case.join("constant/polyMesh");
     if !mesh_dir.join("owner").exists() && !mesh_dir.join("owner.gz").exists() {
         return Err(FoamError::file(
@@ -389,7 +373,6 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let mesh = read_polymesh(&mesh_dir)?;
     let geom = Geometry::new(&mesh);
     crate::preflight::check_mesh(&mesh_dir, &mesh, &geom)?;
-    let carrier = Carrier::read(case)?;
     let cloud_name = opts
         .cloud
         .clone()
@@ -407,16 +390,16 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     if let Some(s) = &settings {
         crate::preflight::check_cloud(&props, s, &mesh)?;
     }
-    let warnings = crate::preflight::warnings(&props, settings.as_ref(), &control, start);
+    let warnings = crate::preflight::warnings(&props, settings.as_ref(), control, start);
     for w in &warnings {
         eprintln!("coarsefoam: warning: {w}");
     }
     // Parcels: from the start time's lagrangian files, else empty.
     // What a restart reads: the default mode's exact copy of a rounded time directory, if valid.
     let start_dir = if quirks.restart_from_rounded {
-        case.join(&start_name)
+        case.join(start_name)
     } else {
-        let (dir, note) = crate::case::exact::restart_dir(&case.join(&start_name))?;
+        let (dir, note) = crate::case::exact::restart_dir(&case.join(start_name))?;
         if let Some(n) = note {
             say(&n);
         }
@@ -432,29 +415,19 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         .cbrt();
     let scene = Scene::decide(
         case,
-        &start_name,
-        &carrier,
+        start_name,
+        control.application.as_deref(),
+        carrier,
         settings.as_ref(),
         min_cell,
         start_d_max,
     )?;
     say(&format!("{scene}"));
-    if matches!(scene.carrier, CarrierMode::Solve(_)) && settings.as_ref().is_none_or(|c| !c.active)
-    {
+    if scene.carrier_solved() && settings.as_ref().is_none_or(|c| !c.active) {
         // The carrier alone (icoFoam/pimpleFoam cases, or a cloud-free DPMFoam case).
         let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
         let mut log = |s: &str| say(s);
-        let s = crate::flow::run(
-            case,
-            &control,
-            &fv,
-            &carrier,
-            start,
-            &start_name,
-            &mut log,
-            &write_uniform_time,
-            &progress,
-        )?;
+        let s = crate::flow::run(&the_case, &fv, &mut log, &write_uniform_time, &progress)?;
         progress.finish();
         return Ok(RunSummary {
             steps: s.steps,
@@ -470,11 +443,12 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
     let mut flow = match &scene.carrier {
         CarrierMode::Solve(_) => Some(solved_carrier(
-            case, &control, &fv, &carrier, start, &start_dir, &quirks,
+            case, control, &fv, carrier, start, &start_dir, &quirks,
         )?),
         CarrierMode::Frozen(_) => None,
     };
-    let g = read_g(case)?;
+    // A cloud needs gravity: MPPICFoam stops too (`cannot find file "<case>/constant/g"`).
+    crate::case::require_g(case)?;
     let tracker = Tracker::new(&mesh, &geom);
     let motion = Motion::new(
         &tracker,
@@ -553,7 +527,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         &geom,
         &tracker,
         &fv,
-        &carrier,
+        carrier,
         &parcels,
         g,
     )?;
@@ -600,12 +574,11 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     };
     let mut info_scratch = crate::cloud::output::properties::InfoScratch::default();
 
-    // The forces beyond gravity, or a solved carrier, move the parcels through `cloud::evolve`
-    // with the carrier's values at the parcels.
-    let forced = flow.is_some() || settings.forces.iter().any(|f| *f != Force::Gravity);
-    let coupled = flow.is_some() && settings.coupled;
-    let is_mppic =
-        control.application.as_deref() == Some("MPPICFoam") || settings.averaging_method.is_some();
+    // The scene's decisions (made once, with their reasons): the forces beyond gravity, or a
+    // solved carrier, move the parcels through `cloud::evolve` with the carrier's values.
+    let forced = scene.forced();
+    let coupled = scene.coupled();
+    let is_mppic = scene.is_mppic();
     let tris = TetTris::new(&mesh, tracker.base_points());
     let needs_du_dt = settings.forces.iter().any(|f| {
         matches!(
@@ -616,17 +589,10 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let u_name = carrier.field("U");
     let alpha_name = carrier.field("alpha");
     check_force_fields(case, &cloud_name, &settings, &u_name, &alpha_name, forced)?;
-    let (schemes, vpi) = carrier_schemes(&settings, &carrier, &mesh, &geom, forced, needs_du_dt)?;
+    let (schemes, vpi) = carrier_schemes(&settings, carrier, &mesh, &geom, forced, needs_du_dt)?;
+    // Parsed with the settings; an error only matters to a coupled cloud.
     let source_terms = if coupled {
-        Some(SourceTerms::read(
-            foam::read_file(
-                &case
-                    .join("constant")
-                    .join(format!("{cloud_name}Properties")),
-            )?
-            .body
-            .dict("solution")?,
-        )?)
+        Some(settings.source_terms.clone()?)
     } else {
         None
     };
@@ -645,7 +611,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     };
     let mut carrier_state = CarrierState::default();
     if flow.is_none() && forced {
-        carrier_state = frozen_carrier(&carrier, mesh.n_cells(), needs_du_dt);
+        carrier_state = frozen_carrier(carrier, mesh.n_cells(), needs_du_dt);
     }
     let mut theta = vec![0.0; mesh.n_cells()];
     let mut alpha_c = vec![1.0; mesh.n_cells()];
@@ -828,7 +794,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             for (dir, o) in dirs {
                 match flow.as_ref() {
                     Some(f) => {
-                        write_carrier(dir, &name, o, &fv, f, &carrier, &alpha_c)?;
+                        write_carrier(dir, &name, o, &fv, f, carrier, &alpha_c)?;
                         if !quirks.restart_from_rounded {
                             f.write_restart_state(dir, &name)?;
                         }

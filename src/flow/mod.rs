@@ -17,6 +17,7 @@ use crate::case::Carrier;
 use crate::case::schemes::{DdtScheme, FvSchemes, GradScheme, Interp, LaplacianScheme};
 use crate::case::solution::FvSolution;
 use crate::case::{Control, TimeDir};
+use crate::constants::{SMALL, VSMALL};
 use crate::field::{Bc, FvMesh, SurfaceField, VolField};
 use crate::foam::write::{WriteOptions, fmt_scalar};
 use crate::foam::{FoamError, FoamResult};
@@ -371,7 +372,7 @@ impl Flow {
                 .collect(),
         );
         let g = if form == Form::Dpm {
-            read_g(case)?
+            crate::case::read_g(case)?
         } else {
             V3::zeros()
         };
@@ -1260,8 +1261,12 @@ impl Flow {
             }
         }
         if self.controls.momentum_predictor {
-            let (si, sb) =
-                fvc::sn_grad_mag_sf(mesh, &self.p, self.schemes.sn_grad_p, self.schemes.grad_p)?;
+            let (si, sb) = crate::fv::sn_grad::sn_grad_mag_sf(
+                mesh,
+                &self.p,
+                self.schemes.sn_grad_p,
+                self.schemes.grad_p,
+            )?;
             let fi: Vec<f64> = (0..mesh.n_internal)
                 .map(|f| phic_forces.internal[f] / r_au_f.internal[f] - si[f])
                 .collect();
@@ -1615,17 +1620,6 @@ fn cached_solver<'a>(
     Ok(&cache[i].1)
 }
 
-/// `constant/g` (m/s^2); zero when the file is absent.
-fn read_g(case: &Path) -> FoamResult<V3> {
-    let path = case.join("constant/g");
-    if !path.exists() && !path.with_extension("gz").exists() {
-        return Ok(V3::zeros());
-    }
-    let f = crate::foam::read_file(&path)?;
-    let v = f.body.vector("value")?;
-    Ok(V3::new(v[0], v[1], v[2]))
-}
-
 /// OpenFOAM's `constrainPressure`: on `fixedFluxPressure` patches, the normal gradient of p that
 /// makes the flux equal to the one of the velocity condition,
 /// `(phiHbyA_b - S_f·U_b) / (|S_f| rAUf_b)`.
@@ -1672,9 +1666,9 @@ fn adjust_phi(phi: &mut SurfaceField, u: &VolField<V3>) -> FoamResult<()> {
             }
         }
     }
-    let total = 1e-300 + phi.internal.iter().map(|x| x.abs()).sum::<f64>();
+    let total = VSMALL + phi.internal.iter().map(|x| x.abs()).sum::<f64>();
     let mut factor = 1.0;
-    if adjustable_out > 1e-300 && adjustable_out / total > 1e-15 {
+    if adjustable_out > VSMALL && adjustable_out / total > SMALL {
         factor = (mass_in - fixed_out) / adjustable_out;
     } else if (fixed_out - mass_in).abs() / total > 1e-8 {
         return Err(FoamError::msg(format!(
@@ -1739,19 +1733,17 @@ pub struct FlowSummary {
 
 /// Runs the carrier phase alone from the start time to the end time of `control`, writing U, p and
 /// phi at the write times.
-#[allow(clippy::too_many_arguments)]
 pub fn run(
-    case: &Path,
-    control: &Control,
+    the_case: &crate::case::Case,
     mesh: &FvMesh,
-    carrier: &Carrier,
-    start: f64,
-    start_name: &str,
     say: &mut dyn FnMut(&str),
     write_time: &WriteTime,
     progress: &crate::progress::Progress,
 ) -> FoamResult<FlowSummary> {
     use crate::case::time_name;
+    let case = the_case.root.as_path();
+    let (control, carrier, start) = (&the_case.control, &the_case.transport, the_case.start);
+    let start_name = the_case.start_name.as_str();
     // OpenFOAM prints its log numbers at writePrecision.
     crate::linalg::set_log_precision(control.write_precision);
     let mut flow = Flow::read(case, &case.join(start_name), mesh, carrier)?;
@@ -1791,7 +1783,6 @@ pub fn run(
         ));
     }
     let adjust = control.adjust_time_step && flow.form == Form::Pimple;
-    const SMALL: f64 = 1e-15;
     if adjust {
         let (_, co) = flow.courant(mesh, dt);
         if co > SMALL {
