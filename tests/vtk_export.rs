@@ -1133,22 +1133,34 @@ fn cavity_run_fields_agree_with_paraview_openfoam_reader() {
     }
 }
 
-/// The point arrays of a `.vtu`.
-fn point_arrays(path: &Path) -> HashMap<String, Vec<f64>> {
-    let vtk = Vtk::import(path).unwrap();
-    let DataSet::UnstructuredGrid { pieces, .. } = vtk.data else {
-        panic!("not an unstructured grid")
-    };
-    let Piece::Inline(piece) = pieces.into_iter().next().expect("one piece") else {
-        panic!("piece not inline")
+/// The points (flat x y z) and the point arrays of a `.vtu` or `.vtp` file.
+fn points_and_arrays(path: &Path) -> (Vec<f64>, HashMap<String, Vec<f64>>) {
+    let vtk =
+        Vtk::import(path).unwrap_or_else(|e| panic!("vtkio cannot read {}: {e}", path.display()));
+    let first = "one inline piece";
+    let (points, point_data) = match vtk.data {
+        DataSet::UnstructuredGrid { pieces, .. } => match pieces.into_iter().next() {
+            Some(Piece::Inline(p)) => (p.points, p.data.point),
+            _ => panic!("{first}"),
+        },
+        DataSet::PolyData { pieces, .. } => match pieces.into_iter().next() {
+            Some(Piece::Inline(p)) => (p.points, p.data.point),
+            _ => panic!("{first}"),
+        },
+        _ => panic!("neither an unstructured grid nor poly data"),
     };
     let mut out = HashMap::new();
-    for a in piece.data.point {
+    for a in point_data {
         if let Attribute::DataArray(d) = a {
             out.insert(d.name.clone(), d.data.cast_into().expect("numbers"));
         }
     }
-    out
+    (points.cast_into().expect("points"), out)
+}
+
+/// The point arrays of a `.vtu`.
+fn point_arrays(path: &Path) -> HashMap<String, Vec<f64>> {
+    points_and_arrays(path).1
 }
 
 #[test]
@@ -1252,30 +1264,13 @@ fn export_case_writes_each_cloud_as_vertices_at_the_parcels() {
         ),
         "{pvd}"
     );
-    let read = |f: &Path| -> (Vec<f64>, HashMap<String, Vec<f64>>) {
-        let vtk =
-            Vtk::import(f).unwrap_or_else(|e| panic!("vtkio cannot read {}: {e}", f.display()));
-        let DataSet::PolyData { pieces, .. } = vtk.data else {
-            panic!("not poly data")
-        };
-        let Piece::Inline(piece) = pieces.into_iter().next().expect("one piece") else {
-            panic!("piece not inline")
-        };
-        let mut arrays = HashMap::new();
-        for a in piece.data.point {
-            if let Attribute::DataArray(d) = a {
-                arrays.insert(d.name.clone(), d.data.cast_into().expect("numbers"));
-            }
-        }
-        (piece.points.cast_into().expect("points"), arrays)
-    };
     // (vtkio cannot read a compressed array of no block; the text says what the file holds.)
     let empty = String::from_utf8_lossy(&std::fs::read(&files[1]).unwrap()).into_owned();
     assert!(
         empty.contains(r#"<Piece NumberOfPoints="0" NumberOfVerts="0""#),
         "{empty}"
     );
-    let (points, arrays) = read(&files[3]);
+    let (points, arrays) = points_and_arrays(&files[3]);
     let g = coarsefoam::mesh::Geometry::new(&mesh);
     for (k, c) in [1usize, 4].into_iter().enumerate() {
         let want = g.cell_centres[c];
