@@ -1,7 +1,7 @@
 //! Checks of a case before its first step, so that a run never goes on silently with input
 //! MPPICFoam would refuse or that cannot do what it says: an inverted mesh, a `localInteraction`
 //! list that leaves a patch out, an injector whose parcels are all discarded, an end time that
-//! leaves no step. Refusals are errors naming the file (and cell or keyword); what OpenFOAM accepts
+//! leaves no step, a moving mesh. Refusals are errors naming the file (and cell or keyword); what OpenFOAM accepts
 //! is a warning for the log.
 
 use std::path::Path;
@@ -11,6 +11,32 @@ use crate::cloud::settings::{CloudSettings, ParcelBasis, PatchInteraction};
 use crate::foam::{FoamError, FoamResult};
 use crate::mesh::check::{is_coupled, refuse_inverted};
 use crate::mesh::{Geometry, PolyMesh};
+
+/// Refuses a case whose `constant/dynamicMeshDict` asks for a moving or changing mesh: coarsefoam runs
+/// static meshes only, and a moving case run on its start mesh would be wrong without a word. No file,
+/// no `dynamicFvMesh` entry, or `staticFvMesh` is a static mesh (as v1912 reads it).
+pub fn check_static_mesh(case: &Path) -> FoamResult<()> {
+    let path = case.join("constant/dynamicMeshDict");
+    if !path.exists() && !path.with_extension("gz").exists() {
+        return Ok(());
+    }
+    let file = crate::foam::read_file(&path)?;
+    let Some(entry) = file.body.get("dynamicFvMesh") else {
+        return Ok(());
+    };
+    let kind = file.body.word("dynamicFvMesh")?;
+    if kind == "staticFvMesh" {
+        return Ok(());
+    }
+    Err(FoamError::at(
+        &entry.pos,
+        format!(
+            "dynamicFvMesh {kind}: coarsefoam runs static meshes only (`dynamicFvMesh staticFvMesh;` \
+             or no dynamicMeshDict); v1912's moving and changing meshes \
+             (dynamicMotionSolverFvMesh, dynamicRefineFvMesh, ...) are not supported"
+        ),
+    ))
+}
 
 /// Refuses a mesh with a cell of zero or negative volume or an inverted face pyramid (as checkMesh
 /// fails it), naming the cell; `mesh_dir` is `constant/polyMesh`.

@@ -355,6 +355,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     };
     let quirks = opts.mode.quirks();
     let the_case = Case::read(case)?;
+    crate::preflight::check_static_mesh(case)?;
     let control = &the_case.control;
     // OpenFOAM prints its log numbers at writePrecision (IOstream::defaultPrecision).
     crate::linalg::set_log_precision(control.write_precision);

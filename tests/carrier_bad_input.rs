@@ -128,3 +128,32 @@ fn divergence_stops_and_leaves_complete_time_directories() {
         }
     }
 }
+
+#[test]
+fn a_moving_mesh_is_refused_by_name_and_a_static_one_runs() {
+    let dir = cavity("bad_dynamic_mesh");
+    let dict = |kind: &str| {
+        format!(
+            "FoamFile\n{{\n    version 2.0;\n    format ascii;\n    class dictionary;\n    \
+             object dynamicMeshDict;\n}}\n\ndynamicFvMesh   {kind};\n\nmotionSolver    \
+             velocityComponentLaplacian;\n"
+        )
+    };
+    let path = dir.join("constant/dynamicMeshDict");
+    std::fs::write(&path, dict("dynamicMotionSolverFvMesh")).unwrap();
+    let err = run_fails(&dir);
+    assert!(
+        err.contains("dynamicMeshDict:9:1")
+            && err.contains("dynamicMotionSolverFvMesh")
+            && err.contains("static meshes only"),
+        "{err}"
+    );
+    assert!(!dir.join("0.005").exists(), "nothing is written");
+    std::fs::write(&path, dict("staticFvMesh")).unwrap();
+    edit(
+        &dir.join("system/controlDict"),
+        &[(r"(?m)^endTime\s+0\.5;", "endTime 0.01;")],
+    );
+    run_coarsefoam(&dir, "run");
+    assert!(dir.join("0.01").is_dir());
+}
