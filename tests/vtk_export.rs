@@ -646,6 +646,14 @@ fn paraview_check_fails_on_a_wrong_expectation() {
     }
 }
 
+/// The files an export wrote, relative to its output directory.
+fn relative_names(files: &[PathBuf], dir: &Path) -> Vec<String> {
+    files
+        .iter()
+        .map(|f| f.strip_prefix(dir).unwrap().display().to_string())
+        .collect()
+}
+
 #[test]
 fn export_case_mesh_writes_vtu_patches_and_collections() {
     // A case directory without time directories: the mesh alone, written at time 0.
@@ -653,10 +661,7 @@ fn export_case_mesh_writes_vtu_patches_and_collections() {
     let mesh = mixed_mesh();
     let files = vtk::export_case_mesh(&case, &mesh, &Default::default()).unwrap();
     let vtk_dir = case.join("VTK");
-    let names: Vec<String> = files
-        .iter()
-        .map(|f| f.strip_prefix(&vtk_dir).unwrap().display().to_string())
-        .collect();
+    let names = relative_names(&files, &vtk_dir);
     assert_eq!(
         names,
         [
@@ -1243,10 +1248,7 @@ fn export_case_writes_each_cloud_as_vertices_at_the_parcels() {
     };
     let files = vtk::export_case_mesh(&case, &mesh, &opts).unwrap();
     let vtk_dir = case.join("VTK");
-    let names: Vec<String> = files
-        .iter()
-        .map(|f| f.strip_prefix(&vtk_dir).unwrap().display().to_string())
-        .collect();
+    let names = relative_names(&files, &vtk_dir);
     assert_eq!(
         names,
         [

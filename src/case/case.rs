@@ -54,26 +54,30 @@ impl Case {
     }
 }
 
+/// `constant/g` (or its `.gz`), if the case has it.
+fn g_file(case: &Path) -> Option<PathBuf> {
+    let path = case.join("constant/g");
+    (path.exists() || path.with_extension("gz").exists()).then_some(path)
+}
+
 /// An error unless `constant/g` exists: a case with a cloud needs it (MPPICFoam stops too:
 /// `cannot find file "<case>/constant/g"`); the carrier alone reads it as zero when absent.
 pub fn require_g(case: &Path) -> FoamResult<()> {
-    let path = case.join("constant/g");
-    if !path.exists() && !path.with_extension("gz").exists() {
-        return Err(foam::FoamError::file(
-            &path,
+    match g_file(case) {
+        Some(_) => Ok(()),
+        None => Err(foam::FoamError::file(
+            &case.join("constant/g"),
             "cannot find file: a case with a cloud needs gravity, a uniformDimensionedVectorField \
              with `dimensions [0 1 -2 0 0 0 0]; value (0 -9.81 0);` (`value (0 0 0)` for none)",
-        ));
+        )),
     }
-    Ok(())
 }
 
 /// `constant/g` (m/s^2); zero when the file is absent.
 pub fn read_g(case: &Path) -> FoamResult<Vector3<f64>> {
-    let path = case.join("constant/g");
-    if !path.exists() && !path.with_extension("gz").exists() {
+    let Some(path) = g_file(case) else {
         return Ok(Vector3::zeros());
-    }
+    };
     let f = foam::read_file(&path)?;
     let v = f.body.vector("value")?;
     Ok(Vector3::new(v[0], v[1], v[2]))

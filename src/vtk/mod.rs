@@ -200,8 +200,9 @@ pub fn write_internal_with(
     cell_fields: &[(String, FieldData)],
     opts: &WriteOptions,
 ) -> FoamResult<()> {
+    // MeshPiece::new validates the mesh and write checks the fields; the length check comes first
+    // so that a wrong field costs no decomposition.
     check_fields("mesh", mesh.n_cells(), cell_fields, path)?;
-    crate::mesh::io::validate(mesh)?;
     let geometry = Geometry::new(mesh);
     MeshPiece::new(mesh, &geometry, opts)?.write(path, cell_fields)
 }
