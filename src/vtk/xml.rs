@@ -11,7 +11,8 @@
 //! Why not `vtkio`'s writer (which the crate still uses for the cell-type names and, in the tests,
 //! to read the files back): it base64-encodes every array and makes a new zlib encoder for each
 //! 32 KiB block; on the 90 000-cell thrown bead, 62 % of the export's time went into zeroing those
-//! encoders' buffers, and nothing could be reused between time directories.
+//! encoders' buffers (session 5's profile, in its issue note), and nothing could be reused between
+//! time directories.
 
 use std::fs;
 use std::io::{BufWriter, Write};
