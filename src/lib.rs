@@ -7,6 +7,7 @@ pub mod coarse;
 pub mod compare;
 pub mod compat;
 pub mod constants;
+pub mod demo;
 pub mod field;
 pub mod flow;
 pub mod foam;

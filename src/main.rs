@@ -72,6 +72,21 @@ enum Command {
         #[arg(long, default_value_t = 0)]
         seed: u32,
     },
+    /// Everything a newcomer needs in one command: write a shipped case (the thrown bead by default)
+    /// into a fresh directory, mesh it, run it and export it for ParaView; then say where the output
+    /// is and how to open it. Nothing in the repository's `foam-cases/` is touched.
+    Demo {
+        /// The shipped case: thrown-bead or settling-bead.
+        #[arg(long, default_value = "thrown-bead")]
+        case: String,
+        /// Where to write it (default: `coarsefoam-demo/<case>` in the current directory); it must be
+        /// absent or empty.
+        #[arg(long)]
+        dir: Option<PathBuf>,
+        /// Print only errors and the closing summary.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Compare two cases at the given times: fields (`--fields`, relative to the field's largest value)
     /// and the parcels (matched by origId) where the first case has a cloud; with `--logs`, also the
     /// cloud summaries the two runs logged at every step (parcels, mass, momentum, fates).
@@ -133,6 +148,87 @@ enum Command {
     },
 }
 
+/// `coarsefoam mesh`: blockMesh from `system/blockMeshDict` into `constant/polyMesh`.
+fn mesh_case(case: &std::path::Path, binary: bool) -> Result<(), Box<dyn std::error::Error>> {
+    let pb = progress("blockMesh: generating");
+    let m = mesh::blockmesh::block_mesh_case(case)?;
+    pb.set_message("blockMesh: writing constant/polyMesh");
+    // As blockMesh: the case's writeFormat, writePrecision and writeCompression.
+    let mut opts = if case.join("system/controlDict").exists() {
+        coarsefoam::case::Control::read(case)?.write_options()
+    } else {
+        write::WriteOptions::default()
+    };
+    if binary {
+        opts.format = write::Format::Binary;
+    }
+    // blockMesh writes points with at least 10 significant digits.
+    opts.precision = opts.precision.max(10);
+    mesh::write_polymesh(&case.join("constant/polyMesh"), &m, &opts)?;
+    pb.finish_and_clear();
+    println!(
+        "Wrote {}: {} points, {} faces ({} internal), {} cells, {} patches",
+        case.join("constant/polyMesh").display(),
+        m.n_points(),
+        m.n_faces(),
+        m.n_internal_faces(),
+        m.n_cells(),
+        m.patches.len()
+    );
+    Ok(())
+}
+
+/// `coarsefoam vtk`: the case's time directories (and clouds) as VTK files; returns the files.
+fn export_vtk(
+    case: &std::path::Path,
+    opts: &coarsefoam::vtk::ExportOptions,
+) -> Result<Vec<PathBuf>, Box<dyn std::error::Error>> {
+    let pb = progress("VTK export");
+    let files = coarsefoam::vtk::export_case(case, opts)?;
+    pb.finish_and_clear();
+    Ok(files)
+}
+
+/// The options of `coarsefoam run` (the default integration unless `compat` names a version).
+fn run_options(
+    compat: Option<&str>,
+    cloud: String,
+    quiet: bool,
+    seed: u32,
+) -> coarsefoam::run::RunOptions {
+    coarsefoam::run::RunOptions {
+        mode: if compat.is_some() {
+            coarsefoam::cloud::motion::Mode::V1912
+        } else {
+            coarsefoam::cloud::motion::Mode::Accurate
+        },
+        cloud: Some(cloud),
+        quiet,
+        progress: true,
+        seed,
+        ..Default::default()
+    }
+}
+
+/// `coarsefoam demo`: write, mesh, run and export a shipped case, then say how to open it.
+fn demo(case: &str, dir: Option<PathBuf>, quiet: bool) -> Result<(), Box<dyn std::error::Error>> {
+    let shipped = coarsefoam::demo::find(case)?;
+    let dir = dir.unwrap_or_else(|| coarsefoam::demo::default_dir(shipped));
+    coarsefoam::demo::write_case(shipped, &dir)?;
+    if !quiet {
+        println!("Wrote the {} case into {}", shipped.name, dir.display());
+    }
+    mesh_case(&dir, false)?;
+    coarsefoam::run::run(&dir, &run_options(None, "kinematicCloud".into(), quiet, 0))?;
+    let files = export_vtk(&dir, &coarsefoam::vtk::ExportOptions::default())?;
+    let pvd = files
+        .iter()
+        .find(|f| f.extension().is_some_and(|e| e == "pvd"))
+        .map(PathBuf::as_path);
+    print!("{}", coarsefoam::demo::how_to_open(shipped, &dir, pvd));
+    Ok(())
+}
+
 fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     match cli.command {
         Command::Parse {
@@ -153,33 +249,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             use std::io::Write;
             std::io::stdout().write_all(&write::to_bytes(&f, &opts))?;
         }
-        Command::Mesh { case, binary } => {
-            let pb = progress("blockMesh: generating");
-            let m = mesh::blockmesh::block_mesh_case(&case)?;
-            pb.set_message("blockMesh: writing constant/polyMesh");
-            // As blockMesh: the case's writeFormat, writePrecision and writeCompression.
-            let mut opts = if case.join("system/controlDict").exists() {
-                coarsefoam::case::Control::read(&case)?.write_options()
-            } else {
-                write::WriteOptions::default()
-            };
-            if binary {
-                opts.format = write::Format::Binary;
-            }
-            // blockMesh writes points with at least 10 significant digits.
-            opts.precision = opts.precision.max(10);
-            mesh::write_polymesh(&case.join("constant/polyMesh"), &m, &opts)?;
-            pb.finish_and_clear();
-            println!(
-                "Wrote {}: {} points, {} faces ({} internal), {} cells, {} patches",
-                case.join("constant/polyMesh").display(),
-                m.n_points(),
-                m.n_faces(),
-                m.n_internal_faces(),
-                m.n_cells(),
-                m.patches.len()
-            );
-        }
+        Command::Mesh { case, binary } => mesh_case(&case, binary)?,
         Command::Check { case } => {
             let pb = progress("checkMesh: reading");
             let m = mesh::read_polymesh(&case.join("constant/polyMesh"))?;
@@ -201,20 +271,9 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         } => {
             // Until parallel runs exist, a decomposed case is refused rather than run serially.
             coarsefoam::case::refuse_decomposed(&case)?;
-            let opts = coarsefoam::run::RunOptions {
-                mode: if compat.is_some() {
-                    coarsefoam::cloud::motion::Mode::V1912
-                } else {
-                    coarsefoam::cloud::motion::Mode::Accurate
-                },
-                cloud: Some(cloud),
-                quiet,
-                progress: true,
-                seed,
-                ..Default::default()
-            };
-            coarsefoam::run::run(&case, &opts)?;
+            coarsefoam::run::run(&case, &run_options(compat.as_deref(), cloud, quiet, seed))?;
         }
+        Command::Demo { case, dir, quiet } => demo(&case, dir, quiet)?,
         Command::Compare {
             a,
             b,
@@ -366,16 +425,13 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             no_patches,
             no_clouds,
         } => {
-            let pb = progress("VTK export");
             let opts = coarsefoam::vtk::ExportOptions {
                 latest_only: latest,
                 patches: !no_patches,
                 clouds: !no_clouds,
                 ..Default::default()
             };
-            let files = coarsefoam::vtk::export_case(&case, &opts)?;
-            pb.finish_and_clear();
-            for f in &files {
+            for f in &export_vtk(&case, &opts)? {
                 println!("Wrote {}", f.display());
             }
         }
