@@ -14,9 +14,9 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use crate::case::Carrier;
+use crate::case::TimeDir;
 use crate::case::schemes::{DdtScheme, FvSchemes, GradScheme, Interp, LaplacianScheme};
 use crate::case::solution::FvSolution;
-use crate::case::{Control, TimeDir};
 use crate::constants::{SMALL, VSMALL};
 use crate::field::{Bc, FvMesh, SurfaceField, VolField};
 use crate::foam::write::{WriteOptions, fmt_scalar};
@@ -220,7 +220,8 @@ fn per_second(dims: &mut crate::foam::Dims) {
 }
 
 /// A number for the log, at OpenFOAM's log precision (controlDict's writePrecision).
-fn g6(x: f64) -> String {
+/// `x` at the log precision (OpenFOAM's writePrecision), as v1912's log prints it.
+pub fn g6(x: f64) -> String {
     let mut s = String::new();
     fmt_scalar(x, crate::linalg::log_precision(), &mut s);
     s
@@ -621,6 +622,40 @@ impl Flow {
         let vol: f64 = mesh.v.iter().sum();
         let mean = 0.5 * (s.iter().sum::<f64>() / vol) * dt;
         (mean, 0.5 * max * dt)
+    }
+
+    /// What the solver logs before its time loop: pimpleFoam the start flux's Courant numbers
+    /// for step `dt` (icoFoam and DPMFoam nothing).
+    pub fn log_start(&self, mesh: &FvMesh, dt: f64, log: &mut dyn FnMut(&str)) {
+        if self.form == Form::Pimple {
+            let (mean, max) = self.courant(mesh, dt);
+            log(&format!(
+                "Courant Number mean: {} max: {}",
+                g6(mean),
+                g6(max)
+            ));
+        }
+    }
+
+    /// Whether the step's Courant line comes before its "Time = " line (pimpleFoam and DPMFoam:
+    /// the previous step's flux, before adjustTimeStep) rather than in the step (icoFoam).
+    pub fn courant_before_time(&self) -> bool {
+        self.form != Form::Ico
+    }
+
+    /// The time loop's step of length `dt`: [`Flow::step`] for icoFoam (its Courant line comes
+    /// in the step), [`Flow::advance`] for the others (logged before "Time = ").
+    pub fn solve_step(
+        &mut self,
+        mesh: &FvMesh,
+        dt: f64,
+        log: &mut dyn FnMut(&str),
+    ) -> FoamResult<()> {
+        if self.courant_before_time() {
+            self.advance(mesh, dt, log)
+        } else {
+            self.step(mesh, dt, log)
+        }
     }
 
     /// Advances one time step of length `dt`, logging as OpenFOAM does (the Courant numbers
@@ -1690,163 +1725,11 @@ fn adjust_phi(phi: &mut SurfaceField, u: &VolField<V3>) -> FoamResult<()> {
     Ok(())
 }
 
-/// v1912's `Time::adjustDeltaT` after `setDeltaT(dt)`: with `writeControl adjustableRunTime`,
-/// the step is made a whole fraction (rounded, at least 1) of the time to the next write, within
-/// a factor 2 up and 5 down of `dt`; other write controls keep `dt` (s). `elapsed` is the time since
-/// the start (s), `write_index` the index of the last write interval passed.
-fn fit_to_write(control: &Control, dt: f64, elapsed: f64, write_index: i64) -> f64 {
-    let crate::case::WriteControl::AdjustableRunTime(w) = control.write_control else {
-        return dt;
-    };
-    let to_next = ((write_index + 1) as f64 * w - elapsed).max(0.0);
-    let n_steps = to_next / dt;
-    if n_steps >= i32::MAX as f64 {
-        return dt;
-    }
-    let n = n_steps.round().max(1.0);
-    let new = to_next / n;
-    if new >= dt {
-        new.min(2.0 * dt)
-    } else {
-        new.max(0.2 * dt)
-    }
-}
-
 /// The ExecutionTime of a log line for `seconds`: at OpenFOAM's CPU-clock resolution (0.01 s), then
 /// at the log precision, as v1912 prints its tick count (`0.42`, or `0.41999999999999998` at
 /// writePrecision 17).
 pub fn execution_time(seconds: f64) -> String {
     g6((seconds * 100.0).round() / 100.0)
-}
-
-/// Writes `uniform/time` into a time directory: (dir, name, time, index, deltaT).
-pub type WriteTime = dyn Fn(&TimeDir, &str, f64, u64, f64) -> FoamResult<()>;
-
-/// What a carrier run did.
-#[derive(Clone, Debug, Default)]
-pub struct FlowSummary {
-    /// Time steps taken.
-    pub steps: u64,
-    /// Time directories written.
-    pub written: Vec<std::path::PathBuf>,
-}
-
-/// Runs the carrier phase alone from the start time to the end time of `control`, writing U, p and
-/// phi at the write times.
-pub fn run(
-    the_case: &crate::case::Case,
-    mesh: &FvMesh,
-    say: &mut dyn FnMut(&str),
-    write_time: &WriteTime,
-    progress: &crate::progress::Progress,
-) -> FoamResult<FlowSummary> {
-    use crate::case::time_name;
-    let case = the_case.root.as_path();
-    let (control, carrier, start) = (&the_case.control, &the_case.transport, the_case.start);
-    let start_name = the_case.start_name.as_str();
-    // OpenFOAM prints its log numbers at writePrecision.
-    crate::linalg::set_log_precision(control.write_precision);
-    let mut flow = Flow::read(case, &case.join(start_name), mesh, carrier)?;
-    for l in flow.turbulence.banner() {
-        say(l);
-    }
-    flow.time = start;
-    let wopts = control.write_options();
-    let mut dt = control.delta_t;
-    let mut t = start;
-    // A restart continues v1912's time index (uniform/time): writeControl timeStep counts it,
-    // and the three-level schemes and the next restart read it back.
-    let first_index = flow.start_index.max(0) as u64;
-    let mut index = first_index;
-    let mut write_index: i64 = 0;
-    let mut summary = FlowSummary::default();
-    let mut written_names: Vec<String> = Vec::new();
-    if flow.form == Form::Pimple {
-        // pimpleFoam prints the Courant number once before the loop (DPMFoam does not).
-        let (mean, max) = flow.courant(mesh, dt);
-        say(&format!(
-            "Courant Number mean: {} max: {}",
-            g6(mean),
-            g6(max)
-        ));
-    }
-    // adjustTimeStep (pimpleFoam; icoFoam has a fixed step, DPMFoam's is not checked against
-    // OpenFOAM yet): v1912's setInitialDeltaT before the loop, setDeltaT before each step, both
-    // through Time::setDeltaT's write-time fit.
-    if control.adjust_time_step && flow.form == Form::Dpm {
-        // DPMFoam adjusts its step; ours is not checked against it yet: refuse rather than run a
-        // different time sequence silently.
-        return Err(FoamError::file(
-            &case.join("system").join("controlDict"),
-            "adjustTimeStep yes: coarsefoam adjusts the time step for pimpleFoam cases only so far; \
-             set adjustTimeStep no (fixed deltaT) for a DPMFoam/MPPICFoam carrier",
-        ));
-    }
-    let adjust = control.adjust_time_step && flow.form == Form::Pimple;
-    if adjust {
-        let (_, co) = flow.courant(mesh, dt);
-        if co > SMALL {
-            let new = (control.max_co * dt / co).min(dt.min(control.max_delta_t));
-            dt = fit_to_write(control, new, t - start, write_index);
-        }
-    }
-    say("\nStarting time loop\n");
-    let clock = std::time::Instant::now();
-    while t < control.end_time - 0.5 * dt {
-        // pimpleFoam and DPMFoam print the Courant number of the previous step's length before
-        // the step is adjusted and "Time = " (icoFoam after it, in the step).
-        if flow.form != Form::Ico {
-            flow.log_courant(mesh, dt, say)
-                .map_err(|e| FoamError::msg(format!("after t = {t}: {e}")))?;
-        }
-        if adjust {
-            let (_, co) = flow.courant(mesh, dt);
-            let max_fact = control.max_co / (co + SMALL);
-            let fact = max_fact.min(1.0 + 0.1 * max_fact).min(1.2);
-            dt = fit_to_write(
-                control,
-                (fact * dt).min(control.max_delta_t),
-                t - start,
-                write_index,
-            );
-            say(&format!("deltaT = {}", g6(dt)));
-        }
-        t += dt;
-        index += 1;
-        let name = time_name(t, control.time_format, control.time_precision);
-        say(&format!("Time = {name}\n"));
-        let stepped = if flow.form == Form::Ico {
-            flow.step(mesh, dt, say)
-        } else {
-            flow.advance(mesh, dt, say)
-        };
-        stepped.map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
-        let write_now = control.write_now(index, t, start, dt, &mut write_index);
-        let last = t >= control.end_time - 0.5 * dt;
-        if write_now || last {
-            let td = TimeDir::begin(case, &name)?;
-            flow.write(mesh, &td, &name, &wopts)?;
-            write_time(&td, &name, t, index, dt)?;
-            summary.written.push(td.commit()?);
-            written_names.push(name.clone());
-            if control.purge_write > 0 && written_names.len() > control.purge_write {
-                let old = written_names.remove(0);
-                let _ = std::fs::remove_dir_all(case.join(old));
-            }
-        }
-        // OpenFOAM's line; ExecutionTime is its process CPU time, ours the elapsed time since the
-        // loop started (with several threads CPU time would overstate the cost).
-        let e = clock.elapsed().as_secs_f64();
-        say(&format!(
-            "ExecutionTime = {} s  ClockTime = {} s\n",
-            execution_time(e),
-            e.round() as u64
-        ));
-        progress.step(t);
-    }
-    summary.steps = index - first_index;
-    say("End\n");
-    Ok(summary)
 }
 
 #[cfg(test)]
