@@ -64,9 +64,14 @@ enum Command {
         /// The cloud's name.
         #[arg(long, default_value = "kinematicCloud")]
         cloud: String,
-        /// Print only errors.
+        /// Print only errors (the same as `--log-level quiet`).
         #[arg(long)]
         quiet: bool,
+        /// What the log holds: `full` (OpenFOAM's and MPPICFoam's log, with the cloud's summary
+        /// every step), `brief` (the time and solver lines, without the per-step cloud summary),
+        /// `quiet` (errors only).
+        #[arg(long, value_parser = ["full", "brief", "quiet"], default_value = "full")]
+        log_level: String,
         /// Seed of the cloud's random stream (injection, stochastic isotropy); 0 is v1912's serial
         /// stream, other values give independent samples.
         #[arg(long, default_value_t = 0)]
@@ -193,7 +198,7 @@ fn export_vtk(
 fn run_options(
     compat: Option<&str>,
     cloud: String,
-    quiet: bool,
+    log_level: &str,
     seed: u32,
 ) -> coarsefoam::run::RunOptions {
     coarsefoam::run::RunOptions {
@@ -203,7 +208,8 @@ fn run_options(
             coarsefoam::cloud::motion::Mode::Accurate
         },
         cloud: Some(cloud),
-        quiet,
+        quiet: log_level == "quiet",
+        brief: log_level == "brief",
         progress: true,
         seed,
         ..Default::default()
@@ -219,7 +225,8 @@ fn demo(case: &str, dir: Option<PathBuf>, quiet: bool) -> Result<(), Box<dyn std
         println!("Wrote the {} case into {}", shipped.name, dir.display());
     }
     mesh_case(&dir, false)?;
-    coarsefoam::run::run(&dir, &run_options(None, "kinematicCloud".into(), quiet, 0))?;
+    let level = if quiet { "quiet" } else { "full" };
+    coarsefoam::run::run(&dir, &run_options(None, "kinematicCloud".into(), level, 0))?;
     let files = export_vtk(&dir, &coarsefoam::vtk::ExportOptions::default())?;
     let pvd = files
         .iter()
@@ -267,11 +274,14 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             compat,
             cloud,
             quiet,
+            log_level,
             seed,
         } => {
+            let log_level = if quiet { "quiet" } else { log_level.as_str() };
             // Until parallel runs exist, a decomposed case is refused rather than run serially.
             coarsefoam::case::refuse_decomposed(&case)?;
-            coarsefoam::run::run(&case, &run_options(compat.as_deref(), cloud, quiet, seed))?;
+            let opts = run_options(compat.as_deref(), cloud, log_level, seed);
+            coarsefoam::run::run(&case, &opts)?;
         }
         Command::Demo { case, dir, quiet } => demo(&case, dir, quiet)?,
         Command::Compare {

@@ -68,6 +68,8 @@ pub(super) struct CloudRun<'a> {
     n_dims: usize,
     sort_every: u64,
     quiet: bool,
+    /// No per-step cloud summary in the log (`RunOptions::brief`).
+    brief: bool,
     is_wall: Vec<bool>,
     precision: usize,
     info_scratch: InfoScratch,
@@ -282,6 +284,7 @@ impl<'a> CloudRun<'a> {
             n_dims,
             sort_every: opts.sort_every,
             quiet: opts.quiet,
+            brief: opts.brief,
             is_wall,
             precision: case.control.write_precision,
             info_scratch: InfoScratch::default(),
@@ -404,7 +407,10 @@ impl<'a> CloudRun<'a> {
         if !self.quiet || flow.is_some() {
             self.cloud.order_by_id();
         }
-        if !self.quiet {
+        if self.brief {
+            // The time line alone: the cloud's block (evolve, injection, summary) is left out.
+            say(&format!("Time = {name}\n"));
+        } else if !self.quiet {
             let ctx = InfoContext {
                 cloud: cloud_name,
                 patch_names: &self.cloud.patch_names,
@@ -443,14 +449,17 @@ impl<'a> CloudRun<'a> {
         cloud.volume_fraction(None, &geom.cell_volumes, &mut self.theta)?;
         let theta = &self.theta;
         if let Some(c) = cloud.coarse.as_mut() {
-            c.take_class_news().iter().for_each(|l| say(l));
-            // The cloud summary above gives the PCM (unsmoothed) extreme, as MPPICFoam does;
-            // this is what the fluid sees.
-            let max = theta.iter().copied().fold(0.0, f64::max);
-            say(&format!(
-                "Coarse graining: max cell volume fraction after smoothing = {}",
-                crate::linalg::fmt_log(max)
-            ));
+            let news = c.take_class_news();
+            if !self.brief {
+                news.iter().for_each(|l| say(l));
+                // The cloud summary above gives the PCM (unsmoothed) extreme, as MPPICFoam does;
+                // this is what the fluid sees.
+                let max = theta.iter().copied().fold(0.0, f64::max);
+                say(&format!(
+                    "Coarse graining: max cell volume fraction after smoothing = {}",
+                    crate::linalg::fmt_log(max)
+                ));
+            }
         }
         if let Some(a_max) = self.settings.alpha_max {
             // Before this step's fields exist: the last complete time directory stays the last.

@@ -31,6 +31,9 @@ pub struct RunOptions {
     pub cloud: Option<String>,
     /// Print nothing but errors.
     pub quiet: bool,
+    /// Leave out the per-step cloud summary (MPPICFoam's `Cloud: ...` block and the coarse-graining
+    /// lines) and keep the time and solver lines (`--log-level brief`). Changes nothing but the log.
+    pub brief: bool,
     /// Draw a progress bar on standard error when it is a terminal (the command line does; library
     /// callers need not).
     pub progress: bool,
