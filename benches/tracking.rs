@@ -73,14 +73,11 @@ fn run(t: &Tracker, parcels: &mut [(Bary, Vector3<f64>)], steps: usize, dt: f64)
                 }
                 st
             })
-            .reduce(TrackStats::default, |a, b| TrackStats {
-                tri_steps: a.tri_steps + b.tri_steps,
-                recoveries: a.recoveries + b.recoveries,
-                abandoned: a.abandoned + b.abandoned,
+            .reduce(TrackStats::default, |mut a, b| {
+                a += b;
+                a
             });
-        total.tri_steps += st.tri_steps;
-        total.recoveries += st.recoveries;
-        total.abandoned += st.abandoned;
+        total += st;
     }
     total
 }

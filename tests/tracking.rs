@@ -229,10 +229,10 @@ struct Tally {
 fn add(a: Tally, b: Tally) -> Tally {
     Tally {
         bad: a.bad + b.bad,
-        stats: TrackStats {
-            tri_steps: a.stats.tri_steps + b.stats.tri_steps,
-            recoveries: a.stats.recoveries + b.stats.recoveries,
-            abandoned: a.stats.abandoned + b.stats.abandoned,
+        stats: {
+            let mut s = a.stats;
+            s += b.stats;
+            s
         },
     }
 }

@@ -182,7 +182,7 @@ pub fn evolve(
             fates,
             stats,
             &mut scratch.moves,
-        );
+        )?;
     } else {
         // The classes of the parcels as they are moved (contributions name their storage index).
         let route = pf.coupled && classes.as_ref().is_some_and(|c| c.smooths_sources());
@@ -200,7 +200,7 @@ pub fn evolve(
             stats,
             &mut scratch.moves,
             &mut scratch.blocks,
-        );
+        )?;
         if pf.coupled {
             // The order is of the parcels as they were moved (before leavers are removed).
             match classes.as_deref_mut().filter(|_| route) {

@@ -265,16 +265,18 @@ impl<'a, 't, 'm> Cloud<'a, 't, 'm> {
             .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
             pass_perf
         } else {
-            self.motion.move_all(
-                &mut self.parcels,
-                dt,
-                n_old,
-                &self.since_inj,
-                &mut self.keep,
-                &mut self.fates,
-                &mut self.stats,
-                &mut self.move_scratch,
-            );
+            self.motion
+                .move_all(
+                    &mut self.parcels,
+                    dt,
+                    n_old,
+                    &self.since_inj,
+                    &mut self.keep,
+                    &mut self.fates,
+                    &mut self.stats,
+                    &mut self.move_scratch,
+                )
+                .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
             if self.keep.iter().any(|k| !k) {
                 self.parcels.retain(&self.keep);
             }

@@ -9,6 +9,7 @@
 //!   `reference/mppicfoam-v1912.md`): move with the velocity at the start of the sub-step, then update
 //!   it; parcels injected in a step are moved in the injection and again for the whole step.
 
+pub mod budget;
 pub mod track;
 
 use nalgebra::Vector3;
@@ -22,6 +23,7 @@ use crate::cloud::carrier::{Contribution, ParcelForces};
 use crate::cloud::forces::{DragInput, ForceModel};
 use crate::cloud::parcels::Parcels;
 use crate::cloud::settings::{CloudSettings, Force, Integration, Interaction, PatchInteraction};
+use budget::WorkBudget;
 use track::{Bary, TrackStats, Tracker, rebound};
 
 pub use crate::compat::Mode;
@@ -330,6 +332,8 @@ pub struct Motion<'t, 'm> {
     pub quirks: Quirks,
     /// The reduced directions of a 2-D (or 1-D) mesh, `None` in 3-D.
     pub reduced: Option<Reduced>,
+    /// The bound on each move's tracking work (see [`budget`]).
+    pub budget: WorkBudget,
 }
 
 impl<'t, 'm> Motion<'t, 'm> {
@@ -364,6 +368,7 @@ impl<'t, 'm> Motion<'t, 'm> {
             rho_c,
             quirks: mode.quirks(),
             reduced: Reduced::from_mesh(mesh)?,
+            budget: WorkBudget::default(),
         })
     }
 
@@ -478,7 +483,8 @@ impl<'t, 'm> Motion<'t, 'm> {
     }
 
     /// Moves parcel `i` for `trackTime` `dt` (s), from step fraction `sf0` (v1912 mode; 0 for a normal
-    /// move). Returns false if the parcel leaves the domain.
+    /// move). Returns false if the parcel leaves the domain; errs, leaving the parcel as it was, if
+    /// the move is beyond the work bound of [`budget`].
     #[allow(clippy::too_many_arguments)]
     pub fn move_parcel(
         &self,
@@ -488,12 +494,23 @@ impl<'t, 'm> Motion<'t, 'm> {
         sf0: f64,
         fates: &mut Fates,
         stats: &mut TrackStats,
-    ) -> bool {
+    ) -> FoamResult<bool> {
+        self.budget.start(1, self.cell_length.len());
         let mut s = Self::state(p, i);
         s.bary.step_fraction = sf0;
-        self.move_state(&mut s, dt, fates, stats);
+        let mut own = TrackStats::default();
+        self.move_state(&mut s, dt, fates, &mut own);
+        *stats += own;
+        if self.budget.beyond(own.work()) {
+            return Err(self.overload(p, dt));
+        }
         self.store(p, i, &s);
-        s.keep
+        Ok(s.keep)
+    }
+
+    /// The error of a move beyond its work bound, from the parcels `p` as they were at its start.
+    fn overload(&self, p: &Parcels, dt: f64) -> FoamError {
+        self.budget.error(p, dt, &self.cell_length, self.max_co)
     }
 
     /// Moves one parcel for `trackTime` `dt` (s) from its step fraction; sets `s.keep` to false if
@@ -518,7 +535,8 @@ impl<'t, 'm> Motion<'t, 'm> {
     /// injection move first (trackTime `since_inj` from step fraction `(dt - since_inj)/dt`), then
     /// the step's move like every parcel; in the default mode they move for `since_inj` only.
     /// Sets `keep[i]` false for parcels that left, adds the fates and tracking counters. The result
-    /// does not depend on the number of threads.
+    /// does not depend on the number of threads. Errs, leaving the parcels as they were (the
+    /// counters have the work done), if the move is beyond the work bound of [`budget`].
     #[allow(clippy::too_many_arguments)]
     pub fn move_all(
         &self,
@@ -530,8 +548,9 @@ impl<'t, 'm> Motion<'t, 'm> {
         fates: &mut Fates,
         stats: &mut TrackStats,
         scratch: &mut MoveScratch,
-    ) {
+    ) -> FoamResult<()> {
         let n = p.len();
+        self.budget.start(n, self.cell_length.len());
         scratch.states.clear();
         scratch.states.extend((0..n).map(|i| Self::state(p, i)));
         let n_items = n.div_ceil(ITEM);
@@ -539,6 +558,9 @@ impl<'t, 'm> Motion<'t, 'm> {
         let work =
             |(c, ((states, f), st)): (usize, ((&mut [MoveState], &mut Fates), &mut TrackStats))| {
                 for (k, s) in states.iter_mut().enumerate() {
+                    if self.budget.exhausted() {
+                        break;
+                    }
                     let i = c * ITEM + k;
                     let mut track_time = dt;
                     if i >= n_old {
@@ -564,7 +586,12 @@ impl<'t, 'm> Motion<'t, 'm> {
             .zip(scratch.stats.par_iter_mut())
             .enumerate()
             .for_each(work);
+        if self.budget.beyond(budget::total_work(&scratch.stats)) {
+            scratch.stats.iter().for_each(|st| *stats += *st);
+            return Err(self.overload(p, dt));
+        }
         self.finish_moves(p, keep, fates, stats, scratch);
+        Ok(())
     }
 
     /// One logging fate recorder and one counter set per work item.
@@ -581,7 +608,8 @@ impl<'t, 'm> Motion<'t, 'm> {
     /// with the usual sub-steps and patch interactions applied to that temporary velocity; its
     /// velocity then becomes the old one plus the step fraction done times the correction, and its
     /// age is restored. `u_correct` is also stored as the parcels' `UCorrect`. `keep`, `fates`,
-    /// `stats` as in [`Motion::move_all`].
+    /// `stats` as in [`Motion::move_all`]; errs as it does (the message then names the parcels'
+    /// correction velocities).
     #[allow(clippy::too_many_arguments)]
     pub fn move_corrected(
         &mut self,
@@ -592,7 +620,7 @@ impl<'t, 'm> Motion<'t, 'm> {
         fates: &mut Fates,
         stats: &mut TrackStats,
         scratch: &mut MoveScratch,
-    ) {
+    ) -> FoamResult<()> {
         // The old velocities and ages are kept in the scratch (no allocation per pass).
         let mut u_old = std::mem::take(&mut scratch.u_old);
         let mut age_old = std::mem::take(&mut scratch.age_old);
@@ -600,8 +628,14 @@ impl<'t, 'm> Motion<'t, 'm> {
         age_old.clone_from(&p.age);
         p.u.copy_from_slice(u_correct);
         let gravity = self.gravity.take();
-        self.move_all(p, dt, p.len(), &[], keep, fates, stats, scratch);
+        let moved = self.move_all(p, dt, p.len(), &[], keep, fates, stats, scratch);
         self.gravity = gravity;
+        if let Err(e) = moved {
+            p.u.clone_from(&u_old);
+            scratch.u_old = u_old;
+            scratch.age_old = age_old;
+            return Err(e);
+        }
         for (i, s) in scratch.states.iter().enumerate() {
             // The pass starts every parcel at step fraction 0 (v1912's Cloud::move resets it).
             p.u[i] = u_old[i] + u_correct[i] * s.bary.step_fraction;
@@ -610,6 +644,7 @@ impl<'t, 'm> Motion<'t, 'm> {
         scratch.u_old = u_old;
         scratch.age_old = age_old;
         p.u_correct.copy_from_slice(u_correct);
+        Ok(())
     }
 
     /// v1912's `hitFace` for a parcel standing on a face: crosses an internal face, applies the patch
@@ -662,12 +697,11 @@ impl<'t, 'm> Motion<'t, 'm> {
         stats: &mut TrackStats,
     ) -> bool {
         let a = self.accel(s.rho);
-        let mut guard = 0usize;
+        let mut taken = 0usize;
         while s.bary.step_fraction < 1.0 {
-            guard += 1;
-            if guard > 100_000 {
-                break;
-            }
+            let Some(w0) = self.budget.begin_sub_step(&mut taken, stats) else {
+                return true;
+            };
             let h = self.v1912_substep(s, dt, stats);
             if h > ROOTVSMALL {
                 // Euler with no coupled force: dtEff = dt, U += a dt; then v1912's calc projects
@@ -677,6 +711,9 @@ impl<'t, 'm> Motion<'t, 'm> {
             s.age += h;
             if !self.hit_face(s, fates) {
                 return false;
+            }
+            if self.budget.end_sub_step(w0, stats) {
+                return true;
             }
         }
         true
@@ -694,9 +731,11 @@ impl<'t, 'm> Motion<'t, 'm> {
     ) -> bool {
         let a = self.constrain_direction(self.accel(s.rho));
         let mut t = 0.0;
-        let mut guard = 0usize;
-        while dt - t > 1e-12 * dt && guard < 100_000 {
-            guard += 1;
+        let mut taken = 0usize;
+        while dt - t > 1e-12 * dt {
+            let Some(w0) = self.budget.begin_sub_step(&mut taken, stats) else {
+                return true;
+            };
             let mut h = dt - t;
             let u = self.constrain_direction(s.u);
             if !s.active {
@@ -721,6 +760,9 @@ impl<'t, 'm> Motion<'t, 'm> {
             s.u = u + a * done;
             if r > 0.0 && !self.hit_face(s, fates) {
                 return false;
+            }
+            if self.budget.end_sub_step(w0, stats) {
+                return true;
             }
         }
         true
@@ -1009,12 +1051,11 @@ impl Motion<'_, '_> {
         stats: &mut TrackStats,
         sink: &mut dyn Sink,
     ) -> bool {
-        let mut guard = 0usize;
+        let mut taken = 0usize;
         while s.bary.step_fraction < 1.0 {
-            guard += 1;
-            if guard > 100_000 {
-                break;
-            }
+            let Some(w0) = self.budget.begin_sub_step(&mut taken, stats) else {
+                return true;
+            };
             let h = self.v1912_substep(s, dt, stats);
             if h > ROOTVSMALL {
                 // Carrier values at the new position, in the tet reached, before any face change.
@@ -1023,6 +1064,9 @@ impl Motion<'_, '_> {
             s.age += h;
             if !self.hit_face(s, fates) {
                 return false;
+            }
+            if self.budget.end_sub_step(w0, stats) {
+                return true;
             }
         }
         true
@@ -1042,12 +1086,14 @@ impl Motion<'_, '_> {
         sink: &mut dyn Sink,
     ) -> bool {
         let mut t = 0.0;
-        let mut guard = 0usize;
+        let mut taken = 0usize;
         // Walls the parcel rests on in this step (outward normals), and the run of sub-steps that
         // ended on a wall having done almost nothing.
         let mut contact = Contact::default();
-        while dt - t > 1e-12 * dt && guard < 100_000 {
-            guard += 1;
+        while dt - t > 1e-12 * dt {
+            let Some(w0) = self.budget.begin_sub_step(&mut taken, stats) else {
+                return true;
+            };
             let mut h = dt - t;
             let mut k = self.coeffs(pf, &s.bary, self.constrain_direction(s.u), s.rho, s.d, sink);
             // Resting on a wall: the wall's reaction takes the acceleration's part into it (as a
@@ -1107,6 +1153,9 @@ impl Motion<'_, '_> {
                     contact.hit(n, done <= RESTING * dt);
                 }
             }
+            if self.budget.end_sub_step(w0, stats) {
+                return true;
+            }
         }
         true
     }
@@ -1150,7 +1199,7 @@ impl Motion<'_, '_> {
     /// Moves all parcels through a step of `dt` (s) with the forces of `pf`, as
     /// [`Motion::move_all`] does without them (same injection handling, same parallel blocks), and
     /// records each sub-step's momentum exchange in `blocks` (one list per block of parcels, in
-    /// the order the sub-steps happened) when the cloud is coupled.
+    /// the order the sub-steps happened) when the cloud is coupled. Errs as [`Motion::move_all`].
     #[allow(clippy::too_many_arguments)]
     pub fn move_all_forced(
         &self,
@@ -1164,8 +1213,9 @@ impl Motion<'_, '_> {
         stats: &mut TrackStats,
         scratch: &mut MoveScratch,
         blocks: &mut Vec<Vec<Contribution>>,
-    ) {
+    ) -> FoamResult<()> {
         let n = p.len();
+        self.budget.start(n, self.cell_length.len());
         scratch.states.clear();
         scratch.states.extend((0..n).map(|i| Self::state(p, i)));
         let n_items = n.div_ceil(ITEM);
@@ -1175,6 +1225,9 @@ impl Motion<'_, '_> {
         blocks.iter_mut().for_each(Vec::clear);
         let work = |(c, (((states, f), st), out)): ForcedItem| {
             for (k, s) in states.iter_mut().enumerate() {
+                if self.budget.exhausted() {
+                    break;
+                }
                 let i = c * ITEM + k;
                 let mut track_time = dt;
                 if i >= n_old {
@@ -1211,16 +1264,21 @@ impl Motion<'_, '_> {
             .zip(blocks.par_iter_mut())
             .enumerate()
             .for_each(work);
+        if self.budget.beyond(budget::total_work(&scratch.stats)) {
+            scratch.stats.iter().for_each(|st| *stats += *st);
+            return Err(self.overload(p, dt));
+        }
         if !pf.coupled {
             blocks.iter_mut().for_each(Vec::clear);
         }
         self.finish_moves(p, keep, fates, stats, scratch);
+        Ok(())
     }
 
     /// As [`Motion::move_all_forced`], one parcel after the other, adding the exchange straight
     /// into `sources` so that `cellValueSourceCorrection` sees the exchange of the parcels moved
     /// before (v1912: injection moves in injection order, then every parcel in `order`, storage
-    /// order if `None`).
+    /// order if `None`). Errs as [`Motion::move_all`].
     #[allow(clippy::too_many_arguments)]
     pub fn move_all_serial(
         &self,
@@ -1235,8 +1293,10 @@ impl Motion<'_, '_> {
         fates: &mut Fates,
         stats: &mut TrackStats,
         scratch: &mut MoveScratch,
-    ) {
+    ) -> FoamResult<()> {
         let n = p.len();
+        self.budget.start(n, self.cell_length.len());
+        let work0 = stats.work();
         scratch.states.clear();
         scratch.states.extend((0..n).map(|i| Self::state(p, i)));
         let mut sink = Live(sources);
@@ -1244,6 +1304,9 @@ impl Motion<'_, '_> {
         for i in n_old..n {
             let tt = since_inj[i - n_old];
             let s = &mut scratch.states[i];
+            if self.budget.exhausted() {
+                break;
+            }
             if self.quirks.injection_double_move {
                 s.bary.step_fraction = (dt - tt) / dt;
                 self.move_state_forced(pf, s, tt, fates, stats, &mut sink);
@@ -1254,13 +1317,16 @@ impl Motion<'_, '_> {
         }
         let mut one = |i: usize| {
             let s = &mut scratch.states[i];
-            if s.keep {
+            if s.keep && !self.budget.exhausted() {
                 self.move_state_forced(pf, s, track_time[i], fates, stats, &mut sink);
             }
         };
         match order {
             Some(o) => o.iter().for_each(|&i| one(i)),
             None => (0..n).for_each(one),
+        }
+        if self.budget.beyond(stats.work() - work0) {
+            return Err(self.overload(p, dt));
         }
         scratch.fates.clear();
         scratch.stats.clear();
@@ -1271,6 +1337,7 @@ impl Motion<'_, '_> {
             &mut TrackStats::default(),
             scratch,
         );
+        Ok(())
     }
 
     /// Stores the moved states back and adds the blocks' fates and counters.
@@ -1301,9 +1368,7 @@ impl Motion<'_, '_> {
             fates.add(&scratch.block);
         }
         for st in &scratch.stats {
-            stats.tri_steps += st.tri_steps;
-            stats.recoveries += st.recoveries;
-            stats.abandoned += st.abandoned;
+            *stats += *st;
         }
     }
 }

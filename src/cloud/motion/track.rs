@@ -74,6 +74,26 @@ pub struct TrackStats {
     pub recoveries: u64,
     /// Calls that gave up their remaining displacement after [`MAX_TRI_STEPS`] tet steps.
     pub abandoned: u64,
+    /// Sub-steps of the parcel moves (counted by the callers' sub-step loops).
+    pub sub_steps: u64,
+}
+
+impl TrackStats {
+    /// The tracking work done: tet steps plus sub-steps (the unit of
+    /// [`super::budget::WorkBudget`]).
+    #[inline]
+    pub fn work(&self) -> u64 {
+        self.tri_steps + self.sub_steps
+    }
+}
+
+impl std::ops::AddAssign for TrackStats {
+    fn add_assign(&mut self, o: TrackStats) {
+        self.tri_steps += o.tri_steps;
+        self.recoveries += o.recoveries;
+        self.abandoned += o.abandoned;
+        self.sub_steps += o.sub_steps;
+    }
 }
 
 /// What a parcel meets on a boundary face during [`Tracker::move_by`].

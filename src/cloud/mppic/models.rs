@@ -1015,6 +1015,7 @@ mod tests {
             rho_c: 1.2,
             quirks: Mode::V1912.quirks(),
             reduced: None,
+            budget: Default::default(),
         };
         let mut p = parcels(&tr, &[([0.25, 0.25, 0.25], [1.0, 0.0, 0.0], 1e-3)]);
         p.age[0] = 3.0;
@@ -1025,15 +1026,17 @@ mod tests {
             TrackStats::default(),
             MoveScratch::default(),
         );
-        motion.move_corrected(
-            &mut p,
-            0.5,
-            &uc,
-            &mut keep,
-            &mut fates,
-            &mut stats,
-            &mut scratch,
-        );
+        motion
+            .move_corrected(
+                &mut p,
+                0.5,
+                &uc,
+                &mut keep,
+                &mut fates,
+                &mut stats,
+                &mut scratch,
+            )
+            .expect("within the work bound");
         assert_eq!(keep, vec![true]);
         // Displaced by u_correct dt = (0.25, 0.125, 0): no gravity, no parcel velocity.
         let dx = p.x[0] - Vector3::new(0.25, 0.25, 0.25);

@@ -572,7 +572,9 @@ impl CorrectionPasses {
                 let du = relaxation_damping_correction(am, &self.avg, &obt, p, i, dt);
                 self.u_corr.push(du);
             }
-            motion.move_corrected(p, dt, &self.u_corr, keep, fates, stats, scratch);
+            motion
+                .move_corrected(p, dt, &self.u_corr, keep, fates, stats, scratch)
+                .map_err(|e| FoamError::msg(format!("relaxation damping correction: {e}")))?;
             Self::drop_lost(p, keep);
         }
         if let Some(model) = &self.settings.packing {
@@ -610,7 +612,39 @@ impl CorrectionPasses {
                     self.last_implicit = Some(fields);
                 }
             }
-            motion.move_corrected(p, dt, &self.u_corr, keep, fates, stats, scratch);
+            let smoothed = coarse.is_some();
+            let what = match model {
+                PackingModel::Explicit { .. } => "explicit",
+                PackingModel::Implicit { .. } => "implicit",
+            };
+            motion
+                .move_corrected(p, dt, &self.u_corr, keep, fates, stats, scratch)
+                .map_err(|e| {
+                    // The fraction the pass read: smoothed with coarse graining.
+                    let th = if smoothed {
+                        self.smoothed.clone()
+                    } else {
+                        theta(p, &fv.v)
+                    };
+                    let (c, t) =
+                        th.iter()
+                            .enumerate()
+                            .fold(
+                                (0, f64::NEG_INFINITY),
+                                |m, (c, &t)| if t > m.1 { (c, t) } else { m },
+                            );
+                    // At a volume fraction of 1 the stress models' denominators are at their
+                    // floor (HarrisCrighton: max(alphaPacked - alpha, eps (1 - alpha), SMALL)).
+                    let singular = if t >= 1.0 {
+                        ", where the particle stress is singular (more solid than space)"
+                    } else {
+                        ""
+                    };
+                    FoamError::msg(format!(
+                        "{what} packing correction (the parcels' volume fraction reaches {t:.4} \
+                         in cell {c}{singular}): {e}"
+                    ))
+                })?;
             Self::drop_lost(p, keep);
         }
         if let Some(IsotropyModel::Stochastic { time_scale }) = &self.settings.isotropy {
