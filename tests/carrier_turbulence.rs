@@ -211,6 +211,220 @@ fn pitzdaily_komegasst_equals_pimplefoam() {
     }
 }
 
+/// pimpleFoam's RAS/TJunction (kEpsilon): uniformTotalPressure inlet (p0 a table of time),
+/// pressureInletOutletVelocity, the two derived inlet conditions and inletOutlet outlets, calculated
+/// nut on the open patches; 50 steps of 1 ms (its adjustable step fixed), with
+/// `div(phi,U) Gauss linearUpwind grad(U)` in place of its `limitedLinearV 1`: on this case
+/// limitedLinearV's ratio is decided by round-off where |U_N - U_P|^2 is tiny (the 1000x cap and
+/// its signs), and OpenFOAM does not agree with itself there: its serial run and its 2-process
+/// run (simple decomposition) differ by 2.6e-6 of U's maximum and 1.4e-4 of k's after 10 steps
+/// (coarsefoam's serial run: 6e-7 of U's), while with linearUpwind the codes agree to 1e-13.
+#[test]
+fn tjunction_kepsilon_equals_pimplefoam() {
+    let base = scratch("carrier_turbulence_tjunction");
+    let [a, b] = two_copies(
+        "incompressible/pimpleFoam/RAS/TJunction",
+        &base,
+        "0.001",
+        "0.05",
+        10,
+    );
+    for c in [&a, &b] {
+        edit(
+            &c.join("system/fvSchemes"),
+            &[(
+                r"div\(phi,U\)\s+Gauss limitedLinearV 1;",
+                "div(phi,U) Gauss linearUpwind grad(U);",
+            )],
+        );
+    }
+    let p = std::fs::read_to_string(b.join("0/p")).expect("p");
+    assert!(p.contains("uniformTotalPressure"));
+    let schemes = std::fs::read_to_string(b.join("system/fvSchemes")).expect("fvSchemes");
+    assert!(schemes.contains("div(phi,U) Gauss linearUpwind grad(U);"));
+    run(&a, &b, "pimpleFoam");
+    assert_eq!(written_times(&a).len(), 5);
+    assert_eq!(written_times(&a), written_times(&b));
+    let w = compare_fields(&a, &b, "TJunction kEpsilon", FIELDS);
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+    // The inlet is written back with v1912's keywords (type, rho, psi, gamma; its p0 table is
+    // laid out differently).
+    let keywords = |f: &Path| -> Vec<String> {
+        entries(f)
+            .into_iter()
+            .filter(|l| {
+                let w = l.split_whitespace().next().unwrap_or("");
+                ["type", "rho", "psi", "gamma"].contains(&w)
+            })
+            .collect()
+    };
+    let (x, y) = (keywords(&a.join("0.05/p")), keywords(&b.join("0.05/p")));
+    assert_eq!(x, y, "0.05/p: boundaryField entries");
+    assert!(
+        x.iter().any(|l| l.contains("uniformTotalPressure")),
+        "{x:?}"
+    );
+}
+
+/// pitzDaily with realizableKE and the velocity-based nut wall functions: nutUWallFunction on
+/// the upper wall, nutUSpaldingWallFunction on the lower one (epsilonWallFunction takes their
+/// coefficients); 20 steps.
+#[test]
+fn pitzdaily_realizable_ke_nut_u_walls_equal_pimplefoam() {
+    let base = scratch("carrier_turbulence_pitzdaily_rke");
+    let [a, b] = two_copies(
+        "incompressible/pimpleFoam/RAS/pitzDaily",
+        &base,
+        "1e-05",
+        "0.0002",
+        10,
+    );
+    for c in [&a, &b] {
+        edit(
+            &c.join("constant/turbulenceProperties"),
+            &[(r"RASModel\s+kEpsilon;", "RASModel        realizableKE;")],
+        );
+        edit(
+            &c.join("0/nut"),
+            &[
+                (
+                    r"upperWall\s*\{[^}]*\}",
+                    "upperWall\n    {\n        type            nutUWallFunction;\n        value           uniform 0;\n    }",
+                ),
+                (
+                    r"lowerWall\s*\{[^}]*\}",
+                    "lowerWall\n    {\n        type            nutUSpaldingWallFunction;\n        value           uniform 0;\n    }",
+                ),
+            ],
+        );
+    }
+    let nut = std::fs::read_to_string(b.join("0/nut")).expect("nut");
+    assert!(nut.contains("nutUWallFunction") && nut.contains("nutUSpaldingWallFunction"));
+    run(&a, &b, "pimpleFoam");
+    assert_eq!(written_times(&a), ["0.0001", "0.0002"]);
+    assert_eq!(written_times(&a), written_times(&b));
+    let w = compare_fields(&a, &b, "pitzDaily realizableKE, nutU walls", FIELDS);
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+    // The wall functions' values are on the patches: compare them too.
+    let wb = worst_patch(&a, &b, "0.0002", "nut", &["upperWall", "lowerWall"]);
+    assert!(wb < 1e-8, "nut on the walls: {wb:.3e}");
+    for f in ["k", "epsilon", "nut"] {
+        let (x, y) = (
+            entries(&a.join("0.0002").join(f)),
+            entries(&b.join("0.0002").join(f)),
+        );
+        assert_eq!(x, y, "0.0002/{f}: boundaryField entries");
+    }
+}
+
+/// The worst difference of `field`'s values on `patches` at time `t`, relative to OpenFOAM's
+/// largest there.
+fn worst_patch(a: &Path, b: &Path, t: &str, field: &str, patches: &[&str]) -> f64 {
+    let values = |c: &Path| -> Vec<f64> {
+        let f = coarsefoam::foam::read_file(&c.join(t).join(field)).expect("field");
+        let bf = f.body.dict("boundaryField").expect("boundaryField");
+        patches
+            .iter()
+            .flat_map(|p| {
+                let d = bf.dict(p).expect("patch");
+                match d.stream("value").expect("value") {
+                    [
+                        coarsefoam::foam::Item::Word(_),
+                        ..,
+                        coarsefoam::foam::Item::List(l),
+                    ] => l.to_scalars().expect("scalars"),
+                    [coarsefoam::foam::Item::Word(u), x] if u == "uniform" => {
+                        vec![x.as_f64().expect("a number")]
+                    }
+                    other => panic!("{p}: {other:?}"),
+                }
+            })
+            .collect()
+    };
+    let (x, y) = (values(a), values(b));
+    assert_eq!(x.len(), y.len());
+    let max = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(max > 0.0, "{field} is zero on {patches:?}");
+    x.iter()
+        .zip(&y)
+        .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()))
+        / max
+}
+
+/// pitzDaily with kOmega (Wilcox): omega from the test as for kOmegaSST, with
+/// turbulentMixingLengthFrequencyInlet at the inlet (mixingLength 0.0025 m) and inletOutlet at
+/// the outlet; 20 steps.
+#[test]
+fn pitzdaily_komega_frequency_inlet_equals_pimplefoam() {
+    let base = scratch("carrier_turbulence_pitzdaily_komega");
+    let [a, b] = two_copies(
+        "incompressible/pimpleFoam/RAS/pitzDaily",
+        &base,
+        "1e-05",
+        "0.0002",
+        10,
+    );
+    let object = regex::Regex::new(r"object\s+epsilon;").expect("re");
+    for c in [&a, &b] {
+        edit(
+            &c.join("constant/turbulenceProperties"),
+            &[(r"RASModel\s+kEpsilon;", "RASModel        kOmega;")],
+        );
+        edit(
+            &c.join("system/fvSchemes"),
+            &[(
+                r"div\(phi,epsilon\)\s+Gauss upwind;",
+                "div(phi,epsilon) Gauss upwind;\n    div(phi,omega) Gauss upwind;",
+            )],
+        );
+        edit(
+            &c.join("system/fvSolution"),
+            &[(r"\(U\|k\|epsilon\)", "(U|k|epsilon|omega)")],
+        );
+        let eps = std::fs::read_to_string(c.join("0/epsilon")).expect("epsilon");
+        let omega = object
+            .replace(&eps, "object      omega;")
+            .replace("[0 2 -3 0 0 0 0]", "[0 0 -1 0 0 0 0]")
+            .replace("epsilonWallFunction", "omegaWallFunction")
+            .replace("14.855", "440.15");
+        std::fs::write(c.join("0/omega"), omega).expect("omega");
+        edit(
+            &c.join("0/omega"),
+            &[
+                (
+                    r"inlet\s*\{[^}]*\}",
+                    "inlet\n    {\n        type            turbulentMixingLengthFrequencyInlet;\n        mixingLength    0.0025;\n        value           uniform 440.15;\n    }",
+                ),
+                (
+                    r"outlet\s*\{[^}]*\}",
+                    "outlet\n    {\n        type            inletOutlet;\n        inletValue      uniform 440.15;\n        value           uniform 440.15;\n    }",
+                ),
+            ],
+        );
+    }
+    let omega = std::fs::read_to_string(b.join("0/omega")).expect("omega");
+    assert!(omega.contains("turbulentMixingLengthFrequencyInlet"));
+    run(&a, &b, "pimpleFoam");
+    assert_eq!(written_times(&a), ["0.0001", "0.0002"]);
+    assert_eq!(written_times(&a), written_times(&b));
+    let w = compare_fields(
+        &a,
+        &b,
+        "pitzDaily kOmega, frequency inlet",
+        &["U", "p", "phi", "k", "omega", "nut"],
+    );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+    let wi = worst_patch(&a, &b, "0.0002", "omega", &["inlet"]);
+    assert!(wi < 1e-8, "omega on the inlet: {wi:.3e}");
+    for f in ["k", "omega", "nut"] {
+        let (x, y) = (
+            entries(&a.join("0.0002").join(f)),
+            entries(&b.join("0.0002").join(f)),
+        );
+        assert_eq!(x, y, "0.0002/{f}: boundaryField entries");
+    }
+}
+
 #[test]
 fn piso_cavity_kepsilon_equals_pisofoam() {
     let base = scratch("carrier_turbulence_cavity");
@@ -323,11 +537,94 @@ fn bad_turbulence_input_is_refused() {
         e.contains("needs a wall patch") && e.contains("movingWall"),
         "{e}"
     );
-    let e = refused("les", &|c| {
+    // LES: an unknown model, a v1912 model not solved, an unknown delta, kEqn without its k.
+    let les = |model: &str, delta: &str| {
+        let model = model.to_string();
+        let delta = delta.to_string();
+        move |c: &Path| {
+            edit(
+                &c.join("constant/turbulenceProperties"),
+                &[(
+                    r"simulationType\s+RAS;",
+                    &format!(
+                        "simulationType LES;\nLES {{ LESModel {model}; turbulence on; delta {delta}; }}"
+                    ),
+                )],
+            )
+        }
+    };
+    let e = refused("les_model", &les("kEqnX", "cubeRootVol"));
+    assert!(
+        e.contains("kEqnX") && e.contains("accepts: Smagorinsky, WALE, kEqn"),
+        "{e}"
+    );
+    let e = refused("les_dynamic", &les("dynamicKEqn", "cubeRootVol"));
+    assert!(
+        e.contains("dynamicKEqn") && e.contains("does not solve yet"),
+        "{e}"
+    );
+    let e = refused("les_delta", &les("Smagorinsky", "vanDriest"));
+    assert!(
+        e.contains("vanDriest") && e.contains("accepts: cubeRootVol"),
+        "{e}"
+    );
+    let e = refused("les_k", &|c| {
+        les("kEqn", "cubeRootVol")(c);
+        std::fs::remove_file(c.join("0/k")).expect("rm k");
+    });
+    assert!(e.contains("'k'") && e.contains("field file"), "{e}");
+    // realizableKE's A0, kOmega without omega.
+    let e = refused("rke_a0", &|c| {
         edit(
             &c.join("constant/turbulenceProperties"),
-            &[(r"simulationType\s+RAS;", "simulationType LES;")],
+            &[(
+                r"RASModel\s+kEpsilon;",
+                "RASModel realizableKE; realizableKECoeffs { A0 -4; }",
+            )],
         )
     });
-    assert!(e.contains("LES") && e.contains("not supported"), "{e}");
+    assert!(e.contains("A0") && e.contains("positive"), "{e}");
+    let e = refused("komega_missing", &|c| {
+        edit(
+            &c.join("constant/turbulenceProperties"),
+            &[(r"RASModel\s+kEpsilon;", "RASModel kOmega;")],
+        );
+        std::fs::remove_file(c.join("0/omega")).expect("rm omega");
+    });
+    assert!(e.contains("omega") && e.contains("field file"), "{e}");
+    // The new patch conditions: Spalding's maxIter, the frequency inlet's length.
+    let e = refused("spalding", &|c| {
+        edit(
+            &c.join("0/nut"),
+            &[(
+                r"(movingWall\s*\{\s*type\s+)nutkWallFunction;",
+                "${1}nutUSpaldingWallFunction; maxIter 0;",
+            )],
+        )
+    });
+    assert!(e.contains("maxIter") && e.contains("movingWall"), "{e}");
+    let e = refused("frequency", &|c| {
+        edit(
+            &c.join("constant/turbulenceProperties"),
+            &[(r"RASModel\s+kEpsilon;", "RASModel kOmega;")],
+        );
+        edit(
+            &c.join("0/omega"),
+            &[(
+                r"(movingWall\s*\{\s*type\s+)omegaWallFunction;",
+                "${1}turbulentMixingLengthFrequencyInlet; mixingLength -1;",
+            )],
+        );
+    });
+    assert!(e.contains("mixingLength") && e.contains("positive"), "{e}");
+    let e = refused("total_pressure", &|c| {
+        edit(
+            &c.join("0/p"),
+            &[(
+                r"(movingWall\s*\{\s*type\s+)zeroGradient;",
+                "${1}uniformTotalPressure;",
+            )],
+        )
+    });
+    assert!(e.contains("p0"), "{e}");
 }

@@ -408,7 +408,7 @@ fn parse_bc<T: FieldValue>(
                 value_or(d)?.unwrap_or_else(zeros),
             )
         }
-        "totalPressure" if T::N == 1 => {
+        "totalPressure" | "uniformTotalPressure" if T::N == 1 => {
             // rho does not enter the kinematic form.
             for (k, default) in [("psi", "none"), ("gamma", "1")] {
                 if let Some(e) = d.get(k) {
@@ -422,18 +422,27 @@ fn parse_bc<T: FieldValue>(
                         return Err(FoamError::at(
                             &e.pos,
                             format!(
-                                "totalPressure: '{k} {got}' is not supported; coarsefoam has the \
+                                "{ty}: '{k} {got}' is not supported; coarsefoam has the \
                                  incompressible form only (kinematic p, psi none, gamma 1)"
                             ),
                         ));
                     }
                 }
             }
-            let p0 = read_values(d, "p0", n)?;
+            let (p0, uniform) = if ty == "uniformTotalPressure" {
+                let f = Function1::<T>::read(d, "p0")?;
+                let v = f
+                    .value(time)
+                    .map_err(|e| FoamError::at(&te.pos, format!("field '{field}', p0: {e}")))?;
+                (vec![v; n], Some(f))
+            } else {
+                (read_values(d, "p0", n)?, None)
+            };
             let value = value_or(d)?.unwrap_or_else(|| p0.clone());
             (
                 Bc::TotalPressure {
                     p0,
+                    uniform,
                     u: d.word_or("U", "U")?.to_string(),
                     phi: d.word_or("phi", "phi")?.to_string(),
                 },
@@ -731,6 +740,9 @@ impl<T: FieldValue> VolField<T> {
             .map(|pf| match &pf.bc {
                 Bc::UniformFixedValue(f) => f.text(opts.precision),
                 Bc::FlowRateInletVelocity(f) => f.text(opts.precision),
+                Bc::TotalPressure {
+                    uniform: Some(f), ..
+                } => f.text(opts.precision),
                 _ => String::new(),
             })
             .collect();
@@ -801,7 +813,12 @@ impl<T: FieldValue> VolField<T> {
                         v.push(PatchEntry::Field("value", pf.value.as_slice()));
                         v
                     }
-                    Bc::TotalPressure { p0, u, phi } => {
+                    Bc::TotalPressure {
+                        p0,
+                        u,
+                        phi,
+                        uniform,
+                    } => {
                         let mut v = Vec::new();
                         if u != "U" {
                             v.push(PatchEntry::Word("U", u.as_str()));
@@ -809,10 +826,13 @@ impl<T: FieldValue> VolField<T> {
                         if phi != "phi" {
                             v.push(PatchEntry::Word("phi", phi.as_str()));
                         }
-                        v.push(PatchEntry::Word("rho", "none"));
+                        v.push(PatchEntry::Word("rho", "rho"));
                         v.push(PatchEntry::Word("psi", "none"));
                         v.push(PatchEntry::Word("gamma", "1"));
-                        v.push(PatchEntry::Field("p0", p0.as_slice()));
+                        match uniform {
+                            Some(_) => v.push(PatchEntry::Word("p0", text)),
+                            None => v.push(PatchEntry::Field("p0", p0.as_slice())),
+                        }
                         v.push(PatchEntry::Field("value", pf.value.as_slice()));
                         v
                     }
@@ -898,18 +918,26 @@ impl<T: FieldValue> VolField<T> {
                     put(&mut pd, "inletVelocity", field_items(inlet));
                     put(&mut pd, "value", field_items(&pf.value));
                 }
-                Bc::TotalPressure { p0, u, phi } => {
+                Bc::TotalPressure {
+                    p0,
+                    u,
+                    phi,
+                    uniform,
+                } => {
                     if u != "U" {
                         put(&mut pd, "U", vec![Item::Word(u.clone())]);
                     }
                     if phi != "phi" {
                         put(&mut pd, "phi", vec![Item::Word(phi.clone())]);
                     }
-                    for (k, w) in [("rho", "none"), ("psi", "none")] {
+                    for (k, w) in [("rho", "rho"), ("psi", "none")] {
                         put(&mut pd, k, vec![Item::Word(w.into())]);
                     }
                     put(&mut pd, "gamma", vec![Item::Label(1)]);
-                    put(&mut pd, "p0", field_items(p0));
+                    match uniform {
+                        Some(f) => put(&mut pd, "p0", f.to_items()),
+                        None => put(&mut pd, "p0", field_items(p0)),
+                    }
                     put(&mut pd, "value", field_items(&pf.value));
                 }
                 _ => {}

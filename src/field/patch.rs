@@ -28,6 +28,7 @@ pub const SUPPORTED: &[&str] = &[
     "pressureInletOutletVelocity",
     "outletInlet",
     "totalPressure",
+    "uniformTotalPressure",
     "uniformFixedValue",
     "flowRateInletVelocity",
     "interstitialInletVelocity",
@@ -95,6 +96,8 @@ pub enum Bc<T> {
     TotalPressure {
         /// Total pressure per face.
         p0: Vec<T>,
+        /// `uniformTotalPressure`: p0 as a function of time (`p0` set from it at each step).
+        uniform: Option<Function1<T>>,
         /// The velocity field's name (`U` keyword).
         u: String,
         /// The flux field's name (`phi` keyword).
@@ -142,6 +145,9 @@ impl<T: FieldValue> Bc<T> {
             Bc::OutletInlet { .. } => "outletInlet",
             Bc::UniformFixedValue(_) => "uniformFixedValue",
             Bc::FlowRateInletVelocity(_) => "flowRateInletVelocity",
+            Bc::TotalPressure {
+                uniform: Some(_), ..
+            } => "uniformTotalPressure",
             Bc::TotalPressure { .. } => "totalPressure",
             Bc::InterstitialInletVelocity { .. } => "interstitialInletVelocity",
         }
@@ -251,6 +257,19 @@ impl<T: FieldValue> PatchField<T> {
                     FoamError::msg(format!("patch '{}', uniformValue: {e}", patch.name))
                 })?;
                 self.value.iter_mut().for_each(|x| *x = v);
+            }
+            Bc::TotalPressure {
+                uniform: Some(f),
+                p0,
+                ..
+            } => {
+                let v = f
+                    .value(t)
+                    .map_err(|e| FoamError::msg(format!("patch '{}', p0: {e}", patch.name)))?;
+                let p0 = vec![v; p0.len()];
+                if let Bc::TotalPressure { p0: old, .. } = &mut self.bc {
+                    *old = p0;
+                }
             }
             Bc::FlowRateInletVelocity(f) => {
                 let q = f.value(t).map_err(|e| {

@@ -260,7 +260,7 @@ impl Flow {
         let phi_name = carrier.field("phi");
         let u = VolField::<V3>::read(&start_dir.join(&u_name), mesh)?;
         let p = VolField::<f64>::read(&start_dir.join("p"), mesh)?;
-        // Laminar (Stokes) or a RAS model; LES and the phase-weighted RAS form are refused.
+        // Laminar (Stokes), a RAS or an LES model (turbulence::read refuses what is not solved).
         let turbulence = turbulence::read(
             case,
             start_dir,

@@ -53,9 +53,22 @@ struct Schemes {
     grad_u: GradScheme,
 }
 
-/// The kEpsilon model's state.
+/// Which k-epsilon model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Variant {
+    /// v1912's `kEpsilon`.
+    Standard,
+    /// v1912's `realizableKE` (Shih et al.), with its `A0`.
+    Realizable {
+        /// `A0` (4.0).
+        a0: f64,
+    },
+}
+
+/// The kEpsilon (or realizableKE) model's state.
 #[derive(Clone, Debug)]
 pub struct KEpsilon {
+    variant: Variant,
     cmu: f64,
     c1: f64,
     c2: f64,
@@ -107,7 +120,9 @@ pub(super) fn read_field(
 impl KEpsilon {
     /// Reads k, epsilon and nut from `start_dir` and the schemes (`phase`: the continuous
     /// phase's name in the phase-weighted form); bounds k and epsilon and, in the single-phase
-    /// form, computes nut (v1912's constructor and `validate`).
+    /// form, computes nut from them and the start velocity `u` (v1912's constructor and
+    /// `validate`).
+    #[allow(clippy::too_many_arguments)]
     pub fn read(
         case: &Path,
         start_dir: &Path,
@@ -116,6 +131,7 @@ impl KEpsilon {
         fs: &FvSchemes,
         nu: f64,
         phase: Option<&str>,
+        u: &VolField<nalgebra::Vector3<f64>>,
     ) -> FoamResult<KEpsilon> {
         // v1912 names a phase's fields and terms with its group (`k.air`, `alphaPhi.air`).
         let grp = |b: &str| match phase {
@@ -123,8 +139,9 @@ impl KEpsilon {
             None => b.to_string(),
         };
         let (kn, en, nn, un) = (grp("k"), grp("epsilon"), grp("nut"), grp("U"));
+        let model = s.model.name();
         let (k, k_roles) = read_field(
-            "kEpsilon",
+            model,
             start_dir,
             &kn,
             "turbulent kinetic energy",
@@ -132,7 +149,7 @@ impl KEpsilon {
             &["kqRWallFunction", "turbulentIntensityKineticEnergyInlet"],
         )?;
         let (mut epsilon, eps_roles) = read_field(
-            "kEpsilon",
+            model,
             start_dir,
             &en,
             "its dissipation rate",
@@ -143,22 +160,26 @@ impl KEpsilon {
             ],
         )?;
         let (nut, nut_roles) = read_field(
-            "kEpsilon",
+            model,
             start_dir,
             &nn,
             "the eddy viscosity",
             mesh,
-            &["nutkWallFunction"],
+            &[
+                "nutkWallFunction",
+                "nutUWallFunction",
+                "nutUSpaldingWallFunction",
+            ],
         )?;
         for (pi, r) in eps_roles.iter().enumerate() {
             if matches!(r, Some(Role::Epsilon { .. } | Role::Omega { .. })) {
                 // v1912: an epsilonWallFunction starts from its cells' values.
-                if !matches!(nut_roles[pi], Some(Role::Nutk(_))) {
+                if !matches!(nut_roles[pi], Some(Role::Nut(..))) {
                     return Err(FoamError::file(
                         &start_dir.join(&nn),
                         format!(
                             "patch '{}': epsilonWallFunction needs a nut wall function \
-                             (nutkWallFunction) on the same patch",
+                             (nutkWallFunction, nutUWallFunction, nutUSpaldingWallFunction) on the same patch",
                             mesh.patches[pi].name
                         ),
                     ));
@@ -180,7 +201,7 @@ impl KEpsilon {
                 let (_, pos) = fs.lookup("ddtSchemes", key)?;
                 return Err(FoamError::at(
                     &pos,
-                    format!("'{key}': kEpsilon is solved with Euler only so far (accepted: Euler)"),
+                    format!("'{key}': {model} is solved with Euler only so far (accepted: Euler)"),
                 ));
             }
         }
@@ -215,8 +236,18 @@ impl KEpsilon {
         };
         let poly = crate::mesh::read_polymesh(&case.join("constant/polyMesh"))?;
         let y = wall_functions::near_wall_distance(mesh, &poly);
+        let variant = match s.model {
+            super::settings::RasModel::RealizableKe => Variant::Realizable { a0: s.coeff("A0") },
+            _ => Variant::Standard,
+        };
         let mut m = KEpsilon {
-            cmu: s.coeff("Cmu"),
+            variant,
+            // realizableKE has no Cmu of its own: its inlet conditions take v1912's 0.09.
+            cmu: if variant == Variant::Standard {
+                s.coeff("Cmu")
+            } else {
+                0.09
+            },
             c1: s.coeff("C1"),
             c2: s.coeff("C2"),
             c3: s.coeff("C3"),
@@ -245,37 +276,63 @@ impl KEpsilon {
         // pimpleFoam and pisoFoam call validate() (nut from k and epsilon) before the loop;
         // DPMFoam and MPPICFoam do not: their nut starts as the file gives it.
         if phase.is_none() {
-            m.correct_nut(mesh, nu);
+            let grad = crate::fv::grad::vector(mesh, u, m.schemes.grad_u)?;
+            m.correct_nut(mesh, nu, u, &grad);
         }
         Ok(m)
     }
 
-    /// nut = Cmu k^2/epsilon on cells and patches, the wall functions on their walls.
-    fn correct_nut(&mut self, mesh: &FvMesh, nu: f64) {
+    /// nut = Cmu k^2/epsilon (realizableKE: its rCmu from the velocity gradient `grad`, cells and
+    /// patch faces) on cells and patches, the wall functions (velocity `u`) on their walls.
+    #[allow(clippy::type_complexity)]
+    fn correct_nut(
+        &mut self,
+        mesh: &FvMesh,
+        nu: f64,
+        u: &VolField<nalgebra::Vector3<f64>>,
+        grad: &(Vec<Matrix3<f64>>, Vec<Vec<Matrix3<f64>>>),
+    ) {
         let cmu = self.cmu;
-        let f = |k: f64, e: f64| cmu * (k * k) / e;
-        for (n, (k, e)) in self
+        let variant = self.variant;
+        let f = |a: Option<&Matrix3<f64>>, k: f64, e: f64| match (variant, a) {
+            (Variant::Realizable { a0 }, Some(a)) => r_cmu(a, k, e, a0) * (k * k) / e,
+            _ => cmu * (k * k) / e,
+        };
+        for (c, (n, (k, e))) in self
             .nut
             .internal
             .iter_mut()
             .zip(self.k.internal.iter().zip(&self.epsilon.internal))
+            .enumerate()
         {
-            *n = f(*k, *e);
+            *n = f(grad.0.get(c), *k, *e);
         }
         for pi in 0..mesh.patches.len() {
+            // v1912's fixed-value patches (the wall functions too) ignore the assignment.
+            if self.nut.patches[pi].bc.is_fixed() {
+                continue;
+            }
             let (kp, ep) = (&self.k.patches[pi].value, &self.epsilon.patches[pi].value);
-            for (n, (k, e)) in self.nut.patches[pi].value.iter_mut().zip(kp.iter().zip(ep)) {
-                *n = f(*k, *e);
+            let gp = grad.1.get(pi);
+            for (i, (n, (k, e))) in self.nut.patches[pi]
+                .value
+                .iter_mut()
+                .zip(kp.iter().zip(ep))
+                .enumerate()
+            {
+                *n = f(gp.and_then(|g| g.get(i)), *k, *e);
             }
         }
         self.nut.correct_boundary_conditions(mesh);
-        for (pi, r) in self.nut_roles.iter().enumerate() {
-            if let Some(Role::Nutk(w)) = r {
-                let p = &mesh.patches[pi];
-                self.nut.patches[pi].value =
-                    wall_functions::nutk(w, &self.y[pi], &self.k.internal, &p.face_cells, nu);
-            }
-        }
+        wall_functions::apply_nut_walls(
+            &mut self.nut,
+            &self.nut_roles,
+            mesh,
+            &self.y,
+            &self.k.internal,
+            u,
+            nu,
+        );
     }
 
     /// One correction of k and epsilon for the current mean flow, then nut.
@@ -287,15 +344,28 @@ impl KEpsilon {
         let n = mesh.n_cells;
         let mut div_u = Vec::new();
         fvc::div(mesh, flow.phi, &mut div_u);
-        let (grad_u, _) = crate::fv::grad::vector(mesh, flow.u, self.schemes.grad_u)?;
+        let grad = crate::fv::grad::vector(mesh, flow.u, self.schemes.grad_u)?;
+        let grad_u = &grad.0;
         let g_by_nu: Vec<f64> = grad_u.iter().map(double_dot_dev_two_symm).collect();
+        // realizableKE: |S| = sqrt(2 |dev(symm(grad U))|^2) and C1 = max(eta/(5 + eta), 0.43),
+        // eta = |S| k/epsilon, from epsilon before the wall functions touch it.
+        let mag_s: Vec<f64> = grad_u
+            .iter()
+            .map(|a| two_mag_sqr_dev_symm(a).sqrt())
+            .collect();
+        let c1_real: Vec<f64> = (0..n)
+            .map(|c| {
+                let eta = mag_s[c] * self.k.internal[c] / self.epsilon.internal[c];
+                (eta / (5.0 + eta)).max(0.43)
+            })
+            .collect();
         let mut g: Vec<f64> = (0..n).map(|c| self.nut.internal[c] * g_by_nu[c]).collect();
 
         // epsilonWallFunction: the wall cells' epsilon and G, the patches' values.
         let mut patches = Vec::new();
         let mut sn = Vec::new();
         for (pi, r) in self.eps_roles.iter().enumerate() {
-            let (Some(Role::Epsilon { low_re }), Some(Role::Nutk(nw))) = (r, &self.nut_roles[pi])
+            let (Some(Role::Epsilon { low_re }), Some(Role::Nut(nw, _))) = (r, &self.nut_roles[pi])
             else {
                 continue;
             };
@@ -342,6 +412,7 @@ impl KEpsilon {
             flow,
             &self.epsilon,
             &eps_old,
+            None,
             self.schemes.div_eps,
             &gamma,
             self.schemes.lap_eps,
@@ -349,15 +420,28 @@ impl KEpsilon {
         let (k, eps) = (&self.k.internal, &self.epsilon.internal);
         // alpha_c is 1 in the single-phase form (exactly: the products are unchanged).
         let a = |c: usize| flow.alpha(c);
-        let su: Vec<f64> = (0..n)
-            .map(|c| self.c1 * a(c) * g_by_nu[c] * self.cmu * k[c])
-            .collect();
-        m.add_explicit_rhs(mesh, &su);
-        let coef = (2.0 / 3.0) * self.c1 - self.c3;
-        let susp: Vec<f64> = (0..n).map(|c| coef * a(c) * div_u[c]).collect();
-        fvm::add_su_sp(&mut m, mesh, &susp, eps);
-        let sp: Vec<f64> = (0..n).map(|c| self.c2 * a(c) * eps[c] / k[c]).collect();
-        fvm::add_sp(&mut m, mesh, &sp);
+        if self.variant == Variant::Standard {
+            let su: Vec<f64> = (0..n)
+                .map(|c| self.c1 * a(c) * g_by_nu[c] * self.cmu * k[c])
+                .collect();
+            m.add_explicit_rhs(mesh, &su);
+            let coef = (2.0 / 3.0) * self.c1 - self.c3;
+            let susp: Vec<f64> = (0..n).map(|c| coef * a(c) * div_u[c]).collect();
+            fvm::add_su_sp(&mut m, mesh, &susp, eps);
+            let sp: Vec<f64> = (0..n).map(|c| self.c2 * a(c) * eps[c] / k[c]).collect();
+            fvm::add_sp(&mut m, mesh, &sp);
+        } else {
+            // C1 |S| epsilon - Sp(C2 epsilon/(k + sqrt(nu epsilon)), epsilon).
+            let su: Vec<f64> = (0..n)
+                .map(|c| c1_real[c] * a(c) * mag_s[c] * eps[c])
+                .collect();
+            m.add_explicit_rhs(mesh, &su);
+            let nu_lim = flow.nu.max(0.0);
+            let sp: Vec<f64> = (0..n)
+                .map(|c| self.c2 * a(c) * eps[c] / (k[c] + (nu_lim * eps[c]).sqrt()))
+                .collect();
+            fvm::add_sp(&mut m, mesh, &sp);
+        }
         if let Some(a) = flow
             .solution
             .equation_relaxation(&self.epsilon.name, flow.final_iter)
@@ -395,6 +479,7 @@ impl KEpsilon {
             flow,
             &self.k,
             &k_old,
+            None,
             self.schemes.div_k,
             &gamma,
             self.schemes.lap_k,
@@ -419,7 +504,7 @@ impl KEpsilon {
         if let Some(l) = bound(mesh, &mut self.k, self.k_min) {
             log(&l);
         }
-        self.correct_nut(mesh, flow.nu);
+        self.correct_nut(mesh, flow.nu, flow.u, &grad);
         Ok(())
     }
 
@@ -437,14 +522,7 @@ impl KEpsilon {
             }
         }
         if let Some(ph) = &flow.phase {
-            for (x, a) in d.internal.iter_mut().zip(&ph.alpha.internal) {
-                *x *= a;
-            }
-            for (p, ap) in d.patches.iter_mut().zip(&ph.alpha.patches) {
-                for (x, a) in p.value.iter_mut().zip(&ap.value) {
-                    *x *= a;
-                }
-            }
+            weight_by_alpha(&mut d, ph.alpha);
         }
         d
     }
@@ -471,6 +549,18 @@ impl KEpsilon {
     }
 }
 
+/// `d` times alpha_c on cells and patch faces (a phase-weighted diffusivity).
+pub(super) fn weight_by_alpha(d: &mut VolField<f64>, alpha: &VolField<f64>) {
+    for (x, a) in d.internal.iter_mut().zip(&alpha.internal) {
+        *x *= a;
+    }
+    for (p, ap) in d.patches.iter_mut().zip(&alpha.patches) {
+        for (x, a) in p.value.iter_mut().zip(&ap.value) {
+            *x *= a;
+        }
+    }
+}
+
 /// The solver controls of `name` (`<name>Final` in the final iteration), kept in `cache`.
 pub(super) fn solver_controls(
     cache: &mut Vec<(String, SolverControls)>,
@@ -490,19 +580,27 @@ pub(super) fn solver_controls(
     Ok(c)
 }
 
-/// `ddt(psi) + div(phi, psi) - laplacian(gamma, psi)` (Euler, `old` the old cell values); in the
-/// phase-weighted form `ddt(alpha, psi) + div(alphaPhi, psi) - laplacian(gamma, psi)`.
+/// `ddt(psi) + div(phi, psi) - laplacian(gamma, psi)` (Euler, `old` the old cell values, or
+/// backward with the old-old values and weights in `backward`); in the phase-weighted form
+/// (Euler) `ddt(alpha, psi) + div(alphaPhi, psi) - laplacian(gamma, psi)`.
 pub(super) fn transport(
     flow: &MeanFlow,
     psi: &VolField<f64>,
     old: &[f64],
+    backward: Option<(&[f64], crate::fv::ddt::BackwardCoeffs)>,
     div: (Interp, GradScheme),
     gamma: &crate::field::SurfaceField,
     lap: LaplacianScheme,
 ) -> FoamResult<FvMatrix<f64>> {
     let mesh = flow.mesh;
     let (mut m, phi) = match &flow.phase {
-        None => (fvm::ddt_euler(mesh, old, flow.dt), flow.phi),
+        None => match backward {
+            Some((old_old, k)) => (
+                crate::fv::ddt::fvm_backward(mesh, old, old_old, k),
+                flow.phi,
+            ),
+            None => (fvm::ddt_euler(mesh, old, flow.dt), flow.phi),
+        },
         Some(ph) => {
             // ddt(alpha, psi), Euler: alpha V/dt on the diagonal, alpha_old psi_old V/dt.
             let r = 1.0 / flow.dt;
@@ -540,9 +638,97 @@ pub(super) fn double_dot_dev_two_symm(a: &Matrix3<f64>) -> f64 {
     sum
 }
 
+/// `dev(symm(A))` as v1912's symmTensor (xx, xy, xz, yy, yz, zz), in its order of operations.
+fn dev_symm(a: &Matrix3<f64>) -> [f64; 6] {
+    let s = [
+        a[(0, 0)],
+        0.5 * (a[(0, 1)] + a[(1, 0)]),
+        0.5 * (a[(0, 2)] + a[(2, 0)]),
+        a[(1, 1)],
+        0.5 * (a[(1, 2)] + a[(2, 1)]),
+        a[(2, 2)],
+    ];
+    let t = (1.0 / 3.0) * (s[0] + s[3] + s[5]);
+    [s[0] - t, s[1], s[2], s[3] - t, s[4], s[5] - t]
+}
+
+/// v1912's `magSqr` of a symmTensor (off-diagonal terms twice).
+fn mag_sqr_symm(s: &[f64; 6]) -> f64 {
+    s[0] * s[0]
+        + 2.0 * (s[1] * s[1])
+        + 2.0 * (s[2] * s[2])
+        + s[3] * s[3]
+        + 2.0 * (s[4] * s[4])
+        + s[5] * s[5]
+}
+
+/// `2 |dev(symm(A))|^2` (1/s^2).
+fn two_mag_sqr_dev_symm(a: &Matrix3<f64>) -> f64 {
+    2.0 * mag_sqr_symm(&dev_symm(a))
+}
+
+/// `(S & S) && S` of a symmTensor as v1912 sums it (the inner product a full tensor).
+fn s_dot_s_ddot_s(s: &[f64; 6]) -> f64 {
+    let [xx, xy, xz, yy, yz, zz] = *s;
+    let t = [
+        xx * xx + xy * xy + xz * xz,
+        xx * xy + xy * yy + xz * yz,
+        xx * xz + xy * yz + xz * zz,
+        xy * xx + yy * xy + yz * xz,
+        xy * xy + yy * yy + yz * yz,
+        xy * xz + yy * yz + yz * zz,
+        xz * xx + yz * xy + zz * xz,
+        xz * xy + yz * yy + zz * yz,
+        xz * xz + yz * yz + zz * zz,
+    ];
+    t[0] * xx
+        + t[1] * xy
+        + t[2] * xz
+        + t[3] * xy
+        + t[4] * yy
+        + t[5] * yz
+        + t[6] * xz
+        + t[7] * yz
+        + t[8] * zz
+}
+
+/// realizableKE's variable `Cmu`, `1/(A0 + As Us k/epsilon)` with `S = dev(symm(A))`,
+/// `W = 2 sqrt(2) ((S & S) && S)/(|S| S2 + SMALL)`, `As = sqrt(6) cos(acos(clamp(sqrt(6) W))/3)`,
+/// `Us = sqrt(S2/2 + |skew(A)|^2)`, in v1912's order of operations (where the strain is
+/// one-dimensional, sqrt(6) W is 1 and acos amplifies the last bit: v1912's value there is
+/// round-off's).
+fn r_cmu(a: &Matrix3<f64>, k: f64, eps: f64, a0: f64) -> f64 {
+    let s = dev_symm(a);
+    let s2 = 2.0 * mag_sqr_symm(&s);
+    let mag_s = s2.sqrt();
+    let w = (2.0 * 2f64.sqrt()) * s_dot_s_ddot_s(&s) / (mag_s * s2 + crate::constants::SMALL);
+    let phis = (1.0 / 3.0) * (6f64.sqrt() * w).max(-1.0).min(1.0).acos();
+    let a_s = 6f64.sqrt() * phis.cos();
+    let mut skew_sqr = 0.0;
+    for i in 0..3 {
+        for j in 0..3 {
+            let x = 0.5 * (a[(i, j)] - a[(j, i)]);
+            skew_sqr += x * x;
+        }
+    }
+    let u_s = (s2 / 2.0 + skew_sqr).sqrt();
+    1.0 / (a0 + a_s * u_s * k / eps)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn realizable_cmu_of_simple_shear() {
+        // Simple shear S: dev(symm) has xy = S/2, W = 0 (S & S && S vanishes), As = sqrt(6)
+        // cos(pi/6) = 3/sqrt(2), S2 = S^2, |skew|^2 = S^2/2, Us = S.
+        let mut a = Matrix3::zeros();
+        a[(1, 0)] = 2.0;
+        let (k, eps) = (0.5, 0.25);
+        let want = 1.0 / (4.0 + 3.0 / 2f64.sqrt() * 2.0 * k / eps);
+        assert!((r_cmu(&a, k, eps, 4.0) - want).abs() < 1e-14);
+    }
 
     #[test]
     fn production_of_simple_shear() {

@@ -83,6 +83,9 @@ struct Coeffs {
 #[derive(Clone, Debug)]
 pub struct KOmegaSst {
     c: Coeffs,
+    /// v1912's `kOmega` (Wilcox 1998): F1 = 1 everywhere, no production limiters, nut = k/omega,
+    /// no wall distance.
+    wilcox: bool,
     solve: bool,
     k_min: f64,
     omega_min: f64,
@@ -97,8 +100,8 @@ pub struct KOmegaSst {
     nut_roles: Vec<Option<Role>>,
     /// Near-wall distance of the wall functions, per wall-patch face (m).
     y_wall: Vec<Vec<f64>>,
-    /// meshWave wall distance (m).
-    y: WallDistance,
+    /// meshWave wall distance (m); none for kOmega.
+    y: Option<WallDistance>,
     schemes: Schemes,
     solvers: Vec<(String, SolverControls)>,
     /// The start-up log lines.
@@ -112,8 +115,10 @@ struct Vol {
 }
 
 impl KOmegaSst {
-    /// Reads k, omega and nut from `start_dir`, the schemes and the wall distance; bounds k and
-    /// omega and computes nut (v1912's constructor and `validate`).
+    /// Reads k, omega and nut from `start_dir`, the schemes and the wall distance (`phase`: the
+    /// continuous phase's name in the phase-weighted form); bounds k and omega and, in the
+    /// single-phase form, computes nut (v1912's constructor and `validate`).
+    #[allow(clippy::too_many_arguments)]
     pub fn read(
         case: &Path,
         start_dir: &Path,
@@ -122,12 +127,20 @@ impl KOmegaSst {
         fs: &FvSchemes,
         nu: f64,
         u: &VolField<V3>,
+        phase: Option<&str>,
     ) -> FoamResult<KOmegaSst> {
-        let model = "kOmegaSST";
+        let wilcox = s.model == super::settings::RasModel::KOmega;
+        let model = s.model.name();
+        // v1912 names a phase's fields and terms with its group (`k.air`, `alphaPhi.air`).
+        let grp = |b: &str| match phase {
+            Some(p) => format!("{b}.{p}"),
+            None => b.to_string(),
+        };
+        let (kn, on, nn, un) = (grp("k"), grp("omega"), grp("nut"), grp("U"));
         let (k, k_roles) = read_field(
             model,
             start_dir,
-            "k",
+            &kn,
             "turbulent kinetic energy",
             mesh,
             &["kqRWallFunction", "turbulentIntensityKineticEnergyInlet"],
@@ -135,27 +148,31 @@ impl KOmegaSst {
         let (mut omega, omega_roles) = read_field(
             model,
             start_dir,
-            "omega",
+            &on,
             "specific dissipation rate",
             mesh,
-            &["omegaWallFunction"],
+            &["omegaWallFunction", "turbulentMixingLengthFrequencyInlet"],
         )?;
         let (nut, nut_roles) = read_field(
             model,
             start_dir,
-            "nut",
+            &nn,
             "the eddy viscosity",
             mesh,
-            &["nutkWallFunction"],
+            &[
+                "nutkWallFunction",
+                "nutUWallFunction",
+                "nutUSpaldingWallFunction",
+            ],
         )?;
         for (pi, r) in omega_roles.iter().enumerate() {
             if matches!(r, Some(Role::Epsilon { .. } | Role::Omega { .. })) {
-                if !matches!(nut_roles[pi], Some(Role::Nutk(_))) {
+                if !matches!(nut_roles[pi], Some(Role::Nut(..))) {
                     return Err(FoamError::file(
-                        &start_dir.join("nut"),
+                        &start_dir.join(&nn),
                         format!(
                             "patch '{}': omegaWallFunction needs a nut wall function \
-                             (nutkWallFunction) on the same patch",
+                             (nutkWallFunction, nutUWallFunction, nutUSpaldingWallFunction) on the same patch",
                             mesh.patches[pi].name
                         ),
                     ));
@@ -166,7 +183,12 @@ impl KOmegaSst {
                 }
             }
         }
-        for key in ["ddt(k)", "ddt(omega)"] {
+        let ddt_key = |f: &str| match phase {
+            Some(p) => format!("ddt(alpha.{p},{f})"),
+            None => format!("ddt({f})"),
+        };
+        for key in [ddt_key(&kn), ddt_key(&on)] {
+            let key = key.as_str();
             if fs.ddt(key)? != DdtScheme::Euler {
                 let (_, pos) = fs.lookup("ddtSchemes", key)?;
                 return Err(FoamError::at(
@@ -177,12 +199,14 @@ impl KOmegaSst {
                 ));
             }
         }
-        let (method, pos) = fs.lookup("wallDist", "method")?;
-        if method.first().map(String::as_str) != Some("meshWave") {
-            return Err(FoamError::at(
-                &pos,
-                format!("wallDist method '{}': accepted: meshWave", method.join(" ")),
-            ));
+        if !wilcox {
+            let (method, pos) = fs.lookup("wallDist", "method")?;
+            if method.first().map(String::as_str) != Some("meshWave") {
+                return Err(FoamError::at(
+                    &pos,
+                    format!("wallDist method '{}': accepted: meshWave", method.join(" ")),
+                ));
+            }
         }
         let lap = |key: &str, field: &str| -> FoamResult<LaplacianScheme> {
             let mut l = fs.laplacian(key)?;
@@ -190,7 +214,10 @@ impl KOmegaSst {
             Ok(l)
         };
         let div = |field: &str| -> FoamResult<(Interp, GradScheme)> {
-            let key = format!("div(phi,{field})");
+            let key = match phase {
+                Some(p) => format!("div(alphaPhi.{p},{field})"),
+                None => format!("div(phi,{field})"),
+            };
             let interp = fs.div(&key)?;
             let grad = match interp {
                 Interp::LimitedLinear(_) | Interp::VanLeer => fs.grad(&format!("grad({field})"))?,
@@ -198,34 +225,63 @@ impl KOmegaSst {
             };
             Ok((interp, grad))
         };
+        let lap_key = |d: &str, f: &str| match phase {
+            Some(p) => format!("laplacian((alpha.{p}*{d}),{f})"),
+            None => format!("laplacian({d},{f})"),
+        };
         let schemes = Schemes {
-            div_k: div("k")?,
-            div_omega: div("omega")?,
-            lap_k: lap("laplacian(DkEff,k)", "k")?,
-            lap_omega: lap("laplacian(DomegaEff,omega)", "omega")?,
-            grad_u: fs.grad("grad(U)")?,
-            grad_k: fs.grad("grad(k)")?,
-            grad_omega: fs.grad("grad(omega)")?,
+            div_k: div(&kn)?,
+            div_omega: div(&on)?,
+            lap_k: lap(&lap_key("DkEff", &kn), &kn)?,
+            lap_omega: lap(&lap_key("DomegaEff", &on), &on)?,
+            grad_u: fs.grad(&format!("grad({un})"))?,
+            grad_k: fs.grad(&format!("grad({kn})"))?,
+            grad_omega: fs.grad(&format!("grad({on})"))?,
         };
         let poly = crate::mesh::read_polymesh(&case.join("constant/polyMesh"))?;
         let y_wall = wall_functions::near_wall_distance(mesh, &poly);
-        let y = mesh_wave(mesh, &poly);
-        let c = Coeffs {
-            alpha_k1: s.coeff("alphaK1"),
-            alpha_k2: s.coeff("alphaK2"),
-            alpha_omega1: s.coeff("alphaOmega1"),
-            alpha_omega2: s.coeff("alphaOmega2"),
-            gamma1: s.coeff("gamma1"),
-            gamma2: s.coeff("gamma2"),
-            beta1: s.coeff("beta1"),
-            beta2: s.coeff("beta2"),
-            beta_star: s.coeff("betaStar"),
-            a1: s.coeff("a1"),
-            b1: s.coeff("b1"),
-            c1: s.coeff("c1"),
+        let y = (!wilcox).then(|| mesh_wave(mesh, &poly));
+        let c = if wilcox {
+            // kOmega's coefficients in the places F1 = 1 selects.
+            let (ak, ao, g, b) = (
+                s.coeff("alphaK"),
+                s.coeff("alphaOmega"),
+                s.coeff("gamma"),
+                s.coeff("beta"),
+            );
+            Coeffs {
+                alpha_k1: ak,
+                alpha_k2: ak,
+                alpha_omega1: ao,
+                alpha_omega2: ao,
+                gamma1: g,
+                gamma2: g,
+                beta1: b,
+                beta2: b,
+                beta_star: s.coeff("betaStar"),
+                a1: 0.0,
+                b1: 0.0,
+                c1: 0.0,
+            }
+        } else {
+            Coeffs {
+                alpha_k1: s.coeff("alphaK1"),
+                alpha_k2: s.coeff("alphaK2"),
+                alpha_omega1: s.coeff("alphaOmega1"),
+                alpha_omega2: s.coeff("alphaOmega2"),
+                gamma1: s.coeff("gamma1"),
+                gamma2: s.coeff("gamma2"),
+                beta1: s.coeff("beta1"),
+                beta2: s.coeff("beta2"),
+                beta_star: s.coeff("betaStar"),
+                a1: s.coeff("a1"),
+                b1: s.coeff("b1"),
+                c1: s.coeff("c1"),
+            }
         };
         let mut m = KOmegaSst {
             c,
+            wilcox,
             solve: s.turbulence,
             k_min: s.k_min,
             omega_min: s.omega_min,
@@ -247,14 +303,21 @@ impl KOmegaSst {
         if let Some(l) = bound(mesh, &mut m.omega, m.omega_min) {
             m.banner.push(l);
         }
-        let (g, gb) = crate::fv::grad::vector(mesh, u, m.schemes.grad_u)?;
-        let s2 = s2_of(mesh, &g, &gb);
-        m.correct_nut(mesh, nu, &s2);
+        // pimpleFoam and pisoFoam call validate() (nut from k and omega) before the loop;
+        // DPMFoam and MPPICFoam do not: their nut starts as the file gives it.
+        if phase.is_none() {
+            let (g, gb) = crate::fv::grad::vector(mesh, u, m.schemes.grad_u)?;
+            let s2 = s2_of(mesh, &g, &gb);
+            m.correct_nut(mesh, nu, u, &s2);
+        }
         Ok(m)
     }
 
-    /// F2 on cells and patches from the current k and omega.
+    /// F2 on cells and patches from the current k and omega (1 for kOmega, where it is not used).
     fn f2(&self, mesh: &FvMesh, nu: f64) -> Vol {
+        let Some(y) = &self.y else {
+            return self.per_face(mesh, &|_| 1.0, &|_, _| 1.0);
+        };
         let bs = self.c.beta_star;
         let f = |k: f64, om: f64, y: f64| {
             let arg2 = ((2.0 / bs) * k.sqrt() / (om * y))
@@ -264,12 +327,12 @@ impl KOmegaSst {
         };
         self.per_face(
             mesh,
-            &|c| f(self.k.internal[c], self.omega.internal[c], self.y.cells[c]),
+            &|c| f(self.k.internal[c], self.omega.internal[c], y.cells[c]),
             &|pi, i| {
                 f(
                     self.k.patches[pi].value[i],
                     self.omega.patches[pi].value[i],
-                    self.y.patches[pi][i],
+                    y.patches[pi][i],
                 )
             },
         )
@@ -301,10 +364,16 @@ impl KOmegaSst {
 
     /// nut = a1 k / max(a1 omega, b1 F2 sqrt(S2)) on cells and patches, the wall functions on
     /// their walls.
-    fn correct_nut(&mut self, mesh: &FvMesh, nu: f64, s2: &Vol) {
+    fn correct_nut(&mut self, mesh: &FvMesh, nu: f64, u: &VolField<V3>, s2: &Vol) {
         let f23 = self.f2(mesh, nu);
-        let (a1, b1) = (self.c.a1, self.c.b1);
-        let f = |k: f64, om: f64, f2: f64, s2: f64| a1 * k / (a1 * om).max(b1 * f2 * s2.sqrt());
+        let (a1, b1, wilcox) = (self.c.a1, self.c.b1, self.wilcox);
+        let f = |k: f64, om: f64, f2: f64, s2: f64| {
+            if wilcox {
+                k / om
+            } else {
+                a1 * k / (a1 * om).max(b1 * f2 * s2.sqrt())
+            }
+        };
         for c in 0..mesh.n_cells {
             self.nut.internal[c] = f(
                 self.k.internal[c],
@@ -314,7 +383,8 @@ impl KOmegaSst {
             );
         }
         for (pi, p) in mesh.patches.iter().enumerate() {
-            if p.is_empty_patch() {
+            // v1912's fixed-value patches (the wall functions too) ignore the assignment.
+            if p.is_empty_patch() || self.nut.patches[pi].bc.is_fixed() {
                 continue;
             }
             for i in 0..p.size {
@@ -327,13 +397,15 @@ impl KOmegaSst {
             }
         }
         self.nut.correct_boundary_conditions(mesh);
-        for (pi, r) in self.nut_roles.iter().enumerate() {
-            if let Some(Role::Nutk(w)) = r {
-                let p = &mesh.patches[pi];
-                self.nut.patches[pi].value =
-                    wall_functions::nutk(w, &self.y_wall[pi], &self.k.internal, &p.face_cells, nu);
-            }
-        }
+        wall_functions::apply_nut_walls(
+            &mut self.nut,
+            &self.nut_roles,
+            mesh,
+            &self.y_wall,
+            &self.k.internal,
+            u,
+            nu,
+        );
     }
 
     /// One correction of omega and k for the current mean flow, then nut.
@@ -356,7 +428,7 @@ impl KOmegaSst {
         let mut patches = Vec::new();
         let mut sn = Vec::new();
         for (pi, r) in self.omega_roles.iter().enumerate() {
-            let (Some(Role::Omega { blended, beta1 }), Some(Role::Nutk(nw))) =
+            let (Some(Role::Omega { blended, beta1 }), Some(Role::Nut(nw, _))) =
                 (r, &self.nut_roles[pi])
             else {
                 continue;
@@ -406,25 +478,28 @@ impl KOmegaSst {
             let a2 = arg1 * arg1;
             (a2 * a2).tanh()
         };
-        let f1 = self.per_face(
-            mesh,
-            &|i| {
-                f1f(
-                    self.k.internal[i],
-                    self.omega.internal[i],
-                    self.y.cells[i],
-                    cdko.c[i],
-                )
-            },
-            &|pi, i| {
-                f1f(
-                    self.k.patches[pi].value[i],
-                    self.omega.patches[pi].value[i],
-                    self.y.patches[pi][i],
-                    cdko.b[pi][i],
-                )
-            },
-        );
+        let f1 = match &self.y {
+            None => self.per_face(mesh, &|_| 1.0, &|_, _| 1.0),
+            Some(y) => self.per_face(
+                mesh,
+                &|i| {
+                    f1f(
+                        self.k.internal[i],
+                        self.omega.internal[i],
+                        y.cells[i],
+                        cdko.c[i],
+                    )
+                },
+                &|pi, i| {
+                    f1f(
+                        self.k.patches[pi].value[i],
+                        self.omega.patches[pi].value[i],
+                        y.patches[pi][i],
+                        cdko.b[pi][i],
+                    )
+                },
+            ),
+        };
         let f23 = self.f2(mesh, nu);
         let blend = |f: f64, a: f64, b: f64| f * (a - b) + b;
 
@@ -435,21 +510,24 @@ impl KOmegaSst {
             mesh,
             flow.phi,
             flow.u,
-            None,
+            Some(&self.k),
             0.09,
         );
         let omega_old = self.omega.internal.clone();
-        let d_omega = self.diffusivity(&f1, c.alpha_omega1, c.alpha_omega2, nu, "DomegaEff");
+        let d_omega = self.diffusivity(flow, &f1, (c.alpha_omega1, c.alpha_omega2), "DomegaEff");
         let gamma_f = fvc::interpolate_scalar(mesh, &d_omega, "DomegaEff");
         let mut m = transport(
             flow,
             &self.omega,
             &omega_old,
+            None,
             self.schemes.div_omega,
             &gamma_f,
             self.schemes.lap_omega,
         )?;
         let om = &self.omega.internal;
+        // alpha_c is 1 in the single-phase form (exactly: the products are unchanged).
+        let a = |i: usize| flow.alpha(i);
         let gamma: Vec<f64> = f1.c.iter().map(|f| blend(*f, c.gamma1, c.gamma2)).collect();
         let beta: Vec<f64> = f1.c.iter().map(|f| blend(*f, c.beta1, c.beta2)).collect();
         let su: Vec<f64> = (0..n)
@@ -458,18 +536,26 @@ impl KOmegaSst {
                     * c.beta_star
                     * om[i]
                     * (c.a1 * om[i]).max(c.b1 * f23.c[i] * s2.c[i].sqrt());
-                gamma[i] * g_by_nu0[i].min(lim)
+                if self.wilcox {
+                    a(i) * gamma[i] * g_by_nu0[i]
+                } else {
+                    a(i) * gamma[i] * g_by_nu0[i].min(lim)
+                }
             })
             .collect();
         m.add_explicit_rhs(mesh, &su);
-        let susp: Vec<f64> = (0..n).map(|i| (2.0 / 3.0) * gamma[i] * div_u[i]).collect();
-        fvm::add_su_sp(&mut m, mesh, &susp, om);
-        let sp: Vec<f64> = (0..n).map(|i| beta[i] * om[i]).collect();
-        fvm::add_sp(&mut m, mesh, &sp);
         let susp: Vec<f64> = (0..n)
-            .map(|i| (f1.c[i] - 1.0) * cdko.c[i] / om[i])
+            .map(|i| (2.0 / 3.0) * a(i) * gamma[i] * div_u[i])
             .collect();
         fvm::add_su_sp(&mut m, mesh, &susp, om);
+        let sp: Vec<f64> = (0..n).map(|i| a(i) * beta[i] * om[i]).collect();
+        fvm::add_sp(&mut m, mesh, &sp);
+        if !self.wilcox {
+            let susp: Vec<f64> = (0..n)
+                .map(|i| a(i) * (f1.c[i] - 1.0) * cdko.c[i] / om[i])
+                .collect();
+            fvm::add_su_sp(&mut m, mesh, &susp, om);
+        }
         if let Some(a) = flow
             .solution
             .equation_relaxation(&self.omega.name, flow.final_iter)
@@ -497,24 +583,31 @@ impl KOmegaSst {
             0.09,
         );
         let k_old = self.k.internal.clone();
-        let d_k = self.diffusivity(&f1, c.alpha_k1, c.alpha_k2, nu, "DkEff");
+        let d_k = self.diffusivity(flow, &f1, (c.alpha_k1, c.alpha_k2), "DkEff");
         let gamma_f = fvc::interpolate_scalar(mesh, &d_k, "DkEff");
         let mut m = transport(
             flow,
             &self.k,
             &k_old,
+            None,
             self.schemes.div_k,
             &gamma_f,
             self.schemes.lap_k,
         )?;
         let (k, om) = (&self.k.internal, &self.omega.internal);
         let pk: Vec<f64> = (0..n)
-            .map(|i| g[i].min((c.c1 * c.beta_star) * k[i] * om[i]))
+            .map(|i| {
+                if self.wilcox {
+                    a(i) * g[i]
+                } else {
+                    a(i) * g[i].min((c.c1 * c.beta_star) * k[i] * om[i])
+                }
+            })
             .collect();
         m.add_explicit_rhs(mesh, &pk);
-        let susp: Vec<f64> = div_u.iter().map(|d| (2.0 / 3.0) * d).collect();
+        let susp: Vec<f64> = (0..n).map(|i| (2.0 / 3.0) * a(i) * div_u[i]).collect();
         fvm::add_su_sp(&mut m, mesh, &susp, k);
-        let sp: Vec<f64> = om.iter().map(|o| c.beta_star * o).collect();
+        let sp: Vec<f64> = (0..n).map(|i| a(i) * c.beta_star * om[i]).collect();
         fvm::add_sp(&mut m, mesh, &sp);
         if let Some(a) = flow
             .solution
@@ -529,12 +622,20 @@ impl KOmegaSst {
         if let Some(l) = bound(mesh, &mut self.k, self.k_min) {
             log(&l);
         }
-        self.correct_nut(mesh, nu, &s2);
+        self.correct_nut(mesh, nu, flow.u, &s2);
         Ok(())
     }
 
-    /// `(F1 (a - b) + b) nut + nu` on cells and patches.
-    fn diffusivity(&self, f1: &Vol, a: f64, b: f64, nu: f64, name: &str) -> VolField<f64> {
+    /// `(F1 (a - b) + b) nut + nu` on cells and patches (`(a, b)` the F1 = 1 and 0 values),
+    /// times alpha_c in the phase-weighted form.
+    fn diffusivity(
+        &self,
+        flow: &MeanFlow,
+        f1: &Vol,
+        (a, b): (f64, f64),
+        name: &str,
+    ) -> VolField<f64> {
+        let nu = flow.nu;
         let mut d = self.nut.clone();
         d.name = name.into();
         for (x, f) in d.internal.iter_mut().zip(&f1.c) {
@@ -547,6 +648,9 @@ impl KOmegaSst {
             if !matches!(p.bc, Bc::Empty | Bc::Cyclic) {
                 p.bc = Bc::Calculated;
             }
+        }
+        if let Some(ph) = &flow.phase {
+            super::k_epsilon::weight_by_alpha(&mut d, ph.alpha);
         }
         d
     }

@@ -1,6 +1,7 @@
 //! The carrier's turbulence model from `constant/turbulenceProperties` (or
 //! `turbulenceProperties.<phase>` for a DPMFoam/MPPICFoam carrier), as OpenFOAM v1912 solves it:
-//! laminar (Stokes) or a RAS model ([`settings`] reads the file; [`k_epsilon`] and [`k_omega_sst`] are the models,
+//! laminar (Stokes), a RAS model or an LES one ([`settings`] reads the file; [`k_epsilon`] and
+//! [`k_omega_sst`] are the RAS models, [`les`] the LES ones,
 //! [`wall_functions`] its wall conditions, [`bound`] v1912's lower bound). The momentum matrices
 //! (pimpleFoam's, pisoFoam's and DPMFoam's) take their effective viscosity from
 //! [`Turbulence::nu_eff`], in the laplacian and in the explicit `dev2(T(grad U))` part of the
@@ -10,6 +11,7 @@
 pub mod bound;
 pub mod k_epsilon;
 pub mod k_omega_sst;
+pub mod les;
 pub mod settings;
 pub mod wall_distance;
 pub mod wall_functions;
@@ -35,8 +37,10 @@ pub enum Turbulence {
     EddyViscosity(VolField<f64>),
     /// v1912's kEpsilon.
     KEpsilon(Box<k_epsilon::KEpsilon>),
-    /// v1912's kOmegaSST.
+    /// v1912's kOmegaSST (or kOmega, its unblended, unlimited relative).
     KOmegaSst(Box<k_omega_sst::KOmegaSst>),
+    /// One of v1912's LES eddy-viscosity models (Smagorinsky, kEqn, WALE).
+    Les(Box<les::Les>),
 }
 
 /// The effective kinematic viscosity the stress term takes (m^2/s).
@@ -114,6 +118,7 @@ impl Turbulence {
             Turbulence::EddyViscosity(nut) => nut,
             Turbulence::KEpsilon(m) => &m.nut,
             Turbulence::KOmegaSst(m) => &m.nut,
+            Turbulence::Les(m) => &m.nut,
         };
         let mut f = nut.clone();
         f.name = "nuEff".into();
@@ -124,9 +129,12 @@ impl Turbulence {
         NuEff::Field(f)
     }
 
-    /// True for a model that solves equations of its own (RAS).
+    /// True for a turbulence model (RAS or LES): its stress takes divDevReff, it is corrected.
     pub fn is_modelled(&self) -> bool {
-        matches!(self, Turbulence::KEpsilon(_) | Turbulence::KOmegaSst(_))
+        matches!(
+            self,
+            Turbulence::KEpsilon(_) | Turbulence::KOmegaSst(_) | Turbulence::Les(_)
+        )
     }
 
     /// The start-up log lines (model selection, coefficients, initial bounding).
@@ -134,6 +142,7 @@ impl Turbulence {
         match self {
             Turbulence::KEpsilon(m) => &m.banner,
             Turbulence::KOmegaSst(m) => &m.banner,
+            Turbulence::Les(m) => &m.banner,
             _ => &[],
         }
     }
@@ -144,6 +153,7 @@ impl Turbulence {
         match self {
             Turbulence::KEpsilon(m) => m.correct(flow, log),
             Turbulence::KOmegaSst(m) => m.correct(flow, log),
+            Turbulence::Les(m) => m.correct(flow, log),
             _ => Ok(()),
         }
     }
@@ -159,6 +169,7 @@ impl Turbulence {
         match self {
             Turbulence::KEpsilon(m) => m.write(mesh, td, name, opts),
             Turbulence::KOmegaSst(m) => m.write(mesh, td, name, opts),
+            Turbulence::Les(m) => m.write(mesh, td, name, opts),
             _ => Ok(()),
         }
     }
@@ -178,24 +189,47 @@ pub fn read(
     match settings::read(case, phase)? {
         settings::Simulation::Laminar => Ok(Turbulence::Laminar),
         settings::Simulation::Ras(s) => {
-            if let (Some(p), settings::RasModel::KOmegaSst) = (phase, s.model) {
+            if let (Some(p), settings::RasModel::RealizableKe | settings::RasModel::KOmega) =
+                (phase, s.model)
+            {
                 return Err(crate::foam::FoamError::file(
                     &s.path,
                     format!(
-                        "RASModel kOmegaSST for the continuous phase '{p}': the phase-weighted \
-                         (DPMFoam/MPPICFoam) form is solved for kEpsilon only so far"
+                        "RASModel {} for the continuous phase '{p}': the phase-weighted \
+                         (DPMFoam/MPPICFoam) form is solved for kEpsilon and kOmegaSST only so far",
+                        s.model.name()
                     ),
                 ));
             }
             let fs = FvSchemes::read(case)?;
             match s.model {
-                settings::RasModel::KEpsilon => Ok(Turbulence::KEpsilon(Box::new(
-                    k_epsilon::KEpsilon::read(case, start_dir, mesh, s, &fs, nu, phase)?,
-                ))),
-                settings::RasModel::KOmegaSst => Ok(Turbulence::KOmegaSst(Box::new(
-                    k_omega_sst::KOmegaSst::read(case, start_dir, mesh, s, &fs, nu, u)?,
-                ))),
+                settings::RasModel::KEpsilon | settings::RasModel::RealizableKe => {
+                    Ok(Turbulence::KEpsilon(Box::new(k_epsilon::KEpsilon::read(
+                        case, start_dir, mesh, s, &fs, nu, phase, u,
+                    )?)))
+                }
+                settings::RasModel::KOmegaSst | settings::RasModel::KOmega => {
+                    Ok(Turbulence::KOmegaSst(Box::new(
+                        k_omega_sst::KOmegaSst::read(case, start_dir, mesh, s, &fs, nu, u, phase)?,
+                    )))
+                }
             }
+        }
+        settings::Simulation::Les(s) => {
+            if let (Some(p), true) = (phase, s.model != settings::LesModel::KEqn) {
+                return Err(crate::foam::FoamError::file(
+                    &s.path,
+                    format!(
+                        "LESModel {} for the continuous phase '{p}': the phase-weighted \
+                         (DPMFoam/MPPICFoam) form is solved for LES kEqn only so far",
+                        s.model.name()
+                    ),
+                ));
+            }
+            let fs = FvSchemes::read(case)?;
+            Ok(Turbulence::Les(Box::new(les::Les::read(
+                case, start_dir, mesh, s, &fs, u, phase,
+            )?)))
         }
     }
 }

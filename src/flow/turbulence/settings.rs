@@ -50,7 +50,42 @@ const V1912_RAS: &[&str] = &[
 ];
 
 /// The RAS models coarsefoam solves.
-pub const ACCEPTED_RAS: &[&str] = &["kEpsilon", "kOmegaSST"];
+pub const ACCEPTED_RAS: &[&str] = &["kEpsilon", "kOmega", "kOmegaSST", "realizableKE"];
+
+/// The LES models v1912's incompressible library has, for the refusal message.
+const V1912_LES: &[&str] = &[
+    "DeardorffDiffStress",
+    "SpalartAllmarasDDES",
+    "SpalartAllmarasDES",
+    "SpalartAllmarasIDDES",
+    "Smagorinsky",
+    "WALE",
+    "dynamicKEqn",
+    "dynamicLagrangian",
+    "kEqn",
+    "kOmegaSSTDDES",
+    "kOmegaSSTDES",
+    "kOmegaSSTIDDES",
+];
+
+/// The LES models coarsefoam solves.
+pub const ACCEPTED_LES: &[&str] = &["Smagorinsky", "WALE", "kEqn"];
+
+/// The LES deltas v1912 has, for the refusal message.
+const V1912_DELTAS: &[&str] = &[
+    "DeltaOmegaTilde",
+    "IDDESDelta",
+    "Prandtl",
+    "SLADelta",
+    "cubeRootVol",
+    "maxDeltaxyz",
+    "maxDeltaxyzCubeRoot",
+    "smooth",
+    "vanDriest",
+];
+
+/// The LES deltas coarsefoam computes.
+pub const ACCEPTED_DELTAS: &[&str] = &["cubeRootVol"];
 
 /// A RAS model coarsefoam solves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -59,6 +94,10 @@ pub enum RasModel {
     KEpsilon,
     /// Menter's k-omega SST, v1912's `kOmegaSST`.
     KOmegaSst,
+    /// Shih et al.'s realizable k-epsilon, v1912's `realizableKE`.
+    RealizableKe,
+    /// Wilcox's k-omega (1998), v1912's `kOmega`.
+    KOmega,
 }
 
 /// A coefficient's default as v1912 adds it to the dictionary.
@@ -70,12 +109,55 @@ enum Coef {
     Switch(bool),
 }
 
+/// An LES model coarsefoam solves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LesModel {
+    /// v1912's `Smagorinsky`: k from the local equilibrium of the filtered strain.
+    Smagorinsky,
+    /// v1912's `kEqn`: one transport equation for the sub-grid k.
+    KEqn,
+    /// v1912's `WALE` (wall-adapting local eddy viscosity).
+    Wale,
+}
+
+impl LesModel {
+    /// OpenFOAM's type name.
+    pub fn name(self) -> &'static str {
+        match self {
+            LesModel::Smagorinsky => "Smagorinsky",
+            LesModel::KEqn => "kEqn",
+            LesModel::Wale => "WALE",
+        }
+    }
+
+    /// The coefficients in the order v1912 looks them up (LESeddyViscosity's `Ce` first).
+    fn defaults(self) -> &'static [(&'static str, Coef)] {
+        use Coef::Num;
+        match self {
+            LesModel::Smagorinsky | LesModel::KEqn => &[("Ce", Num(1.048)), ("Ck", Num(0.094))],
+            LesModel::Wale => &[("Ce", Num(1.048)), ("Ck", Num(0.094)), ("Cw", Num(0.325))],
+        }
+    }
+}
+
+/// The LES filter width.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Delta {
+    /// `cubeRootVol`: `deltaCoeff V^(1/3)` (3-D), `deltaCoeff sqrt(V / thickness)` (2-D).
+    CubeRootVol {
+        /// `deltaCoeff` (1).
+        delta_coeff: f64,
+    },
+}
+
 impl RasModel {
     /// OpenFOAM's type name.
     pub fn name(self) -> &'static str {
         match self {
             RasModel::KEpsilon => "kEpsilon",
             RasModel::KOmegaSst => "kOmegaSST",
+            RasModel::RealizableKe => "realizableKE",
+            RasModel::KOmega => "kOmega",
         }
     }
 
@@ -90,6 +172,19 @@ impl RasModel {
                 ("C3", Num(0.0)),
                 ("sigmak", Num(1.0)),
                 ("sigmaEps", Num(1.3)),
+            ],
+            RasModel::KOmega => &[
+                ("betaStar", Num(0.09)),
+                ("beta", Num(0.072)),
+                ("gamma", Num(0.52)),
+                ("alphaK", Num(0.5)),
+                ("alphaOmega", Num(0.5)),
+            ],
+            RasModel::RealizableKe => &[
+                ("A0", Num(4.0)),
+                ("C2", Num(1.9)),
+                ("sigmak", Num(1.0)),
+                ("sigmaEps", Num(1.2)),
             ],
             RasModel::KOmegaSst => &[
                 ("alphaK1", Num(0.85)),
@@ -145,6 +240,35 @@ impl RasSettings {
     }
 }
 
+/// The `LES` dictionary, typed.
+#[derive(Clone, Debug)]
+pub struct LesSettings {
+    /// The model.
+    pub model: LesModel,
+    /// The filter width.
+    pub delta: Delta,
+    /// `turbulence`: solve the equations.
+    pub turbulence: bool,
+    /// The coefficients by name, as read or defaulted (in v1912's look-up order).
+    pub coeffs: Vec<(&'static str, f64)>,
+    /// `kMin` (m^2/s^2).
+    pub k_min: f64,
+    /// The start-up log lines v1912 prints.
+    pub banner: Vec<String>,
+    /// The file read (for error messages).
+    pub path: PathBuf,
+}
+
+impl LesSettings {
+    /// The coefficient `name` (one of the model's; 0 if not).
+    pub fn coeff(&self, name: &str) -> f64 {
+        self.coeffs
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map_or(0.0, |(_, v)| *v)
+    }
+}
+
 /// What `simulationType` selects.
 #[derive(Clone, Debug)]
 pub enum Simulation {
@@ -152,6 +276,8 @@ pub enum Simulation {
     Laminar,
     /// A RAS model.
     Ras(RasSettings),
+    /// An LES model.
+    Les(LesSettings),
 }
 
 /// Reads the turbulence properties of the case (`phase`: the continuous phase, whose
@@ -172,14 +298,10 @@ pub fn read(case: &Path, phase: Option<&str>) -> FoamResult<Simulation> {
     match kind {
         "laminar" => read_laminar(&f.body).map(|()| Simulation::Laminar),
         "RAS" => read_ras(&f.body, &path).map(Simulation::Ras),
-        "LES" => Err(FoamError::at(
-            pos,
-            "simulationType LES: not supported yet; coarsefoam accepts laminar and RAS (RASModel \
-             kEpsilon)",
-        )),
+        "LES" => read_les(&f.body, &path).map(Simulation::Les),
         other => Err(FoamError::at(
             pos,
-            format!("simulationType '{other}': accepted: laminar, RAS (LES is not supported yet)"),
+            format!("simulationType '{other}': accepted: laminar, RAS, LES"),
         )),
     }
 }
@@ -218,6 +340,8 @@ fn read_ras(body: &Dict, path: &Path) -> FoamResult<RasSettings> {
     let model = match name {
         "kEpsilon" => RasModel::KEpsilon,
         "kOmegaSST" => RasModel::KOmegaSst,
+        "realizableKE" => RasModel::RealizableKe,
+        "kOmega" => RasModel::KOmega,
         other => {
             let known = if V1912_RAS.contains(&other) {
                 "a v1912 model coarsefoam does not solve yet"
@@ -234,15 +358,136 @@ fn read_ras(body: &Dict, path: &Path) -> FoamResult<RasSettings> {
         }
     };
     let turbulence = ras.switch("turbulence")?;
-    let print_coeffs = ras.switch_or("printCoeffs", false)?;
-    let coeff_name = format!("{}Coeffs", model.name());
-    let (coeff_dict, dict_name) = match ras.opt_dict(&coeff_name)? {
+    let (coeffs, printed) = read_coeffs(ras, "RAS", model.name(), model.defaults())?;
+    positive(ras, model.name(), &coeffs, "Cmu", "nut = Cmu k^2/epsilon")?;
+    positive(
+        ras,
+        model.name(),
+        &coeffs,
+        "A0",
+        "Cmu = 1/(A0 + As Us k/epsilon)",
+    )?;
+    let bound = |k: &str| lower_bound(ras, k);
+    let mut banner = vec![
+        "Selecting turbulence model type RAS".to_string(),
+        format!("Selecting RAS turbulence model {}", model.name()),
+    ];
+    if model == RasModel::KOmegaSst {
+        banner.push("Selecting patchDistMethod meshWave".into());
+    }
+    banner.extend(printed);
+    Ok(RasSettings {
+        model,
+        turbulence,
+        coeffs,
+        k_min: bound("kMin")?,
+        epsilon_min: bound("epsilonMin")?,
+        omega_min: bound("omegaMin")?,
+        banner,
+        path: path.to_path_buf(),
+    })
+}
+
+/// The `LES` dictionary.
+fn read_les(body: &Dict, path: &Path) -> FoamResult<LesSettings> {
+    let les = body.dict("LES")?;
+    let (name, pos) = les.single("LESModel")?;
+    let name = name.as_word().unwrap_or_default();
+    let model = match name {
+        "Smagorinsky" => LesModel::Smagorinsky,
+        "kEqn" => LesModel::KEqn,
+        "WALE" => LesModel::Wale,
+        other => {
+            let known = if V1912_LES.contains(&other) {
+                "a v1912 model coarsefoam does not solve yet"
+            } else {
+                "not a v1912 LES model"
+            };
+            return Err(FoamError::at(
+                pos,
+                format!(
+                    "LESModel '{other}' ({known}); coarsefoam accepts: {}",
+                    ACCEPTED_LES.join(", ")
+                ),
+            ));
+        }
+    };
+    let turbulence = les.switch("turbulence")?;
+    let (coeffs, printed) = read_coeffs(les, "LES", model.name(), model.defaults())?;
+    for c in ["Ck", "Ce", "Cw"] {
+        positive(les, model.name(), &coeffs, c, "a model constant")?;
+    }
+    let k_min = lower_bound(les, "kMin")?;
+    lower_bound(les, "epsilonMin")?;
+    lower_bound(les, "omegaMin")?;
+    let (delta_name, pos) = les.single("delta")?;
+    let delta_name = delta_name.as_word().unwrap_or_default();
+    let delta = match delta_name {
+        "cubeRootVol" => {
+            let d = les.opt_dict("cubeRootVolCoeffs")?.unwrap_or(les);
+            let delta_coeff = d.scalar_or("deltaCoeff", 1.0)?;
+            if delta_coeff <= 0.0 {
+                let p = d
+                    .get("deltaCoeff")
+                    .map(|e| e.pos.clone())
+                    .unwrap_or_default();
+                return Err(FoamError::at(
+                    &p,
+                    format!("deltaCoeff {delta_coeff}: must be positive"),
+                ));
+            }
+            Delta::CubeRootVol { delta_coeff }
+        }
+        other => {
+            let known = if V1912_DELTAS.contains(&other) {
+                "a v1912 delta coarsefoam does not compute yet"
+            } else {
+                "not a v1912 LES delta"
+            };
+            return Err(FoamError::at(
+                pos,
+                format!(
+                    "delta '{other}' ({known}); coarsefoam accepts: {}",
+                    ACCEPTED_DELTAS.join(", ")
+                ),
+            ));
+        }
+    };
+    let mut banner = vec![
+        "Selecting turbulence model type LES".to_string(),
+        format!("Selecting LES turbulence model {}", model.name()),
+        format!("Selecting LES delta type {delta_name}"),
+    ];
+    banner.extend(printed);
+    Ok(LesSettings {
+        model,
+        delta,
+        turbulence,
+        coeffs,
+        k_min,
+        banner,
+        path: path.to_path_buf(),
+    })
+}
+
+/// A model's coefficients from `<model>Coeffs` in `dict` (else from `dict` itself, named
+/// `dict_name`) or v1912's `defaults`, and the lines `printCoeffs on` prints (none if off).
+#[allow(clippy::type_complexity)]
+fn read_coeffs(
+    dict: &Dict,
+    dict_name: &str,
+    model: &str,
+    defaults: &[(&'static str, Coef)],
+) -> FoamResult<(Vec<(&'static str, f64)>, Vec<String>)> {
+    let print_coeffs = dict.switch_or("printCoeffs", false)?;
+    let coeff_name = format!("{model}Coeffs");
+    let (coeff_dict, dict_name) = match dict.opt_dict(&coeff_name)? {
         Some(d) => (d, coeff_name.as_str()),
-        None => (ras, "RAS"),
+        None => (dict, dict_name),
     };
     let mut coeffs = Vec::new();
     let mut printed = coeff_dict.clone();
-    for (k, default) in model.defaults() {
+    for (k, default) in defaults {
         let (v, item) = match default {
             Coef::Num(x) => (coeff_dict.scalar_or(k, *x)?, Item::Scalar(*x)),
             Coef::Switch(b) => {
@@ -266,48 +511,49 @@ fn read_ras(body: &Dict, path: &Path) -> FoamResult<RasSettings> {
         }
         coeffs.push((*k, v));
     }
-    if let Some((_, cmu)) = coeffs.iter().find(|(k, _)| *k == "Cmu")
-        && *cmu <= 0.0
-    {
-        let p = coeff_dict
-            .get("Cmu")
-            .map(|e| e.pos.clone())
-            .unwrap_or_default();
-        return Err(FoamError::at(
-            &p,
-            format!("Cmu {cmu}: must be positive (nut = Cmu k^2/epsilon)"),
-        ));
-    }
-    let bound = |k: &str| -> FoamResult<f64> {
-        let v = ras.scalar_or(k, SMALL)?;
-        if v < 0.0 {
-            let p = ras.get(k).map(|e| e.pos.clone()).unwrap_or_default();
-            return Err(FoamError::at(&p, format!("{k} {v}: must be >= 0")));
-        }
-        Ok(v)
-    };
-    let mut banner = vec![
-        "Selecting turbulence model type RAS".to_string(),
-        format!("Selecting RAS turbulence model {}", model.name()),
-    ];
-    if model == RasModel::KOmegaSst {
-        banner.push("Selecting patchDistMethod meshWave".into());
-    }
+    let mut lines = Vec::new();
     if print_coeffs {
         let mut s = String::new();
         push_dict(dict_name, &printed, 0, &mut s);
-        banner.extend(s.lines().map(str::to_string));
+        lines.extend(s.lines().map(str::to_string));
     }
-    Ok(RasSettings {
-        model,
-        turbulence,
-        coeffs,
-        k_min: bound("kMin")?,
-        epsilon_min: bound("epsilonMin")?,
-        omega_min: bound("omegaMin")?,
-        banner,
-        path: path.to_path_buf(),
-    })
+    Ok((coeffs, lines))
+}
+
+/// Refuses a coefficient `name` of `model` (if it has one) that is not positive.
+fn positive(
+    dict: &Dict,
+    model: &str,
+    coeffs: &[(&'static str, f64)],
+    name: &str,
+    why: &str,
+) -> FoamResult<()> {
+    let Some((_, v)) = coeffs.iter().find(|(k, _)| *k == name) else {
+        return Ok(());
+    };
+    if *v > 0.0 {
+        return Ok(());
+    }
+    let d = dict
+        .opt_dict(&format!("{model}Coeffs"))
+        .ok()
+        .flatten()
+        .unwrap_or(dict);
+    let p = d.get(name).map(|e| e.pos.clone()).unwrap_or_default();
+    Err(FoamError::at(
+        &p,
+        format!("{name} {v}: must be positive ({why})"),
+    ))
+}
+
+/// A lower bound `kMin`/`epsilonMin`/`omegaMin` (SMALL by default; negative refused).
+fn lower_bound(dict: &Dict, k: &str) -> FoamResult<f64> {
+    let v = dict.scalar_or(k, SMALL)?;
+    if v < 0.0 {
+        let p = dict.get(k).map(|e| e.pos.clone()).unwrap_or_default();
+        return Err(FoamError::at(&p, format!("{k} {v}: must be >= 0")));
+    }
+    Ok(v)
 }
 
 /// A dictionary as v1912's `Info << name << dict` prints it: the name, then the entries between
@@ -428,7 +674,7 @@ mod tests {
         );
         let d = case(
             "sst",
-            "simulationType RAS;\nRAS { RASModel realizableKE; turbulence on; }\n",
+            "simulationType RAS;\nRAS { RASModel LaunderSharmaKE; turbulence on; }\n",
         );
         assert!(err(&d).contains("does not solve yet"), "{}", err(&d));
         let d = case(

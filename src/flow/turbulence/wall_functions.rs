@@ -4,10 +4,13 @@
 //! | condition | field | what it does |
 //! |---|---|---|
 //! | `nutkWallFunction` | nut | `nu (y+ kappa / ln(E y+) - 1)` on the wall when `y+ > y+_lam`, else 0, with `y+ = Cmu^1/4 y sqrt(k_c) / nu` |
+//! | `nutUWallFunction` | nut | the same with y+ from the wall-cell velocity, `y+ = (kappa |U_c - U_w| y/nu + y+)/(1 + ln(E y+))` iterated from y+_lam |
+//! | `nutUSpaldingWallFunction` | nut | `max(0, u_tau^2/|dU/dn| - nu)`, u_tau from Spalding's law by Newton steps (`maxIter` 10, `tolerance` 0.01) seeded with the face's nut |
 //! | `kqRWallFunction` | k | zero gradient (written with its `value`) |
 //! | `epsilonWallFunction` | epsilon | fixes epsilon in the wall cells and the production G there (below) |
 //! | `turbulentIntensityKineticEnergyInlet` | k | inletOutlet with inflow value `1.5 (intensity |U_p|)^2` |
 //! | `turbulentMixingLengthDissipationRateInlet` | epsilon | inletOutlet with inflow value `Cmu^3/4 k_p^1.5 / mixingLength` |
+//! | `turbulentMixingLengthFrequencyInlet` | omega | inletOutlet with inflow value `k_p^0.5 / (Cmu^1/4 mixingLength)` |
 //!
 //! `nutkWallFunction` keywords: `Cmu` (0.09), `kappa` (0.41), `E` (9.8); `epsilonWallFunction`:
 //! `lowReCorrection` (false); the inlets: `intensity` (required, 0 to 1), `mixingLength` (m,
@@ -25,6 +28,7 @@
 use nalgebra::Vector3;
 
 use crate::case::TimeDir;
+use crate::constants::ROOTVSMALL;
 use crate::field::{Aliased, FvMesh, TypedPatch, VolField};
 use crate::foam::write::WriteOptions;
 use crate::foam::{FoamError, FoamResult};
@@ -35,11 +39,14 @@ type V3 = Vector3<f64>;
 /// The wall-function conditions and the supported type each is read as.
 pub const ALIASES: &[(&str, &str)] = &[
     ("nutkWallFunction", "fixedValue"),
+    ("nutUWallFunction", "fixedValue"),
+    ("nutUSpaldingWallFunction", "fixedValue"),
     ("kqRWallFunction", "zeroGradient"),
     ("epsilonWallFunction", "fixedValue"),
     ("omegaWallFunction", "fixedValue"),
     ("turbulentIntensityKineticEnergyInlet", "inletOutlet"),
     ("turbulentMixingLengthDissipationRateInlet", "inletOutlet"),
+    ("turbulentMixingLengthFrequencyInlet", "inletOutlet"),
 ];
 
 /// The nut wall function's coefficients on one patch.
@@ -88,11 +95,38 @@ pub fn y_plus_lam(kappa: f64, e: f64) -> f64 {
     y
 }
 
+/// Which nut wall function, with its own keywords.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NutKind {
+    /// `nutkWallFunction`: y+ from the wall cell's k.
+    K,
+    /// `nutUWallFunction`: y+ from the wall-parallel velocity (a fixed-point iteration).
+    U,
+    /// `nutUSpaldingWallFunction`: u_tau from Spalding's law by Newton iterations.
+    USpalding {
+        /// `maxIter` (10).
+        max_iter: u32,
+        /// `tolerance` (0.01).
+        tolerance: f64,
+    },
+}
+
+impl NutKind {
+    /// OpenFOAM's type name.
+    fn name(self) -> &'static str {
+        match self {
+            NutKind::K => "nutkWallFunction",
+            NutKind::U => "nutUWallFunction",
+            NutKind::USpalding { .. } => "nutUSpaldingWallFunction",
+        }
+    }
+}
+
 /// The turbulence conditions of one field's patch (wall functions and the derived inlets).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Role {
-    /// `nutkWallFunction`.
-    Nutk(NutWall),
+    /// A nut wall function with its coefficients.
+    Nut(NutWall, NutKind),
     /// `kqRWallFunction`.
     KqR,
     /// `epsilonWallFunction`, with `lowReCorrection`.
@@ -113,6 +147,14 @@ pub enum Role {
         /// `k`, the name of the kinetic-energy field.
         k: String,
     },
+    /// `turbulentMixingLengthFrequencyInlet` (omega): inflow faces take
+    /// `sqrt(k_p) / (Cmu^1/4 L)` (Cmu the model's, else 0.09).
+    FrequencyInlet {
+        /// `mixingLength` L (m).
+        length: f64,
+        /// `k`, the name of the kinetic-energy field.
+        k: String,
+    },
     /// `omegaWallFunction`.
     Omega {
         /// `blended` (default true): omega = sqrt(omega_vis^2 + omega_log^2), else switched at
@@ -127,11 +169,26 @@ impl Role {
     /// How the patch is written.
     pub fn typed(&self, precision: usize) -> TypedPatch {
         match self {
-            Role::Nutk(n) => TypedPatch {
-                type_name: "nutkWallFunction",
-                before: Vec::new(),
-                words: n.entries(precision),
-            },
+            Role::Nut(n, kind) => {
+                let mut words = n.entries(precision);
+                if let NutKind::USpalding {
+                    max_iter,
+                    tolerance,
+                } = kind
+                {
+                    if *max_iter != 10 {
+                        words.push(("maxIter", max_iter.to_string()));
+                    }
+                    if *tolerance != 0.01 {
+                        words.push(("tolerance", super::num(*tolerance, precision)));
+                    }
+                }
+                TypedPatch {
+                    type_name: kind.name(),
+                    before: Vec::new(),
+                    words,
+                }
+            }
             Role::IntensityInlet { intensity } => TypedPatch {
                 type_name: "turbulentIntensityKineticEnergyInlet",
                 before: Vec::new(),
@@ -139,6 +196,15 @@ impl Role {
             },
             Role::MixingLengthInlet { length, k } => TypedPatch {
                 type_name: "turbulentMixingLengthDissipationRateInlet",
+                before: Vec::new(),
+                words: vec![
+                    ("mixingLength", super::num(*length, precision)),
+                    ("phi", "phi".into()),
+                    ("k", k.clone()),
+                ],
+            },
+            Role::FrequencyInlet { length, k } => TypedPatch {
+                type_name: "turbulentMixingLengthFrequencyInlet",
                 before: Vec::new(),
                 words: vec![
                     ("mixingLength", super::num(*length, precision)),
@@ -212,7 +278,29 @@ pub fn roles(
             ));
         }
         out.push(Some(match a.type_name.as_str() {
-            "nutkWallFunction" => Role::Nutk(NutWall::read(a)?),
+            "nutkWallFunction" => Role::Nut(NutWall::read(a)?, NutKind::K),
+            "nutUWallFunction" => Role::Nut(NutWall::read(a)?, NutKind::U),
+            "nutUSpaldingWallFunction" => {
+                let max_iter = a.dict.label_or("maxIter", 10)?;
+                let tolerance = a.dict.scalar_or("tolerance", 0.01)?;
+                if max_iter < 1 || tolerance <= 0.0 {
+                    return Err(FoamError::at(
+                        &pos,
+                        format!(
+                            "field '{field}', patch '{}': nutUSpaldingWallFunction needs maxIter \
+                             >= 1 and tolerance > 0 (given {max_iter}, {tolerance})",
+                            p.name
+                        ),
+                    ));
+                }
+                Role::Nut(
+                    NutWall::read(a)?,
+                    NutKind::USpalding {
+                        max_iter: max_iter as u32,
+                        tolerance,
+                    },
+                )
+            }
             "kqRWallFunction" => Role::KqR,
             "turbulentIntensityKineticEnergyInlet" => {
                 let intensity = a.dict.scalar("intensity")?;
@@ -241,16 +329,34 @@ pub fn roles(
                 }
                 Role::IntensityInlet { intensity }
             }
-            "turbulentMixingLengthDissipationRateInlet" => {
+            "turbulentMixingLengthDissipationRateInlet" | "turbulentMixingLengthFrequencyInlet" => {
                 if a.dict.word_or("phi", "phi")? != "phi" {
                     return Err(FoamError::at(
                         &pos,
                         format!("{}: 'phi' other than 'phi' is not supported", a.type_name),
                     ));
                 }
-                Role::MixingLengthInlet {
-                    length: a.dict.scalar("mixingLength")?,
-                    k: a.dict.word_or("k", "k")?.to_string(),
+                let length = a.dict.scalar("mixingLength")?;
+                if length <= 0.0 {
+                    let pos = a
+                        .dict
+                        .get("mixingLength")
+                        .map(|e| e.pos.clone())
+                        .unwrap_or_default();
+                    return Err(FoamError::at(
+                        &pos,
+                        format!(
+                            "field '{field}', patch '{}': mixingLength {length}: must be positive \
+                             (m)",
+                            p.name
+                        ),
+                    ));
+                }
+                let k = a.dict.word_or("k", "k")?.to_string();
+                if a.type_name == "turbulentMixingLengthFrequencyInlet" {
+                    Role::FrequencyInlet { length, k }
+                } else {
+                    Role::MixingLengthInlet { length, k }
                 }
             }
             "omegaWallFunction" => Role::Omega {
@@ -414,6 +520,122 @@ pub fn nutk(n: &NutWall, y: &[f64], k_cells: &[f64], face_cells: &[u32], nu: f64
         .collect()
 }
 
+/// Sets nut on every nut wall-function patch of `roles` (v1912 evaluates them when nut's
+/// conditions are corrected): `y` the near-wall distances, `k_cells` the cells' k, `u` the
+/// velocity (its patch and wall-cell values), `nu` the molecular viscosity. The patch values nut
+/// holds on entry (the last step's: v1912's fixed-value patches ignore the model's assignment of
+/// nut) seed nutUSpaldingWallFunction's iteration, as v1912's do.
+pub fn apply_nut_walls(
+    nut: &mut VolField<f64>,
+    roles: &[Option<Role>],
+    mesh: &FvMesh,
+    y: &[Vec<f64>],
+    k_cells: &[f64],
+    u: &VolField<V3>,
+    nu: f64,
+) {
+    let mut sn = Vec::new();
+    for (pi, r) in roles.iter().enumerate() {
+        let Some(Role::Nut(w, kind)) = r else {
+            continue;
+        };
+        let p = &mesh.patches[pi];
+        let mag_up: Vec<f64> = p
+            .face_cells
+            .iter()
+            .zip(&u.patches[pi].value)
+            .map(|(c, uw)| (u.internal[*c as usize] - uw).norm())
+            .collect();
+        nut.patches[pi].value = match kind {
+            NutKind::K => nutk(w, &y[pi], k_cells, &p.face_cells, nu),
+            NutKind::U => mag_up
+                .iter()
+                .zip(&y[pi])
+                .map(|(m, y)| nut_u(w, *m, *y, nu))
+                .collect(),
+            NutKind::USpalding {
+                max_iter,
+                tolerance,
+            } => {
+                u.patches[pi].sn_grad(p, &u.internal, &mut sn);
+                (0..p.size)
+                    .map(|i| {
+                        let g = sn[i].norm();
+                        let seed = nut.patches[pi].value[i];
+                        let ut = spalding_u_tau(
+                            w,
+                            (*max_iter, *tolerance),
+                            mag_up[i],
+                            g,
+                            y[pi][i],
+                            nu,
+                            seed,
+                        );
+                        (ut * ut / (g + ROOTVSMALL) - nu).max(0.0)
+                    })
+                    .collect()
+            }
+        };
+    }
+}
+
+/// nutUWallFunction's nut on one face: y+ by v1912's fixed-point iteration from y+_lam
+/// (`y+ <- (kappa Re_y + y+)/(1 + ln(E y+))`, at most 10 times, until the change is below 1 %
+/// of y+_lam), then the log law above y+_lam, 0 below.
+fn nut_u(w: &NutWall, mag_up: f64, y: f64, nu: f64) -> f64 {
+    let kappa_re = w.kappa * mag_up * y / nu;
+    let mut yp = w.y_plus_lam;
+    let r = 1.0 / yp;
+    let mut iter = 0;
+    loop {
+        let last = yp;
+        yp = (kappa_re + yp) / (1.0 + (w.e * yp).ln());
+        iter += 1;
+        if (r * (yp - last)).abs() <= 0.01 || iter >= 10 {
+            break;
+        }
+    }
+    let y_plus = yp.max(0.0);
+    if w.y_plus_lam < y_plus {
+        nu * (y_plus * w.kappa / (w.e * y_plus).ln() - 1.0)
+    } else {
+        0.0
+    }
+}
+
+/// nutUSpaldingWallFunction's u_tau on one face by Newton iterations on Spalding's law,
+/// seeded with `sqrt((nut_w + nu) |dU/dn|)` (`seed` the face's nut_w); `limits` are
+/// (maxIter, tolerance) on the relative change.
+fn spalding_u_tau(
+    w: &NutWall,
+    (max_iter, tolerance): (u32, f64),
+    mag_up: f64,
+    mag_grad_u: f64,
+    y: f64,
+    nu: f64,
+    seed: f64,
+) -> f64 {
+    let mut ut = ((seed + nu) * mag_grad_u).sqrt();
+    if ut <= ROOTVSMALL {
+        return 0.0;
+    }
+    let mut iter = 0;
+    loop {
+        let ku = (w.kappa * mag_up / ut).min(50.0);
+        let fku = ku.exp() - 1.0 - ku * (1.0 + 0.5 * ku);
+        let f = -ut * y / nu + mag_up / ut + 1.0 / w.e * (fku - 1.0 / 6.0 * ku * (ku * ku));
+        let df = y / nu + mag_up / (ut * ut) + 1.0 / w.e * ku * fku / ut;
+        let next = ut + f / df;
+        let err = ((ut - next) / ut).abs();
+        ut = next;
+        iter += 1;
+        if !(ut > ROOTVSMALL && err > tolerance && iter < max_iter) {
+            break;
+        }
+    }
+    ut.max(0.0)
+}
+
 /// What epsilonWallFunction computes for the wall cells of all its patches together.
 pub struct EpsilonWall {
     /// The cells, each once, in the order of their first wall face.
@@ -516,6 +738,15 @@ pub fn update_inlets(
                     .value
                     .iter()
                     .map(|kp| cmu75 * kp * kp.sqrt() / length)
+                    .collect()
+            }
+            Some(Role::FrequencyInlet { length, .. }) => {
+                let Some(k) = k else { continue };
+                let cmu25 = cmu.powf(0.25);
+                k.patches[pi]
+                    .value
+                    .iter()
+                    .map(|kp| kp.sqrt() / (cmu25 * length))
                     .collect()
             }
             _ => continue,
