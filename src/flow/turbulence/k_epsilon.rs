@@ -702,7 +702,7 @@ fn r_cmu(a: &Matrix3<f64>, k: f64, eps: f64, a0: f64) -> f64 {
     let s2 = 2.0 * mag_sqr_symm(&s);
     let mag_s = s2.sqrt();
     let w = (2.0 * 2f64.sqrt()) * s_dot_s_ddot_s(&s) / (mag_s * s2 + crate::constants::SMALL);
-    let phis = (1.0 / 3.0) * (6f64.sqrt() * w).max(-1.0).min(1.0).acos();
+    let phis = (1.0 / 3.0) * (6f64.sqrt() * w).clamp(-1.0, 1.0).acos();
     let a_s = 6f64.sqrt() * phis.cos();
     let mut skew_sqr = 0.0;
     for i in 0..3 {
