@@ -88,17 +88,10 @@ fn a_fast_move_in_the_column_stops_within_the_work_bound() {
         let mut p = fast_parcels(&tr, n, size, 1e21);
         let before = p.x.clone();
         let mut stats = TrackStats::default();
-        let e = motion
-            .move_all(
-                &mut p,
-                dt,
-                n,
-                &[],
-                &mut keep,
-                &mut fates,
-                &mut stats,
-                &mut scratch,
-            )
+        let mut move_all = |p: &mut Parcels, stats: &mut TrackStats| {
+            motion.move_all(p, dt, n, &[], &mut keep, &mut fates, stats, &mut scratch)
+        };
+        let e = move_all(&mut p, &mut stats)
             .expect_err("beyond the bound")
             .to_string();
         assert!(
@@ -126,18 +119,7 @@ fn a_fast_move_in_the_column_stops_within_the_work_bound() {
         // The same parcels at 0.1 m/s: within the bound, every parcel moved.
         let mut p = fast_parcels(&tr, n, size, 0.1);
         let mut stats = TrackStats::default();
-        motion
-            .move_all(
-                &mut p,
-                dt,
-                n,
-                &[],
-                &mut keep,
-                &mut fates,
-                &mut stats,
-                &mut scratch,
-            )
-            .expect("within the bound");
+        move_all(&mut p, &mut stats).expect("within the bound");
         // v1912 limits a sub-step's time fraction to maxCo too: 4 sub-steps of about a tet step.
         assert!(stats.work() <= 10 * n as u64, "{mode:?}: {stats:?}");
         assert!(p.x.iter().zip(&before).all(|(a, b)| a != b), "{mode:?}");

@@ -258,19 +258,7 @@ mod tests {
             (7, V3::new(0.0, 0.0, -1.0)),
             (9, V3::new(f64::NAN, 0.0, 0.0)),
         ] {
-            p.push(super::super::parcels::Parcel {
-                x: V3::new(0.5, 0.5, 0.5),
-                coords: [0.25; 4],
-                cell: 3,
-                tet_face: 0,
-                tet_pt: 1,
-                u,
-                d: 1e-3,
-                rho: 2500.0,
-                n_particle: 1.0,
-                type_id: -1,
-                orig_id: id,
-            });
+            p.push(super::super::parcels::Parcel::test_at(3, u, id));
         }
         let e = check_finite(&p).unwrap_err().to_string();
         assert!(

@@ -130,6 +130,27 @@ pub struct Parcel {
     pub orig_id: i64,
 }
 
+impl Parcel {
+    /// A test parcel of 1 mm and 2500 kg/m^3 at (0.5, 0.5, 0.5) (tet coordinates 1/4 each) in
+    /// `cell`, with velocity `u` (m/s) and `origId` `orig_id`.
+    #[cfg(test)]
+    pub(crate) fn test_at(cell: usize, u: nalgebra::Vector3<f64>, orig_id: i64) -> Parcel {
+        Parcel {
+            x: nalgebra::Vector3::new(0.5, 0.5, 0.5),
+            coords: [0.25; 4],
+            cell,
+            tet_face: 0,
+            tet_pt: 1,
+            u,
+            d: 1e-3,
+            rho: 2500.0,
+            n_particle: 1.0,
+            type_id: -1,
+            orig_id,
+        }
+    }
+}
+
 impl Parcels {
     /// Number of parcels.
     pub fn len(&self) -> usize {

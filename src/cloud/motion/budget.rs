@@ -206,19 +206,11 @@ mod tests {
     fn the_error_names_the_fastest_parcel_and_its_courant_number() {
         let mut p = Parcels::default();
         for (id, ux) in [(3, 1.0), (4, 500.0), (5, 2.0)] {
-            p.push(crate::cloud::parcels::Parcel {
-                x: Vector3::new(0.5, 0.5, 0.5),
-                coords: [0.25; 4],
-                cell: 1,
-                tet_face: 0,
-                tet_pt: 1,
-                u: Vector3::new(ux, 0.0, 0.0),
-                d: 1e-3,
-                rho: 2500.0,
-                n_particle: 1.0,
-                type_id: -1,
-                orig_id: id,
-            });
+            p.push(crate::cloud::parcels::Parcel::test_at(
+                1,
+                Vector3::new(ux, 0.0, 0.0),
+                id,
+            ));
         }
         let b = WorkBudget::default();
         b.start(3, 2);
