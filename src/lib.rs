@@ -11,6 +11,7 @@ pub mod demo;
 pub mod field;
 pub mod flow;
 pub mod foam;
+pub mod functions;
 pub mod fv;
 pub mod linalg;
 pub mod mesh;

@@ -20,7 +20,7 @@ use write::{FieldText, PatchEntry, write_field};
 pub use function1::Function1;
 pub use fvmesh::{FvMesh, FvPatch};
 pub use patch::{Bc, PatchField};
-pub use value::FieldValue;
+pub use value::{FieldValue, Square, SymmTensor};
 
 use crate::foam::{
     self, Dict, Dims, Entry, FoamError, FoamFile, FoamResult, Item, Key, List, Value,

@@ -4,6 +4,7 @@
 
 mod carrier;
 mod cloud_run;
+mod functions;
 mod time_step;
 mod write;
 
@@ -15,10 +16,12 @@ use crate::cloud::parcels::Parcels;
 use crate::cloud::settings::CloudSettings;
 use crate::compat::Mode;
 use crate::foam::{FoamError, FoamResult};
+use crate::functions::FunctionObjects;
 use crate::mesh::{Geometry, PolyMesh, read_polymesh};
 use crate::progress::Progress;
 use crate::scene::{CarrierMode, Scene};
 use cloud_run::{CloudRun, CloudStart};
+use functions::CarrierFields;
 use time_step::TimeStep;
 use write::{Writer, read_uniform_time, write_uniform_time};
 
@@ -127,6 +130,16 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         _ => None,
     };
     let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
+    let mut function_objects = FunctionObjects::read(
+        &control.dict,
+        control.adjust_time_step,
+        &fv,
+        &start_dir,
+        start,
+    )?;
+    if let Some(line) = function_objects.describe() {
+        say(&format!("    {line}\n"));
+    }
     let mut flow = match &scene.carrier {
         CarrierMode::Solve(_) => Some(carrier::read_flow(
             &the_case,
@@ -172,6 +185,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     if cloud.is_none() {
         say("\nStarting time loop\n");
     }
+    if !function_objects.start_log.is_empty() {
+        say(&function_objects.start_log.join("\n"));
+    }
     let mut writer = Writer::new(case, control, &quirks);
     let mut write_index: i64 = 0;
     let clock = std::time::Instant::now();
@@ -207,6 +223,22 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             f.solve_step(&fv, dt, &mut |s: &str| say(s))
                 .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
         }
+        // v1912's function objects run after the step (before its ExecutionTime line is
+        // printed, their log lines after it).
+        let mut fo_log = Vec::new();
+        let fo_writes = !function_objects.is_empty()
+            && function_objects.step(
+                &CarrierFields(flow.as_ref()),
+                &crate::functions::Now {
+                    t,
+                    dt,
+                    index,
+                    start,
+                    end: control.end_time,
+                    write_time: write_now || last,
+                },
+                &mut fo_log,
+            )?;
         if write_now || last {
             if let Some(c) = cloud.as_mut() {
                 c.cloud.fold_fates();
@@ -220,8 +252,21 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                         }
                     }
                 }
+                if fo_writes {
+                    function_objects.write_fields(&fv, dir, &name, o)?;
+                }
+                function_objects.write_state(dir, &name, o)?;
                 write_uniform_time(dir, &name, t, index, dt)
             })?;
+        } else if fo_writes {
+            // A function object writing between the run's write times (v1912 writes its fields
+            // alone into the step's directory).
+            let dir = crate::case::TimeDir::begin(case, &name)?;
+            function_objects.write_fields(&fv, &dir, &name, &writer.opts)?;
+            dir.commit()?;
+        }
+        if fo_writes {
+            function_objects.finish_writes(t, &CarrierFields(flow.as_ref()), &mut fo_log);
         }
         if flow.is_some() {
             // OpenFOAM's line; ExecutionTime is its process CPU time, ours the elapsed time
@@ -232,6 +277,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 crate::flow::execution_time(e),
                 e.round() as u64
             ));
+        }
+        if !fo_log.is_empty() {
+            say(&fo_log.join("\n"));
         }
         progress.step(t);
     }

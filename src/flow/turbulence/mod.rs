@@ -110,6 +110,17 @@ impl MeanFlow<'_> {
 }
 
 impl Turbulence {
+    /// The model's cell fields (k, epsilon or omega, nut), for function objects.
+    pub fn fields(&self) -> Vec<&VolField<f64>> {
+        match self {
+            Turbulence::Laminar => Vec::new(),
+            Turbulence::EddyViscosity(nut) => vec![nut],
+            Turbulence::KEpsilon(m) => vec![&m.k, &m.epsilon, &m.nut],
+            Turbulence::KOmegaSst(m) => vec![&m.k, &m.omega, &m.nut],
+            Turbulence::Les(m) => m.fields(),
+        }
+    }
+
     /// The effective kinematic viscosity for molecular viscosity `nu` (m^2/s): `nu` when laminar,
     /// `nu + nu_t` on cells and patch faces otherwise.
     pub fn nu_eff(&self, nu: f64) -> NuEff {

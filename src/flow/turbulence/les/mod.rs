@@ -82,6 +82,15 @@ pub struct Les {
 }
 
 impl Les {
+    /// The model's cell fields (nut, and k for kEqn), for function objects.
+    pub fn fields(&self) -> Vec<&VolField<f64>> {
+        let mut v = vec![&self.nut];
+        if let Some(q) = &self.keq {
+            v.push(&q.k);
+        }
+        v
+    }
+
     /// Reads nut (and k for kEqn) from `start_dir`, the schemes, computes delta, bounds k and
     /// computes nut from the start fields (v1912's constructor and `validate`).
     pub fn read(
