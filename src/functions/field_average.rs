@@ -107,6 +107,8 @@ pub struct FieldAverage {
     period_index: i64,
     restart_time: f64,
     initialised: bool,
+    /// `(field, totalIter, totalTime, windowed)` as of the object's last write.
+    snapshot: Option<Vec<(String, u64, f64, bool)>>,
 }
 
 /// v1912's `GREAT`, its "never" for a restart time.
@@ -200,6 +202,7 @@ impl FieldAverage {
                 period_index,
                 restart_time,
                 initialised: false,
+                snapshot: None,
             },
             log,
         ))
@@ -359,17 +362,42 @@ impl FieldAverage {
         Ok(())
     }
 
-    /// This object's entry of `functionObjectProperties`: `field { totalIter n; totalTime t; }`
-    /// per averaged field, `t` at `precision` digits.
+    /// Keeps the state v1912 sets when the object writes (`writeAveragingProperties`), which
+    /// the run's next write time puts in `functionObjectProperties`.
+    pub fn snapshot(&mut self) {
+        self.snapshot = Some(
+            self.items
+                .iter()
+                .map(|it| {
+                    (
+                        it.field.clone(),
+                        it.total_iter,
+                        it.total_time,
+                        it.window.is_some(),
+                    )
+                })
+                .collect(),
+        );
+    }
+
+    /// This object's entry of `functionObjectProperties` (empty before its first write):
+    /// `field { totalIter n; totalTime t; }` per averaged field, `t` at `precision` digits, and
+    /// the (empty: an approximate window keeps no fields) window lists of a windowed field.
     pub fn state_text(&self, precision: usize) -> String {
+        let Some(snap) = &self.snapshot else {
+            return String::new();
+        };
         let mut s = format!("{}\n{{\n", self.name);
-        for it in &self.items {
+        for (field, iter, time, windowed) in snap {
             let mut t = String::new();
-            crate::foam::write::fmt_scalar(it.total_time, precision, &mut t);
+            crate::foam::write::fmt_scalar(*time, precision, &mut t);
             s.push_str(&format!(
-                "    {}\n    {{\n        totalIter       {};\n        totalTime       {};\n    }}\n",
-                it.field, it.total_iter, t
+                "    {field}\n    {{\n        totalIter       {iter};\n        totalTime       {t};\n"
             ));
+            if *windowed {
+                s.push_str("        windowTimes     0 ( );\n        windowFieldNames 0 ( );\n");
+            }
+            s.push_str("    }\n");
         }
         s.push_str("}\n");
         s

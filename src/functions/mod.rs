@@ -65,6 +65,8 @@ pub struct FunctionObjects {
     pub skipped: Vec<Skipped>,
     /// The lines v1912 prints when it constructs them (after "Starting time loop").
     pub start_log: Vec<String>,
+    /// controlDict has `functions` (the state file is written at every write time then).
+    has_functions: bool,
 }
 
 impl FunctionObjects {
@@ -82,6 +84,7 @@ impl FunctionObjects {
         let Some(functions) = control.opt_dict("functions")? else {
             return Ok(out);
         };
+        out.has_functions = true;
         for e in &functions.entries {
             let key = e.key.as_str();
             let Some(d) = e.as_dict() else {
@@ -189,6 +192,7 @@ impl FunctionObjects {
                     o.model.execute(fields, now.t, now.dt, log)?;
                     o.executed = Some(now.index);
                 }
+                o.model.snapshot();
                 o.writes = true;
                 any = true;
             }
@@ -220,10 +224,12 @@ impl FunctionObjects {
         }
     }
 
-    /// `uniform/functionObjects/functionObjectProperties` of a write time: v1912 writes it in
-    /// ASCII at 16 digits; in the exact copy (`opts.precision` 0) at round-trip precision.
+    /// `uniform/functionObjects/functionObjectProperties` of a write time: each object's state
+    /// as of its last write, in ASCII at 16 digits as v1912 writes it (in the exact copy,
+    /// `opts.precision` 0, at round-trip precision). v1912 writes the file (empty) at every write
+    /// time of every case; coarsefoam writes it for a case with `functions`.
     pub fn write_state(&self, td: &TimeDir, location: &str, opts: &WriteOptions) -> FoamResult<()> {
-        if self.objects.is_empty() {
+        if !self.has_functions {
             return Ok(());
         }
         let precision = if opts.precision == 0 { 0 } else { 16 };
