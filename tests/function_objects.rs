@@ -365,3 +365,67 @@ fn bad_field_average_is_refused() {
         "{err}"
     );
 }
+
+/// MPPICFoam's column tutorial (`--compat v1912`, 20 steps) with the air's velocity and volume
+/// fraction averaged: the phase fields of a cloud case.
+#[test]
+fn field_average_of_phase_fields_equals_mppicfoam() {
+    let base = scratch("fo_column");
+    let (a, b) = (base.join("openfoam"), base.join("coarsefoam"));
+    carrier_common::tutorial_case(
+        "lagrangian/MPPICFoam/column",
+        &a,
+        &[
+            (
+                "system/fvSolution",
+                r"s/^([[:space:]]*)tolerance[[:space:]]+[^;]+;/\1tolerance 1e-12;/; s/^([[:space:]]*)relTol[[:space:]]+[^;]+;/\1relTol 0;/",
+            ),
+            (
+                "system/controlDict",
+                "s/^endTime .*/endTime 0.004;/; s/^writeControl .*/writeControl timeStep;/; \
+                 s/^writeInterval .*/writeInterval 10;/; s/^writePrecision .*/writePrecision 17;/",
+            ),
+        ],
+    );
+    let mut c = std::fs::read_to_string(a.join("system/controlDict")).expect("read");
+    c.push_str(
+        r#"
+functions
+{
+    phaseAverages
+    {
+        type            fieldAverage;
+        libs            (fieldFunctionObjects);
+        writeControl    writeTime;
+        fields
+        (
+            U.air { mean on; prime2Mean on; base time; }
+            alpha.air { mean on; prime2Mean on; base time; }
+        );
+    }
+}
+"#,
+    );
+    std::fs::write(a.join("system/controlDict"), c).expect("write");
+    carrier_common::copy_tree(&a, &b);
+    foam_run_ok(&a, "MPPICFoam > log.MPPICFoam 2>&1");
+    carrier_common::coarsefoam_ok(&["run", "--compat", "v1912"], &b);
+    let mut all = 0.0f64;
+    for t in ["0.002", "0.004"] {
+        for f in [
+            "U.airMean",
+            "U.airPrime2Mean",
+            "alpha.airMean",
+            "alpha.airPrime2Mean",
+        ] {
+            let w = worst(&a, &b, t, f);
+            println!("t = {t}: {f} {w:.3e}");
+            all = all.max(w);
+        }
+        assert_eq!(
+            state(&a, t, "phaseAverages", "U.air"),
+            state(&b, t, "phaseAverages", "U.air")
+        );
+    }
+    assert!(all < 1e-10, "worst relative difference {all:.3e}");
+}

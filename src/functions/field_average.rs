@@ -107,6 +107,8 @@ pub struct FieldAverage {
     period_index: i64,
     restart_time: f64,
     initialised: bool,
+    /// The polyPatch type of each mesh patch (the averaged fields' constraint patches).
+    kinds: Vec<String>,
     /// `(field, totalIter, totalTime, windowed)` as of the object's last write.
     snapshot: Option<Vec<(String, u64, f64, bool)>>,
 }
@@ -202,6 +204,7 @@ impl FieldAverage {
                 period_index,
                 restart_time,
                 initialised: false,
+                kinds: mesh.patches.iter().map(|p| p.kind.clone()).collect(),
                 snapshot: None,
             },
             log,
@@ -228,21 +231,21 @@ impl FieldAverage {
             if let Some(u) = fields.vector(&it.field) {
                 let (mean, p2m) = match start {
                     Some(Averages::Vector(m, p)) => (m, p),
-                    _ => (derived(u, &it.mean_name), None),
+                    _ => (derived(u, &it.mean_name, &self.kinds), None),
                 };
                 let p2m = p2m.or_else(|| {
                     it.prime2_mean
-                        .then(|| prime2_start(u, &mean, &it.prime2_mean_name))
+                        .then(|| prime2_start(u, &mean, &it.prime2_mean_name, &self.kinds))
                 });
                 it.averages = Some(Averages::Vector(mean, p2m));
             } else if let Some(f) = fields.scalar(&it.field) {
                 let (mean, p2m) = match start {
                     Some(Averages::Scalar(m, p)) => (m, p),
-                    _ => (derived(f, &it.mean_name), None),
+                    _ => (derived(f, &it.mean_name, &self.kinds), None),
                 };
                 let p2m = p2m.or_else(|| {
                     it.prime2_mean
-                        .then(|| prime2_start(f, &mean, &it.prime2_mean_name))
+                        .then(|| prime2_start(f, &mean, &it.prime2_mean_name, &self.kinds))
                 });
                 it.averages = Some(Averages::Scalar(mean, p2m));
             }
@@ -474,20 +477,21 @@ fn each2<A: FieldValue, B: FieldValue>(
     }
 }
 
-/// The patch condition of a field derived from one with `bc`: constraint types stay, every
-/// other patch is `calculated` (v1912's result of field arithmetic).
-fn derived_bc<T: FieldValue, S: FieldValue>(bc: &Bc<T>) -> Bc<S> {
-    match bc {
-        Bc::Empty => Bc::Empty,
-        Bc::Cyclic => Bc::Cyclic,
-        Bc::Symmetry => Bc::Symmetry,
-        Bc::SymmetryPlane => Bc::SymmetryPlane,
+/// The patch condition of a field that field arithmetic derives (v1912's `calculated`, or the
+/// constraint type of a constraint patch: `empty`, `cyclic`, `symmetry`, `symmetryPlane`), from
+/// the polyPatch type `kind`.
+fn derived_bc<S: FieldValue>(kind: &str) -> Bc<S> {
+    match kind {
+        "empty" => Bc::Empty,
+        "cyclic" => Bc::Cyclic,
+        "symmetry" => Bc::Symmetry,
+        "symmetryPlane" => Bc::SymmetryPlane,
         _ => Bc::Calculated,
     }
 }
 
-/// `1*f` named `name`.
-fn derived<T: FieldValue>(f: &VolField<T>, name: &str) -> VolField<T> {
+/// `1*f` named `name` on patches of types `kinds`.
+fn derived<T: FieldValue>(f: &VolField<T>, name: &str, kinds: &[String]) -> VolField<T> {
     VolField {
         name: name.to_string(),
         dims: f.dims.clone(),
@@ -495,8 +499,9 @@ fn derived<T: FieldValue>(f: &VolField<T>, name: &str) -> VolField<T> {
         patches: f
             .patches
             .iter()
-            .map(|p| crate::field::PatchField {
-                bc: derived_bc(&p.bc),
+            .zip(kinds)
+            .map(|(p, k)| crate::field::PatchField {
+                bc: derived_bc(k),
                 value: p.value.clone(),
             })
             .collect(),
@@ -513,8 +518,13 @@ fn squared(d: &crate::foam::Dims) -> crate::foam::Dims {
     }
 }
 
-/// `sqr(f) - sqr(mean)` named `name`, with the squared dimensions.
-fn prime2_start<T: Square>(f: &VolField<T>, mean: &VolField<T>, name: &str) -> VolField<T::Sq> {
+/// `sqr(f) - sqr(mean)` named `name`, with the squared dimensions, on patches of types `kinds`.
+fn prime2_start<T: Square>(
+    f: &VolField<T>,
+    mean: &VolField<T>,
+    name: &str,
+    kinds: &[String],
+) -> VolField<T::Sq> {
     let sq = |a: &[T], b: &[T]| a.iter().zip(b).map(|(x, m)| x.sqr() - m.sqr()).collect();
     VolField {
         name: name.to_string(),
@@ -524,8 +534,9 @@ fn prime2_start<T: Square>(f: &VolField<T>, mean: &VolField<T>, name: &str) -> V
             .patches
             .iter()
             .zip(&mean.patches)
-            .map(|(p, m)| crate::field::PatchField {
-                bc: derived_bc(&p.bc),
+            .zip(kinds)
+            .map(|((p, m), k)| crate::field::PatchField {
+                bc: derived_bc(k),
                 value: sq(&p.value, &m.value),
             })
             .collect(),
@@ -727,8 +738,8 @@ mod tests {
             .expect("item");
             it.clear(false);
             let first = cell("p", samples[0].1);
-            let mut mean = derived(&first, "pMean");
-            let mut p2m = prime2_start(&first, &mean, "pPrime2Mean");
+            let mut mean = derived(&first, "pMean", &[]);
+            let mut p2m = prime2_start(&first, &mean, "pPrime2Mean", &[]);
             let mut seen: Vec<(f64, f64)> = Vec::new();
             for &(dt, x) in &samples {
                 it.total_iter += 1;
