@@ -6,6 +6,7 @@ use std::fmt;
 use std::path::Path;
 
 pub use crate::case::Carrier;
+use crate::case::Case;
 use crate::cloud::settings::CloudSettings;
 use crate::coarse::Method;
 use crate::foam::{self, FoamError, FoamResult, Item};
@@ -195,19 +196,19 @@ fn fluid_driven(case: &Path, start: &str) -> FoamResult<Option<String>> {
 }
 
 impl Scene {
-    /// Decides what the case needs. `application` is controlDict's, `min_cell_size` the cube root
-    /// of the smallest cell volume (m), `start_d_max` the largest diameter of the parcels in the
-    /// start time's files (m; 0 if none).
-    #[allow(clippy::too_many_arguments)]
+    /// Decides what the case needs (its application, carrier and start fields are the case's).
+    /// `min_cell_size` is the cube root of the smallest cell volume (m), `start_d_max` the largest
+    /// diameter of the parcels in the start time's files (m; 0 if none).
     pub fn decide(
-        case: &Path,
-        start_dir: &str,
-        application: Option<&str>,
-        carrier: &Carrier,
+        the_case: &Case,
         cloud: Option<&CloudSettings>,
         min_cell_size: f64,
         start_d_max: f64,
     ) -> FoamResult<Scene> {
+        let case = the_case.root.as_path();
+        let start_dir = the_case.start_name.as_str();
+        let application = the_case.control.application.as_deref();
+        let carrier = &the_case.transport;
         let u_name = carrier.field("U");
         let coupled = cloud.is_some_and(|c| c.active && c.coupled);
         // A force other than gravity reads the carrier; in the DPMFoam form the carrier moves with

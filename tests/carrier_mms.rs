@@ -23,10 +23,10 @@ use std::f64::consts::PI;
 use std::path::Path;
 use std::process::Command;
 
+use coarsefoam::case::Case;
 use coarsefoam::field::FvMesh;
 use coarsefoam::flow::Flow;
 use coarsefoam::mesh::{Geometry, read_polymesh};
-use coarsefoam::scene::Carrier;
 use nalgebra::Vector3;
 
 const A: f64 = 1.0;
@@ -203,9 +203,8 @@ fn errors(base: &Path, n: usize, dpm: bool) -> [f64; 4] {
     let m = read_polymesh(&case.join("constant/polyMesh")).unwrap_or_else(|e| panic!("{e}"));
     let mesh = FvMesh::try_new(&m, &Geometry::new(&m)).unwrap_or_else(|e| panic!("{e}"));
     assert!(mesh.patches[..4].iter().all(|p| p.coupled()));
-    let carrier = Carrier::read(&case).unwrap_or_else(|e| panic!("{e}"));
-    let mut flow =
-        Flow::read(&case, &case.join("0"), &mesh, &carrier).unwrap_or_else(|e| panic!("{e}"));
+    let the_case = Case::without_control(&case).unwrap_or_else(|e| panic!("{e}"));
+    let mut flow = Flow::read(&the_case, &case.join("0"), &mesh).unwrap_or_else(|e| panic!("{e}"));
     if dpm {
         assert_eq!(flow.form, coarsefoam::flow::Form::Dpm);
         flow.momentum_source = Some(

@@ -10,20 +10,19 @@ mod carrier_common;
 use std::path::Path;
 
 use carrier_common::{edit, prepare, run_coarsefoam, scratch};
+use coarsefoam::case::Case;
 use coarsefoam::field::FvMesh;
 use coarsefoam::flow::Flow;
 use coarsefoam::flow::turbulence::Turbulence;
 use coarsefoam::mesh::{Geometry, read_polymesh};
-use coarsefoam::scene::Carrier;
 
 /// U and p after `steps` steps of 0.01 s with viscosity `nu` and eddy viscosity `nu_t`
 /// (uniform, `None`: laminar).
 fn run(case: &Path, nu: f64, nu_t: Option<f64>, steps: usize) -> (Vec<f64>, Vec<f64>) {
     let m = read_polymesh(&case.join("constant/polyMesh")).unwrap_or_else(|e| panic!("{e}"));
     let mesh = FvMesh::try_new(&m, &Geometry::new(&m)).unwrap_or_else(|e| panic!("{e}"));
-    let carrier = Carrier::read(case).unwrap_or_else(|e| panic!("{e}"));
-    let mut flow =
-        Flow::read(case, &case.join("0"), &mesh, &carrier).unwrap_or_else(|e| panic!("{e}"));
+    let the_case = Case::without_control(case).unwrap_or_else(|e| panic!("{e}"));
+    let mut flow = Flow::read(&the_case, &case.join("0"), &mesh).unwrap_or_else(|e| panic!("{e}"));
     flow.nu = nu;
     if let Some(v) = nu_t {
         let mut f = flow.p.clone();

@@ -338,7 +338,8 @@ fn implicit_packing_without_its_solver_entry_is_refused() {
     edit(&dir.join("system/fvSolution"), |t| {
         t.replace("kinematicCloud:alpha", "kinematicCloud:beta")
     });
-    let e = coarsefoam::cloud::settings::CloudSettings::read(&dir, "kinematicCloud")
+    let case = coarsefoam::case::Case::read(&dir).expect("the case");
+    let e = coarsefoam::cloud::settings::CloudSettings::read(&case, "kinematicCloud")
         .expect_err("no kinematicCloud:alpha solver");
     let msg = e.to_string();
     println!("{msg}");

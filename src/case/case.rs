@@ -1,5 +1,6 @@
-//! The case of a run, read once: its root, controlDict, start time, transport properties and
-//! gravity. The run and the carrier's loop take it instead of re-reading files from a path.
+//! The case of a run, read once: its root, controlDict, start time, transport properties,
+//! gravity, fvSchemes and fvSolution. The models take it (or the parsed dictionaries) instead of
+//! re-reading files from a path; files a model names (positionsFile) resolve through it.
 
 use std::path::{Path, PathBuf};
 
@@ -7,6 +8,8 @@ use nalgebra::Vector3;
 
 use crate::foam::{self, FoamResult};
 
+use super::schemes::FvSchemes;
+use super::solution::FvSolution;
 use super::{Carrier, Control, list_times, time_name};
 
 /// A case on disk, its files parsed once.
@@ -24,6 +27,11 @@ pub struct Case {
     pub transport: Carrier,
     /// `constant/g` (m/s^2); zero when the file is absent.
     pub g: Vector3<f64>,
+    /// `system/fvSchemes`, parsed once; an error (no file, bad syntax) is kept for the model that
+    /// needs the file to raise (a cloud in a frozen carrier needs none).
+    pub schemes: FoamResult<FvSchemes>,
+    /// `system/fvSolution`, parsed once; an error is kept as for [`Case::schemes`].
+    pub solution: FoamResult<FvSolution>,
 }
 
 impl Case {
@@ -45,7 +53,52 @@ impl Case {
             start_name,
             transport,
             g,
+            schemes: FvSchemes::read(root),
+            solution: FvSolution::read(root),
         })
+    }
+
+    /// The case's settings without its controlDict (one step of 1 s stands in), for models used
+    /// outside a run (unit tests from in-memory settings, the tests' own loops): transportProperties
+    /// (water without a phase name if the file is absent), g, fvSchemes and fvSolution (their
+    /// errors kept, as [`Case::read`] keeps them).
+    pub fn without_control(root: &Path) -> FoamResult<Case> {
+        let text = "deltaT 1; endTime 1; writeInterval 1;";
+        let control = Control::from_dict(foam::parse_str(text, None)?.body)?;
+        let transport = if root.join("constant/transportProperties").exists() {
+            Carrier::read(root)?
+        } else {
+            Carrier {
+                phase: None,
+                rho: 1e3,
+                nu: 1e-6,
+            }
+        };
+        Ok(Case {
+            root: root.to_path_buf(),
+            control,
+            start: 0.0,
+            start_name: "0".into(),
+            transport,
+            g: read_g(root)?,
+            schemes: FvSchemes::read(root),
+            solution: FvSolution::read(root),
+        })
+    }
+
+    /// fvSchemes, or the error reading it gave.
+    pub fn schemes(&self) -> FoamResult<&FvSchemes> {
+        self.schemes.as_ref().map_err(Clone::clone)
+    }
+
+    /// fvSolution, or the error reading it gave.
+    pub fn solution(&self) -> FoamResult<&FvSolution> {
+        self.solution.as_ref().map_err(Clone::clone)
+    }
+
+    /// A file of `constant/` (a positionsFile, a properties file).
+    pub fn constant(&self, name: &str) -> PathBuf {
+        self.root.join("constant").join(name)
     }
 
     /// The start time's directory.

@@ -10,7 +10,8 @@
 
 use std::path::{Path, PathBuf};
 
-use super::TimeDir;
+use super::{Case, TimeDir};
+use crate::compat::Quirks;
 use crate::foam::write::{Format, WriteOptions, write_file};
 use crate::foam::{self, FoamError, FoamFile, FoamResult, Item, List};
 
@@ -24,6 +25,24 @@ const MANIFEST: &str = "manifest";
 /// is the shortest round-trip form).
 pub fn needs_copy(opts: &WriteOptions) -> bool {
     opts.format == Format::Ascii && opts.precision != 0 && opts.precision < 17
+}
+
+/// Whether a run in a mode with `quirks` writes the exact copy beside files written with `opts`:
+/// when they lose digits, except with [`Quirks::restart_from_rounded`] (v1912 writes the rounded
+/// files only).
+pub fn writes_copy(opts: &WriteOptions, quirks: &Quirks) -> bool {
+    !quirks.restart_from_rounded && needs_copy(opts)
+}
+
+/// The directory a run in a mode with `quirks` starts from: [`restart_dir`] of the case's start
+/// directory (with its log line), or the start directory itself with
+/// [`Quirks::restart_from_rounded`].
+pub fn start_dir(case: &Case, quirks: &Quirks) -> FoamResult<(PathBuf, Option<String>)> {
+    if quirks.restart_from_rounded {
+        Ok((case.start_dir(), None))
+    } else {
+        restart_dir(&case.start_dir())
+    }
 }
 
 /// The options of the exact copy: `opts` at round-trip precision.

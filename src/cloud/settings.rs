@@ -3,8 +3,7 @@
 //! Models that v1912 knows but coarsefoam does not implement yet are refused with an error that says
 //! so and lists what is available, rather than being ignored.
 
-use std::path::Path;
-
+use crate::case::Case;
 use crate::foam::{self, Dict, FoamError, FoamResult, Pos, Value};
 
 use super::carrier::coupling::SourceTerms;
@@ -168,6 +167,9 @@ pub struct CloudSettings {
     pub parcel_type_id: i64,
     /// Particle forces.
     pub forces: Vec<Force>,
+    /// `subModels.particleForces` as parsed (empty if absent): where an error about a force's
+    /// entry points to, without reading the file again.
+    pub forces_dict: Dict,
     /// Injectors, in dictionary order.
     pub injectors: Vec<Injector>,
     /// `patchInteractionModel`.
@@ -235,14 +237,15 @@ fn interaction_of(d: &Dict) -> FoamResult<Interaction> {
 const FORCES_V1912_UNREAD: &[&str] = &["SaffmanMeiLiftForce", "TomiyamaLift", "paramagnetic"];
 
 impl CloudSettings {
-    /// Reads `case/constant/<name>Properties`.
-    pub fn read(case: &Path, name: &str) -> FoamResult<CloudSettings> {
-        let f = foam::read_file(&case.join("constant").join(format!("{name}Properties")))?;
+    /// Reads `constant/<name>Properties` of `case`.
+    pub fn read(case: &Case, name: &str) -> FoamResult<CloudSettings> {
+        let f = foam::read_file(&case.constant(&format!("{name}Properties")))?;
         Self::from_dict(&f.body, case, name)
     }
 
-    /// Interprets the dictionary; `case` resolves `positionsFile`.
-    pub fn from_dict(d: &Dict, case: &Path, name: &str) -> FoamResult<CloudSettings> {
+    /// Interprets the dictionary; `case` resolves `positionsFile` and gives fvSolution (the
+    /// implicit packing model's solver).
+    pub fn from_dict(d: &Dict, case: &Case, name: &str) -> FoamResult<CloudSettings> {
         let sol = d.dict("solution")?;
         let active = sol.switch("active")?;
         let coupled = if active {
@@ -308,6 +311,10 @@ impl CloudSettings {
 
         let sub = d.dict("subModels")?;
         let mut forces = Vec::new();
+        let forces_dict = sub
+            .opt_dict("particleForces")?
+            .cloned()
+            .unwrap_or_else(|| Dict::new(sub.pos.clone()));
         if let Some(pf) = sub.opt_dict("particleForces")? {
             // Every v1912 force is read and checked (coefficients, `alphac`) by the forces module;
             // the v1912 forces coarsefoam does not have are refused at their entry.
@@ -420,13 +427,14 @@ impl CloudSettings {
             rho_min: cp.scalar_or("rhoMin", 1e-15)?,
             parcel_type_id: cp.label_or("parcelTypeId", -1)?,
             forces,
+            forces_dict,
             injectors,
             interaction,
             mppic,
         })
     }
 
-    fn injector(name: &str, d: &Dict, case: &Path) -> FoamResult<Injector> {
+    fn injector(name: &str, d: &Dict, case: &Case) -> FoamResult<Injector> {
         let ty = model(
             d,
             "type",
@@ -466,7 +474,7 @@ impl CloudSettings {
         let kind = match ty {
             "manualInjection" => {
                 let fname = d.word("positionsFile")?;
-                let file = case.join("constant").join(fname);
+                let file = case.constant(fname);
                 let pf = foam::read_file(&file)?;
                 let list = pf.items.iter().find_map(|i| i.as_list()).ok_or_else(|| {
                     FoamError::file(&file, "positionsFile must hold a list of points (x y z)")
@@ -534,10 +542,12 @@ impl CloudSettings {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::Path;
 
     #[test]
     fn reads_the_thrown_bead_case() {
-        let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/thrown-bead");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/thrown-bead");
+        let case = Case::read(&dir).unwrap();
         let s = CloudSettings::read(&case, "kinematicCloud").unwrap();
         assert!(s.active && !s.coupled);
         assert_eq!(s.forces, vec![Force::Gravity]);
@@ -564,12 +574,20 @@ mod tests {
              subModels {{ patchInteractionModel none; particleForces {{\n{forces}\n}} }}\n"
         );
         let f = foam::parse_str(&text, Some(Path::new("cloudProperties")))?;
-        CloudSettings::from_dict(&f.body, Path::new("."), "kinematicCloud")
+        CloudSettings::from_dict(
+            &f.body,
+            &Case::without_control(Path::new("no-case"))?,
+            "kinematicCloud",
+        )
     }
 
     fn from_text(text: &str) -> FoamResult<CloudSettings> {
         let f = foam::parse_str(text, Some(Path::new("cloudProperties")))?;
-        CloudSettings::from_dict(&f.body, Path::new("."), "kinematicCloud")
+        CloudSettings::from_dict(
+            &f.body,
+            &Case::without_control(Path::new("no-case"))?,
+            "kinematicCloud",
+        )
     }
 
     const SOLUTION: &str = "solution\n{ active true; coupled true; transient yes; \

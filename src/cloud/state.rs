@@ -64,6 +64,12 @@ pub struct Cloud<'a, 't, 'm> {
     pub fate_totals: Fates,
     /// The MPPIC passes, if the cloud selects any.
     pub mppic: Option<Mppic<'m>>,
+    /// The cloud is an MPPIC cloud (MPPICFoam, or an averaging method: the scene's decision);
+    /// v1912's one-way MPPIC cloud loses its coupled forces after its first step
+    /// ([`Quirks::one_way_mppic_loses_drag`]).
+    pub mppic_model: bool,
+    /// Steps evolved in this run.
+    pub steps: u64,
     /// CoarseMP-PIC's smoothing of the volume fraction and the momentum sources, per size class;
     /// set by the run where the scene needs it (the MPPIC passes then read the smoothed fraction).
     pub coarse: Option<SizeSmoother>,
@@ -121,6 +127,8 @@ impl<'a, 't, 'm> Cloud<'a, 't, 'm> {
             fates_written,
             fate_totals: Fates::new(n_patches),
             mppic,
+            mppic_model: false,
+            steps: 0,
             coarse: None,
             sources: Sources::new(n_cells),
             stats: TrackStats::default(),
@@ -216,6 +224,25 @@ impl<'a, 't, 'm> Cloud<'a, 't, 'm> {
         } else {
             false
         };
+        // v1912's one-way MPPIC cloud switches its coupled forces to `solution.coupled` after
+        // its first step's motion.
+        let without_coupled_forces;
+        let forces = match forces {
+            Some(pf)
+                if self.quirks.one_way_mppic_loses_drag
+                    && self.mppic_model
+                    && !self.settings.coupled
+                    && self.steps > 0 =>
+            {
+                without_coupled_forces = ParcelForces {
+                    coupled_forces: false,
+                    ..*pf
+                };
+                Some(&without_coupled_forces)
+            }
+            f => f,
+        };
+        self.steps += 1;
         let rng = &mut self.rng;
         let mppic = &mut self.mppic;
         let coarse = &mut self.coarse;

@@ -13,10 +13,9 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use crate::case::Carrier;
-use crate::case::TimeDir;
-use crate::case::schemes::{DdtScheme, FvSchemes, GradScheme, Interp, LaplacianScheme};
+use crate::case::schemes::{DdtScheme, GradScheme, Interp, LaplacianScheme};
 use crate::case::solution::FvSolution;
+use crate::case::{Case, TimeDir};
 use crate::constants::{SMALL, VSMALL};
 use crate::field::{Bc, FvMesh, SurfaceField, VolField};
 use crate::foam::write::{WriteOptions, fmt_scalar};
@@ -121,6 +120,9 @@ pub struct Flow {
     /// v1912's zero `ddt(alphac)` in the first step of a run (`--compat v1912`,
     /// [`crate::compat::Quirks::first_ddt_alpha_zero`]).
     pub first_ddt_alpha_zero: bool,
+    /// The default mode's state file beside the fields ([`restart`]); v1912 writes none and
+    /// reads none ([`crate::compat::Quirks::restart_from_rounded`]).
+    restart_state: bool,
     /// Crank-Nicolson's stored time derivatives (`None` for Euler and backward).
     cn: Option<CnState>,
     /// The turbulence model: the stress term's effective viscosity (pimpleFoam and DPMFoam
@@ -234,14 +236,11 @@ fn log_perfs(perfs: &[SolverPerformance], log: &mut dyn FnMut(&str)) {
 }
 
 impl Flow {
-    /// Reads the carrier fields of time directory `start_dir` and the case's settings.
-    pub fn read(
-        case: &Path,
-        start_dir: &Path,
-        mesh: &FvMesh,
-        carrier: &Carrier,
-    ) -> FoamResult<Flow> {
-        let mut solution = FvSolution::read(case)?;
+    /// Reads the carrier fields of time directory `start_dir`; the settings (transport, gravity,
+    /// fvSchemes, fvSolution, fvOptions, turbulence) are the case's.
+    pub fn read(case: &Case, start_dir: &Path, mesh: &FvMesh) -> FoamResult<Flow> {
+        let carrier = &case.transport;
+        let mut solution = case.solution()?.clone();
         // GAMG agglomerates by faceAreaPair weights, computed once per mesh as OpenFOAM does; the
         // shared weights also let the agglomeration be cached between solves.
         let areas: Vec<[f64; 3]> = mesh.sf[..mesh.n_internal]
@@ -276,7 +275,7 @@ impl Flow {
         } else {
             fvc::flux(mesh, &u, &phi_name)
         };
-        let fs = FvSchemes::read(case)?;
+        let fs = case.schemes()?;
         let alpha_name = carrier.field("alpha");
         let nu_eff = carrier.field("nuEff");
         let schemes = match form {
@@ -373,7 +372,7 @@ impl Flow {
                 .collect(),
         );
         let g = if form == Form::Dpm {
-            crate::case::read_g(case)?
+            case.g
         } else {
             V3::zeros()
         };
@@ -527,6 +526,7 @@ impl Flow {
             alpha_set: false,
             alpha_started: false,
             first_ddt_alpha_zero: false,
+            restart_state: true,
             cn,
             start_index,
             restart_old,
@@ -565,6 +565,24 @@ impl Flow {
         self.alpha.correct_boundary_conditions(mesh);
         self.u.update_interstitial(&self.alpha);
         self.alpha_set = true;
+    }
+
+    /// Takes the v1912 behaviours of the carrier that `quirks` asks for: the first step's zero
+    /// `ddt(alphac)` and no restart state of its own.
+    pub fn set_quirks(&mut self, quirks: &crate::compat::Quirks) {
+        self.first_ddt_alpha_zero = quirks.first_ddt_alpha_zero;
+        self.restart_state = !quirks.restart_from_rounded;
+    }
+
+    /// Before the first step, the cloud's alpha_c with the parcels of a manual injection at the
+    /// start instant counted where they are injected: in the default mode it becomes alpha_c's
+    /// old value, so that the first `ddt(alphac)` comes from the parcels' motion, not from a start
+    /// bed appearing in one step; with [`Flow::first_ddt_alpha_zero`] v1912's lazy old value
+    /// makes the first `ddt(alphac)` zero anyway and this is ignored.
+    pub fn set_alpha_c_with_start_bed(&mut self, mesh: &FvMesh, alpha_c: &[f64]) {
+        if !self.first_ddt_alpha_zero {
+            self.set_alpha_c(mesh, alpha_c);
+        }
     }
 
     /// For `backward` on alpha: the old value becomes the old-old one before the old one is
@@ -1803,12 +1821,12 @@ mod tests {
         let case = dpm_case("ddt-alpha");
         let m = box_mesh([2, 2, 2], [1.0, 1.0, 1.0]);
         let fv = FvMesh::try_new(&m, &Geometry::new(&m)).expect("fv mesh");
-        let carrier = Carrier::read(&case).expect("transport");
+        let the_case = Case::without_control(&case).expect("case");
         let dt = 0.01;
         let a0 = vec![1.0, 0.9, 0.8, 1.0, 1.0, 0.95, 1.0, 0.7];
         let a1 = vec![0.9, 0.9, 0.85, 1.0, 0.6, 0.95, 1.0, 0.75];
         for mode in [crate::compat::Mode::Accurate, crate::compat::Mode::V1912] {
-            let mut flow = Flow::read(&case, &case.join("0"), &fv, &carrier).expect("flow");
+            let mut flow = Flow::read(&the_case, &case.join("0"), &fv).expect("flow");
             assert_eq!(flow.form, Form::Dpm);
             flow.first_ddt_alpha_zero = mode.quirks().first_ddt_alpha_zero;
             flow.set_alpha_c(&fv, &a0);

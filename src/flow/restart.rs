@@ -15,9 +15,11 @@ use crate::foam::{self, FoamError, FoamFile, FoamResult, Item};
 pub const STATE_FILE: &str = "coarsefoamCarrierState";
 
 impl Flow {
-    /// Whether the carrier has state of its own to write (a three-level ddt scheme).
+    /// Whether the carrier has state of its own to write (a three-level ddt scheme, in the
+    /// default mode).
     fn has_restart_state(&self) -> bool {
-        three_level(self.schemes.ddt_alpha) || three_level(self.schemes.ddt_u)
+        self.restart_state
+            && (three_level(self.schemes.ddt_alpha) || three_level(self.schemes.ddt_u))
     }
 
     /// Writes [`STATE_FILE`] into `td` (nothing with two-level ddt schemes).

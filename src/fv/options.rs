@@ -136,9 +136,9 @@ pub struct FvOptions {
 
 impl FvOptions {
     /// Reads `constant/fvOptions`, else `system/fvOptions` (as v1912 looks them up), else none.
-    pub fn read(case: &Path) -> FoamResult<FvOptions> {
+    pub fn read(case: &crate::case::Case) -> FoamResult<FvOptions> {
         for dir in ["constant", "system"] {
-            let p = case.join(dir).join("fvOptions");
+            let p = case.root.join(dir).join("fvOptions");
             if p.exists() || p.with_extension("gz").exists() {
                 let f = foam::read_file(&p)?;
                 let mut o = FvOptions::from_dict(&f.body)?;

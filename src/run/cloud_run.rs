@@ -7,14 +7,13 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use super::RunOptions;
-use super::carrier::{
-    CarrierSchemes, carrier_schemes, check_force_fields, fill_carrier, frozen_carrier,
-};
+use super::carrier::fill_from_flow;
 use super::write::{read_start_fields, write_carrier, write_fields};
 use crate::case::{Carrier, Case, TimeDir};
 use crate::cloud::carrier::coupling::{CarrierSource, SourceTerms};
+use crate::cloud::carrier::fill::{CarrierSchemes, check_force_fields, needs_du_dt};
 use crate::cloud::carrier::interpolation::{TetTris, VolPointInterpolation};
-use crate::cloud::evolve::{CarrierState, ParcelForces};
+use crate::cloud::carrier::{CarrierState, ParcelForces};
 use crate::cloud::injection::{InjectorState, Located, PatchTriangles, split_face};
 use crate::cloud::motion::track::Tracker;
 use crate::cloud::motion::{Fates, Motion, Reduced};
@@ -22,7 +21,7 @@ use crate::cloud::output::carrier_fields::write_sources;
 use crate::cloud::output::properties::{InfoContext, InfoScratch};
 use crate::cloud::parcels::Parcels;
 use crate::cloud::random::Rand48;
-use crate::cloud::settings::{CloudSettings, Force};
+use crate::cloud::settings::CloudSettings;
 use crate::cloud::state::{Cloud, Mppic};
 use crate::compat::Quirks;
 use crate::field::FvMesh;
@@ -44,12 +43,13 @@ pub(super) struct CloudRun<'a> {
     g: Vector3<f64>,
     quirks: Quirks,
     /// The scene's decisions: the carrier acts on the parcels (forces beyond gravity, or a
-    /// solved carrier), the cloud acts on the carrier, the MPPIC model.
+    /// solved carrier), the cloud acts on the carrier.
     forced: bool,
     coupled: bool,
-    is_mppic: bool,
-    schemes: CarrierSchemes,
+    /// The carrier fields' schemes, when the carrier acts on the parcels.
+    schemes: Option<CarrierSchemes>,
     vpi: Option<VolPointInterpolation>,
+    patch_sizes: Vec<usize>,
     tris: TetTris<'a>,
     carrier_state: CarrierState,
     source_terms: Option<SourceTerms>,
@@ -169,20 +169,17 @@ impl<'a> CloudRun<'a> {
             &settings.interaction,
         )?;
         let mut passes_state = None;
-        if !quirks.restart_reseeds
-            && let Some(r) = crate::cloud::output::properties::read_state_file(
-                start.dir,
-                cloud_name,
-                &mut injectors,
-            )?
-        {
+        if let Some(r) = crate::cloud::output::properties::restart_state(
+            start.dir,
+            cloud_name,
+            &mut injectors,
+            &quirks,
+        )? {
             rng = r.rng;
             passes_state = Some(r.passes);
         }
         let start_fields = read_start_fields(start.dir)?;
-        let mppic = mppic_passes(
-            &case.root, cloud_name, settings, mesh, geom, tracker, fv, carrier, &parcels, g,
-        )?;
+        let mppic = mppic_passes(case, settings, mesh, geom, tracker, fv, &parcels)?;
         let n_dims = motion.reduced.map_or(3, |r| r.n_solved());
         let mut cloud = Cloud::new(
             cloud_name,
@@ -195,6 +192,7 @@ impl<'a> CloudRun<'a> {
             fates_written,
             mppic,
         );
+        cloud.mppic_model = scene.is_mppic();
         if let (Some(m), Some(ps)) = (cloud.mppic.as_mut(), passes_state) {
             m.passes.restore(ps).map_err(|e| {
                 FoamError::msg(format!(
@@ -213,23 +211,13 @@ impl<'a> CloudRun<'a> {
         let forced = scene.forced();
         let coupled = scene.coupled();
         let tris = TetTris::new(mesh, tracker.base_points());
-        let needs_du_dt = settings.forces.iter().any(|f| {
-            matches!(
-                f,
-                Force::PressureGradient { .. } | Force::VirtualMass { .. }
-            )
-        });
-        let u_name = carrier.field("U");
-        let alpha_name = carrier.field("alpha");
-        check_force_fields(
-            &case.root,
-            cloud_name,
-            settings,
-            &u_name,
-            &alpha_name,
-            forced,
-        )?;
-        let (schemes, vpi) = carrier_schemes(settings, carrier, mesh, geom, forced, needs_du_dt)?;
+        let (schemes, vpi) = if forced {
+            check_force_fields(settings, carrier)?;
+            let (s, vpi) = CarrierSchemes::read(settings, carrier, mesh, geom)?;
+            (Some(s), vpi)
+        } else {
+            (None, None)
+        };
         // Parsed with the settings; an error only matters to a coupled cloud.
         let source_terms = if coupled {
             Some(settings.source_terms.clone()?)
@@ -252,7 +240,7 @@ impl<'a> CloudRun<'a> {
         };
         let mut carrier_state = CarrierState::default();
         if flow.is_none() && forced {
-            carrier_state = frozen_carrier(carrier, mesh.n_cells(), needs_du_dt);
+            carrier_state = CarrierState::frozen(carrier, mesh.n_cells(), needs_du_dt(settings));
         }
         let mut run = CloudRun {
             cloud,
@@ -265,9 +253,9 @@ impl<'a> CloudRun<'a> {
             quirks,
             forced,
             coupled,
-            is_mppic: scene.is_mppic(),
             schemes,
             vpi,
+            patch_sizes: fv.patches.iter().map(|p| p.size).collect(),
             tris,
             carrier_state,
             source_terms,
@@ -289,8 +277,16 @@ impl<'a> CloudRun<'a> {
             sort_seconds: 0.0,
             parcel_steps: 0,
         };
-        run.cloud.coarse =
-            coarse_smoother(scene, settings, fv, min_cell, flow.is_some(), opts, say)?;
+        if flow.is_some() && scene.coarse_graining.needed() {
+            run.cloud.coarse = crate::cloud::fraction::coarse_smoother(
+                settings,
+                fv,
+                scene.d_max,
+                min_cell,
+                &quirks,
+                say,
+            )?;
+        }
         if let Some(f) = flow {
             // createFields: alpha_c from the start cloud; it is the old value of the first step.
             let all: Vec<usize> = (0..run.cloud.parcels.len()).collect();
@@ -298,9 +294,7 @@ impl<'a> CloudRun<'a> {
                 .volume_fraction(Some(&all), &geom.cell_volumes, &mut run.theta)?;
             alpha_from_theta(&run.theta, alpha_min, &mut run.alpha_c);
             f.set_alpha_c(fv, &run.alpha_c);
-            if !quirks.restart_from_rounded {
-                f.read_restart_state(start.dir)?;
-            }
+            f.read_restart_state(start.dir)?;
         }
         Ok(run)
     }
@@ -342,25 +336,24 @@ impl<'a> CloudRun<'a> {
         let volumes = &self.geom.cell_volumes;
         if let Some(f) = flow.as_deref_mut()
             && !self.start_bed.is_empty()
-            && !self.quirks.first_ddt_alpha_zero
         {
-            // The default mode's first ddt(alpha_c) sees the parcels' motion, not the start bed
-            // appearing: alpha_c's old value includes the bed where it is injected.
+            // The first ddt(alpha_c) should see the parcels' motion, not the start bed appearing:
+            // alpha_c's old value includes the bed where it is injected.
             self.start_bed.splice(0..0, 0..n_old);
             self.cloud
                 .volume_fraction(Some(&self.start_bed), volumes, &mut self.theta)?;
             alpha_from_theta(&self.theta, self.alpha_min, &mut self.alpha_c);
-            f.set_alpha_c(fv, &self.alpha_c);
+            f.set_alpha_c_with_start_bed(fv, &self.alpha_c);
         }
         let t_move = std::time::Instant::now();
-        if let (Some(f), Some((rs, us, ms, ds))) = (flow.as_deref(), self.schemes) {
-            fill_carrier(
+        if let (Some(f), Some(schemes)) = (flow.as_deref(), self.schemes.as_ref()) {
+            fill_from_flow(
                 &mut self.carrier_state,
                 f,
                 fv,
+                &self.patch_sizes,
+                schemes,
                 self.vpi.as_ref(),
-                [rs, us, ms],
-                ds,
                 self.carrier.rho,
                 dt,
                 &self.quirks,
@@ -373,10 +366,7 @@ impl<'a> CloudRun<'a> {
             g: self.g,
             carrier: &self.carrier_state,
             coupled: self.coupled,
-            coupled_forces: settings.coupled
-                || !(self.quirks.one_way_mppic_loses_drag
-                    && self.is_mppic
-                    && index > self.first_index + 1),
+            coupled_forces: true,
             cell_value_source_correction: settings.cell_value_source_correction,
             rho_min: settings.rho_min,
             tris: &self.tris,
@@ -504,47 +494,13 @@ impl<'a> CloudRun<'a> {
         match flow {
             Some(f) => {
                 write_carrier(td, name, o, fv, f, self.carrier, &self.alpha_c)?;
-                if !self.quirks.restart_from_rounded {
-                    f.write_restart_state(td, name)?;
-                }
+                f.write_restart_state(td, name)?;
                 write_sources(td, name, &self.settings.name, &self.cloud.sources, o)?;
             }
             None => write_fields(&mut self.start_fields, td, name, o)?,
         }
         self.cloud.write(td, name, o)
     }
-}
-
-/// CoarseMP-PIC's smoothing of the cloud (per size class), where the scene found particles as
-/// large as cells and the carrier is solved; none in `--compat v1912` (MPPICFoam has no
-/// smoothing: it clips alpha_c at 1 - alphaMax). Says what it decided.
-pub(super) fn coarse_smoother(
-    scene: &Scene,
-    settings: &CloudSettings,
-    fv: &crate::field::FvMesh,
-    min_cell: f64,
-    carrier_solved: bool,
-    opts: &RunOptions,
-    say: &dyn Fn(&str),
-) -> FoamResult<Option<crate::coarse::SizeSmoother>> {
-    if !scene.coarse_graining.needed() || !carrier_solved {
-        return Ok(None);
-    }
-    if opts.mode.quirks().no_coarse_graining {
-        say("Coarse graining: off in --compat v1912 (MPPICFoam clips alpha_c at 1 - alphaMax)");
-        return Ok(None);
-    }
-    let every_size = settings.coarse.method == crate::coarse::Method::Diffusion;
-    let fail = |e: crate::coarse::SmoothingError| {
-        FoamError::msg(format!("{}Properties: coarseGraining: {e}", settings.name))
-    };
-    let s =
-        crate::coarse::SizeSmoother::new(fv, &settings.coarse, scene.d_max, min_cell, every_size)
-            .map_err(fail)?;
-    for line in s.report(fv, scene.d_max, min_cell).map_err(fail)? {
-        say(&line);
-    }
-    Ok(Some(s))
 }
 
 /// alpha_c = max(1 - theta, alpha_min) per cell (MPPICFoam's clip at 1 - alphaMax).
@@ -594,22 +550,19 @@ pub(super) fn patch_triangles(
 
 /// The MPPIC correction passes of the cloud (`None` if it selects none), with the averaging mesh
 /// and the carrier density they need.
-#[allow(clippy::too_many_arguments)]
 pub(super) fn mppic_passes<'m>(
-    case: &Path,
-    cloud_name: &str,
+    case: &Case,
     settings: &CloudSettings,
     mesh: &'m PolyMesh,
     geom: &'m Geometry,
     tracker: &Tracker,
-    fv: &crate::field::FvMesh,
-    carrier: &Carrier,
+    fv: &FvMesh,
     parcels: &Parcels,
-    g: Vector3<f64>,
 ) -> FoamResult<Option<Mppic<'m>>> {
     if settings.mppic.is_none() {
         return Ok(None);
     }
+    let carrier = &case.transport;
     let kind = settings
         .averaging_method
         .as_deref()
@@ -639,8 +592,7 @@ pub(super) fn mppic_passes<'m>(
         fv,
         parcels,
         case,
-        cloud_name,
-        g,
+        &settings.name,
     )?;
     Ok(Some(Mppic {
         averaging,

@@ -84,19 +84,14 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     progress.begin(start, control.end_time);
     let (mesh, geom) = read_mesh(case)?;
     let cloud_name = opts.cloud.as_deref().unwrap_or("kinematicCloud");
-    let settings = read_cloud(case, cloud_name, &mesh, &the_case)?;
+    let settings = read_cloud(&the_case, cloud_name, &mesh)?;
     let warnings = settings.1;
     let settings = settings.0;
     // What a restart reads: the default mode's exact copy of a rounded time directory, if valid.
-    let start_dir = if quirks.restart_from_rounded {
-        the_case.start_dir()
-    } else {
-        let (dir, note) = crate::case::exact::restart_dir(&the_case.start_dir())?;
-        if let Some(n) = note {
-            say(&n);
-        }
-        dir
-    };
+    let (start_dir, note) = crate::case::exact::start_dir(&the_case, &quirks)?;
+    if let Some(n) = note {
+        say(&n);
+    }
     // Parcels: from the start time's lagrangian files, else empty.
     let parcels = Parcels::read(&start_dir, cloud_name)?;
     let min_cell = geom
@@ -106,10 +101,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         .fold(f64::INFINITY, f64::min)
         .cbrt();
     let scene = Scene::decide(
-        case,
-        &the_case.start_name,
-        control.application.as_deref(),
-        &the_case.transport,
+        &the_case,
         settings.as_ref(),
         min_cell,
         parcels.d.iter().copied().fold(0.0, f64::max),
@@ -274,14 +266,13 @@ fn read_mesh(case: &Path) -> FoamResult<(PolyMesh, Geometry)> {
 /// The cloud's settings (`constant/<cloud>Properties`, if the case has one), checked against the
 /// mesh, and the input's warnings (printed on standard error).
 fn read_cloud(
-    case: &Path,
+    the_case: &Case,
     cloud_name: &str,
     mesh: &PolyMesh,
-    the_case: &Case,
 ) -> FoamResult<(Option<CloudSettings>, Vec<String>)> {
-    let props = case.join(format!("constant/{cloud_name}Properties"));
+    let props = the_case.constant(&format!("{cloud_name}Properties"));
     let settings = if props.exists() {
-        Some(CloudSettings::read(case, cloud_name)?)
+        Some(CloudSettings::read(the_case, cloud_name)?)
     } else {
         None
     };

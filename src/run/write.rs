@@ -29,7 +29,7 @@ impl Writer {
         let opts = control.write_options();
         Writer {
             root: root.to_path_buf(),
-            exact: !quirks.restart_from_rounded && crate::case::exact::needs_copy(&opts),
+            exact: crate::case::exact::writes_copy(&opts, quirks),
             opts,
             purge: control.purge_write,
             names: Vec::new(),

@@ -3,6 +3,7 @@
 //! the parcels, and one sub-step's momentum exchange with a cell.
 
 pub mod coupling;
+pub mod fill;
 pub mod interpolation;
 
 use nalgebra::Vector3;
@@ -126,7 +127,8 @@ pub struct ParcelForces<'a> {
     pub coupled: bool,
     /// The coupled forces (drag, pressure gradient, virtual mass) act. v1912's MPPIC cloud switches
     /// them to `solution.coupled` after its first step's motion, so a one-way MPPIC cloud has no
-    /// drag from its second step on; `--compat v1912` reproduces that.
+    /// drag from its second step on; `--compat v1912` reproduces that (`Cloud::evolve` clears
+    /// this then).
     pub coupled_forces: bool,
     /// `solution.cellValueSourceCorrection`.
     pub cell_value_source_correction: bool,

@@ -18,13 +18,12 @@
 //! Every loop runs over the parcels in list order, sequentially, so results do not depend on the
 //! thread count and follow v1912's order of deposits and random draws.
 
-use std::f64::consts::PI;
-use std::path::Path;
-
 use nalgebra::Vector3;
 use rayon::prelude::*;
+use std::f64::consts::PI;
 
-use crate::foam::{self, Dict, FoamError, FoamResult};
+use crate::case::Case;
+use crate::foam::{Dict, FoamError, FoamResult};
 
 use super::averaging::{Average, AveragingMesh};
 use super::closures::{CorrectionLimiting, StressModel, TimeScale, relaxation_correction};
@@ -202,12 +201,11 @@ impl MppicSettings {
         })
     }
 
-    /// As [`MppicSettings::from_dict`], reading `case/system/fvSolution` only if the implicit packing
-    /// model is selected.
-    pub fn read(sub: &Dict, cloud: &str, case: &Path) -> FoamResult<MppicSettings> {
+    /// As [`MppicSettings::from_dict`], with the case's fvSolution only if the implicit packing
+    /// model is selected (its error is raised only then).
+    pub fn read(sub: &Dict, cloud: &str, case: &Case) -> FoamResult<MppicSettings> {
         if sub.word("packingModel").ok() == Some("implicit") {
-            let f = foam::read_file(&case.join("system").join("fvSolution"))?;
-            let solvers = f.body.opt_dict("solvers")?;
+            let solvers = case.solution()?.dict.opt_dict("solvers")?;
             Self::from_dict(sub, cloud, solvers)
         } else {
             Self::from_dict(sub, cloud, None)

@@ -25,12 +25,11 @@
 //! the cell centre to the face-flux velocity on its tet's face.
 
 use std::f64::consts::PI;
-use std::path::Path;
 
 use nalgebra::Vector3;
 
-use crate::case::schemes::{DdtScheme, FvSchemes, Interp, LaplacianScheme};
-use crate::case::solution::FvSolution;
+use crate::case::Case;
+use crate::case::schemes::{DdtScheme, Interp, LaplacianScheme};
 use crate::field::{Bc, FvMesh, SurfaceField, VolField};
 use crate::foam::{Dims, FoamError, FoamResult};
 use crate::fv::{fvc, fvm};
@@ -124,15 +123,15 @@ impl ImplicitPacking {
     /// volume fraction ([`theta`] of the parcels read at the start).
     pub fn new(
         model: &PackingModel,
-        case: &Path,
+        case: &Case,
         cloud: &str,
         fv: &FvMesh,
-        g: Vector3<f64>,
         theta0: Vec<f64>,
     ) -> FoamResult<ImplicitPacking> {
         let name = format!("{cloud}:alpha");
-        let schemes = FvSchemes::read(case)?;
-        let mut solution = FvSolution::read(case)?;
+        let g = case.g;
+        let schemes = case.schemes()?;
+        let mut solution = case.solution()?.clone();
         let areas: Vec<[f64; 3]> = fv.sf[..fv.n_internal]
             .iter()
             .map(|s| [s.x, s.y, s.z])
@@ -474,16 +473,15 @@ impl CorrectionPasses {
     }
 
     /// Prepares the passes of `settings` for cloud `cloud` of `case`: `parcels` are those read at
-    /// the start (v1912 starts the implicit model's old volume fraction from them), `g` (m/s^2) the
-    /// case's gravity. Reads fvSchemes and fvSolution if the implicit packing model is selected.
+    /// the start (v1912 starts the implicit model's old volume fraction from them). Takes the case's
+    /// gravity, fvSchemes and fvSolution if the implicit packing model is selected.
     pub fn new(
         settings: &MppicSettings,
         am: &AveragingMesh,
         fv: &FvMesh,
         parcels: &Parcels,
-        case: &Path,
+        case: &Case,
         cloud: &str,
-        g: Vector3<f64>,
     ) -> FoamResult<CorrectionPasses> {
         let implicit = match &settings.packing {
             Some(m @ PackingModel::Implicit { .. }) => Some(ImplicitPacking::new(
@@ -491,7 +489,6 @@ impl CorrectionPasses {
                 case,
                 cloud,
                 fv,
-                g,
                 theta(parcels, &fv.v),
             )?),
             _ => None,

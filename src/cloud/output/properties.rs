@@ -11,6 +11,7 @@ use crate::cloud::mppic::packing::PassesState;
 use crate::cloud::parcels::Parcels;
 use crate::cloud::random::Rand48;
 use crate::cloud::settings::PatchInteraction;
+use crate::compat::Quirks;
 
 fn num(x: f64) -> String {
     let mut s = String::new();
@@ -229,6 +230,20 @@ pub struct CloudRestart {
     pub rng: Rand48,
     /// The MPPIC passes' state (parts absent from the file are `None`).
     pub passes: PassesState,
+}
+
+/// What a restart continues from coarsefoam's own state: [`read_state_file`], or nothing with
+/// [`Quirks::restart_reseeds`] (v1912 starts the random stream at its seed again).
+pub fn restart_state(
+    time_dir: &Path,
+    cloud: &str,
+    injectors: &mut [InjectorState],
+    quirks: &Quirks,
+) -> FoamResult<Option<CloudRestart>> {
+    if quirks.restart_reseeds {
+        return Ok(None);
+    }
+    read_state_file(time_dir, cloud, injectors)
 }
 
 /// Reads [`STATE_FILE`] from a start time (`None` if absent) and sets the injectors' delayed

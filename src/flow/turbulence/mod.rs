@@ -18,9 +18,8 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use crate::case::TimeDir;
-use crate::case::schemes::FvSchemes;
 use crate::case::solution::FvSolution;
+use crate::case::{Case, TimeDir};
 use crate::field::{FvMesh, SurfaceField, VolField};
 use crate::foam::FoamResult;
 use crate::foam::write::{WriteOptions, fmt_scalar};
@@ -168,14 +167,14 @@ impl Turbulence {
 /// `turbulenceProperties.<phase>` comes first; `start_dir`: the start time's directory, with the
 /// model's fields; `u`: the start velocity). No file at all means laminar.
 pub fn read(
-    case: &Path,
+    case: &Case,
     start_dir: &Path,
     mesh: &FvMesh,
     phase: Option<&str>,
     nu: f64,
     u: &VolField<Vector3<f64>>,
 ) -> FoamResult<Turbulence> {
-    match settings::read(case, phase)? {
+    match settings::read(&case.root, phase)? {
         settings::Simulation::Laminar => Ok(Turbulence::Laminar),
         settings::Simulation::Ras(s) => {
             if let (Some(p), settings::RasModel::KOmegaSst) = (phase, s.model) {
@@ -187,13 +186,14 @@ pub fn read(
                     ),
                 ));
             }
-            let fs = FvSchemes::read(case)?;
+            let fs = case.schemes()?;
+            let case = case.root.as_path();
             match s.model {
                 settings::RasModel::KEpsilon => Ok(Turbulence::KEpsilon(Box::new(
-                    k_epsilon::KEpsilon::read(case, start_dir, mesh, s, &fs, nu, phase)?,
+                    k_epsilon::KEpsilon::read(case, start_dir, mesh, s, fs, nu, phase)?,
                 ))),
                 settings::RasModel::KOmegaSst => Ok(Turbulence::KOmegaSst(Box::new(
-                    k_omega_sst::KOmegaSst::read(case, start_dir, mesh, s, &fs, nu, u)?,
+                    k_omega_sst::KOmegaSst::read(case, start_dir, mesh, s, fs, nu, u)?,
                 ))),
             }
         }
