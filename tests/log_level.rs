@@ -33,7 +33,10 @@ fn time_dir(case: &Path, t: &str) -> Vec<(PathBuf, Vec<u8>)> {
             if p.is_dir() {
                 stack.push(p);
             } else {
-                out.push((p.strip_prefix(case).unwrap().to_path_buf(), std::fs::read(&p).unwrap()));
+                out.push((
+                    p.strip_prefix(case).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                ));
             }
         }
     }
@@ -49,8 +52,16 @@ fn brief_drops_the_cloud_summary_and_changes_no_result() {
     let log_brief = common::coarsefoam_ok(&["run", "--log-level", "brief"], &brief);
     let count = |log: &str, s: &str| log.lines().filter(|l| l.contains(s)).count();
 
-    assert_eq!(count(&log_full, "Current number of parcels"), 10, "{log_full}");
-    assert_eq!(count(&log_brief, "Current number of parcels"), 0, "{log_brief}");
+    assert_eq!(
+        count(&log_full, "Current number of parcels"),
+        10,
+        "{log_full}"
+    );
+    assert_eq!(
+        count(&log_brief, "Current number of parcels"),
+        0,
+        "{log_brief}"
+    );
     assert_eq!(count(&log_brief, "Cloud: kinematicCloud"), 0, "{log_brief}");
     assert_eq!(count(&log_full, "Time = "), count(&log_brief, "Time = "));
     assert!(count(&log_brief, "Time = ") >= 10, "{log_brief}");
