@@ -119,7 +119,7 @@ pub struct Flow {
     alpha_started: bool,
     /// v1912's zero `ddt(alphac)` in the first step of a run (`--compat v1912`,
     /// [`crate::compat::Quirks::first_ddt_alpha_zero`]).
-    pub first_ddt_alpha_zero: bool,
+    first_ddt_alpha_zero: bool,
     /// The default mode's state file beside the fields ([`restart`]); v1912 writes none and
     /// reads none ([`crate::compat::Quirks::restart_from_rounded`]).
     restart_state: bool,
@@ -574,15 +574,13 @@ impl Flow {
         self.restart_state = !quirks.restart_from_rounded;
     }
 
-    /// Before the first step, the cloud's alpha_c with the parcels of a manual injection at the
-    /// start instant counted where they are injected: in the default mode it becomes alpha_c's
-    /// old value, so that the first `ddt(alphac)` comes from the parcels' motion, not from a start
-    /// bed appearing in one step; with [`Flow::first_ddt_alpha_zero`] v1912's lazy old value
-    /// makes the first `ddt(alphac)` zero anyway and this is ignored.
-    pub fn set_alpha_c_with_start_bed(&mut self, mesh: &FvMesh, alpha_c: &[f64]) {
-        if !self.first_ddt_alpha_zero {
-            self.set_alpha_c(mesh, alpha_c);
-        }
+    /// Whether the first step's old alpha_c should count the parcels of a manual injection at the
+    /// start instant where they are injected (the caller then sets it with [`Flow::set_alpha_c`]):
+    /// in the default mode, so that the first `ddt(alphac)` comes from the parcels' motion, not
+    /// from a start bed appearing in one step; not with [`Flow::first_ddt_alpha_zero`], whose
+    /// lazy old value makes the first `ddt(alphac)` zero anyway.
+    pub fn old_alpha_counts_start_bed(&self) -> bool {
+        !self.first_ddt_alpha_zero
     }
 
     /// For `backward` on alpha: the old value becomes the old-old one before the old one is
@@ -1828,7 +1826,7 @@ mod tests {
         for mode in [crate::compat::Mode::Accurate, crate::compat::Mode::V1912] {
             let mut flow = Flow::read(&the_case, &case.join("0"), &fv).expect("flow");
             assert_eq!(flow.form, Form::Dpm);
-            flow.first_ddt_alpha_zero = mode.quirks().first_ddt_alpha_zero;
+            flow.set_quirks(&mode.quirks());
             flow.set_alpha_c(&fv, &a0);
             flow.set_alpha_c(&fv, &a1);
             for c in 0..8 {

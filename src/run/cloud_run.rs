@@ -23,7 +23,6 @@ use crate::cloud::parcels::Parcels;
 use crate::cloud::random::Rand48;
 use crate::cloud::settings::CloudSettings;
 use crate::cloud::state::{Cloud, Mppic};
-use crate::compat::Quirks;
 use crate::field::FvMesh;
 use crate::flow::Flow;
 use crate::foam::write::WriteOptions;
@@ -41,7 +40,6 @@ pub(super) struct CloudRun<'a> {
     mesh: &'a PolyMesh,
     carrier: &'a Carrier,
     g: Vector3<f64>,
-    quirks: Quirks,
     /// The scene's decisions: the carrier acts on the parcels (forces beyond gravity, or a
     /// solved carrier), the cloud acts on the carrier.
     forced: bool,
@@ -252,7 +250,6 @@ impl<'a> CloudRun<'a> {
             mesh,
             carrier,
             g,
-            quirks,
             forced,
             coupled,
             schemes,
@@ -339,14 +336,15 @@ impl<'a> CloudRun<'a> {
         let volumes = &self.geom.cell_volumes;
         if let Some(f) = flow.as_deref_mut()
             && !self.start_bed.is_empty()
+            && f.old_alpha_counts_start_bed()
         {
-            // The first ddt(alpha_c) should see the parcels' motion, not the start bed appearing:
+            // The first ddt(alpha_c) sees the parcels' motion, not the start bed appearing:
             // alpha_c's old value includes the bed where it is injected.
             self.start_bed.splice(0..0, 0..n_old);
             self.cloud
                 .volume_fraction(Some(&self.start_bed), volumes, &mut self.theta)?;
             alpha_from_theta(&self.theta, self.alpha_min, &mut self.alpha_c);
-            f.set_alpha_c_with_start_bed(fv, &self.alpha_c);
+            f.set_alpha_c(fv, &self.alpha_c);
         }
         let t_move = std::time::Instant::now();
         if let (Some(f), Some(schemes)) = (flow.as_deref(), self.schemes.as_ref()) {
@@ -359,7 +357,7 @@ impl<'a> CloudRun<'a> {
                 self.vpi.as_ref(),
                 self.carrier.rho,
                 dt,
-                &self.quirks,
+                &self.cloud.quirks,
             )?;
         }
         let settings = self.settings;
