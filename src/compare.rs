@@ -21,6 +21,10 @@ pub struct CloudDiff {
     pub max_dx_rel: f64,
     /// Largest velocity difference over the largest speed of the first cloud.
     pub max_du_rel: f64,
+    /// Per component (x, y, z): the largest position difference over the cloud's extent and the
+    /// largest velocity difference over its largest speed (to leave out a direction the mesh does
+    /// not resolve, where both codes carry amplified round-off).
+    pub max_axis_rel: [(f64, f64); 3],
     /// Largest diameter difference over the largest diameter of the first cloud (`None` when a
     /// case has no `d` file).
     pub max_dd_rel: Option<f64>,
@@ -113,6 +117,7 @@ pub fn compare_cloud(a: &Path, b: &Path, cloud: &str, time: &str) -> FoamResult<
         matched: 0,
         max_dx_rel: 0.0,
         max_du_rel: 0.0,
+        max_axis_rel: [(0.0, 0.0); 3],
         max_dd_rel: Some(0.0),
         worst: -1,
     };
@@ -130,6 +135,10 @@ pub fn compare_cloud(a: &Path, b: &Path, cloud: &str, time: &str) -> FoamResult<
             d.worst = *id;
         }
         d.max_du_rel = d.max_du_rel.max(du);
+        for (k, m) in d.max_axis_rel.iter_mut().enumerate() {
+            m.0 = m.0.max((xa[k] - xb[k]).abs() / extent);
+            m.1 = m.1.max((ua[k] - ub[k]).abs() / umax);
+        }
         if dia.is_nan() || dib.is_nan() {
             d.max_dd_rel = None;
         } else if let Some(m) = d.max_dd_rel.as_mut() {

@@ -1,46 +1,86 @@
-//! The phase-weighted kEpsilon (v1912's phaseIncompressible form: alpha_c on the time derivative,
-//! the sources and inside the diffusivities, alphaPhi_c convecting) against Debian's MPPICFoam
-//! v1912 on its column tutorial (copied at test time from openfoam-examples) with
-//! `turbulenceProperties.air` switched to RAS kEpsilon and k.air, epsilon.air, nut.air written by
-//! the test (wall functions on the top and bottom walls, symmetry on the sides), the MPPIC
-//! correction models off as in tests/coupled_mppicfoam.rs, every solver at tolerance 1e-12
-//! relTol 0. coarsefoam runs in `--compat v1912`. U.air, p, alpha.air, k.air, epsilon.air and
-//! nut.air within 1e-8 of MPPICFoam's relative to each field's largest value after 10 and 100 steps
-//! (phi.air is round-off in both codes here, ~1e-17 m^3/s: compared with an absolute floor).
+//! The phase-weighted turbulence models (v1912's phaseIncompressible form: alpha_c on the time
+//! derivative, the sources and inside the diffusivities, alphaPhi_c convecting) against Debian's
+//! MPPICFoam v1912 on two of its tutorials (copied at test time from openfoam-examples), both on
+//! axis-aligned blockMesh meshes, with `turbulenceProperties.air` switched to RAS kEpsilon, RAS
+//! kOmegaSST or LES kEqn (cubeRootVol) and k.air, epsilon.air / omega.air and nut.air written by the
+//! test, every solver at tolerance 1e-12 relTol 0. coarsefoam runs in `--compat v1912`.
+//!
+//! * the column (1 x 1 x 40 cells, closed: wall functions on the top and bottom walls, symmetry on
+//!   the sides), with the MPPIC correction models off as in tests/coupled_mppicfoam.rs: the air
+//!   moves only through ddt(alpha_c);
+//! * Goldschmidt (1 x 15 x 45 cells, a bed of 24 750 parcels fluidised through an
+//!   `interstitialInletVelocity` bottom, walls on the two long sides), isotropy off as in
+//!   tests/goldschmidt.rs: the air shears along the walls and through the bed, so production,
+//!   the wall functions and the inlet/outlet patches of k, epsilon/omega and nut all act.
+//!
+//! U.air, p, alpha.air, k.air, epsilon.air / omega.air, nut.air and phi.air within 1e-8 of
+//! MPPICFoam's relative to each field's largest value, and the parcels (the same parcels, positions
+//! relative to the cloud's extent, velocities relative to the largest) within 1e-8, after 10 and
+//! 100 steps (phi.air is round-off in both codes in the column's first steps, ~1e-17 m^3/s:
+//! compared with an absolute floor).
 
 mod common;
 
 use std::path::Path;
 
-use coarsefoam::compare::compare_field;
+use coarsefoam::compare::{compare_cloud, compare_field};
 
 const HEADER: &str = "FoamFile\n{\n    version     2.0;\n    format      ascii;\n";
 
-fn scalar_field(obj: &str, dims: &str, value: &str, wall: &str) -> String {
-    let wall_patch = |name: &str| {
-        format!(
-            "    {name}\n    {{\n        type            {wall};\n        value           uniform \
-             {value};\n    }}\n"
-        )
+/// The two MPPICFoam tutorials the phase-weighted models are compared on.
+#[derive(Clone, Copy)]
+enum Tutorial {
+    Column,
+    Goldschmidt,
+}
+
+/// A turbulence field of the Goldschmidt or column case: `wall` on the wall patches, the rest as
+/// the tutorial's patches need (`inlet`/`outlet` condition bodies for Goldschmidt's bottom/top).
+fn scalar_field(
+    tutorial: Tutorial,
+    obj: &str,
+    dims: &str,
+    value: &str,
+    wall: &str,
+    (inlet, outlet): (&str, &str),
+) -> String {
+    let patch = |name: &str, body: &str| format!("    {name}\n    {{\n{body}    }}\n");
+    let wall_body =
+        format!("        type            {wall};\n        value           uniform {value};\n");
+    let patches = match tutorial {
+        Tutorial::Column => [
+            patch("sides", "        type            symmetry;\n"),
+            patch("top", &wall_body),
+            patch("bottom", &wall_body),
+        ]
+        .concat(),
+        Tutorial::Goldschmidt => [
+            patch("frontAndBack", "        type            symmetry;\n"),
+            patch("walls", &wall_body),
+            patch("bottom", inlet),
+            patch("top", outlet),
+        ]
+        .concat(),
     };
     format!(
         "{HEADER}    class       volScalarField;\n    object      {obj};\n}}\n\ndimensions      \
-         {dims};\n\ninternalField   uniform {value};\n\nboundaryField\n{{\n    sides\n    {{\n        \
-         type            symmetry;\n    }}\n{}{}}}\n",
-        wall_patch("top"),
-        wall_patch("bottom")
+         {dims};\n\ninternalField   uniform {value};\n\nboundaryField\n{{\n{patches}}}\n"
     )
 }
 
-/// The column tutorial with RAS `model` (kEpsilon or kOmegaSST) for the air, `steps` steps of
+/// The second field of `model` (kEqn, LES, has none: its solver pattern names k twice).
+fn second_field(model: &str) -> &'static str {
+    match model {
+        "kOmegaSST" => "omega",
+        "kEqn" => "k",
+        _ => "epsilon",
+    }
+}
+
+/// The tutorial with `model` (RAS kEpsilon or kOmegaSST, LES kEqn) for the air, `steps` steps of
 /// 2e-4 s, written twice.
-fn column_ras(dir: &Path, steps: usize, model: &str) {
-    // kEqn (LES) has no second field: its solver pattern names k twice.
-    let (second, dims, value, wall) = match model {
-        "kOmegaSST" => ("omega", "[0 0 -1 0 0 0 0]", "1.1", "omegaWallFunction"),
-        "kEqn" => ("k", "[0 2 -2 0 0 0 0]", "1e-4", "kqRWallFunction"),
-        _ => ("epsilon", "[0 2 -3 0 0 0 0]", "1e-5", "epsilonWallFunction"),
-    };
+fn prepare(tutorial: Tutorial, dir: &Path, steps: usize, model: &str) {
+    let second = second_field(model);
     let end = format!("{}", 2e-4 * steps as f64);
     let ctl = format!(
         "s/^endTime .*/endTime {end};/; s/^writeControl .*/writeControl timeStep;/; \
@@ -58,14 +98,21 @@ fn column_ras(dir: &Path, steps: usize, model: &str) {
     let solvers_sed = format!(
         r#"s/^( *)kinematicCloud:alpha$/\1"(k|{second}).air.*"\n\1{{\n\1    solver smoothSolver;\n\1    smoother symGaussSeidel;\n\1    tolerance 1e-12;\n\1    relTol 0;\n\1}}\n&/"#
     );
+    let (rel, cloud_sed) = match tutorial {
+        Tutorial::Column => (
+            "lagrangian/MPPICFoam/column",
+            r"s|//gravity;|gravity;|; s/^( *)(packing|damping|isotropy)Model .*/\1\2Model none;/",
+        ),
+        Tutorial::Goldschmidt => (
+            "lagrangian/MPPICFoam/Goldschmidt",
+            r"s/^( *)isotropyModel .*/\1isotropyModel none;/",
+        ),
+    };
     common::tutorial_case(
-        "lagrangian/MPPICFoam/column",
+        rel,
         dir,
         &[
-            (
-                "constant/kinematicCloudProperties",
-                r"s|//gravity;|gravity;|; s/^( *)(packing|damping|isotropy)Model .*/\1\2Model none;/",
-            ),
+            ("constant/kinematicCloudProperties", cloud_sed),
             (
                 "system/fvSolution",
                 r"s/^([[:space:]]*)tolerance[[:space:]]+[^;]+;/\1tolerance 1e-12;/; s/^([[:space:]]*)relTol[[:space:]]+[^;]+;/\1relTol 0;/",
@@ -75,7 +122,6 @@ fn column_ras(dir: &Path, steps: usize, model: &str) {
             ("system/fvSolution", solvers_sed.as_str()),
         ],
     );
-    let c = dir.join("constant");
     let selection = if model == "kEqn" {
         "simulationType LES;\n\nLES\n{\n    LESModel        kEqn;\n    turbulence      on;\n    \
          printCoeffs     on;\n    delta           cubeRootVol;\n}\n"
@@ -87,28 +133,14 @@ fn column_ras(dir: &Path, steps: usize, model: &str) {
         )
     };
     std::fs::write(
-        c.join("turbulenceProperties.air"),
+        dir.join("constant/turbulenceProperties.air"),
         format!(
             "{HEADER}    class       dictionary;\n    object      turbulenceProperties.air;\n}}\n\n\
              {selection}"
         ),
     )
     .expect("turbulenceProperties.air");
-    let z = dir.join("0");
-    let second_obj = format!("{second}.air");
-    // LES takes nut's wall value as it comes (zeroGradient); RAS a wall function.
-    let nut_wall = if model == "kEqn" {
-        "zeroGradient"
-    } else {
-        "nutkWallFunction"
-    };
-    for (obj, dims, value, wall) in [
-        ("k.air", "[0 2 -2 0 0 0 0]", "1e-4", "kqRWallFunction"),
-        (second_obj.as_str(), dims, value, wall),
-        ("nut.air", "[0 2 -1 0 0 0 0]", "0", nut_wall),
-    ] {
-        std::fs::write(z.join(obj), scalar_field(obj, dims, value, wall)).expect("field");
-    }
+    write_fields(tutorial, dir, model);
     let s = std::fs::read_to_string(dir.join("system/fvSchemes")).expect("fvSchemes");
     assert!(
         (second == "k" || s.contains(&format!("div(alphaPhi.air,{second}.air) Gauss upwind;")))
@@ -119,53 +151,127 @@ fn column_ras(dir: &Path, steps: usize, model: &str) {
     assert!(s.contains(&format!("\"(k|{second}).air.*\"")), "{s}");
 }
 
+/// k.air, the second field of `model` and nut.air in `0/`. Goldschmidt's inlet gets k and
+/// epsilon/omega of 5 % intensity and a 1.5 mm mixing length at the superficial 1.875 m/s
+/// (fixedValue), its outlet inletOutlet with the same inflow value; the interior starts there.
+fn write_fields(tutorial: Tutorial, dir: &Path, model: &str) {
+    let (k, second_value) = match (tutorial, model) {
+        (Tutorial::Column, "kOmegaSST") => ("1e-4", "1.1"),
+        (Tutorial::Column, _) => ("1e-4", "1e-5"),
+        (Tutorial::Goldschmidt, "kOmegaSST") => ("0.0132", "140"),
+        (Tutorial::Goldschmidt, _) => ("0.0132", "0.166"),
+    };
+    let second = second_field(model);
+    let (dims, wall) = match second {
+        "omega" => ("[0 0 -1 0 0 0 0]", "omegaWallFunction"),
+        _ => ("[0 2 -3 0 0 0 0]", "epsilonWallFunction"),
+    };
+    let fixed = |v: &str| {
+        format!("        type            fixedValue;\n        value           uniform {v};\n")
+    };
+    let inlet_outlet = |v: &str| {
+        format!(
+            "        type            inletOutlet;\n        phi             phi.air;\n        \
+             inletValue      uniform {v};\n        value           uniform {v};\n"
+        )
+    };
+    let calculated = "        type            calculated;\n        value           uniform 0;\n";
+    // LES takes nut's wall value as it comes (zeroGradient); RAS a wall function.
+    let nut_wall = if model == "kEqn" {
+        "zeroGradient"
+    } else {
+        "nutkWallFunction"
+    };
+    let second_obj = format!("{second}.air");
+    let mut fields = vec![
+        (
+            "k.air".to_string(),
+            "[0 2 -2 0 0 0 0]",
+            k,
+            "kqRWallFunction",
+            (fixed(k), inlet_outlet(k)),
+        ),
+        (
+            "nut.air".to_string(),
+            "[0 2 -1 0 0 0 0]",
+            "0",
+            nut_wall,
+            (calculated.to_string(), calculated.to_string()),
+        ),
+    ];
+    if second != "k" {
+        fields.push((
+            second_obj,
+            dims,
+            second_value,
+            wall,
+            (fixed(second_value), inlet_outlet(second_value)),
+        ));
+    }
+    for (obj, dims, value, wall, (inlet, outlet)) in &fields {
+        let text = scalar_field(tutorial, obj, dims, value, wall, (inlet, outlet));
+        std::fs::write(dir.join("0").join(obj), text).expect("field");
+    }
+}
+
 #[test]
 fn column_kepsilon_ten_steps_equals_mppicfoam() {
-    compare_column("coupled_turbulence_column", 10, &["0.001", "0.002"]);
+    compare(Tutorial::Column, "kEpsilon", 10);
 }
 
 #[test]
 fn column_kepsilon_hundred_steps_equals_mppicfoam() {
-    compare_column("coupled_turbulence_column_100", 100, &["0.01", "0.02"]);
+    compare(Tutorial::Column, "kEpsilon", 100);
 }
 
 /// The phase-weighted kOmegaSST (meshWave wall distance, omegaWallFunction) on the column.
 #[test]
 fn column_komegasst_ten_steps_equals_mppicfoam() {
-    compare_column_model(
-        "coupled_turbulence_column_sst",
-        "kOmegaSST",
-        10,
-        &["0.001", "0.002"],
-    );
+    compare(Tutorial::Column, "kOmegaSST", 10);
+}
+
+#[test]
+fn column_komegasst_hundred_steps_equals_mppicfoam() {
+    compare(Tutorial::Column, "kOmegaSST", 100);
 }
 
 /// The phase-weighted LES kEqn (cubeRootVol) on the column.
 #[test]
 fn column_les_keqn_ten_steps_equals_mppicfoam() {
-    compare_column_model(
-        "coupled_turbulence_column_keqn",
-        "kEqn",
-        10,
-        &["0.001", "0.002"],
-    );
+    compare(Tutorial::Column, "kEqn", 10);
 }
 
-/// Runs both codes on the column for `steps` steps and compares the fields at `times`.
-fn compare_column(name: &str, steps: usize, times: &[&str]) {
-    compare_column_model(name, "kEpsilon", steps, times);
+#[test]
+fn column_les_keqn_hundred_steps_equals_mppicfoam() {
+    compare(Tutorial::Column, "kEqn", 100);
 }
 
-/// The same with RAS `model`.
-fn compare_column_model(name: &str, model: &str, steps: usize, times: &[&str]) {
-    let second = match model {
-        "kOmegaSST" => "omega.air",
-        "kEqn" => "k.air",
-        _ => "epsilon.air",
+#[test]
+fn goldschmidt_kepsilon_ten_steps_equals_mppicfoam() {
+    compare(Tutorial::Goldschmidt, "kEpsilon", 10);
+}
+
+#[test]
+fn goldschmidt_komegasst_ten_steps_equals_mppicfoam() {
+    compare(Tutorial::Goldschmidt, "kOmegaSST", 10);
+}
+
+#[test]
+fn goldschmidt_les_keqn_ten_steps_equals_mppicfoam() {
+    compare(Tutorial::Goldschmidt, "kEqn", 10);
+}
+
+/// Runs both codes on `tutorial` with `model` for `steps` steps and compares the fields and the
+/// parcels at the two written times.
+fn compare(tutorial: Tutorial, model: &str, steps: usize) {
+    let second = format!("{}.air", second_field(model));
+    let name = match tutorial {
+        Tutorial::Column => "column",
+        Tutorial::Goldschmidt => "goldschmidt",
     };
-    let base = common::scratch(name);
+    let base = common::scratch(&format!("coupled_turbulence_{name}_{model}_{steps}"));
     let (of, cf) = (base.join("openfoam"), base.join("coarsefoam"));
-    column_ras(&of, steps, model);
+    prepare(tutorial, &of, steps, model);
     common::copy_tree(&of, &cf);
     common::foam_run_ok(&of, "MPPICFoam > log.MPPICFoam 2>&1");
     let log_cf = common::coarsefoam_ok(&["run", "--compat", "v1912"], &cf);
@@ -174,27 +280,52 @@ fn compare_column_model(name: &str, model: &str, steps: usize, times: &[&str]) {
     let solves = |log: &str| log.matches(&format!("Solving for {second}")).count();
     assert_eq!(solves(&log_of), steps);
     assert_eq!(solves(&log_cf), steps);
-    for &time in times {
-        for name in [
-            "U.air",
-            "p",
-            "alpha.air",
-            "k.air",
-            second,
-            "nut.air",
-            "phi.air",
-        ] {
-            let d = compare_field(&of, &cf, time, name).expect("fields compare");
+    let times = [2e-4 * (steps / 2) as f64, 2e-4 * steps as f64].map(|t| format!("{t}"));
+    for time in &times {
+        let mut fields = vec!["U.air", "p", "alpha.air", "k.air", "nut.air", "phi.air"];
+        if second != "k.air" {
+            fields.push(&second);
+        }
+        for field in fields {
+            let d = compare_field(&of, &cf, time, field).expect("fields compare");
             let rel = d.max_internal_rel.max(d.max_boundary_rel);
             println!(
-                "column {model} t={time} {name}: {rel:.3e} (scale {:.3e})",
+                "{name} {model} t={time} {field}: {rel:.3e} (scale {:.3e})",
                 d.scale
             );
-            let floor = if name == "phi.air" { 1e-18 } else { 0.0 };
+            let floor = if field == "phi.air" { 1e-18 } else { 0.0 };
             assert!(
                 rel <= 1e-8 || rel * d.scale <= floor,
-                "{time} {name}: relative difference {rel:.3e} (scale {:.3e})",
+                "{time} {field}: relative difference {rel:.3e} (scale {:.3e})",
                 d.scale
+            );
+        }
+        let c = compare_cloud(&of, &cf, "kinematicCloud", time).expect("clouds compare");
+        let [x, y, z] = c.max_axis_rel;
+        println!(
+            "{name} {model} t={time} parcels {} / {}: dx {:.3e}, dU {:.3e}; by axis dx \
+             ({:.3e} {:.3e} {:.3e}) dU ({:.3e} {:.3e} {:.3e})",
+            c.n_a, c.n_b, c.max_dx_rel, c.max_du_rel, x.0, y.0, z.0, x.1, y.1, z.1
+        );
+        assert!(c.n_a > 0, "{time}: no parcels");
+        assert_eq!(
+            (c.matched, c.n_b),
+            (c.n_a, c.n_a),
+            "{time}: the same parcels"
+        );
+        // Goldschmidt is one cell deep in x between two symmetry planes: the parcels' x velocity
+        // is round-off amplified by the packing model in both codes (1e-24 m/s at the start,
+        // 1e-5 m/s after 10 steps, laminar as well, with its sign differing between the codes),
+        // so only y and z are compared there.
+        let axes: &[usize] = match tutorial {
+            Tutorial::Column => &[0, 1, 2],
+            Tutorial::Goldschmidt => &[1, 2],
+        };
+        for &k in axes {
+            let (dx, du) = c.max_axis_rel[k];
+            assert!(
+                dx <= 1e-8 && du <= 1e-8,
+                "{time}: parcels, axis {k}: dx {dx:.3e} dU {du:.3e}"
             );
         }
     }
