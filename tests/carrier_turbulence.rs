@@ -617,6 +617,40 @@ fn bad_turbulence_input_is_refused() {
         );
     });
     assert!(e.contains("mixingLength") && e.contains("positive"), "{e}");
+    // The wall functions' own coefficients: a negative Cmu on nutkWallFunction, omega's beta1.
+    let e = refused("nut_cmu", &|c| {
+        edit(
+            &c.join("0/nut"),
+            &[(
+                r"(movingWall\s*\{\s*type\s+nutkWallFunction;)",
+                "${1} Cmu -0.09;",
+            )],
+        )
+    });
+    assert!(
+        e.contains("0/nut:")
+            && e.contains("movingWall")
+            && e.contains("Cmu -0.09")
+            && e.contains("must be positive"),
+        "{e}"
+    );
+    let e = refused("omega_beta1", &|c| {
+        edit(
+            &c.join("constant/turbulenceProperties"),
+            &[(r"RASModel\s+kEpsilon;", "RASModel kOmega;")],
+        );
+        edit(
+            &c.join("0/omega"),
+            &[(
+                r"(movingWall\s*\{\s*type\s+omegaWallFunction;)",
+                "${1} beta1 0;",
+            )],
+        );
+    });
+    assert!(
+        e.contains("0/omega:") && e.contains("beta1 0") && e.contains("must be positive"),
+        "{e}"
+    );
     let e = refused("total_pressure", &|c| {
         edit(
             &c.join("0/p"),

@@ -330,3 +330,125 @@ fn compare(tutorial: Tutorial, model: &str, steps: usize) {
         }
     }
 }
+
+/// The column prepared for `model`, changed by `change`, run by coarsefoam: it must fail before a
+/// time directory is written and leave `0/` as it was; returns its error output.
+fn refused(name: &str, model: &str, change: &dyn Fn(&Path)) -> String {
+    let dir = common::scratch(&format!("coupled_turbulence_bad_{name}")).join("case");
+    prepare(Tutorial::Column, &dir, 2, model);
+    change(&dir);
+    let listing = |d: &Path| {
+        let mut v: Vec<_> = std::fs::read_dir(d)
+            .expect("read_dir")
+            .map(|e| e.expect("entry").file_name())
+            .collect();
+        v.sort();
+        v
+    };
+    let (top, zero) = (listing(&dir), listing(&dir.join("0")));
+    let out = common::coarsefoam(&["run", "--compat", "v1912"], &dir);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(!out.status.success(), "{name}: accepted\n{err}");
+    assert_eq!(listing(&dir), top, "{name}: wrote into the case");
+    assert_eq!(listing(&dir.join("0")), zero, "{name}: wrote into 0/");
+    err
+}
+
+/// Replaces the first match of `re` in `file` (relative to `dir`) by `to`.
+fn replace(dir: &Path, file: &str, re: &str, to: &str) {
+    let path = dir.join(file);
+    let s = std::fs::read_to_string(&path).expect("read");
+    let r = regex::Regex::new(re).expect("regex");
+    assert!(r.is_match(&s), "{file}: no match for {re}");
+    std::fs::write(&path, r.replace(&s, to).as_ref()).expect("write");
+}
+
+/// The phase's (`.air`) turbulence input refused as the single-phase one is
+/// (tests/carrier_turbulence.rs): an unknown model or delta with the accepted names, a missing
+/// field file named, a wall function on a patch that is not a wall, a negative Cmu (the model's
+/// and a wall function's).
+#[test]
+fn bad_phase_turbulence_input_is_refused() {
+    let props = "constant/turbulenceProperties.air";
+    let e = refused("model", "kEpsilon", &|c| {
+        replace(c, props, r"RASModel\s+kEpsilon;", "RASModel kEpsilonX;")
+    });
+    assert!(
+        e.contains("turbulenceProperties.air:")
+            && e.contains("RASModel 'kEpsilonX'")
+            && e.contains("accepts: kEpsilon, kOmega, kOmegaSST, realizableKE"),
+        "{e}"
+    );
+    let e = refused("les_model", "kEqn", &|c| {
+        replace(c, props, r"LESModel\s+kEqn;", "LESModel kEqnX;")
+    });
+    assert!(
+        e.contains("LESModel 'kEqnX'") && e.contains("accepts: Smagorinsky, WALE, kEqn"),
+        "{e}"
+    );
+    let e = refused("delta", "kEqn", &|c| {
+        replace(c, props, r"delta\s+cubeRootVol;", "delta cubeRoot;")
+    });
+    assert!(
+        e.contains("turbulenceProperties.air:")
+            && e.contains("cubeRoot")
+            && e.contains("accepts: cubeRootVol"),
+        "{e}"
+    );
+    for (model, file) in [
+        ("kEpsilon", "epsilon.air"),
+        ("kOmegaSST", "omega.air"),
+        ("kEqn", "k.air"),
+    ] {
+        let e = refused(&format!("missing_{model}"), model, &|c| {
+            std::fs::remove_file(c.join("0").join(file)).expect("rm")
+        });
+        assert!(
+            e.contains(&format!("0/{file}"))
+                && e.contains(&format!("{model} needs the field file '{file}'")),
+            "{e}"
+        );
+    }
+    // The column's sides are a symmetry patch.
+    let e = refused("not_wall", "kEpsilon", &|c| {
+        replace(
+            c,
+            "0/epsilon.air",
+            r"(sides\s*\{\s*type\s+)symmetry;",
+            "${1}epsilonWallFunction; value uniform 1e-5;",
+        )
+    });
+    assert!(
+        e.contains("0/epsilon.air:")
+            && e.contains("patch 'sides'")
+            && e.contains("'epsilonWallFunction' needs a wall patch"),
+        "{e}"
+    );
+    let e = refused("cmu", "kEpsilon", &|c| {
+        replace(
+            c,
+            props,
+            r"printCoeffs\s+on;",
+            "printCoeffs on; kEpsilonCoeffs { Cmu -0.09; }",
+        )
+    });
+    assert!(
+        e.contains("turbulenceProperties.air:")
+            && e.contains("Cmu -0.09: must be positive"),
+        "{e}"
+    );
+    let e = refused("nut_cmu", "kEpsilon", &|c| {
+        replace(
+            c,
+            "0/nut.air",
+            r"(top\s*\{\s*type\s+nutkWallFunction;)",
+            "${1} Cmu -0.09;",
+        )
+    });
+    assert!(
+        e.contains("0/nut.air:")
+            && e.contains("patch 'top'")
+            && e.contains("Cmu -0.09: must be positive"),
+        "{e}"
+    );
+}

@@ -63,11 +63,26 @@ pub struct NutWall {
 }
 
 impl NutWall {
-    /// From the patch's dictionary (v1912's defaults 0.09, 0.41, 9.8).
-    fn read(a: &Aliased) -> FoamResult<NutWall> {
-        let cmu = a.dict.scalar_or("Cmu", 0.09)?;
-        let kappa = a.dict.scalar_or("kappa", 0.41)?;
-        let e = a.dict.scalar_or("E", 9.8)?;
+    /// From the patch's dictionary (v1912's defaults 0.09, 0.41, 9.8); a coefficient that is
+    /// not positive is refused at its line (`field`, `patch` name it).
+    fn read(a: &Aliased, field: &str, patch: &str) -> FoamResult<NutWall> {
+        let coeff = |key: &str, default: f64, why: &str| -> FoamResult<f64> {
+            let v = a.dict.scalar_or(key, default)?;
+            if v > 0.0 {
+                return Ok(v);
+            }
+            let pos = a.dict.get(key).map(|e| e.pos.clone()).unwrap_or_default();
+            Err(FoamError::at(
+                &pos,
+                format!(
+                    "field '{field}', patch '{patch}': {} {key} {v}: must be positive ({why})",
+                    a.type_name
+                ),
+            ))
+        };
+        let cmu = coeff("Cmu", 0.09, "y+ = Cmu^1/4 y sqrt(k) / nu")?;
+        let kappa = coeff("kappa", 0.41, "von Karman's constant")?;
+        let e = coeff("E", 9.8, "the log law's ln(E y+)")?;
         Ok(NutWall {
             cmu,
             kappa,
@@ -278,8 +293,8 @@ pub fn roles(
             ));
         }
         out.push(Some(match a.type_name.as_str() {
-            "nutkWallFunction" => Role::Nut(NutWall::read(a)?, NutKind::K),
-            "nutUWallFunction" => Role::Nut(NutWall::read(a)?, NutKind::U),
+            "nutkWallFunction" => Role::Nut(NutWall::read(a, field, &p.name)?, NutKind::K),
+            "nutUWallFunction" => Role::Nut(NutWall::read(a, field, &p.name)?, NutKind::U),
             "nutUSpaldingWallFunction" => {
                 let max_iter = a.dict.label_or("maxIter", 10)?;
                 let tolerance = a.dict.scalar_or("tolerance", 0.01)?;
@@ -294,7 +309,7 @@ pub fn roles(
                     ));
                 }
                 Role::Nut(
-                    NutWall::read(a)?,
+                    NutWall::read(a, field, &p.name)?,
                     NutKind::USpalding {
                         max_iter: max_iter as u32,
                         tolerance,
@@ -359,10 +374,24 @@ pub fn roles(
                     Role::MixingLengthInlet { length, k }
                 }
             }
-            "omegaWallFunction" => Role::Omega {
-                blended: a.dict.switch_or("blended", true)?,
-                beta1: a.dict.scalar_or("beta1", 0.075)?,
-            },
+            "omegaWallFunction" => {
+                let beta1 = a.dict.scalar_or("beta1", 0.075)?;
+                if beta1 <= 0.0 {
+                    let pos = a.dict.get("beta1").map(|e| e.pos.clone()).unwrap_or_default();
+                    return Err(FoamError::at(
+                        &pos,
+                        format!(
+                            "field '{field}', patch '{}': omegaWallFunction beta1 {beta1}: must be \
+                             positive (omega_vis = 6 nu / (beta1 y^2))",
+                            p.name
+                        ),
+                    ));
+                }
+                Role::Omega {
+                    blended: a.dict.switch_or("blended", true)?,
+                    beta1,
+                }
+            }
             _ => Role::Epsilon {
                 low_re: a.dict.switch_or("lowReCorrection", false)?,
             },
