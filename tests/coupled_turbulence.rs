@@ -433,8 +433,7 @@ fn bad_phase_turbulence_input_is_refused() {
         )
     });
     assert!(
-        e.contains("turbulenceProperties.air:")
-            && e.contains("Cmu -0.09: must be positive"),
+        e.contains("turbulenceProperties.air:") && e.contains("Cmu -0.09: must be positive"),
         "{e}"
     );
     let e = refused("nut_cmu", "kEpsilon", &|c| {

@@ -377,7 +377,11 @@ pub fn roles(
             "omegaWallFunction" => {
                 let beta1 = a.dict.scalar_or("beta1", 0.075)?;
                 if beta1 <= 0.0 {
-                    let pos = a.dict.get("beta1").map(|e| e.pos.clone()).unwrap_or_default();
+                    let pos = a
+                        .dict
+                        .get("beta1")
+                        .map(|e| e.pos.clone())
+                        .unwrap_or_default();
                     return Err(FoamError::at(
                         &pos,
                         format!(
