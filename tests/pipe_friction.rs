@@ -27,8 +27,10 @@ use carrier_common::{
 };
 use coarsefoam::mesh::{Geometry, read_polymesh};
 
-/// The wall functions' von Karman constant (v1912's default), used for the log-law ratio.
+/// The wall functions' von Karman constant and log-law E (v1912's defaults), used for the log-law
+/// figures.
 const KAPPA: f64 = 0.41;
+const E_LOG: f64 = 9.8;
 
 /// The mesh of one Re: `n` cells along a side of the central block (and a quarter of the wall),
 /// `nr` radial cells in the ring, each `q` times the one outside it (wall cell first).
@@ -150,6 +152,11 @@ struct Figures {
     ratio: f64,
     ratio_log_law: f64,
     y_plus: (f64, f64),
+    /// (Uc - Ub) / u_tau (the log law's 1.5 / kappa = 3.66).
+    deficit: f64,
+    /// The wall cells' u+ = U_P / u_tau less the log law's ln(E y+) / kappa at their y+, mean over
+    /// the wall faces.
+    wall_u_plus: f64,
     /// The largest relative change of the gradient and of Uc over the last write interval.
     change: f64,
     /// The time of the last write (steps of 1 s).
@@ -223,15 +230,20 @@ fn analyse(case: &Path, nu: f64) -> Figures {
     let u_tau = (grad * area / perimeter).sqrt();
     let f = 8.0 * u_tau * u_tau / (ub * ub);
     let re_h = ub * d_h / nu;
-    let y_plus = faces
+    let u = numbers(&case.join(last).join("U"));
+    let wall: Vec<(f64, f64)> = faces
         .map(|fi| {
             let n = g.face_areas[fi] / g.face_mag_areas[fi];
-            let y = (g.cell_centres[mesh.owner[fi]] - g.face_centres[fi])
-                .dot(&n)
-                .abs();
-            u_tau * y / nu
+            let c = mesh.owner[fi];
+            let y = (g.cell_centres[c] - g.face_centres[fi]).dot(&n).abs();
+            let y_plus = u_tau * y / nu;
+            (y_plus, u[3 * c + 2] / u_tau - (E_LOG * y_plus).ln() / KAPPA)
         })
-        .fold((f64::INFINITY, 0.0f64), |(a, b), y| (a.min(y), b.max(y)));
+        .collect();
+    let y_plus = wall.iter().fold((f64::INFINITY, 0.0f64), |(a, b), (y, _)| {
+        (a.min(*y), b.max(*y))
+    });
+    let wall_u_plus = wall.iter().map(|(_, d)| d).sum::<f64>() / wall.len() as f64;
     let f_colebrook = colebrook(re_h);
     Figures {
         cells: mesh.n_cells(),
@@ -241,6 +253,8 @@ fn analyse(case: &Path, nu: f64) -> Figures {
         ratio: uc / ub,
         ratio_log_law: log_law_ratio(f_colebrook),
         y_plus,
+        deficit: (uc - ub) / u_tau,
+        wall_u_plus,
         change,
         steps: last.clone(),
     }
@@ -267,7 +281,7 @@ fn run_pipe(dir: &Path, re: f64, model: &str, set: Set) -> Figures {
 fn row(re: f64, x: &Figures) -> String {
     format!(
         "| {re:.0e} | {:.0} | {} | {:.0}-{:.0} | {:.5} | {:.5} | {:+.1} % | {:.4} | {:.4} | {:+.1} % | \
-         {} ({:.0e}) |",
+         {:.2} | {:+.2} | {} ({:.0e}) |",
         x.re_h,
         x.cells,
         x.y_plus.0,
@@ -278,14 +292,17 @@ fn row(re: f64, x: &Figures) -> String {
         x.ratio,
         x.ratio_log_law,
         100.0 * x.ratio_err(),
+        x.deficit,
+        x.wall_u_plus,
         x.steps,
         x.change
     )
 }
 
 const HEADER: &str = "| Re | Re_h | cells | y+ first cell | f | f Colebrook | f diff | Uc/Ub | \
-                      log law | Uc/Ub diff | steps (last change) |\n\
-                      |---|---|---|---|---|---|---|---|---|---|---|";
+                      log law | Uc/Ub diff | (Uc-Ub)/u_tau | wall cell u+ - log law | \
+                      steps (last change) |\n\
+                      |---|---|---|---|---|---|---|---|---|---|---|---|---|";
 
 /// The issue's bounds on a steady run at the log-band mesh.
 fn assert_bounds(label: &str, x: &Figures) {
