@@ -13,9 +13,9 @@
 //! rho).
 //!
 //! In CI: Re = 1e5 with each model (f within 5 %, Uc/Ub within 3 %, y+ within 30-300, steady), and
-//! the pipe against pimpleFoam for 20 steps (every field within 1e-8). The full table (Re = 1e4,
-//! 1e5, 1e6, both models, two first-cell heights) is the ignored test `pipe_friction_table`, run by
-//! scripts/pipe-friction.
+//! the pipe against pimpleFoam for 20 steps, then restarted from step 10 with the gradient read back
+//! from `uniform/` (every field within 1e-8). The full table (Re = 1e4, 1e5, 1e6, both models, two
+//! first-cell heights) is the ignored test `pipe_friction_table`, run by scripts/pipe-friction.
 
 mod carrier_common;
 
@@ -344,10 +344,37 @@ fn pipe_re1e5_komegasst_friction_and_centre_line() {
     assert_bounds("kOmegaSST, Re = 1e5", &x);
 }
 
+/// The worst difference of pimpleFoam's run `a` and coarsefoam's `b` over their writes: U, phi, k,
+/// `turb`, nut relative to each field's maximum, the meanVelocityForce gradient relative to itself,
+/// p in units of Ub^2.
+fn pipe_difference(a: &Path, b: &Path, label: &str, turb: &str) -> f64 {
+    let mut all = compare_fields(a, b, label, &["U", "phi", "k", turb, "nut"]);
+    for t in written_times(a) {
+        let (ga, gb) = (gradient(a, &t), gradient(b, &t));
+        let d = (ga - gb).abs() / ga.abs();
+        // p is zero but for round-off (the fvOption carries the mean gradient; max |p| about
+        // 1e-14 m^2/s^2): compared in units of Ub^2 = 1 m^2/s^2, not of its own maximum.
+        let (pa, pb) = (
+            numbers(&a.join(&t).join("p")),
+            numbers(&b.join(&t).join("p")),
+        );
+        let dp = pa
+            .iter()
+            .zip(&pb)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        println!("{label} t={t}: gradient {ga} vs {gb} ({d:.3e}), p {dp:.3e} of Ub^2");
+        all = all.max(d).max(dp);
+    }
+    all
+}
+
 #[test]
 fn pipe_equals_pimplefoam() {
     // 20 steps of the Re = 1e5 pipe from its start (the steepest part of the march), every solver
-    // at 1e-12 relTol 0, 16 digits: fields and the meanVelocityForce's gradient as pimpleFoam's.
+    // at 1e-12 relTol 0, 16 digits: fields and the meanVelocityForce's gradient as pimpleFoam's;
+    // then both restarted from their t = 10 (the gradient read back from
+    // 10/uniform/drivingForceProperties) to 20.
     let base = scratch("pipe_friction_vs_pimplefoam");
     for model in ["kEpsilon", "kOmegaSST"] {
         let (a, b) = (
@@ -378,27 +405,33 @@ fn pipe_equals_pimplefoam() {
             "omega"
         };
         let label = format!("pipe {model}");
-        let mut all = compare_fields(&a, &b, &label, &["U", "phi", "k", turb, "nut"]);
-        for t in written_times(&a) {
-            let (ga, gb) = (gradient(&a, &t), gradient(&b, &t));
-            let d = (ga - gb).abs() / ga.abs();
-            // p is zero but for round-off (the fvOption carries the mean gradient; max |p| about
-            // 1e-14 m^2/s^2): compared in units of Ub^2 = 1 m^2/s^2, not of its own maximum.
-            let (pa, pb) = (
-                numbers(&a.join(&t).join("p")),
-                numbers(&b.join(&t).join("p")),
-            );
-            let dp = pa
-                .iter()
-                .zip(&pb)
-                .map(|(x, y)| (x - y).abs())
-                .fold(0.0, f64::max);
-            println!("{label} t={t}: gradient {ga} vs {gb} ({d:.3e}), p {dp:.3e} of Ub^2");
-            all = all.max(d).max(dp);
-        }
+        let all = pipe_difference(&a, &b, &label, turb);
         assert!(
             all < 1e-8,
             "{label}: worst difference from pimpleFoam {all:.3e}"
+        );
+
+        let (ar, br) = (
+            base.join(model).join("openfoam-restart"),
+            base.join(model).join("coarsefoam-restart"),
+        );
+        for (from, to) in [(&a, &ar), (&b, &br)] {
+            copy_tree(from, to);
+            std::fs::remove_dir_all(to.join("20")).expect("rm 20");
+            edit(
+                &to.join("system/controlDict"),
+                &[(r"\nstartTime\s+[^;]+;", "\nstartTime 10;")],
+            );
+        }
+        let log = String::from_utf8_lossy(&foam_run_ok(&ar, "pimpleFoam").stdout).into_owned();
+        assert!(log.contains("Reading pressure gradient from file"));
+        run_coarsefoam(&br, "run");
+        let label = format!("pipe {model} restarted at 10");
+        let all =
+            pipe_difference(&ar, &br, &label, turb).max(pipe_difference(&b, &br, &label, turb));
+        assert!(
+            all < 1e-8,
+            "{label}: worst difference from pimpleFoam's restart or coarsefoam's own run {all:.3e}"
         );
     }
 }
