@@ -74,6 +74,7 @@ fn a_fast_move_in_the_column_stops_within_the_work_bound() {
             cell_length: g.cell_volumes.iter().map(|v| v.cbrt()).collect(),
             gravity: None,
             rho_c: 1.2,
+            integration: coarsefoam::cloud::motion::integration_for(&mode.quirks()),
             quirks: mode.quirks(),
             reduced: None,
             budget: Default::default(),

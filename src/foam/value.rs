@@ -763,7 +763,7 @@ pub fn dicts_same(a: &Dict, b: &Dict) -> bool {
 }
 
 /// Takes a value tree apart without recursion, so that a file nested as deeply as the parser accepts
-/// ([`super::parse::MAX_NESTING`] levels) is freed on any thread's stack: children are moved onto
+/// (parse.rs's `MAX_NESTING` levels) is freed on any thread's stack: children are moved onto
 /// heap stacks before their (now shallow) parents are dropped.
 #[derive(Default)]
 struct Teardown {

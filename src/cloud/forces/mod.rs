@@ -17,10 +17,41 @@
 //! | `pressureGradient` | `U` (carrier velocity field name, default `U`) | yes |
 //! | `virtualMass` | `Cvm` (required), `U` (default `U`) | yes |
 
+//!
+//! A force is a file here (its Su, Sp and added mass for one particle, in v1912's order of
+//! operations), a variant of [`ForceModel`] read by [`read_particle_forces`], and an arm of
+//! [`sum`]: the motion integrates what [`sum`] returns and never looks at a force itself.
+
+pub mod drag;
+pub mod gravity;
+pub mod pressure_gradient;
+pub mod virtual_mass;
+
 use nalgebra::Vector3;
 
-use crate::constants::{ROOTVSMALL, SMALL};
 use crate::foam::{Dict, FoamError, FoamResult};
+
+pub use drag::Drag;
+
+/// One particle and the carrier at its position, as the forces read them.
+#[derive(Clone, Copy, Debug)]
+pub struct Particle {
+    /// Mass of one particle (kg).
+    pub mass: f64,
+    /// Particle diameter (m).
+    pub d: f64,
+    /// Particle density (kg/m^3).
+    pub rho_p: f64,
+    /// Particle Reynolds number rho_c |U - Uc| d / mu_c.
+    pub re: f64,
+    /// Carrier dynamic viscosity (Pa s).
+    pub mu_c: f64,
+    /// Carrier volume fraction in the particle's cell (only the dense-phase drag correlations use
+    /// it).
+    pub alpha_c: f64,
+    /// Carrier density (kg/m^3).
+    pub rho_c: f64,
+}
 
 /// The names accepted in `particleForces`.
 pub const FORCE_NAMES: &[&str] = &[
@@ -33,137 +64,6 @@ pub const FORCE_NAMES: &[&str] = &[
     "pressureGradient",
     "virtualMass",
 ];
-
-/// A drag correlation.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Drag {
-    /// Single sphere (Putnam): CdRe = 24 (1 + Re^(2/3) / 6), 0.424 Re above Re = 1000.
-    Sphere,
-    /// Haider and Levenspiel's non-spherical particle correlation with sphericity `phi`; `a..d` are its
-    /// coefficients, computed once from `phi`.
-    NonSphere {
-        /// Sphericity: surface of the volume-equivalent sphere over the particle's surface.
-        phi: f64,
-        /// Coefficients a, b, c, d of the correlation.
-        coeffs: [f64; 4],
-    },
-    /// Wen and Yu, with the carrier volume fraction field named `alphac`.
-    WenYu {
-        /// Name of the carrier volume fraction field (e.g. `alpha.air`).
-        alphac: String,
-    },
-    /// Ergun below a carrier volume fraction of 0.8, Wen and Yu above.
-    ErgunWenYu {
-        /// Name of the carrier volume fraction field.
-        alphac: String,
-    },
-    /// Du Plessis and Masliyah.
-    PlessisMasliyah {
-        /// Name of the carrier volume fraction field.
-        alphac: String,
-    },
-}
-
-/// What a drag correlation needs about one particle and the carrier around it.
-#[derive(Clone, Copy, Debug)]
-pub struct DragInput {
-    /// Mass of one particle (kg).
-    pub mass: f64,
-    /// Particle diameter (m).
-    pub d: f64,
-    /// Particle density (kg/m^3).
-    pub rho_p: f64,
-    /// Particle Reynolds number rho_c |U - Uc| d / mu_c.
-    pub re: f64,
-    /// Carrier dynamic viscosity (Pa s).
-    pub mu_c: f64,
-    /// Carrier volume fraction in the particle's cell (only the dense-phase correlations use it).
-    pub alpha_c: f64,
-}
-
-/// Wen and Yu's CdRe (also used by the Ergun and Plessis-Masliyah models' dilute branch).
-fn cd_re_wen_yu(re: f64) -> f64 {
-    if re > 1000.0 {
-        0.44 * re
-    } else {
-        24.0 * (1.0 + 0.15 * re.powf(0.687))
-    }
-}
-
-impl Drag {
-    /// The non-sphere model for sphericity `phi`; `phi` outside (0, 1] is refused.
-    pub fn non_sphere(phi: f64) -> Result<Drag, String> {
-        if !(phi > 0.0 && phi <= 1.0) {
-            return Err(format!(
-                "nonSphereDrag: phi = {phi}; the sphericity must be greater than 0 and at most 1"
-            ));
-        }
-        let (p2, p3) = (phi * phi, phi * phi * phi);
-        let coeffs = [
-            (2.3288 - 6.4581 * phi + 2.4486 * p2).exp(),
-            0.0964 + 0.5565 * phi,
-            (4.9050 - 13.8944 * phi + 18.4222 * p2 - 10.2599 * p3).exp(),
-            (1.4681 + 12.2584 * phi - 20.7322 * p2 + 15.8855 * p3).exp(),
-        ];
-        Ok(Drag::NonSphere { phi, coeffs })
-    }
-
-    /// Name of the carrier volume-fraction field the model reads, if any.
-    pub fn alphac_field(&self) -> Option<&str> {
-        match self {
-            Drag::WenYu { alphac }
-            | Drag::ErgunWenYu { alphac }
-            | Drag::PlessisMasliyah { alphac } => Some(alphac),
-            Drag::Sphere | Drag::NonSphere { .. } => None,
-        }
-    }
-
-    /// The implicit coefficient Sp (kg/s) of the drag on one particle.
-    pub fn sp(&self, x: &DragInput) -> f64 {
-        let d2 = x.d * x.d;
-        match self {
-            Drag::Sphere => {
-                let cd_re = if x.re > 1000.0 {
-                    0.424 * x.re
-                } else {
-                    24.0 * (1.0 + 1.0 / 6.0 * x.re.powf(2.0 / 3.0))
-                };
-                x.mass * 0.75 * x.mu_c * cd_re / (x.rho_p * d2)
-            }
-            Drag::NonSphere {
-                coeffs: [a, b, c, d],
-                ..
-            } => {
-                let cd_re =
-                    24.0 * (1.0 + a * x.re.powf(*b)) + x.re * c / (1.0 + d / (x.re + ROOTVSMALL));
-                x.mass * 0.75 * x.mu_c * cd_re / (x.rho_p * d2)
-            }
-            Drag::WenYu { .. } => wen_yu(x),
-            Drag::ErgunWenYu { .. } => {
-                let a = x.alpha_c;
-                if a < 0.8 {
-                    (x.mass / x.rho_p) * (150.0 * (1.0 - a) / a + 1.75 * x.re) * x.mu_c / (a * d2)
-                } else {
-                    wen_yu(x)
-                }
-            }
-            Drag::PlessisMasliyah { .. } => {
-                let a = x.alpha_c;
-                let c = (1.0 - a).cbrt();
-                let one_c2 = 1.0 - c * c;
-                let big_a = 26.8 * (a * a * a) / ((c * c) * (1.0 - c) * (one_c2 * one_c2) + SMALL);
-                let big_b = (a * a) / (one_c2 * one_c2);
-                (x.mass / x.rho_p) * (big_a * (1.0 - a) / a + big_b * x.re) * x.mu_c / (a * d2)
-            }
-        }
-    }
-}
-
-/// Wen and Yu's Sp: the overall alpha_c exponent is -3.65.
-fn wen_yu(x: &DragInput) -> f64 {
-    let a = x.alpha_c;
-    (x.mass / x.rho_p) * 0.75 * cd_re_wen_yu(a * x.re) * x.mu_c * a.powf(-2.65) / (a * (x.d * x.d))
-}
 
 /// One entry of `particleForces`.
 #[derive(Clone, Debug, PartialEq)]
@@ -249,96 +149,80 @@ pub fn read_particle_forces(dict: &Dict) -> FoamResult<Vec<ForceModel>> {
     Ok(out)
 }
 
-/// The explicit and implicit parts of a force on one particle: F = su + sp (Uc - U).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct SuSp {
-    /// Explicit part (N).
-    pub su: Vector3<f64>,
-    /// Implicit coefficient (kg/s).
+/// The sums of v1912's force loop for one particle (`KinematicParcel::calcVelocity`): F = Su +
+/// Sp (Uc - U) with Su split into the parts exchanged with the carrier and not.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ForceSums {
+    /// Su of the coupled forces (N).
+    pub su_coupled: Vector3<f64>,
+    /// Sp of the coupled forces (kg/s).
     pub sp: f64,
+    /// Su of the non-coupled forces (N).
+    pub su_non_coupled: Vector3<f64>,
+    /// The particle's mass plus the added masses (kg).
+    pub mass_eff: f64,
+}
+
+/// The forces `forces` on particle `p`, in their order (v1912 sums in dictionary order), with
+/// gravity `g` (m/s^2) and the carrier's DUc/Dt from `du_dt` (evaluated only by the forces that
+/// read it). Without `coupled_forces` (v1912's one-way MPPIC cloud after its first step) the
+/// coupled forces are left out, their added masses still counted.
+#[inline]
+pub fn sum(
+    forces: &[ForceModel],
+    p: &Particle,
+    g: Vector3<f64>,
+    coupled_forces: bool,
+    du_dt: impl Fn() -> Vector3<f64>,
+) -> ForceSums {
+    let mut s = ForceSums {
+        su_coupled: Vector3::zeros(),
+        sp: 0.0,
+        su_non_coupled: Vector3::zeros(),
+        mass_eff: p.mass,
+    };
+    for f in forces {
+        if !coupled_forces && f.coupled() {
+            if let ForceModel::VirtualMass { cvm, .. } = f {
+                s.mass_eff += virtual_mass::mass_add(p, *cvm);
+            }
+            continue;
+        }
+        match f {
+            ForceModel::Gravity => s.su_non_coupled += gravity::su(p, g),
+            ForceModel::Drag(drag) => s.sp += drag.sp(p),
+            ForceModel::PressureGradient { .. } => {
+                s.su_coupled += pressure_gradient::su(p, du_dt())
+            }
+            ForceModel::VirtualMass { cvm, .. } => {
+                s.su_coupled += virtual_mass::su(p, du_dt(), *cvm);
+                s.mass_eff += virtual_mass::mass_add(p, *cvm);
+            }
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+impl Particle {
+    /// A particle of `mass` (kg) and density `rho_p` in water at rest (Re 0, alpha_c 1).
+    pub(crate) fn test(mass: f64, rho_p: f64) -> Particle {
+        Particle {
+            mass,
+            d: 1e-3,
+            rho_p,
+            re: 0.0,
+            mu_c: 1e-3,
+            alpha_c: 1.0,
+            rho_c: 1e3,
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::foam;
-
-    fn input(re: f64, alpha_c: f64) -> DragInput {
-        DragInput {
-            mass: 2.0,
-            d: 0.01,
-            rho_p: 2500.0,
-            re,
-            mu_c: 1.8e-5,
-            alpha_c,
-        }
-    }
-
-    /// Stokes limit: Sp -> 3 pi mu d for a sphere of mass m = rho_p pi d^3 / 6.
-    #[test]
-    fn sphere_drag_tends_to_stokes() {
-        let d = 1e-3;
-        let rho_p = 2500.0;
-        let mass = rho_p * std::f64::consts::PI * d * d * d / 6.0;
-        let x = DragInput {
-            mass,
-            d,
-            rho_p,
-            re: 1e-12,
-            mu_c: 1e-3,
-            alpha_c: 1.0,
-        };
-        let stokes = 3.0 * std::f64::consts::PI * 1e-3 * d;
-        assert!((Drag::Sphere.sp(&x) / stokes - 1.0).abs() < 1e-7);
-    }
-
-    /// Values worked by hand from the correlations' published forms.
-    #[test]
-    fn correlations_match_their_formulas() {
-        let x = input(10.0, 0.6);
-        let base = 2.0 * 0.75 * 1.8e-5 / (2500.0 * 1e-4);
-        let sphere = base * 24.0 * (1.0 + 10f64.powf(2.0 / 3.0) / 6.0);
-        assert!((Drag::Sphere.sp(&x) / sphere - 1.0).abs() < 1e-14);
-        let high = input(2000.0, 0.6);
-        assert!((Drag::Sphere.sp(&high) / (base * 0.424 * 2000.0) - 1.0).abs() < 1e-14);
-        // Wen-Yu at alpha 0.6: Re' = 6, alpha^-3.65 overall.
-        let wy =
-            base / 2500.0 * 2500.0 * 24.0 * (1.0 + 0.15 * 6f64.powf(0.687)) * 0.6f64.powf(-3.65);
-        let m = Drag::WenYu {
-            alphac: "alpha.air".into(),
-        };
-        assert!((m.sp(&x) / wy - 1.0).abs() < 1e-13);
-        // Ergun below 0.8: (m / rho_p) (150 (1 - a) / a + 1.75 Re) mu / (a d^2).
-        let ergun = 2.0 / 2500.0 * (150.0 * 0.4 / 0.6 + 17.5) * 1.8e-5 / (0.6 * 1e-4);
-        let m = Drag::ErgunWenYu {
-            alphac: "alpha.air".into(),
-        };
-        assert!((m.sp(&x) / ergun - 1.0).abs() < 1e-14);
-        // ... and Wen-Yu above.
-        let x9 = input(10.0, 0.9);
-        let wy9 = base * 24.0 * (1.0 + 0.15 * 9f64.powf(0.687)) * 0.9f64.powf(-3.65);
-        assert!((m.sp(&x9) / wy9 - 1.0).abs() < 1e-13);
-        // Plessis-Masliyah at alpha 0.6.
-        let c = 0.4f64.cbrt();
-        let a = 26.8 * 0.216 / (c * c * (1.0 - c) * (1.0 - c * c).powi(2));
-        let b = 0.36 / (1.0 - c * c).powi(2);
-        let pm = 2.0 / 2500.0 * (a * 0.4 / 0.6 + b * 10.0) * 1.8e-5 / (0.6 * 1e-4);
-        let m = Drag::PlessisMasliyah {
-            alphac: "alpha.air".into(),
-        };
-        assert!((m.sp(&x) / pm - 1.0).abs() < 1e-12);
-    }
-
-    /// Haider-Levenspiel with phi = 1 is close to the sphere correlation at moderate Re.
-    #[test]
-    fn non_sphere_with_unit_sphericity_is_nearly_a_sphere() {
-        let m = Drag::non_sphere(1.0).unwrap();
-        let x = input(50.0, 1.0);
-        let r = m.sp(&x) / Drag::Sphere.sp(&x);
-        assert!((r - 1.0).abs() < 0.1, "ratio {r}");
-        assert!(Drag::non_sphere(0.0).is_err());
-        assert!(Drag::non_sphere(1.5).is_err());
-    }
 
     fn forces(text: &str) -> FoamResult<Vec<ForceModel>> {
         let f = foam::parse_str(&format!("particleForces {{ {text} }}"), None)?;
@@ -378,5 +262,24 @@ mod tests {
         assert!(e.contains("sphericity") && e.contains(":1:"), "{e}");
         let e = forces("virtualMass;").unwrap_err().to_string();
         assert!(e.contains("Cvm"), "{e}");
+    }
+
+    /// Off, the coupled forces drop out of the sums but the added mass stays (v1912's one-way
+    /// MPPIC cloud after its first step).
+    #[test]
+    fn without_coupled_forces_only_gravity_and_added_mass_remain() {
+        let f = forces("sphereDrag; gravity; virtualMass { Cvm 0.5; } pressureGradient;").unwrap();
+        let mut p = Particle::test(2.0, 2000.0);
+        p.re = 5.0;
+        let g = Vector3::new(0.0, 0.0, -10.0);
+        let a = || Vector3::new(1.0, 0.0, 0.0);
+        let on = sum(&f, &p, g, true, a);
+        let off = sum(&f, &p, g, false, a);
+        assert!(on.sp > 0.0 && on.su_coupled.x > 0.0);
+        assert_eq!((off.sp, off.su_coupled), (0.0, Vector3::zeros()));
+        assert_eq!(off.su_non_coupled, on.su_non_coupled);
+        // 2 kg + 0.5 * 2 * 1000 / 2000 kg
+        assert_eq!((on.mass_eff, off.mass_eff), (2.5, 2.5));
+        assert_eq!(on.su_non_coupled, Vector3::new(0.0, 0.0, -10.0));
     }
 }

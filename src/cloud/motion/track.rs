@@ -79,8 +79,8 @@ pub struct TrackStats {
 }
 
 impl TrackStats {
-    /// The tracking work done: tet steps plus sub-steps (the unit of
-    /// [`super::budget::WorkBudget`]).
+    /// The tracking work done: tet steps plus sub-steps (the unit the move's work bound, budget.rs,
+    /// counts in; track.rs knows nothing of the bound).
     #[inline]
     pub fn work(&self) -> u64 {
         self.tri_steps + self.sub_steps

@@ -1011,6 +1011,7 @@ mod tests {
             cell_length: g.cell_volumes.iter().map(|v| v.cbrt()).collect(),
             gravity,
             rho_c: 1.2,
+            integration: crate::cloud::motion::integration_for(&Mode::V1912.quirks()),
             quirks: Mode::V1912.quirks(),
             reduced: None,
             budget: Default::default(),
