@@ -90,7 +90,7 @@ impl TimeControl {
                     ));
                 }
                 let interval = dict.scalar(&interval_key)?;
-                if !(interval > 0.0) {
+                if interval.is_nan() || interval <= 0.0 {
                     let p = dict.get(&interval_key).map(|e| e.pos.clone());
                     return Err(FoamError::at(
                         &p.unwrap_or_else(pos),
