@@ -11,7 +11,8 @@ mod carrier_common;
 use std::path::{Path, PathBuf};
 
 use carrier_common::{
-    compare_fields, edit, foam_run_ok, prepare, run_coarsefoam, scratch, tutorials, written_times,
+    compare_fields, edit, foam_run_ok, prepare, run_coarsefoam, scratch, tutorials, worst_patch,
+    written_times,
 };
 
 /// Copies tutorial `rel` into `base/openfoam` and `base/coarsefoam` (tight tolerances, 16 digits,
@@ -114,12 +115,12 @@ fn decay_iso_turb_smagorinsky_and_wale_equal_pimplefoam() {
 /// `2000 sign(d . grad k) sign(k_N - k_P) - 1` with both signs those of round-off, so its
 /// limiter is 0 or 1 as the summation order falls (measured: 1.9e-3 of k's maximum apart after
 /// 10 steps with limitedLinear, 1.6e-13 with linear after one).
-#[test]
-fn piso_pitzdaily_keqn_equals_pisofoam() {
-    let base = scratch("carrier_les_pitzdaily");
+/// pisoFoam's LES pitzDaily with kEqn, prepared as above, plus `extra` on both copies; run by both
+/// codes for 20 steps.
+fn piso_pitzdaily_keqn(base: &Path, extra: &dyn Fn(&Path)) -> [PathBuf; 2] {
     let [a, b] = two_copies(
         "incompressible/pisoFoam/LES/pitzDaily",
-        &base,
+        base,
         "0.0002",
         &|c| {
             edit(
@@ -140,6 +141,7 @@ fn piso_pitzdaily_keqn_equals_pisofoam() {
                     "inlet\n    {\n        type            fixedValue;\n        value           uniform (10 0 0);\n    }",
                 )],
             );
+            extra(c);
         },
     );
     let schemes = std::fs::read_to_string(b.join("system/fvSchemes")).expect("fvSchemes");
@@ -150,11 +152,72 @@ fn piso_pitzdaily_keqn_equals_pisofoam() {
     run_coarsefoam(&b, "run");
     assert_eq!(written_times(&a), ["0.0001", "0.0002"]);
     assert_eq!(written_times(&a), written_times(&b));
+    [a, b]
+}
+
+#[test]
+fn piso_pitzdaily_keqn_equals_pisofoam() {
+    let base = scratch("carrier_les_pitzdaily");
+    let [a, b] = piso_pitzdaily_keqn(&base, &|_| {});
     let w = compare_fields(
         &a,
         &b,
         "pisoFoam LES pitzDaily kEqn",
         &["U", "p", "phi", "k", "nut"],
     );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}
+
+/// The same with the wall functions MPPICFoam's cyclone tutorial gives its LES walls:
+/// nutkWallFunction on nut, kqRWallFunction on k, from k = 0.375 m^2/s^2 (so that the wall cells'
+/// y+ spans both sides of yPlusLam); nut on the walls compared as well.
+#[test]
+fn piso_pitzdaily_keqn_wall_functions_equal_pisofoam() {
+    let base = scratch("carrier_les_pitzdaily_walls");
+    let walls = |c: &Path| {
+        for (field, wall) in [
+            (
+                "nut",
+                "nutkWallFunction;\n        value           uniform 0;",
+            ),
+            (
+                "k",
+                "kqRWallFunction;\n        value           uniform 0.375;",
+            ),
+        ] {
+            edit(
+                &c.join("0").join(field),
+                &[
+                    (
+                        r"(upperWall|lowerWall)\s*\{[^}]*\}",
+                        &format!("$1\n    {{\n        type            {wall}\n    }}"),
+                    ),
+                    (
+                        r"internalField\s+uniform\s+[^;]+;",
+                        if field == "k" {
+                            "internalField   uniform 0.375;"
+                        } else {
+                            "internalField   uniform 0;"
+                        },
+                    ),
+                ],
+            );
+        }
+    };
+    let [a, b] = piso_pitzdaily_keqn(&base, &walls);
+    let k0 = std::fs::read_to_string(b.join("0/k")).expect("0/k");
+    assert!(
+        k0.contains("kqRWallFunction") && k0.contains("uniform 0.375;"),
+        "{k0}"
+    );
+    let label = "pisoFoam LES pitzDaily kEqn, wall functions";
+    let mut w = compare_fields(&a, &b, label, &["U", "p", "phi", "k", "nut"]);
+    for t in written_times(&a) {
+        let wp = worst_patch(&a, &b, &t, "nut", &["upperWall", "lowerWall"]);
+        println!("{label} t={t}: nut on the walls {wp:.3e}");
+        w = w.max(wp);
+    }
+    let nut = std::fs::read_to_string(b.join("0.0002/nut")).expect("nut");
+    assert!(nut.contains("nutkWallFunction"), "{nut}");
     assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }

@@ -250,3 +250,37 @@ pub fn restart_copy(from: &Path, to: &Path) {
         &[(r"startFrom\s+startTime;", "startFrom       latestTime;")],
     );
 }
+
+/// The worst difference of `field`'s values on `patches` at time `t`, relative to OpenFOAM's
+/// largest there.
+pub fn worst_patch(a: &Path, b: &Path, t: &str, field: &str, patches: &[&str]) -> f64 {
+    let values = |c: &Path| -> Vec<f64> {
+        let f = coarsefoam::foam::read_file(&c.join(t).join(field)).expect("field");
+        let bf = f.body.dict("boundaryField").expect("boundaryField");
+        patches
+            .iter()
+            .flat_map(|p| {
+                let d = bf.dict(p).expect("patch");
+                match d.stream("value").expect("value") {
+                    [
+                        coarsefoam::foam::Item::Word(_),
+                        ..,
+                        coarsefoam::foam::Item::List(l),
+                    ] => l.to_scalars().expect("scalars"),
+                    [coarsefoam::foam::Item::Word(u), x] if u == "uniform" => {
+                        vec![x.as_f64().expect("a number")]
+                    }
+                    other => panic!("{p}: {other:?}"),
+                }
+            })
+            .collect()
+    };
+    let (x, y) = (values(a), values(b));
+    assert_eq!(x.len(), y.len());
+    let max = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(max > 0.0, "{field} is zero on {patches:?}");
+    x.iter()
+        .zip(&y)
+        .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()))
+        / max
+}

@@ -228,7 +228,7 @@ pub fn read(
             }
             let fs = FvSchemes::read(case)?;
             Ok(Turbulence::Les(Box::new(les::Les::read(
-                case, start_dir, mesh, s, &fs, u, phase,
+                case, start_dir, mesh, s, &fs, u, nu, phase,
             )?)))
         }
     }

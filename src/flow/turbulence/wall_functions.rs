@@ -276,7 +276,11 @@ pub fn roles(
                      functions here: {}",
                     p.name,
                     a.type_name,
-                    accepted.join(", ")
+                    if accepted.is_empty() {
+                        "none".to_string()
+                    } else {
+                        accepted.join(", ")
+                    }
                 ),
             ));
         }

@@ -9,7 +9,10 @@
 //!
 //! Coefficients (from `<model>Coeffs` or v1912's defaults): `Ce` 1.048, `Ck` 0.094, `Cw` 0.325
 //! (WALE). Fields: `nut` (and `k` for kEqn) from the start time; only these are written. The
-//! filter width is [`delta`]'s.
+//! filter width is [`delta`]'s. Wall functions, evaluated after nut as v1912's nut conditions are:
+//! `nutUWallFunction` and `nutUSpaldingWallFunction` on nut with any model, `nutkWallFunction`
+//! (from the cells' k) with kEqn, and `kqRWallFunction` on kEqn's k (MPPICFoam's cyclone tutorial
+//! gives its walls these two).
 //!
 //! kEqn's equation, with `G = nut (grad U && dev(twoSymm(grad U)))` and `DkEff = nut + nu`:
 //!
@@ -72,6 +75,10 @@ pub struct Les {
     /// Eddy viscosity (m^2/s).
     pub nut: VolField<f64>,
     nut_roles: Vec<Option<Role>>,
+    /// Near-wall distance per wall-patch face (m), where nut has a wall function.
+    y: Vec<Vec<f64>>,
+    /// Molecular kinematic viscosity (m^2/s), for nut's wall functions.
+    nu: f64,
     keq: Option<KEquation>,
     grad_u: GradScheme,
     solvers: Vec<(String, SolverControls)>,
@@ -84,6 +91,7 @@ pub struct Les {
 impl Les {
     /// Reads nut (and k for kEqn) from `start_dir`, the schemes, computes delta, bounds k and
     /// computes nut from the start fields (v1912's constructor and `validate`).
+    #[allow(clippy::too_many_arguments)]
     pub fn read(
         case: &Path,
         start_dir: &Path,
@@ -91,6 +99,7 @@ impl Les {
         s: LesSettings,
         fs: &FvSchemes,
         u: &VolField<Vector3<f64>>,
+        nu: f64,
         phase: Option<&str>,
     ) -> FoamResult<Les> {
         let name = s.model.name();
@@ -157,8 +166,26 @@ impl Les {
         } else {
             None
         };
-        let (nut, nut_roles) = read_field(name, start_dir, &nn, "the eddy viscosity", mesh, &[])?;
+        // nut's wall functions as v1912 evaluates them for any model: from the cells' k (kEqn's
+        // solved k; the algebraic models' k is not kept, so nutkWallFunction is kEqn's only here)
+        // or from the velocity.
+        let accepted: &[&str] = if keq.is_some() {
+            &[
+                "nutkWallFunction",
+                "nutUWallFunction",
+                "nutUSpaldingWallFunction",
+            ]
+        } else {
+            &["nutUWallFunction", "nutUSpaldingWallFunction"]
+        };
+        let (nut, nut_roles) =
+            read_field(name, start_dir, &nn, "the eddy viscosity", mesh, accepted)?;
         let poly = crate::mesh::read_polymesh(&case.join("constant/polyMesh"))?;
+        let y = if nut_roles.iter().any(|r| matches!(r, Some(Role::Nut(..)))) {
+            super::wall_functions::near_wall_distance(mesh, &poly)
+        } else {
+            Vec::new()
+        };
         let Delta::CubeRootVol { delta_coeff } = s.delta;
         let (cells, warning) = delta::cube_root_vol(mesh, &poly.points, delta_coeff);
         let mut banner = s.banner.clone();
@@ -175,6 +202,8 @@ impl Les {
             delta: delta::field(mesh, &nut, cells),
             nut,
             nut_roles,
+            y,
+            nu,
             keq,
             grad_u: fs.grad(&format!("grad({un})"))?,
             solvers: Vec::new(),
@@ -239,6 +268,18 @@ impl Les {
             }
         }
         self.nut.correct_boundary_conditions(mesh);
+        if !self.y.is_empty() {
+            let k_cells = self.keq.as_ref().map_or(&[][..], |q| &q.k.internal[..]);
+            super::wall_functions::apply_nut_walls(
+                &mut self.nut,
+                &self.nut_roles,
+                mesh,
+                &self.y,
+                k_cells,
+                u,
+                self.nu,
+            );
+        }
         Ok(())
     }
 
