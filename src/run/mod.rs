@@ -4,6 +4,7 @@
 
 mod carrier;
 mod cloud_run;
+mod functions;
 mod time_step;
 mod write;
 
@@ -15,10 +16,12 @@ use crate::cloud::parcels::Parcels;
 use crate::cloud::settings::CloudSettings;
 use crate::compat::Mode;
 use crate::foam::{FoamError, FoamResult};
+use crate::functions::FunctionObjects;
 use crate::mesh::{Geometry, PolyMesh, read_polymesh};
 use crate::progress::Progress;
 use crate::scene::{CarrierMode, Scene};
 use cloud_run::{CloudRun, CloudStart};
+use functions::CarrierFields;
 use time_step::TimeStep;
 use write::{Writer, read_uniform_time, write_uniform_time};
 
@@ -87,19 +90,14 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     progress.begin(start, control.end_time);
     let (mesh, geom) = read_mesh(case)?;
     let cloud_name = opts.cloud.as_deref().unwrap_or("kinematicCloud");
-    let settings = read_cloud(case, cloud_name, &mesh, &the_case)?;
+    let settings = read_cloud(&the_case, cloud_name, &mesh)?;
     let warnings = settings.1;
     let settings = settings.0;
     // What a restart reads: the default mode's exact copy of a rounded time directory, if valid.
-    let start_dir = if quirks.restart_from_rounded {
-        the_case.start_dir()
-    } else {
-        let (dir, note) = crate::case::exact::restart_dir(&the_case.start_dir())?;
-        if let Some(n) = note {
-            say(&n);
-        }
-        dir
-    };
+    let (start_dir, note) = crate::case::exact::start_dir(&the_case, &quirks)?;
+    if let Some(n) = note {
+        say(&n);
+    }
     // Parcels: from the start time's lagrangian files, else empty.
     let parcels = Parcels::read(&start_dir, cloud_name)?;
     let min_cell = geom
@@ -109,10 +107,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         .fold(f64::INFINITY, f64::min)
         .cbrt();
     let scene = Scene::decide(
-        case,
-        &the_case.start_name,
-        control.application.as_deref(),
-        &the_case.transport,
+        &the_case,
         settings.as_ref(),
         min_cell,
         parcels.d.iter().copied().fold(0.0, f64::max),
@@ -127,6 +122,16 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         _ => None,
     };
     let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
+    let mut function_objects = FunctionObjects::read(
+        &control.dict,
+        control.adjust_time_step,
+        &fv,
+        &start_dir,
+        start,
+    )?;
+    if let Some(line) = function_objects.describe() {
+        say(&format!("    {line}\n"));
+    }
     let mut flow = match &scene.carrier {
         CarrierMode::Solve(_) => Some(carrier::read_flow(
             &the_case,
@@ -172,6 +177,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     if cloud.is_none() {
         say("\nStarting time loop\n");
     }
+    if !function_objects.start_log.is_empty() {
+        say(&function_objects.start_log.join("\n"));
+    }
     let mut writer = Writer::new(case, control, &quirks);
     let mut write_index: i64 = 0;
     let clock = std::time::Instant::now();
@@ -207,6 +215,22 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
             f.solve_step(&fv, dt, &mut |s: &str| say(s))
                 .map_err(|e| FoamError::msg(format!("Time = {name}: {e}")))?;
         }
+        // v1912's function objects run after the step (before its ExecutionTime line is
+        // printed, their log lines after it).
+        let mut fo_log = Vec::new();
+        let fo_writes = !function_objects.is_empty()
+            && function_objects.step(
+                &CarrierFields(flow.as_ref()),
+                &crate::functions::Now {
+                    t,
+                    dt,
+                    index,
+                    start,
+                    end: control.end_time,
+                    write_time: write_now || last,
+                },
+                &mut fo_log,
+            )?;
         if write_now || last {
             if let Some(c) = cloud.as_mut() {
                 c.cloud.fold_fates();
@@ -220,8 +244,21 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                         }
                     }
                 }
+                if fo_writes {
+                    function_objects.write_fields(&fv, dir, &name, o)?;
+                }
+                function_objects.write_state(dir, &name, o)?;
                 write_uniform_time(dir, &name, t, index, dt)
             })?;
+        } else if fo_writes {
+            // A function object writing between the run's write times (v1912 writes its fields
+            // alone into the step's directory).
+            let dir = crate::case::TimeDir::begin(case, &name)?;
+            function_objects.write_fields(&fv, &dir, &name, &writer.opts)?;
+            dir.commit()?;
+        }
+        if fo_writes {
+            function_objects.finish_writes(t, &CarrierFields(flow.as_ref()), &mut fo_log);
         }
         if flow.is_some() {
             // OpenFOAM's line; ExecutionTime is its process CPU time, ours the elapsed time
@@ -232,6 +269,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
                 crate::flow::execution_time(e),
                 e.round() as u64
             ));
+        }
+        if !fo_log.is_empty() {
+            say(&fo_log.join("\n"));
         }
         progress.step(t);
     }
@@ -277,14 +317,13 @@ fn read_mesh(case: &Path) -> FoamResult<(PolyMesh, Geometry)> {
 /// The cloud's settings (`constant/<cloud>Properties`, if the case has one), checked against the
 /// mesh, and the input's warnings (printed on standard error).
 fn read_cloud(
-    case: &Path,
+    the_case: &Case,
     cloud_name: &str,
     mesh: &PolyMesh,
-    the_case: &Case,
 ) -> FoamResult<(Option<CloudSettings>, Vec<String>)> {
-    let props = case.join(format!("constant/{cloud_name}Properties"));
+    let props = the_case.constant(&format!("{cloud_name}Properties"));
     let settings = if props.exists() {
-        Some(CloudSettings::read(case, cloud_name)?)
+        Some(CloudSettings::read(the_case, cloud_name)?)
     } else {
         None
     };
