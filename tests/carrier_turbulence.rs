@@ -539,6 +539,16 @@ fn bad_turbulence_input_is_refused() {
         std::fs::remove_file(c.join("0/k")).expect("rm k");
     });
     assert!(e.contains("'k'") && e.contains("field file"), "{e}");
+    // A wall function the model cannot evaluate: the cavity's nutkWallFunction walls with
+    // Smagorinsky, which keeps no k.
+    let e = refused("les_nutk", &les("Smagorinsky", "cubeRootVol"));
+    assert!(
+        e.contains("'nutkWallFunction' does not apply to nut")
+            && e.contains(
+                "accepted wall functions here: nutUWallFunction, nutUSpaldingWallFunction"
+            ),
+        "{e}"
+    );
     // realizableKE's A0, kOmega without omega.
     let e = refused("rke_a0", &|c| {
         edit(
