@@ -12,7 +12,7 @@ use std::path::Path;
 
 use carrier_common::{
     compare_fields, copy_tree, edit, foam_run_ok, prepare, run_coarsefoam, scratch, tutorials,
-    written_times,
+    worst_patch, written_times,
 };
 
 const FIELDS: &[&str] = &["U", "p", "phi", "k", "epsilon", "nut"];
@@ -317,40 +317,6 @@ fn pitzdaily_realizable_ke_nut_u_walls_equal_pimplefoam() {
     }
 }
 
-/// The worst difference of `field`'s values on `patches` at time `t`, relative to OpenFOAM's
-/// largest there.
-fn worst_patch(a: &Path, b: &Path, t: &str, field: &str, patches: &[&str]) -> f64 {
-    let values = |c: &Path| -> Vec<f64> {
-        let f = coarsefoam::foam::read_file(&c.join(t).join(field)).expect("field");
-        let bf = f.body.dict("boundaryField").expect("boundaryField");
-        patches
-            .iter()
-            .flat_map(|p| {
-                let d = bf.dict(p).expect("patch");
-                match d.stream("value").expect("value") {
-                    [
-                        coarsefoam::foam::Item::Word(_),
-                        ..,
-                        coarsefoam::foam::Item::List(l),
-                    ] => l.to_scalars().expect("scalars"),
-                    [coarsefoam::foam::Item::Word(u), x] if u == "uniform" => {
-                        vec![x.as_f64().expect("a number")]
-                    }
-                    other => panic!("{p}: {other:?}"),
-                }
-            })
-            .collect()
-    };
-    let (x, y) = (values(a), values(b));
-    assert_eq!(x.len(), y.len());
-    let max = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(max > 0.0, "{field} is zero on {patches:?}");
-    x.iter()
-        .zip(&y)
-        .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()))
-        / max
-}
-
 /// pitzDaily with kOmega (Wilcox): omega from the test as for kOmegaSST, with
 /// turbulentMixingLengthFrequencyInlet at the inlet (mixingLength 0.0025 m) and inletOutlet at
 /// the outlet; 20 steps.
@@ -573,6 +539,16 @@ fn bad_turbulence_input_is_refused() {
         std::fs::remove_file(c.join("0/k")).expect("rm k");
     });
     assert!(e.contains("'k'") && e.contains("field file"), "{e}");
+    // A wall function the model cannot evaluate: the cavity's nutkWallFunction walls with
+    // Smagorinsky, which keeps no k.
+    let e = refused("les_nutk", &les("Smagorinsky", "cubeRootVol"));
+    assert!(
+        e.contains("'nutkWallFunction' does not apply to nut")
+            && e.contains(
+                "accepted wall functions here: nutUWallFunction, nutUSpaldingWallFunction"
+            ),
+        "{e}"
+    );
     // realizableKE's A0, kOmega without omega.
     let e = refused("rke_a0", &|c| {
         edit(

@@ -239,7 +239,7 @@ pub fn read(
             }
             let fs = case.schemes()?;
             Ok(Turbulence::Les(Box::new(les::Les::read(
-                &case.root, start_dir, mesh, s, fs, u, phase,
+                &case.root, start_dir, mesh, s, fs, u, nu, phase,
             )?)))
         }
     }
