@@ -228,26 +228,21 @@ impl FieldAverage {
                 continue;
             }
             let start = it.from_start.take();
+            let kinds = &self.kinds;
             if let Some(u) = fields.vector(&it.field) {
-                let (mean, p2m) = match start {
-                    Some(Averages::Vector(m, p)) => (m, p),
-                    _ => (derived(u, &it.mean_name, &self.kinds), None),
+                let start = match start {
+                    Some(Averages::Vector(m, p)) => Some((m, p)),
+                    _ => None,
                 };
-                let p2m = p2m.or_else(|| {
-                    it.prime2_mean
-                        .then(|| prime2_start(u, &mean, &it.prime2_mean_name, &self.kinds))
-                });
-                it.averages = Some(Averages::Vector(mean, p2m));
+                let (m, p) = start_pair(u, start, it, kinds);
+                it.averages = Some(Averages::Vector(m, p));
             } else if let Some(f) = fields.scalar(&it.field) {
-                let (mean, p2m) = match start {
-                    Some(Averages::Scalar(m, p)) => (m, p),
-                    _ => (derived(f, &it.mean_name, &self.kinds), None),
+                let start = match start {
+                    Some(Averages::Scalar(m, p)) => Some((m, p)),
+                    _ => None,
                 };
-                let p2m = p2m.or_else(|| {
-                    it.prime2_mean
-                        .then(|| prime2_start(f, &mean, &it.prime2_mean_name, &self.kinds))
-                });
-                it.averages = Some(Averages::Scalar(mean, p2m));
+                let (m, p) = start_pair(f, start, it, kinds);
+                it.averages = Some(Averages::Scalar(m, p));
             }
         }
         for it in &self.items {
@@ -417,6 +412,24 @@ impl FieldAverage {
     pub fn restarts_on_restart(&self) -> bool {
         self.restart_on_restart
     }
+}
+
+/// The mean and prime-squared mean an averaging starts from: the start directory's where they
+/// were read (`start`), else `1*f` and `sqr(f) - sqr(mean)` (v1912's `addMeanField` and
+/// `addPrime2MeanField`, in that order).
+#[allow(clippy::type_complexity)]
+fn start_pair<T: Square>(
+    f: &VolField<T>,
+    start: Option<(VolField<T>, Option<VolField<T::Sq>>)>,
+    it: &Item_,
+    kinds: &[String],
+) -> (VolField<T>, Option<VolField<T::Sq>>) {
+    let (mean, p2m) = start.unwrap_or_else(|| (derived(f, &it.mean_name, kinds), None));
+    let p2m = p2m.or_else(|| {
+        it.prime2_mean
+            .then(|| prime2_start(f, &mean, &it.prime2_mean_name, kinds))
+    });
+    (mean, p2m)
 }
 
 fn lost(name: &str, field: &str) -> FoamError {
