@@ -442,25 +442,22 @@ impl KEpsilon {
                 .collect();
             fvm::add_sp(&mut m, mesh, &sp);
         }
-        if let Some(a) = flow
-            .solution
-            .equation_relaxation(&self.epsilon.name, flow.final_iter)
-        {
-            m.relax(mesh, &self.epsilon.internal, a);
-        }
+        relax_equation(&mut m, mesh, flow, &self.epsilon);
         let values: Vec<f64> = wall
             .cells
             .iter()
             .map(|&c| self.epsilon.internal[c])
             .collect();
         m.set_values(mesh, &wall.cells, &values, &mut self.epsilon.internal);
-        let ctl = solver_controls(&mut self.solvers, flow, &self.epsilon.name)?;
-        for p in m.solve(mesh, &mut self.epsilon, &ctl)? {
-            log(&p.to_string());
-        }
-        if let Some(l) = bound(mesh, &mut self.epsilon, self.epsilon_min) {
-            log(&l);
-        }
+        solve_bounded(
+            &mut m,
+            mesh,
+            &mut self.epsilon,
+            self.epsilon_min,
+            &mut self.solvers,
+            flow,
+            log,
+        )?;
 
         // The k equation.
         wall_functions::update_inlets(
@@ -491,19 +488,16 @@ impl KEpsilon {
         fvm::add_su_sp(&mut m, mesh, &susp, k);
         let sp: Vec<f64> = (0..n).map(|c| a(c) * eps[c] / k[c]).collect();
         fvm::add_sp(&mut m, mesh, &sp);
-        if let Some(a) = flow
-            .solution
-            .equation_relaxation(&self.k.name, flow.final_iter)
-        {
-            m.relax(mesh, &self.k.internal, a);
-        }
-        let ctl = solver_controls(&mut self.solvers, flow, &self.k.name)?;
-        for p in m.solve(mesh, &mut self.k, &ctl)? {
-            log(&p.to_string());
-        }
-        if let Some(l) = bound(mesh, &mut self.k, self.k_min) {
-            log(&l);
-        }
+        relax_equation(&mut m, mesh, flow, &self.k);
+        solve_bounded(
+            &mut m,
+            mesh,
+            &mut self.k,
+            self.k_min,
+            &mut self.solvers,
+            flow,
+            log,
+        )?;
         self.correct_nut(mesh, flow.nu, flow.u, &grad);
         Ok(())
     }
@@ -559,6 +553,40 @@ pub(super) fn weight_by_alpha(d: &mut VolField<f64>, alpha: &VolField<f64>) {
             *x *= a;
         }
     }
+}
+
+/// Under-relaxes `m`, the equation of `f`, by fvSolution's factor for it (`<name>Final`'s in the
+/// final iteration), if it has one.
+pub(super) fn relax_equation(
+    m: &mut FvMatrix<f64>,
+    mesh: &FvMesh,
+    flow: &MeanFlow,
+    f: &VolField<f64>,
+) {
+    if let Some(a) = flow.solution.equation_relaxation(&f.name, flow.final_iter) {
+        m.relax(mesh, &f.internal, a);
+    }
+}
+
+/// Solves `m` for `f` with its solver controls (kept in `cache`), logs the solver lines, then
+/// bounds `f` at `min` as v1912's `bound()` does, logging its line.
+pub(super) fn solve_bounded(
+    m: &mut FvMatrix<f64>,
+    mesh: &FvMesh,
+    f: &mut VolField<f64>,
+    min: f64,
+    cache: &mut Vec<(String, SolverControls)>,
+    flow: &MeanFlow,
+    log: &mut dyn FnMut(&str),
+) -> FoamResult<()> {
+    let ctl = solver_controls(cache, flow, &f.name)?;
+    for p in m.solve(mesh, f, &ctl)? {
+        log(&p.to_string());
+    }
+    if let Some(l) = bound(mesh, f, min) {
+        log(&l);
+    }
+    Ok(())
 }
 
 /// The solver controls of `name` (`<name>Final` in the final iteration), kept in `cache`.

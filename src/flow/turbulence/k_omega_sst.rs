@@ -35,7 +35,9 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::k_epsilon::{double_dot_dev_two_symm, read_field, solver_controls, transport};
+use super::k_epsilon::{
+    double_dot_dev_two_symm, read_field, relax_equation, solve_bounded, transport,
+};
 use super::settings::RasSettings;
 use super::wall_distance::{WallDistance, mesh_wave};
 use super::wall_functions::{self, OmegaPatch, Role};
@@ -556,21 +558,18 @@ impl KOmegaSst {
                 .collect();
             fvm::add_su_sp(&mut m, mesh, &susp, om);
         }
-        if let Some(a) = flow
-            .solution
-            .equation_relaxation(&self.omega.name, flow.final_iter)
-        {
-            m.relax(mesh, &self.omega.internal, a);
-        }
+        relax_equation(&mut m, mesh, flow, &self.omega);
         let values: Vec<f64> = wall.cells.iter().map(|&i| self.omega.internal[i]).collect();
         m.set_values(mesh, &wall.cells, &values, &mut self.omega.internal);
-        let ctl = solver_controls(&mut self.solvers, flow, &self.omega.name)?;
-        for p in m.solve(mesh, &mut self.omega, &ctl)? {
-            log(&p.to_string());
-        }
-        if let Some(l) = bound(mesh, &mut self.omega, self.omega_min) {
-            log(&l);
-        }
+        solve_bounded(
+            &mut m,
+            mesh,
+            &mut self.omega,
+            self.omega_min,
+            &mut self.solvers,
+            flow,
+            log,
+        )?;
 
         // The k equation.
         wall_functions::update_inlets(
@@ -609,19 +608,16 @@ impl KOmegaSst {
         fvm::add_su_sp(&mut m, mesh, &susp, k);
         let sp: Vec<f64> = (0..n).map(|i| a(i) * c.beta_star * om[i]).collect();
         fvm::add_sp(&mut m, mesh, &sp);
-        if let Some(a) = flow
-            .solution
-            .equation_relaxation(&self.k.name, flow.final_iter)
-        {
-            m.relax(mesh, &self.k.internal, a);
-        }
-        let ctl = solver_controls(&mut self.solvers, flow, &self.k.name)?;
-        for p in m.solve(mesh, &mut self.k, &ctl)? {
-            log(&p.to_string());
-        }
-        if let Some(l) = bound(mesh, &mut self.k, self.k_min) {
-            log(&l);
-        }
+        relax_equation(&mut m, mesh, flow, &self.k);
+        solve_bounded(
+            &mut m,
+            mesh,
+            &mut self.k,
+            self.k_min,
+            &mut self.solvers,
+            flow,
+            log,
+        )?;
         self.correct_nut(mesh, nu, flow.u, &s2);
         Ok(())
     }

@@ -34,7 +34,7 @@ use std::path::Path;
 use nalgebra::{Matrix3, Vector3};
 
 use super::k_epsilon::{
-    double_dot_dev_two_symm, read_field, solver_controls, transport, weight_by_alpha,
+    double_dot_dev_two_symm, read_field, relax_equation, solve_bounded, transport, weight_by_alpha,
 };
 use super::settings::{Delta, LesModel, LesSettings};
 use super::wall_functions::Role;
@@ -352,19 +352,16 @@ impl Les {
             .map(|c| self.ce * a(c) * k[c].sqrt() / self.delta.internal[c])
             .collect();
         fvm::add_sp(&mut m, mesh, &sp);
-        if let Some(a) = flow
-            .solution
-            .equation_relaxation(&q.k.name, flow.final_iter)
-        {
-            m.relax(mesh, &q.k.internal, a);
-        }
-        let ctl = solver_controls(&mut self.solvers, flow, &q.k.name)?;
-        for p in m.solve(mesh, &mut q.k, &ctl)? {
-            log(&p.to_string());
-        }
-        if let Some(l) = bound(mesh, &mut q.k, q.k_min) {
-            log(&l);
-        }
+        relax_equation(&mut m, mesh, flow, &q.k);
+        solve_bounded(
+            &mut m,
+            mesh,
+            &mut q.k,
+            q.k_min,
+            &mut self.solvers,
+            flow,
+            log,
+        )?;
         q.old_old = k_old;
         Ok(())
     }
