@@ -23,26 +23,11 @@ impl Integrate for V1912 {
         stats: &mut TrackStats,
     ) -> bool {
         let a = m.accel(s.rho);
-        let mut taken = 0usize;
-        while s.bary.step_fraction < 1.0 {
-            let Some(w0) = m.budget.begin_sub_step(&mut taken, stats) else {
-                return true;
-            };
-            let h = m.v1912_substep(s, dt, stats);
-            if h > ROOTVSMALL {
-                // Euler with no coupled force: dtEff = dt, U += a dt; then v1912's calc projects
-                // the new velocity on the solution directions.
-                s.u = m.constrain_direction(s.u + a * h);
-            }
-            s.age += h;
-            if !m.hit_face(s, fates) {
-                return false;
-            }
-            if m.budget.end_sub_step(w0, stats) {
-                return true;
-            }
-        }
-        true
+        // Euler with no coupled force: dtEff = dt, U += a dt; then v1912's calc projects the new
+        // velocity on the solution directions.
+        sub_steps(m, s, dt, fates, stats, |s, h| {
+            s.u = m.constrain_direction(s.u + a * h)
+        })
     }
 
     /// v1912's `KinematicParcel::move` with the forces (see [`Motion::move_all_forced`]).
@@ -56,25 +41,8 @@ impl Integrate for V1912 {
         stats: &mut TrackStats,
         sink: &mut dyn Sink,
     ) -> bool {
-        let mut taken = 0usize;
-        while s.bary.step_fraction < 1.0 {
-            let Some(w0) = m.budget.begin_sub_step(&mut taken, stats) else {
-                return true;
-            };
-            let h = m.v1912_substep(s, dt, stats);
-            if h > ROOTVSMALL {
-                // Carrier values at the new position, in the tet reached, before any face change.
-                m.calc_v1912(pf, s, h, sink);
-            }
-            s.age += h;
-            if !m.hit_face(s, fates) {
-                return false;
-            }
-            if m.budget.end_sub_step(w0, stats) {
-                return true;
-            }
-        }
-        true
+        // Carrier values at the new position, in the tet reached, before any face change.
+        sub_steps(m, s, dt, fates, stats, |s, h| m.calc_v1912(pf, s, h, sink))
     }
 }
 
@@ -123,4 +91,36 @@ impl Motion<'_, '_> {
             sink.add(s.bary.cell, du_trans * s.n_particle, s.n_particle * spu);
         }
     }
+}
+
+/// v1912's sub-step loop of `KinematicParcel::move`: until the step fraction reaches 1, a
+/// sub-step limited by maxCo, `update(s, h)` of the parcel over it (skipped below ROOTVSMALL),
+/// the age, the face hit. False if the parcel left the domain; true also when the tracking budget
+/// ends the move.
+fn sub_steps(
+    m: &Motion,
+    s: &mut MoveState,
+    dt: f64,
+    fates: &mut Fates,
+    stats: &mut TrackStats,
+    mut update: impl FnMut(&mut MoveState, f64),
+) -> bool {
+    let mut taken = 0usize;
+    while s.bary.step_fraction < 1.0 {
+        let Some(w0) = m.budget.begin_sub_step(&mut taken, stats) else {
+            return true;
+        };
+        let h = m.v1912_substep(s, dt, stats);
+        if h > ROOTVSMALL {
+            update(s, h);
+        }
+        s.age += h;
+        if !m.hit_face(s, fates) {
+            return false;
+        }
+        if m.budget.end_sub_step(w0, stats) {
+            return true;
+        }
+    }
+    true
 }
