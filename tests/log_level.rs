@@ -5,24 +5,6 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-/// The gravity box (a cloud falling in still air), meshed, cut to 10 steps.
-fn gravity_box(name: &str) -> PathBuf {
-    let case = common::scratch(name);
-    common::copy_tree(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/gravity-box"),
-        &case,
-    );
-    let cd = case.join("system/controlDict");
-    let text = std::fs::read_to_string(&cd).unwrap();
-    std::fs::write(
-        &cd,
-        text.replace("endTime         0.1;", "endTime         0.01;"),
-    )
-    .unwrap();
-    common::coarsefoam_ok(&["mesh"], &case);
-    case
-}
-
 /// Every file of the time directory `t` of `case`, with its bytes, sorted by path.
 fn time_dir(case: &Path, t: &str) -> Vec<(PathBuf, Vec<u8>)> {
     let mut out = Vec::new();
@@ -46,8 +28,8 @@ fn time_dir(case: &Path, t: &str) -> Vec<(PathBuf, Vec<u8>)> {
 
 #[test]
 fn brief_drops_the_cloud_summary_and_changes_no_result() {
-    let full = gravity_box("log-full");
-    let brief = gravity_box("log-brief");
+    let full = common::gravity_box("log-full", "0.01");
+    let brief = common::gravity_box("log-brief", "0.01");
     let log_full = common::coarsefoam_ok(&["run"], &full);
     let log_brief = common::coarsefoam_ok(&["run", "--log-level", "brief"], &brief);
     let count = |log: &str, s: &str| log.lines().filter(|l| l.contains(s)).count();
@@ -71,6 +53,9 @@ fn brief_drops_the_cloud_summary_and_changes_no_result() {
     assert!(!a.is_empty());
     assert_eq!(a, b, "the log level changed a result");
 
-    let quiet = common::coarsefoam_ok(&["run", "--log-level", "quiet"], &gravity_box("log-quiet"));
+    let quiet = common::coarsefoam_ok(
+        &["run", "--log-level", "quiet"],
+        &common::gravity_box("log-quiet", "0.01"),
+    );
     assert!(quiet.trim().is_empty(), "{quiet}");
 }

@@ -3,31 +3,12 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
-
-/// The gravity box (a cloud falling in still air), meshed, cut to 20 steps.
-fn gravity_box(name: &str) -> PathBuf {
-    let case = common::scratch(name);
-    common::copy_tree(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/gravity-box"),
-        &case,
-    );
-    let cd = case.join("system/controlDict");
-    let text = std::fs::read_to_string(&cd).unwrap();
-    std::fs::write(
-        &cd,
-        text.replace("endTime         0.1;", "endTime         0.02;"),
-    )
-    .unwrap();
-    common::coarsefoam_ok(&["mesh"], &case);
-    case
-}
 
 #[test]
 fn the_bar_is_drawn_on_a_terminal_and_not_in_a_pipe() {
     let bin = env!("CARGO_BIN_EXE_coarsefoam");
-    let case = gravity_box("progress-pipe");
+    let case = common::gravity_box("progress-pipe", "0.02");
     let out = Command::new(bin)
         .args(["run", "--quiet"])
         .arg(&case)
@@ -42,7 +23,7 @@ fn the_bar_is_drawn_on_a_terminal_and_not_in_a_pipe() {
     );
     assert!(case.join("0.02").is_dir());
 
-    let case = gravity_box("progress-tty");
+    let case = common::gravity_box("progress-tty", "0.02");
     let typescript = case.join("typescript");
     let out = Command::new("script")
         .args(["-q", "-e", "-c"])

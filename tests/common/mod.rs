@@ -151,3 +151,29 @@ pub fn tutorial_case(rel: &str, dir: &Path, seds: &[(&str, &str)]) {
     script.push_str("blockMesh > log.blockMesh 2>&1");
     foam_run_ok(dir, &script);
 }
+
+/// The project's gravity box (a cloud falling in still air) copied into a fresh scratch directory
+/// `name`, its endTime set to `end_time` (its own is 0.1 s, steps of 1 ms), meshed.
+pub fn gravity_box(name: &str, end_time: &str) -> PathBuf {
+    let case = scratch(name);
+    copy_tree(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("foam-cases/gravity-box"),
+        &case,
+    );
+    let cd = case.join("system/controlDict");
+    let text = std::fs::read_to_string(&cd).expect("controlDict");
+    assert!(
+        text.contains("endTime         0.1;"),
+        "gravity-box's endTime changed"
+    );
+    std::fs::write(
+        &cd,
+        text.replace(
+            "endTime         0.1;",
+            &format!("endTime         {end_time};"),
+        ),
+    )
+    .expect("write controlDict");
+    coarsefoam_ok(&["mesh"], &case);
+    case
+}
