@@ -116,6 +116,28 @@ enum Command {
         #[arg(long)]
         tol: Option<f64>,
     },
+    /// The riser report of a run: in-situ and delivered concentration, solids velocity and slip per
+    /// size class, pressure gradient, wall shear and the mixture momentum balance (Markdown on
+    /// standard output; `--csv` writes one row per time and class for plotting).
+    RiserReport {
+        /// The case directory.
+        case: PathBuf,
+        /// The first time included (s): the time means start there.
+        #[arg(long, default_value_t = 0.0)]
+        from: f64,
+        /// Size-class edges (mm), comma-separated, increasing.
+        #[arg(long, default_value = "1,3,8,13,18,24,30", value_delimiter = ',')]
+        classes: Vec<f64>,
+        /// Axial sections of the concentration profile.
+        #[arg(long, default_value_t = 10)]
+        sections: usize,
+        /// The cloud's name.
+        #[arg(long, default_value = "kinematicCloud")]
+        cloud: String,
+        /// Also write the per-time, per-class figures to this CSV file.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+    },
     /// Export the mesh and the cell fields of every time directory to VTK (`VTK/*.vtu`, `.vtp`, `.pvd`).
     Vtk {
         /// The case directory.
@@ -427,6 +449,29 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 if let Some(pb) = &pb {
                     println!("# bed height (b): {}", h(pb));
                 }
+            }
+        }
+        Command::RiserReport {
+            case,
+            from,
+            classes,
+            sections,
+            cloud,
+            csv,
+        } => {
+            let opts = coarsefoam::post::riser::RiserOptions {
+                from,
+                edges: classes.iter().map(|d| d * 1e-3).collect(),
+                cloud,
+                sections,
+            };
+            let report = coarsefoam::post::riser::riser_report(&case, &opts)?;
+            print!("{}", report.markdown());
+            if let Some(path) = csv {
+                std::fs::write(&path, report.csv()).map_err(|e| {
+                    coarsefoam::foam::FoamError::file(&path, format!("cannot write: {e}"))
+                })?;
+                println!("\nWrote {}", path.display());
             }
         }
         Command::Vtk {

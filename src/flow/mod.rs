@@ -510,13 +510,6 @@ impl Flow {
             source_buf: Vec::new(),
             options: {
                 let mut o = crate::fv::options::FvOptions::read(case)?;
-                if form == Form::Dpm && !o.mean_velocity.is_empty() {
-                    // Its velocity correction after each U update is in the pimpleFoam loop only.
-                    return Err(FoamError::msg(
-                        "fvOptions: meanVelocityForce is supported for pimpleFoam cases only, \
-                         not for a DPMFoam/MPPICFoam carrier",
-                    ));
-                }
                 o.read_state(start_dir)?;
                 o
             },
@@ -1235,6 +1228,10 @@ impl Flow {
         // applies them as pimpleFoam does) and the explicit per-cell source.
         self.options
             .subtract_from(mesh, &self.u.name, self.time, &self.u.internal, &mut m);
+        // meanVelocityForce (v1912's DPMFoam has no fvOptions): a uniform force per unit volume of
+        // the mixture, as the pressure gradient acts in UcEqn (coarsefoam's extension; DESIGN.md).
+        self.options
+            .add_mean_velocity_force(mesh, &self.u.name, &mut m);
         if let Some(s) = &self.momentum_source {
             m.add_explicit_rhs(mesh, s);
         }
@@ -1270,6 +1267,7 @@ impl Flow {
         }
         let p_relax = self.solution.field_relaxation(&self.p.name, final_outer);
         let p_prev = p_relax.map(|_| self.p.clone());
+        self.options.constrain(mesh, &self.u.name, &u_eqn);
         let a = u_eqn.a(mesh);
         let r_au: Vec<f64> = a.iter().map(|a| 1.0 / a).collect();
         let mut r_au_f = SurfaceField::zeros(mesh, "Dp", self.p.dims.clone(), false);
@@ -1342,6 +1340,7 @@ impl Flow {
             let perfs = u_eqn.solve(mesh, &mut self.u, ctl);
             std::mem::swap(&mut u_eqn.source, &mut self.source_buf);
             log_perfs(&perfs?, log);
+            self.correct_options(mesh, log);
         }
         let n_corr = self.controls.n_corr;
         let n_non_orth = self.controls.n_non_orth;
@@ -1443,6 +1442,7 @@ impl Flow {
                     }
                     self.u.update_fluxes(mesh, &self.phi);
                     self.u.correct_boundary_conditions(mesh);
+                    self.correct_options(mesh, log);
                 }
             }
             self.continuity_errors_dpm(mesh, dt, &alpha_f, log);

@@ -4,10 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::cloud::motion::track::{Bary, Tracker};
+use crate::cloud::motion::track::Tracker;
 use crate::cloud::parcels::Parcels;
 use crate::foam::{FoamError, FoamResult};
-use crate::mesh::PolyMesh;
 
 use super::WriteOptions;
 use super::xml::{self, Array, Piece, Topology};
@@ -30,50 +29,10 @@ pub fn cloud_names(time_dir: &Path) -> FoamResult<Vec<String>> {
     Ok(names)
 }
 
-/// The position of each parcel (m), after checking that its cell, tet face and tet point name a
-/// tet of `mesh` (a file may say anything).
-fn positions(mesh: &PolyMesh, tracker: &Tracker, p: &Parcels, file: &Path) -> FoamResult<Vec<f64>> {
-    let mut out = Vec::with_capacity(3 * p.coords.len());
-    for i in 0..p.coords.len() {
-        let (cell, face, pt) = (p.cell[i], p.tet_face[i], p.tet_pt[i]);
-        let bad = |what: String| FoamError::file(file, format!("parcel {i}: {what}"));
-        if cell >= mesh.n_cells() {
-            return Err(bad(format!(
-                "cell {cell} is not a cell of the mesh ({} cells)",
-                mesh.n_cells()
-            )));
-        }
-        if face >= mesh.faces.len() {
-            return Err(bad(format!(
-                "tet face {face} is not a face of the mesh ({} faces)",
-                mesh.faces.len()
-            )));
-        }
-        let n = mesh.faces.get(face).len();
-        if pt == 0 || pt + 1 >= n {
-            return Err(bad(format!(
-                "tet point {pt} is not 1..{} of face {face}'s {n} points",
-                n.saturating_sub(2)
-            )));
-        }
-        let x = tracker.position(&Bary {
-            coords: p.coords[i],
-            cell,
-            tet_face: face,
-            tet_pt: pt,
-            face: None,
-            step_fraction: 0.0,
-        });
-        out.extend_from_slice(&[x.x, x.y, x.z]);
-    }
-    Ok(out)
-}
-
 /// Writes cloud `name` of `time_dir` as a `.vtp` file of vertices at `path`; a time without the
 /// cloud's files gives an empty data set. Returns the number of parcels written.
 pub fn write_cloud(
     path: &Path,
-    mesh: &PolyMesh,
     tracker: &Tracker,
     time_dir: &Path,
     name: &str,
@@ -86,7 +45,11 @@ pub fn write_cloud(
     let points = Array::f64s(
         "Points",
         3,
-        &positions(mesh, tracker, &p, &coords_file)?,
+        &tracker
+            .parcel_positions(&p, &coords_file)?
+            .iter()
+            .flat_map(|x| [x.x, x.y, x.z])
+            .collect::<Vec<f64>>(),
         level,
     )?;
     let ids: Vec<u64> = (0..n as u64).collect();

@@ -196,7 +196,7 @@ impl Prepared<'_> {
             for (k, cloud) in self.clouds.iter().enumerate() {
                 let rel = format!("{base}/lagrangian/{cloud}.vtp");
                 let path = self.out_dir.join(&rel);
-                write_cloud(&path, self.mesh, tracker, &dir, cloud, &self.write)?;
+                write_cloud(&path, tracker, &dir, cloud, &self.write)?;
                 out.internal.push(PvdEntry {
                     time: t,
                     part: k + 1,

@@ -428,6 +428,50 @@ impl<'m> Tracker<'m> {
         let _ = (b, stage);
     }
 
+    /// The position of each parcel of `p` (m), after checking that its cell, tet face and tet point
+    /// name a tet of the mesh (a file may say anything; `file` names it in the error).
+    pub fn parcel_positions(
+        &self,
+        p: &crate::cloud::parcels::Parcels,
+        file: &std::path::Path,
+    ) -> crate::foam::FoamResult<Vec<Vector3<f64>>> {
+        let mesh = self.mesh();
+        let mut out = Vec::with_capacity(p.coords.len());
+        for i in 0..p.coords.len() {
+            let (cell, face, pt) = (p.cell[i], p.tet_face[i], p.tet_pt[i]);
+            let bad =
+                |what: String| crate::foam::FoamError::file(file, format!("parcel {i}: {what}"));
+            if cell >= mesh.n_cells() {
+                return Err(bad(format!(
+                    "cell {cell} is not a cell of the mesh ({} cells)",
+                    mesh.n_cells()
+                )));
+            }
+            if face >= mesh.faces.len() {
+                return Err(bad(format!(
+                    "tet face {face} is not a face of the mesh ({} faces)",
+                    mesh.faces.len()
+                )));
+            }
+            let n = mesh.faces.get(face).len();
+            if pt == 0 || pt + 1 >= n {
+                return Err(bad(format!(
+                    "tet point {pt} is not 1..{} of face {face}'s {n} points",
+                    n.saturating_sub(2)
+                )));
+            }
+            out.push(self.position(&Bary {
+                coords: p.coords[i],
+                cell,
+                tet_face: face,
+                tet_pt: pt,
+                face: None,
+                step_fraction: 0.0,
+            }));
+        }
+        Ok(out)
+    }
+
     /// Position of the parcel (m): `y0 A + y1 B + y2 C + y3 D` in v1912's order of operations.
     pub fn position(&self, b: &Bary) -> Vector3<f64> {
         let [a, p, c, d] = self.tet_vertices(b);

@@ -1,6 +1,8 @@
 //! Post-processing: layer-averaged profiles of a cell field along a coordinate axis (a settled bed's
 //! volume-fraction profile, the pressure along a column), and the figures the statistical comparisons
-//! with MPPICFoam use (L1 difference of two profiles, bed height).
+//! with MPPICFoam use (L1 difference of two profiles, bed height); riser.rs: the riser report.
+
+pub mod riser;
 
 use std::path::Path;
 
