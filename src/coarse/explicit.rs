@@ -103,7 +103,11 @@ pub(super) fn dtau_max(mesh: &FvMesh, k: &[f64], coupled: &[(u32, u32, f64)]) ->
 
 /// Each cell's neighbours (cell across, sum of k over the faces between them) in ascending order of the
 /// cell across: internal faces in both directions, cyclic faces from their own cell's side.
-fn neighbours(mesh: &FvMesh, k: &[f64], coupled: &[(u32, u32, f64)]) -> Vec<Vec<(u32, f64)>> {
+pub(super) fn neighbours(
+    mesh: &FvMesh,
+    k: &[f64],
+    coupled: &[(u32, u32, f64)],
+) -> Vec<Vec<(u32, f64)>> {
     let mut nb: Vec<Vec<(u32, f64)>> = vec![Vec::new(); mesh.n_cells];
     for (f, &kf) in k.iter().enumerate() {
         nb[mesh.owner[f] as usize].push((mesh.neighbour[f], kf));

@@ -8,6 +8,7 @@
 //! an unbounded uniform medium this convolves the PCM field with exp(-|x|^2/b^2) (normalised): b is set
 //! by the particle size, not by the cell size.
 
+mod chebyshev;
 mod classes;
 mod diffusion;
 mod explicit;
