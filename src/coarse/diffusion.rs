@@ -4,6 +4,9 @@
 //! * implicit: N backward-Euler steps (Sun & Xiao's and SediFoam's scheme, `diffusionSteps N`), each one
 //!   PCG (DIC) solve to a normalised residual of 1e-13; few steps give a kernel more peaked than the
 //!   Gaussian (reference/coarse-graining.md's table);
+//! * Chebyshev: exp(-T A) itself by its Chebyshev expansion ([`super::chebyshev`]), about 6 sqrt(M)
+//!   operator applications for the M explicit sub-steps it replaces; taken when M exceeds
+//!   [`EXPLICIT_MAX_SUBSTEPS`];
 //! * explicit: M forward-Euler sub-steps, each one face loop, with dtau small enough that every cell
 //!   keeps at least half of its own value (dtau <= V / (2 sum k)): a convex combination of neighbours,
 //!   so bounded and without odd-even oscillation. Many small steps approach the continuous Gaussian (the
@@ -20,6 +23,7 @@
 
 use nalgebra::Vector3;
 
+use super::chebyshev::Chebyshev;
 use super::explicit::{Explicit, coefficients, dtau_max};
 use crate::field::FvMesh;
 use crate::linalg::{
@@ -48,13 +52,14 @@ pub enum SmoothingError {
 /// Normalised residual each implicit pseudo-time step is solved to.
 const TOLERANCE: f64 = 1e-13;
 
-/// The most explicit sub-steps [`DiffusionSmoother::automatic`] accepts before it takes the implicit
-/// scheme: 3 (b/dx)^2 on a uniform mesh, so b up to about 40 cells. One sub-step costs one face loop;
-/// the implicit scheme with the steps of [`implicit_steps_for_peak`] at 5 % (40 steps) costs 40 PCG
-/// solves of 10-30 iterations of about 4 face loops each, about as much at b = 40 dx. Below that
-/// bound the automatic choice is the explicit scheme on every mesh, so refining the mesh never
-/// changes the kernel's shape by switching schemes.
-pub const EXPLICIT_MAX_SUBSTEPS: usize = 5000;
+/// The most explicit sub-steps [`DiffusionSmoother::automatic`] accepts before it takes the
+/// Chebyshev expansion of exp(-T A) ([`super::chebyshev`]): 3 (b/dx)^2 on a uniform mesh, so b up to
+/// about 13 cells. One sub-step costs one face loop, the expansion about 6 sqrt(M) of them for the
+/// M sub-steps it replaces (134 at 500), and the sub-steps' kernel approaches the expansion's at
+/// first order in their size (2.8 % of the peak at 16 sub-steps, 0.38 % at 507 in a test): the
+/// switch does not move the answer. Below it the explicit scheme keeps its local sub-steps (a few
+/// particles in a large mesh visit only the cells their kernels reach).
+pub const EXPLICIT_MAX_SUBSTEPS: usize = 500;
 
 /// The kernel peak's excess over the Gaussian's that [`DiffusionSmoother::automatic`] accepts when it
 /// takes the implicit scheme.
@@ -100,6 +105,8 @@ enum Scheme {
         substeps: usize,
         integration: Box<Explicit>,
     },
+    /// The Chebyshev expansion of exp(-T A).
+    Chebyshev(Box<Chebyshev>),
 }
 
 /// Diffusion smoothing of cell fields on one mesh.
@@ -208,9 +215,19 @@ impl DiffusionSmoother {
         }
     }
 
+    /// The smoother of bandwidth `bandwidth` (m, > 0) on `mesh` by the Chebyshev expansion of
+    /// exp(-T A).
+    pub fn new_chebyshev(mesh: &FvMesh, bandwidth: f64) -> Result<Self, SmoothingError> {
+        check_bandwidth(bandwidth)?;
+        Ok(DiffusionSmoother {
+            bandwidth,
+            n_cells: mesh.n_cells,
+            scheme: Scheme::Chebyshev(Box::new(Chebyshev::new(mesh))),
+        })
+    }
+
     /// `steps` implicit steps if given; otherwise explicit if it needs at most
-    /// [`EXPLICIT_MAX_SUBSTEPS`] sub-steps, else the implicit steps whose kernel peak is within
-    /// [`IMPLICIT_PEAK_TOLERANCE`] of the Gaussian's.
+    /// [`EXPLICIT_MAX_SUBSTEPS`] sub-steps, else the Chebyshev expansion.
     pub fn automatic(
         mesh: &FvMesh,
         bandwidth: f64,
@@ -222,11 +239,7 @@ impl DiffusionSmoother {
             None if Self::explicit_substeps(mesh, bandwidth) <= EXPLICIT_MAX_SUBSTEPS => {
                 Self::new_explicit(mesh, bandwidth)
             }
-            None => Self::new(
-                mesh,
-                bandwidth,
-                implicit_steps_for_peak(IMPLICIT_PEAK_TOLERANCE),
-            ),
+            None => Self::new_chebyshev(mesh, bandwidth),
         }
     }
 
@@ -251,6 +264,7 @@ impl DiffusionSmoother {
             Scheme::Explicit { substeps, .. } => {
                 format!("{substeps} explicit pseudo-time sub-steps")
             }
+            Scheme::Chebyshev(c) => chebyshev_description(c, self.pseudo_time()),
         }
     }
 
@@ -292,6 +306,7 @@ impl DiffusionSmoother {
             Scheme::Explicit { integration, .. } => {
                 integration.advance(phi, self.bandwidth * self.bandwidth / 4.0);
             }
+            Scheme::Chebyshev(c) => c.advance(phi, self.bandwidth * self.bandwidth / 4.0),
         }
         Ok(())
     }
@@ -336,6 +351,15 @@ impl DiffusionSmoother {
         }
         Ok(())
     }
+}
+
+/// The log's description of the Chebyshev expansion over pseudo time `t` (m^2).
+pub(super) fn chebyshev_description(c: &Chebyshev, t: f64) -> String {
+    format!(
+        "exp(-T A) by {} Chebyshev terms (for {} explicit sub-steps)",
+        c.applications(t),
+        (t * c.lambda()).ceil()
+    )
 }
 
 #[cfg(test)]
@@ -539,7 +563,7 @@ mod tests {
     }
 
     #[test]
-    fn automatic_takes_explicit_when_cheap_and_implicit_when_steps_are_given() {
+    fn automatic_takes_explicit_when_cheap_chebyshev_when_not_and_implicit_when_steps_are_given() {
         let mesh = fv([10, 10, 10], [0.1; 3]);
         let s = DiffusionSmoother::automatic(&mesh, 0.042, None).unwrap();
         assert_eq!(s.describe(), "53 explicit pseudo-time sub-steps");
@@ -549,9 +573,53 @@ mod tests {
         // 42 % above the Gaussian's).
         let s = DiffusionSmoother::automatic(&mesh, 0.1, None).unwrap();
         assert_eq!(s.describe(), "301 explicit pseudo-time sub-steps");
-        // b = 41 dx needs 5043: implicit, with the steps that keep the peak within 5 %.
+        // b = 41 dx needs 5043 (5044 in the expansion's rounding): the Chebyshev expansion of
+        // exp(-T A) instead, 444 terms (6.3 sqrt(M)).
         let s = DiffusionSmoother::automatic(&mesh, 0.41, None).unwrap();
-        assert_eq!(s.describe(), "40 implicit pseudo-time steps");
+        assert_eq!(
+            s.describe(),
+            "exp(-T A) by 444 Chebyshev terms (for 5044 explicit sub-steps)"
+        );
+        // b = 13 dx: 507 sub-steps, just over the bound.
+        let s = DiffusionSmoother::automatic(&mesh, 0.13, None).unwrap();
+        assert!(s.describe().contains("Chebyshev terms"), "{}", s.describe());
+    }
+
+    #[test]
+    fn at_the_switch_explicit_and_chebyshev_agree() {
+        // b = 13 dx, just over EXPLICIT_MAX_SUBSTEPS: the explicit sub-steps' kernel and the
+        // expansion's differ by their first-order error, a fraction of a per cent of the peak, so
+        // the automatic choice does not move the answer where it switches.
+        let n = 31;
+        let dx = 0.004;
+        let mesh = fv([n; 3], [n as f64 * dx; 3]);
+        let centre = n / 2 + n * (n / 2 + n * (n / 2));
+        let b = 13.0 * dx;
+        let mut e = vec![0.0; mesh.n_cells];
+        e[centre] = 1.0;
+        let mut c = e.clone();
+        DiffusionSmoother::new_explicit(&mesh, b)
+            .unwrap()
+            .whole_mesh_only()
+            .smooth(&mut e)
+            .unwrap();
+        DiffusionSmoother::new_chebyshev(&mesh, b)
+            .unwrap()
+            .smooth(&mut c)
+            .unwrap();
+        let peak = c.iter().cloned().fold(0.0, f64::max);
+        let diff = e
+            .iter()
+            .zip(&c)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        // Measured 0.38 % of the peak.
+        assert!(diff < 5e-3 * peak, "{diff} of {peak}");
+        let (te, tc): (f64, f64) = (e.iter().sum(), c.iter().sum());
+        assert!(
+            (te - 1.0).abs() < 1e-13 && (tc - 1.0).abs() < 1e-13,
+            "{te} {tc}"
+        );
     }
 
     #[test]

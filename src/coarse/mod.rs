@@ -4,7 +4,8 @@
 //! `reference/coarse-graining.md`).
 //!
 //! [`DiffusionSmoother`] solves d(phi)/d(tau) = laplacian(phi) from tau = 0 (the PCM field) to
-//! tau = T = b^2/4, b the kernel bandwidth (m), in N backward-Euler steps with zero-flux boundaries. In
+//! tau = T = b^2/4, b the kernel bandwidth (m), with zero-flux boundaries: by explicit sub-steps,
+//! by the Chebyshev expansion of the exact solution (chebyshev.rs) or by N backward-Euler steps. In
 //! an unbounded uniform medium this convolves the PCM field with exp(-|x|^2/b^2) (normalised): b is set
 //! by the particle size, not by the cell size.
 
@@ -44,7 +45,7 @@ pub enum Method {
 /// | `method` | automatic | `none` or `diffusion`; without it, smoothing runs when d_max >= the smallest cell size |
 /// | `bandWidthDiameters` | 3 | each particle's kernel bandwidth b(d) = this x d (> 0); particles with b(d) below the smallest cell stay PCM unless `method diffusion` |
 /// | `diffusionBandWidth` | none | one bandwidth b (m) for every particle size instead (not with `bandWidthDiameters`): the smoothed field is the PCM field convolved with exp(-r^2/b^2) |
-/// | `diffusionSteps` | automatic | N backward-Euler pseudo-time steps to T = b^2/4 (SediFoam's scheme); without it, explicit sub-steps up to b = 40 dx (see [`DiffusionSmoother::automatic`]), else the implicit steps whose kernel peak is within 5 % of the Gaussian's (40) |
+/// | `diffusionSteps` | automatic | N backward-Euler pseudo-time steps to T = b^2/4 (SediFoam's scheme); without it, explicit sub-steps up to 500 of them (b about 13 dx, see [`DiffusionSmoother::automatic`]), else exp(-T A) by its Chebyshev expansion (the limit of the explicit sub-steps) |
 /// | `smoothSources` | true | smooth the cloud's momentum source (UTrans, UCoeff per unit volume) too |
 /// | `classSmoothing` | onePass | `onePass`: every size class in one explicit pass (semigroup); `eachClass`: each class on its own (the cost one pass saves; for comparisons) |
 ///

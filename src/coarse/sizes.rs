@@ -7,8 +7,11 @@
 //! are of one size (a monodisperse cloud is smoothed exactly as one [`super::DiffusionSmoother`]
 //! would), else the root of their volume-weighted mean b^2 (the class's second moment is then
 //! exact). With the explicit scheme every class is smoothed in one pass (semigroup, see
-//! `classes.rs`), or each on its own (`classSmoothing eachClass`, for comparisons); with the implicit
-//! scheme each class is solved on its own (its matrix is rebuilt when the class's bandwidth changes).
+//! `classes.rs`), or each on its own (`classSmoothing eachClass`, for comparisons); with the
+//! Chebyshev expansion (large kernels on fine cells, `chebyshev.rs`) every class is one term of one
+//! Clenshaw recurrence, at the cost of the largest class; with the implicit scheme
+//! (`diffusionSteps N`) each class is solved on its own (its matrix is rebuilt when the class's
+//! bandwidth changes).
 //! Particles whose kernel would be narrower than the smallest cell, b(d) < dx_min, stay PCM: their
 //! class has bandwidth 0 and is added unsmoothed (unless `method diffusion` or a fixed bandwidth asks
 //! for every particle to be smoothed).
@@ -17,10 +20,10 @@ use std::f64::consts::PI;
 
 use nalgebra::Vector3;
 
+use super::chebyshev::Chebyshev;
 use super::classes::{ClassFields, ClassSmoother, PCM_BIN, bin_of};
 use super::diffusion::{
-    DiffusionSmoother, EXPLICIT_MAX_SUBSTEPS, IMPLICIT_PEAK_TOLERANCE, SmoothingError,
-    implicit_steps_for_peak,
+    DiffusionSmoother, EXPLICIT_MAX_SUBSTEPS, SmoothingError, chebyshev_description,
 };
 use super::{ClassPass, CoarseGrainingSettings};
 use crate::field::FvMesh;
@@ -68,6 +71,11 @@ enum Engine {
     /// Forward-Euler sub-steps: every class in one pass, or each on its own.
     Explicit {
         smoother: Box<ClassSmoother>,
+        pass: ClassPass,
+    },
+    /// The Chebyshev expansion of exp(-T A): every class in one Clenshaw pass, or each on its own.
+    Chebyshev {
+        integration: Box<Chebyshev>,
         pass: ClassPass,
     },
     /// `steps` backward-Euler steps per class, each class with its own matrix.
@@ -139,7 +147,10 @@ impl SizeSmoother {
                     pass: settings.class_pass,
                 }
             }
-            None => Self::implicit(mesh, implicit_steps_for_peak(IMPLICIT_PEAK_TOLERANCE)),
+            None => Engine::Chebyshev {
+                integration: Box::new(Chebyshev::new(mesh)),
+                pass: settings.class_pass,
+            },
         };
         Ok(SizeSmoother {
             rule,
@@ -176,13 +187,16 @@ impl SizeSmoother {
     }
 
     /// What the smoother does for the largest bandwidth, for the log: "53 explicit pseudo-time
-    /// sub-steps" or "40 implicit pseudo-time steps".
+    /// sub-steps", "exp(-T A) by 285 Chebyshev terms ..." or "6 implicit pseudo-time steps".
     pub fn describe(&self) -> String {
         match &self.engine {
             Engine::Explicit { smoother, .. } => format!(
                 "{} explicit pseudo-time sub-steps",
                 smoother.substeps_for(self.b_max)
             ),
+            Engine::Chebyshev { integration, .. } => {
+                chebyshev_description(integration, self.b_max * self.b_max / 4.0)
+            }
             Engine::Implicit { steps, .. } => format!("{steps} implicit pseudo-time steps"),
         }
     }
@@ -254,6 +268,14 @@ impl SizeSmoother {
                 ..
             } => "every class in one pass",
             Engine::Explicit {
+                pass: ClassPass::EachClass,
+                ..
+            } => "each class on its own (classSmoothing eachClass)",
+            Engine::Chebyshev {
+                pass: ClassPass::OnePass,
+                ..
+            } => "every class in one Chebyshev pass",
+            Engine::Chebyshev {
                 pass: ClassPass::EachClass,
                 ..
             } => "each class on its own (classSmoothing eachClass)",
@@ -467,6 +489,29 @@ impl SizeSmoother {
                 ClassPass::OnePass => smoother.smooth_into(classes, k, out),
                 ClassPass::EachClass => smoother.smooth_each_into(classes, k, out),
             },
+            Engine::Chebyshev { integration, pass } => {
+                let coeffs: Vec<Vec<f64>> = (0..classes.len())
+                    .map(|i| integration.coefficients(classes.pseudo_time(i)))
+                    .collect();
+                let terms: Vec<(&[f64], &[f64])> = coeffs
+                    .iter()
+                    .enumerate()
+                    .map(|(i, c)| (c.as_slice(), classes.field(i, k)))
+                    .collect();
+                match pass {
+                    ClassPass::OnePass => integration.clenshaw(&terms, out),
+                    ClassPass::EachClass => {
+                        let mut one = vec![0.0; out.len()];
+                        out.fill(0.0);
+                        for t in &terms {
+                            integration.clenshaw(std::slice::from_ref(t), &mut one);
+                            for (o, x) in out.iter_mut().zip(&one) {
+                                *o += x;
+                            }
+                        }
+                    }
+                }
+            }
             Engine::Implicit {
                 steps,
                 mesh,
@@ -639,6 +684,59 @@ mod tests {
         assert!(diff < 1e-2 * max, "{diff} of {max}");
         let (a, b): (f64, f64) = (one.iter().sum(), each.iter().sum());
         assert!((a / b - 1.0).abs() < 1e-13);
+    }
+
+    #[test]
+    fn large_kernels_on_fine_cells_take_the_chebyshev_pass() {
+        // 4 mm cells, beads up to 20 mm (b = 60 mm: 3 (b/dx)^2 = 675 explicit sub-steps, over
+        // EXPLICIT_MAX_SUBSTEPS): one Clenshaw pass equals each class alone to round-off, keeps the
+        // total, and equals the explicit sub-steps' result to their first-order error.
+        let mesh = fv([24, 24, 24], [0.096; 3]);
+        let p: Vec<(usize, f64, f64)> = [0.004, 0.010, 0.020]
+            .iter()
+            .enumerate()
+            .map(|(k, &d)| (24 * 24 * 12 + 24 * 12 + 6 + 5 * k, d, 1.0))
+            .collect();
+        let mut out = Vec::new();
+        for pass in [ClassPass::OnePass, ClassPass::EachClass] {
+            let st = CoarseGrainingSettings {
+                class_pass: pass,
+                ..settings(None)
+            };
+            let mut s = SizeSmoother::new(&mesh, &st, 0.020, 0.004, false).unwrap();
+            assert!(s.describe().contains("Chebyshev terms"), "{}", s.describe());
+            let mut theta = vec![0.0; mesh.n_cells];
+            s.theta(p.iter().copied(), &mesh.v, &mut theta).unwrap();
+            out.push(theta);
+        }
+        let max = out[0].iter().cloned().fold(0.0, f64::max);
+        let diff = out[0]
+            .iter()
+            .zip(&out[1])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(diff < 1e-13 * max, "{diff} of {max}");
+        let want: f64 = p.iter().map(|&(_, d, n)| n * PI / 6.0 * d * d * d).sum();
+        let got: f64 = out[0].iter().zip(&mesh.v).map(|(t, v)| t * v).sum();
+        assert!((got / want - 1.0).abs() < 1e-13, "{got} vs {want}");
+        let mut explicit = vec![0.0; mesh.n_cells];
+        let mut cs = ClassSmoother::new(&mesh);
+        let mut classes = ClassFields::new(mesh.n_cells, 1);
+        for &(c, d, n) in &p {
+            let bin = bin_of(3.0 * d);
+            let i = classes.index(bin, 3.0 * d);
+            classes.field_mut(i, 0)[c] += n * PI / 6.0 * d * d * d / mesh.v[c];
+        }
+        cs.smooth_into(&classes, 0, &mut explicit);
+        let diff = out[0]
+            .iter()
+            .zip(&explicit)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        // Measured 2.9 % of the peak: the explicit pass's first-order error where it is largest,
+        // at the 4 mm class's peak (b = 12 mm, 27 sub-steps; chebyshev.rs's tests show the
+        // sub-steps converging to the expansion).
+        assert!(diff < 0.05 * max, "Chebyshev vs explicit {diff} of {max}");
     }
 
     #[test]
