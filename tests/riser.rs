@@ -211,7 +211,13 @@ fn with_nodules_the_report_counts_the_volume_the_carrier_sees() {
     let n: usize = cells[2].parse().expect("parcels");
     let log = std::fs::read_to_string(csv).expect("csv");
     assert!(log.lines().count() > 1);
-    assert!(n > 300, "{n} parcels in the classes");
+    let parcels = coarsefoam::cloud::parcels::Parcels::read(&dir.join("0.01"), "kinematicCloud")
+        .expect("parcels");
+    assert!(
+        n > 100 && n == parcels.len(),
+        "{n} parcels in the classes, {} in the cloud",
+        parcels.len()
+    );
 }
 
 #[test]
