@@ -61,8 +61,6 @@ pub fn couple(mesh: &PolyMesh, geom: &Geometry, fv: &mut [FvPatch]) -> FoamResul
     let cf = &geom.face_centres;
     let sf = &geom.face_areas;
     let mag = &geom.face_mag_areas;
-    // n·(Cf - C) on each side: the weights use the face-normal distances of both sides.
-    let normal_dist = |f: usize| (sf[f] / mag[f]).dot(&(cf[f] - c[mesh.owner[f]]));
     for (pi, p) in mesh.patches.iter().enumerate() {
         if p.kind != "cyclic" {
             continue;
@@ -149,8 +147,25 @@ pub fn couple(mesh: &PolyMesh, geom: &Geometry, fv: &mut [FvPatch]) -> FoamResul
                     ),
                 ));
             }
-            let (di, dni) = (normal_dist(f), normal_dist(g));
-            coupling.weights.push(dni / (di + dni));
+            let (pa, pb) = (mesh.faces.get(f), mesh.faces.get(g));
+            let m = pb.len();
+            let points_match = pa.len() == m
+                && pa.iter().enumerate().all(|(k, &a)| {
+                    let b = pb[(m - k) % m];
+                    (mesh.points[b] - mesh.points[a] - coupling.separation).norm() <= tol * size
+                });
+            if !points_match {
+                return Err(err(
+                    p,
+                    format!(
+                        "the points of face {i} do not match those of face {i} of '{nbr_name}'                          (the same points moved by {:?}, in reverse order from the first point);                          parcels and point interpolation across a cyclic pair need them to, as                          v1912's do (blockMesh orders cyclic faces so)",
+                        coupling.separation.as_slice()
+                    ),
+                ));
+            }
+            coupling
+                .weights
+                .push(crate::mesh::coupled::weight(mesh, geom, f, g));
             coupling.nbr_cells.push(mesh.owner[g] as u32);
             let d = (cf[f] - c[mesh.owner[f]]) - (cf[g] - c[mesh.owner[g]]);
             let nf = sf[f] / mag[f];

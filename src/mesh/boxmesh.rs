@@ -139,3 +139,72 @@ pub fn box_mesh(n: [usize; 3], l: [f64; 3]) -> PolyMesh {
         }],
     }
 }
+
+/// [`box_mesh`] periodic in the directions `periodic` (x, y, z): the two sides of each such
+/// direction are the cyclic pair `<d>min`/`<d>max` (`neighbourPatch` each other, faces in matching
+/// order, as blockMesh orders them), the other boundary faces the patch `walls`.
+pub fn periodic_box(n: [usize; 3], l: [f64; 3], periodic: [bool; 3]) -> PolyMesh {
+    let m = box_mesh(n, l);
+    let ni = m.n_internal_faces();
+    let axis = ["x", "y", "z"];
+    // Boundary faces by side: the side of a face is the coordinate all its points share.
+    let mut sides: Vec<Vec<usize>> = vec![Vec::new(); 7];
+    for f in ni..m.n_faces() {
+        let pts = m.faces.get(f);
+        let mut side = 6;
+        for d in 0..3 {
+            if !periodic[d] {
+                continue;
+            }
+            for (s, v) in [(0, 0.0), (1, l[d])] {
+                if pts.iter().all(|&p| (m.points[p][d] - v).abs() <= 1e-12 * l[d].abs().max(1.0)) {
+                    side = 2 * d + s;
+                }
+            }
+        }
+        sides[side].push(f);
+    }
+    let mut faces = CompactLists::new();
+    let mut owner = m.owner[..ni].to_vec();
+    for f in 0..ni {
+        faces.push(m.faces.get(f));
+    }
+    let mut patches = Vec::new();
+    let mut start = ni;
+    for (k, list) in sides.iter().enumerate() {
+        if list.is_empty() && k < 6 {
+            continue;
+        }
+        for &f in list {
+            faces.push(m.faces.get(f));
+            owner.push(m.owner[f]);
+        }
+        let (name, kind, extra) = if k < 6 {
+            let (d, s) = (k / 2, k % 2);
+            let me = format!("{}{}", axis[d], ["min", "max"][s]);
+            let other = format!("{}{}", axis[d], ["max", "min"][s]);
+            let extra = crate::foam::parse_str(&format!("neighbourPatch {other};"), None)
+                .map(|f| f.body)
+                .unwrap_or_default();
+            (me, "cyclic", extra)
+        } else {
+            ("walls".to_string(), "wall", Dict::default())
+        };
+        patches.push(Patch {
+            name,
+            kind: kind.into(),
+            start,
+            size: list.len(),
+            in_groups: vec![kind.into()],
+            extra,
+        });
+        start += list.len();
+    }
+    PolyMesh {
+        points: m.points,
+        faces,
+        owner,
+        neighbour: m.neighbour,
+        patches,
+    }
+}

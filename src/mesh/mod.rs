@@ -4,6 +4,7 @@ pub mod addressing;
 pub mod blockmesh;
 pub mod boxmesh;
 pub mod check;
+pub mod coupled;
 pub mod decomposed;
 pub mod geometry;
 pub mod io;

@@ -8,9 +8,8 @@
 //! The base point is chosen like `polyMeshTetDecomposition::findFaceBasePts` (v1912): the first face
 //! point for which the worst tet quality over the fan (both cells for an internal face) exceeds
 //! [`MIN_TET_QUALITY`]; when none does, OpenFOAM stores -1 and its tracking then uses point 0, which is
-//! what [`tet_base_points`] returns. Coupled patches (cyclic, processor) are treated here as plain
-//! boundary faces (owner side only), since their neighbour cell is not in this mesh; OpenFOAM uses the
-//! transformed neighbour centre there.
+//! what [`tet_base_points`] returns. The faces of a cyclic pair get base points that match across the
+//! pair, as v1912's (see [`find_face_base_points`]); processor patches are plain boundary faces.
 
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -78,26 +77,69 @@ fn fan_min_quality(
 }
 
 /// Per face, the base point (index within the face) OpenFOAM would choose, `None` where no base point
-/// gives tets of quality above `tol` (OpenFOAM's -1).
+/// gives tets of quality above `tol` (OpenFOAM's -1). On a cyclic pair the owner side's face (see
+/// [`super::coupled::is_owner_side`]) takes the first base point good for its cell and for the
+/// neighbour cell moved across the pair (centre minus the pair's separation), and the other side's
+/// face the same point of its reversed face (`n - b`, 0 and -1 kept), as v1912's
+/// `findFaceBasePts` syncs them: a parcel crossing the pair then lands in the matching tet.
 pub fn find_face_base_points(mesh: &PolyMesh, geom: &Geometry, tol: f64) -> Vec<Option<usize>> {
     let ni = mesh.n_internal_faces();
     let cc = &geom.cell_centres;
-    (0..mesh.n_faces())
+    // Per boundary face on a cyclic pair: the coupled face and whether this is the owner side.
+    let coupled = super::coupled::coupled_faces(mesh);
+    let mut owner_side = vec![false; coupled.len()];
+    let mut separation = vec![Vector3::zeros(); coupled.len()];
+    for (pi, p) in mesh.patches.iter().enumerate() {
+        let Some(qi) = super::coupled::cyclic_neighbour(mesh, pi) else {
+            continue;
+        };
+        if p.size == 0 || !super::coupled::is_owner_side(pi, qi) {
+            continue;
+        }
+        let q = &mesh.patches[qi];
+        let sep = geom.face_centres[q.start] - geom.face_centres[p.start];
+        for i in 0..p.size {
+            owner_side[p.start + i - ni] = true;
+            separation[p.start + i - ni] = sep;
+        }
+    }
+    let mut out: Vec<Option<usize>> = (0..mesh.n_faces())
         .into_par_iter()
         .with_min_len(4096)
         .map(|fi| {
             let f = mesh.faces.get(fi);
             let oc = &cc[mesh.owner[fi]];
+            let other = if fi < ni {
+                Some(cc[mesh.neighbour[fi]])
+            } else {
+                match coupled[fi - ni] {
+                    Some(g) if owner_side[fi - ni] => Some(cc[mesh.owner[g]] - separation[fi - ni]),
+                    // The other side of a pair follows its owner side, below.
+                    Some(_) => return None,
+                    None => None,
+                }
+            };
             (0..f.len()).find(|&b| {
                 let mut q = fan_min_quality(&mesh.points, f, oc, true, b);
-                if fi < ni {
-                    let nc = &cc[mesh.neighbour[fi]];
+                if let Some(nc) = &other {
                     q = q.min(fan_min_quality(&mesh.points, f, nc, false, b));
                 }
                 q > tol
             })
         })
-        .collect()
+        .collect();
+    for (k, c) in coupled.iter().enumerate() {
+        if let Some(g) = *c
+            && owner_side[k]
+        {
+            let n = mesh.faces.get(g).len();
+            out[g] = match out[k + ni] {
+                Some(b) if b >= 1 => Some(n - b),
+                b => b,
+            };
+        }
+    }
+    out
 }
 
 /// Per face, the base point used for tracking: [`find_face_base_points`] with [`MIN_TET_QUALITY`],

@@ -18,8 +18,13 @@
 //!   (one normal: `I - n n`; two independent ones: projection on their common line; three: zero), as
 //!   `pointConstraint::applyConstraint` accumulates it. Scalars are not affected by constraints.
 //!
-//! Not reproduced: the sums across coupled (cyclic, processor) points, which need the other side of
-//! the coupling; a point whose only boundary faces are coupled gets the weights of its own cells only.
+//! * on a translational cyclic pair, a point and the coupled point of the other side (v1912's
+//!   `cyclicPolyPatch::coupledPoints`, see [`crate::mesh::coupled`]) add each other's weight sums
+//!   before the weights are normalised and each other's values after the interpolation
+//!   (`addSeparated`), so both sides get the value from the cells (or proper faces) of both; the
+//!   constraints come after.
+//!
+//! Not reproduced: processor patches (the other side is in another process's mesh).
 //!
 //! `cellPoint` at a parcel with barycentric coordinates `y` in the tet `(cell centre, f0, f1, f2)` of
 //! [`crate::mesh::tets`] (v1912's `faceTriIs` order) is `y0 psi[cell] + y1 psi_p[f0] + y2 psi_p[f1] +
@@ -372,6 +377,25 @@ pub struct VolPointInterpolation {
     evaluate: Vec<Evaluate>,
     corner_points: Vec<usize>,
     corner_tensors: Vec<Matrix3<f64>>,
+    /// Per owner-side cyclic patch, in patch order, its coupled point pairs (this side, other
+    /// side): see [`add_separated`].
+    separated: Vec<Vec<(u32, u32)>>,
+}
+
+/// v1912's `volPointInterpolation::addSeparated` on one processor: patch after patch, each
+/// owner-side cyclic patch adds to each of its points the value of the coupled point on the other
+/// side and the other side the value of this one, both read before the patch's additions
+/// (`cyclicPointPatchField::swapAddSeparated`), so both end with the sum; a point of two pairs (an
+/// edge of a box periodic in two directions) sums its whole group through the second pair.
+fn add_separated<T: FieldValue>(separated: &[Vec<(u32, u32)>], v: &mut [T]) {
+    for pairs in separated {
+        for &(a, b) in pairs {
+            let (a, b) = (a as usize, b as usize);
+            let (va, vb) = (v[a], v[b]);
+            v[a] = va + vb;
+            v[b] = vb + va;
+        }
+    }
 }
 
 /// The per-patch data v1912's point patches compute from their faces: point list, point normals and
@@ -503,28 +527,42 @@ impl VolPointInterpolation {
         offsets.push(0);
         let cc = &geom.cell_centres;
         let fc = &geom.face_centres;
+        let mut sums = vec![0.0; np];
         for (pt, x) in mesh.points.iter().enumerate() {
-            let start = src.len();
-            let mut sum = 0.0;
+            let sum = &mut sums[pt];
             if is_patch_point[pt] {
                 for &fi in &point_bfaces[pt] {
                     let wi = 1.0 / mag(&(x - fc[fi]));
-                    sum += wi;
+                    *sum += wi;
                     src.push(fi);
                     w.push(wi);
                 }
             } else {
                 for &c in point_cells.get(pt) {
                     let wi = 1.0 / mag(&(x - cc[c]));
-                    sum += wi;
+                    *sum += wi;
                     src.push(c);
                     w.push(wi);
                 }
             }
-            for wi in &mut w[start..] {
+            offsets.push(src.len());
+        }
+        // The sums of a point on a cyclic pair include the other side's (v1912's addSeparated of
+        // sumWeights), then every weight is normalised by its point's sum.
+        let separated: Vec<Vec<(u32, u32)>> = crate::mesh::coupled::owner_point_pairs(mesh)
+            .into_iter()
+            .map(|(_, pairs)| {
+                pairs
+                    .into_iter()
+                    .map(|(a, b)| (a as u32, b as u32))
+                    .collect()
+            })
+            .collect();
+        add_separated(&separated, &mut sums);
+        for (pt, sum) in sums.iter().enumerate() {
+            for wi in &mut w[offsets[pt]..offsets[pt + 1]] {
                 *wi /= sum;
             }
-            offsets.push(src.len());
         }
 
         // Constraint patches: the evaluation step, patch by patch, then the combined constraints of
@@ -602,6 +640,7 @@ impl VolPointInterpolation {
             evaluate,
             corner_points,
             corner_tensors,
+            separated,
         })
     }
 
@@ -681,6 +720,7 @@ impl VolPointInterpolation {
                 }
                 *o = v;
             });
+        add_separated(&self.separated, out);
         self.constrain(out);
         Ok(())
     }

@@ -50,7 +50,7 @@ impl Integrate for Exact {
                 h *= m.max_co * l / ls;
             }
             let chord = u * h + 0.5 * h * h * a - m.deviation(&s.bary);
-            let r = m.tracker.track(&mut s.bary, chord, h / dt, stats);
+            let r = m.track_chord(&mut s.bary, chord, h / dt, stats);
             let done = if r == 0.0 { h } else { (1.0 - r) * h };
             t += done;
             s.age += done;
@@ -125,7 +125,7 @@ impl Integrate for Exact {
                 chord = chord_of(h, ph);
             }
             let chord = chord - m.deviation(&s.bary);
-            let r = m.tracker.track(&mut s.bary, chord, h / dt, stats);
+            let r = m.track_chord(&mut s.bary, chord, h / dt, stats);
             let done = if r == 0.0 { h } else { (1.0 - r) * h };
             t += done;
             s.age += done;

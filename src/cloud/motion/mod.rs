@@ -267,6 +267,38 @@ impl<'t, 'm> Motion<'t, 'm> {
         }
     }
 
+    /// True if parcels pass through patch `patch` when it is one side of a cyclic pair: no patch
+    /// interaction is set on it (a `localInteraction` entry that names it applies instead, as
+    /// v1912's `LocalInteraction::correct` does before the cyclic transfer).
+    fn passes(&self, patch: usize) -> bool {
+        matches!(
+            self.interaction.get(patch).copied().unwrap_or(Interaction::None),
+            Interaction::None
+        )
+    }
+
+    /// Tracks the parcel along `chord` (m), standing for step fraction `fraction`, across internal
+    /// faces and the cyclic pairs parcels pass (the rest of the chord goes on from the coupled
+    /// face, so the path is that of an unbounded domain): returns the fraction of `chord` not done
+    /// (0 when done; otherwise the parcel stands on a boundary face to be hit).
+    fn track_chord(
+        &self,
+        b: &mut Bary,
+        chord: Vector3<f64>,
+        fraction: f64,
+        stats: &mut TrackStats,
+    ) -> f64 {
+        let mut r = self.tracker.track(b, chord, fraction, stats);
+        while r > 0.0
+            && self.tracker.on_coupled_face(b)
+            && self.passes(b.face.and_then(|f| self.tracker.patch_of_face(f)).unwrap_or(usize::MAX))
+        {
+            self.tracker.cross_coupled_face(b);
+            r *= self.tracker.track(b, r * chord, r * fraction, stats);
+        }
+        r
+    }
+
     /// The move state of parcel `i`, from step fraction 0.
     pub fn state(p: &Parcels, i: usize) -> MoveState {
         MoveState {
@@ -475,6 +507,12 @@ impl<'t, 'm> Motion<'t, 'm> {
             return true;
         }
         let patch = self.tracker.patch_of_face(face).unwrap_or(usize::MAX);
+        if self.passes(patch) && self.tracker.on_coupled_face(b) {
+            // v1912: a cyclic is a constraint type (no "system" escape), the interaction model
+            // does nothing there (`correct` false), and `hitCyclicPatch` moves the parcel across.
+            self.tracker.cross_coupled_face(b);
+            return true;
+        }
         let n = self.tracker.tri_normal(b);
         let (keep, active, u) = self.hit_patch(patch, n, s.u, s.mass, fates);
         s.u = u;

@@ -233,6 +233,9 @@ pub struct Tracker<'m> {
     cell_faces: CompactLists,
     /// Patch of every boundary face (index `face - n_internal`).
     face_patch: Vec<u32>,
+    /// The coupled face across a cyclic pair of every boundary face (index `face - n_internal`),
+    /// `u32::MAX` off cyclic patches.
+    coupled_face: Vec<u32>,
     n_internal: usize,
     locator: CellLocator<'m>,
 }
@@ -273,7 +276,12 @@ impl<'m> Tracker<'m> {
         let cf = cell_faces(mesh);
         let cell_face_off = cf.offsets.iter().map(|&o| lbl(o)).collect();
         let cell_face_lbl = cf.data.iter().map(|&f| lbl(f)).collect();
+        let coupled_face = crate::mesh::coupled::coupled_faces(mesh)
+            .into_iter()
+            .map(|g| g.map_or(u32::MAX, lbl))
+            .collect();
         Tracker {
+            coupled_face,
             mesh,
             faces,
             points,
@@ -448,6 +456,39 @@ impl<'m> Tracker<'m> {
             Some(&p) if p != u32::MAX => Some(p as usize),
             _ => None,
         }
+    }
+
+    /// The face coupled to boundary face `face` across its cyclic pair, `None` off cyclic patches.
+    pub fn coupled_face(&self, face: usize) -> Option<usize> {
+        let k = face.checked_sub(self.n_internal)?;
+        match self.coupled_face.get(k) {
+            Some(&g) if g != u32::MAX => Some(g as usize),
+            _ => None,
+        }
+    }
+
+    /// True if the parcel stands on a face of a cyclic pair.
+    pub fn on_coupled_face(&self, b: &Bary) -> bool {
+        b.face.and_then(|f| self.coupled_face(f)).is_some()
+    }
+
+    /// Moves the parcel standing on a cyclic face to the coupled face of the other side, as
+    /// v1912's `particle::hitCyclicPatch` does for a translational pair: the coupled face becomes
+    /// its face and tet face, its owner the cell, the fan triangle `n - 1 - tetPt` (the coupled
+    /// face runs the other way round, its base point matching: `mesh::tets`), and the last two
+    /// coordinates swap (the triangle's orientation flips with the cell). The position is then
+    /// that of the coupled face's points: the old one moved by the pair's separation. Does nothing
+    /// unless the parcel is on a cyclic face.
+    pub fn cross_coupled_face(&self, b: &mut Bary) {
+        let Some(g) = b.face.and_then(|f| self.coupled_face(f)) else {
+            return;
+        };
+        let n = self.faces[g].len as usize;
+        b.face = Some(g);
+        b.tet_face = g;
+        b.cell = self.faces[g].owner as usize;
+        b.tet_pt = (n - 1).saturating_sub(b.tet_pt).clamp(1, n.saturating_sub(2).max(1));
+        b.coords.swap(2, 3);
     }
 
     /// True if the parcel stands on an internal face.

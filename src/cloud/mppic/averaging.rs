@@ -19,8 +19,11 @@
 //! Every operation follows v1912's arithmetic, including two oddities that are kept: in
 //! [`Average::average_by`] `basic`'s gradient is updated before the division by the weight, and for a
 //! vector quantity `moment` stores `(S q)_i d` where a per-component moment would be `q_j (S d)_i`.
-//! Deposits are sequential in the caller's order (deterministic); coupled (cyclic, processor) patches
-//! are treated as plain boundaries.
+//! Deposits are sequential in the caller's order (deterministic). Across translational cyclic pairs
+//! the averages couple as v1912's do: `basic`'s gradient takes the linear interpolate of the two
+//! cells on a cyclic face (the patch field v1912's zeroGradient field gets there), `dual` sums its
+//! point values and dual volumes over each group of coupled points (`syncPointData`); `moment` is
+//! per cell. Processor patches are plain boundaries.
 //!
 //! Dictionary: `solution { averagingMethod dual; }` in `constant/<cloud>Properties`.
 
@@ -104,6 +107,9 @@ enum FaceRule {
     Reflect(Matrix3<f64>),
     /// `R v` with the wedge's rotation from its centre plane (wedge): the cell value for scalars.
     Rotate(Matrix3<f64>),
+    /// `w v + (1 - w) v_n` with the cell across a cyclic pair (`cyclic`: the coupled patch field
+    /// v1912's zeroGradient field takes there, linearly interpolated by the pair's weight).
+    Coupled(f64, usize),
 }
 
 /// The rotation tensor taking unit vector `n1` to unit vector `n2` (OpenFOAM's `rotationTensor`):
@@ -158,6 +164,9 @@ pub struct AveragingMesh<'m> {
     face_areas: Vec<Vector3<f64>>,
     /// `basic`: boundary faces in patch order with their cell and rule (empty patches left out).
     boundary: Vec<(usize, usize, FaceRule)>,
+    /// `dual`: the groups of points that are one point across cyclic pairs, summed by
+    /// [`AveragingMesh::sync_points`].
+    point_groups: crate::mesh::CompactLists,
 }
 
 /// OpenFOAM's `surfaceInterpolation::weights()` of one internal face: `|S.(C_N - C_f)| / (|S.(C_f -
@@ -262,6 +271,7 @@ impl<'m> AveragingMesh<'m> {
             weights: Vec::new(),
             face_areas: Vec::new(),
             boundary: Vec::new(),
+            point_groups: crate::mesh::CompactLists::new(),
         };
         match kind {
             AveragingKind::Dual => {
@@ -286,6 +296,9 @@ impl<'m> AveragingMesh<'m> {
                         }
                     }
                 }
+                // v1912 syncs the dual volumes over coupled points (syncPointData, plusEqOp).
+                out.point_groups = crate::mesh::coupled::point_groups(mesh);
+                out.sync_points(&mut vd);
                 out.dual_volumes = vd;
             }
             AveragingKind::Moment => {
@@ -330,6 +343,7 @@ impl<'m> AveragingMesh<'m> {
                     })
                     .collect();
                 out.face_areas = geom.face_areas.clone();
+                let coupled = crate::mesh::coupled::coupled_faces(mesh);
                 for p in &mesh.patches {
                     if p.kind == "empty" {
                         continue;
@@ -344,7 +358,13 @@ impl<'m> AveragingMesh<'m> {
                         None
                     };
                     for f in p.start..p.start + p.size {
+                        let across = coupled.get(f.wrapping_sub(ni)).copied().flatten();
                         let rule = match (p.kind.as_str(), plane) {
+                            ("cyclic", _) if across.is_some() => {
+                                let g = across.unwrap_or(f);
+                                let w = crate::mesh::coupled::weight(mesh, geom, f, g);
+                                FaceRule::Coupled(w, mesh.owner[g])
+                            }
                             ("symmetryPlane", Some(n)) => Self::reflect(&n),
                             ("wedge", Some(n)) => FaceRule::Rotate(wedge_face_rotation(&n)),
                             ("symmetry", _) => {
@@ -359,6 +379,22 @@ impl<'m> AveragingMesh<'m> {
             }
         }
         Ok(out)
+    }
+
+    /// `dual`: every point of a group of coupled points (see [`crate::mesh::coupled`]) takes the
+    /// group's sum, as v1912's `globalMeshData::syncPointData` with `plusEqOp` (the first point
+    /// of the group taking the others in increasing order: bits equal to v1912's for pairs, within
+    /// round-off for larger groups whose order v1912's global point numbering decides).
+    pub fn sync_points<T: FieldValue>(&self, v: &mut [T]) {
+        for g in self.point_groups.iter() {
+            let mut sum = v[g[0]];
+            for &p in &g[1..] {
+                sum += v[p];
+            }
+            for &p in g {
+                v[p] = sum;
+            }
+        }
     }
 
     fn reflect(n: &Vector3<f64>) -> FaceRule {
@@ -529,6 +565,8 @@ impl<T: FieldValue> Average<T> {
                 for &(k, c, v) in &am.point_cells {
                     pts[k as usize] += cells[c as usize] * v;
                 }
+                // The cells on both sides of a cyclic pair, over the synced dual volume.
+                am.sync_points(pts);
                 for (x, &vd) in pts.iter_mut().zip(&am.dual_volumes) {
                     if vd > 0.0 {
                         *x = x.div_scalar(vd);
@@ -546,11 +584,14 @@ impl<T: FieldValue> Average<T> {
         Ok(())
     }
 
-    /// Finishes the deposits (`average()`): `basic` recomputes its gradient; the others have nothing
-    /// to do on one processor.
+    /// Finishes the deposits (`average()`): `basic` recomputes its gradient, `dual` sums its point
+    /// values over cyclic pairs (v1912's `syncDualData`); `moment` has nothing to do on one
+    /// processor.
     pub fn average(&mut self, am: &AveragingMesh) {
-        if self.kind == AveragingKind::Basic {
-            self.update_grad(am);
+        match self.kind {
+            AveragingKind::Basic => self.update_grad(am),
+            AveragingKind::Dual => am.sync_points(&mut self.fields[1]),
+            AveragingKind::Moment => {}
         }
     }
 
@@ -642,6 +683,7 @@ impl<T: FieldValue> Average<T> {
                 FaceRule::Cell => v,
                 FaceRule::Reflect(t) => (v + v.transform(&t)) / 2.0,
                 FaceRule::Rotate(t) => v.transform(&t),
+                FaceRule::Coupled(w, n) => v * w + data[n] * (1.0 - w),
             };
             g[c] += T::outer(&am.face_areas[f], vf);
         }
