@@ -157,7 +157,10 @@ pub fn periodic_box(n: [usize; 3], l: [f64; 3], periodic: [bool; 3]) -> PolyMesh
                 continue;
             }
             for (s, v) in [(0, 0.0), (1, l[d])] {
-                if pts.iter().all(|&p| (m.points[p][d] - v).abs() <= 1e-12 * l[d].abs().max(1.0)) {
+                if pts
+                    .iter()
+                    .all(|&p| (m.points[p][d] - v).abs() <= 1e-12 * l[d].abs().max(1.0))
+                {
                     side = 2 * d + s;
                 }
             }

@@ -272,7 +272,10 @@ impl<'t, 'm> Motion<'t, 'm> {
     /// v1912's `LocalInteraction::correct` does before the cyclic transfer).
     fn passes(&self, patch: usize) -> bool {
         matches!(
-            self.interaction.get(patch).copied().unwrap_or(Interaction::None),
+            self.interaction
+                .get(patch)
+                .copied()
+                .unwrap_or(Interaction::None),
             Interaction::None
         )
     }
@@ -291,7 +294,11 @@ impl<'t, 'm> Motion<'t, 'm> {
         let mut r = self.tracker.track(b, chord, fraction, stats);
         while r > 0.0
             && self.tracker.on_coupled_face(b)
-            && self.passes(b.face.and_then(|f| self.tracker.patch_of_face(f)).unwrap_or(usize::MAX))
+            && self.passes(
+                b.face
+                    .and_then(|f| self.tracker.patch_of_face(f))
+                    .unwrap_or(usize::MAX),
+            )
         {
             self.tracker.cross_coupled_face(b);
             r *= self.tracker.track(b, r * chord, r * fraction, stats);

@@ -487,7 +487,9 @@ impl<'m> Tracker<'m> {
         b.face = Some(g);
         b.tet_face = g;
         b.cell = self.faces[g].owner as usize;
-        b.tet_pt = (n - 1).saturating_sub(b.tet_pt).clamp(1, n.saturating_sub(2).max(1));
+        b.tet_pt = (n - 1)
+            .saturating_sub(b.tet_pt)
+            .clamp(1, n.saturating_sub(2).max(1));
         b.coords.swap(2, 3);
     }
 

@@ -68,15 +68,24 @@ fn dimless() -> Dims {
     Dims::Numeric(vec![0.0; 7])
 }
 
-/// A scalar cell field with zero-gradient patches (the implicit model's fields; coupled patches
-/// are coupled by the operators themselves).
+/// A scalar cell field with zero-gradient patches (the implicit model's fields), cyclic on cyclic
+/// patches (v1912's zeroGradient field takes the constraint type there).
 fn zero_gradient_field(fv: &FvMesh, name: &str, cells: Vec<f64>) -> VolField<f64> {
     let mut f = VolField::uniform(
         fv,
         name,
         dimless(),
         0.0,
-        fv.patches.iter().map(|_| Bc::ZeroGradient).collect(),
+        fv.patches
+            .iter()
+            .map(|p| {
+                if p.coupling.is_some() {
+                    Bc::Cyclic
+                } else {
+                    Bc::ZeroGradient
+                }
+            })
+            .collect(),
     );
     f.internal = cells;
     f.correct_boundary_conditions(fv);
