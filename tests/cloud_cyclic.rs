@@ -122,24 +122,6 @@ subModels {{\n particleForces {{ {forces} }}\n\
     )
 }
 
-fn set_key(text: &str, key: &str, value: &str) -> String {
-    let mut found = false;
-    let out: Vec<String> = text
-        .lines()
-        .map(|l| {
-            let t = l.trim_start();
-            if t.split_whitespace().next() == Some(key) {
-                found = true;
-                format!("{}{key} {value};", &l[..l.len() - t.len()])
-            } else {
-                l.to_string()
-            }
-        })
-        .collect();
-    assert!(found, "no `{key}` line");
-    out.join("\n") + "\n"
-}
-
 fn write(dir: &Path, rel: &str, text: &str) {
     std::fs::write(dir.join(rel), text).unwrap_or_else(|e| panic!("write {rel}: {e}"));
 }
@@ -198,17 +180,17 @@ fn prepare(dir: &Path, v: &Variant, periodic: [bool; 3]) {
     write(
         dir,
         "system/fvSolution",
-        &set_key(&set_key(&fvs, "tolerance", "1e-12"), "relTol", "0"),
+        &common::set_key(&common::set_key(&fvs, "tolerance", "1e-12"), "relTol", "0"),
     );
     let cd = std::fs::read_to_string(dir.join("system/controlDict")).expect("controlDict");
-    let mut cd = set_key(&cd, "endTime", &format!("{}", v.dt * v.steps as f64));
+    let mut cd = common::set_key(&cd, "endTime", &format!("{}", v.dt * v.steps as f64));
     for (k, val) in [
         ("deltaT", format!("{}", v.dt)),
         ("writeControl", "timeStep".into()),
         ("writeInterval", "1".into()),
         ("writePrecision", "17".into()),
     ] {
-        cd = set_key(&cd, k, &val);
+        cd = common::set_key(&cd, k, &val);
     }
     write(dir, "system/controlDict", &cd);
     common::foam_run_ok(dir, "blockMesh > log.blockMesh 2>&1");
@@ -315,9 +297,7 @@ fn suspension(averaging: &'static str) -> Variant {
         g: [0.0, 0.0, -9.81],
         positions: scatter(240, [0.0, 0.0, 0.0005], [0.02, 0.02, 0.02]),
         dt: 2e-4,
-        steps: 20,
-        forces: DRAG_GRAVITY,
-        coupled: true,
+        ..thrown()
     }
 }
 
@@ -360,16 +340,11 @@ fn walled_suspension_equals_mppicfoam_dual() {
 fn free_flight() -> Variant {
     Variant {
         averaging: "basic",
-        packing: "none",
-        damping: "none",
-        isotropy: "none",
-        u0: [1.5, 0.8, 0.0],
         g: [5.0, 2.0, 0.0],
         positions: scatter(30, [0.001, 0.001, 0.005], [0.019, 0.019, 0.035]),
-        dt: 1e-3,
-        steps: 20,
         forces: "gravity;",
         coupled: false,
+        ..thrown()
     }
 }
 
@@ -507,74 +482,75 @@ fn replace_after(s: &str, anchor: &str, from: &str, to: &str) -> String {
     format!("{}{to}{}", &s[..j], &s[j + from.len()..])
 }
 
-#[test]
-fn a_cyclic_pair_of_different_sizes_is_refused() {
-    // xmax one face shorter, its last face given to ymin (which is then refused too, but xmin,
-    // the first patch, is named).
-    refused(
+/// A bad pair: the `(anchor, from, to)` edits of the boundary file (see [`replace_after`]) and
+/// what the error must say.
+type BadPair = (
+    &'static str,
+    &'static [(&'static str, &'static str, &'static str)],
+    &'static [&'static str],
+);
+
+const BAD_PAIRS: &[BadPair] = &[
+    // xmax one face shorter, its last face given to ymin (refused too, but xmin comes first).
+    (
         "cyclic-bad-size",
-        |t| {
-            let t = replace_after(&t, "xmax", "nFaces          32;", "nFaces          31;");
-            let t = replace_after(&t, "ymin", "nFaces          32;", "nFaces          33;");
-            replace_after(&t, "ymin", "startFace       368;", "startFace       367;")
-        },
         &[
-            "constant/polyMesh/boundary",
+            ("xmax", "nFaces          32;", "nFaces          31;"),
+            ("ymin", "nFaces          32;", "nFaces          33;"),
+            ("ymin", "startFace       368;", "startFace       367;"),
+        ],
+        &[
             "cyclic patch 'xmin'",
             "32 faces, but its neighbour 'xmax' has 31",
         ],
-    );
-}
-
-#[test]
-fn cyclic_faces_that_do_not_match_are_refused() {
-    // xmin's neighbour made ymax (same size), whose faces are not xmin's moved by one vector.
-    refused(
+    ),
+    // xmin paired with ymax (same size), whose faces are not xmin's moved by one vector.
+    (
         "cyclic-bad-match",
-        |t| {
-            let t = replace_after(&t, "xmin", "neighbourPatch  xmax;", "neighbourPatch  ymax;");
-            let t = replace_after(&t, "ymax", "neighbourPatch  ymin;", "neighbourPatch  xmin;");
-            let t = replace_after(&t, "xmax", "neighbourPatch  xmin;", "neighbourPatch  ymin;");
-            replace_after(&t, "ymin", "neighbourPatch  ymax;", "neighbourPatch  xmax;")
-        },
         &[
-            "constant/polyMesh/boundary",
-            "cyclic patch 'xmin'",
-            "does not match",
+            ("xmin", "neighbourPatch  xmax;", "neighbourPatch  ymax;"),
+            ("ymax", "neighbourPatch  ymin;", "neighbourPatch  xmin;"),
+            ("xmax", "neighbourPatch  xmin;", "neighbourPatch  ymin;"),
+            ("ymin", "neighbourPatch  ymax;", "neighbourPatch  xmax;"),
         ],
-    );
-}
-
-#[test]
-fn a_rotational_cyclic_is_refused_with_its_name() {
-    refused(
+        &["cyclic patch 'xmin'", "does not match"],
+    ),
+    (
         "cyclic-rotational",
-        |t| {
-            replace_after(
-                &t,
-                "ymin",
-                "transform       unknown;",
-                "transform       rotational;",
-            )
-        },
+        &[(
+            "ymin",
+            "transform       unknown;",
+            "transform       rotational;",
+        )],
         &[
-            "constant/polyMesh/boundary",
             "cyclic patch 'ymin'",
             "transform 'rotational' is not supported",
             "accepted: unknown, translational",
         ],
-    );
-}
-
-#[test]
-fn a_cyclic_without_its_neighbour_is_refused() {
-    refused(
+    ),
+    (
         "cyclic-no-neighbour",
-        |t| replace_after(&t, "xmin", "neighbourPatch  xmax;", "neighbourPatch  left;"),
+        &[("xmin", "neighbourPatch  xmax;", "neighbourPatch  left;")],
         &[
-            "constant/polyMesh/boundary",
             "cyclic patch 'xmin'",
             "neighbourPatch 'left' is not a patch",
         ],
-    );
+    ),
+];
+
+#[test]
+fn bad_cyclic_pairs_are_refused_before_the_first_step() {
+    for &(name, edits, want) in BAD_PAIRS {
+        let mut want = want.to_vec();
+        want.push("constant/polyMesh/boundary");
+        refused(
+            name,
+            |t| {
+                edits
+                    .iter()
+                    .fold(t, |t, (a, f, to)| replace_after(&t, a, f, to))
+            },
+            &want,
+        );
+    }
 }

@@ -36,26 +36,6 @@ fn copy_column(dir: &Path) {
     }
 }
 
-/// Replaces every line whose first word is `key` by `key value;` (same indentation).
-fn set_key(text: &str, key: &str, value: &str) -> String {
-    let mut found = false;
-    let out: Vec<String> = text
-        .lines()
-        .map(|l| {
-            let t = l.trim_start();
-            if t.split_whitespace().next() == Some(key) {
-                found = true;
-                let indent = &l[..l.len() - t.len()];
-                format!("{indent}{key} {value};")
-            } else {
-                l.to_string()
-            }
-        })
-        .collect();
-    assert!(found, "no `{key}` line to edit");
-    out.join("\n") + "\n"
-}
-
 fn edit(path: &Path, f: impl FnOnce(String) -> String) {
     let t = std::fs::read_to_string(path).expect("read");
     std::fs::write(path, f(t)).expect("write");
@@ -81,20 +61,20 @@ fn prepare(dir: &Path, v: &Variant, steps: u32) {
             let a = t.find("ErgunWenYuDrag").expect("drag entry");
             let b = a + t[a..].find('}').expect("end of drag entry") + 1;
             let t = format!("{}{}", &t[..a], &t[b..]);
-            set_key(&t, "coupled", "false")
+            common::set_key(&t, "coupled", "false")
         };
-        let t = set_key(&t, "isotropyModel", "none");
+        let t = common::set_key(&t, "isotropyModel", "none");
         (v.cloud)(t)
     });
     edit(&dir.join("system/fvSolution"), |t| {
-        let t = set_key(&t, "tolerance", "1e-12");
-        set_key(&t, "relTol", "0")
+        let t = common::set_key(&t, "tolerance", "1e-12");
+        common::set_key(&t, "relTol", "0")
     });
     edit(&dir.join("system/controlDict"), |t| {
-        let t = set_key(&t, "endTime", &format!("{}", f64::from(steps) / 5000.0));
-        let t = set_key(&t, "writeControl", "timeStep");
-        let t = set_key(&t, "writeInterval", &steps.to_string());
-        set_key(&t, "writePrecision", "17")
+        let t = common::set_key(&t, "endTime", &format!("{}", f64::from(steps) / 5000.0));
+        let t = common::set_key(&t, "writeControl", "timeStep");
+        let t = common::set_key(&t, "writeInterval", &steps.to_string());
+        common::set_key(&t, "writePrecision", "17")
     });
 }
 
@@ -240,7 +220,7 @@ fn column_tutorial_with_stochastic_isotropy_equals_mppicfoam_draw_for_draw() {
     // the write settings differ from the packaged case): the same random draws in the same order.
     let v = Variant {
         name: "column-isotropy",
-        cloud: |t| set_key(&t, "isotropyModel", "stochastic"),
+        cloud: |t| common::set_key(&t, "isotropyModel", "stochastic"),
         coupled: true,
     };
     let (of, _, _) = crosscheck(&v, 100, 1e-6);
@@ -284,8 +264,8 @@ fn explicit_packing_with_basic_averaging_and_gravity_equals_mppicfoam() {
     let v = Variant {
         name: "explicit",
         cloud: |t| {
-            let t = set_key(&t, "averagingMethod", "basic");
-            let t = set_key(&t, "packingModel", "explicit");
+            let t = common::set_key(&t, "averagingMethod", "basic");
+            let t = common::set_key(&t, "packingModel", "explicit");
             t.replace("//gravity;", "gravity;")
         },
         coupled: false,
@@ -301,7 +281,7 @@ fn relaxation_damping_with_implicit_packing_equals_mppicfoam() {
     let v = Variant {
         name: "damping",
         cloud: |t| {
-            let t = set_key(&t, "dampingModel", "relaxation");
+            let t = common::set_key(&t, "dampingModel", "relaxation");
             t.replace("//gravity;", "gravity;")
         },
         coupled: false,

@@ -177,3 +177,23 @@ pub fn gravity_box(name: &str, end_time: &str) -> PathBuf {
     coarsefoam_ok(&["mesh"], &case);
     case
 }
+
+/// Replaces every line whose first word is `key` by `key value;` (same indentation).
+pub fn set_key(text: &str, key: &str, value: &str) -> String {
+    let mut found = false;
+    let out: Vec<String> = text
+        .lines()
+        .map(|l| {
+            let t = l.trim_start();
+            if t.split_whitespace().next() == Some(key) {
+                found = true;
+                let indent = &l[..l.len() - t.len()];
+                format!("{indent}{key} {value};")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    assert!(found, "no `{key}` line to edit");
+    out.join("\n") + "\n"
+}
