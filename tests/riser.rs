@@ -220,6 +220,126 @@ fn with_nodules_the_report_counts_the_volume_the_carrier_sees() {
     );
 }
 
+/// A developed single-phase riser section of `length` diameters in `dir` (3 s of pseudo-transient
+/// march at dt 0.01 s), then restarted at time 0 from those fields with one 14 mm nodule on the axis
+/// moving up at 2.8 m/s, run for `end` seconds at dt 2 ms.
+fn one_nodule_case(dir: &Path, length: &str, end: &str) -> f64 {
+    let flow = dir.join("flow");
+    riser_case(
+        &flow,
+        &[
+            "--single-phase",
+            "--length",
+            length,
+            "--dt",
+            "0.01",
+            "--end-time",
+            "3",
+            "--write-interval",
+            "3",
+        ],
+    );
+    coarsefoam_ok(&["mesh"], &flow);
+    coarsefoam_ok(&["run", "--log-level", "quiet"], &flow);
+    let case = dir.join("nodule");
+    riser_case(
+        &case,
+        &[
+            "--single-phase",
+            "--length",
+            length,
+            "--end-time",
+            end,
+            "--write-interval",
+            end,
+        ],
+    );
+    for f in ["U.water", "p", "k.water", "epsilon.water", "nut.water"] {
+        std::fs::copy(flow.join("3").join(f), case.join("0").join(f)).expect("copy field");
+    }
+    std::fs::create_dir_all(case.join("0/uniform")).expect("uniform");
+    std::fs::copy(
+        flow.join("3/uniform/drivingForceProperties"),
+        case.join("0/uniform/drivingForceProperties"),
+    )
+    .expect("copy the driving gradient");
+    let props = case.join("constant/kinematicCloudProperties");
+    let text = std::fs::read_to_string(&props).expect("cloud properties");
+    let injector = "    injectionModels\n    {\n        nodule\n        {\n            type manualInjection;\n            \
+                    massTotal 0;\n            parcelBasisType fixed;\n            nParticle 1;\n            \
+                    SOI 0;\n            positionsFile \"kinematicCloudPositions.nodule\";\n            \
+                    U0 (0 0 2.8);\n            sizeDistribution\n            {\n                type fixedValue;\n                \
+                    fixedValueDistribution { value 0.014; }\n            }\n        }\n    }";
+    let edited = text.replace("    injectionModels\n    {\n    }", injector);
+    assert_ne!(edited, text, "no empty injectionModels to fill");
+    std::fs::write(&props, edited).expect("write cloud properties");
+    std::fs::write(
+        case.join("constant/kinematicCloudPositions.nodule"),
+        "FoamFile\n{\n    version 2.0;\n    format ascii;\n    class vectorField;\n    object \
+         kinematicCloudPositions.nodule;\n}\n(\n    (0.0005 0.0003 0.05)\n)\n",
+    )
+    .expect("positions");
+    coarsefoam_ok(&["mesh"], &case);
+    coarsefoam_ok(&["run", "--log-level", "quiet"], &case);
+    // The undisturbed axial velocity on the axis: the largest of the developed field's cells (the
+    // central block has a cell centred on the axis).
+    let mesh = coarsefoam::mesh::read_polymesh(&flow.join("constant/polyMesh")).expect("mesh");
+    let f = coarsefoam::foam::read_file(&flow.join("3/U.water")).expect("U.water");
+    let u: Vec<nalgebra::Vector3<f64>> =
+        coarsefoam::field::read_values(&f.body, "internalField", mesh.n_cells()).expect("U");
+    u.iter().map(|v| v.z).fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The terminal velocity (m/s) in still water of a sphere of diameter `d` under WenYu's drag at
+/// alpha_c = 1 (Schiller-Naumann below Re 1000, Cd 0.44 above), by bisection of the force balance.
+fn terminal_velocity(d: f64, rho_p: f64, rho: f64, nu: f64, g: f64) -> f64 {
+    let weight = (rho_p - rho) * g * std::f64::consts::PI / 6.0 * d.powi(3);
+    let drag = |u: f64| {
+        let re = u * d / nu;
+        let cd = if re < 1000.0 {
+            24.0 / re * (1.0 + 0.15 * re.powf(0.687))
+        } else {
+            0.44
+        };
+        0.5 * rho * u * u * cd * std::f64::consts::PI / 4.0 * d * d
+    };
+    let (mut lo, mut hi) = (1e-9, 20.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if drag(mid) > weight {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+#[test]
+fn one_nodule_rises_at_the_fluid_velocity_minus_its_terminal_velocity() {
+    // Issue 14's must-show on a 1 D section: the nodule stays on the axis, crosses the cyclic ends
+    // and rises at U_axis - u_t. Measured on the 5 D section (1.5 s): 2.8133 m/s against 3.4464 -
+    // 0.6292 = 2.8172 (slip +0.6 %).
+    let dir = scratch("riser_one_nodule");
+    let u_axis = one_nodule_case(&dir, "1", "0.4");
+    let p = coarsefoam::cloud::parcels::Parcels::read(&dir.join("nodule/0.4"), "kinematicCloud")
+        .expect("parcels");
+    assert_eq!(p.len(), 1, "the nodule is kept across the cyclic ends");
+    let ut = terminal_velocity(0.014, 2000.0, 1025.0, 1.05e-6, 9.81);
+    assert!((ut - 0.6292).abs() < 1e-3, "u_t {ut}");
+    let w = p.u[0].z;
+    let slip = u_axis - w;
+    assert!(
+        (slip / ut - 1.0).abs() < 0.03,
+        "nodule {w} m/s, axis {u_axis} m/s: slip {slip} vs terminal {ut}"
+    );
+    assert!(
+        p.u[0].x.abs() < 1e-3 && p.u[0].y.abs() < 1e-3,
+        "{:?}",
+        p.u[0]
+    );
+}
+
 #[test]
 fn bad_report_input_is_refused() {
     let dir = scratch("riser_bad");
