@@ -23,7 +23,7 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use super::FieldSource;
+use super::{Constructed, FieldSource, FunctionObject, Now, Setup};
 use crate::field::{Bc, FieldValue, FvMesh, Square, SymmTensor, VolField};
 use crate::foam::write::WriteOptions;
 use crate::foam::{Dict, FoamError, FoamResult, Item, List};
@@ -211,9 +211,10 @@ impl FieldAverage {
         ))
     }
 
-    /// The object's name.
-    pub fn name(&self) -> &str {
-        &self.name
+    /// The constructor [`super::construct`] calls.
+    pub fn construct(name: &str, dict: &Dict, setup: &Setup) -> FoamResult<Constructed> {
+        let (fa, log) = FieldAverage::read(name, dict, setup.mesh, setup.start_dir, setup.t0)?;
+        Ok((Box::new(fa), log))
     }
 
     /// Creates the averaged fields from the current ones (or the start directory's), as v1912's
@@ -282,7 +283,7 @@ impl FieldAverage {
     }
 
     /// v1912's `calcAverages`: one more step in every average.
-    pub fn execute(
+    pub fn calc_averages(
         &mut self,
         fields: &dyn FieldSource,
         t: f64,
@@ -333,7 +334,7 @@ impl FieldAverage {
     }
 
     /// v1912's `write`: the averaged fields into time directory `td` (named `location`).
-    pub fn write(
+    pub fn write_averages(
         &self,
         mesh: &FvMesh,
         td: &crate::case::TimeDir,
@@ -378,10 +379,61 @@ impl FieldAverage {
         );
     }
 
+    /// True if the object would start again on a restart (no state carried over).
+    pub fn restarts_on_restart(&self) -> bool {
+        self.restart_on_restart
+    }
+}
+
+impl FunctionObject for FieldAverage {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn type_name(&self) -> &'static str {
+        "fieldAverage"
+    }
+
+    fn execute(
+        &mut self,
+        fields: &dyn FieldSource,
+        now: &Now,
+        log: &mut Vec<String>,
+    ) -> FoamResult<()> {
+        self.calc_averages(fields, now.t, now.dt, log)
+    }
+
+    fn write(
+        &mut self,
+        _mesh: &FvMesh,
+        _fields: &dyn FieldSource,
+        _now: &Now,
+        log: &mut Vec<String>,
+    ) -> FoamResult<()> {
+        self.snapshot();
+        log.push("    Writing average fields".into());
+        log.push(String::new());
+        Ok(())
+    }
+
+    fn writes_fields(&self) -> bool {
+        true
+    }
+
+    fn write_fields(
+        &self,
+        mesh: &FvMesh,
+        td: &crate::case::TimeDir,
+        location: &str,
+        opts: &WriteOptions,
+    ) -> FoamResult<()> {
+        self.write_averages(mesh, td, location, opts)
+    }
+
     /// This object's entry of `functionObjectProperties` (empty before its first write):
     /// `field { totalIter n; totalTime t; }` per averaged field, `t` at `precision` digits, and
     /// the (empty: an approximate window keeps no fields) window lists of a windowed field.
-    pub fn state_text(&self, precision: usize) -> String {
+    fn state_text(&self, precision: usize) -> String {
         let Some(snap) = &self.snapshot else {
             return String::new();
         };
@@ -402,15 +454,10 @@ impl FieldAverage {
     }
 
     /// After a write with `restartOnOutput`: the averaging starts again at the next execution.
-    pub fn after_write(&mut self, t: f64, fields: &dyn FieldSource, log: &mut Vec<String>) {
+    fn after_write(&mut self, t: f64, fields: &dyn FieldSource, log: &mut Vec<String>) {
         if self.restart_on_output {
             self.restart(t, fields, log);
         }
-    }
-
-    /// True if the object would start again on a restart (no state carried over).
-    pub fn restarts_on_restart(&self) -> bool {
-        self.restart_on_restart
     }
 }
 

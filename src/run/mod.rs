@@ -91,7 +91,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let (mesh, geom) = read_mesh(case)?;
     let cloud_name = opts.cloud.as_deref().unwrap_or("kinematicCloud");
     let settings = read_cloud(&the_case, cloud_name, &mesh)?;
-    let warnings = settings.1;
+    let mut warnings = settings.1;
     let settings = settings.0;
     // What a restart reads: the default mode's exact copy of a rounded time directory, if valid.
     let (start_dir, note) = crate::case::exact::start_dir(&the_case, &quirks)?;
@@ -124,13 +124,27 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     let fv = crate::field::FvMesh::try_new(&mesh, &geom)?;
     let mut function_objects = FunctionObjects::read(
         &control.dict,
-        control.adjust_time_step,
-        &fv,
-        &start_dir,
-        start,
+        &crate::functions::Setup {
+            mesh: &fv,
+            poly: &mesh,
+            geom: &geom,
+            case_dir: case,
+            start_dir: &start_dir,
+            t0: start,
+            adjustable: control.adjust_time_step,
+            style: crate::functions::Style {
+                precision: control.write_precision,
+                time_format: control.time_format,
+                time_precision: control.time_precision,
+            },
+        },
     )?;
     if let Some(line) = function_objects.describe() {
         say(&format!("    {line}\n"));
+    }
+    for w in function_objects.warnings() {
+        eprintln!("coarsefoam: warning: {w}");
+        warnings.push(w);
     }
     let mut flow = match &scene.carrier {
         CarrierMode::Solve(_) => Some(carrier::read_flow(
@@ -177,6 +191,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
     if cloud.is_none() {
         say("\nStarting time loop\n");
     }
+    function_objects.start(&CarrierFields(flow.as_ref()))?;
     if !function_objects.start_log.is_empty() {
         say(&function_objects.start_log.join("\n"));
     }
@@ -220,6 +235,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> FoamResult<RunSummary> {
         let mut fo_log = Vec::new();
         let fo_writes = !function_objects.is_empty()
             && function_objects.step(
+                &fv,
                 &CarrierFields(flow.as_ref()),
                 &crate::functions::Now {
                     t,
