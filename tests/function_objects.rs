@@ -1,7 +1,7 @@
 //! controlDict's function objects: `fieldAverage` run by coarsefoam equal to Debian's OpenFOAM
 //! v1912 (the averaged fields at every time either code writes, the time directories themselves,
 //! the state a restart reads), its restarts, the types coarsefoam does not run named in the log,
-//! and bad dictionaries refused.
+//! and bad dictionaries refused. probes, surfaceFieldValue, fieldMinMax: function_objects_sampling.rs.
 
 mod carrier_common;
 
@@ -210,12 +210,14 @@ functions
         writeInterval   3;
         fields ( p { mean on; prime2Mean on; base time; } );
     }
-    probe
+    drag
     {
-        type            probes;
-        libs            (sampling);
-        fields          (p);
-        probeLocations  ((0.05 0.05 0.005));
+        type            forces;
+        libs            (forces);
+        patches         (movingWall);
+        rho             rhoInf;
+        rhoInf          1;
+        CofR            (0 0 0);
     }
 }
 "#;
@@ -223,10 +225,13 @@ functions
     foam_run_ok(&a, "icoFoam");
     let log = carrier_common::coarsefoam_ok(&["run"], &b);
     assert!(
-        log.contains("not run by coarsefoam (it runs fieldAverage only): probe (probes) - skipped"),
+        log.contains(
+            "not run by coarsefoam (it runs fieldAverage, probes, surfaceFieldValue, \
+             fieldMinMax): drag (forces) - skipped"
+        ),
         "{log}"
     );
-    // OpenFOAM's probes writes postProcessing/; the time directories are compared.
+    // OpenFOAM's forces writes postProcessing/; the time directories are compared.
     let w = compare_averages(
         &a,
         &b,
