@@ -137,6 +137,10 @@ enum Command {
         /// Also write the per-time, per-class figures to this CSV file.
         #[arg(long)]
         csv: Option<PathBuf>,
+        /// The run's log: -dp/dz from the driving gradient of every time step (the written times
+        /// alone sample a gradient that fluctuates from step to step).
+        #[arg(long)]
+        log: Option<PathBuf>,
     },
     /// Export the mesh and the cell fields of every time directory to VTK (`VTK/*.vtu`, `.vtp`, `.pvd`).
     Vtk {
@@ -458,12 +462,14 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             sections,
             cloud,
             csv,
+            log,
         } => {
             let opts = coarsefoam::post::riser::RiserOptions {
                 from,
                 edges: classes.iter().map(|d| d * 1e-3).collect(),
                 cloud,
                 sections,
+                log,
             };
             let report = coarsefoam::post::riser::riser_report(&case, &opts)?;
             print!("{}", report.markdown());

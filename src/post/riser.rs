@@ -6,10 +6,11 @@
 //! u_s = q / C, the water's superficial and interstitial velocities (from `alpha.<phase>` and
 //! `U.<phase>`), the mixture velocity U_m = q_water + sum q, the delivered concentration C_del = q / U_m
 //! and the slip ratio C / C_del; the driving pressure gradient of a `meanVelocityForce`
-//! (`<time>/uniform/<name>Properties`, kinematic) as -dp/dz = rho_c G; the wall shear stress of the
-//! carrier, tau_w = rho_c alpha_c (nu + nut_w) U_t / y at each wall face (the wall function's nut on
-//! the face, the cell's tangential velocity along the axis, y the cell centre's distance to the face:
-//! the stress the momentum equation applies); and the mixture momentum balance of a periodic
+//! (`<time>/uniform/<name>Properties`, kinematic) as -dp/dz = rho_c G (or, with `log`, its mean
+//! over every time step of the run's log: it fluctuates from step to step); the wall shear stress
+//! of the carrier, tau_w = rho_c alpha_c (nu + nut_w) U_t / y at each wall face (alpha_c and the wall
+//! function's nut on the face, the cell's tangential velocity along the axis, y the cell centre's
+//! distance to the face: the stress the momentum equation applies); and the mixture momentum balance of a periodic
 //! section, -dp/dz - rho_m g = 4 tau_w / D_h, with rho_m from the in-situ C. The time means are the
 //! ratios of the time-averaged fluxes and volumes. The axis is the flow direction, against gravity.
 //!
@@ -40,6 +41,9 @@ pub struct RiserOptions {
     pub cloud: String,
     /// Axial sections for the concentration profile.
     pub sections: usize,
+    /// The run's log: the driving gradient of every time step (meanVelocityForce's "Pressure
+    /// gradient source" lines), averaged over the steps from `from` on.
+    pub log: Option<std::path::PathBuf>,
 }
 
 impl Default for RiserOptions {
@@ -52,6 +56,7 @@ impl Default for RiserOptions {
                 .collect(),
             cloud: "kinematicCloud".into(),
             sections: 10,
+            log: None,
         }
     }
 }
@@ -132,6 +137,17 @@ impl Pipe {
     }
 }
 
+/// The driving gradient averaged over every time step of a log.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepGradient {
+    /// Mean kinematic gradient G (m/s^2).
+    pub mean: f64,
+    /// Standard error of the mean from ten consecutive blocks of steps (m/s^2).
+    pub stderr: f64,
+    /// Steps averaged.
+    pub steps: usize,
+}
+
 /// The report: the pipe, the class edges and every snapshot.
 #[derive(Clone, Debug)]
 pub struct RiserReport {
@@ -141,6 +157,8 @@ pub struct RiserReport {
     pub edges: Vec<f64>,
     /// Snapshots in time order.
     pub snapshots: Vec<Snapshot>,
+    /// The step-averaged driving gradient, if a log was given.
+    pub step_gradient: Option<StepGradient>,
 }
 
 /// Derived figures (of one snapshot or of the time means).
@@ -334,7 +352,23 @@ impl RiserReport {
             colebrook(re_h)
         );
         let shear = 4.0 * d.tau_w / dh;
-        match d.dpdz {
+        let dpdz = match self.step_gradient {
+            Some(sg) => {
+                let _ = writeln!(
+                    o,
+                    "\n-dp/dz = rho_c G from the log: the mean of {} time steps, {:.2} +- {:.2} Pa/m \
+                     (standard error of ten blocks); the written times alone give {}.",
+                    sg.steps,
+                    p.rho_c * sg.mean,
+                    p.rho_c * sg.stderr,
+                    d.dpdz
+                        .map_or("none".to_string(), |x| format!("{x:.2} Pa/m"))
+                );
+                Some(p.rho_c * sg.mean)
+            }
+            None => d.dpdz,
+        };
+        match dpdz {
             Some(dpdz) => {
                 let friction = dpdz - d.rho_m * p.g;
                 let _ = writeln!(
@@ -458,10 +492,65 @@ pub fn riser_report(case: &Path, opts: &RiserOptions) -> FoamResult<RiserReport>
             case, &name, t, &mesh, &geom, &tracker, &pipe, opts,
         )?);
     }
+    let last = snapshots.last().map_or(f64::INFINITY, |s| s.time);
+    let step_gradient = match &opts.log {
+        Some(path) => Some(step_gradient(path, opts.from, last)?),
+        None => None,
+    };
     Ok(RiserReport {
         pipe,
         edges: opts.edges.clone(),
         snapshots,
+        step_gradient,
+    })
+}
+
+/// The driving gradient of each time step in `from..=to` of a solver log (the last "Pressure
+/// gradient source: ..., pressure gradient = G" line after each "Time = t" line), averaged.
+pub fn step_gradient(log: &Path, from: f64, to: f64) -> FoamResult<StepGradient> {
+    let text = std::fs::read_to_string(log)
+        .map_err(|e| FoamError::file(log, format!("cannot read the log: {e}")))?;
+    let mut steps: Vec<(f64, f64)> = Vec::new();
+    let mut time: Option<f64> = None;
+    for line in text.lines() {
+        if let Some(t) = line.strip_prefix("Time = ") {
+            time = t.trim().parse().ok();
+        } else if let (Some(t), Some(rest)) = (time, line.split("pressure gradient = ").nth(1))
+            && line.starts_with("Pressure gradient source")
+            && let Ok(g) = rest.trim().parse::<f64>()
+        {
+            match steps.last_mut() {
+                Some(last) if last.0 == t => last.1 = g,
+                _ => steps.push((t, g)),
+            }
+        }
+    }
+    let g: Vec<f64> = steps
+        .iter()
+        .filter(|(t, _)| *t >= from && *t <= to)
+        .map(|(_, g)| *g)
+        .collect();
+    if g.len() < 10 {
+        return Err(FoamError::file(
+            log,
+            format!(
+                "riser-report: {} time steps with a meanVelocityForce gradient between {from} and \
+                 {to} s; at least 10 are needed",
+                g.len()
+            ),
+        ));
+    }
+    let mean = g.iter().sum::<f64>() / g.len() as f64;
+    let block = g.len() / 10;
+    let blocks: Vec<f64> = (0..10)
+        .map(|b| g[b * block..(b + 1) * block].iter().sum::<f64>() / block as f64)
+        .collect();
+    let bm = blocks.iter().sum::<f64>() / 10.0;
+    let var = blocks.iter().map(|x| (x - bm).powi(2)).sum::<f64>() / 9.0;
+    Ok(StepGradient {
+        mean,
+        stderr: (var / 10.0).sqrt(),
+        steps: g.len(),
     })
 }
 
@@ -567,8 +656,10 @@ fn snapshot(
             "riser-report: the velocity field is missing",
         )
     })?;
-    let alpha = cell_values::<f64>(&dir, &pipe.field_name("alpha"), n)?
-        .map(|(a, _)| a)
+    let alpha_file = cell_values::<f64>(&dir, &pipe.field_name("alpha"), n)?;
+    let alpha = alpha_file
+        .as_ref()
+        .map(|(a, _)| a.clone())
         .unwrap_or_else(|| vec![1.0; n]);
     let nut_wall = cell_values::<f64>(&dir, &pipe.field_name("nut"), n)?.map(|(_, d)| d);
     let mut water_volume = 0.0;
@@ -581,17 +672,26 @@ fn snapshot(
     // The wall shear along the axis, area-weighted over the wall faces.
     let mut shear = 0.0;
     let mut area = 0.0;
-    for p in mesh.patches.iter().filter(|p| p.kind == "wall") {
-        let nut: Vec<f64> = match &nut_wall {
-            Some(d) => {
-                let bf = d.dict("boundaryField")?;
-                match bf.dict(&p.name).ok().filter(|pd| pd.get("value").is_some()) {
-                    Some(pd) => read_values::<f64>(pd, "value", p.size)?,
-                    None => vec![0.0; p.size],
-                }
+    // A field's values on patch `p` where its file gives them, else `fallback` per face.
+    let patch_values = |d: Option<&foam::Dict>,
+                        p: &crate::mesh::Patch,
+                        fallback: &dyn Fn(usize) -> f64|
+     -> FoamResult<Vec<f64>> {
+        if let Some(d) = d {
+            let bf = d.dict("boundaryField")?;
+            if let Some(pd) = bf.dict(&p.name).ok().filter(|pd| pd.get("value").is_some()) {
+                return read_values::<f64>(pd, "value", p.size);
             }
-            None => vec![0.0; p.size],
-        };
+        }
+        Ok((0..p.size).map(fallback).collect())
+    };
+    for p in mesh.patches.iter().filter(|p| p.kind == "wall") {
+        // The face values the wall's stress uses: nut's wall-function value and the volume
+        // fraction's face value (the cell's where the file has none).
+        let nut = patch_values(nut_wall.as_ref(), p, &|_| 0.0)?;
+        let alpha_w = patch_values(alpha_file.as_ref().map(|(_, d)| d), p, &|i| {
+            alpha[mesh.owner[p.start + i]]
+        })?;
         for i in 0..p.size {
             let f = p.start + i;
             let c = mesh.owner[f];
@@ -599,7 +699,7 @@ fn snapshot(
             let nrm = geom.face_areas[f] / a;
             let y = nrm.dot(&(geom.face_centres[f] - geom.cell_centres[c]));
             let ut = u[c] - nrm * u[c].dot(&nrm);
-            let tau = pipe.rho_c * alpha[c] * (pipe.nu + nut[i]) * ut.dot(&pipe.axis) / y;
+            let tau = pipe.rho_c * alpha_w[i] * (pipe.nu + nut[i]) * ut.dot(&pipe.axis) / y;
             shear += tau * a;
             area += a;
         }
