@@ -311,18 +311,7 @@ functions
 }
 "#;
     for d in [&a, &b] {
-        prepare(&src, d, true);
-        edit(
-            &d.join("system/controlDict"),
-            &[
-                (r"endTime\s+[^;]+;", "endTime 1e-4;"),
-                (r"writeControl\s+[^;]+;", "writeControl timeStep;"),
-                (r"writeInterval\s+[^;]+;", "writeInterval 5;"),
-                (r"adjustTimeStep\s+[^;]+;", "adjustTimeStep no;"),
-                (r"deltaT\s+[^;]+;", "deltaT 1e-5;"),
-                (r"\nfunctions\s*\{[\s\S]*", "\n"),
-            ],
-        );
+        carrier_common::pitz_daily_short(&src, d);
         let mut c = std::fs::read_to_string(d.join("system/controlDict")).expect("read");
         c.push_str(functions);
         std::fs::write(d.join("system/controlDict"), c).expect("write");
@@ -377,21 +366,7 @@ fn bad_field_average_is_refused() {
 fn field_average_of_phase_fields_equals_mppicfoam() {
     let base = scratch("fo_column");
     let (a, b) = (base.join("openfoam"), base.join("coarsefoam"));
-    carrier_common::tutorial_case(
-        "lagrangian/MPPICFoam/column",
-        &a,
-        &[
-            (
-                "system/fvSolution",
-                r"s/^([[:space:]]*)tolerance[[:space:]]+[^;]+;/\1tolerance 1e-12;/; s/^([[:space:]]*)relTol[[:space:]]+[^;]+;/\1relTol 0;/",
-            ),
-            (
-                "system/controlDict",
-                "s/^endTime .*/endTime 0.004;/; s/^writeControl .*/writeControl timeStep;/; \
-                 s/^writeInterval .*/writeInterval 10;/; s/^writePrecision .*/writePrecision 17;/",
-            ),
-        ],
-    );
+    carrier_common::column_case(&a);
     let mut c = std::fs::read_to_string(a.join("system/controlDict")).expect("read");
     c.push_str(
         r#"

@@ -162,27 +162,7 @@ fn cavity(name: &str, functions: &str) -> (PathBuf, PathBuf) {
 /// Every surfaceFieldValue operation coarsefoam runs, on the fixed walls (p, U; weighted by p), on
 /// the lid (U, phi) and on the face zones (phi: the flow through the mid-plane, flipped).
 fn surface_functions() -> String {
-    let ops = [
-        "none",
-        "min",
-        "max",
-        "sum",
-        "sumMag",
-        "average",
-        "areaAverage",
-        "areaIntegrate",
-        "CoV",
-        "areaNormalAverage",
-        "areaNormalIntegrate",
-        "weightedSum",
-        "weightedAverage",
-        "weightedAreaAverage",
-        "weightedAreaIntegrate",
-        "absWeightedSum",
-        "absWeightedAverage",
-        "absWeightedAreaAverage",
-        "absWeightedAreaIntegrate",
-    ];
+    let ops = coarsefoam::functions::surface_field_value::OPERATIONS;
     let mut s = String::new();
     for op in ops {
         s.push_str(&format!(
@@ -317,18 +297,7 @@ fn sampling_equals_pimplefoam() {
     let src = tutorials().join("incompressible/pimpleFoam/RAS/pitzDaily");
     let base = scratch("fos_pitzdaily");
     let (a, b) = (base.join("openfoam"), base.join("coarsefoam"));
-    prepare(&src, &a, true);
-    edit(
-        &a.join("system/controlDict"),
-        &[
-            (r"endTime\s+[^;]+;", "endTime 1e-4;"),
-            (r"writeControl\s+[^;]+;", "writeControl timeStep;"),
-            (r"writeInterval\s+[^;]+;", "writeInterval 5;"),
-            (r"adjustTimeStep\s+[^;]+;", "adjustTimeStep no;"),
-            (r"deltaT\s+[^;]+;", "deltaT 1e-5;"),
-            (r"\nfunctions\s*\{[\s\S]*", "\n"),
-        ],
-    );
+    carrier_common::pitz_daily_short(&src, &a);
     append(
         &a,
         r#"
@@ -362,21 +331,7 @@ functions
 fn sampling_of_phase_fields_equals_mppicfoam() {
     let base = scratch("fos_column");
     let (a, b) = (base.join("openfoam"), base.join("coarsefoam"));
-    carrier_common::tutorial_case(
-        "lagrangian/MPPICFoam/column",
-        &a,
-        &[
-            (
-                "system/fvSolution",
-                r"s/^([[:space:]]*)tolerance[[:space:]]+[^;]+;/\1tolerance 1e-12;/; s/^([[:space:]]*)relTol[[:space:]]+[^;]+;/\1relTol 0;/",
-            ),
-            (
-                "system/controlDict",
-                "s/^endTime .*/endTime 0.004;/; s/^writeControl .*/writeControl timeStep;/; \
-                 s/^writeInterval .*/writeInterval 10;/; s/^writePrecision .*/writePrecision 17;/",
-            ),
-        ],
-    );
+    carrier_common::column_case(&a);
     append(
         &a,
         r#"

@@ -23,7 +23,7 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use super::{Constructed, FieldSource, FunctionObject, Now, Setup};
+use super::{Constructed, FieldSource, FunctionObject, Setup, Step};
 use crate::field::{Bc, FieldValue, FvMesh, Square, SymmTensor, VolField};
 use crate::foam::write::WriteOptions;
 use crate::foam::{Dict, FoamError, FoamResult, Item, List};
@@ -333,34 +333,6 @@ impl FieldAverage {
         Ok(())
     }
 
-    /// v1912's `write`: the averaged fields into time directory `td` (named `location`).
-    pub fn write_averages(
-        &self,
-        mesh: &FvMesh,
-        td: &crate::case::TimeDir,
-        location: &str,
-        opts: &WriteOptions,
-    ) -> FoamResult<()> {
-        for it in &self.items {
-            match &it.averages {
-                Some(Averages::Vector(m, p)) => {
-                    m.write(mesh, &td.path(&m.name)?, location, opts)?;
-                    if let Some(p) = p {
-                        p.write(mesh, &td.path(&p.name)?, location, opts)?;
-                    }
-                }
-                Some(Averages::Scalar(m, p)) => {
-                    m.write(mesh, &td.path(&m.name)?, location, opts)?;
-                    if let Some(p) = p {
-                        p.write(mesh, &td.path(&p.name)?, location, opts)?;
-                    }
-                }
-                None => {}
-            }
-        }
-        Ok(())
-    }
-
     /// Keeps the state v1912 sets when the object writes (`writeAveragingProperties`), which
     /// the run's next write time puts in `functionObjectProperties`.
     pub fn snapshot(&mut self) {
@@ -386,30 +358,11 @@ impl FieldAverage {
 }
 
 impl FunctionObject for FieldAverage {
-    fn name(&self) -> &str {
-        &self.name
+    fn execute(&mut self, step: &Step, log: &mut Vec<String>) -> FoamResult<()> {
+        self.calc_averages(step.fields, step.now.t, step.now.dt, log)
     }
 
-    fn type_name(&self) -> &'static str {
-        "fieldAverage"
-    }
-
-    fn execute(
-        &mut self,
-        fields: &dyn FieldSource,
-        now: &Now,
-        log: &mut Vec<String>,
-    ) -> FoamResult<()> {
-        self.calc_averages(fields, now.t, now.dt, log)
-    }
-
-    fn write(
-        &mut self,
-        _mesh: &FvMesh,
-        _fields: &dyn FieldSource,
-        _now: &Now,
-        log: &mut Vec<String>,
-    ) -> FoamResult<()> {
+    fn write(&mut self, _step: &Step, log: &mut Vec<String>) -> FoamResult<()> {
         self.snapshot();
         log.push("    Writing average fields".into());
         log.push(String::new());
@@ -420,6 +373,7 @@ impl FunctionObject for FieldAverage {
         true
     }
 
+    /// v1912's `write`: the averaged fields into time directory `td` (named `location`).
     fn write_fields(
         &self,
         mesh: &FvMesh,
@@ -427,7 +381,24 @@ impl FunctionObject for FieldAverage {
         location: &str,
         opts: &WriteOptions,
     ) -> FoamResult<()> {
-        self.write_averages(mesh, td, location, opts)
+        for it in &self.items {
+            match &it.averages {
+                Some(Averages::Vector(m, p)) => {
+                    m.write(mesh, &td.path(&m.name)?, location, opts)?;
+                    if let Some(p) = p {
+                        p.write(mesh, &td.path(&p.name)?, location, opts)?;
+                    }
+                }
+                Some(Averages::Scalar(m, p)) => {
+                    m.write(mesh, &td.path(&m.name)?, location, opts)?;
+                    if let Some(p) = p {
+                        p.write(mesh, &td.path(&p.name)?, location, opts)?;
+                    }
+                }
+                None => {}
+            }
+        }
+        Ok(())
     }
 
     /// This object's entry of `functionObjectProperties` (empty before its first write):

@@ -19,7 +19,7 @@ use std::path::PathBuf;
 use nalgebra::Vector3;
 
 use super::output::{OutFile, Style, hash_set_order, log_vec, output_dir, sci, sci_vec};
-use super::{Constructed, FieldSource, FunctionObject, Now, Selector, Setup};
+use super::{Constructed, FieldSource, FunctionObject, Selector, Setup, Step};
 use crate::field::{FvMesh, VolField};
 use crate::foam::{Dict, FoamError, FoamResult};
 use crate::linalg::fmt_log;
@@ -247,14 +247,6 @@ fn patch_values<T>(f: &VolField<T>) -> Vec<&[T]> {
 }
 
 impl FunctionObject for FieldMinMax {
-    fn name(&self) -> &str {
-        &self.name
-    }
-
-    fn type_name(&self) -> &'static str {
-        "fieldMinMax"
-    }
-
     fn start(&mut self, fields: &dyn FieldSource, log: &mut Vec<String>) -> FoamResult<()> {
         self.file = Some(OutFile::create_dat(
             &self.dir,
@@ -273,13 +265,8 @@ impl FunctionObject for FieldMinMax {
         Ok(())
     }
 
-    fn write(
-        &mut self,
-        mesh: &FvMesh,
-        fields: &dyn FieldSource,
-        now: &Now,
-        log: &mut Vec<String>,
-    ) -> FoamResult<()> {
+    fn write(&mut self, step: &Step, log: &mut Vec<String>) -> FoamResult<()> {
+        let (mesh, fields, now) = (step.mesh, step.fields, step.now);
         let mut text = String::new();
         if self.selection.is_none() {
             let found: Vec<String> = super::select(&self.selectors, &fields.names())

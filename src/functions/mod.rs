@@ -83,37 +83,32 @@ impl Setup<'_> {
     }
 }
 
+/// What a function object sees when it executes or writes: the mesh, the fields, the time.
+pub struct Step<'a> {
+    /// The discretisation's mesh.
+    pub mesh: &'a FvMesh,
+    /// The carrier's fields.
+    pub fields: &'a dyn FieldSource,
+    /// The time after the step.
+    pub now: &'a Now,
+}
+
 /// One kind of function object (v1912's `functionObject` behind its `timeControl`): the list
 /// calls `execute` when its executeControl fires and `write` when its writeControl fires (an
 /// execution first if there was none this step).
 pub trait FunctionObject: std::fmt::Debug {
-    /// Its name in `functions`.
-    fn name(&self) -> &str;
-    /// Its `type`.
-    fn type_name(&self) -> &'static str;
     /// Before the first step, with the fields there: opens its output files (v1912 does at
     /// construction). Log lines go to `log`.
     fn start(&mut self, _fields: &dyn FieldSource, _log: &mut Vec<String>) -> FoamResult<()> {
         Ok(())
     }
     /// v1912's `execute`.
-    fn execute(
-        &mut self,
-        _fields: &dyn FieldSource,
-        _now: &Now,
-        _log: &mut Vec<String>,
-    ) -> FoamResult<()> {
+    fn execute(&mut self, _step: &Step, _log: &mut Vec<String>) -> FoamResult<()> {
         Ok(())
     }
     /// v1912's `write`: rows of its files, or (for fields written into the time directory) the
     /// state those fields are written with.
-    fn write(
-        &mut self,
-        mesh: &FvMesh,
-        fields: &dyn FieldSource,
-        now: &Now,
-        log: &mut Vec<String>,
-    ) -> FoamResult<()>;
+    fn write(&mut self, step: &Step, log: &mut Vec<String>) -> FoamResult<()>;
     /// True if its writes put fields into the time directory (a write between the run's write
     /// times then makes a time directory of its own).
     fn writes_fields(&self) -> bool {
@@ -163,6 +158,10 @@ fn construct(
 /// A function object coarsefoam runs, behind its time controls.
 #[derive(Debug)]
 struct Object {
+    /// Its name in `functions`.
+    name: String,
+    /// Its `type`.
+    type_name: String,
     controls: Controls,
     model: Box<dyn FunctionObject>,
     /// The time index of its last execution.
@@ -227,6 +226,8 @@ impl FunctionObjects {
                     let (model, log) = made?;
                     out.start_log.extend(log);
                     out.objects.push(Object {
+                        name: key.to_string(),
+                        type_name: type_name.to_string(),
                         controls,
                         model,
                         executed: None,
@@ -282,7 +283,7 @@ impl FunctionObjects {
         let run: Vec<String> = self
             .objects
             .iter()
-            .map(|o| format!("{} ({})", o.model.name(), o.model.type_name()))
+            .map(|o| format!("{} ({})", o.name, o.type_name))
             .collect();
         let skipped: Vec<String> = self
             .skipped
@@ -324,21 +325,22 @@ impl FunctionObjects {
         log: &mut Vec<String>,
     ) -> FoamResult<bool> {
         let mut any = false;
+        let step = Step { mesh, fields, now };
         for o in &mut self.objects {
             o.writes = false;
             if !o.controls.active(now) {
                 continue;
             }
             if o.controls.execute.fires(now) {
-                o.model.execute(fields, now, log)?;
+                o.model.execute(&step, log)?;
                 o.executed = Some(now.index);
             }
             if o.controls.write.fires(now) {
                 if o.executed != Some(now.index) {
-                    o.model.execute(fields, now, log)?;
+                    o.model.execute(&step, log)?;
                     o.executed = Some(now.index);
                 }
-                o.model.write(mesh, fields, now, log)?;
+                o.model.write(&step, log)?;
                 o.writes = true;
                 any |= o.model.writes_fields();
             }

@@ -193,25 +193,7 @@ pub fn jenkins_hash(key: &[u8], seed: u32) -> u32 {
         a = a.wrapping_add(word(k, 0));
         b = b.wrapping_add(word(k, 4));
         c = c.wrapping_add(word(k, 8));
-        // mix(a, b, c)
-        a = a.wrapping_sub(c);
-        a ^= c.rotate_left(4);
-        c = c.wrapping_add(b);
-        b = b.wrapping_sub(a);
-        b ^= a.rotate_left(6);
-        a = a.wrapping_add(c);
-        c = c.wrapping_sub(b);
-        c ^= b.rotate_left(8);
-        b = b.wrapping_add(a);
-        a = a.wrapping_sub(c);
-        a ^= c.rotate_left(16);
-        c = c.wrapping_add(b);
-        b = b.wrapping_sub(a);
-        b ^= a.rotate_left(19);
-        a = a.wrapping_add(c);
-        c = c.wrapping_sub(b);
-        c ^= b.rotate_left(4);
-        b = b.wrapping_add(a);
+        mix(&mut a, &mut b, &mut c);
         k = &k[12..];
     }
     if k.is_empty() {
@@ -221,22 +203,36 @@ pub fn jenkins_hash(key: &[u8], seed: u32) -> u32 {
     a = a.wrapping_add(word(k, 0));
     b = b.wrapping_add(word(k, 4));
     c = c.wrapping_add(word(k, 8));
-    // final(a, b, c)
-    c ^= b;
-    c = c.wrapping_sub(b.rotate_left(14));
-    a ^= c;
-    a = a.wrapping_sub(c.rotate_left(11));
-    b ^= a;
-    b = b.wrapping_sub(a.rotate_left(25));
-    c ^= b;
-    c = c.wrapping_sub(b.rotate_left(16));
-    a ^= c;
-    a = a.wrapping_sub(c.rotate_left(4));
-    b ^= a;
-    b = b.wrapping_sub(a.rotate_left(14));
-    c ^= b;
-    c = c.wrapping_sub(b.rotate_left(24));
+    final_mix(&mut a, &mut b, &mut c);
     c
+}
+
+/// lookup3's `mix`: six steps `x -= z; x ^= rot(z, r); z += y` over the rotations of (a, b, c).
+fn mix(a: &mut u32, b: &mut u32, c: &mut u32) {
+    for (i, r) in [4, 6, 8, 16, 19, 4].into_iter().enumerate() {
+        // Steps cycle (a, c, b), (b, a, c), (c, b, a).
+        let (x, z, y) = match i % 3 {
+            0 => (&mut *a, &mut *c, &mut *b),
+            1 => (&mut *b, &mut *a, &mut *c),
+            _ => (&mut *c, &mut *b, &mut *a),
+        };
+        *x = x.wrapping_sub(*z);
+        *x ^= z.rotate_left(r);
+        *z = z.wrapping_add(*y);
+    }
+}
+
+/// lookup3's `final`: seven steps `z ^= y; z -= rot(y, r)` over (c, b), (a, c), (b, a), ...
+fn final_mix(a: &mut u32, b: &mut u32, c: &mut u32) {
+    for (i, r) in [14, 11, 25, 16, 4, 14, 24].into_iter().enumerate() {
+        let (z, y) = match i % 3 {
+            0 => (&mut *c, &*b),
+            1 => (&mut *a, &*c),
+            _ => (&mut *b, &*a),
+        };
+        *z ^= *y;
+        *z = z.wrapping_sub(y.rotate_left(r));
+    }
 }
 
 /// The order in which v1912 iterates a `wordHashSet` built by inserting `names` in this order:

@@ -21,7 +21,7 @@ use std::path::PathBuf;
 use nalgebra::Vector3;
 
 use super::output::{OutFile, gen_vec, general, output_dir, right};
-use super::{Constructed, FieldSource, FunctionObject, Now, Selector, Setup, Style};
+use super::{Constructed, FieldSource, FunctionObject, Selector, Setup, Step, Style};
 use crate::field::FvMesh;
 use crate::foam::{Dict, FoamError, FoamResult, Item};
 
@@ -204,14 +204,6 @@ fn nearest_faces(setup: &Setup, cells: &[Option<usize>]) -> Vec<Option<usize>> {
 }
 
 impl FunctionObject for Probes {
-    fn name(&self) -> &str {
-        &self.name
-    }
-
-    fn type_name(&self) -> &'static str {
-        "probes"
-    }
-
     fn start(&mut self, fields: &dyn FieldSource, log: &mut Vec<String>) -> FoamResult<()> {
         if self.locations.is_empty() {
             return Ok(());
@@ -240,13 +232,8 @@ impl FunctionObject for Probes {
         Ok(())
     }
 
-    fn write(
-        &mut self,
-        _mesh: &FvMesh,
-        fields: &dyn FieldSource,
-        now: &Now,
-        _log: &mut Vec<String>,
-    ) -> FoamResult<()> {
+    fn write(&mut self, step: &Step, _log: &mut Vec<String>) -> FoamResult<()> {
+        let (fields, now) = (step.fields, step.now);
         let p = self.style.precision;
         let w = p + 7;
         let mut rows = Vec::with_capacity(self.files.len());

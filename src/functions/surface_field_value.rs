@@ -29,7 +29,7 @@ use std::path::PathBuf;
 use nalgebra::Vector3;
 
 use super::output::{OutFile, Style, log_vec, output_dir, sci, sci_vec};
-use super::{Constructed, FieldSource, FunctionObject, Now, Setup};
+use super::{Constructed, FieldSource, FunctionObject, Setup, Step};
 use crate::field::{FvMesh, SurfaceField, VolField};
 use crate::foam::{Dict, FoamError, FoamResult, Item, List};
 use crate::linalg::fmt_log;
@@ -38,7 +38,7 @@ use crate::linalg::fmt_log;
 const ROOTVSMALL: f64 = 1e-150;
 
 /// The operations run (v1912's names).
-const OPERATIONS: [&str; 19] = [
+pub const OPERATIONS: [&str; 19] = [
     "none",
     "min",
     "max",
@@ -768,14 +768,6 @@ fn read_face_zones(path: &std::path::Path) -> FoamResult<Vec<(String, Vec<usize>
 }
 
 impl FunctionObject for SurfaceFieldValue {
-    fn name(&self) -> &str {
-        &self.name
-    }
-
-    fn type_name(&self) -> &'static str {
-        "surfaceFieldValue"
-    }
-
     fn start(&mut self, fields: &dyn FieldSource, log: &mut Vec<String>) -> FoamResult<()> {
         self.file = Some(OutFile::create_dat(
             &self.dir,
@@ -807,13 +799,8 @@ impl FunctionObject for SurfaceFieldValue {
         Ok(())
     }
 
-    fn write(
-        &mut self,
-        _mesh: &FvMesh,
-        fields: &dyn FieldSource,
-        now: &Now,
-        log: &mut Vec<String>,
-    ) -> FoamResult<()> {
+    fn write(&mut self, step: &Step, log: &mut Vec<String>) -> FoamResult<()> {
+        let (fields, now) = (step.fields, step.now);
         let mut text = String::new();
         let active = self.op != Op::None;
         if !self.updated || active {

@@ -284,3 +284,40 @@ pub fn worst_patch(a: &Path, b: &Path, t: &str, field: &str, patches: &[&str]) -
         .fold(0.0f64, |m, (u, v)| m.max((u - v).abs()))
         / max
 }
+
+/// MPPICFoam's column tutorial in `dir` for 20 steps (0.004 s) written every 10 at 17 digits, its
+/// solvers at tolerance 1e-12, relTol 0, meshed by OpenFOAM's blockMesh.
+pub fn column_case(dir: &Path) {
+    tutorial_case(
+        "lagrangian/MPPICFoam/column",
+        dir,
+        &[
+            (
+                "system/fvSolution",
+                r"s/^([[:space:]]*)tolerance[[:space:]]+[^;]+;/\1tolerance 1e-12;/; s/^([[:space:]]*)relTol[[:space:]]+[^;]+;/\1relTol 0;/",
+            ),
+            (
+                "system/controlDict",
+                "s/^endTime .*/endTime 0.004;/; s/^writeControl .*/writeControl timeStep;/; \
+                 s/^writeInterval .*/writeInterval 10;/; s/^writePrecision .*/writePrecision 17;/",
+            ),
+        ],
+    );
+}
+
+/// A pimpleFoam tutorial (`src`, the RAS pitzDaily) copied to `dst` as [`prepare`] does (tight),
+/// for 10 fixed steps of 1e-5 s written every 5, its own `functions` removed.
+pub fn pitz_daily_short(src: &Path, dst: &Path) {
+    prepare(src, dst, true);
+    edit(
+        &dst.join("system/controlDict"),
+        &[
+            (r"endTime\s+[^;]+;", "endTime 1e-4;"),
+            (r"writeControl\s+[^;]+;", "writeControl timeStep;"),
+            (r"writeInterval\s+[^;]+;", "writeInterval 5;"),
+            (r"adjustTimeStep\s+[^;]+;", "adjustTimeStep no;"),
+            (r"deltaT\s+[^;]+;", "deltaT 1e-5;"),
+            (r"\nfunctions\s*\{[\s\S]*", "\n"),
+        ],
+    );
+}
