@@ -211,11 +211,21 @@ const SAMPLING: &str = r#"
     extremes { type fieldMinMax; libs (fieldFunctionObjects); fields (p U); }
     components { type fieldMinMax; libs (fieldFunctionObjects); fields (U p); mode component;
         location no; writePrecision 8; writeControl writeTime; }
+    pattern { type fieldMinMax; libs (fieldFunctionObjects); fields ("(p|U)"); location no; }
+    noPoints { type probes; libs (sampling); fields (p U); probeLocations (); }
+    noField { type fieldMinMax; libs (fieldFunctionObjects); fields (T); }
+    noOperation { type surfaceFieldValue; libs (fieldFunctionObjects); regionType patch;
+        name movingWall; operation none; fields (p); writeFields no; }
+    someMissing { type surfaceFieldValue; libs (fieldFunctionObjects); regionType patch;
+        name movingWall; operation sum; fields (p T U); writeFields no; }
 "#;
 
 /// icoFoam's cavity with probes (a point outside the mesh, one with its out-of-bounds column
 /// left out), fieldMinMax in both modes and every surfaceFieldValue operation on patches and
-/// face zones: v1912's postProcessing/ files, numbers to round-off.
+/// face zones: v1912's postProcessing/ files, numbers to round-off. The edge cases as v1912 writes
+/// them: a regular expression in `fields`, probes without points (headers only), fieldMinMax of a
+/// missing field (an empty file), `operation none` (empty), a missing field among others (its
+/// header column, no value).
 #[test]
 fn sampling_equals_icofoam() {
     let functions = format!("functions\n{{\n{SAMPLING}{}}}\n", surface_functions());

@@ -205,9 +205,6 @@ fn nearest_faces(setup: &Setup, cells: &[Option<usize>]) -> Vec<Option<usize>> {
 
 impl FunctionObject for Probes {
     fn start(&mut self, fields: &dyn FieldSource, log: &mut Vec<String>) -> FoamResult<()> {
-        if self.locations.is_empty() {
-            return Ok(());
-        }
         let names = super::select(&self.selectors, &fields.names());
         let header = self.header();
         for n in names {
@@ -234,6 +231,10 @@ impl FunctionObject for Probes {
 
     fn write(&mut self, step: &Step, _log: &mut Vec<String>) -> FoamResult<()> {
         let (fields, now) = (step.fields, step.now);
+        // v1912 writes no row without points (the files have their header only).
+        if self.locations.is_empty() {
+            return Ok(());
+        }
         let p = self.style.precision;
         let w = p + 7;
         let mut rows = Vec::with_capacity(self.files.len());
