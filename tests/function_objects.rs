@@ -227,7 +227,7 @@ functions
     assert!(
         log.contains(
             "not run by coarsefoam (it runs fieldAverage, probes, surfaceFieldValue, \
-             fieldMinMax): drag (forces) - skipped"
+             volFieldValue, fieldMinMax): drag (forces) - skipped"
         ),
         "{log}"
     );

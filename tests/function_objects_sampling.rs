@@ -131,12 +131,15 @@ actions
     { name mid; type faceZoneSet; action new; source setAndNormalToFaceZone; faceSet midFaces; normal (-1 0 0); }
     { name lidFaces; type faceSet; action new; source patchToFace; patch movingWall; }
     { name lid; type faceZoneSet; action new; source setToFaceZone; faceSet lidFaces; }
+    { name boxCells; type cellSet; action new; source boxToCell; box (0.02 0.03 -1) (0.061 0.07 1); }
+    { name box; type cellZoneSet; action new; source setToCellZone; set boxCells; }
 );
 "#;
 
 /// The cavity at 16 digits, tight tolerances, 20 steps of 0.005 s written every 5, meshed by
 /// OpenFOAM's blockMesh with the face zones `mid` (the upper half of the plane x = 0.05, oriented to -x) and `lid`
-/// (the moving wall's faces) from topoSet; `functions` appended. `(openfoam, coarsefoam)` copies.
+/// (the moving wall's faces) and the cell zone `box` from topoSet; `functions` appended.
+/// `(openfoam, coarsefoam)` copies.
 fn cavity(name: &str, functions: &str) -> (PathBuf, PathBuf) {
     let src = tutorials().join("incompressible/icoFoam/cavity/cavity");
     let base = scratch(name);
@@ -160,7 +163,9 @@ fn cavity(name: &str, functions: &str) -> (PathBuf, PathBuf) {
 }
 
 /// Every surfaceFieldValue operation coarsefoam runs, on the fixed walls (p, U; weighted by p), on
-/// the lid (U, phi) and on the face zones (phi: the flow through the mid-plane, flipped).
+/// the lid (U, phi) and on the face zones (phi: the flow through the mid-plane, flipped); every
+/// volFieldValue operation on the cell zone (p, U and the missing T; weighted by p) and the mesh's
+/// volume average.
 fn surface_functions() -> String {
     let ops = coarsefoam::functions::surface_field_value::OPERATIONS;
     let mut s = String::new();
@@ -171,8 +176,17 @@ fn surface_functions() -> String {
              fields (p U); writeFields no; }}\n"
         ));
     }
+    for op in coarsefoam::functions::vol_field_value::OPERATIONS {
+        s.push_str(&format!(
+            "    box_{op} {{ type volFieldValue; libs (fieldFunctionObjects); \
+             regionType cellZone; name box; operation {op}; weightField p; \
+             fields (p U T); writeFields no; scaleFactor 1.5; }}\n"
+        ));
+    }
     s.push_str(
         r#"
+    inSitu { type volFieldValue; libs (fieldFunctionObjects); operation volAverage;
+        fields (p U); writeFields no; writeControl writeTime; }
     lidFlux { type surfaceFieldValue; libs (fieldFunctionObjects); regionType patch; name movingWall;
         operation areaIntegrate; fields (p U phi); writeFields no; writeArea yes; scaleFactor 2.5;
         writeControl timeStep; writeInterval 3; }
@@ -335,8 +349,9 @@ functions
     assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }
 
-/// MPPICFoam's column (`--compat v1912`, 20 steps): probes, fieldMinMax and surfaceFieldValue of
-/// the air's fields (`U.air`, `alpha.air`, `phi.air`) and the pressure.
+/// MPPICFoam's column (`--compat v1912`, 20 steps): probes, fieldMinMax, volFieldValue (the
+/// in-situ air fraction) and surfaceFieldValue of the air's fields (`U.air`, `alpha.air`,
+/// `phi.air`) and the pressure.
 #[test]
 fn sampling_of_phase_fields_equals_mppicfoam() {
     let base = scratch("fos_column");
@@ -349,6 +364,8 @@ functions
 {
     air { type probes; libs (sampling); fields (alpha.air U.air p phi.air); probeLocations ((0.001 0.002 0.0513) (0.0005 -0.001 0.2111) (0 0 0.5)); }
     airRange { type fieldMinMax; libs (fieldFunctionObjects); fields (alpha.air U.air p); }
+    inSitu { type volFieldValue; libs (fieldFunctionObjects); operation volAverage;
+        fields (alpha.air U.air p); writeFields no; }
     bottomFlow { type surfaceFieldValue; libs (fieldFunctionObjects); regionType patch; name bottom;
         operation areaAverage; fields (p alpha.air U.air phi.air); writeFields no; }
 }
@@ -416,6 +433,14 @@ fn unknown_skipped_and_bad_dictionaries_refused() {
         (
             "s { type surfaceFieldValue; regionType sampledSurface; name x; operation sum; fields (p); writeFields no; }",
             "regionType sampledSurface is not supported",
+        ),
+        (
+            "v { type volFieldValue; regionType cellZone; name nowhere; operation sum; fields (p); writeFields no; }",
+            "unknown cell zone name nowhere",
+        ),
+        (
+            "v { type volFieldValue; operation weightedVolAverage; weightField U; fields (p); writeFields no; }",
+            "weightField U not found (a scalar cell field)",
         ),
         (
             "m { type fieldMinMax; fields (p); mode largest; }",

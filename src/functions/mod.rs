@@ -1,7 +1,8 @@
 //! controlDict's `functions`: the function objects v1912 runs after each time step, read once.
 //!
 //! coarsefoam runs `fieldAverage` ([`field_average`]), `probes` ([`probes`]),
-//! `surfaceFieldValue` ([`surface_field_value`]) and `fieldMinMax` ([`field_min_max`]) with
+//! `surfaceFieldValue` ([`surface_field_value`]), `volFieldValue` ([`vol_field_value`]) and
+//! `fieldMinMax` ([`field_min_max`]) with
 //! v1912's time controls ([`controls`]), writing where v1912 writes ([`output`]); every other type
 //! (forces, surfaces, `#includeFunc` entries...) is named in a warning and skipped, which is also
 //! what v1912 does with a function object it cannot load. A function object it can load but whose
@@ -25,6 +26,7 @@ pub mod field_min_max;
 pub mod output;
 pub mod probes;
 pub mod surface_field_value;
+pub mod vol_field_value;
 
 use std::path::Path;
 
@@ -136,7 +138,13 @@ pub trait FunctionObject: std::fmt::Debug {
 pub type Constructed = (Box<dyn FunctionObject>, Vec<String>);
 
 /// The types coarsefoam runs.
-pub const SUPPORTED: [&str; 4] = ["fieldAverage", "probes", "surfaceFieldValue", "fieldMinMax"];
+pub const SUPPORTED: [&str; 5] = [
+    "fieldAverage",
+    "probes",
+    "surfaceFieldValue",
+    "volFieldValue",
+    "fieldMinMax",
+];
 
 /// The constructor of function object `name` of type `type_name` (dictionary `dict`), `None` for a
 /// type coarsefoam does not run. A new kind adds its line here and to [`SUPPORTED`].
@@ -150,6 +158,7 @@ fn construct(
         "fieldAverage" => field_average::FieldAverage::construct(name, dict, setup),
         "probes" => probes::Probes::construct(name, dict, setup),
         "surfaceFieldValue" => surface_field_value::SurfaceFieldValue::construct(name, dict, setup),
+        "volFieldValue" => vol_field_value::VolFieldValue::construct(name, dict, setup),
         "fieldMinMax" => field_min_max::FieldMinMax::construct(name, dict, setup),
         _ => return None,
     })

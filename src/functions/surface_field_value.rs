@@ -35,7 +35,7 @@ use crate::foam::{Dict, FoamError, FoamResult, Item, List};
 use crate::linalg::fmt_log;
 
 /// v1912's `ROOTVSMALL`.
-const ROOTVSMALL: f64 = 1e-150;
+pub(super) const ROOTVSMALL: f64 = 1e-150;
 
 /// The operations run (v1912's names).
 pub const OPERATIONS: [&str; 19] = [
@@ -86,8 +86,8 @@ struct Face {
     flip: bool,
 }
 
-/// A value the operations run on.
-trait Value: Copy + std::fmt::Debug {
+/// A value the operations run on (also volFieldValue's).
+pub(super) trait Value: Copy + std::fmt::Debug {
     const ZERO: Self;
     fn scale(self, s: f64) -> Self;
     fn add(self, o: Self) -> Self;
@@ -173,7 +173,20 @@ impl Value for Vector3<f64> {
     }
 }
 
-fn sum<T: Value>(v: impl Iterator<Item = T>) -> T {
+/// The per-component minimum (v1912's `gMin`).
+pub(super) fn gmin<T: Value>(v: &[T]) -> T {
+    v.iter()
+        .fold(T::ZERO.map(|_| f64::MAX), |a, b| a.zip(*b, f64::min))
+}
+
+/// The per-component maximum (v1912's `gMax`).
+pub(super) fn gmax<T: Value>(v: &[T]) -> T {
+    v.iter()
+        .fold(T::ZERO.map(|_| -f64::MAX), |a, b| a.zip(*b, f64::max))
+}
+
+/// The sum in order (v1912's `gSum`, serial).
+pub(super) fn sum<T: Value>(v: impl Iterator<Item = T>) -> T {
     v.fold(T::ZERO, T::add)
 }
 
@@ -294,25 +307,9 @@ impl SurfaceFieldValue {
         ));
         let mut weight = None;
         if weighted {
-            match dict.get("weightField") {
-                Some(_) => {
-                    let w = dict.word("weightField")?.to_string();
-                    log.push(format!("    weight field  = {w}"));
-                    if w != "none" {
-                        weight = Some(w);
-                    }
-                }
-                None => {
-                    return Err(FoamError::at(
-                        &dict.pos,
-                        format!(
-                            "surfaceFieldValue {name}: the '{op_name}' operation is missing a \
-                             weightField; either provide the weightField, use weightField 'none' \
-                             to suppress weighting, or use a different operation"
-                        ),
-                    ));
-                }
-            }
+            let (w, word) = read_weight(dict, &format!("surfaceFieldValue {name}"), &op_name)?;
+            log.push(format!("    weight field  = {word}"));
+            weight = w;
         }
         log.push(String::new());
         log.push(String::new());
@@ -470,14 +467,8 @@ impl SurfaceFieldValue {
         let n = values.len();
         match self.op {
             Op::None => T::ZERO,
-            Op::Min => values
-                .iter()
-                .copied()
-                .fold(T::ZERO.map(|_| f64::MAX), |a, b| a.zip(b, f64::min)),
-            Op::Max => values
-                .iter()
-                .copied()
-                .fold(T::ZERO.map(|_| -f64::MAX), |a, b| a.zip(b, f64::max)),
+            Op::Min => gmin(values),
+            Op::Max => gmax(values),
             Op::SumMag => sum(values.iter().map(|v| v.map(f64::abs))),
             Op::Sum => match w {
                 Some(w) => {
@@ -522,7 +513,7 @@ impl SurfaceFieldValue {
                     let s: f64 = values
                         .iter()
                         .zip(&self.mag_sf)
-                        .map(|(v, a)| a * (v.cmpt(d) - m) * (v.cmpt(d) - m))
+                        .map(|(v, a)| a * ((v.cmpt(d) - m) * (v.cmpt(d) - m)))
                         .sum();
                     out.set_cmpt(d, (s / total).sqrt() / (m + ROOTVSMALL));
                 }
@@ -605,8 +596,29 @@ fn parse_op(name: &str) -> Option<(Op, bool, bool)> {
     Some((op, weighted, absolute))
 }
 
+/// `weightField` of weighted operation `op` of function object `what` (`surfaceFieldValue x`):
+/// the field (`None` for `none`) and the word as read; missing, v1912's error.
+pub(super) fn read_weight(
+    dict: &Dict,
+    what: &str,
+    op: &str,
+) -> FoamResult<(Option<String>, String)> {
+    if dict.get("weightField").is_none() {
+        return Err(FoamError::at(
+            &dict.pos,
+            format!(
+                "{what}: the '{op}' operation is missing a weightField; either provide the \
+                 weightField, use weightField 'none' to suppress weighting, or use a different \
+                 operation"
+            ),
+        ));
+    }
+    let w = dict.word("weightField")?.to_string();
+    Ok(((w != "none").then(|| w.clone()), w))
+}
+
 /// A list of words (`fields (p U);`).
-fn word_list(dict: &Dict, key: &str) -> FoamResult<Vec<String>> {
+pub(super) fn word_list(dict: &Dict, key: &str) -> FoamResult<Vec<String>> {
     let e = dict.require(key)?;
     let bad = || {
         FoamError::at(
