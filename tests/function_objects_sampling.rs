@@ -131,12 +131,15 @@ actions
     { name mid; type faceZoneSet; action new; source setAndNormalToFaceZone; faceSet midFaces; normal (-1 0 0); }
     { name lidFaces; type faceSet; action new; source patchToFace; patch movingWall; }
     { name lid; type faceZoneSet; action new; source setToFaceZone; faceSet lidFaces; }
+    { name boxCells; type cellSet; action new; source boxToCell; box (0.02 0.03 -1) (0.061 0.07 1); }
+    { name box; type cellZoneSet; action new; source setToCellZone; set boxCells; }
 );
 "#;
 
 /// The cavity at 16 digits, tight tolerances, 20 steps of 0.005 s written every 5, meshed by
 /// OpenFOAM's blockMesh with the face zones `mid` (the upper half of the plane x = 0.05, oriented to -x) and `lid`
-/// (the moving wall's faces) from topoSet; `functions` appended. `(openfoam, coarsefoam)` copies.
+/// (the moving wall's faces) and the cell zone `box` from topoSet; `functions` appended.
+/// `(openfoam, coarsefoam)` copies.
 fn cavity(name: &str, functions: &str) -> (PathBuf, PathBuf) {
     let src = tutorials().join("incompressible/icoFoam/cavity/cavity");
     let base = scratch(name);
@@ -160,29 +163,11 @@ fn cavity(name: &str, functions: &str) -> (PathBuf, PathBuf) {
 }
 
 /// Every surfaceFieldValue operation coarsefoam runs, on the fixed walls (p, U; weighted by p), on
-/// the lid (U, phi) and on the face zones (phi: the flow through the mid-plane, flipped).
+/// the lid (U, phi) and on the face zones (phi: the flow through the mid-plane, flipped); every
+/// volFieldValue operation on the cell zone (p, U and the missing T; weighted by p) and the mesh's
+/// volume average.
 fn surface_functions() -> String {
-    let ops = [
-        "none",
-        "min",
-        "max",
-        "sum",
-        "sumMag",
-        "average",
-        "areaAverage",
-        "areaIntegrate",
-        "CoV",
-        "areaNormalAverage",
-        "areaNormalIntegrate",
-        "weightedSum",
-        "weightedAverage",
-        "weightedAreaAverage",
-        "weightedAreaIntegrate",
-        "absWeightedSum",
-        "absWeightedAverage",
-        "absWeightedAreaAverage",
-        "absWeightedAreaIntegrate",
-    ];
+    let ops = coarsefoam::functions::surface_field_value::OPERATIONS;
     let mut s = String::new();
     for op in ops {
         s.push_str(&format!(
@@ -191,8 +176,17 @@ fn surface_functions() -> String {
              fields (p U); writeFields no; }}\n"
         ));
     }
+    for op in coarsefoam::functions::vol_field_value::OPERATIONS {
+        s.push_str(&format!(
+            "    box_{op} {{ type volFieldValue; libs (fieldFunctionObjects); \
+             regionType cellZone; name box; operation {op}; weightField p; \
+             fields (p U T); writeFields no; scaleFactor 1.5; }}\n"
+        ));
+    }
     s.push_str(
         r#"
+    inSitu { type volFieldValue; libs (fieldFunctionObjects); operation volAverage;
+        fields (p U); writeFields no; writeControl writeTime; }
     lidFlux { type surfaceFieldValue; libs (fieldFunctionObjects); regionType patch; name movingWall;
         operation areaIntegrate; fields (p U phi); writeFields no; writeArea yes; scaleFactor 2.5;
         writeControl timeStep; writeInterval 3; }
@@ -231,11 +225,21 @@ const SAMPLING: &str = r#"
     extremes { type fieldMinMax; libs (fieldFunctionObjects); fields (p U); }
     components { type fieldMinMax; libs (fieldFunctionObjects); fields (U p); mode component;
         location no; writePrecision 8; writeControl writeTime; }
+    pattern { type fieldMinMax; libs (fieldFunctionObjects); fields ("(p|U)"); location no; }
+    noPoints { type probes; libs (sampling); fields (p U); probeLocations (); }
+    noField { type fieldMinMax; libs (fieldFunctionObjects); fields (T); }
+    noOperation { type surfaceFieldValue; libs (fieldFunctionObjects); regionType patch;
+        name movingWall; operation none; fields (p); writeFields no; }
+    someMissing { type surfaceFieldValue; libs (fieldFunctionObjects); regionType patch;
+        name movingWall; operation sum; fields (p T U); writeFields no; }
 "#;
 
 /// icoFoam's cavity with probes (a point outside the mesh, one with its out-of-bounds column
 /// left out), fieldMinMax in both modes and every surfaceFieldValue operation on patches and
-/// face zones: v1912's postProcessing/ files, numbers to round-off.
+/// face zones: v1912's postProcessing/ files, numbers to round-off. The edge cases as v1912 writes
+/// them: a regular expression in `fields`, probes without points (headers only), fieldMinMax of a
+/// missing field (an empty file), `operation none` (empty), a missing field among others (its
+/// header column, no value).
 #[test]
 fn sampling_equals_icofoam() {
     let functions = format!("functions\n{{\n{SAMPLING}{}}}\n", surface_functions());
@@ -317,18 +321,7 @@ fn sampling_equals_pimplefoam() {
     let src = tutorials().join("incompressible/pimpleFoam/RAS/pitzDaily");
     let base = scratch("fos_pitzdaily");
     let (a, b) = (base.join("openfoam"), base.join("coarsefoam"));
-    prepare(&src, &a, true);
-    edit(
-        &a.join("system/controlDict"),
-        &[
-            (r"endTime\s+[^;]+;", "endTime 1e-4;"),
-            (r"writeControl\s+[^;]+;", "writeControl timeStep;"),
-            (r"writeInterval\s+[^;]+;", "writeInterval 5;"),
-            (r"adjustTimeStep\s+[^;]+;", "adjustTimeStep no;"),
-            (r"deltaT\s+[^;]+;", "deltaT 1e-5;"),
-            (r"\nfunctions\s*\{[\s\S]*", "\n"),
-        ],
-    );
+    carrier_common::pitz_daily_short(&src, &a);
     append(
         &a,
         r#"
@@ -356,27 +349,14 @@ functions
     assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }
 
-/// MPPICFoam's column (`--compat v1912`, 20 steps): probes, fieldMinMax and surfaceFieldValue of
-/// the air's fields (`U.air`, `alpha.air`, `phi.air`) and the pressure.
+/// MPPICFoam's column (`--compat v1912`, 20 steps): probes, fieldMinMax, volFieldValue (the
+/// in-situ air fraction) and surfaceFieldValue of the air's fields (`U.air`, `alpha.air`,
+/// `phi.air`) and the pressure.
 #[test]
 fn sampling_of_phase_fields_equals_mppicfoam() {
     let base = scratch("fos_column");
     let (a, b) = (base.join("openfoam"), base.join("coarsefoam"));
-    carrier_common::tutorial_case(
-        "lagrangian/MPPICFoam/column",
-        &a,
-        &[
-            (
-                "system/fvSolution",
-                r"s/^([[:space:]]*)tolerance[[:space:]]+[^;]+;/\1tolerance 1e-12;/; s/^([[:space:]]*)relTol[[:space:]]+[^;]+;/\1relTol 0;/",
-            ),
-            (
-                "system/controlDict",
-                "s/^endTime .*/endTime 0.004;/; s/^writeControl .*/writeControl timeStep;/; \
-                 s/^writeInterval .*/writeInterval 10;/; s/^writePrecision .*/writePrecision 17;/",
-            ),
-        ],
-    );
+    carrier_common::column_case(&a);
     append(
         &a,
         r#"
@@ -384,6 +364,8 @@ functions
 {
     air { type probes; libs (sampling); fields (alpha.air U.air p phi.air); probeLocations ((0.001 0.002 0.0513) (0.0005 -0.001 0.2111) (0 0 0.5)); }
     airRange { type fieldMinMax; libs (fieldFunctionObjects); fields (alpha.air U.air p); }
+    inSitu { type volFieldValue; libs (fieldFunctionObjects); operation volAverage;
+        fields (alpha.air U.air p); writeFields no; }
     bottomFlow { type surfaceFieldValue; libs (fieldFunctionObjects); regionType patch; name bottom;
         operation areaAverage; fields (p alpha.air U.air phi.air); writeFields no; }
 }
@@ -451,6 +433,14 @@ fn unknown_skipped_and_bad_dictionaries_refused() {
         (
             "s { type surfaceFieldValue; regionType sampledSurface; name x; operation sum; fields (p); writeFields no; }",
             "regionType sampledSurface is not supported",
+        ),
+        (
+            "v { type volFieldValue; regionType cellZone; name nowhere; operation sum; fields (p); writeFields no; }",
+            "unknown cell zone name nowhere",
+        ),
+        (
+            "v { type volFieldValue; operation weightedVolAverage; weightField U; fields (p); writeFields no; }",
+            "weightField U not found (a scalar cell field)",
         ),
         (
             "m { type fieldMinMax; fields (p); mode largest; }",
