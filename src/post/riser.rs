@@ -469,7 +469,12 @@ pub fn colebrook(re: f64) -> f64 {
 
 /// Reads the written times of `case` from `opts.from` on and computes their figures.
 pub fn riser_report(case: &Path, opts: &RiserOptions) -> FoamResult<RiserReport> {
-    if opts.edges.len() < 2 || opts.edges.windows(2).any(|w| !(w[0] < w[1])) || opts.edges[0] < 0.0
+    if opts.edges.len() < 2
+        || opts
+            .edges
+            .windows(2)
+            .any(|w| w[0].partial_cmp(&w[1]) != Some(std::cmp::Ordering::Less))
+        || opts.edges[0] < 0.0
     {
         return Err(FoamError::msg(format!(
             "riser-report: size-class edges must be at least two increasing non-negative \
@@ -715,7 +720,7 @@ fn snapshot(
     let mut sections = vec![0.0; opts.sections];
     let mut rho_v = 0.0;
     let mut solid = 0.0;
-    for i in 0..parcels.coords.len() {
+    for (i, x) in xs.iter().enumerate() {
         let d = parcels.d[i];
         let vol = parcels.n_particle[i] * std::f64::consts::PI / 6.0 * d * d * d;
         let w = parcels.u[i].dot(&pipe.axis);
@@ -730,7 +735,7 @@ fn snapshot(
         rho_v += parcels.rho[i] * vol;
         solid += vol;
         if opts.sections > 0 {
-            let s = ((xs[i].dot(&pipe.axis) - pipe.start) / pipe.length * opts.sections as f64)
+            let s = ((x.dot(&pipe.axis) - pipe.start) / pipe.length * opts.sections as f64)
                 .floor()
                 .clamp(0.0, (opts.sections - 1) as f64) as usize;
             sections[s] += vol;
