@@ -302,8 +302,6 @@ fn suspension(averaging: &'static str) -> Variant {
 }
 
 #[test]
-#[ignore = "open: 3 of 240 parcels next to the xmax pair differ from MPPICFoam in step 1 (explicit \
-            packing's UCorrect exactly twice v1912's for two of them); see the status note"]
 fn settling_suspension_periodic_sideways_equals_mppicfoam_dual() {
     crosscheck(
         "cyclic-suspension-dual",
@@ -314,8 +312,6 @@ fn settling_suspension_periodic_sideways_equals_mppicfoam_dual() {
 }
 
 #[test]
-#[ignore = "open: 3 of 240 parcels next to the xmax pair differ from MPPICFoam in step 1 (explicit \
-            packing's UCorrect exactly twice v1912's for two of them); see the status note"]
 fn settling_suspension_periodic_sideways_equals_mppicfoam_basic() {
     crosscheck(
         "cyclic-suspension-basic",

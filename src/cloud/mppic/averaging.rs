@@ -595,6 +595,15 @@ impl<T: FieldValue> Average<T> {
         }
     }
 
+    /// Finishes values assigned from other averages value by value (v1912's `operator=`, e.g.
+    /// the stress or time-scale average from the volume average): `basic` recomputes its
+    /// gradient; nothing is summed over cyclic pairs again (the values already hold both sides').
+    pub fn assigned(&mut self, am: &AveragingMesh) {
+        if self.kind == AveragingKind::Basic {
+            self.update_grad(am);
+        }
+    }
+
     /// `average(weight)`: as [`Average::average`], then every array divided by the matching array
     /// of `weight`, bounded below by `SMALL`. For `moment` each moment array is divided by the
     /// weight's moment array (v1912's `FieldField` division): where the weight's linear

@@ -472,8 +472,8 @@ struct UpdateScratch {
 }
 
 /// An average whose every stored value is `f` of the matching values of the inputs (v1912's
-/// component-wise `FieldField` functions), finished with [`Average::average`] as v1912's assignment
-/// refreshes `basic`'s gradient.
+/// component-wise `FieldField` functions), finished with [`Average::assigned`] as v1912's assignment
+/// refreshes `basic`'s gradient (and sums nothing over cyclic pairs again).
 fn map4(
     am: &AveragingMesh,
     a: &Average<f64>,
@@ -494,7 +494,7 @@ fn map4(
             *v = f(fa[j], fb[j], fc[j], fd[j]);
         }
     }
-    out.average(am);
+    out.assigned(am);
     out
 }
 
@@ -613,7 +613,7 @@ pub fn stochastic_isotropy(
             *v = (-dt * *v).exp();
         }
     }
-    expo.average(am);
+    expo.assigned(am);
 
     let (vx, vu, vu2) = (expo.values(am), avg.u.values(am), avg.u_sqr.values(am));
     for &i in order {
