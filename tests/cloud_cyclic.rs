@@ -1,18 +1,21 @@
 //! Parcels across translational cyclic pairs (issue 14, part 1).
 //!
-//! * Against Debian's MPPICFoam (v1912), `--compat v1912`, on a small box periodic in x and y with
-//!   walls at the bottom and top (case built here from the column tutorial's schemes and
-//!   solvers): parcels thrown across both pairs (gravity with an x component, two-way coupled,
-//!   `cellPoint` velocity), and a settling suspension whose explicit packing (dual averaging, then
-//!   basic), relaxation damping and stochastic isotropy act across the pairs. Parcel positions and
-//!   velocities (matched by origId), U.air, p and alpha.air compared at every step.
-//! * Default mode: a parcel falling freely in x through a box periodic in x lands on the parabola
-//!   of an unbounded domain (analytic), no parcel is lost, and the run gives the same bits with 1
-//!   and 2 rayon threads.
+//! * Against Debian's MPPICFoam (v1912), `--compat v1912`, on a 4 x 4 x 8 box periodic in x and y
+//!   with walls at the bottom and top (built here: the column tutorial's schemes and solvers, the
+//!   box meshed by OpenFOAM's blockMesh): parcels thrown across both pairs (gravity with an x
+//!   component, drag, two-way coupled, `cellPoint` U.air: without the coupled point sums the
+//!   velocities differ by 0.017 m/s), and a settling suspension whose explicit packing, relaxation
+//!   damping and stochastic isotropy act across the pairs (dual averaging, 20 steps; basic, 3
+//!   steps); the dual suspension in a walled box as a control. Parcel positions and velocities
+//!   (matched by origId), U.air, p and alpha.air compared at every step.
+//! * Default mode: parcels under gravity alone thrown across the x and y pairs land on the
+//!   parabola of an unbounded domain (analytic), none is lost, and the lagrangian files are the
+//!   same bytes with 1 and 2 rayon threads.
 //! * Bad input: a pair of different sizes, faces that do not match, a rotational transform, a
-//!   missing neighbour patch: an error naming the file and patch, non-zero exit, before step 1.
+//!   missing neighbour patch: an error naming the file and patch, non-zero exit, before step 1,
+//!   in both modes.
 //!
-//! Needs OpenFOAM (fails if it is missing).
+//! Needs OpenFOAM (fails if it is missing). About 10 s in release.
 
 mod common;
 
