@@ -58,6 +58,12 @@ pub struct Quirks {
     pub restart_from_rounded: bool,
     /// No coarse graining: MPPICFoam clips alpha_c at 1 - alphaMax instead (`run`).
     pub no_coarse_graining: bool,
+    /// On cyclic pairs, two of v1912's `updateAverages` sums are off at the coupled points of a
+    /// `dual` average: the Sauter radius, a copy of the (already summed) volume fraction, is summed
+    /// over the pairs again by its `average(weight)`, and the collision frequency is divided by a
+    /// weight that was never summed. The default sums each deposit once
+    /// (`cloud::mppic::models::Averages::update_with`, told through `AveragingMesh::set_quirks`).
+    pub coupled_average_resync: bool,
 }
 
 impl Mode {
@@ -75,6 +81,7 @@ impl Mode {
             restart_reseeds: v,
             restart_from_rounded: v,
             no_coarse_graining: v,
+            coupled_average_resync: v,
         }
     }
 }
@@ -98,6 +105,7 @@ mod tests {
             q.restart_reseeds,
             q.restart_from_rounded,
             q.no_coarse_graining,
+            q.coupled_average_resync,
         ];
         assert!(all.iter().all(|&b| b), "{q:?}");
     }

@@ -179,7 +179,7 @@ impl<'a> CloudRun<'a> {
             passes_state = Some(r.passes);
         }
         let start_fields = read_start_fields(start.dir)?;
-        let mppic = mppic_passes(case, settings, mesh, geom, tracker, fv, &parcels)?;
+        let mppic = mppic_passes(case, settings, mesh, geom, tracker, fv, &parcels, &quirks)?;
         let n_dims = motion.reduced.map_or(3, |r| r.n_solved());
         let mut cloud = Cloud::new(
             cloud_name,
@@ -556,7 +556,8 @@ pub(super) fn patch_triangles(
 }
 
 /// The MPPIC correction passes of the cloud (`None` if it selects none), with the averaging mesh
-/// and the carrier density they need.
+/// and the carrier density they need (the averages take the run's `quirks`).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn mppic_passes<'m>(
     case: &Case,
     settings: &CloudSettings,
@@ -565,6 +566,7 @@ pub(super) fn mppic_passes<'m>(
     tracker: &Tracker,
     fv: &FvMesh,
     parcels: &Parcels,
+    quirks: &crate::compat::Quirks,
 ) -> FoamResult<Option<Mppic<'m>>> {
     if settings.mppic.is_none() {
         return Ok(None);
@@ -577,12 +579,13 @@ pub(super) fn mppic_passes<'m>(
         .ok_or_else(|| {
             FoamError::msg("an MPPIC cloud needs solution.averagingMethod (basic, dual, moment)")
         })?;
-    let averaging = crate::cloud::mppic::averaging::AveragingMesh::new(
+    let mut averaging = crate::cloud::mppic::averaging::AveragingMesh::new(
         kind,
         mesh,
         geom,
         tracker.base_points(),
     )?;
+    averaging.set_quirks(quirks);
     let rho_c = crate::field::VolField::uniform(
         fv,
         &carrier.field("rho"),

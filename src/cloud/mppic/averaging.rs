@@ -167,6 +167,9 @@ pub struct AveragingMesh<'m> {
     /// `dual`: the groups of points that are one point across cyclic pairs, summed by
     /// [`AveragingMesh::sync_points`].
     point_groups: crate::mesh::CompactLists,
+    /// v1912's sums of the radius and frequency averages over cyclic pairs
+    /// ([`crate::compat::Quirks::coupled_average_resync`]).
+    resync: bool,
 }
 
 /// OpenFOAM's `surfaceInterpolation::weights()` of one internal face: `|S.(C_N - C_f)| / (|S.(C_f -
@@ -272,6 +275,7 @@ impl<'m> AveragingMesh<'m> {
             face_areas: Vec::new(),
             boundary: Vec::new(),
             point_groups: crate::mesh::CompactLists::new(),
+            resync: false,
         };
         match kind {
             AveragingKind::Dual => {
@@ -400,6 +404,18 @@ impl<'m> AveragingMesh<'m> {
     fn reflect(n: &Vector3<f64>) -> FaceRule {
         let nn = <Vector3<f64> as FieldValue>::outer(n, *n);
         FaceRule::Reflect(Matrix3::identity() - nn * 2.0)
+    }
+
+    /// Takes the run's v1912 behaviours (only [`crate::compat::Quirks::coupled_average_resync`]
+    /// is read here).
+    pub fn set_quirks(&mut self, q: &crate::compat::Quirks) {
+        self.resync = q.coupled_average_resync;
+    }
+
+    /// True if the radius and frequency averages sum over cyclic pairs as v1912's do
+    /// ([`crate::compat::Quirks::coupled_average_resync`]).
+    pub fn resyncs(&self) -> bool {
+        self.resync
     }
 
     /// The method.
@@ -610,6 +626,17 @@ impl<T: FieldValue> Average<T> {
     /// extrapolation is not positive the divisor is `SMALL` and the moment becomes very large.
     pub fn average_by(&mut self, am: &AveragingMesh, weight: &Average<f64>) {
         self.average(am);
+        for (f, w) in self.fields.iter_mut().zip(&weight.fields) {
+            for (v, &wi) in f.iter_mut().zip(w) {
+                *v = v.div_scalar(wi.max(SMALL));
+            }
+        }
+    }
+
+    /// [`Average::average_by`] for an average whose values were assigned from summed ones
+    /// ([`Average::assigned`] instead of [`Average::average`]): nothing is summed again.
+    pub fn assigned_by(&mut self, am: &AveragingMesh, weight: &Average<f64>) {
+        self.assigned(am);
         for (f, w) in self.fields.iter_mut().zip(&weight.fields) {
             for (v, &wi) in f.iter_mut().zip(w) {
                 *v = v.div_scalar(wi.max(SMALL));

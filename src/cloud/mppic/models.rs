@@ -395,7 +395,11 @@ impl Averages {
                 // refreshes basic's gradient, which a copy already holds).
                 radius.copy_from(volume);
                 weight.average(am);
-                radius.average_by(am, weight);
+                if am.resyncs() {
+                    radius.average_by(am, weight);
+                } else {
+                    radius.assigned_by(am, weight);
+                }
                 volume_cells.map_or(Ok(()), |c| volume.set_from_cells(am, c))
             },
             || {
@@ -434,8 +438,11 @@ impl Averages {
                     df.add(b, t, p.n_particle[i] * f * f);
                     dw.add(b, t, p.n_particle[i] * f);
                 }
-                // v1912 divides by the frequency weight without finishing it first (no effect on
-                // one processor: finishing only refreshes basic's gradient of the weight).
+                // v1912 divides by the frequency weight without finishing it first: on a cyclic
+                // pair the weight is then one side's only; the default finishes it.
+                if !am.resyncs() {
+                    weight.average(am);
+                }
                 frequency.average_by(am, weight);
             },
         );
@@ -792,6 +799,46 @@ mod tests {
         ([0.8, 0.9, 0.8], [0.0, 0.0, -1.0], 1e-3),
         ([0.6, 0.8, 0.9], [0.5, 0.5, 0.5], 3e-3),
     ];
+
+    /// On a box periodic in x, dual averages sum over the pair once in the default mode; with
+    /// v1912's resync the radius is summed again (twice the default at coupled points, the same
+    /// elsewhere) and the frequency's weight is left one-sided.
+    #[test]
+    fn dual_averages_over_a_cyclic_pair_once_by_default_and_as_v1912_with_its_quirk() {
+        let m =
+            crate::mesh::boxmesh::periodic_box([2, 2, 2], [1.0, 1.0, 1.0], [true, false, false]);
+        let g = Geometry::new(&m);
+        let tr = Tracker::new(&m, &g);
+        let mut am = AveragingMesh::new(AveragingKind::Dual, &m, &g, tr.base_points())
+            .expect("averaging mesh");
+        let p = parcels(&tr, PTS);
+        let mut own = Averages::new(&am);
+        own.update(&am, &p);
+        am.set_quirks(&crate::compat::Mode::V1912.quirks());
+        let mut v1912 = Averages::new(&am);
+        v1912.update(&am, &p);
+        let groups = crate::mesh::coupled::point_groups(&m);
+        let coupled: std::collections::HashSet<usize> = groups.iter().flatten().copied().collect();
+        assert_eq!(coupled.len(), 18, "the x = 0 and x = 1 points");
+        let (r0, r1) = (&own.radius.fields()[1], &v1912.radius.fields()[1]);
+        let (f0, f1) = (&own.frequency.fields()[1], &v1912.frequency.fields()[1]);
+        for k in 0..m.n_points() {
+            if coupled.contains(&k) {
+                assert_eq!(r1[k], 2.0 * r0[k], "point {k}");
+            } else {
+                assert_eq!(r1[k], r0[k], "point {k}");
+            }
+        }
+        // The frequency reads the radius at the parcels: it differs wherever that did.
+        assert!((0..m.n_points()).any(|k| coupled.contains(&k) && f1[k] != f0[k]));
+        // Both sides of a pair hold the same values.
+        for g in groups.iter() {
+            assert!(
+                g.iter().all(|&k| r0[k] == r0[g[0]]
+                    && own.volume.fields()[1][k] == own.volume.fields()[1][g[0]])
+            );
+        }
+    }
 
     #[test]
     fn basic_averages_conserve_and_match_hand_sums() {
