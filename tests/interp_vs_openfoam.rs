@@ -2,7 +2,9 @@
 //! the internal mesh, the point field v1912's `volPointInterpolation::interpolate` computes. On three
 //! meshes (the MPPICFoam column tutorial's, a graded skewed hex box with wall, patch and two meeting
 //! symmetryPlane patches, and the polyDualMesh of that box) with non-linear cell fields and
-//! non-trivial patch values, our point values must equal foamToVTK's to its ASCII precision.
+//! non-trivial patch values, our point values must equal foamToVTK's to its ASCII precision. Also
+//! the tutorials' column and Goldschmidt meshes, a wedge, and a sheared graded box periodic in two
+//! directions (cyclic pairs: coupled point sums, 4-point groups along the shared edges).
 //!
 //! foamToVTK writes `Float32` arrays with 6 significant digits, so a printed value `b` stands for
 //! anything within half a unit of its 6th digit, at most `5e-6 |b|`, plus the float32 rounding
@@ -49,6 +51,8 @@ enum Bc {
     Wedge,
     /// `empty`.
     Empty,
+    /// `cyclic` (a translational pair; its face values are not read for the points).
+    Cyclic,
 }
 
 /// v1912's `rotationTensor(n1, n2)` for non-parallel unit vectors: the rotation taking `n1` to `n2`.
@@ -123,7 +127,7 @@ fn face_values(
                         (v + t * v) / 2.0
                     };
                     match bc {
-                        Bc::ZeroGradient => v,
+                        Bc::ZeroGradient | Bc::Cyclic => v,
                         Bc::NoSlip => Vector3::zeros(),
                         Bc::Fixed(fun) => fun(&g.face_centres[f]),
                         Bc::Symmetry => reflect(g.face_areas[f] / g.face_mag_areas[f]),
@@ -186,6 +190,7 @@ fn write_field(
             Bc::SymmetryPlane => s.push_str("        type symmetryPlane;\n"),
             Bc::Wedge => s.push_str("        type wedge;\n"),
             Bc::Empty => s.push_str("        type empty;\n"),
+            Bc::Cyclic => s.push_str("        type cyclic;\n"),
             Bc::Fixed(fun) => {
                 s.push_str("        type fixedValue;\n        value ");
                 let vals: Vec<Vector3<f64>> = (p.start..p.start + p.size)
@@ -354,7 +359,7 @@ fn basic_gradient(case: &Path, mesh: &PolyMesh, g: &Geometry, bcs: &[Bc]) {
     let zg: Vec<Bc> = bcs
         .iter()
         .map(|bc| match bc {
-            Bc::Symmetry | Bc::SymmetryPlane | Bc::Wedge | Bc::Empty => *bc,
+            Bc::Symmetry | Bc::SymmetryPlane | Bc::Wedge | Bc::Empty | Bc::Cyclic => *bc,
             _ => Bc::ZeroGradient,
         })
         .collect();
@@ -653,4 +658,48 @@ fn poly_dual_mesh() {
     assert!((0..cf.len()).any(|c| cf.get(c).len() > 6));
     assert_eq!(mesh.patches.len(), 6);
     compare(&case, &BOX_U, &BOX_S);
+}
+
+#[test]
+fn sheared_box_periodic_in_two_directions() {
+    // A graded, sheared box whose x faces and z faces are translates of each other (pairs
+    // xmin/xmax and zmin/zmax, separations (1, 0.1, 0.05) and (0.05, 0.15, 0.6)): points on one
+    // pair, on both (the 4-point groups along the y edges) and on the walls' edges with a pair.
+    let case = scratch("interp_periodic");
+    minimal_system(&case);
+    let dict = "FoamFile\n{\n    version 2.0;\n    format ascii;\n    class dictionary;\n    object blockMeshDict;\n}\n\
+        scale 1;\n\
+        vertices ((0 0 0) (1 0.1 0.05) (1.02 0.9 0.1) (0.02 0.8 0.05) (0.05 0.15 0.6) (1.05 0.25 0.65) (1.07 1.05 0.7) (0.07 0.95 0.65));\n\
+        blocks (hex (0 1 2 3 4 5 6 7) (5 4 6) simpleGrading (3 0.5 2));\n\
+        edges ();\n\
+        boundary (\n\
+          xmin { type cyclic; neighbourPatch xmax; faces ((0 4 7 3)); }\n\
+          xmax { type cyclic; neighbourPatch xmin; faces ((1 2 6 5)); }\n\
+          ymin { type wall; faces ((0 1 5 4)); }\n\
+          ymax { type wall; faces ((3 7 6 2)); }\n\
+          zmin { type cyclic; neighbourPatch zmax; faces ((0 3 2 1)); }\n\
+          zmax { type cyclic; neighbourPatch zmin; faces ((4 5 6 7)); }\n\
+        );\n";
+    std::fs::write(case.join("system/blockMeshDict"), dict).expect("blockMeshDict");
+    foam_run_ok(&case, "blockMesh");
+    let mesh = read_polymesh(&case.join("constant/polyMesh")).unwrap_or_else(|e| panic!("{e}"));
+    let groups = coarsefoam::mesh::coupled::point_groups(&mesh);
+    assert!(groups.iter().any(|g| g.len() == 4), "4-point groups");
+    let u = [
+        Bc::Cyclic,
+        Bc::Cyclic,
+        Bc::Fixed(wall_u),
+        Bc::NoSlip,
+        Bc::Cyclic,
+        Bc::Cyclic,
+    ];
+    let s = [
+        Bc::Cyclic,
+        Bc::Cyclic,
+        Bc::Fixed(wall_s),
+        Bc::ZeroGradient,
+        Bc::Cyclic,
+        Bc::Cyclic,
+    ];
+    compare(&case, &u, &s);
 }
