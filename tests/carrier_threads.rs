@@ -8,6 +8,8 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use common::files;
+
 /// Cells per direction: 26^3 is above the 4 * 4096 rows where linalg goes parallel.
 const N: usize = 26;
 
@@ -23,24 +25,6 @@ fn coarsefoam(args: &[&str], case: &Path, threads: &str) {
         "coarsefoam {args:?}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-}
-
-/// Every file under `dir`, relative to it, sorted.
-fn files(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).expect("read_dir") {
-            let p = e.expect("entry").path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.push(p.strip_prefix(dir).expect("prefix").to_path_buf());
-            }
-        }
-    }
-    out.sort();
-    out
 }
 
 /// The cavity with N^3 cells, `steps` steps of 0.04/N s, every step written at 17 digits.

@@ -10,6 +10,8 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use common::files;
+
 fn run_with_threads(case: &Path, threads: &str, compat: bool) {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_coarsefoam"));
     cmd.arg("run").arg("--quiet");
@@ -26,24 +28,6 @@ fn run_with_threads(case: &Path, threads: &str, compat: bool) {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-}
-
-/// Every file under `dir`, relative to it, sorted.
-fn files(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.push(p.strip_prefix(dir).unwrap().to_path_buf());
-            }
-        }
-    }
-    out.sort();
-    out
 }
 
 /// Runs `case` with 1 and 2 threads (in two copies) and compares all time directories byte for

@@ -16,7 +16,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use common::{coarsefoam, coarsefoam_ok, scratch};
+use common::{coarsefoam, coarsefoam_ok, files, scratch};
 
 fn riser_case(dir: &Path, args: &[&str]) {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/riser-case");
@@ -31,24 +31,6 @@ fn riser_case(dir: &Path, args: &[&str]) {
         "riser-case failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-}
-
-/// Every file under `dir` (relative paths), sorted.
-fn files(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).expect("read_dir") {
-            let p = e.expect("entry").path();
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.push(p.strip_prefix(dir).expect("prefix").to_path_buf());
-            }
-        }
-    }
-    out.sort();
-    out
 }
 
 /// The smooth-pipe Colebrook friction factor (an implementation of the test's own).
