@@ -358,3 +358,58 @@ fn bad_report_input_is_refused() {
     assert!(!out.status.success());
     assert!(err.contains("the mesh has no wall patch"), "{err}");
 }
+
+#[test]
+fn bad_riser_feeds_are_refused() {
+    // A feed by patchInjection on a patch the mesh does not have, and a size distribution with
+    // negative sizes: each a located error before the first step, nothing written.
+    let dir = scratch("riser_bad_feed");
+    riser_case(
+        &dir,
+        &[
+            "--length",
+            "1",
+            "--end-time",
+            "0.004",
+            "--write-interval",
+            "0.002",
+        ],
+    );
+    coarsefoam_ok(&["mesh"], &dir);
+    let props = dir.join("constant/kinematicCloudProperties");
+    let text = std::fs::read_to_string(&props).expect("cloud properties");
+    let feed = "    injectionModels\n    {\n        feed\n        {\n            type patchInjection;\n            \
+                massTotal 1;\n            parcelBasisType fixed;\n            nParticle 1;\n            \
+                SOI 0;\n            patchName inlet;\n            duration 1;\n            \
+                parcelsPerSecond 100;\n            U0 (0 0 3);\n            flowRateProfile constant 1;\n            \
+                sizeDistribution\n            {\n                type fixedValue;\n                \
+                fixedValueDistribution { value 0.014; }\n            }\n        }\n";
+    let i = text
+        .find("    injectionModels\n    {\n")
+        .expect("injectionModels");
+    let with_feed = format!(
+        "{}{feed}{}",
+        &text[..i],
+        &text[i + "    injectionModels\n    {\n".len()..]
+    );
+    std::fs::write(&props, &with_feed).expect("write");
+    let out = coarsefoam(&["run"], &dir);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "ran with a feed on no patch");
+    assert!(
+        err.contains("kinematicCloudProperties") && err.contains("the mesh has no patch 'inlet'"),
+        "{err}"
+    );
+    let negative = text.replacen("minValue    0.018;", "minValue    -0.018;", 1);
+    assert_ne!(negative, text);
+    std::fs::write(&props, negative).expect("write");
+    let out = coarsefoam(&["run"], &dir);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "ran with negative sizes");
+    assert!(
+        err.contains("kinematicCloudProperties") && err.contains("need 0 <= minValue < maxValue"),
+        "{err}"
+    );
+    let times: Vec<_> = coarsefoam::case::list_times(&dir).expect("times");
+    assert!(times.iter().all(|(t, _)| *t == 0.0), "{times:?}");
+}
