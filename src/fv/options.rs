@@ -295,16 +295,32 @@ impl FvOptions {
     /// Reads the mean-velocity forces' pressure gradients from `start_dir/uniform/<name>Properties`
     /// where those files exist.
     pub fn read_state(&mut self, start_dir: &Path) -> FoamResult<()> {
-        for m in &mut self.mean_velocity {
-            let p = start_dir
-                .join("uniform")
-                .join(format!("{}Properties", m.name));
-            if p.exists() {
-                m.grad_p0 = foam::read_file(&p)?.body.scalar("gradient")?;
-                m.grad_p = m.grad_p0;
+        let written = self.written_gradients(start_dir)?;
+        for (m, g) in self.mean_velocity.iter_mut().zip(written) {
+            if let Some(g) = g {
+                m.grad_p0 = g;
+                m.grad_p = g;
             }
         }
         Ok(())
+    }
+
+    /// Each mean-velocity force's pressure gradient as written in `time_dir/uniform/<name>Properties`
+    /// (`None` where the file is absent).
+    pub fn written_gradients(&self, time_dir: &Path) -> FoamResult<Vec<Option<f64>>> {
+        self.mean_velocity
+            .iter()
+            .map(|m| {
+                let p = time_dir
+                    .join("uniform")
+                    .join(format!("{}Properties", m.name));
+                if p.exists() {
+                    Ok(Some(foam::read_file(&p)?.body.scalar("gradient")?))
+                } else {
+                    Ok(None)
+                }
+            })
+            .collect()
     }
 
     /// Writes `uniform/<name>Properties` of each mean-velocity force into time directory `td`

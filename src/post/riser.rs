@@ -23,11 +23,12 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use crate::case::{list_times, read_g};
+use crate::case::{Carrier, Case, list_times, read_g};
 use crate::cloud::motion::track::Tracker;
 use crate::cloud::parcels::Parcels;
 use crate::field::read_values;
 use crate::foam::{self, FoamError, FoamResult};
+use crate::fv::options::FvOptions;
 use crate::mesh::{Geometry, PolyMesh, read_polymesh};
 
 /// What the report covers.
@@ -108,12 +109,10 @@ pub struct Pipe {
     pub axis: Vector3<f64>,
     /// |g| (m/s^2).
     pub g: f64,
-    /// Water density (kg/m^3).
-    pub rho_c: f64,
-    /// Water kinematic viscosity (m^2/s).
-    pub nu: f64,
-    /// The continuous phase's name (`water`), if any.
-    pub phase: Option<String>,
+    /// The water: phase name, density (kg/m^3), kinematic viscosity (m^2/s).
+    pub carrier: Carrier,
+    /// The case's fvOptions: the meanVelocityForce whose written gradient is -dp/dz / rho.
+    pub options: FvOptions,
     /// Axial coordinate of the pipe's start (m).
     pub start: f64,
 }
@@ -127,13 +126,6 @@ impl Pipe {
     /// Hydraulic diameter 4 A / P (m).
     pub fn hydraulic_diameter(&self) -> f64 {
         4.0 * self.volume / self.wall_area
-    }
-
-    fn field_name(&self, base: &str) -> String {
-        match &self.phase {
-            Some(p) => format!("{base}.{p}"),
-            None => base.to_string(),
-        }
     }
 }
 
@@ -204,7 +196,6 @@ impl RiserReport {
     /// Derived figures of a snapshot (or of a mean snapshot).
     pub fn derive(&self, s: &Snapshot) -> Derived {
         let v = self.pipe.volume;
-        let l = self.pipe.length;
         let c: Vec<f64> = s.classes.iter().map(|k| k.volume / v).collect();
         let q: Vec<f64> = s.classes.iter().map(|k| k.volume_flux / v).collect();
         let c_total = c.iter().sum::<f64>() + s.unclassified / v;
@@ -213,8 +204,7 @@ impl RiserReport {
         let u_m = q_water + q.iter().sum::<f64>();
         let c_del: Vec<f64> = q.iter().map(|q| q / u_m).collect();
         let c_del_total = c_del.iter().sum();
-        let rho_m = self.pipe.rho_c * (1.0 - c_total) + s.rho_p * c_total;
-        let _ = l;
+        let rho_m = self.pipe.carrier.rho * (1.0 - c_total) + s.rho_p * c_total;
         Derived {
             c,
             c_total,
@@ -225,7 +215,7 @@ impl RiserReport {
             c_del,
             c_del_total,
             rho_m,
-            dpdz: s.grad_p.map(|g| self.pipe.rho_c * g),
+            dpdz: s.grad_p.map(|g| self.pipe.carrier.rho * g),
             tau_w: s.tau_w,
         }
     }
@@ -244,7 +234,11 @@ impl RiserReport {
             unclassified: 0.0,
             water_volume: 0.0,
             water_flux: 0.0,
-            grad_p: first.grad_p.map(|_| 0.0),
+            // The mean over the times that have one.
+            grad_p: {
+                let g: Vec<f64> = self.snapshots.iter().filter_map(|s| s.grad_p).collect();
+                (!g.is_empty()).then(|| g.iter().sum::<f64>() / g.len() as f64)
+            },
             tau_w: 0.0,
             sections: vec![0.0; first.sections.len()],
             rho_p: 0.0,
@@ -259,9 +253,6 @@ impl RiserReport {
             m.unclassified += f * s.unclassified;
             m.water_volume += f * s.water_volume;
             m.water_flux += f * s.water_flux;
-            if let (Some(a), Some(b)) = (&mut m.grad_p, s.grad_p) {
-                *a += f * b;
-            }
             m.tau_w += f * s.tau_w;
             for (a, b) in m.sections.iter_mut().zip(&s.sections) {
                 *a += f * b;
@@ -290,8 +281,8 @@ impl RiserReport {
             p.length,
             p.area(),
             p.hydraulic_diameter(),
-            p.rho_c,
-            p.nu,
+            p.carrier.rho,
+            p.carrier.nu,
             p.g
         );
         let Some(mean) = self.mean() else {
@@ -345,7 +336,7 @@ impl RiserReport {
             d.q_water, d.u_water, d.u_m, d.rho_m
         );
         let dh = p.hydraulic_diameter();
-        let re_h = d.u_m * dh / p.nu;
+        let re_h = d.u_m * dh / p.carrier.nu;
         let _ = writeln!(
             o,
             "Re_h = U_m D_h / nu_water = {re_h:.4e}; smooth-pipe Colebrook friction factor at Re_h: {:.5}.",
@@ -359,12 +350,12 @@ impl RiserReport {
                     "\n-dp/dz = rho_c G from the log: the mean of {} time steps, {:.2} +- {:.2} Pa/m \
                      (standard error of ten blocks); the written times alone give {}.",
                     sg.steps,
-                    p.rho_c * sg.mean,
-                    p.rho_c * sg.stderr,
+                    p.carrier.rho * sg.mean,
+                    p.carrier.rho * sg.stderr,
                     d.dpdz
                         .map_or("none".to_string(), |x| format!("{x:.2} Pa/m"))
                 );
-                Some(p.rho_c * sg.mean)
+                Some(p.carrier.rho * sg.mean)
             }
             None => d.dpdz,
         };
@@ -383,7 +374,7 @@ impl RiserReport {
                     shear,
                     100.0 * (friction / shear - 1.0),
                     d.tau_w,
-                    dpdz / (p.rho_c * p.g),
+                    dpdz / (p.carrier.rho * p.g),
                     8.0 * d.tau_w / (d.rho_m * d.u_m * d.u_m)
                 );
             }
@@ -488,9 +479,8 @@ pub fn riser_report(case: &Path, opts: &RiserOptions) -> FoamResult<RiserReport>
     let tracker = Tracker::new(&mesh, &geom);
     let mut snapshots = Vec::new();
     for (t, name) in list_times(case)? {
-        if t < opts.from
-            || t == 0.0 && opts.from <= 0.0 && !case.join(&name).join("lagrangian").exists()
-        {
+        // Time 0 is the initial condition, not a result.
+        if t < opts.from || t == 0.0 {
             continue;
         }
         snapshots.push(snapshot(
@@ -586,16 +576,14 @@ fn read_pipe(case: &Path, mesh: &PolyMesh, geom: &Geometry) -> FoamResult<Pipe> 
             case.display()
         )));
     }
-    let carrier = crate::case::Carrier::read(case)?;
     Ok(Pipe {
         volume: geom.cell_volumes.iter().sum(),
         length: hi - lo,
         wall_area,
         axis,
         g: g_mag,
-        rho_c: carrier.rho,
-        nu: carrier.nu,
-        phase: carrier.phase,
+        carrier: Carrier::read(case)?,
+        options: FvOptions::read(&Case::read(case)?)?,
         start: lo,
     })
 }
@@ -615,32 +603,6 @@ fn cell_values<T: crate::field::FieldValue>(
     Ok(Some((v, f.body)))
 }
 
-/// The driving gradient of the first `uniform/*Properties` file with a `gradient` entry.
-fn driving_gradient(dir: &Path) -> FoamResult<Option<f64>> {
-    let u = dir.join("uniform");
-    let Ok(rd) = std::fs::read_dir(&u) else {
-        return Ok(None);
-    };
-    let mut names: Vec<_> = rd
-        .filter_map(Result::ok)
-        .map(|e| e.path())
-        .filter(|p| {
-            p.is_file()
-                && p.file_name()
-                    .and_then(|n| n.to_str())
-                    .is_some_and(|n| n.ends_with("Properties") && n != "time")
-        })
-        .collect();
-    names.sort();
-    for p in names {
-        let f = foam::read_file(&p)?;
-        if let Ok(g) = f.body.scalar("gradient") {
-            return Ok(Some(g));
-        }
-    }
-    Ok(None)
-}
-
 #[allow(clippy::too_many_arguments)]
 fn snapshot(
     case: &Path,
@@ -654,19 +616,19 @@ fn snapshot(
 ) -> FoamResult<Snapshot> {
     let dir = case.join(name);
     let n = mesh.n_cells();
-    let u_name = pipe.field_name("U");
+    let u_name = pipe.carrier.field("U");
     let (u, _) = cell_values::<Vector3<f64>>(&dir, &u_name, n)?.ok_or_else(|| {
         FoamError::file(
             &dir.join(&u_name),
             "riser-report: the velocity field is missing",
         )
     })?;
-    let alpha_file = cell_values::<f64>(&dir, &pipe.field_name("alpha"), n)?;
+    let alpha_file = cell_values::<f64>(&dir, &pipe.carrier.field("alpha"), n)?;
     let alpha = alpha_file
         .as_ref()
         .map(|(a, _)| a.clone())
         .unwrap_or_else(|| vec![1.0; n]);
-    let nut_wall = cell_values::<f64>(&dir, &pipe.field_name("nut"), n)?.map(|(_, d)| d);
+    let nut_wall = cell_values::<f64>(&dir, &pipe.carrier.field("nut"), n)?.map(|(_, d)| d);
     let mut water_volume = 0.0;
     let mut water_flux = 0.0;
     for c in 0..n {
@@ -704,7 +666,8 @@ fn snapshot(
             let nrm = geom.face_areas[f] / a;
             let y = nrm.dot(&(geom.face_centres[f] - geom.cell_centres[c]));
             let ut = u[c] - nrm * u[c].dot(&nrm);
-            let tau = pipe.rho_c * alpha_w[i] * (pipe.nu + nut[i]) * ut.dot(&pipe.axis) / y;
+            let tau =
+                pipe.carrier.rho * alpha_w[i] * (pipe.carrier.nu + nut[i]) * ut.dot(&pipe.axis) / y;
             shear += tau * a;
             area += a;
         }
@@ -747,7 +710,12 @@ fn snapshot(
         unclassified,
         water_volume,
         water_flux,
-        grad_p: driving_gradient(&dir)?,
+        grad_p: pipe
+            .options
+            .written_gradients(&dir)?
+            .first()
+            .copied()
+            .flatten(),
         tau_w: if area > 0.0 { shear / area } else { 0.0 },
         sections,
         rho_p: if solid > 0.0 { rho_v / solid } else { 0.0 },
