@@ -51,6 +51,8 @@ pub struct Chebyshev {
     b1: Vec<f64>,
     b2: Vec<f64>,
     bx: Vec<f64>,
+    /// [`Chebyshev::advance`]'s result before it is copied back.
+    out: Vec<f64>,
 }
 
 impl Chebyshev {
@@ -87,6 +89,7 @@ impl Chebyshev {
             b1: vec![0.0; n],
             b2: vec![0.0; n],
             bx: vec![0.0; n],
+            out: vec![0.0; n],
         }
     }
 
@@ -139,9 +142,11 @@ impl Chebyshev {
             return;
         }
         let terms = [(c.as_slice(), &*phi)];
-        let mut out = vec![0.0; phi.len()];
+        let mut out = std::mem::take(&mut self.out);
+        out.resize(phi.len(), 0.0);
         self.clenshaw(&terms, &mut out);
         phi.copy_from_slice(&out);
+        self.out = out;
     }
 
     /// out = sum_i exp(-t_i A) phi_i over `terms` = (coefficients of t_i, phi_i); a term with no
@@ -306,7 +311,9 @@ mod tests {
                 .fold(0.0, f64::max)
         };
         let (d0, d1) = (dist(0), dist(1));
-        // Measured: 2.8 % of the peak at the explicit scheme's largest sub-step (16 of them here).
+        // Measured: 2.8 % of the peak at the explicit scheme's largest sub-step (49 of them here:
+        // 3 (b/dx)^2 = 48, 49 by round-off).
+        assert_eq!(Explicit::new(&mesh).substeps(t), 49);
         assert!(d0 < 0.05 * max, "explicit vs exact {d0} (peak {max})");
         assert!((d1 / d0 - 0.5).abs() < 0.05, "first order: {d0} -> {d1}");
     }

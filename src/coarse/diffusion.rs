@@ -56,7 +56,7 @@ const TOLERANCE: f64 = 1e-13;
 /// Chebyshev expansion of exp(-T A) ([`super::chebyshev`]): 3 (b/dx)^2 on a uniform mesh, so b up to
 /// about 13 cells. One sub-step costs one face loop, the expansion about 6 sqrt(M) of them for the
 /// M sub-steps it replaces (134 at 500), and the sub-steps' kernel approaches the expansion's at
-/// first order in their size (2.8 % of the peak at 16 sub-steps, 0.38 % at 507 in a test): the
+/// first order in their size (2.8 % of the peak at 49 sub-steps, 0.38 % at 507 in a test): the
 /// switch does not move the answer. Below it the explicit scheme keeps its local sub-steps (a few
 /// particles in a large mesh visit only the cells their kernels reach).
 pub const EXPLICIT_MAX_SUBSTEPS: usize = 500;

@@ -77,6 +77,9 @@ enum Engine {
     Chebyshev {
         integration: Box<Chebyshev>,
         pass: ClassPass,
+        /// Per class index: the pseudo time (bits) its coefficients were made for, and them
+        /// (remade only when the class's bandwidth changes, not for every field and step).
+        coefficients: Vec<(u64, Vec<f64>)>,
     },
     /// `steps` backward-Euler steps per class, each class with its own matrix.
     Implicit {
@@ -150,6 +153,7 @@ impl SizeSmoother {
             None => Engine::Chebyshev {
                 integration: Box::new(Chebyshev::new(mesh)),
                 pass: settings.class_pass,
+                coefficients: Vec::new(),
             },
         };
         Ok(SizeSmoother {
@@ -489,14 +493,23 @@ impl SizeSmoother {
                 ClassPass::OnePass => smoother.smooth_into(classes, k, out),
                 ClassPass::EachClass => smoother.smooth_each_into(classes, k, out),
             },
-            Engine::Chebyshev { integration, pass } => {
-                let coeffs: Vec<Vec<f64>> = (0..classes.len())
-                    .map(|i| integration.coefficients(classes.pseudo_time(i)))
-                    .collect();
-                let terms: Vec<(&[f64], &[f64])> = coeffs
+            Engine::Chebyshev {
+                integration,
+                pass,
+                coefficients,
+            } => {
+                coefficients.resize_with(classes.len(), || (f64::NAN.to_bits(), Vec::new()));
+                for (i, (bits, c)) in coefficients.iter_mut().enumerate() {
+                    let t = classes.pseudo_time(i);
+                    if *bits != t.to_bits() {
+                        *c = integration.coefficients(t);
+                        *bits = t.to_bits();
+                    }
+                }
+                let terms: Vec<(&[f64], &[f64])> = coefficients
                     .iter()
                     .enumerate()
-                    .map(|(i, c)| (c.as_slice(), classes.field(i, k)))
+                    .map(|(i, (_, c))| (c.as_slice(), classes.field(i, k)))
                     .collect();
                 match pass {
                     ClassPass::OnePass => integration.clenshaw(&terms, out),
