@@ -8,8 +8,11 @@
 //!   within 5 % of the smooth-pipe Colebrook value at the report's Re_h (computed here), and the
 //!   momentum balance -dp/dz - rho g = 4 tau_w / D_h holds within 1 %.
 //! * With nodules, the solid volume the carrier sees (1 - alpha.water over the pipe) equals the
-//!   parcels' volume that the report counts, to 1e-9, and the report's classes hold every parcel.
-//! * Bad input: a case without a wall, size-class edges that do not increase.
+//!   parcels' volume that the report counts, to 1e-8 (the CSV's digits), and the report's classes
+//!   hold every parcel.
+//! * One nodule in the developed flow slips at its still-water terminal velocity.
+//! * Bad input: a case without a wall, size-class edges that do not increase, a feed on a patch the
+//!   mesh lacks, negative sizes.
 
 mod common;
 
@@ -191,8 +194,22 @@ fn with_nodules_the_report_counts_the_volume_the_carrier_sees() {
     assert!(seen > 0.05 && seen < 0.15, "in-situ C {seen}");
     // Every parcel is in a class (the classes' counts add up to the cloud's).
     let n: usize = cells[2].parse().expect("parcels");
-    let log = std::fs::read_to_string(csv).expect("csv");
-    assert!(log.lines().count() > 1);
+    // The same to the CSV's 10 digits: the classes' C summed.
+    let table = std::fs::read_to_string(csv).expect("csv");
+    let c_csv: f64 = table
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .nth(4)
+                .and_then(|c| c.parse::<f64>().ok())
+                .expect("C column")
+        })
+        .sum();
+    assert!(
+        (c_csv / seen - 1.0).abs() < 1e-8,
+        "CSV C {c_csv} vs 1 - alpha {seen}"
+    );
     let parcels = coarsefoam::cloud::parcels::Parcels::read(&dir.join("0.01"), "kinematicCloud")
         .expect("parcels");
     assert!(
@@ -300,8 +317,8 @@ fn terminal_velocity(d: f64, rho_p: f64, rho: f64, nu: f64, g: f64) -> f64 {
 #[test]
 fn one_nodule_rises_at_the_fluid_velocity_minus_its_terminal_velocity() {
     // Issue 14's must-show on a 1 D section: the nodule stays on the axis, crosses the cyclic ends
-    // and rises at U_axis - u_t. Measured on the 5 D section (1.5 s): 2.8133 m/s against 3.4464 -
-    // 0.6292 = 2.8172 (slip +0.6 %).
+    // and rises at U_axis - u_t. Measured on the 5 D section (1.5 s): 2.8137 m/s against 3.4464 -
+    // 0.6292 = 2.8172 (slip +0.55 %).
     let dir = scratch("riser_one_nodule");
     let u_axis = one_nodule_case(&dir, "1", "0.4");
     let p = coarsefoam::cloud::parcels::Parcels::read(&dir.join("nodule/0.4"), "kinematicCloud")
