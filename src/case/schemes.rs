@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::foam::value::Pos;
+use crate::foam::Pos;
 use crate::foam::{self, Dict, FoamError, FoamResult, Item};
 
 /// Time-derivative schemes.

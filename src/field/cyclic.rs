@@ -10,7 +10,6 @@
 
 use nalgebra::Vector3;
 
-use super::fvmesh::FvPatch;
 use crate::foam::{FoamError, FoamResult};
 use crate::mesh::{Geometry, PolyMesh};
 
@@ -54,9 +53,10 @@ fn err(p: &crate::mesh::Patch, msg: String) -> FoamError {
     ))
 }
 
-/// Pairs every `cyclic` patch of `mesh` with its `neighbourPatch` and stores the coupling in the
-/// finite-volume patches (`fv[i]` is patch `i`); also sets their delta coefficients to `1/|d|`.
-pub fn couple(mesh: &PolyMesh, geom: &Geometry, fv: &mut [FvPatch]) -> FoamResult<()> {
+/// Pairs every `cyclic` patch of `mesh` with its `neighbourPatch`: the coupling of each, with the
+/// patch's index, in patch order (the finite-volume patches store them, `field::FvMesh::try_new`).
+pub fn couple(mesh: &PolyMesh, geom: &Geometry) -> FoamResult<Vec<(usize, Coupling)>> {
+    let mut out = Vec::new();
     let c = &geom.cell_centres;
     let cf = &geom.face_centres;
     let sf = &geom.face_areas;
@@ -126,7 +126,6 @@ pub fn couple(mesh: &PolyMesh, geom: &Geometry, fv: &mut [FvPatch]) -> FoamResul
             non_orth_corr: Vec::with_capacity(n),
             separation: V3::zeros(),
         };
-        let mut delta_coeffs = Vec::with_capacity(n);
         for i in 0..n {
             let (f, g) = (p.start + i, q.start + i);
             let sep = cf[g] - cf[f];
@@ -173,12 +172,10 @@ pub fn couple(mesh: &PolyMesh, geom: &Geometry, fv: &mut [FvPatch]) -> FoamResul
             coupling.delta.push(d);
             coupling.non_orth_delta_coeffs.push(nodc);
             coupling.non_orth_corr.push(nf - d * nodc);
-            delta_coeffs.push(1.0 / d.norm());
         }
-        fv[pi].delta_coeffs = delta_coeffs;
-        fv[pi].coupling = Some(Box::new(coupling));
+        out.push((pi, coupling));
     }
-    Ok(())
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -12,7 +12,7 @@
 //! `<key>Coeffs` sub-dictionary), as OpenFOAM v1912 does.
 
 use super::value::FieldValue;
-use crate::foam::value::Pos;
+use crate::foam::Pos;
 use crate::foam::write::fmt_scalar;
 use crate::foam::{Dict, FoamError, FoamResult, Item, List};
 

@@ -4,6 +4,7 @@
 
 use nalgebra::Vector3;
 
+use super::cyclic::{Coupling, couple};
 use crate::linalg::LduAddressing;
 use crate::mesh::{Geometry, PolyMesh};
 
@@ -28,7 +29,7 @@ pub struct FvPatch {
     /// `1/|d|` across a cyclic pair.
     pub delta_coeffs: Vec<f64>,
     /// The pairing and interpolation geometry of a `cyclic` patch (None for every other type).
-    pub coupling: Option<Box<super::cyclic::Coupling>>,
+    pub coupling: Option<Box<Coupling>>,
 }
 
 impl FvPatch {
@@ -90,7 +91,11 @@ impl FvMesh {
     /// pair does not match (see [`super::cyclic::couple`]).
     pub fn try_new(mesh: &PolyMesh, geom: &Geometry) -> crate::foam::FoamResult<FvMesh> {
         let mut fv = FvMesh::uncoupled(mesh, geom);
-        super::cyclic::couple(mesh, geom, &mut fv.patches)?;
+        for (pi, coupling) in couple(mesh, geom)? {
+            // Across the pair the delta coefficient is 1/|d|.
+            fv.patches[pi].delta_coeffs = coupling.delta.iter().map(|d| 1.0 / d.norm()).collect();
+            fv.patches[pi].coupling = Some(Box::new(coupling));
+        }
         Ok(fv)
     }
 

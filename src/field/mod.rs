@@ -252,7 +252,7 @@ fn read_dims(d: &Dict) -> FoamResult<Dims> {
     }
 }
 
-fn missing_patch(pos: &foam::value::Pos, patch: &str, field: &str) -> FoamError {
+fn missing_patch(pos: &foam::Pos, patch: &str, field: &str) -> FoamError {
     FoamError::at(
         pos,
         format!(

@@ -3,7 +3,7 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use super::value::Pos;
+use super::pos::Pos;
 
 /// An error tied to a place in a file.
 #[derive(Debug, Clone)]

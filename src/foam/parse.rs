@@ -9,10 +9,11 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::FoamFile;
 use super::error::{FoamError, FoamResult};
+use super::file::FoamFile;
 use super::lex::{self, Tok};
-use super::value::{Dict, Dims, Entry, Item, Key, List, Pos, Value, value_bytes};
+use super::pos::Pos;
+use super::value::{Dict, Dims, Entry, Item, Key, List, Value, value_bytes};
 
 /// Element type of a contiguous binary list.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

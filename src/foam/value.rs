@@ -6,56 +6,8 @@
 //! stored as a flat array ([`List::Labels`], [`List::Scalars`], [`List::Tuples`], [`List::Ragged`]), so a
 //! million-point mesh is three vectors, not a million nodes.
 
-use std::fmt;
-use std::path::{Path, PathBuf};
-use std::sync::Arc;
-
 use super::error::FoamError;
-
-/// Where something was read: file, 1-based line and column.
-#[derive(Clone, Debug, Default)]
-pub struct Pos {
-    /// The file; `None` for text that came from memory.
-    pub file: Option<Arc<PathBuf>>,
-    /// 1-based line.
-    pub line: u32,
-    /// 1-based column (in characters of the line).
-    pub col: u32,
-    /// The file lies outside the case directory and OpenFOAM's etc folder (reached by `#include`):
-    /// errors at this position give the place and the reason, never the file's content.
-    pub foreign: bool,
-}
-
-impl Pos {
-    /// A position in `file`.
-    pub fn new(file: Option<Arc<PathBuf>>, line: u32, col: u32) -> Self {
-        Pos {
-            file,
-            line,
-            col,
-            foreign: false,
-        }
-    }
-
-    /// The file path, or `<input>` when the text did not come from a file.
-    pub fn file_display(&self) -> String {
-        match &self.file {
-            Some(f) => f.display().to_string(),
-            None => "<input>".to_string(),
-        }
-    }
-
-    /// The file this position is in.
-    pub fn path(&self) -> Option<&Path> {
-        self.file.as_deref().map(|p| p.as_path())
-    }
-}
-
-impl fmt::Display for Pos {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}:{}", self.file_display(), self.line, self.col)
-    }
-}
+use super::pos::Pos;
 
 /// A dimension set `[kg m s K mol A cd]`, as numbers or as the symbolic text between the brackets.
 #[derive(Clone, Debug)]

@@ -9,9 +9,10 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use super::error::{FoamError, FoamResult};
+use super::file::FoamFile;
 use super::parse::{Arch, Elem};
 use super::value::{Dict, Dims, Entry, Item, Key, List, Value};
-use super::{FoamError, FoamFile, FoamResult};
 
 /// ASCII or binary.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

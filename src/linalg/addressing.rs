@@ -14,7 +14,7 @@ pub(crate) struct CachedAgglomeration {
     /// `nCellsInCoarsestLevel` and `mergeLevels` it was built with.
     pub(crate) params: (usize, usize),
     /// The hierarchy.
-    pub(crate) agg: Arc<super::gamg::Agglomeration>,
+    pub(crate) agg: Arc<Agglomeration>,
 }
 
 impl Clone for AgglomerationCache {
@@ -28,6 +28,23 @@ impl std::fmt::Debug for AgglomerationCache {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str("AgglomerationCache")
     }
+}
+
+/// The agglomeration hierarchy: `steps[l]` coarsens level `l` (0 = the finest) to level `l + 1`.
+pub(crate) struct Agglomeration {
+    pub(crate) steps: Vec<Coarsening>,
+}
+
+/// One coarsening step: from a fine level to the next coarser one.
+pub(crate) struct Coarsening {
+    /// Coarse cell of each fine cell.
+    pub(crate) restrict: Vec<u32>,
+    /// Coarse face of each fine face, or `-(c + 1)` if the face lies inside coarse cell `c`.
+    pub(crate) face_restrict: Vec<i64>,
+    /// Whether the fine face's lower cell maps to the coarse face's upper cell.
+    pub(crate) flip: Vec<bool>,
+    /// The coarse level's addressing.
+    pub(crate) addr: LduAddressing,
 }
 
 /// Lower/upper addressing of an LDU matrix: one off-diagonal pair per internal face, lower[f] < upper[f]

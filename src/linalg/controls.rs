@@ -322,6 +322,9 @@ impl SolverControls {
     }
 }
 
+/// OpenFOAM's `solverPerformance::small_` (not `SMALL`), added to the normalisation factor and the relTol threshold.
+pub const SOLVER_SMALL: f64 = 1e-20;
+
 /// What one solve did, printed exactly as OpenFOAM prints it:
 /// "DICPCG:  Solving for p, Initial residual = 1, Final residual = 7.55e-07, No Iterations 35"
 #[derive(Clone, Debug, PartialEq)]
@@ -358,8 +361,7 @@ impl SolverPerformance {
     /// OpenFOAM's `checkConvergence`: sets and returns `converged`.
     pub(crate) fn check_convergence(&mut self, tolerance: f64, rel_tol: f64) -> bool {
         self.converged = self.final_residual < tolerance
-            || (rel_tol > super::matrix::SOLVER_SMALL
-                && self.final_residual < rel_tol * self.initial_residual);
+            || (rel_tol > SOLVER_SMALL && self.final_residual < rel_tol * self.initial_residual);
         self.converged
     }
 

@@ -3,6 +3,7 @@
 //! faces in face order, then interfaces) so residuals agree with OpenFOAM's to round-off.
 
 use super::addressing::LduAddressing;
+use super::controls::SOLVER_SMALL;
 use super::par;
 
 /// Matrix coefficients: diag per cell; upper[f] is A[lower[f]][upper[f]], lower[f] is A[upper[f]][lower[f]];
@@ -412,9 +413,6 @@ pub fn verify(
     }
     Ok(())
 }
-
-/// OpenFOAM's `solverPerformance::small_` (not `SMALL`), added to the normalisation factor and the relTol threshold.
-pub const SOLVER_SMALL: f64 = 1e-20;
 
 /// Sum of `|v|` (OpenFOAM's `gSumMag`): in index order within fixed blocks, the block sums in block
 /// order (see [`par`](super::par)), so the same bits for any thread count.

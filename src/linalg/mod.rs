@@ -10,8 +10,10 @@
 #![allow(clippy::needless_range_loop)]
 
 mod addressing;
+mod agglomeration;
 mod controls;
 mod gamg;
+mod krylov;
 mod matrix;
 mod par;
 mod precond;
@@ -19,13 +21,13 @@ mod smoother;
 mod solvers;
 
 pub use addressing::LduAddressing;
+pub use agglomeration::face_area_pair_weights;
 pub use controls::{
-    Agglomerator, GamgControls, GamgPreconditionerControls, Preconditioner, Smoother,
+    Agglomerator, GamgControls, GamgPreconditionerControls, Preconditioner, SOLVER_SMALL, Smoother,
     SolverControls, SolverKind, SolverPerformance, fmt_g, fmt_g_prec, fmt_log, log_precision,
     set_log_precision,
 };
-pub use gamg::face_area_pair_weights;
-pub use matrix::{Interface, LduMatrix, SOLVER_SMALL, norm_factor, sum_mag, sum_prod, verify};
+pub use matrix::{Interface, LduMatrix, norm_factor, sum_mag, sum_prod, verify};
 pub use solvers::solve;
 
 /// Why a solve could not run.

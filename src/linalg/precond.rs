@@ -2,13 +2,47 @@
 //! Like OpenFOAM's, the incomplete factorisations ignore the coupled interfaces.
 
 use super::addressing::LduAddressing;
-use super::controls::Preconditioner;
+use super::controls::{GamgPreconditionerControls, Preconditioner};
 use super::matrix::{Interface, LduMatrix};
 
-/// A factorised preconditioner with its reciprocal diagonal (and FDIC's face factors).
+/// What a Krylov solver asks of its preconditioner (`krylov.rs`): built once per solve from the
+/// matrix (only when the initial residual has not converged), then applied once or twice per
+/// iteration.
+pub(crate) trait Precondition: Sized {
+    /// Builds the preconditioner `kind` of `a`; GAMG needs its controls and the interfaces.
+    fn build(
+        kind: Preconditioner,
+        a: &LduMatrix,
+        addr: &LduAddressing,
+        ifs: &[Interface],
+        gamg: Option<&GamgPreconditionerControls>,
+    ) -> Result<Self, String>;
+
+    /// `w = M^-1 r`. Only called inside a solve, after `verify` accepted the matrix and addressing.
+    fn apply(
+        &mut self,
+        a: &LduMatrix,
+        addr: &LduAddressing,
+        ifs: &[Interface],
+        r: &[f64],
+        w: &mut [f64],
+    );
+
+    /// `w = M^-T r` (the transposed preconditioner of PBiCG).
+    fn apply_t(
+        &mut self,
+        a: &LduMatrix,
+        addr: &LduAddressing,
+        ifs: &[Interface],
+        r: &[f64],
+        w: &mut [f64],
+    );
+}
+
+/// A factorised preconditioner (none, diagonal, DIC, FDIC, DILU) with its reciprocal diagonal (and
+/// FDIC's face factors). GAMG as a preconditioner is `solvers::Selected`'s.
 pub(crate) struct Precon {
     kind: Preconditioner,
-    gamg: Option<Box<super::gamg::GamgPrecond>>,
     rd: Vec<f64>,
     // FDIC: upper[f] / D[upper[f]] and upper[f] / D[lower[f]].
     rdu_upper: Vec<f64>,
@@ -41,18 +75,17 @@ pub(crate) fn dilu_reciprocal_d(a: &LduMatrix, addr: &LduAddressing) -> Vec<f64>
     rd
 }
 
-impl Precon {
-    /// Builds the preconditioner; GAMG needs its controls and the interfaces.
-    pub(crate) fn new(
+impl Precondition for Precon {
+    /// Builds the factorisation; GAMG is not one (`Selected` builds it), and is refused here.
+    fn build(
         kind: Preconditioner,
         a: &LduMatrix,
         addr: &LduAddressing,
-        ifs: &[Interface],
-        gamg: Option<&super::controls::GamgPreconditionerControls>,
+        _ifs: &[Interface],
+        _gamg: Option<&GamgPreconditionerControls>,
     ) -> Result<Self, String> {
         let mut p = Precon {
             kind,
-            gamg: None,
             rd: Vec::new(),
             rdu_upper: Vec::new(),
             rdl_upper: Vec::new(),
@@ -77,8 +110,7 @@ impl Precon {
             }
             Preconditioner::Dilu => p.rd = dilu_reciprocal_d(a, addr),
             Preconditioner::Gamg => {
-                let c = gamg.ok_or("preconditioner GAMG without its controls")?;
-                p.gamg = Some(Box::new(super::gamg::GamgPrecond::new(a, addr, ifs, c)?));
+                return Err("preconditioner GAMG is not a factorisation".into());
             }
         }
         Ok(p)
@@ -86,7 +118,7 @@ impl Precon {
 
     /// `w = M^-T r` (the transposed preconditioner of PBiCG). Only called inside a solve, after
     /// `verify` accepted the matrix and addressing.
-    pub(crate) fn apply_t(
+    fn apply_t(
         &mut self,
         a: &LduMatrix,
         addr: &LduAddressing,
@@ -124,17 +156,14 @@ impl Precon {
     }
 
     /// `w = M^-1 r`. Only called inside a solve, after `verify` accepted the matrix and addressing.
-    pub(crate) fn apply(
+    fn apply(
         &mut self,
         a: &LduMatrix,
         addr: &LduAddressing,
-        ifs: &[Interface],
+        _ifs: &[Interface],
         r: &[f64],
         w: &mut [f64],
     ) {
-        if let Some(g) = &mut self.gamg {
-            return g.apply(a, addr, ifs, r, w);
-        }
         let (la, ua) = (&addr.lower[..], &addr.upper[..]);
         let n = w.len();
         debug_assert!(r.len() == n && ua.iter().all(|&u| (u as usize) < n));
