@@ -20,6 +20,7 @@ mod coeffs;
 pub mod exact;
 mod fates;
 mod reduced;
+mod setup;
 pub mod sink;
 pub mod track;
 pub mod v1912;
@@ -30,7 +31,7 @@ use rayon::prelude::*;
 use crate::cloud::carrier::coupling::Sources;
 use crate::cloud::carrier::{Contribution, ParcelForces};
 use crate::cloud::parcels::Parcels;
-use crate::cloud::settings::{CloudSettings, Force, Interaction, PatchInteraction};
+use crate::cloud::settings::Interaction;
 pub use crate::compat::Mode;
 use crate::compat::Quirks;
 use crate::foam::{FoamError, FoamResult};
@@ -39,6 +40,7 @@ use fates::FateEvent;
 pub use fates::Fates;
 pub use reduced::Reduced;
 use reduced::is_constraint;
+pub use setup::integration_for;
 use sink::{Live, Record, Sink};
 use track::{Bary, TrackStats, Tracker, rebound};
 
@@ -118,16 +120,6 @@ pub trait Integrate: Sync {
     ) -> bool;
 }
 
-/// The integration of a run with `quirks`: v1912's with [`Quirks::explicit_sub_steps`], else the
-/// exact one.
-pub fn integration_for(quirks: &Quirks) -> &'static dyn Integrate {
-    if quirks.explicit_sub_steps {
-        &v1912::V1912
-    } else {
-        &exact::Exact
-    }
-}
-
 /// What the motion needs besides the parcels: the tracker, the per-patch interactions and the
 /// carrier properties the forces use.
 pub struct Motion<'t, 'm> {
@@ -156,42 +148,6 @@ pub struct Motion<'t, 'm> {
 }
 
 impl<'t, 'm> Motion<'t, 'm> {
-    /// Prepares the motion of a cloud on the tracker's mesh (refuses wedge meshes, see
-    /// [`Reduced::from_mesh`]).
-    pub fn new(
-        tracker: &'t Tracker<'m>,
-        cell_volumes: &[f64],
-        settings: &CloudSettings,
-        g: Vector3<f64>,
-        rho_c: f64,
-        mode: Mode,
-    ) -> FoamResult<Self> {
-        let mesh = tracker.mesh();
-        let is_wall: Vec<bool> = mesh.patches.iter().map(|p| p.kind == "wall").collect();
-        let interaction = mesh
-            .patches
-            .iter()
-            .zip(&is_wall)
-            .map(|(p, &w)| match &settings.interaction {
-                PatchInteraction::None => Interaction::None,
-                pi => pi.for_patch(&p.name, w),
-            })
-            .collect();
-        Ok(Motion {
-            tracker,
-            interaction,
-            is_wall,
-            max_co: settings.max_co,
-            cell_length: cell_volumes.iter().map(|v| v.cbrt()).collect(),
-            gravity: settings.forces.contains(&Force::Gravity).then_some(g),
-            rho_c,
-            integration: integration_for(&mode.quirks()),
-            quirks: mode.quirks(),
-            reduced: Reduced::from_mesh(mesh)?,
-            budget: WorkBudget::default(),
-        })
-    }
-
     /// The acceleration of a parcel of density `rho_p` from the non-coupled forces (m/s^2).
     fn accel(&self, rho_p: f64) -> Vector3<f64> {
         match self.gravity {

@@ -30,9 +30,9 @@ pub fn bound(mesh: &FvMesh, f: &mut VolField<f64>, lower: f64) -> Option<String>
     let line = format!(
         "bounding {}, min: {} max: {} average: {}",
         f.name,
-        super::g6(min),
-        super::g6(max),
-        super::g6(average)
+        super::log::g6(min),
+        super::log::g6(max),
+        super::log::g6(average)
     );
     // fvc::average(max(f, lower)): area-weighted face values over each cell.
     let mut clipped = f.clone();

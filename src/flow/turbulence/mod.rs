@@ -12,6 +12,8 @@ pub mod bound;
 pub mod k_epsilon;
 pub mod k_omega_sst;
 pub mod les;
+mod log;
+pub mod mean_flow;
 pub mod settings;
 pub mod wall_distance;
 pub mod wall_functions;
@@ -20,11 +22,11 @@ use std::path::Path;
 
 use nalgebra::Vector3;
 
-use crate::case::solution::FvSolution;
 use crate::case::{Case, TimeDir};
-use crate::field::{FvMesh, SurfaceField, VolField};
+use crate::field::{FvMesh, VolField};
 use crate::foam::FoamResult;
-use crate::foam::write::{WriteOptions, fmt_scalar};
+use crate::foam::write::WriteOptions;
+pub use mean_flow::{MeanFlow, Phase};
 
 /// The carrier's turbulence model.
 #[derive(Clone, Debug)]
@@ -67,44 +69,6 @@ impl NuEff {
             NuEff::Uniform(nu) => *nu,
             NuEff::Field(f) => f.patches[p].value[i],
         }
-    }
-}
-
-/// What a model's correction reads of the mean flow.
-pub struct MeanFlow<'a> {
-    /// The mesh.
-    pub mesh: &'a FvMesh,
-    /// Velocity (m/s), after the pressure correctors.
-    pub u: &'a VolField<Vector3<f64>>,
-    /// Volumetric face flux (m^3/s).
-    pub phi: &'a SurfaceField,
-    /// Molecular kinematic viscosity (m^2/s).
-    pub nu: f64,
-    /// The step (s).
-    pub dt: f64,
-    /// fvSolution (solver controls, relaxation).
-    pub solution: &'a FvSolution,
-    /// True in PIMPLE's final outer iteration (the `<field>Final` solver controls).
-    pub final_iter: bool,
-    /// The continuous phase's weights in the phase-weighted (DPMFoam/MPPICFoam) form.
-    pub phase: Option<Phase<'a>>,
-}
-
-/// What weights a phase-weighted model's transport terms (v1912's phaseIncompressible models:
-/// `alpha` on the time derivative, the sources and inside the diffusivity; `alphaPhi` convects).
-pub struct Phase<'a> {
-    /// The continuous-phase volume fraction alpha_c.
-    pub alpha: &'a VolField<f64>,
-    /// Its old-time cell values (as the momentum equation's ddt(alpha_c, U_c) takes them).
-    pub alpha_old: &'a [f64],
-    /// alpha_c,f phi_c as DPMFoam computes it before the PIMPLE loop (m^3/s).
-    pub alpha_phi: &'a SurfaceField,
-}
-
-impl MeanFlow<'_> {
-    /// alpha_c in cell `c` (1 in the single-phase form).
-    pub fn alpha(&self, c: usize) -> f64 {
-        self.phase.as_ref().map_or(1.0, |p| p.alpha.internal[c])
     }
 }
 
@@ -243,18 +207,6 @@ pub fn read(
             )?)))
         }
     }
-}
-
-/// A number for the log, at OpenFOAM's log precision.
-fn g6(x: f64) -> String {
-    num(x, crate::linalg::log_precision())
-}
-
-/// A number at `precision` significant digits, as OpenFOAM writes it.
-fn num(x: f64, precision: usize) -> String {
-    let mut s = String::new();
-    fmt_scalar(x, precision, &mut s);
-    s
 }
 
 #[cfg(test)]

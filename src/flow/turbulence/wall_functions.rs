@@ -94,9 +94,9 @@ impl NutWall {
     /// The entries v1912 writes for it (after `type`).
     fn entries(&self, precision: usize) -> Vec<(&'static str, String)> {
         vec![
-            ("Cmu", super::num(self.cmu, precision)),
-            ("kappa", super::num(self.kappa, precision)),
-            ("E", super::num(self.e, precision)),
+            ("Cmu", super::log::num(self.cmu, precision)),
+            ("kappa", super::log::num(self.kappa, precision)),
+            ("E", super::log::num(self.e, precision)),
         ]
     }
 }
@@ -195,7 +195,7 @@ impl Role {
                         words.push(("maxIter", max_iter.to_string()));
                     }
                     if *tolerance != 0.01 {
-                        words.push(("tolerance", super::num(*tolerance, precision)));
+                        words.push(("tolerance", super::log::num(*tolerance, precision)));
                     }
                 }
                 TypedPatch {
@@ -207,13 +207,13 @@ impl Role {
             Role::IntensityInlet { intensity } => TypedPatch {
                 type_name: "turbulentIntensityKineticEnergyInlet",
                 before: Vec::new(),
-                words: vec![("intensity", super::num(*intensity, precision))],
+                words: vec![("intensity", super::log::num(*intensity, precision))],
             },
             Role::MixingLengthInlet { length, k } => TypedPatch {
                 type_name: "turbulentMixingLengthDissipationRateInlet",
                 before: Vec::new(),
                 words: vec![
-                    ("mixingLength", super::num(*length, precision)),
+                    ("mixingLength", super::log::num(*length, precision)),
                     ("phi", "phi".into()),
                     ("k", k.clone()),
                 ],
@@ -222,7 +222,7 @@ impl Role {
                 type_name: "turbulentMixingLengthFrequencyInlet",
                 before: Vec::new(),
                 words: vec![
-                    ("mixingLength", super::num(*length, precision)),
+                    ("mixingLength", super::log::num(*length, precision)),
                     ("phi", "phi".into()),
                     ("k", k.clone()),
                 ],
@@ -236,7 +236,7 @@ impl Role {
                 type_name: "omegaWallFunction",
                 before: vec![
                     ("blended", if *blended { "1" } else { "0" }.into()),
-                    ("beta1", super::num(*beta1, precision)),
+                    ("beta1", super::log::num(*beta1, precision)),
                 ],
                 words: Vec::new(),
             },

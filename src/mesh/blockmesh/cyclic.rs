@@ -12,7 +12,7 @@ use crate::constants::SMALL;
 
 fn centre_normal(points: &[V3], f: &[usize; 4]) -> (V3, V3) {
     let p: Vec<V3> = f.iter().map(|&i| points[i]).collect();
-    super::face_centre_normal(&p)
+    super::face::face_centre_normal(&p)
 }
 
 /// The rotation taking unit vector `a` onto unit vector `b` (OpenFOAM's rotationTensor).

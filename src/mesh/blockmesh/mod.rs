@@ -26,6 +26,7 @@
 pub mod block;
 pub mod cyclic;
 pub mod edges;
+pub mod face;
 pub mod grading;
 pub mod merge;
 pub mod shapemesh;
@@ -37,6 +38,7 @@ use crate::mesh::{CompactLists, Patch, PolyMesh};
 
 use block::{BlockSpec, HEX_FACES};
 use edges::{CurvedEdge, EdgeShape, Knots, V3};
+use face::face_centre_normal;
 use grading::{Grading, GradingSection};
 
 /// A boundary patch as read from the dictionary.
@@ -417,33 +419,6 @@ fn read_blocks(dict: &Dict, nv: usize) -> FoamResult<Vec<BlockSpec>> {
         });
     }
     Ok(out)
-}
-
-/// Centre and area normal of a polygon, as OpenFOAM's face computes them.
-pub(crate) fn face_centre_normal(p: &[V3]) -> (V3, V3) {
-    let n = p.len();
-    let mut c = V3::zeros();
-    for q in p {
-        c += q;
-    }
-    c /= n as f64;
-    let mut sum_a = 0.0;
-    let mut sum_ac = V3::zeros();
-    let mut normal = V3::zeros();
-    for i in 0..n {
-        let next = p[(i + 1) % n];
-        let cr = (p[i] - c).cross(&(next - c));
-        let ta = cr.norm();
-        sum_a += ta;
-        sum_ac += ta * (p[i] + next + c);
-        normal += 0.5 * (next - p[i]).cross(&(c - p[i]));
-    }
-    let centre = if sum_a > crate::constants::VSMALL {
-        sum_ac / (3.0 * sum_a)
-    } else {
-        c
-    };
-    (centre, normal)
 }
 
 fn check_block(b: &BlockSpec, vertices: &[V3], idx: usize, pos: &Pos) -> FoamResult<()> {
