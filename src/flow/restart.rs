@@ -6,7 +6,8 @@
 
 use std::path::Path;
 
-use super::{Flow, three_level};
+use super::Flow;
+use super::time_levels::three_level;
 use crate::case::TimeDir;
 use crate::foam::write::{Format, WriteOptions, fmt_scalar, write_file};
 use crate::foam::{self, FoamError, FoamFile, FoamResult, Item};
