@@ -2,10 +2,8 @@
 //! outer iteration with the cloud's and gravity's face forces, its pressure correctors and
 //! continuity errors.
 
-use super::pressure::{
-    adjust_phi, cached_solver, constrain_pressure, face_values, hbya, relax_field,
-};
-use super::{Flow, V3, log_perfs};
+use super::pressure::{adjust_phi, constrain_pressure, face_values, hbya, relax_field};
+use super::{Flow, V3};
 use crate::field::{FvMesh, SurfaceField, VolField};
 use crate::foam::FoamResult;
 use crate::fv::{FvMatrix, fvc, fvm};
@@ -211,14 +209,7 @@ impl Flow {
             let mut p_eqn =
                 fvm::laplacian(mesh, fvm::Gamma::Faces(&gamma), &self.p, self.schemes.lap_p)?;
             p_eqn.add_explicit_rhs(mesh, &rhs);
-            if let Some((cell, value)) = self.p_ref {
-                p_eqn.set_reference(cell, value);
-            }
-            let final_inner = final_corr && non_orth == n_non_orth;
-            let name = if final_inner { "pFinal" } else { "p" };
-            let ctl = cached_solver(&mut self.solver_cache, &self.solution, name)?;
-            let perfs = p_eqn.solve(mesh, &mut self.p, ctl)?;
-            log_perfs(&perfs, log);
+            self.solve_pressure(mesh, &mut p_eqn, final_corr && non_orth == n_non_orth, log)?;
             if non_orth == n_non_orth {
                 let flux = p_eqn.flux(mesh, &self.p);
                 self.correct_dpm(mesh, flux, (&phi_hbya, &hbya), faces, relax, log);

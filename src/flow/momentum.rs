@@ -79,14 +79,21 @@ impl Flow {
             let d = fvc::div_tensor(mesh, &t, &tb);
             m.add_explicit_rhs(mesh, &d);
         }
+        self.add_sources(mesh, &mut m);
+        Ok(m)
+    }
+
+    /// The momentum sources of both forms: the fvOptions (`UEqn == fvOptions(U)`), the
+    /// meanVelocityForce (in the DPMFoam form, which v1912's DPMFoam has no fvOptions for, a
+    /// uniform force per unit volume of the mixture, as the pressure gradient acts in UcEqn:
+    /// coarsefoam's extension, DESIGN.md) and the explicit per-cell source.
+    fn add_sources(&self, mesh: &FvMesh, m: &mut FvMatrix<V3>) {
         self.options
-            .subtract_from(mesh, &self.u.name, self.time, &self.u.internal, &mut m);
-        self.options
-            .add_mean_velocity_force(mesh, &self.u.name, &mut m);
+            .subtract_from(mesh, &self.u.name, self.time, &self.u.internal, m);
+        self.options.add_mean_velocity_force(mesh, &self.u.name, m);
         if let Some(s) = &self.momentum_source {
             m.add_explicit_rhs(mesh, s);
         }
-        Ok(m)
     }
 
     /// DPMFoam's momentum matrix: ddt(alpha, U) + div(alphaPhi, U) - Sp(ddt(alpha) + div(alphaPhi))
@@ -201,15 +208,7 @@ impl Flow {
         }
         // Sources beside the cloud's: the case's fvOptions (v1912's DPMFoam has none; coarsefoam
         // applies them as pimpleFoam does) and the explicit per-cell source.
-        self.options
-            .subtract_from(mesh, &self.u.name, self.time, &self.u.internal, &mut m);
-        // meanVelocityForce (v1912's DPMFoam has no fvOptions): a uniform force per unit volume of
-        // the mixture, as the pressure gradient acts in UcEqn (coarsefoam's extension; DESIGN.md).
-        self.options
-            .add_mean_velocity_force(mesh, &self.u.name, &mut m);
-        if let Some(s) = &self.momentum_source {
-            m.add_explicit_rhs(mesh, s);
-        }
+        self.add_sources(mesh, &mut m);
         Ok(m)
     }
 

@@ -94,14 +94,7 @@ impl Flow {
             let d = std::mem::take(&mut self.div_buf);
             p_eqn.add_explicit_rhs(mesh, &d);
             self.div_buf = d;
-            if let Some((cell, value)) = self.p_ref {
-                p_eqn.set_reference(cell, value);
-            }
-            let final_inner = final_corr && non_orth == n_non_orth;
-            let name = if final_inner { "pFinal" } else { "p" };
-            let ctl = cached_solver(&mut self.solver_cache, &self.solution, name)?;
-            let perfs = p_eqn.solve(mesh, &mut self.p, ctl)?;
-            log_perfs(&perfs, log);
+            self.solve_pressure(mesh, &mut p_eqn, final_corr && non_orth == n_non_orth, log)?;
             if non_orth == n_non_orth {
                 let (fi, fb) = p_eqn.flux(mesh, &self.p);
                 for (f, x) in self.phi.internal.iter_mut().enumerate() {
@@ -131,6 +124,25 @@ impl Flow {
     pub(super) fn continuity_errors(&mut self, mesh: &FvMesh, dt: f64, log: &mut dyn FnMut(&str)) {
         fvc::div(mesh, &self.phi, &mut self.div_buf);
         self.log_continuity(mesh, dt, log);
+    }
+
+    /// Solves a pressure equation (with the reference, if p needs one), the `pFinal` controls for
+    /// the final one.
+    pub(super) fn solve_pressure(
+        &mut self,
+        mesh: &FvMesh,
+        p_eqn: &mut FvMatrix<f64>,
+        final_inner: bool,
+        log: &mut dyn FnMut(&str),
+    ) -> FoamResult<()> {
+        if let Some((cell, value)) = self.p_ref {
+            p_eqn.set_reference(cell, value);
+        }
+        let name = if final_inner { "pFinal" } else { "p" };
+        let ctl = cached_solver(&mut self.solver_cache, &self.solution, name)?;
+        let perfs = p_eqn.solve(mesh, &mut self.p, ctl)?;
+        log_perfs(&perfs, log);
+        Ok(())
     }
 
     /// Prints the continuity-error line of the cell field in `div_buf` (1/s).

@@ -13,7 +13,7 @@ use super::controls::{
 };
 use super::krylov::{pbicgstab, pcg};
 use super::matrix::{Interface, LduMatrix, norm_factor, sum_mag};
-use super::precond::Precon;
+use super::precond::{Precon, System};
 use super::smoother::Smooth;
 use crate::constants::VSMALL;
 
@@ -290,9 +290,7 @@ pub(crate) struct GamgPrecond {
 
 impl GamgPrecond {
     pub(crate) fn new(
-        a: &LduMatrix,
-        addr: &LduAddressing,
-        ifs: &[Interface],
+        (a, addr, ifs): System<'_>,
         c: &super::controls::GamgPreconditionerControls,
     ) -> Result<Self, String> {
         let n = addr.n_cells;
@@ -305,14 +303,8 @@ impl GamgPrecond {
         })
     }
 
-    pub(crate) fn apply(
-        &mut self,
-        a: &LduMatrix,
-        addr: &LduAddressing,
-        ifs: &[Interface],
-        r: &[f64],
-        w: &mut [f64],
-    ) {
+    /// `nVcycles` V-cycles from zero on `A w = r`.
+    pub(crate) fn apply(&mut self, (a, addr, ifs): System<'_>, r: &[f64], w: &mut [f64]) {
         w.iter_mut().for_each(|v| *v = 0.0);
         self.res.copy_from_slice(r);
         for cycle in 0..self.n_vcycles {

@@ -42,12 +42,12 @@ pub(crate) fn pcg<P: Precondition>(
     perf.initial_residual = sum_mag(&ra) / nf;
     perf.final_residual = perf.initial_residual;
     if ctl.min_iter > 0 || !perf.check_convergence(ctl.tolerance, ctl.rel_tol) {
-        let mut pc = P::build(precond, a, addr, ifs, ctl.gamg_preconditioner.as_deref())
+        let mut pc = P::build(precond, (a, addr, ifs), ctl.gamg_preconditioner.as_deref())
             .map_err(|m| LinalgError::Input(context(ctl, field, m)))?;
         let mut wr = 1e20_f64;
         loop {
             let wr_old = wr;
-            pc.apply(a, addr, ifs, &ra, &mut wa);
+            pc.apply((a, addr, ifs), &ra, &mut wa);
             wr = sum_prod(&wa, &ra);
             if perf.n_iterations == 0 {
                 pa.copy_from_slice(&wa);
@@ -114,13 +114,13 @@ pub(crate) fn pbicg<P: Precondition>(
         // The transpose residual starts from b - A^T x.
         a.tmul_v(addr, ifs, x, &mut wt);
         let mut rt: Vec<f64> = b.iter().zip(&wt).map(|(&bb, &w)| bb - w).collect();
-        let mut pc = P::build(precond, a, addr, ifs, ctl.gamg_preconditioner.as_deref())
+        let mut pc = P::build(precond, (a, addr, ifs), ctl.gamg_preconditioner.as_deref())
             .map_err(|m| LinalgError::Input(context(ctl, field, m)))?;
         let mut wrt = 0.0_f64;
         loop {
             let wrt_old = wrt;
-            pc.apply(a, addr, ifs, &ra, &mut wa);
-            pc.apply_t(a, addr, ifs, &rt, &mut wt);
+            pc.apply((a, addr, ifs), &ra, &mut wa);
+            pc.apply_t((a, addr, ifs), &rt, &mut wt);
             wrt = sum_prod(&wa, &rt);
             if perf.n_iterations == 0 {
                 pa.copy_from_slice(&wa);
@@ -185,7 +185,7 @@ pub(crate) fn pbicgstab<P: Precondition>(
         let mut ta = vec![0.0; n];
         let r0 = ra.clone();
         let (mut r0r, mut alpha, mut omega) = (0.0_f64, 0.0_f64, 0.0_f64);
-        let mut pc = P::build(precond, a, addr, ifs, ctl.gamg_preconditioner.as_deref())
+        let mut pc = P::build(precond, (a, addr, ifs), ctl.gamg_preconditioner.as_deref())
             .map_err(|m| LinalgError::Input(context(ctl, field, m)))?;
         loop {
             let r0r_old = r0r;
@@ -204,7 +204,7 @@ pub(crate) fn pbicgstab<P: Precondition>(
                     *p = r + beta * (*p - omega * ay);
                 }
             }
-            pc.apply(a, addr, ifs, &pa, &mut ya);
+            pc.apply((a, addr, ifs), &pa, &mut ya);
             a.amul_v(addr, ifs, &ya, &mut aya);
             alpha = r0r / sum_prod(&r0, &aya);
             for ((s, &r), &ay) in sa.iter_mut().zip(&ra).zip(&aya) {
@@ -219,7 +219,7 @@ pub(crate) fn pbicgstab<P: Precondition>(
                 perf.n_iterations += 1;
                 return Ok(perf);
             }
-            pc.apply(a, addr, ifs, &sa, &mut za);
+            pc.apply((a, addr, ifs), &sa, &mut za);
             a.amul_v(addr, ifs, &za, &mut ta);
             let tt = ta.iter().fold(0.0, |s, &t| s + t * t);
             omega = sum_prod(&ta, &sa) / tt;

@@ -5,38 +5,25 @@ use super::addressing::LduAddressing;
 use super::controls::{GamgPreconditionerControls, Preconditioner};
 use super::matrix::{Interface, LduMatrix};
 
+/// The system a preconditioner works on: the matrix, its addressing and its coupled interfaces.
+pub(crate) type System<'a> = (&'a LduMatrix, &'a LduAddressing, &'a [Interface]);
+
 /// What a Krylov solver asks of its preconditioner (`krylov.rs`): built once per solve from the
 /// matrix (only when the initial residual has not converged), then applied once or twice per
-/// iteration.
+/// iteration. Only called inside a solve, after `verify` accepted the matrix and addressing.
 pub(crate) trait Precondition: Sized {
-    /// Builds the preconditioner `kind` of `a`; GAMG needs its controls and the interfaces.
+    /// Builds the preconditioner `kind` of the system; GAMG needs its controls and the interfaces.
     fn build(
         kind: Preconditioner,
-        a: &LduMatrix,
-        addr: &LduAddressing,
-        ifs: &[Interface],
+        sys: System<'_>,
         gamg: Option<&GamgPreconditionerControls>,
     ) -> Result<Self, String>;
 
-    /// `w = M^-1 r`. Only called inside a solve, after `verify` accepted the matrix and addressing.
-    fn apply(
-        &mut self,
-        a: &LduMatrix,
-        addr: &LduAddressing,
-        ifs: &[Interface],
-        r: &[f64],
-        w: &mut [f64],
-    );
+    /// `w = M^-1 r`.
+    fn apply(&mut self, sys: System<'_>, r: &[f64], w: &mut [f64]);
 
     /// `w = M^-T r` (the transposed preconditioner of PBiCG).
-    fn apply_t(
-        &mut self,
-        a: &LduMatrix,
-        addr: &LduAddressing,
-        ifs: &[Interface],
-        r: &[f64],
-        w: &mut [f64],
-    );
+    fn apply_t(&mut self, sys: System<'_>, r: &[f64], w: &mut [f64]);
 }
 
 /// A factorised preconditioner (none, diagonal, DIC, FDIC, DILU) with its reciprocal diagonal (and
@@ -79,9 +66,7 @@ impl Precondition for Precon {
     /// Builds the factorisation; GAMG is not one (`Selected` builds it), and is refused here.
     fn build(
         kind: Preconditioner,
-        a: &LduMatrix,
-        addr: &LduAddressing,
-        _ifs: &[Interface],
+        (a, addr, _): System<'_>,
         _gamg: Option<&GamgPreconditionerControls>,
     ) -> Result<Self, String> {
         let mut p = Precon {
@@ -116,20 +101,12 @@ impl Precondition for Precon {
         Ok(p)
     }
 
-    /// `w = M^-T r` (the transposed preconditioner of PBiCG). Only called inside a solve, after
-    /// `verify` accepted the matrix and addressing.
-    fn apply_t(
-        &mut self,
-        a: &LduMatrix,
-        addr: &LduAddressing,
-        ifs: &[Interface],
-        r: &[f64],
-        w: &mut [f64],
-    ) {
+    fn apply_t(&mut self, sys: System<'_>, r: &[f64], w: &mut [f64]) {
         if self.kind != Preconditioner::Dilu {
             // none, diagonal and the (symmetric) DIC family are their own transposes.
-            return self.apply(a, addr, ifs, r, w);
+            return self.apply(sys, r, w);
         }
+        let (a, addr, _) = sys;
         let (la, ua) = (&addr.lower[..], &addr.upper[..]);
         let rd = &self.rd[..];
         for ((wc, &rc), &d) in w.iter_mut().zip(r).zip(rd) {
@@ -155,15 +132,7 @@ impl Precondition for Precon {
         }
     }
 
-    /// `w = M^-1 r`. Only called inside a solve, after `verify` accepted the matrix and addressing.
-    fn apply(
-        &mut self,
-        a: &LduMatrix,
-        addr: &LduAddressing,
-        _ifs: &[Interface],
-        r: &[f64],
-        w: &mut [f64],
-    ) {
+    fn apply(&mut self, (a, addr, _): System<'_>, r: &[f64], w: &mut [f64]) {
         let (la, ua) = (&addr.lower[..], &addr.upper[..]);
         let n = w.len();
         debug_assert!(r.len() == n && ua.iter().all(|&u| (u as usize) < n));

@@ -9,7 +9,7 @@ use super::controls::{
 use super::gamg::{self, GamgPrecond};
 use super::krylov::{context, pbicg, pbicgstab, pcg};
 use super::matrix::{Interface, LduMatrix, norm_factor, sum_mag, verify};
-use super::precond::{Precon, Precondition};
+use super::precond::{Precon, Precondition, System};
 use super::smoother::Smooth;
 
 /// Solve A x = b in place (x holds the initial guess) with OpenFOAM's semantics.
@@ -163,46 +163,30 @@ enum Selected {
 impl Precondition for Selected {
     fn build(
         kind: Preconditioner,
-        a: &LduMatrix,
-        addr: &LduAddressing,
-        ifs: &[Interface],
+        sys: System<'_>,
         gamg: Option<&GamgPreconditionerControls>,
     ) -> Result<Self, String> {
         Ok(match kind {
             Preconditioner::Gamg => {
                 let c = gamg.ok_or("preconditioner GAMG without its controls")?;
-                Selected::Gamg(Box::new(GamgPrecond::new(a, addr, ifs, c)?))
+                Selected::Gamg(Box::new(GamgPrecond::new(sys, c)?))
             }
-            _ => Selected::Factorised(Precon::build(kind, a, addr, ifs, None)?),
+            _ => Selected::Factorised(Precon::build(kind, sys, None)?),
         })
     }
 
-    fn apply(
-        &mut self,
-        a: &LduMatrix,
-        addr: &LduAddressing,
-        ifs: &[Interface],
-        r: &[f64],
-        w: &mut [f64],
-    ) {
+    fn apply(&mut self, sys: System<'_>, r: &[f64], w: &mut [f64]) {
         match self {
-            Selected::Factorised(p) => p.apply(a, addr, ifs, r, w),
-            Selected::Gamg(g) => g.apply(a, addr, ifs, r, w),
+            Selected::Factorised(p) => p.apply(sys, r, w),
+            Selected::Gamg(g) => g.apply(sys, r, w),
         }
     }
 
-    fn apply_t(
-        &mut self,
-        a: &LduMatrix,
-        addr: &LduAddressing,
-        ifs: &[Interface],
-        r: &[f64],
-        w: &mut [f64],
-    ) {
+    fn apply_t(&mut self, sys: System<'_>, r: &[f64], w: &mut [f64]) {
         match self {
-            Selected::Factorised(p) => p.apply_t(a, addr, ifs, r, w),
+            Selected::Factorised(p) => p.apply_t(sys, r, w),
             // PBiCG refuses GAMG (solve); the V-cycle is applied as it is.
-            Selected::Gamg(g) => g.apply(a, addr, ifs, r, w),
+            Selected::Gamg(g) => g.apply(sys, r, w),
         }
     }
 }
