@@ -64,6 +64,17 @@ pub struct Quirks {
     /// weight that was never summed. The default sums each deposit once
     /// (`cloud::mppic::models::Averages::update_with`, told through `AveragingMesh::set_quirks`).
     pub coupled_average_resync: bool,
+    /// The semi-implicit momentum source gives the carrier the drag at its new velocity while the
+    /// parcels felt it at the old one, and the explicit partner `UCoeff/Vdt U_old` of its implicit
+    /// diagonal goes to the faces with the rest; the default keeps the partner in the cell's
+    /// equation and carries the difference into the next step's explicit source, so that the
+    /// carrier receives what the parcels lost (`flow::coupling`).
+    pub semi_implicit_drag_unbalanced: bool,
+    /// The cloud's explicit force density reaches the pressure equation's faces as
+    /// `interpolate(rAUc F) / interpolate(rAUc)`, which leans to the cell of larger 1/A, so the
+    /// forces the cells get back do not add up to the cloud's; the default interpolates F and
+    /// multiplies by `rAUcf`, as v1912 does with gravity (`flow::coupling`).
+    pub cloud_face_forces_leaning: bool,
 }
 
 impl Mode {
@@ -82,6 +93,8 @@ impl Mode {
             restart_from_rounded: v,
             no_coarse_graining: v,
             coupled_average_resync: v,
+            semi_implicit_drag_unbalanced: v,
+            cloud_face_forces_leaning: v,
         }
     }
 }
@@ -106,6 +119,8 @@ mod tests {
             q.restart_from_rounded,
             q.no_coarse_graining,
             q.coupled_average_resync,
+            q.semi_implicit_drag_unbalanced,
+            q.cloud_face_forces_leaning,
         ];
         assert!(all.iter().all(|&b| b), "{q:?}");
     }

@@ -87,6 +87,11 @@ struct Variant {
     /// `particleForces` and `coupled`.
     forces: &'static str,
     coupled: bool,
+    /// The carrier velocity's condition on the walls.
+    wall_u: &'static str,
+    /// Particle diameter (m) and particles per parcel.
+    d: f64,
+    n_particle: f64,
 }
 
 /// The column tutorial's forces with gravity on.
@@ -102,9 +107,9 @@ solution {{\n active true; coupled {coupled}; transient yes; cellValueSourceCorr
  sourceTerms {{ schemes {{ U semiImplicit 1; }} }}\n}}\n\
 constantProperties {{ rho0 2526; alphaMax 0.9; }}\n\
 subModels {{\n particleForces {{ {forces} }}\n\
- injectionModels {{ model1 {{ type manualInjection; massTotal 0; parcelBasisType fixed; nParticle 750;\n\
+ injectionModels {{ model1 {{ type manualInjection; massTotal 0; parcelBasisType fixed; nParticle {n_particle};\n\
    SOI 0; positionsFile \"kinematicCloudPositions\"; U0 ({ux} {uy} {uz});\n\
-   sizeDistribution {{ type fixedValue; fixedValueDistribution {{ value 0.0003; }} }} }} }}\n\
+   sizeDistribution {{ type fixedValue; fixedValueDistribution {{ value {d}; }} }} }} }}\n\
  dispersionModel none;\n patchInteractionModel localInteraction;\n\
  localInteractionCoeffs {{ patches ( walls {{ type rebound; e 1; mu 0; }} ); }}\n\
  heatTransferModel none; surfaceFilmModel none;\n\
@@ -122,6 +127,8 @@ subModels {{\n particleForces {{ {forces} }}\n\
         isotropy = v.isotropy,
         forces = v.forces,
         coupled = v.coupled,
+        n_particle = v.n_particle,
+        d = v.d,
     )
 }
 
@@ -139,12 +146,7 @@ fn prepare(dir: &Path, v: &Variant, periodic: [bool; 3]) {
     write(
         dir,
         "0/U.air",
-        &field(
-            "volVectorField",
-            "[0 1 -1 0 0 0 0]",
-            "(0 0 0)",
-            "type noSlip;",
-        ),
+        &field("volVectorField", "[0 1 -1 0 0 0 0]", "(0 0 0)", v.wall_u),
     );
     write(
         dir,
@@ -278,6 +280,9 @@ fn thrown() -> Variant {
         steps: 20,
         forces: DRAG_GRAVITY,
         coupled: true,
+        wall_u: "type noSlip;",
+        d: 0.0003,
+        n_particle: 750.0,
     }
 }
 
@@ -553,5 +558,110 @@ fn bad_cyclic_pairs_are_refused_before_the_first_step() {
             },
             &want,
         );
+    }
+}
+
+/// The carrier of the coupling test: water's density (kg/m^3) and viscosity (m^2/s), in the
+/// files' `air`.
+const WATER: (f64, f64) = (1000.0, 1e-6);
+
+/// The x momentum of the carrier, rho_c sum alpha U V (kg m/s).
+fn carrier_x_momentum(flow: &coarsefoam::flow::Flow, mesh: &coarsefoam::field::FvMesh) -> f64 {
+    let cells = flow
+        .u
+        .internal
+        .iter()
+        .zip(&flow.alpha.internal)
+        .zip(&mesh.v);
+    WATER.0 * cells.map(|((u, a), v)| a * u.x * v).sum::<f64>()
+}
+
+/// The carrier receives the impulse the parcels lost. On the box periodic in x and y with slip
+/// walls at the bottom and top, no gravity and a uniform fluid fraction, nothing but the cloud's
+/// source changes the carrier's x momentum. The source is what MPPIC builds for a parcel that
+/// loses the impulse `I` to drag in a step with the implicit coefficient `K` (UCoeff): explicit
+/// `(I + K U_old)/(V dt)` and diagonal `-K/(dt rho_c)`, in a cell that moves one cell along x per
+/// step, as a parcel crossing the box; a last step without source lets the default mode deliver
+/// what it carries. K is 0.1, 1 and 10 times the cell's fluid inertia `alpha rho_c V` (10: a
+/// parcel much heavier than its cell's fluid). The default mode's carrier must gain N I to 2e-3
+/// (the rest is PISO's: the corrector's H takes the neighbours from the predictor; 6.6e-5 with
+/// K = 0); v1912's (`--compat v1912`) keeps `K (U_old - U_new)` of every step and moves the
+/// explicit part to the faces weighted by 1/A, and is off by far more.
+#[test]
+fn the_carrier_receives_the_impulse_the_parcels_lost() {
+    use coarsefoam::compat::Mode;
+    use coarsefoam::fv::source::CarrierSource;
+    let v = Variant {
+        g: [0.0, 0.0, 0.0],
+        wall_u: "type slip;",
+        ..thrown()
+    };
+    let case = common::scratch("cyclic-coupling-impulse");
+    prepare(&case, &v, [true, true, false]);
+    write(
+        &case,
+        "constant/transportProperties",
+        &format!(
+            "FoamFile {{ version 2.0; format ascii; class dictionary; object transportProperties; }}\n\
+             continuousPhase air;\nrho.air {};\ntransportModel Newtonian;\nnu {};\n",
+            WATER.0, WATER.1
+        ),
+    );
+    let m = coarsefoam::mesh::read_polymesh(&case.join("constant/polyMesh")).expect("mesh");
+    let mesh = coarsefoam::field::FvMesh::try_new(&m, &coarsefoam::mesh::Geometry::new(&m))
+        .expect("fv mesh");
+    let the_case = coarsefoam::case::Case::without_control(&case).expect("case");
+    let (dt, steps) = (1e-3, 40);
+    let alpha = vec![0.9; mesh.n_cells];
+    let cell_v = mesh.v[0];
+    let inertia = 0.9 * WATER.0 * cell_v;
+    let impulse = 0.1 * inertia;
+    // Cells (i, 1, 3) of the 4 x 4 x 8 box, i = 0..3 (x fastest in blockMesh's numbering).
+    let path: Vec<usize> = (0..N[0]).map(|i| i + N[0] * (1 + N[1] * 3)).collect();
+    for stiffness in [0.1, 1.0, 10.0] {
+        let k = stiffness * inertia;
+        let mut gained = [0.0; 2];
+        for (n, mode) in [Mode::Accurate, Mode::V1912].into_iter().enumerate() {
+            let mut flow =
+                coarsefoam::flow::Flow::read(&the_case, &case.join("0"), &mesh).expect("flow");
+            flow.set_quirks(&mode.quirks());
+            flow.set_alpha_c(&mesh, &alpha);
+            let p0 = carrier_x_momentum(&flow, &mesh);
+            for step in 0..=steps {
+                let mut src = CarrierSource {
+                    su: vec![nalgebra::Vector3::zeros(); mesh.n_cells],
+                    diag: vec![0.0; mesh.n_cells],
+                    rho_c: WATER.0,
+                };
+                if step < steps {
+                    let c = path[step % path.len()];
+                    let u_old = flow.u.internal[c];
+                    let i = nalgebra::Vector3::new(impulse, 0.0, 0.0);
+                    src.su[c] = (i + u_old * k) / (cell_v * dt);
+                    src.diag[c] = -k / (dt * WATER.0);
+                }
+                flow.set_alpha_c(&mesh, &alpha);
+                flow.set_cloud_source(&mesh, Some(&src), dt);
+                flow.step(&mesh, dt, &mut |_| {}).expect("step");
+            }
+            gained[n] = (carrier_x_momentum(&flow, &mesh) - p0) / (steps as f64 * impulse);
+        }
+        eprintln!(
+            "K = {stiffness} alpha rho V: the carrier's x momentum gained over {steps} steps, \
+             as a fraction of the parcels' loss: default {:.9}, v1912 {:.6}",
+            gained[0], gained[1]
+        );
+        assert!(
+            (gained[0] - 1.0).abs() < 2e-3,
+            "K = {stiffness}: default mode {}",
+            gained[0]
+        );
+        if stiffness >= 1.0 {
+            assert!(
+                (gained[1] - 1.0).abs() > 0.05,
+                "K = {stiffness}: v1912's unbalanced source should show ({})",
+                gained[1]
+            );
+        }
     }
 }

@@ -5,6 +5,7 @@
 // the same face or cell number; explicit indices keep them in step and readable.
 #![allow(clippy::needless_range_loop)]
 
+mod coupling;
 mod restart;
 pub mod settings;
 pub mod turbulence;
@@ -123,6 +124,10 @@ pub struct Flow {
     /// The default mode's state file beside the fields ([`restart`]); v1912 writes none and
     /// reads none ([`crate::compat::Quirks::restart_from_rounded`]).
     restart_state: bool,
+    /// The semi-implicit coupling's carry between steps ([`coupling`]).
+    carry: coupling::CouplingCarry,
+    /// v1912's face forces of the cloud ([`crate::compat::Quirks::cloud_face_forces_leaning`]).
+    cloud_faces_lean: bool,
     /// Crank-Nicolson's stored time derivatives (`None` for Euler and backward).
     cn: Option<CnState>,
     /// The turbulence model: the stress term's effective viscosity (pimpleFoam and DPMFoam
@@ -520,6 +525,8 @@ impl Flow {
             alpha_started: false,
             first_ddt_alpha_zero: false,
             restart_state: true,
+            carry: coupling::CouplingCarry::new(),
+            cloud_faces_lean: false,
             cn,
             start_index,
             restart_old,
@@ -561,10 +568,13 @@ impl Flow {
     }
 
     /// Takes the v1912 behaviours of the carrier that `quirks` asks for: the first step's zero
-    /// `ddt(alphac)` and no restart state of its own.
+    /// `ddt(alphac)`, no restart state of its own, no coupling carry and its face forces of the
+    /// cloud.
     pub fn set_quirks(&mut self, quirks: &crate::compat::Quirks) {
         self.first_ddt_alpha_zero = quirks.first_ddt_alpha_zero;
         self.restart_state = !quirks.restart_from_rounded;
+        self.carry.enabled = !quirks.semi_implicit_drag_unbalanced;
+        self.cloud_faces_lean = quirks.cloud_face_forces_leaning;
     }
 
     /// Whether the first step's old alpha_c should count the parcels of a manual injection at the
@@ -1223,6 +1233,12 @@ impl Flow {
             for (d, c) in m.diag.iter_mut().zip(&cs.diag) {
                 *d -= c;
             }
+            // The default mode keeps the diagonal's explicit partner here ([`coupling`]).
+            if self.carry.enabled {
+                for (s, p) in m.source.iter_mut().zip(&self.carry.pair) {
+                    *s += p;
+                }
+            }
         }
         // Sources beside the cloud's: the case's fvOptions (v1912's DPMFoam has none; coarsefoam
         // applies them as pimpleFoam does) and the explicit per-cell source.
@@ -1292,7 +1308,10 @@ impl Flow {
         let cloud_f = self
             .cloud_source
             .as_ref()
-            .map(|cs| cloud_face_forces(mesh, cs, &r_au));
+            .map(|cs| match self.cloud_faces_lean {
+                false => coupling::conservative_face_forces(mesh, cs, &r_au_f),
+                true => cloud_face_forces(mesh, cs, &r_au),
+            });
         for f in 0..mesh.n_internal {
             let gf = r_au_f.internal[f] * self.g.dot(&mesh.sf[f]);
             phic_forces.internal[f] = match &cloud_f {
@@ -1610,9 +1629,7 @@ fn constrain_hbya(mesh: &FvMesh, u: &VolField<V3>, hbya: &mut VolField<V3>) {
     }
 }
 
-/// `(rAUc cloudVolSUSu / rhoc)_f . S_f`, linear on internal faces; on the patches the cell value
-/// (cloudVolSUSu is zeroGradient, rAUc extrapolated), reflected half-way on symmetry patches
-/// (their constraint evaluation) and interpolated across cyclic ones.
+/// `(rAUc cloudVolSUSu / rhoc)_f . S_f` (v1912's face forces).
 fn cloud_face_forces(
     mesh: &FvMesh,
     cs: &crate::fv::source::CarrierSource,
@@ -1624,6 +1641,13 @@ fn cloud_face_forces(
         .zip(r_au)
         .map(|(s, r)| s * *r / cs.rho_c)
         .collect();
+    face_fluxes(mesh, &cell)
+}
+
+/// `cell_f . S_f` of a cell vector field: linear on internal faces; on the patches the cell value
+/// (cloudVolSUSu is zeroGradient, rAUc extrapolated), reflected half-way on symmetry patches
+/// (their constraint evaluation) and interpolated across cyclic ones.
+fn face_fluxes(mesh: &FvMesh, cell: &[V3]) -> (Vec<f64>, Vec<Vec<f64>>) {
     let fi = (0..mesh.n_internal)
         .map(|f| {
             let w = mesh.weights[f];
@@ -1635,7 +1659,7 @@ fn cloud_face_forces(
         .patches
         .iter()
         .map(|p| {
-            let coupled = fvc::coupled_face_values(p, &cell);
+            let coupled = fvc::coupled_face_values(p, cell);
             (0..p.size)
                 .map(|i| {
                     let c = cell[p.face_cells[i] as usize];

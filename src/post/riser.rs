@@ -24,8 +24,10 @@ use std::path::Path;
 use nalgebra::Vector3;
 
 use crate::case::{Carrier, Case, list_times, read_g};
+use crate::cloud::forces::{Drag, Particle};
 use crate::cloud::motion::track::Tracker;
 use crate::cloud::parcels::Parcels;
+use crate::cloud::settings::{CloudSettings, Force};
 use crate::field::read_values;
 use crate::foam::{self, FoamError, FoamResult};
 use crate::fv::options::FvOptions;
@@ -71,6 +73,24 @@ pub struct ClassFigures {
     pub volume: f64,
     /// Solid volume times axial velocity (m^4/s).
     pub volume_flux: f64,
+    /// Solid volume times the slip against the water of the parcel's cell, U_w(cell) - u_p along
+    /// the axis (m^4/s).
+    pub volume_slip: f64,
+    /// Solid volume times the slip at which the case's drag law carries the particle's buoyant
+    /// weight in its cell's water fraction (m^4/s; 0 without a drag law).
+    pub volume_slip_law: f64,
+}
+
+impl ClassFigures {
+    /// The class's volume-weighted slip against the water of the parcels' cells (m/s).
+    pub fn local_slip(&self) -> f64 {
+        self.volume_slip / self.volume
+    }
+
+    /// The class's volume-weighted drag-law slip (m/s).
+    pub fn law_slip(&self) -> f64 {
+        self.volume_slip_law / self.volume
+    }
 }
 
 /// The figures of one written time.
@@ -113,6 +133,8 @@ pub struct Pipe {
     pub carrier: Carrier,
     /// The case's fvOptions: the meanVelocityForce whose written gradient is -dp/dz / rho.
     pub options: FvOptions,
+    /// The cloud's drag law, if the case has a cloud with one.
+    pub drag: Option<Drag>,
     /// Axial coordinate of the pipe's start (m).
     pub start: f64,
 }
@@ -249,6 +271,8 @@ impl RiserReport {
                 a.parcels += b.parcels;
                 a.volume += f * b.volume;
                 a.volume_flux += f * b.volume_flux;
+                a.volume_slip += f * b.volume_slip;
+                a.volume_slip_law += f * b.volume_slip_law;
             }
             m.unclassified += f * s.unclassified;
             m.water_volume += f * s.water_volume;
@@ -299,13 +323,13 @@ impl RiserReport {
         let any = mean.classes.iter().any(|k| k.parcels > 0);
         if any {
             o.push_str(
-            "| size class (mm) | parcels | in-situ C (%) | delivered C_del (%) | C / C_del | u_s (m/s) | slip u_w - u_s (m/s) |\n\
-             |---|---|---|---|---|---|---|\n",
+            "| size class (mm) | parcels | in-situ C (%) | delivered C_del (%) | C / C_del | u_s (m/s) | slip u_w - u_s (m/s) | local slip (m/s) | drag-law slip (m/s) |\n\
+             |---|---|---|---|---|---|---|---|---|\n",
         );
             for k in (0..mean.classes.len()).filter(|&k| mean.classes[k].parcels > 0) {
                 let _ = writeln!(
                     o,
-                    "| {:.0}-{:.0} | {} | {:.3} | {:.3} | {:.3} | {:.4} | {:.4} |",
+                    "| {:.0}-{:.0} | {} | {:.3} | {:.3} | {:.3} | {:.4} | {:.4} | {:.4} | {} |",
                     self.edges[k] * 1e3,
                     self.edges[k + 1] * 1e3,
                     mean.classes[k].parcels,
@@ -313,19 +337,46 @@ impl RiserReport {
                     100.0 * d.c_del[k],
                     d.slip_ratio(k),
                     d.u_s(k),
-                    d.u_water - d.u_s(k)
+                    d.u_water - d.u_s(k),
+                    mean.classes[k].local_slip(),
+                    match self.pipe.drag {
+                        Some(_) => format!("{:.4}", mean.classes[k].law_slip()),
+                        None => "-".into(),
+                    }
                 );
             }
+            let all = mean
+                .classes
+                .iter()
+                .fold(ClassFigures::default(), |a, k| ClassFigures {
+                    volume: a.volume + k.volume,
+                    volume_slip: a.volume_slip + k.volume_slip,
+                    volume_slip_law: a.volume_slip_law + k.volume_slip_law,
+                    ..a
+                });
             let _ = writeln!(
                 o,
-                "| all | {} | {:.3} | {:.3} | {:.3} | {:.4} | {:.4} |",
+                "| all | {} | {:.3} | {:.3} | {:.3} | {:.4} | {:.4} | {:.4} | {} |",
                 mean.classes.iter().map(|k| k.parcels).sum::<usize>(),
                 100.0 * d.c_total,
                 100.0 * d.c_del_total,
                 d.c_total / d.c_del_total,
                 d.q.iter().sum::<f64>() / d.c_total,
-                d.u_water - d.q.iter().sum::<f64>() / d.c_total
+                d.u_water - d.q.iter().sum::<f64>() / d.c_total,
+                all.local_slip(),
+                match self.pipe.drag {
+                    Some(_) => format!("{:.4}", all.law_slip()),
+                    None => "-".into(),
+                }
             );
+            if self.pipe.drag.is_some() {
+                o.push_str(
+                    "\nLocal slip: U_w of the parcel's cell minus u_p, along the axis, \
+                     volume-weighted. Drag-law slip: the relative velocity at which the case's drag \
+                     law carries the particle's buoyant weight in its cell's water fraction \
+                     (hindered settling at the local concentration), volume-weighted.\n",
+                );
+            }
         } else {
             o.push_str("No parcels: the single-phase flow.\n");
         }
@@ -475,7 +526,7 @@ pub fn riser_report(case: &Path, opts: &RiserOptions) -> FoamResult<RiserReport>
     }
     let mesh = read_polymesh(&case.join("constant/polyMesh"))?;
     let geom = Geometry::new(&mesh);
-    let pipe = read_pipe(case, &mesh, &geom)?;
+    let pipe = read_pipe(case, &opts.cloud, &mesh, &geom)?;
     let tracker = Tracker::new(&mesh, &geom);
     let mut snapshots = Vec::new();
     for (t, name) in list_times(case)? {
@@ -549,7 +600,8 @@ pub fn step_gradient(log: &Path, from: f64, to: f64) -> FoamResult<StepGradient>
     })
 }
 
-fn read_pipe(case: &Path, mesh: &PolyMesh, geom: &Geometry) -> FoamResult<Pipe> {
+fn read_pipe(case: &Path, cloud: &str, mesh: &PolyMesh, geom: &Geometry) -> FoamResult<Pipe> {
+    let the_case = Case::read(case)?;
     let g = read_g(case)?;
     let (axis, g_mag) = if g.norm() > 0.0 {
         (-g / g.norm(), g.norm())
@@ -583,9 +635,71 @@ fn read_pipe(case: &Path, mesh: &PolyMesh, geom: &Geometry) -> FoamResult<Pipe> 
         axis,
         g: g_mag,
         carrier: Carrier::read(case)?,
-        options: FvOptions::read(&Case::read(case)?)?,
+        options: FvOptions::read(&the_case)?,
+        drag: read_drag(&the_case, cloud)?,
         start: lo,
     })
+}
+
+/// The drag law of `cloud`'s properties, if the case has that cloud and the law.
+fn read_drag(case: &Case, cloud: &str) -> FoamResult<Option<Drag>> {
+    if !case
+        .root
+        .join(format!("constant/{cloud}Properties"))
+        .is_file()
+    {
+        return Ok(None);
+    }
+    let settings = CloudSettings::read(case, cloud)?;
+    Ok(settings.forces.into_iter().find_map(|f| match f {
+        Force::Drag(d) => Some(d),
+        _ => None,
+    }))
+}
+
+/// The relative velocity (m/s) at which `drag` on a particle of diameter `d` and density `rho_p`
+/// in water of fraction `alpha_c` equals its buoyant weight (bisection; the drag grows with the
+/// relative velocity).
+pub fn drag_law_slip(
+    drag: &Drag,
+    d: f64,
+    rho_p: f64,
+    water: &Carrier,
+    alpha_c: f64,
+    g: f64,
+) -> f64 {
+    let mass = rho_p * std::f64::consts::PI / 6.0 * d * d * d;
+    let weight = mass * g * (1.0 - water.rho / rho_p);
+    let mu = water.rho * water.nu;
+    let force = |u: f64| {
+        let x = Particle {
+            mass,
+            d,
+            rho_p,
+            re: water.rho * u * d / mu,
+            mu_c: mu,
+            alpha_c,
+            rho_c: water.rho,
+        };
+        drag.sp(&x) * u
+    };
+    if weight.is_nan() || weight <= 0.0 {
+        return 0.0;
+    }
+    let mut hi = 1e-3;
+    while force(hi) < weight && hi < 1e3 {
+        hi *= 2.0;
+    }
+    let mut lo = 0.0;
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if force(mid) < weight {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 /// A cell field's internal values, if its file exists.
@@ -687,11 +801,18 @@ fn snapshot(
         let d = parcels.d[i];
         let vol = parcels.n_particle[i] * std::f64::consts::PI / 6.0 * d * d * d;
         let w = parcels.u[i].dot(&pipe.axis);
+        let cell = parcels.cell[i];
         match opts.edges.windows(2).position(|e| d >= e[0] && d < e[1]) {
             Some(k) => {
                 classes[k].parcels += 1;
                 classes[k].volume += vol;
                 classes[k].volume_flux += vol * w;
+                classes[k].volume_slip += vol * (u[cell].dot(&pipe.axis) - w);
+                if let Some(drag) = &pipe.drag {
+                    let law =
+                        drag_law_slip(drag, d, parcels.rho[i], &pipe.carrier, alpha[cell], pipe.g);
+                    classes[k].volume_slip_law += vol * law;
+                }
             }
             None => unclassified += vol,
         }
@@ -720,4 +841,34 @@ fn snapshot(
         sections,
         rho_p: if solid > 0.0 { rho_v / solid } else { 0.0 },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// In the Newton regime (Re > 1000) sphereDrag's CdRe is 0.424 Re: the drag is
+    /// 0.424 (1/2) rho_c u^2 (pi d^2 / 4), so the terminal velocity has a closed form.
+    #[test]
+    fn drag_law_slip_of_a_sphere_in_the_newton_regime_is_the_closed_form() {
+        let water = Carrier {
+            phase: Some("water".into()),
+            rho: 1025.0,
+            nu: 1.05e-6,
+        };
+        let (d, rho_p, g) = (0.027, 2000.0, 9.81);
+        let buoyant = (rho_p - water.rho) * std::f64::consts::PI / 6.0 * d * d * d * g;
+        let closed =
+            (buoyant / (0.424 * 0.5 * water.rho * std::f64::consts::PI / 4.0 * d * d)).sqrt();
+        let got = drag_law_slip(&Drag::Sphere, d, rho_p, &water, 1.0, g);
+        assert!(closed * d / water.nu > 1000.0);
+        assert!((got - closed).abs() < 1e-9 * closed, "{got} vs {closed}");
+        // Wen and Yu hinder: a lower water fraction needs a smaller slip for the same weight.
+        let wy = Drag::WenYu {
+            alphac: "alpha.water".into(),
+        };
+        let free = drag_law_slip(&wy, d, rho_p, &water, 1.0, g);
+        let hindered = drag_law_slip(&wy, d, rho_p, &water, 0.9, g);
+        assert!(hindered < free, "{hindered} vs {free}");
+    }
 }

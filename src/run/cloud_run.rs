@@ -470,7 +470,7 @@ impl<'a> CloudRun<'a> {
         alpha_from_theta(theta, self.alpha_min, &mut self.alpha_c);
         f.set_alpha_c(fv, &self.alpha_c);
         cloud.smooth_sources(&fv.v)?;
-        f.cloud_source = match self.source_terms {
+        match self.source_terms {
             Some(st) => {
                 cloud.sources.carrier_source(
                     st.scheme,
@@ -480,10 +480,10 @@ impl<'a> CloudRun<'a> {
                     self.carrier.rho,
                     &mut self.carrier_src,
                 );
-                Some(self.carrier_src.clone())
+                f.set_cloud_source(fv, Some(&self.carrier_src), dt);
             }
-            None => None,
-        };
+            None => f.set_cloud_source(fv, None, dt),
+        }
         Ok(())
     }
 
