@@ -3,7 +3,7 @@
 //! continuity errors.
 
 use super::pressure::{adjust_phi, constrain_pressure, face_values, hbya, relax_field};
-use super::{Flow, V3};
+use super::{Flow, V3, coupling};
 use crate::field::{FvMesh, SurfaceField, VolField};
 use crate::foam::FoamResult;
 use crate::fv::{FvMatrix, fvc, fvm};
@@ -43,10 +43,13 @@ impl Flow {
     }
 
     /// Takes the v1912 behaviours of the carrier that `quirks` asks for: the first step's zero
-    /// `ddt(alphac)` and no restart state of its own.
+    /// `ddt(alphac)`, no restart state of its own, no coupling carry and its face forces of the
+    /// cloud.
     pub fn set_quirks(&mut self, quirks: &crate::compat::Quirks) {
         self.first_ddt_alpha_zero = quirks.first_ddt_alpha_zero;
         self.restart_state = !quirks.restart_from_rounded;
+        self.carry.enabled = !quirks.semi_implicit_drag_unbalanced;
+        self.cloud_faces_lean = quirks.cloud_face_forces_leaning;
     }
 
     /// Whether the first step's old alpha_c should count the parcels of a manual injection at the
@@ -112,7 +115,10 @@ impl Flow {
         let cloud_f = self
             .cloud_source
             .as_ref()
-            .map(|cs| cloud_face_forces(mesh, cs, r_au));
+            .map(|cs| match self.cloud_faces_lean {
+                false => coupling::conservative_face_forces(mesh, cs, r_au_f),
+                true => coupling::cloud_face_forces(mesh, cs, r_au),
+            });
         for f in 0..mesh.n_internal {
             let gf = r_au_f.internal[f] * self.g.dot(&mesh.sf[f]);
             phic_forces.internal[f] = match &cloud_f {
@@ -300,49 +306,4 @@ pub(super) fn times_faces(phi: &SurfaceField, a: &SurfaceField) -> SurfaceField 
         }
     }
     ap
-}
-
-/// `(rAUc cloudVolSUSu / rhoc)_f . S_f`, linear on internal faces; on the patches the cell value
-/// (cloudVolSUSu is zeroGradient, rAUc extrapolated), reflected half-way on symmetry patches
-/// (their constraint evaluation) and interpolated across cyclic ones.
-fn cloud_face_forces(
-    mesh: &FvMesh,
-    cs: &crate::fv::source::CarrierSource,
-    r_au: &[f64],
-) -> (Vec<f64>, Vec<Vec<f64>>) {
-    let cell: Vec<V3> = cs
-        .su
-        .iter()
-        .zip(r_au)
-        .map(|(s, r)| s * *r / cs.rho_c)
-        .collect();
-    let fi = (0..mesh.n_internal)
-        .map(|f| {
-            let w = mesh.weights[f];
-            let v = cell[mesh.owner[f] as usize] * w + cell[mesh.neighbour[f] as usize] * (1.0 - w);
-            v.dot(&mesh.sf[f])
-        })
-        .collect();
-    let fb = mesh
-        .patches
-        .iter()
-        .map(|p| {
-            let coupled = fvc::coupled_face_values(p, &cell);
-            (0..p.size)
-                .map(|i| {
-                    let c = cell[p.face_cells[i] as usize];
-                    let v = match (&coupled, p.kind.as_str()) {
-                        (Some(cv), _) => cv[i],
-                        (None, "symmetry" | "symmetryPlane") => {
-                            let n = p.nf[i];
-                            (c + (c - n * (2.0 * n.dot(&c)))) / 2.0
-                        }
-                        _ => c,
-                    };
-                    v.dot(&mesh.sf[p.start + i])
-                })
-                .collect()
-        })
-        .collect();
-    (fi, fb)
 }

@@ -12,6 +12,7 @@
 // the same face or cell number; explicit indices keep them in step and readable.
 #![allow(clippy::needless_range_loop)]
 
+mod coupling;
 mod dpm;
 mod momentum;
 mod pressure;
@@ -132,6 +133,10 @@ pub struct Flow {
     /// The default mode's state file beside the fields ([`restart`]); v1912 writes none and
     /// reads none ([`crate::compat::Quirks::restart_from_rounded`]).
     restart_state: bool,
+    /// The semi-implicit coupling's carry between steps ([`coupling`]).
+    carry: CouplingCarry,
+    /// v1912's face forces of the cloud ([`crate::compat::Quirks::cloud_face_forces_leaning`]).
+    cloud_faces_lean: bool,
     /// Crank-Nicolson's stored time derivatives (`None` for Euler and backward).
     cn: Option<CnState>,
     /// The turbulence model: the stress term's effective viscosity (pimpleFoam and DPMFoam
@@ -143,6 +148,25 @@ pub struct Flow {
     /// The old level written beside the start fields (`U_0`, `phi_0`), which a three-level
     /// scheme takes as the old-old level of the first step after a restart (as v1912 reads them).
     restart_old: Option<(VolField<V3>, SurfaceField)>,
+}
+
+/// What the semi-implicit coupling carries from one step to the next (flow/coupling.rs).
+#[derive(Clone, Debug, Default)]
+struct CouplingCarry {
+    /// The default mode carries the difference (false in `--compat v1912`).
+    enabled: bool,
+    /// The carrier velocity when the last source was set (U_old of that step).
+    u_at_source: Vec<V3>,
+    /// The last source's diagonal, `-UCoeff/(dt rho_c)` per cell (m^3/s).
+    diag: Vec<f64>,
+    /// The last source's time step (s).
+    dt: f64,
+    /// A difference read from a restart state, given to the first source after the restart.
+    restored: Option<Vec<V3>>,
+    /// The implicit drag's explicit partner, `UCoeff/(dt rho_c) U_old` per cell (m^4/s^2,
+    /// volume-integrated), which the default mode keeps in the cell's equation beside the
+    /// diagonal instead of moving it to the faces.
+    pair: Vec<V3>,
 }
 
 /// One Crank-Nicolson `ddt0` field and the index it counts from.

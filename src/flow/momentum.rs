@@ -205,6 +205,12 @@ impl Flow {
             for (d, c) in m.diag.iter_mut().zip(&cs.diag) {
                 *d -= c;
             }
+            // The default mode keeps the diagonal's explicit partner here (flow/coupling.rs).
+            if self.carry.enabled {
+                for (s, p) in m.source.iter_mut().zip(&self.carry.pair) {
+                    *s += p;
+                }
+            }
         }
         // Sources beside the cloud's: the case's fvOptions (v1912's DPMFoam has none; coarsefoam
         // applies them as pimpleFoam does) and the explicit per-cell source.

@@ -5,7 +5,9 @@
 use std::path::Path;
 
 use super::time_levels::three_level;
-use super::{Algorithm, CnState, Controls, Ddt0, Flow, Form, Schemes, V3, turbulence};
+use super::{
+    Algorithm, CnState, Controls, CouplingCarry, Ddt0, Flow, Form, Schemes, V3, turbulence,
+};
 use crate::case::Case;
 use crate::case::schemes::{DdtScheme, FvSchemes, GradScheme, LaplacianScheme, SnGrad};
 use crate::case::solution::FvSolution;
@@ -113,6 +115,8 @@ impl Flow {
             alpha_started: false,
             first_ddt_alpha_zero: false,
             restart_state: true,
+            carry: CouplingCarry::new(),
+            cloud_faces_lean: false,
             cn,
             start_index,
             restart_old,
