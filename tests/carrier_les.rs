@@ -168,49 +168,52 @@ fn piso_pitzdaily_keqn_equals_pisofoam() {
     assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }
 
-/// The same with the wall functions MPPICFoam's cyclone tutorial gives its LES walls:
-/// nutkWallFunction on nut, kqRWallFunction on k, from k = 0.375 m^2/s^2 (so that the wall cells'
-/// y+ spans both sides of yPlusLam); nut on the walls compared as well.
-#[test]
-fn piso_pitzdaily_keqn_wall_functions_equal_pisofoam() {
-    let base = scratch("carrier_les_pitzdaily_walls");
-    let walls = |c: &Path| {
-        for (field, wall) in [
-            (
-                "nut",
-                "nutkWallFunction;\n        value           uniform 0;",
-            ),
-            (
-                "k",
-                "kqRWallFunction;\n        value           uniform 0.375;",
-            ),
-        ] {
-            edit(
-                &c.join("0").join(field),
-                &[
-                    (
-                        r"(upperWall|lowerWall)\s*\{[^}]*\}",
-                        &format!("$1\n    {{\n        type            {wall}\n    }}"),
-                    ),
-                    (
-                        r"internalField\s+uniform\s+[^;]+;",
-                        if field == "k" {
-                            "internalField   uniform 0.375;"
-                        } else {
-                            "internalField   uniform 0;"
-                        },
-                    ),
-                ],
-            );
-        }
-    };
-    let [a, b] = piso_pitzdaily_keqn(&base, &walls);
+/// MPPICFoam's cyclone tutorial's LES walls on pitzDaily's: nutkWallFunction on nut,
+/// kqRWallFunction on k, from k = 0.375 m^2/s^2 (so that the wall cells' y+ spans both sides of
+/// yPlusLam).
+fn cyclone_walls(c: &Path) {
+    for (field, wall) in [
+        (
+            "nut",
+            "nutkWallFunction;\n        value           uniform 0;",
+        ),
+        (
+            "k",
+            "kqRWallFunction;\n        value           uniform 0.375;",
+        ),
+    ] {
+        edit(
+            &c.join("0").join(field),
+            &[
+                (
+                    r"(upperWall|lowerWall)\s*\{[^}]*\}",
+                    &format!("$1\n    {{\n        type            {wall}\n    }}"),
+                ),
+                (
+                    r"internalField\s+uniform\s+[^;]+;",
+                    if field == "k" {
+                        "internalField   uniform 0.375;"
+                    } else {
+                        "internalField   uniform 0;"
+                    },
+                ),
+            ],
+        );
+    }
+}
+
+/// pitzDaily with the cyclone's walls (above), both codes, and the worst difference of U, p, phi,
+/// k and nut (cells, and nut on the walls) over the written times.
+fn piso_pitzdaily_walls(base: &Path, label: &str, extra: &dyn Fn(&Path)) -> f64 {
+    let [a, b] = piso_pitzdaily_keqn(base, &|c| {
+        cyclone_walls(c);
+        extra(c);
+    });
     let k0 = std::fs::read_to_string(b.join("0/k")).expect("0/k");
     assert!(
         k0.contains("kqRWallFunction") && k0.contains("uniform 0.375;"),
         "{k0}"
     );
-    let label = "pisoFoam LES pitzDaily kEqn, wall functions";
     let mut w = compare_fields(&a, &b, label, &["U", "p", "phi", "k", "nut"]);
     for t in written_times(&a) {
         let wp = worst_patch(&a, &b, &t, "nut", &["upperWall", "lowerWall"]);
@@ -219,5 +222,54 @@ fn piso_pitzdaily_keqn_wall_functions_equal_pisofoam() {
     }
     let nut = std::fs::read_to_string(b.join("0.0002/nut")).expect("nut");
     assert!(nut.contains("nutkWallFunction"), "{nut}");
+    w
+}
+
+/// The same with the wall functions MPPICFoam's cyclone tutorial gives its LES walls; nut on the
+/// walls compared as well.
+#[test]
+fn piso_pitzdaily_keqn_wall_functions_equal_pisofoam() {
+    let base = scratch("carrier_les_pitzdaily_walls");
+    let w = piso_pitzdaily_walls(
+        &base,
+        "pisoFoam LES pitzDaily kEqn, wall functions",
+        &|_| {},
+    );
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}
+
+/// Switches pitzDaily's delta to `delta` (the tutorial has its vanDriestCoeffs and smoothCoeffs:
+/// cubeRootVol inside, Aplus 26, Cdelta 0.158, maxDeltaRatio 1.1).
+fn set_delta(c: &Path, delta: &str) {
+    edit(
+        &c.join("constant/turbulenceProperties"),
+        &[(
+            r"\n    delta\s+cubeRootVol;",
+            &format!("\n    delta           {delta};"),
+        )],
+    );
+    let text = std::fs::read_to_string(c.join("constant/turbulenceProperties")).expect("file");
+    assert!(
+        text.contains(&format!("delta           {delta};")),
+        "{text}"
+    );
+}
+
+/// vanDriest on pitzDaily with the cyclone's walls: the wall-damped delta, recomputed at every
+/// step from the wall faces' y* (nut from nutkWallFunction), equal to pisoFoam's.
+#[test]
+fn piso_pitzdaily_keqn_van_driest_equals_pisofoam() {
+    let base = scratch("carrier_les_pitzdaily_van_driest");
+    let label = "pisoFoam LES pitzDaily kEqn, vanDriest delta";
+    let w = piso_pitzdaily_walls(&base, label, &|c| set_delta(c, "vanDriest"));
+    assert!(w < 1e-8, "worst relative difference {w:.3e}");
+}
+
+/// smooth on pitzDaily (maxDeltaRatio 1.1 on its graded blocks), equal to pisoFoam's.
+#[test]
+fn piso_pitzdaily_keqn_smooth_equals_pisofoam() {
+    let base = scratch("carrier_les_pitzdaily_smooth");
+    let label = "pisoFoam LES pitzDaily kEqn, smooth delta";
+    let w = piso_pitzdaily_walls(&base, label, &|c| set_delta(c, "smooth"));
     assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }

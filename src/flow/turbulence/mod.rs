@@ -15,6 +15,7 @@ pub mod les;
 pub mod settings;
 pub mod wall_distance;
 pub mod wall_functions;
+pub mod wave;
 
 use std::path::Path;
 

@@ -20,8 +20,9 @@
 
 use std::path::{Path, PathBuf};
 
+use super::les::delta::VanDriest;
 use crate::constants::SMALL;
-use crate::foam::value::{Entry, Value};
+use crate::foam::value::{Entry, Pos, Value};
 use crate::foam::write::fmt_scalar;
 use crate::foam::{self, Dict, FoamError, FoamResult, Item};
 
@@ -85,7 +86,10 @@ const V1912_DELTAS: &[&str] = &[
 ];
 
 /// The LES deltas coarsefoam computes.
-pub const ACCEPTED_DELTAS: &[&str] = &["cubeRootVol"];
+pub const ACCEPTED_DELTAS: &[&str] = &["cubeRootVol", "smooth", "vanDriest"];
+
+/// The geometric deltas `smooth` and `vanDriest` take (their `delta` entry).
+pub const ACCEPTED_GEOMETRIC_DELTAS: &[&str] = &["cubeRootVol"];
 
 /// A RAS model coarsefoam solves.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -148,6 +152,32 @@ pub enum Delta {
         /// `deltaCoeff` (1).
         delta_coeff: f64,
     },
+    /// `smooth`: cubeRootVol (from `smoothCoeffs`) with no cell more than `maxDeltaRatio` times
+    /// narrower than a neighbour.
+    Smooth {
+        /// The geometric delta's `deltaCoeff`.
+        delta_coeff: f64,
+        /// `maxDeltaRatio` (no default in v1912).
+        max_delta_ratio: f64,
+    },
+    /// `vanDriest`: cubeRootVol (from `vanDriestCoeffs`) damped near walls.
+    VanDriest {
+        /// The geometric delta's `deltaCoeff`.
+        delta_coeff: f64,
+        /// `kappa`, `Aplus`, `Cdelta`.
+        coeffs: VanDriest,
+    },
+}
+
+impl Delta {
+    /// The geometric (cubeRootVol) delta's `deltaCoeff`.
+    pub fn delta_coeff(&self) -> f64 {
+        match *self {
+            Delta::CubeRootVol { delta_coeff }
+            | Delta::Smooth { delta_coeff, .. }
+            | Delta::VanDriest { delta_coeff, .. } => delta_coeff,
+        }
+    }
 }
 
 impl RasModel {
@@ -247,6 +277,8 @@ pub struct LesSettings {
     pub model: LesModel,
     /// The filter width.
     pub delta: Delta,
+    /// Where the LES dictionary names it (for the model's refusals).
+    pub delta_pos: Pos,
     /// `turbulence`: solve the equations.
     pub turbulence: bool,
     /// The coefficients by name, as read or defaulted (in v1912's look-up order).
@@ -420,23 +452,131 @@ fn read_les(body: &Dict, path: &Path) -> FoamResult<LesSettings> {
     let k_min = lower_bound(les, "kMin")?;
     lower_bound(les, "epsilonMin")?;
     lower_bound(les, "omegaMin")?;
-    let (delta_name, pos) = les.single("delta")?;
-    let delta_name = delta_name.as_word().unwrap_or_default();
-    let delta = match delta_name {
-        "cubeRootVol" => {
-            let d = les.opt_dict("cubeRootVolCoeffs")?.unwrap_or(les);
-            let delta_coeff = d.scalar_or("deltaCoeff", 1.0)?;
-            if delta_coeff <= 0.0 {
-                let p = d
-                    .get("deltaCoeff")
-                    .map(|e| e.pos.clone())
-                    .unwrap_or_default();
-                return Err(FoamError::at(
-                    &p,
-                    format!("deltaCoeff {delta_coeff}: must be positive"),
+    let (delta, delta_lines) = read_delta(les)?;
+    let delta_pos = les.single("delta")?.1.clone();
+    let mut banner = vec![
+        "Selecting turbulence model type LES".to_string(),
+        format!("Selecting LES turbulence model {}", model.name()),
+    ];
+    banner.extend(delta_lines);
+    banner.extend(printed);
+    Ok(LesSettings {
+        model,
+        delta,
+        delta_pos,
+        turbulence,
+        coeffs,
+        k_min,
+        banner,
+        path: path.to_path_buf(),
+    })
+}
+
+/// `Err` at the entry `name` of `d` (or at `d` when it is absent).
+fn err_at(d: &Dict, name: &str, msg: String) -> FoamError {
+    let p = d.get(name).map(|e| e.pos.clone()).unwrap_or_default();
+    FoamError::at(&p, msg)
+}
+
+/// A positive scalar entry of `d` (`default` when absent).
+fn positive_or(d: &Dict, name: &str, default: f64, what: &str) -> FoamResult<f64> {
+    let v = d.scalar_or(name, default)?;
+    if v <= 0.0 {
+        return Err(err_at(
+            d,
+            name,
+            format!("{what} {name} {v}: must be positive"),
+        ));
+    }
+    Ok(v)
+}
+
+/// The `delta` entry of `d` as v1912's `LESdelta::New` reads it: the delta's name, its position
+/// and the selection line it prints.
+fn delta_entry(d: &Dict) -> FoamResult<(String, Pos, String)> {
+    let (name, pos) = d.single("delta")?;
+    let name = name.as_word().unwrap_or_default().to_string();
+    let line = format!("Selecting LES delta type {name}");
+    Ok((name, pos.clone(), line))
+}
+
+/// cubeRootVol's `deltaCoeff` from `d`'s `cubeRootVolCoeffs` (else `d`), default 1.
+fn cube_root_vol_coeff(d: &Dict) -> FoamResult<f64> {
+    let c = d.opt_dict("cubeRootVolCoeffs")?.unwrap_or(d);
+    positive_or(c, "deltaCoeff", 1.0, "cubeRootVol's")
+}
+
+/// The geometric delta of `smooth` or `vanDriest` (`outer`), from `d` (its `<outer>Coeffs`):
+/// cubeRootVol's deltaCoeff and its selection line.
+fn geometric_delta(d: &Dict, outer: &str) -> FoamResult<(f64, String)> {
+    let (name, pos, line) = delta_entry(d)?;
+    if name != "cubeRootVol" {
+        return Err(FoamError::at(
+            &pos,
+            format!(
+                "{outer}'s geometric delta '{name}': coarsefoam accepts: {}",
+                ACCEPTED_GEOMETRIC_DELTAS.join(", ")
+            ),
+        ));
+    }
+    Ok((cube_root_vol_coeff(d)?, line))
+}
+
+/// The LES dictionary's `delta` (v1912's `LESdelta::New` and the deltas' constructors): the
+/// delta and the selection lines v1912 prints (the geometric delta's after `smooth`'s or
+/// `vanDriest`'s).
+fn read_delta(les: &Dict) -> FoamResult<(Delta, Vec<String>)> {
+    let (name, pos, line) = delta_entry(les)?;
+    let mut lines = vec![line];
+    let delta = match name.as_str() {
+        "cubeRootVol" => Delta::CubeRootVol {
+            delta_coeff: cube_root_vol_coeff(les)?,
+        },
+        "smooth" => {
+            // v1912 takes the geometric delta from smoothCoeffs, or from the LES dictionary
+            // itself when there is none (where `delta` names smooth again).
+            let d = les.opt_dict("smoothCoeffs")?.unwrap_or(les);
+            let (delta_coeff, l) = geometric_delta(d, "smooth")?;
+            lines.push(l);
+            d.require("maxDeltaRatio")?;
+            let max_delta_ratio = d.scalar("maxDeltaRatio")?;
+            if max_delta_ratio < 1.0 {
+                return Err(err_at(
+                    d,
+                    "maxDeltaRatio",
+                    format!("smooth's maxDeltaRatio {max_delta_ratio}: must be at least 1"),
                 ));
             }
-            Delta::CubeRootVol { delta_coeff }
+            Delta::Smooth {
+                delta_coeff,
+                max_delta_ratio,
+            }
+        }
+        "vanDriest" => {
+            // v1912 requires vanDriestCoeffs (its geometric delta's dictionary); kappa is the
+            // LES dictionary's.
+            let d = les.dict("vanDriestCoeffs")?;
+            let (delta_coeff, l) = geometric_delta(d, "vanDriest")?;
+            lines.push(l);
+            let calc_interval = d.label_or("calcInterval", 1)?;
+            if calc_interval != 1 {
+                return Err(err_at(
+                    d,
+                    "calcInterval",
+                    format!(
+                        "vanDriest's calcInterval {calc_interval}: coarsefoam recomputes the \
+                         delta at every step only (calcInterval 1)"
+                    ),
+                ));
+            }
+            Delta::VanDriest {
+                delta_coeff,
+                coeffs: VanDriest {
+                    kappa: positive_or(les, "kappa", 0.41, "vanDriest's")?,
+                    a_plus: positive_or(d, "Aplus", 26.0, "vanDriest's")?,
+                    c_delta: positive_or(d, "Cdelta", 0.158, "vanDriest's")?,
+                },
+            }
         }
         other => {
             let known = if V1912_DELTAS.contains(&other) {
@@ -445,7 +585,7 @@ fn read_les(body: &Dict, path: &Path) -> FoamResult<LesSettings> {
                 "not a v1912 LES delta"
             };
             return Err(FoamError::at(
-                pos,
+                &pos,
                 format!(
                     "delta '{other}' ({known}); coarsefoam accepts: {}",
                     ACCEPTED_DELTAS.join(", ")
@@ -453,21 +593,7 @@ fn read_les(body: &Dict, path: &Path) -> FoamResult<LesSettings> {
             ));
         }
     };
-    let mut banner = vec![
-        "Selecting turbulence model type LES".to_string(),
-        format!("Selecting LES turbulence model {}", model.name()),
-        format!("Selecting LES delta type {delta_name}"),
-    ];
-    banner.extend(printed);
-    Ok(LesSettings {
-        model,
-        delta,
-        turbulence,
-        coeffs,
-        k_min,
-        banner,
-        path: path.to_path_buf(),
-    })
+    Ok((delta, lines))
 }
 
 /// A model's coefficients from `<model>Coeffs` in `dict` (else from `dict` itself, named

@@ -3,23 +3,19 @@
 //! wall-face centre found by a wave from the wall faces through faces and cells, then the true
 //! distance to the nearby wall faces in the cells that touch a wall (`correctWalls`, default on).
 //!
-//! The wave follows v1912's `FaceCellWave` step for step, since its result depends on the order:
-//! each pass takes the changed faces in the order they changed to their owner then neighbour cell,
-//! then the changed cells to their faces (a cell's faces: those it owns, then those it
-//! neighbours, each in face order). A cell or face takes a neighbour's wall point when it is nearer,
-//! unless the improvement of the squared distance is below 1 % of it (v1912's propagation
-//! tolerance); a face takes `sqrt(d^2) + SMALL`.
+//! The wave is v1912's `FaceCellWave` ([`wave`]). A cell or face takes a neighbour's wall point
+//! when it is nearer, unless the improvement of the squared distance is below 1 % of it (v1912's
+//! propagation tolerance); a face takes `sqrt(d^2) + SMALL`. [`y_plus_wave`] is the vanDriest
+//! delta's variant, which carries the wall's y* and stops at y+ 500.
 
 use nalgebra::Vector3;
 
-use crate::constants::SMALL;
+use super::wave::{self, WaveInfo};
+use crate::constants::{GREAT, SMALL, VGREAT};
 use crate::field::FvMesh;
 use crate::mesh::PolyMesh;
 
 type V3 = Vector3<f64>;
-
-/// v1912's `FaceCellWave::propagationTol_`.
-const TOL: f64 = 0.01;
 
 /// A wall point and the squared distance to it (`distSqr < 0`: not reached yet).
 #[derive(Clone, Copy)]
@@ -28,29 +24,43 @@ struct Info {
     dist_sqr: f64,
 }
 
-impl Info {
-    fn valid(&self) -> bool {
-        self.dist_sqr > -SMALL
+/// v1912's `wallPoint::update` of `cur` for the point `pt`: the squared distance `d2` to the
+/// neighbour's wall point is taken unless it is not nearer by more than the wave's tolerance.
+fn nearer(cur_valid: bool, cur_dist_sqr: f64, d2: f64) -> bool {
+    if !cur_valid {
+        return true;
     }
+    let diff = cur_dist_sqr - d2;
+    if diff < 0.0 {
+        return false;
+    }
+    !(diff < SMALL || (cur_dist_sqr > SMALL && diff / cur_dist_sqr < wave::TOL))
+}
 
-    /// v1912's `wallPoint::update` for the point `pt`.
+impl Info {
     fn update(&mut self, pt: &V3, other: &Info) -> bool {
         let d2 = (pt - other.origin).norm_squared();
-        if !self.valid() {
-            self.dist_sqr = d2;
-            self.origin = other.origin;
-            return true;
-        }
-        let diff = self.dist_sqr - d2;
-        if diff < 0.0 {
-            return false;
-        }
-        if diff < SMALL || (self.dist_sqr > SMALL && diff / self.dist_sqr < TOL) {
+        if !nearer(self.valid(), self.dist_sqr, d2) {
             return false;
         }
         self.dist_sqr = d2;
         self.origin = other.origin;
         true
+    }
+}
+
+impl WaveInfo for Info {
+    fn valid(&self) -> bool {
+        self.dist_sqr > -SMALL
+    }
+    fn equal(&self, other: &Info) -> bool {
+        self.origin == other.origin
+    }
+    fn update_cell(&mut self, centre: &V3, other: &Info) -> bool {
+        self.update(centre, other)
+    }
+    fn update_face(&mut self, centre: &V3, other: &Info) -> bool {
+        self.update(centre, other)
     }
 }
 
@@ -63,92 +73,54 @@ pub struct WallDistance {
     pub patches: Vec<Vec<f64>>,
 }
 
+/// The patches of type `wall`.
+fn wall_patches(mesh: &FvMesh) -> Vec<usize> {
+    (0..mesh.patches.len())
+        .filter(|&p| mesh.patches[p].kind == "wall")
+        .collect()
+}
+
+/// Per patch (empty on `empty` patches), `value` of each face's info.
+fn patch_values<T>(mesh: &FvMesh, face_info: &[T], value: impl Fn(&T) -> f64) -> Vec<Vec<f64>> {
+    mesh.patches
+        .iter()
+        .map(|p| {
+            if p.is_empty_patch() {
+                return Vec::new();
+            }
+            (0..p.size)
+                .map(|i| value(&face_info[p.start + i]))
+                .collect()
+        })
+        .collect()
+}
+
 /// The wall distance of `mesh` (`poly`: its faces and points) to the patches of type `wall`.
 pub fn mesh_wave(mesh: &FvMesh, poly: &PolyMesh) -> WallDistance {
-    let n_faces = mesh.cf.len();
-    let n_int = mesh.n_internal;
-    let n_cells = mesh.n_cells;
-    let owner: Vec<usize> = (0..n_faces)
-        .map(|f| {
-            if f < n_int {
-                mesh.owner[f] as usize
-            } else {
-                poly.owner[f]
-            }
-        })
-        .collect();
-    // A cell's faces: owned ones, then neighboured ones, each ascending (primitiveMesh::cells).
-    let mut cell_faces: Vec<Vec<usize>> = vec![Vec::new(); n_cells];
-    for (f, o) in owner.iter().enumerate() {
-        cell_faces[*o].push(f);
-    }
-    for f in 0..n_int {
-        cell_faces[mesh.neighbour[f] as usize].push(f);
-    }
+    let topo = wave::Topology::new(mesh, poly);
     let unset = Info {
         origin: V3::repeat(f64::MAX),
         dist_sqr: -f64::MAX,
     };
-    let mut face_info = vec![unset; n_faces];
-    let mut cell_info = vec![unset; n_cells];
-    let mut face_changed = vec![false; n_faces];
-    let mut cell_changed = vec![false; n_cells];
-    let mut changed_faces = Vec::new();
-    let mut changed_cells = Vec::new();
-    let walls: Vec<usize> = (0..mesh.patches.len())
-        .filter(|&p| mesh.patches[p].kind == "wall")
+    let mut face_info = vec![unset; mesh.cf.len()];
+    let mut cell_info = vec![unset; mesh.n_cells];
+    let walls = wall_patches(mesh);
+    let seeds: Vec<(usize, Info)> = walls
+        .iter()
+        .flat_map(|&pi| {
+            let p = &mesh.patches[pi];
+            (p.start..p.start + p.size).map(|f| {
+                (
+                    f,
+                    Info {
+                        origin: mesh.cf[f],
+                        dist_sqr: 0.0,
+                    },
+                )
+            })
+        })
         .collect();
-    for &pi in &walls {
-        let p = &mesh.patches[pi];
-        for i in 0..p.size {
-            let f = p.start + i;
-            face_info[f] = Info {
-                origin: mesh.cf[f],
-                dist_sqr: 0.0,
-            };
-            face_changed[f] = true;
-            changed_faces.push(f);
-        }
-    }
-    let max_iter = n_cells + 1;
-    for _ in 0..max_iter {
-        // Faces to cells.
-        for &f in &changed_faces {
-            let new = face_info[f];
-            let mut to_cell = |c: usize| {
-                let cur = &mut cell_info[c];
-                if cur.origin != new.origin && cur.update(&mesh.c[c], &new) && !cell_changed[c] {
-                    cell_changed[c] = true;
-                    changed_cells.push(c);
-                }
-            };
-            to_cell(owner[f]);
-            if f < n_int {
-                to_cell(mesh.neighbour[f] as usize);
-            }
-            face_changed[f] = false;
-        }
-        changed_faces.clear();
-        if changed_cells.is_empty() {
-            break;
-        }
-        // Cells to faces.
-        for &c in &changed_cells {
-            let new = cell_info[c];
-            for &f in &cell_faces[c] {
-                let cur = &mut face_info[f];
-                if cur.origin != new.origin && cur.update(&mesh.cf[f], &new) && !face_changed[f] {
-                    face_changed[f] = true;
-                    changed_faces.push(f);
-                }
-            }
-            cell_changed[c] = false;
-        }
-        changed_cells.clear();
-        if changed_faces.is_empty() {
-            break;
-        }
-    }
+    wave::run(mesh, &topo, &seeds, &mut face_info, &mut cell_info);
     let mut cells: Vec<f64> = cell_info
         .iter()
         .map(|i| {
@@ -159,27 +131,130 @@ pub fn mesh_wave(mesh: &FvMesh, poly: &PolyMesh) -> WallDistance {
             }
         })
         .collect();
-    let patches = mesh
-        .patches
+    let patches = patch_values(mesh, &face_info, |fi| {
+        if fi.valid() {
+            fi.dist_sqr.sqrt() + SMALL
+        } else {
+            fi.dist_sqr
+        }
+    });
+    correct_walls(mesh, poly, &walls, &topo.owner, &mut cells);
+    WallDistance { cells, patches }
+}
+
+/// v1912's `wallPointYPlus::yPlusCutOff` as `vanDriestDelta` sets it for its wave.
+const Y_PLUS_CUT_OFF: f64 = 500.0;
+
+/// A wall point, the squared distance to it and the wall's y* (`wallPointYPlus`).
+#[derive(Clone, Copy)]
+struct YPlusInfo {
+    origin: V3,
+    dist_sqr: f64,
+    y_star: f64,
+}
+
+impl YPlusInfo {
+    /// v1912's `wallPointYPlus::update`: as a wall point's, and only while the distance is
+    /// below `yPlusCutOff` times the neighbour's y*.
+    fn update(&mut self, pt: &V3, other: &YPlusInfo) -> bool {
+        let d2 = (pt - other.origin).norm_squared();
+        if !nearer(self.valid(), self.dist_sqr, d2) {
+            return false;
+        }
+        if d2.sqrt() / other.y_star >= Y_PLUS_CUT_OFF {
+            return false;
+        }
+        self.dist_sqr = d2;
+        self.origin = other.origin;
+        self.y_star = other.y_star;
+        true
+    }
+}
+
+impl WaveInfo for YPlusInfo {
+    fn valid(&self) -> bool {
+        self.dist_sqr > -SMALL
+    }
+    fn equal(&self, other: &YPlusInfo) -> bool {
+        self.origin == other.origin
+    }
+    fn update_cell(&mut self, centre: &V3, other: &YPlusInfo) -> bool {
+        self.update(centre, other)
+    }
+    fn update_face(&mut self, centre: &V3, other: &YPlusInfo) -> bool {
+        self.update(centre, other)
+    }
+}
+
+/// The wall distance and the nearest wall's y*, per cell and per patch face, as v1912's
+/// `wallDistData<wallPointYPlus>` computes them for the vanDriest delta: `y_star[pi]` the y* of
+/// wall patch `pi`'s faces (other patches' entries are not read). Cells and faces the wave does
+/// not reach (beyond y+ 500 of every wall) keep the distance `GREAT` and y* 1; cells at a wall are
+/// corrected as [`mesh_wave`]'s, and take the y* of the wall face found nearest.
+pub fn y_plus_wave(
+    mesh: &FvMesh,
+    poly: &PolyMesh,
+    y_star: &[Vec<f64>],
+) -> (WallDistance, WallDistance) {
+    let topo = wave::Topology::new(mesh, poly);
+    let unset = YPlusInfo {
+        origin: V3::repeat(VGREAT),
+        dist_sqr: -GREAT,
+        y_star: 1.0,
+    };
+    let mut face_info = vec![unset; mesh.cf.len()];
+    let mut cell_info = vec![unset; mesh.n_cells];
+    let walls = wall_patches(mesh);
+    let seeds: Vec<(usize, YPlusInfo)> = walls
         .iter()
-        .map(|p| {
-            if p.is_empty_patch() {
-                return Vec::new();
-            }
-            (0..p.size)
-                .map(|i| {
-                    let fi = &face_info[p.start + i];
-                    if fi.valid() {
-                        fi.dist_sqr.sqrt() + SMALL
-                    } else {
-                        fi.dist_sqr
-                    }
-                })
-                .collect()
+        .flat_map(|&pi| {
+            let p = &mesh.patches[pi];
+            (0..p.size).map(move |i| {
+                let f = p.start + i;
+                (
+                    f,
+                    YPlusInfo {
+                        origin: mesh.cf[f],
+                        dist_sqr: 0.0,
+                        y_star: y_star[pi][i],
+                    },
+                )
+            })
         })
         .collect();
-    correct_walls(mesh, poly, &walls, &owner, &mut cells);
-    WallDistance { cells, patches }
+    wave::run(mesh, &topo, &seeds, &mut face_info, &mut cell_info);
+    let mut cells: Vec<f64> = cell_info
+        .iter()
+        .map(|i| {
+            if i.valid() {
+                i.dist_sqr.sqrt()
+            } else {
+                i.dist_sqr.abs()
+            }
+        })
+        .collect();
+    let mut cell_y_star: Vec<f64> = cell_info.iter().map(|i| i.y_star).collect();
+    let patches = patch_values(mesh, &face_info, |fi| {
+        if fi.valid() {
+            fi.dist_sqr.sqrt() + SMALL
+        } else {
+            fi.dist_sqr.abs()
+        }
+    });
+    let patch_y_star = patch_values(mesh, &face_info, |fi| fi.y_star);
+    let nearest = correct_walls(mesh, poly, &walls, &topo.owner, &mut cells);
+    for (c, f) in nearest.iter().enumerate() {
+        if let Some(f) = f {
+            cell_y_star[c] = face_info[*f].y_star;
+        }
+    }
+    (
+        WallDistance { cells, patches },
+        WallDistance {
+            cells: cell_y_star,
+            patches: patch_y_star,
+        },
+    )
 }
 
 /// v1912's `correctBoundaryFaceCells` then `correctBoundaryPointCells`: the cells with a wall
@@ -192,24 +267,35 @@ fn correct_walls(
     walls: &[usize],
     owner: &[usize],
     cells: &mut [f64],
-) {
+) -> Vec<Option<usize>> {
+    // v1912's nearestFace map: the first face found for a cell stays (Map::insert).
+    let mut nearest: Vec<Option<usize>> = vec![None; mesh.n_cells];
+    let closest = |c: usize, start: usize, faces: &[usize]| {
+        let mut best = (GREAT, None);
+        for &j in faces {
+            let d = super::wall_functions::face_distance(
+                &mesh.c[c],
+                poly.faces.get(start + j),
+                &poly.points,
+                &mesh.cf[start + j],
+            );
+            if d < best.0 {
+                best = (d, Some(start + j));
+            }
+        }
+        best
+    };
     let mut done = vec![false; mesh.n_cells];
     for &pi in walls {
         let p = &mesh.patches[pi];
         let nbrs = super::wall_functions::point_neighbour_faces(poly, p.start, p.size);
         for i in 0..p.size {
             let c = owner[p.start + i];
-            cells[c] = nbrs[i]
-                .iter()
-                .map(|&j| {
-                    super::wall_functions::face_distance(
-                        &mesh.c[c],
-                        poly.faces.get(p.start + j),
-                        &poly.points,
-                        &mesh.cf[p.start + j],
-                    )
-                })
-                .fold(f64::INFINITY, f64::min);
+            let (d, f) = closest(c, p.start, &nbrs[i]);
+            cells[c] = d;
+            if nearest[c].is_none() {
+                nearest[c] = f;
+            }
             done[c] = true;
         }
     }
@@ -258,19 +344,12 @@ fn correct_walls(
                 if done[c] {
                     continue;
                 }
-                cells[c] = faces_of[&pt]
-                    .iter()
-                    .map(|&j| {
-                        super::wall_functions::face_distance(
-                            &mesh.c[c],
-                            poly.faces.get(p.start + j),
-                            &poly.points,
-                            &mesh.cf[p.start + j],
-                        )
-                    })
-                    .fold(f64::INFINITY, f64::min);
+                let (d, f) = closest(c, p.start, &faces_of[&pt]);
+                cells[c] = d;
+                nearest[c] = f;
                 done[c] = true;
             }
         }
     }
+    nearest
 }

@@ -9,7 +9,8 @@
 //!
 //! Coefficients (from `<model>Coeffs` or v1912's defaults): `Ce` 1.048, `Ck` 0.094, `Cw` 0.325
 //! (WALE). Fields: `nut` (and `k` for kEqn) from the start time; only these are written. The
-//! filter width is [`delta`]'s. Wall functions, evaluated after nut as v1912's nut conditions are:
+//! filter width is [`delta`]'s: cubeRootVol, smooth (made once) or vanDriest (damped near the
+//! walls at the start of every correction, from the last step's nut and the current velocity). Wall functions, evaluated after nut as v1912's nut conditions are:
 //! `nutUWallFunction` and `nutUSpaldingWallFunction` on nut with any model, `nutkWallFunction`
 //! (from the cells' k) with kEqn, and `kqRWallFunction` on kEqn's k (MPPICFoam's cyclone tutorial
 //! gives its walls these two).
@@ -47,6 +48,7 @@ use crate::foam::{FoamError, FoamResult};
 use crate::fv::ddt::BackwardCoeffs;
 use crate::fv::{fvc, fvm};
 use crate::linalg::SolverControls;
+use crate::mesh::PolyMesh;
 
 /// kEqn's own state: the sub-grid k and what its equation needs.
 #[derive(Clone, Debug)]
@@ -72,6 +74,8 @@ pub struct Les {
     solve: bool,
     /// The filter width (m), cells and patches.
     delta: VolField<f64>,
+    /// vanDriest's coefficients, its geometric delta and the mesh its wall wave runs on.
+    van_driest: Option<(delta::VanDriest, VolField<f64>, Box<PolyMesh>)>,
     /// Eddy viscosity (m^2/s).
     pub nut: VolField<f64>,
     nut_roles: Vec<Option<Role>>,
@@ -195,20 +199,58 @@ impl Les {
         } else {
             Vec::new()
         };
-        let Delta::CubeRootVol { delta_coeff } = s.delta;
-        let (cells, warning) = delta::cube_root_vol(mesh, &poly.points, delta_coeff);
-        let mut banner = s.banner.clone();
-        // v1912 prints the 2-D warning when the delta is made, after its selection line.
-        if let Some(w) = warning {
-            banner.insert(3.min(banner.len()), w);
+        if !matches!(s.delta, Delta::CubeRootVol { .. })
+            && let Some(p) = mesh.patches.iter().find(|p| p.coupled())
+        {
+            return Err(FoamError::at(
+                &s.delta_pos,
+                format!(
+                    "delta {}: coarsefoam computes smooth and vanDriest on meshes without \
+                     coupled patches only so far (patch '{}' is {})",
+                    if matches!(s.delta, Delta::Smooth { .. }) {
+                        "smooth"
+                    } else {
+                        "vanDriest"
+                    },
+                    p.name,
+                    p.kind
+                ),
+            ));
         }
+        let (cells, warning) = delta::cube_root_vol(mesh, &poly.points, s.delta.delta_coeff());
+        let mut banner = s.banner.clone();
+        // v1912 prints the 2-D warning when the geometric delta is made, after the selection
+        // lines of the deltas.
+        if let Some(w) = warning {
+            let at = banner
+                .iter()
+                .rposition(|l| l.starts_with("Selecting LES delta type"))
+                .map_or(banner.len(), |i| i + 1);
+            banner.insert(at, w);
+        }
+        let geometric = delta::field(mesh, &nut, cells);
+        // smooth is made once; vanDriest starts as its geometric delta and is damped at every
+        // correction of the model.
+        let (delta, van_driest) = match s.delta {
+            Delta::CubeRootVol { .. } => (geometric, None),
+            Delta::Smooth {
+                max_delta_ratio, ..
+            } => {
+                let cells = delta::smooth(mesh, &poly, &geometric.internal, max_delta_ratio);
+                (delta::field(mesh, &nut, cells), None)
+            }
+            Delta::VanDriest { coeffs, .. } => {
+                (geometric.clone(), Some((coeffs, geometric, Box::new(poly))))
+            }
+        };
         let mut m = Les {
             model: s.model,
             ck: s.coeff("Ck"),
             ce: s.coeff("Ce"),
             cw: s.coeff("Cw"),
             solve: s.turbulence,
-            delta: delta::field(mesh, &nut, cells),
+            delta,
+            van_driest,
             nut,
             nut_roles,
             y,
@@ -298,6 +340,11 @@ impl Les {
             return Ok(());
         }
         let dt_prev = self.dt_prev.replace(flow.dt);
+        // v1912's LESModel::correct corrects the delta first, from the last step's nut.
+        if let Some((c, geometric, poly)) = &self.van_driest {
+            self.delta =
+                delta::van_driest(flow.mesh, poly, geometric, *c, flow.u, flow.nu, &self.nut);
+        }
         if self.keq.is_some() {
             self.solve_k(flow, dt_prev, log)?;
         }
