@@ -273,3 +273,42 @@ fn piso_pitzdaily_keqn_smooth_equals_pisofoam() {
     let w = piso_pitzdaily_walls(&base, label, &|c| set_delta(c, "smooth"));
     assert!(w < 1e-8, "worst relative difference {w:.3e}");
 }
+
+/// smooth and vanDriest on a mesh with cyclic patches (pimpleFoam's LES channel395): refused
+/// naming the patch (their FaceCellWave does not cross coupled patches here), nothing written.
+#[test]
+fn smooth_and_van_driest_on_cyclic_meshes_are_refused() {
+    let base = scratch("carrier_les_cyclic_delta");
+    for delta in ["vanDriest", "smooth"] {
+        let c = base.join(delta);
+        prepare(
+            &tutorials().join("incompressible/pimpleFoam/LES/channel395"),
+            &c,
+            true,
+        );
+        foam_run_ok(&c, "blockMesh");
+        edit(
+            &c.join("constant/turbulenceProperties"),
+            &[(
+                r"\n    delta\s+cubeRootVol;",
+                &format!("\n    delta {delta};"),
+            )],
+        );
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
+            .arg("run")
+            .arg(&c)
+            .output()
+            .expect("coarsefoam runs");
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(!out.status.success(), "{delta}: accepted\n{err}");
+        assert!(
+            err.contains(&format!(
+                "delta {delta}: coarsefoam computes smooth and vanDriest"
+            )) && err.contains("without coupled patches")
+                && err.contains("is cyclic"),
+            "{err}"
+        );
+        let times = written_times(&c);
+        assert!(times.iter().all(|t| t == "0"), "{delta}: wrote {times:?}");
+    }
+}

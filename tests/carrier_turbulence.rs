@@ -529,11 +529,47 @@ fn bad_turbulence_input_is_refused() {
         e.contains("dynamicKEqn") && e.contains("does not solve yet"),
         "{e}"
     );
-    let e = refused("les_delta", &les("Smagorinsky", "vanDriest"));
+    // Deltas: one v1912 has and coarsefoam does not compute, one v1912 does not have (both list
+    // the accepted names), vanDriest without its coefficients dictionary (v1912 requires it), a
+    // geometric delta other than cubeRootVol, smooth without or with a bad maxDeltaRatio.
+    let accepted = "coarsefoam accepts: cubeRootVol, smooth, vanDriest";
+    let e = refused("les_delta", &les("Smagorinsky", "Prandtl"));
     assert!(
-        e.contains("vanDriest") && e.contains("accepts: cubeRootVol"),
+        e.contains("'Prandtl'") && e.contains("does not compute yet") && e.contains(accepted),
         "{e}"
     );
+    let e = refused("les_delta_x", &les("Smagorinsky", "cubeRootVolX"));
+    assert!(
+        e.contains("'cubeRootVolX'") && e.contains("not a v1912 LES delta") && e.contains(accepted),
+        "{e}"
+    );
+    let e = refused("les_vandriest", &les("Smagorinsky", "vanDriest"));
+    assert!(e.contains("'vanDriestCoeffs'"), "{e}");
+    let e = refused(
+        "les_vandriest_geom",
+        &les(
+            "Smagorinsky",
+            "vanDriest; vanDriestCoeffs { delta Prandtl; }",
+        ),
+    );
+    assert!(
+        e.contains("vanDriest's geometric delta 'Prandtl'")
+            && e.contains("coarsefoam accepts: cubeRootVol"),
+        "{e}"
+    );
+    let e = refused(
+        "les_smooth",
+        &les("Smagorinsky", "smooth; smoothCoeffs { delta cubeRootVol; }"),
+    );
+    assert!(e.contains("'maxDeltaRatio'"), "{e}");
+    let e = refused(
+        "les_smooth_ratio",
+        &les(
+            "Smagorinsky",
+            "smooth; smoothCoeffs { delta cubeRootVol; maxDeltaRatio 0.5; }",
+        ),
+    );
+    assert!(e.contains("maxDeltaRatio 0.5: must be at least 1"), "{e}");
     let e = refused("les_k", &|c| {
         les("kEqn", "cubeRootVol")(c);
         std::fs::remove_file(c.join("0/k")).expect("rm k");
