@@ -30,7 +30,7 @@ mod carrier_common;
 
 use std::path::{Path, PathBuf};
 
-use carrier_common::{edit, foam_run_ok, gunzip_tree, scratch, tutorials};
+use carrier_common::{edit, foam_run_ok, gunzip_tree, scratch, tutorials, worst, written_times};
 
 /// The tutorial meshed by OpenFOAM in `dir` (blockMesh, then snappyHexMesh -overwrite on the
 /// tutorials' cyclone.stl.gz, as its Allrun does).
@@ -287,8 +287,9 @@ fn cyclone_table() {
         "cyclone_table"
     });
     let mesh = meshed(&base);
-    let cells = std::fs::read_to_string(mesh.join("constant/polyMesh/owner"))
+    let cells = std::fs::read(mesh.join("constant/polyMesh/owner"))
         .ok()
+        .map(|b| String::from_utf8_lossy(&b).into_owned())
         .and_then(|t| {
             t.split("nCells:")
                 .nth(1)
@@ -314,8 +315,7 @@ fn cyclone_table() {
             continue;
         }
         md += &format!(
-            "| {} | {} | {} | {} / {} | {}, {} / {}, {} | {:.6} | {:.6} | {:.2e} | {:.6} | {:.6} | \
-             {:.2e} |\n",
+            "| {} | {} | {} | {} / {} | {}, {} / {}, {} | {} | {} | {:.2e} | {} | {} | {:.2e} |\n",
             f.time,
             f.parcels,
             o.parcels,
@@ -337,6 +337,20 @@ fn cyclone_table() {
     md += &format!(
         "\nWorst over every step: |momentum| {wm:.3e}, kinetic energy {we:.3e} (parcels, mass and \
          escape equal at every step).\n"
+    );
+    // The carrier at the end, relative to each field's maximum.
+    let dir = base.join("dpm");
+    let (a, b) = (dir.join("dpmfoam"), dir.join("coarsefoam"));
+    let t = written_times(&a);
+    assert_eq!(t, written_times(&b));
+    let rows: Vec<String> = ["U.air", "p", "phi.air", "k.air", "nut.air"]
+        .iter()
+        .map(|f| format!("{f} {:.3e}", worst(&a, &b, &t[t.len() - 1], f)))
+        .collect();
+    md += &format!(
+        "\nThe carrier at t = {}, worst difference relative to each field's maximum: {}.\n",
+        t[t.len() - 1],
+        rows.join(", ")
     );
     println!("{md}");
     if let Ok(p) = std::env::var("CYCLONE_TABLE") {
