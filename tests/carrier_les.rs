@@ -294,11 +294,7 @@ fn smooth_and_van_driest_on_cyclic_meshes_are_refused() {
                 &format!("\n    delta {delta};"),
             )],
         );
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
-            .arg("run")
-            .arg(&c)
-            .output()
-            .expect("coarsefoam runs");
+        let out = carrier_common::coarsefoam(&["run"], &c);
         let err = String::from_utf8_lossy(&out.stderr).into_owned();
         assert!(!out.status.success(), "{delta}: accepted\n{err}");
         assert!(

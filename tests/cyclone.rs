@@ -171,29 +171,16 @@ fn steps(log: &str) -> Vec<Step> {
 /// Runs `cmd` (an OpenFOAM solver, or `coarsefoam run` when `None`) in `c`, `compat` passing
 /// `--compat v1912` to coarsefoam; returns the log.
 fn run(c: &Path, cmd: Option<&str>, compat: bool) -> String {
-    let out = match cmd {
-        Some(app) => foam_run_ok(c, app),
+    let log = match cmd {
+        Some(app) => String::from_utf8_lossy(&foam_run_ok(c, app).stdout).into_owned(),
         None => {
             let mut args = vec!["run"];
             if compat {
                 args.extend(["--compat", "v1912"]);
             }
-            let out = std::process::Command::new(env!("CARGO_BIN_EXE_coarsefoam"))
-                .args(&args)
-                .arg(c)
-                .output()
-                .expect("coarsefoam runs");
-            assert!(
-                out.status.success(),
-                "coarsefoam run failed in {}:\n{}\n{}",
-                c.display(),
-                String::from_utf8_lossy(&out.stdout),
-                String::from_utf8_lossy(&out.stderr)
-            );
-            out
+            carrier_common::coarsefoam_ok(&args, c)
         }
     };
-    let log = String::from_utf8_lossy(&out.stdout).into_owned();
     std::fs::write(c.join(format!("log.{}", cmd.unwrap_or("coarsefoam"))), &log).expect("log");
     log
 }

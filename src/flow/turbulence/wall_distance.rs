@@ -17,34 +17,40 @@ use crate::mesh::PolyMesh;
 
 type V3 = Vector3<f64>;
 
-/// A wall point and the squared distance to it (`distSqr < 0`: not reached yet).
+/// v1912's `wallPointYPlus::yPlusCutOff` as `vanDriestDelta` sets it for its wave.
+const Y_PLUS_CUT_OFF: f64 = 500.0;
+
+/// A wall point, the squared distance to it (`distSqr < 0`: not reached yet) and the wall's y*:
+/// v1912's `wallPoint` (`cut_off` infinite, y* 1), or its `wallPointYPlus` (`cut_off` 500).
 #[derive(Clone, Copy)]
 struct Info {
     origin: V3,
     dist_sqr: f64,
-}
-
-/// v1912's `wallPoint::update` of `cur` for the point `pt`: the squared distance `d2` to the
-/// neighbour's wall point is taken unless it is not nearer by more than the wave's tolerance.
-fn nearer(cur_valid: bool, cur_dist_sqr: f64, d2: f64) -> bool {
-    if !cur_valid {
-        return true;
-    }
-    let diff = cur_dist_sqr - d2;
-    if diff < 0.0 {
-        return false;
-    }
-    !(diff < SMALL || (cur_dist_sqr > SMALL && diff / cur_dist_sqr < wave::TOL))
+    y_star: f64,
+    cut_off: f64,
 }
 
 impl Info {
+    /// v1912's `update` for the point `pt`: the neighbour's wall point is taken when it is nearer
+    /// by more than the wave's tolerance (or nothing was set), and (wallPointYPlus) only while
+    /// the distance is below `cut_off` times the neighbour's y*.
     fn update(&mut self, pt: &V3, other: &Info) -> bool {
         let d2 = (pt - other.origin).norm_squared();
-        if !nearer(self.valid(), self.dist_sqr, d2) {
+        if self.valid() {
+            let diff = self.dist_sqr - d2;
+            if diff < 0.0
+                || diff < SMALL
+                || (self.dist_sqr > SMALL && diff / self.dist_sqr < wave::TOL)
+            {
+                return false;
+            }
+        }
+        if d2.sqrt() / other.y_star >= self.cut_off {
             return false;
         }
         self.dist_sqr = d2;
         self.origin = other.origin;
+        self.y_star = other.y_star;
         true
     }
 }
@@ -64,7 +70,7 @@ impl WaveInfo for Info {
     }
 }
 
-/// Cell and patch-face wall distances (m).
+/// Cell and patch-face wall distances (m), or another value per cell and patch face.
 #[derive(Clone, Debug)]
 pub struct WallDistance {
     /// Per cell.
@@ -73,117 +79,10 @@ pub struct WallDistance {
     pub patches: Vec<Vec<f64>>,
 }
 
-/// The patches of type `wall`.
-fn wall_patches(mesh: &FvMesh) -> Vec<usize> {
-    (0..mesh.patches.len())
-        .filter(|&p| mesh.patches[p].kind == "wall")
-        .collect()
-}
-
-/// Per patch (empty on `empty` patches), `value` of each face's info.
-fn patch_values<T>(mesh: &FvMesh, face_info: &[T], value: impl Fn(&T) -> f64) -> Vec<Vec<f64>> {
-    mesh.patches
-        .iter()
-        .map(|p| {
-            if p.is_empty_patch() {
-                return Vec::new();
-            }
-            (0..p.size)
-                .map(|i| value(&face_info[p.start + i]))
-                .collect()
-        })
-        .collect()
-}
-
 /// The wall distance of `mesh` (`poly`: its faces and points) to the patches of type `wall`.
+/// Cells and faces the wave does not reach (no wall) keep v1912's `GREAT`.
 pub fn mesh_wave(mesh: &FvMesh, poly: &PolyMesh) -> WallDistance {
-    let topo = wave::Topology::new(mesh, poly);
-    let unset = Info {
-        origin: V3::repeat(f64::MAX),
-        dist_sqr: -f64::MAX,
-    };
-    let mut face_info = vec![unset; mesh.cf.len()];
-    let mut cell_info = vec![unset; mesh.n_cells];
-    let walls = wall_patches(mesh);
-    let seeds: Vec<(usize, Info)> = walls
-        .iter()
-        .flat_map(|&pi| {
-            let p = &mesh.patches[pi];
-            (p.start..p.start + p.size).map(|f| {
-                (
-                    f,
-                    Info {
-                        origin: mesh.cf[f],
-                        dist_sqr: 0.0,
-                    },
-                )
-            })
-        })
-        .collect();
-    wave::run(mesh, &topo, &seeds, &mut face_info, &mut cell_info);
-    let mut cells: Vec<f64> = cell_info
-        .iter()
-        .map(|i| {
-            if i.valid() {
-                i.dist_sqr.sqrt()
-            } else {
-                i.dist_sqr
-            }
-        })
-        .collect();
-    let patches = patch_values(mesh, &face_info, |fi| {
-        if fi.valid() {
-            fi.dist_sqr.sqrt() + SMALL
-        } else {
-            fi.dist_sqr
-        }
-    });
-    correct_walls(mesh, poly, &walls, &topo.owner, &mut cells);
-    WallDistance { cells, patches }
-}
-
-/// v1912's `wallPointYPlus::yPlusCutOff` as `vanDriestDelta` sets it for its wave.
-const Y_PLUS_CUT_OFF: f64 = 500.0;
-
-/// A wall point, the squared distance to it and the wall's y* (`wallPointYPlus`).
-#[derive(Clone, Copy)]
-struct YPlusInfo {
-    origin: V3,
-    dist_sqr: f64,
-    y_star: f64,
-}
-
-impl YPlusInfo {
-    /// v1912's `wallPointYPlus::update`: as a wall point's, and only while the distance is
-    /// below `yPlusCutOff` times the neighbour's y*.
-    fn update(&mut self, pt: &V3, other: &YPlusInfo) -> bool {
-        let d2 = (pt - other.origin).norm_squared();
-        if !nearer(self.valid(), self.dist_sqr, d2) {
-            return false;
-        }
-        if d2.sqrt() / other.y_star >= Y_PLUS_CUT_OFF {
-            return false;
-        }
-        self.dist_sqr = d2;
-        self.origin = other.origin;
-        self.y_star = other.y_star;
-        true
-    }
-}
-
-impl WaveInfo for YPlusInfo {
-    fn valid(&self) -> bool {
-        self.dist_sqr > -SMALL
-    }
-    fn equal(&self, other: &YPlusInfo) -> bool {
-        self.origin == other.origin
-    }
-    fn update_cell(&mut self, centre: &V3, other: &YPlusInfo) -> bool {
-        self.update(centre, other)
-    }
-    fn update_face(&mut self, centre: &V3, other: &YPlusInfo) -> bool {
-        self.update(centre, other)
-    }
+    wall_wave(mesh, poly, None, f64::INFINITY).0
 }
 
 /// The wall distance and the nearest wall's y*, per cell and per patch face, as v1912's
@@ -196,52 +95,74 @@ pub fn y_plus_wave(
     poly: &PolyMesh,
     y_star: &[Vec<f64>],
 ) -> (WallDistance, WallDistance) {
+    wall_wave(mesh, poly, Some(y_star), Y_PLUS_CUT_OFF)
+}
+
+/// The wave from the wall faces (with their y*, else 1) and the wall-cell correction: the
+/// distances and the y* per cell and patch face.
+fn wall_wave(
+    mesh: &FvMesh,
+    poly: &PolyMesh,
+    y_star: Option<&[Vec<f64>]>,
+    cut_off: f64,
+) -> (WallDistance, WallDistance) {
     let topo = wave::Topology::new(mesh, poly);
-    let unset = YPlusInfo {
+    let unset = Info {
         origin: V3::repeat(VGREAT),
         dist_sqr: -GREAT,
         y_star: 1.0,
+        cut_off,
     };
     let mut face_info = vec![unset; mesh.cf.len()];
     let mut cell_info = vec![unset; mesh.n_cells];
-    let walls = wall_patches(mesh);
-    let seeds: Vec<(usize, YPlusInfo)> = walls
+    let walls: Vec<usize> = (0..mesh.patches.len())
+        .filter(|&p| mesh.patches[p].kind == "wall")
+        .collect();
+    let seeds: Vec<(usize, Info)> = walls
         .iter()
         .flat_map(|&pi| {
             let p = &mesh.patches[pi];
             (0..p.size).map(move |i| {
                 let f = p.start + i;
+                let ys = y_star.map_or(1.0, |y| y[pi][i]);
                 (
                     f,
-                    YPlusInfo {
+                    Info {
                         origin: mesh.cf[f],
                         dist_sqr: 0.0,
-                        y_star: y_star[pi][i],
+                        y_star: ys,
+                        cut_off,
                     },
                 )
             })
         })
         .collect();
     wave::run(mesh, &topo, &seeds, &mut face_info, &mut cell_info);
-    let mut cells: Vec<f64> = cell_info
-        .iter()
-        .map(|i| {
-            if i.valid() {
-                i.dist_sqr.sqrt()
-            } else {
-                i.dist_sqr.abs()
-            }
-        })
-        .collect();
-    let mut cell_y_star: Vec<f64> = cell_info.iter().map(|i| i.y_star).collect();
-    let patches = patch_values(mesh, &face_info, |fi| {
-        if fi.valid() {
-            fi.dist_sqr.sqrt() + SMALL
+    // Per patch (empty on `empty` patches), `value` of each face's info.
+    let patch_values = |value: &dyn Fn(&Info) -> f64| -> Vec<Vec<f64>> {
+        mesh.patches
+            .iter()
+            .map(|p| {
+                if p.is_empty_patch() {
+                    return Vec::new();
+                }
+                (0..p.size)
+                    .map(|i| value(&face_info[p.start + i]))
+                    .collect()
+            })
+            .collect()
+    };
+    let distance = |i: &Info, plus: f64| {
+        if i.valid() {
+            i.dist_sqr.sqrt() + plus
         } else {
-            fi.dist_sqr.abs()
+            i.dist_sqr.abs()
         }
-    });
-    let patch_y_star = patch_values(mesh, &face_info, |fi| fi.y_star);
+    };
+    let mut cells: Vec<f64> = cell_info.iter().map(|i| distance(i, 0.0)).collect();
+    let patches = patch_values(&|fi| distance(fi, SMALL));
+    let patch_y_star = patch_values(&|fi| fi.y_star);
+    let mut cell_y_star: Vec<f64> = cell_info.iter().map(|i| i.y_star).collect();
     let nearest = correct_walls(mesh, poly, &walls, &topo.owner, &mut cells);
     for (c, f) in nearest.iter().enumerate() {
         if let Some(f) = f {
