@@ -191,3 +191,28 @@ pub fn van_driest(
     }
     d
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Geometry;
+    use crate::mesh::boxmesh::box_mesh;
+
+    /// A row of four unit cells with widths 1, 1, 1, 4: the wide cell's width spreads down the
+    /// row divided by maxDeltaRatio at each cell (4/1.1^3, 4/1.1^2, 4/1.1, 4), and a jump within
+    /// the ratio (1 to 1.05) is left alone.
+    #[test]
+    fn smooth_spreads_the_wide_cell_by_the_ratio() {
+        let poly = box_mesh([4, 1, 1], [4.0, 1.0, 1.0]);
+        let mesh = FvMesh::new(&poly, &Geometry::new(&poly));
+        let d = smooth(&mesh, &poly, &[1.0, 1.0, 1.0, 4.0], 1.1);
+        let want = [4.0 / 1.331, 4.0 / 1.21, 4.0 / 1.1, 4.0];
+        for (a, b) in d.iter().zip(want) {
+            assert!((a - b).abs() < 1e-12, "{d:?}");
+        }
+        assert_eq!(
+            smooth(&mesh, &poly, &[1.0, 1.05, 1.05, 1.0], 1.1),
+            [1.0, 1.05, 1.05, 1.0]
+        );
+    }
+}
