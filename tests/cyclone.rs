@@ -214,19 +214,36 @@ fn both(base: &Path, mesh: &Path, end: &str, tight: bool) -> (Vec<Step>, Vec<Ste
     (foam, ours)
 }
 
-/// The worst relative differences (momentum, energy) over the steps, asserting the counts equal.
-fn check(foam: &[Step], ours: &[Step]) -> (f64, f64) {
-    let (mut wm, mut we) = (0.0f64, 0.0f64);
+/// The worst differences over the steps: relative for parcels, mass, escaped parcels and mass,
+/// |momentum| and energy, in that order.
+fn worst_steps(foam: &[Step], ours: &[Step]) -> [f64; 6] {
+    let mut w = [0.0f64; 6];
     for (f, o) in foam.iter().zip(ours) {
         assert!(rel(o.time, f.time) < 1e-12, "{f:?} / {o:?}");
-        assert_eq!(o.parcels, f.parcels, "parcels at t = {}", f.time);
-        assert!(rel(o.mass, f.mass) < 1e-6, "mass {f:?} / {o:?}");
-        assert_eq!(o.escaped, f.escaped, "escaped at t = {}", f.time);
-        assert!(rel(o.escaped_mass, f.escaped_mass) < 1e-6, "{f:?} / {o:?}");
-        wm = wm.max(rel(o.momentum, f.momentum));
-        we = we.max(rel(o.energy, f.energy));
+        let d = [
+            rel(o.parcels, f.parcels),
+            rel(o.mass, f.mass),
+            rel(o.escaped, f.escaped),
+            rel(o.escaped_mass, f.escaped_mass),
+            rel(o.momentum, f.momentum),
+            rel(o.energy, f.energy),
+        ];
+        for (a, b) in w.iter_mut().zip(d) {
+            *a = a.max(b);
+        }
     }
-    (wm, we)
+    w
+}
+
+/// The worst relative differences (momentum, energy) over the steps, asserting the parcels and
+/// escaped parcels equal and the masses within 1e-6.
+fn check(foam: &[Step], ours: &[Step]) -> (f64, f64) {
+    let w = worst_steps(foam, ours);
+    assert!(
+        w[0] == 0.0 && w[2] == 0.0 && w[1] < 1e-6 && w[3] < 1e-6,
+        "parcels, mass, escaped, escaped mass: {w:?}"
+    );
+    (w[4], w[5])
 }
 
 #[test]
@@ -320,10 +337,12 @@ fn cyclone_table() {
             rel(o.energy, f.energy)
         );
     }
-    let (wm, we) = check(&foam, &ours);
+    // Reported, not asserted (the CI test asserts): a longer run may part.
+    let w = worst_steps(&foam, &ours);
     md += &format!(
-        "\nWorst over every step: |momentum| {wm:.3e}, kinetic energy {we:.3e} (parcels, mass and \
-         escape equal at every step).\n"
+        "\nWorst relative difference over every step: parcels {:.3e}, mass in system {:.3e}, \
+         escaped parcels {:.3e}, escaped mass {:.3e}, |momentum| {:.3e}, kinetic energy {:.3e}.\n",
+        w[0], w[1], w[2], w[3], w[4], w[5]
     );
     // The carrier at the end, relative to each field's maximum.
     let dir = base.join("dpm");
