@@ -17,6 +17,7 @@ pub mod mean_flow;
 pub mod settings;
 pub mod wall_distance;
 pub mod wall_functions;
+pub mod wave;
 
 use std::path::Path;
 

@@ -3,58 +3,74 @@
 //! wall-face centre found by a wave from the wall faces through faces and cells, then the true
 //! distance to the nearby wall faces in the cells that touch a wall (`correctWalls`, default on).
 //!
-//! The wave follows v1912's `FaceCellWave` step for step, since its result depends on the order:
-//! each pass takes the changed faces in the order they changed to their owner then neighbour cell,
-//! then the changed cells to their faces (a cell's faces: those it owns, then those it
-//! neighbours, each in face order). A cell or face takes a neighbour's wall point when it is nearer,
-//! unless the improvement of the squared distance is below 1 % of it (v1912's propagation
-//! tolerance); a face takes `sqrt(d^2) + SMALL`.
+//! The wave is v1912's `FaceCellWave` ([`wave`]). A cell or face takes a neighbour's wall point
+//! when it is nearer, unless the improvement of the squared distance is below 1 % of it (v1912's
+//! propagation tolerance); a face takes `sqrt(d^2) + SMALL`. [`y_plus_wave`] is the vanDriest
+//! delta's variant, which carries the wall's y* and stops at y+ 500.
 
 use nalgebra::Vector3;
 
-use crate::constants::SMALL;
+use super::wave::{self, WaveInfo};
+use crate::constants::{GREAT, SMALL, VGREAT};
 use crate::field::FvMesh;
 use crate::mesh::PolyMesh;
 
 type V3 = Vector3<f64>;
 
-/// v1912's `FaceCellWave::propagationTol_`.
-const TOL: f64 = 0.01;
+/// v1912's `wallPointYPlus::yPlusCutOff` as `vanDriestDelta` sets it for its wave.
+const Y_PLUS_CUT_OFF: f64 = 500.0;
 
-/// A wall point and the squared distance to it (`distSqr < 0`: not reached yet).
+/// A wall point, the squared distance to it (`distSqr < 0`: not reached yet) and the wall's y*:
+/// v1912's `wallPoint` (`cut_off` infinite, y* 1), or its `wallPointYPlus` (`cut_off` 500).
 #[derive(Clone, Copy)]
 struct Info {
     origin: V3,
     dist_sqr: f64,
+    y_star: f64,
+    cut_off: f64,
 }
 
 impl Info {
-    fn valid(&self) -> bool {
-        self.dist_sqr > -SMALL
-    }
-
-    /// v1912's `wallPoint::update` for the point `pt`.
+    /// v1912's `update` for the point `pt`: the neighbour's wall point is taken when it is nearer
+    /// by more than the wave's tolerance (or nothing was set), and (wallPointYPlus) only while
+    /// the distance is below `cut_off` times the neighbour's y*.
     fn update(&mut self, pt: &V3, other: &Info) -> bool {
         let d2 = (pt - other.origin).norm_squared();
-        if !self.valid() {
-            self.dist_sqr = d2;
-            self.origin = other.origin;
-            return true;
+        if self.valid() {
+            let diff = self.dist_sqr - d2;
+            if diff < 0.0
+                || diff < SMALL
+                || (self.dist_sqr > SMALL && diff / self.dist_sqr < wave::TOL)
+            {
+                return false;
+            }
         }
-        let diff = self.dist_sqr - d2;
-        if diff < 0.0 {
-            return false;
-        }
-        if diff < SMALL || (self.dist_sqr > SMALL && diff / self.dist_sqr < TOL) {
+        if d2.sqrt() / other.y_star >= self.cut_off {
             return false;
         }
         self.dist_sqr = d2;
         self.origin = other.origin;
+        self.y_star = other.y_star;
         true
     }
 }
 
-/// Cell and patch-face wall distances (m).
+impl WaveInfo for Info {
+    fn valid(&self) -> bool {
+        self.dist_sqr > -SMALL
+    }
+    fn equal(&self, other: &Info) -> bool {
+        self.origin == other.origin
+    }
+    fn update_cell(&mut self, centre: &V3, other: &Info) -> bool {
+        self.update(centre, other)
+    }
+    fn update_face(&mut self, centre: &V3, other: &Info) -> bool {
+        self.update(centre, other)
+    }
+}
+
+/// Cell and patch-face wall distances (m), or another value per cell and patch face.
 #[derive(Clone, Debug)]
 pub struct WallDistance {
     /// Per cell.
@@ -64,122 +80,102 @@ pub struct WallDistance {
 }
 
 /// The wall distance of `mesh` (`poly`: its faces and points) to the patches of type `wall`.
+/// Cells and faces the wave does not reach (no wall) keep v1912's `GREAT`.
 pub fn mesh_wave(mesh: &FvMesh, poly: &PolyMesh) -> WallDistance {
-    let n_faces = mesh.cf.len();
-    let n_int = mesh.n_internal;
-    let n_cells = mesh.n_cells;
-    let owner: Vec<usize> = (0..n_faces)
-        .map(|f| {
-            if f < n_int {
-                mesh.owner[f] as usize
-            } else {
-                poly.owner[f]
-            }
-        })
-        .collect();
-    // A cell's faces: owned ones, then neighboured ones, each ascending (primitiveMesh::cells).
-    let mut cell_faces: Vec<Vec<usize>> = vec![Vec::new(); n_cells];
-    for (f, o) in owner.iter().enumerate() {
-        cell_faces[*o].push(f);
-    }
-    for f in 0..n_int {
-        cell_faces[mesh.neighbour[f] as usize].push(f);
-    }
+    wall_wave(mesh, poly, None, f64::INFINITY).0
+}
+
+/// The wall distance and the nearest wall's y*, per cell and per patch face, as v1912's
+/// `wallDistData<wallPointYPlus>` computes them for the vanDriest delta: `y_star[pi]` the y* of
+/// wall patch `pi`'s faces (other patches' entries are not read). Cells and faces the wave does
+/// not reach (beyond y+ 500 of every wall) keep the distance `GREAT` and y* 1; cells at a wall are
+/// corrected as [`mesh_wave`]'s, and take the y* of the wall face found nearest.
+pub fn y_plus_wave(
+    mesh: &FvMesh,
+    poly: &PolyMesh,
+    y_star: &[Vec<f64>],
+) -> (WallDistance, WallDistance) {
+    wall_wave(mesh, poly, Some(y_star), Y_PLUS_CUT_OFF)
+}
+
+/// The wave from the wall faces (with their y*, else 1) and the wall-cell correction: the
+/// distances and the y* per cell and patch face.
+fn wall_wave(
+    mesh: &FvMesh,
+    poly: &PolyMesh,
+    y_star: Option<&[Vec<f64>]>,
+    cut_off: f64,
+) -> (WallDistance, WallDistance) {
+    let topo = wave::Topology::new(mesh, poly);
     let unset = Info {
-        origin: V3::repeat(f64::MAX),
-        dist_sqr: -f64::MAX,
+        origin: V3::repeat(VGREAT),
+        dist_sqr: -GREAT,
+        y_star: 1.0,
+        cut_off,
     };
-    let mut face_info = vec![unset; n_faces];
-    let mut cell_info = vec![unset; n_cells];
-    let mut face_changed = vec![false; n_faces];
-    let mut cell_changed = vec![false; n_cells];
-    let mut changed_faces = Vec::new();
-    let mut changed_cells = Vec::new();
+    let mut face_info = vec![unset; mesh.cf.len()];
+    let mut cell_info = vec![unset; mesh.n_cells];
     let walls: Vec<usize> = (0..mesh.patches.len())
         .filter(|&p| mesh.patches[p].kind == "wall")
         .collect();
-    for &pi in &walls {
-        let p = &mesh.patches[pi];
-        for i in 0..p.size {
-            let f = p.start + i;
-            face_info[f] = Info {
-                origin: mesh.cf[f],
-                dist_sqr: 0.0,
-            };
-            face_changed[f] = true;
-            changed_faces.push(f);
-        }
-    }
-    let max_iter = n_cells + 1;
-    for _ in 0..max_iter {
-        // Faces to cells.
-        for &f in &changed_faces {
-            let new = face_info[f];
-            let mut to_cell = |c: usize| {
-                let cur = &mut cell_info[c];
-                if cur.origin != new.origin && cur.update(&mesh.c[c], &new) && !cell_changed[c] {
-                    cell_changed[c] = true;
-                    changed_cells.push(c);
-                }
-            };
-            to_cell(owner[f]);
-            if f < n_int {
-                to_cell(mesh.neighbour[f] as usize);
-            }
-            face_changed[f] = false;
-        }
-        changed_faces.clear();
-        if changed_cells.is_empty() {
-            break;
-        }
-        // Cells to faces.
-        for &c in &changed_cells {
-            let new = cell_info[c];
-            for &f in &cell_faces[c] {
-                let cur = &mut face_info[f];
-                if cur.origin != new.origin && cur.update(&mesh.cf[f], &new) && !face_changed[f] {
-                    face_changed[f] = true;
-                    changed_faces.push(f);
-                }
-            }
-            cell_changed[c] = false;
-        }
-        changed_cells.clear();
-        if changed_faces.is_empty() {
-            break;
-        }
-    }
-    let mut cells: Vec<f64> = cell_info
+    let seeds: Vec<(usize, Info)> = walls
         .iter()
-        .map(|i| {
-            if i.valid() {
-                i.dist_sqr.sqrt()
-            } else {
-                i.dist_sqr
-            }
+        .flat_map(|&pi| {
+            let p = &mesh.patches[pi];
+            (0..p.size).map(move |i| {
+                let f = p.start + i;
+                let ys = y_star.map_or(1.0, |y| y[pi][i]);
+                (
+                    f,
+                    Info {
+                        origin: mesh.cf[f],
+                        dist_sqr: 0.0,
+                        y_star: ys,
+                        cut_off,
+                    },
+                )
+            })
         })
         .collect();
-    let patches = mesh
-        .patches
-        .iter()
-        .map(|p| {
-            if p.is_empty_patch() {
-                return Vec::new();
-            }
-            (0..p.size)
-                .map(|i| {
-                    let fi = &face_info[p.start + i];
-                    if fi.valid() {
-                        fi.dist_sqr.sqrt() + SMALL
-                    } else {
-                        fi.dist_sqr
-                    }
-                })
-                .collect()
-        })
-        .collect();
-    correct_walls(mesh, poly, &walls, &owner, &mut cells);
-    WallDistance { cells, patches }
+    wave::run(mesh, &topo, &seeds, &mut face_info, &mut cell_info);
+    // Per patch (empty on `empty` patches), `value` of each face's info.
+    let patch_values = |value: &dyn Fn(&Info) -> f64| -> Vec<Vec<f64>> {
+        mesh.patches
+            .iter()
+            .map(|p| {
+                if p.is_empty_patch() {
+                    return Vec::new();
+                }
+                (0..p.size)
+                    .map(|i| value(&face_info[p.start + i]))
+                    .collect()
+            })
+            .collect()
+    };
+    let distance = |i: &Info, plus: f64| {
+        if i.valid() {
+            i.dist_sqr.sqrt() + plus
+        } else {
+            i.dist_sqr.abs()
+        }
+    };
+    let mut cells: Vec<f64> = cell_info.iter().map(|i| distance(i, 0.0)).collect();
+    let patches = patch_values(&|fi| distance(fi, SMALL));
+    let patch_y_star = patch_values(&|fi| fi.y_star);
+    let mut cell_y_star: Vec<f64> = cell_info.iter().map(|i| i.y_star).collect();
+    let nearest = correct_walls(mesh, poly, &walls, &topo.owner, &mut cells);
+    for (c, f) in nearest.iter().enumerate() {
+        if let Some(f) = f {
+            cell_y_star[c] = face_info[*f].y_star;
+        }
+    }
+    (
+        WallDistance { cells, patches },
+        WallDistance {
+            cells: cell_y_star,
+            patches: patch_y_star,
+        },
+    )
 }
 
 /// v1912's `correctBoundaryFaceCells` then `correctBoundaryPointCells`: the cells with a wall
@@ -192,24 +188,35 @@ fn correct_walls(
     walls: &[usize],
     owner: &[usize],
     cells: &mut [f64],
-) {
+) -> Vec<Option<usize>> {
+    // v1912's nearestFace map: the first face found for a cell stays (Map::insert).
+    let mut nearest: Vec<Option<usize>> = vec![None; mesh.n_cells];
+    let closest = |c: usize, start: usize, faces: &[usize]| {
+        let mut best = (GREAT, None);
+        for &j in faces {
+            let d = super::wall_functions::face_distance(
+                &mesh.c[c],
+                poly.faces.get(start + j),
+                &poly.points,
+                &mesh.cf[start + j],
+            );
+            if d < best.0 {
+                best = (d, Some(start + j));
+            }
+        }
+        best
+    };
     let mut done = vec![false; mesh.n_cells];
     for &pi in walls {
         let p = &mesh.patches[pi];
         let nbrs = super::wall_functions::point_neighbour_faces(poly, p.start, p.size);
         for i in 0..p.size {
             let c = owner[p.start + i];
-            cells[c] = nbrs[i]
-                .iter()
-                .map(|&j| {
-                    super::wall_functions::face_distance(
-                        &mesh.c[c],
-                        poly.faces.get(p.start + j),
-                        &poly.points,
-                        &mesh.cf[p.start + j],
-                    )
-                })
-                .fold(f64::INFINITY, f64::min);
+            let (d, f) = closest(c, p.start, &nbrs[i]);
+            cells[c] = d;
+            if nearest[c].is_none() {
+                nearest[c] = f;
+            }
             done[c] = true;
         }
     }
@@ -258,19 +265,12 @@ fn correct_walls(
                 if done[c] {
                     continue;
                 }
-                cells[c] = faces_of[&pt]
-                    .iter()
-                    .map(|&j| {
-                        super::wall_functions::face_distance(
-                            &mesh.c[c],
-                            poly.faces.get(p.start + j),
-                            &poly.points,
-                            &mesh.cf[p.start + j],
-                        )
-                    })
-                    .fold(f64::INFINITY, f64::min);
+                let (d, f) = closest(c, p.start, &faces_of[&pt]);
+                cells[c] = d;
+                nearest[c] = f;
                 done[c] = true;
             }
         }
     }
+    nearest
 }
