@@ -64,17 +64,10 @@ pub struct Quirks {
     /// weight that was never summed. The default sums each deposit once
     /// (`cloud::mppic::models::Averages::update_with`, told through `AveragingMesh::set_quirks`).
     pub coupled_average_resync: bool,
-    /// The semi-implicit momentum source gives the carrier the drag at its new velocity while the
-    /// parcels felt it at the old one, and the explicit partner `UCoeff/Vdt U_old` of its implicit
-    /// diagonal goes to the faces with the rest; the default keeps the partner in the cell's
-    /// equation and carries the difference into the next step's explicit source, so that the
-    /// carrier receives what the parcels lost (`flow::coupling`).
+    /// v1912 has only its own momentum coupling, which does not give the carrier what the parcels
+    /// lose; the default runs the conserving one where the case asks for it
+    /// (`sourceTerms.conservative true`, `flow::coupling`), v1912 ignores the keyword.
     pub semi_implicit_drag_unbalanced: bool,
-    /// The cloud's explicit force density reaches the pressure equation's faces as
-    /// `interpolate(rAUc F) / interpolate(rAUc)`, which leans to the cell of larger 1/A, so the
-    /// forces the cells get back do not add up to the cloud's; the default interpolates F and
-    /// multiplies by `rAUcf`, as v1912 does with gravity (`flow::coupling`).
-    pub cloud_face_forces_leaning: bool,
 }
 
 impl Mode {
@@ -94,7 +87,6 @@ impl Mode {
             no_coarse_graining: v,
             coupled_average_resync: v,
             semi_implicit_drag_unbalanced: v,
-            cloud_face_forces_leaning: v,
         }
     }
 }
@@ -120,7 +112,6 @@ mod tests {
             q.no_coarse_graining,
             q.coupled_average_resync,
             q.semi_implicit_drag_unbalanced,
-            q.cloud_face_forces_leaning,
         ];
         assert!(all.iter().all(|&b| b), "{q:?}");
     }

@@ -582,7 +582,7 @@ fn carrier_x_momentum(flow: &coarsefoam::flow::Flow, mesh: &coarsefoam::field::F
 /// loses the impulse `I` to drag in a step with the implicit coefficient `K` (UCoeff): explicit
 /// `(I + K U_old)/(V dt)` and diagonal `-K/(dt rho_c)`, in a cell that moves one cell along x per
 /// step, as a parcel crossing the box; a last step without source lets the default mode deliver
-/// what it carries. K is 0.1, 1 and 10 times the cell's fluid inertia `alpha rho_c V` (10: a
+/// what it carries. The source asks for the conserving coupling (`sourceTerms.conservative`). K is 0.1, 1 and 10 times the cell's fluid inertia `alpha rho_c V` (10: a
 /// parcel much heavier than its cell's fluid). The default mode's carrier must gain N I to 2e-3
 /// (the rest is PISO's: the corrector's H takes the neighbours from the predictor; 6.6e-5 with
 /// K = 0); v1912's (`--compat v1912`) keeps `K (U_old - U_new)` of every step and moves the
@@ -632,6 +632,7 @@ fn the_carrier_receives_the_impulse_the_parcels_lost() {
                     su: vec![nalgebra::Vector3::zeros(); mesh.n_cells],
                     diag: vec![0.0; mesh.n_cells],
                     rho_c: WATER.0,
+                    conservative: true,
                 };
                 if step < steps {
                     let c = path[step % path.len()];

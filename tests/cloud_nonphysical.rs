@@ -32,12 +32,11 @@ fn overpacked_bed_stops_the_run_keeping_the_last_time() {
     let out = common::coarsefoam(&["run"], &case);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "the run must stop:\n{err}");
-    // The bottom layer (cells 0-3) packs first: step 194 (t = 0.0388) in release and debug builds
-    // since the air receives all the momentum the parcels lose (flow/coupling.rs: with v1912's
-    // coupling it got less, was dragged down less, and the parcels packed at step 204; step 202
-    // before the symmetry-plane HbyA fix of session 4: the column's sides are symmetry).
+    // The bottom layer (cells 0-3) packs first: step 204 (t = 0.0408) in release and debug builds
+    // (step 202 before the symmetry-plane HbyA fix of session 4: the column's sides are symmetry;
+    // step 194 with `sourceTerms.conservative true`, flow/coupling.rs).
     for w in [
-        "Time = 0.0388",
+        "Time = 0.0408",
         "cell 3 (centre (0.0046 0.0046 0.00374",
         "above alphaMax 0.5",
         "face-connected region of 4 cells",
@@ -47,7 +46,7 @@ fn overpacked_bed_stops_the_run_keeping_the_last_time() {
     }
     let times = coarsefoam::case::list_times(&case).unwrap();
     let names: Vec<&str> = times.iter().map(|t| t.1.as_str()).collect();
-    assert_eq!(names, ["0", "0.01", "0.02", "0.03"]);
+    assert_eq!(names, ["0", "0.01", "0.02", "0.03", "0.04"]);
     // The last one is complete: carrier fields and the cloud.
     for f in [
         "U.air",
@@ -56,7 +55,7 @@ fn overpacked_bed_stops_the_run_keeping_the_last_time() {
         "alpha.air",
         "lagrangian/kinematicCloud/d",
     ] {
-        assert!(case.join("0.03").join(f).is_file(), "0.03/{f} missing");
+        assert!(case.join("0.04").join(f).is_file(), "0.04/{f} missing");
     }
 }
 

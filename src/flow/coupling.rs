@@ -32,10 +32,10 @@ use crate::fv::fvc;
 use crate::fv::source::CarrierSource;
 
 impl CouplingCarry {
-    /// An enabled carry with nothing carried yet (the default mode's).
+    /// A carry the case may enable, with nothing carried yet (the default mode's).
     pub(super) fn new() -> Self {
         CouplingCarry {
-            enabled: true,
+            allowed: true,
             ..Default::default()
         }
     }
@@ -52,6 +52,7 @@ impl Flow {
             return;
         };
         let mut s = s.clone();
+        self.carry.enabled = self.carry.allowed && s.conservative;
         if self.carry.enabled {
             let carried = self.coupling_impulse();
             self.carry.restored = None;

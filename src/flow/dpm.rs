@@ -43,13 +43,12 @@ impl Flow {
     }
 
     /// Takes the v1912 behaviours of the carrier that `quirks` asks for: the first step's zero
-    /// `ddt(alphac)`, no restart state of its own, no coupling carry and its face forces of the
-    /// cloud.
+    /// `ddt(alphac)`, no restart state of its own, and its momentum coupling whatever the case
+    /// asks (`sourceTerms.conservative`, [`super::coupling`]).
     pub fn set_quirks(&mut self, quirks: &crate::compat::Quirks) {
         self.first_ddt_alpha_zero = quirks.first_ddt_alpha_zero;
         self.restart_state = !quirks.restart_from_rounded;
-        self.carry.enabled = !quirks.semi_implicit_drag_unbalanced;
-        self.cloud_faces_lean = quirks.cloud_face_forces_leaning;
+        self.carry.allowed = !quirks.semi_implicit_drag_unbalanced;
     }
 
     /// Whether the first step's old alpha_c should count the parcels of a manual injection at the
@@ -115,9 +114,9 @@ impl Flow {
         let cloud_f = self
             .cloud_source
             .as_ref()
-            .map(|cs| match self.cloud_faces_lean {
-                false => coupling::conservative_face_forces(mesh, cs, r_au_f),
-                true => coupling::cloud_face_forces(mesh, cs, r_au),
+            .map(|cs| match self.carry.enabled {
+                true => coupling::conservative_face_forces(mesh, cs, r_au_f),
+                false => coupling::cloud_face_forces(mesh, cs, r_au),
             });
         for f in 0..mesh.n_internal {
             let gf = r_au_f.internal[f] * self.g.dot(&mesh.sf[f]);

@@ -135,8 +135,6 @@ pub struct Flow {
     restart_state: bool,
     /// The semi-implicit coupling's carry between steps ([`coupling`]).
     carry: CouplingCarry,
-    /// v1912's face forces of the cloud ([`crate::compat::Quirks::cloud_face_forces_leaning`]).
-    cloud_faces_lean: bool,
     /// Crank-Nicolson's stored time derivatives (`None` for Euler and backward).
     cn: Option<CnState>,
     /// The turbulence model: the stress term's effective viscosity (pimpleFoam and DPMFoam
@@ -153,7 +151,9 @@ pub struct Flow {
 /// What the semi-implicit coupling carries from one step to the next (flow/coupling.rs).
 #[derive(Clone, Debug, Default)]
 struct CouplingCarry {
-    /// The default mode carries the difference (false in `--compat v1912`).
+    /// The case may ask for the conserving coupling (false in `--compat v1912`).
+    allowed: bool,
+    /// The current source asks for it (`sourceTerms.conservative`) and it is allowed.
     enabled: bool,
     /// The carrier velocity when the last source was set (U_old of that step).
     u_at_source: Vec<V3>,

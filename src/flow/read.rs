@@ -116,7 +116,6 @@ impl Flow {
             first_ddt_alpha_zero: false,
             restart_state: true,
             carry: CouplingCarry::new(),
-            cloud_faces_lean: false,
             cn,
             start_index,
             restart_old,

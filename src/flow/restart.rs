@@ -107,7 +107,7 @@ impl Flow {
             self.alpha_old = values;
             self.alpha_old_restored = true;
         }
-        if let (Some(e), true) = (f.body.get(IMPULSE_KEY), self.carry.enabled) {
+        if let (Some(e), true) = (f.body.get(IMPULSE_KEY), self.carry.allowed) {
             let values = e
                 .stream()?
                 .iter()

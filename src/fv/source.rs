@@ -15,4 +15,7 @@ pub struct CarrierSource {
     pub diag: Vec<f64>,
     /// Carrier density (kg/m^3), dividing cloudVolSUSu in the face forces.
     pub rho_c: f64,
+    /// The case asks for the conserving coupling (`sourceTerms.conservative`, coarsefoam's
+    /// extension; `flow::coupling`).
+    pub conservative: bool,
 }

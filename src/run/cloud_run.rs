@@ -480,6 +480,7 @@ impl<'a> CloudRun<'a> {
                     self.carrier.rho,
                     &mut self.carrier_src,
                 );
+                self.carrier_src.conservative = st.conservative;
                 f.set_cloud_source(fv, Some(&self.carrier_src), dt);
             }
             None => f.set_cloud_source(fv, None, dt),

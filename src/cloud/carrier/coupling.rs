@@ -29,12 +29,17 @@ pub struct SourceTerms {
     pub scheme: SourceScheme,
     /// Scale factor applied to UTrans and UCoeff after tracking.
     pub relax: f64,
+    /// `sourceTerms.conservative` (coarsefoam's extension, default off; v1912 ignores it): the
+    /// carrier receives the momentum the parcels lose (`flow::coupling`).
+    pub conservative: bool,
 }
 
 impl SourceTerms {
     /// Reads `sourceTerms { schemes { U semiImplicit 1; } }` from the cloud's `solution` dictionary.
     pub fn read(solution: &Dict) -> FoamResult<SourceTerms> {
-        let schemes = solution.dict("sourceTerms")?.dict("schemes")?;
+        let terms = solution.dict("sourceTerms")?;
+        let conservative = terms.switch_or("conservative", false)?;
+        let schemes = terms.dict("schemes")?;
         let e = schemes.require("U")?;
         let items = e.stream()?;
         let bad = || {
@@ -49,7 +54,11 @@ impl SourceTerms {
             _ => return Err(bad()),
         };
         let relax = items.get(1).and_then(|i| i.as_f64()).ok_or_else(bad)?;
-        Ok(SourceTerms { scheme, relax })
+        Ok(SourceTerms {
+            scheme,
+            relax,
+            conservative,
+        })
     }
 }
 
@@ -213,9 +222,15 @@ mod tests {
             s,
             SourceTerms {
                 scheme: SourceScheme::SemiImplicit,
-                relax: 0.5
+                relax: 0.5,
+                conservative: false,
             }
         );
+        let s = SourceTerms::read(&dict(
+            "sourceTerms { conservative true; schemes { U semiImplicit 1; } }",
+        ))
+        .unwrap();
+        assert!(s.conservative);
         let e = SourceTerms::read(&dict("sourceTerms { schemes { U implicit 1; } }")).unwrap_err();
         assert!(e.to_string().contains("semiImplicit <relax>"), "{e}");
         let e = SourceTerms::read(&dict("sourceTerms { schemes { U explicit; } }")).unwrap_err();
