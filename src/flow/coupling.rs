@@ -17,14 +17,16 @@
 //!   U_new = U_old. A parcel as heavy as its cell's fluid, crossing a periodic box, gives the
 //!   carrier 55 % of its loss (12 % at ten times; tests/cloud_cyclic.rs).
 //!
-//! The default mode keeps the partner in the cell's equation beside its diagonal, moves only the
-//! rest (UTrans/Vdt) to the faces, interpolated as a force density and multiplied by `rAUcf` (as
-//! v1912 does with gravity), and adds the first difference, reversed, to the next step's explicit
-//! source (the carry), so that over a run the carrier receives what the parcels lost up to the last
-//! step's difference and PISO's own round-off (`--compat v1912` does not:
-//! [`crate::compat::Quirks::semi_implicit_drag_unbalanced`],
-//! [`crate::compat::Quirks::cloud_face_forces_leaning`]). The carry is restart state
-//! ([`super::restart`]).
+//! With `sourceTerms { conservative true; }` (coarsefoam's extension; the default mode only, v1912
+//! ignores it: [`crate::compat::Quirks::semi_implicit_drag_unbalanced`]) the partner stays in the
+//! cell's equation beside its diagonal, only the rest (UTrans/Vdt) goes to the faces, interpolated
+//! as a force density and multiplied by `rAUcf` (as v1912 does with gravity), and the first
+//! difference, reversed, is added to the next step's explicit source (the carry), so that over a run
+//! the carrier receives what the parcels lost up to the last step's difference and PISO's own
+//! round-off. The carry is restart state ([`super::restart`]). Not the default: on MPPICFoam's
+//! column (a dense air-fluidized bed, UCoeff/dt thousands of times the cell's fluid inertia) it
+//! stops at 0.57 s, the bed top's UTrans moved to faces with the freeboard's 1/A pushing the
+//! freeboard; without the keyword the coupling is v1912's.
 
 use super::{CouplingCarry, Flow, V3};
 use crate::field::{FvMesh, SurfaceField};
